@@ -1,0 +1,46 @@
+# deepdispatch: public data -> instances -> optimum, agents, baselines -> tables, figures.
+# Usage: `snakemake --cores 2` (full study) or a named target:
+#   snakemake --cores 2 instances | opt | baselines | train | evaluate | report
+import os
+
+
+configfile: os.path.join(workflow.basedir, "config/config.yaml")
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/inputs.smk"
+include: "workflow/rules/optimize.smk"
+include: "workflow/rules/baselines.smk"
+include: "workflow/rules/train.smk"
+include: "workflow/rules/evaluate.smk"
+include: "workflow/rules/report.smk"
+
+
+rule all:
+    default_target: True
+    input:
+        rules.evaluate.input,
+        rules.report.input,
+
+
+rule instances:
+    input:
+        expand("results/instances/{case}.json", case=CASE_IDS),
+
+
+rule opt:
+    input:
+        all_paths("plans", methods={"opt"}),
+        all_paths("rows", methods={"opt"}),
+
+
+rule baselines:
+    input:
+        all_paths("plans", methods=set(config["baselines"]["methods"])),
+        all_paths("rows", methods=set(config["baselines"]["methods"])),
+
+
+rule train:
+    input:
+        all_paths("plans", methods=set(config["train"]["methods"])),
+        all_paths("rows", methods=set(config["train"]["methods"])),

@@ -1,0 +1,114 @@
+"""Command line: ``deepdispatch <command> ...`` on any SPEC section 8 instance file.
+
+The pipeline's workflow scripts call the same library functions as these commands.
+Each command's body lives in one small function here; the work is in the library.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+
+__all__ = ["main", "build_parser"]
+
+
+def _cmd_replay(args: argparse.Namespace) -> int:
+    """Replay a plan through the dynamics and report its profit and any disagreement."""
+    from deepdispatch.instance import load_instance
+    from deepdispatch.plans import read_plan, replay_plan
+
+    inst = load_instance(args.instance)
+    report = replay_plan(inst, read_plan(args.plan, inst))
+    print(report.summary())
+    return 0 if report.ok else 1
+
+
+def _cmd_baseline(args: argparse.Namespace) -> int:
+    """Run a baseline policy and write its plan."""
+    from deepdispatch.baselines import run_baseline
+    from deepdispatch.instance import load_instance
+    from deepdispatch.plans import default_placement, read_placement, write_plan
+
+    inst = load_instance(args.instance)
+    placement = read_placement(args.placement, inst) if args.placement else default_placement(inst)
+    traj = run_baseline(inst, args.policy, placement, seed=args.seed)
+    write_plan(args.out, inst, traj)
+    print(f"{args.policy}: profit ${traj.total_profit:,.2f} -> {args.out}")
+    return 0
+
+
+def _cmd_solve(args: argparse.Namespace) -> int:
+    """Solve an instance to proven optimality and write the optimal plan."""
+    from deepdispatch.instance import load_instance
+    from deepdispatch.optimize import solve
+    from deepdispatch.plans import write_plan
+
+    inst = load_instance(args.instance)
+    result = solve(inst, time_limit_s=args.time_limit, mip_rel_gap=args.gap, threads=args.threads, seed=args.seed)
+    print(result.summary())
+    if result.trajectory is not None and args.out:
+        write_plan(args.out, inst, result.trajectory)
+    return 0 if result.optimal else 2
+
+
+def _cmd_train(args: argparse.Namespace) -> int:
+    """Train a DQN dispatcher on an instance; write model, training curve and plan."""
+    from deepdispatch.agents.train import train_cli
+
+    return train_cli(args)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="deepdispatch", description=__doc__.splitlines()[0])
+    p.add_argument("-v", "--verbose", action="store_true", help="log at DEBUG level")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    r = sub.add_parser("replay", help="replay PLAN.csv on INSTANCE.json and print its profit")
+    r.add_argument("instance")
+    r.add_argument("plan")
+    r.set_defaults(func=_cmd_replay)
+
+    b = sub.add_parser("baseline", help="run a baseline policy (greedy or random)")
+    b.add_argument("policy", choices=["greedy", "random"])
+    b.add_argument("instance")
+    b.add_argument("--out", required=True, help="plan CSV to write")
+    b.add_argument("--placement", help="plan CSV whose t=0 locations give the initial placement "
+                   "(default: the optimiser's plan if given, else a deterministic fill)")
+    b.add_argument("--seed", type=int, default=0)
+    b.set_defaults(func=_cmd_baseline)
+
+    s = sub.add_parser("solve", help="solve INSTANCE.json exactly (linopy + HiGHS)")
+    s.add_argument("instance")
+    s.add_argument("--out", help="plan CSV to write")
+    s.add_argument("--time-limit", type=float, default=600.0, help="seconds")
+    s.add_argument("--gap", type=float, default=0.0, help="relative MIP gap")
+    s.add_argument("--threads", type=int, default=1)
+    s.add_argument("--seed", type=int, default=0)
+    s.set_defaults(func=_cmd_solve)
+
+    t = sub.add_parser("train", help="train ma_dqn or sa_dqn on INSTANCE.json")
+    t.add_argument("instance")
+    t.add_argument("--method", choices=["ma_dqn", "sa_dqn"], default="ma_dqn")
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--out", required=True, help="output directory")
+    t.add_argument("--placement", help="plan CSV whose t=0 locations give the initial placement")
+    t.add_argument("--timesteps", type=int, help="override the configured training steps")
+    t.add_argument("--config", help="YAML file with the train section (default: package defaults)")
+    t.set_defaults(func=_cmd_train)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
+                        format="%(levelname)s %(name)s: %(message)s")
+    try:
+        return args.func(args)
+    except (ValueError, FileNotFoundError) as exc:  # bad input: one clear line, no traceback
+        print(f"deepdispatch {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,151 @@
+"""Configuration: schema validation with clear errors, and the experiment grid.
+
+The schema is assembled from one JSON-Schema-in-YAML file per top-level section,
+``schemas/config/<section>.yaml``; unknown sections and unknown keys are errors.
+Cross-field rules that JSON Schema cannot express (grid blocks must be defined, M must
+fit the network, ...) are checked in :func:`validate_config`.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from functools import cache
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+__all__ = ["ConfigError", "config_schema", "validate_config", "load_config", "cases", "Case", "parse_case"]
+
+CASE_RE = re.compile(r"^M(?P<M>\d+)_N(?P<N>\d+)_(?P<block>[A-Z]+)$")
+
+
+class ConfigError(ValueError):
+    """The configuration breaks its schema or a cross-field rule."""
+
+
+@cache
+def config_schema() -> dict[str, Any]:
+    """The full config schema: one sub-schema per section file."""
+    folder = resources.files("deepdispatch").joinpath("schemas/config")
+    props = {}
+    for entry in sorted(folder.iterdir(), key=lambda p: p.name):
+        if entry.name.endswith(".yaml"):
+            props[entry.name[: -len(".yaml")]] = yaml.safe_load(entry.read_text())
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "type": "object",
+        "additionalProperties": False,
+        "required": sorted(props),
+        "properties": props,
+    }
+
+
+def _key(path) -> str:
+    out = ""
+    for p in path:
+        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else str(p))
+    return out or "<top level>"
+
+
+def _describe(err) -> str:
+    if err.validator == "additionalProperties":
+        allowed = sorted(err.schema.get("properties", {}))
+        extra = sorted(set(err.instance) - set(allowed))
+        return f"unknown key(s) {extra}; expected one of {allowed}"
+    if err.validator == "required":
+        return err.message
+    expected = {k: err.schema[k] for k in ("type", "minimum", "maximum", "enum", "pattern") if k in err.schema}
+    return f"{err.message}" + (f" (expected {expected})" if expected else "")
+
+
+def validate_config(config: dict[str, Any], source: str = "config") -> dict[str, Any]:
+    """Validate ``config``; raise ConfigError naming the key and what was expected."""
+    import jsonschema
+
+    validator = jsonschema.Draft202012Validator(config_schema())
+    errors = sorted(validator.iter_errors(config), key=lambda e: (len(e.absolute_path), list(map(str, e.absolute_path))))
+    if errors:
+        e = errors[0]
+        # report the deepest error on the first failing path: the most specific one
+        best = jsonschema.exceptions.best_match([e]) or e
+        raise ConfigError(f"{source}: key '{_key(best.absolute_path)}': {_describe(best)}")
+
+    n_vertiports = len(config["network"]["vertiports"])
+    for i, m in enumerate(config["grid"]["M"]):
+        if not 2 <= m <= n_vertiports:
+            raise ConfigError(
+                f"{source}: key 'grid.M[{i}]': {m} is outside 2..{n_vertiports} "
+                f"(the network lists {n_vertiports} vertiports)"
+            )
+    blocks = config["episode"]["blocks"]
+    for i, b in enumerate(config["grid"]["blocks"]):
+        if b not in blocks:
+            raise ConfigError(
+                f"{source}: key 'grid.blocks[{i}]': block '{b}' is not defined; "
+                f"expected one of {sorted(blocks)} (episode.blocks)"
+            )
+    icaos = [v["icao"] for v in config["network"]["vertiports"]]
+    if len(set(icaos)) != len(icaos):
+        raise ConfigError(f"{source}: key 'network.vertiports': duplicate ICAO codes in {icaos}")
+    pads = config["network"]["pads"]
+    for n in config["grid"]["N"]:
+        for m in config["grid"]["M"]:
+            p = math.ceil(n / 2) if pads is None else pads
+            if p * m < n:
+                raise ConfigError(
+                    f"{source}: key 'network.pads': {p} pads x {m} vertiports cannot hold N = {n} aircraft"
+                )
+    all_cases = {c.id for c in cases(config)}
+    for i, c in enumerate(config["train"].get("sa_dqn_cases", [])):
+        if c not in all_cases:
+            raise ConfigError(f"{source}: key 'train.sa_dqn_cases[{i}]': '{c}' is not a case of the grid")
+    return config
+
+
+def load_config(*paths: str | Path) -> dict[str, Any]:
+    """Load and deep-merge YAML files (later ones override), then validate."""
+    merged: dict[str, Any] = {}
+    for p in paths:
+        merged = deep_merge(merged, yaml.safe_load(Path(p).read_text()) or {})
+    return validate_config(merged, source=" + ".join(str(p) for p in paths))
+
+
+def deep_merge(base: dict, override: dict) -> dict:
+    """Recursive dict merge (lists and scalars are replaced), as Snakemake merges configs."""
+    out = dict(base)
+    for k, v in override.items():
+        out[k] = deep_merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+class Case(tuple):
+    """(M, N, block) with its id ``M{M}_N{N}_{block}``."""
+
+    __slots__ = ()
+
+    def __new__(cls, M: int, N: int, block: str):
+        return super().__new__(cls, (M, N, block))
+
+    M = property(lambda self: self[0])
+    N = property(lambda self: self[1])
+    block = property(lambda self: self[2])
+
+    @property
+    def id(self) -> str:
+        return f"M{self.M}_N{self.N}_{self.block}"
+
+
+def parse_case(case_id: str) -> Case:
+    m = CASE_RE.match(case_id)
+    if not m:
+        raise ConfigError(f"case id '{case_id}' does not match M<M>_N<N>_<BLOCK>")
+    return Case(int(m["M"]), int(m["N"]), m["block"])
+
+
+def cases(config: dict[str, Any]) -> list[Case]:
+    """The experiment grid in a fixed order: M, then N, then block as listed."""
+    g = config["grid"]
+    return [Case(m, n, b) for m in g["M"] for n in g["N"] for b in g["blocks"]]

@@ -1,0 +1,295 @@
+"""The dynamics of SPEC section 4: the one implementation everything calls.
+
+The environments, the optimiser's plan replay, the baselines and the tests all step the
+system through :func:`step` (one joint action) or :func:`simulate` (a whole plan).
+
+Conventions
+-----------
+- Aircraft are numbered 0..N-1; a lower number has priority.
+- Locations are vertiport *ids* 1..M; instance arrays are padded at index 0 so ids
+  index them directly (see :mod:`deepdispatch.instance`).
+- Action per aircraft (paper encoding): ``0`` = recharge; ``k in 1..M``: wait when
+  ``k == L_i``, otherwise fly to ``k``.
+
+One joint step (SPEC section 4):
+
+1. A flight request is *valid* when (L_i, k) is in R_f and B_i >= e * l - 1e-9;
+   an invalid flight becomes a wait.
+2. Pad resolution on end-of-step occupancy: while some vertiport is over its pads,
+   take the lowest-numbered such vertiport and drop its highest-numbered incoming
+   flight (it becomes a wait). Departures free pads in the same step.
+3. Passengers: flights in aircraft order take w_i = min(C, remaining d_jk(t)).
+4. A flight moves the aircraft and uses e * l kWh; a recharge fills the battery and
+   buys (B_max - B_i) kWh at E(t); a wait changes nothing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from deepdispatch.instance import Instance
+
+__all__ = [
+    "RECHARGE",
+    "WAIT",
+    "FLIGHT",
+    "REFUSED_NONE",
+    "REFUSED_INVALID",
+    "REFUSED_PADS",
+    "BATTERY_TOL_KWH",
+    "StepOutcome",
+    "Trajectory",
+    "check_actions",
+    "valid_flights",
+    "resolve_pads",
+    "assign_passengers",
+    "step",
+    "simulate",
+    "paper_reward",
+]
+
+RECHARGE = 0  # action code for a recharge
+
+# Applied kind of an aircraft's move in a step.
+WAIT, FLIGHT, RECHARGE_KIND = 0, 1, 2
+# Why a requested flight became a wait.
+REFUSED_NONE, REFUSED_INVALID, REFUSED_PADS = 0, 1, 2
+
+BATTERY_TOL_KWH = 1e-9  # rule 1's tolerance on the battery check
+
+
+@dataclass(frozen=True)
+class StepOutcome:
+    """What one joint step did. Per-aircraft arrays have shape (N,).
+
+    kind: WAIT / FLIGHT / RECHARGE_KIND as applied; refused: why a requested flight
+    became a wait (REFUSED_*); money in dollars, energy in kWh, miles in statute miles.
+    """
+
+    kind: np.ndarray
+    refused: np.ndarray
+    next_location: np.ndarray
+    next_battery_kwh: np.ndarray
+    passengers: np.ndarray
+    miles: np.ndarray
+    energy_bought_kwh: np.ndarray
+    revenue: np.ndarray
+    operating_cost: np.ndarray
+    charging_cost: np.ndarray
+    remaining_demand: np.ndarray  # (M+1, M+1) demand of step t left after this step
+
+    @property
+    def profit(self) -> np.ndarray:
+        """Per-aircraft profit (dollars): revenue - operating cost - charging cost."""
+        return self.revenue - self.operating_cost - self.charging_cost
+
+    @property
+    def total_profit(self) -> float:
+        return float(self.profit.sum())
+
+
+def check_actions(inst: Instance, actions: np.ndarray) -> np.ndarray:
+    """Return ``actions`` as an int64 array of shape (N,), or raise ValueError."""
+    a = np.asarray(actions)
+    if a.shape != (inst.N,):
+        raise ValueError(f"joint action must have shape ({inst.N},), got {a.shape}")
+    if not np.issubdtype(a.dtype, np.integer):
+        if not np.all(np.equal(np.mod(a, 1), 0)):
+            raise ValueError(f"actions must be integers, got {a}")
+    a = a.astype(np.int64)
+    if a.min() < 0 or a.max() > inst.M:
+        raise ValueError(f"actions must be in 0..{inst.M} (0 = recharge, k = vertiport id), got {a}")
+    return a
+
+
+def valid_flights(
+    inst: Instance, location: np.ndarray, battery_kwh: np.ndarray, actions: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Rule 1. Return (requested, valid) boolean masks of shape (N,)."""
+    requested = (actions != RECHARGE) & (actions != location)
+    dest = np.where(requested, actions, location)
+    valid = (
+        requested
+        & inst.feasible[location, dest]
+        & (battery_kwh >= inst.energy_kwh[location, dest] - BATTERY_TOL_KWH)
+    )
+    return requested, valid
+
+
+def resolve_pads(
+    inst: Instance, location: np.ndarray, dest: np.ndarray, flying: np.ndarray
+) -> np.ndarray:
+    """Rule 2. Return the flight mask after end-of-step pad resolution.
+
+    ``dest`` holds each aircraft's requested destination (used where ``flying``).
+    """
+    flying = flying.copy()
+    size = inst.M + 1
+    while True:
+        end = np.where(flying, dest, location)
+        occ = np.bincount(end, minlength=size)
+        over = np.nonzero(occ > inst.pads)[0]
+        if over.size == 0:
+            return flying
+        k = over[0]
+        incoming = np.nonzero(flying & (dest == k))[0]
+        if incoming.size == 0:  # only possible from a state that was already over its pads
+            raise ValueError(
+                f"vertiport {int(k)} is over its {int(inst.pads[k])} pads with no incoming "
+                "flight: the state before the step already broke the pad limit"
+            )
+        flying[incoming[-1]] = False
+
+
+def assign_passengers(
+    inst: Instance, remaining: np.ndarray, location: np.ndarray, dest: np.ndarray, flying: np.ndarray
+) -> np.ndarray:
+    """Rule 3. Passengers per aircraft (shape (N,)); ``remaining`` is not modified.
+
+    The r-th flight (in aircraft order) on a route with demand d takes
+    clip(d - r * C, 0, C), which equals taking min(C, remaining) one flight at a time.
+    """
+    w = np.zeros(inst.N, dtype=np.int64)
+    idx = np.nonzero(flying)[0]
+    if idx.size == 0:
+        return w
+    route = location[idx] * (inst.M + 1) + dest[idx]
+    order = np.argsort(route, kind="stable")  # stable keeps aircraft order within a route
+    r_sorted = route[order]
+    first = np.r_[True, r_sorted[1:] != r_sorted[:-1]]
+    group_start = np.maximum.accumulate(np.where(first, np.arange(idx.size), 0))
+    rank = np.empty(idx.size, dtype=np.int64)
+    rank[order] = np.arange(idx.size) - group_start
+    d = remaining.reshape(-1)[route]
+    w[idx] = np.clip(d - rank * inst.capacity, 0, inst.capacity)
+    return w
+
+
+def step(
+    inst: Instance,
+    t: int,
+    location: np.ndarray,
+    battery_kwh: np.ndarray,
+    actions: np.ndarray,
+    demand: np.ndarray | None = None,
+) -> StepOutcome:
+    """Apply one joint action in step ``t`` (rules 1-4 of SPEC section 4).
+
+    location: (N,) ids; battery_kwh: (N,) in [0, B_max]; actions: (N,) paper codes.
+    demand: the (M+1, M+1) demand of step t (defaults to ``inst.demand[t]``).
+    """
+    location = np.asarray(location, dtype=np.int64)
+    battery_kwh = np.asarray(battery_kwh, dtype=np.float64)
+    a = check_actions(inst, actions)
+    d = inst.demand[t] if demand is None else demand
+
+    requested, valid = valid_flights(inst, location, battery_kwh, a)
+    dest = np.where(requested, a, location)
+    flying = resolve_pads(inst, location, dest, valid)
+    recharge = a == RECHARGE
+
+    refused = np.full(inst.N, REFUSED_NONE, dtype=np.int8)
+    refused[requested & ~valid] = REFUSED_INVALID
+    refused[valid & ~flying] = REFUSED_PADS
+
+    w = assign_passengers(inst, d, location, dest, flying)
+    miles = np.where(flying, inst.miles[location, dest], 0.0)
+    used = miles * inst.kwh_per_mile
+    bought = np.where(recharge, inst.battery_kwh - battery_kwh, 0.0)
+
+    next_location = np.where(flying, dest, location)
+    next_battery = np.where(recharge, inst.battery_kwh, battery_kwh - used)
+
+    remaining = d.copy()
+    if flying.any():
+        np.subtract.at(remaining, (location[flying], dest[flying]), w[flying])
+
+    kind = np.where(flying, FLIGHT, np.where(recharge, RECHARGE_KIND, WAIT)).astype(np.int8)
+    return StepOutcome(
+        kind=kind,
+        refused=refused,
+        next_location=next_location,
+        next_battery_kwh=next_battery,
+        passengers=w,
+        miles=miles,
+        energy_bought_kwh=bought,
+        revenue=inst.fare_per_passenger_mile * w * miles,
+        operating_cost=inst.cost_per_seat_mile * inst.seats * miles,
+        charging_cost=bought * inst.price_per_kwh[t],
+        remaining_demand=remaining,
+    )
+
+
+def paper_reward(inst: Instance, outcome: StepOutcome, t: int) -> np.ndarray:
+    """Per-aircraft normalised reward of the study (Eq. 7 and 10), shape (N,).
+
+    flight: (w * rho - rho_o * (C + 1)) * l / (C * l_max);
+    recharge: -(B_max - B) * E(t) / (B_max * E_max); wait: 0.
+    """
+    flight = (
+        (outcome.passengers * inst.fare_per_passenger_mile - inst.cost_per_seat_mile * inst.seats)
+        * outcome.miles
+        / (inst.capacity * inst.l_max)
+    )
+    recharge = -outcome.charging_cost / (inst.battery_kwh * inst.e_max)
+    del t  # the price is already in the outcome's charging cost
+    return np.where(outcome.kind == FLIGHT, flight, np.where(outcome.kind == RECHARGE_KIND, recharge, 0.0))
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A whole episode. Arrays have shape (T, N) unless noted; money in dollars."""
+
+    actions: np.ndarray
+    location: np.ndarray
+    battery_kwh: np.ndarray
+    outcomes: tuple[StepOutcome, ...]
+
+    def stacked(self, name: str) -> np.ndarray:
+        """Stack one StepOutcome field over steps: shape (T, N)."""
+        return np.stack([getattr(o, name) for o in self.outcomes])
+
+    @property
+    def profit(self) -> np.ndarray:
+        return np.stack([o.profit for o in self.outcomes])
+
+    @property
+    def total_profit(self) -> float:
+        return float(self.profit.sum())
+
+
+def simulate(
+    inst: Instance,
+    initial_location: np.ndarray,
+    actions: np.ndarray,
+    initial_battery_kwh: np.ndarray | None = None,
+) -> Trajectory:
+    """Replay a plan: ``actions`` of shape (T, N) from ``initial_location`` (ids, (N,)).
+
+    Batteries start full unless ``initial_battery_kwh`` is given.
+    """
+    actions = np.asarray(actions)
+    if actions.shape != (inst.T, inst.N):
+        raise ValueError(f"plan must have shape (T, N) = ({inst.T}, {inst.N}), got {actions.shape}")
+    loc = np.asarray(initial_location, dtype=np.int64)
+    inst.check_placement(loc)
+    bat = (
+        np.full(inst.N, inst.battery_kwh)
+        if initial_battery_kwh is None
+        else np.asarray(initial_battery_kwh, dtype=np.float64)
+    )
+    locs, bats, outs = [], [], []
+    for t in range(inst.T):
+        locs.append(loc)
+        bats.append(bat)
+        out = step(inst, t, loc, bat, actions[t])
+        outs.append(out)
+        loc, bat = out.next_location, out.next_battery_kwh
+    return Trajectory(
+        actions=actions.astype(np.int64),
+        location=np.stack(locs),
+        battery_kwh=np.stack(bats),
+        outcomes=tuple(outs),
+    )

@@ -1,0 +1,248 @@
+"""Problem instances (SPEC section 8): load, validate, and expose as numpy arrays.
+
+An instance file is self-contained JSON. :func:`load_instance` validates it against
+``schemas/instance.schema.json`` and against the semantic rules below, and returns an
+:class:`Instance` whose arrays are padded at index 0 so that vertiport *ids* (1..M, the
+paper's action encoding) index them directly:
+
+- ``pads[k]``            pads at vertiport k, shape (M+1,), ``pads[0] = 0``
+- ``miles[j, k]``        route length in statute miles, shape (M+1, M+1), 0 off R_f
+- ``feasible[j, k]``     True where (j, k) is in R_f, shape (M+1, M+1)
+- ``demand[t, j, k]``    passengers wanting j -> k in step t, shape (T, M+1, M+1)
+- ``price_per_kwh[t]``   electricity price in force in step t, shape (T,)
+
+Every error is an :class:`InstanceError` naming the file and the offending key.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from functools import cache
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["Instance", "InstanceError", "load_instance", "instance_schema"]
+
+
+class InstanceError(ValueError):
+    """An instance file (or dict) breaks SPEC section 8."""
+
+
+@cache
+def instance_schema() -> dict[str, Any]:
+    """The JSON schema of SPEC section 8's instance file."""
+    text = resources.files("deepdispatch").joinpath("schemas/instance.schema.json").read_text()
+    return json.loads(text)
+
+
+def _json_path(parts) -> str:
+    out = ""
+    for p in parts:
+        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else str(p))
+    return out or "<root>"
+
+
+@dataclass(frozen=True, eq=False)
+class Instance:
+    """One dispatch problem. Arrays are indexed by vertiport id (index 0 is padding)."""
+
+    data: dict[str, Any]
+    source: str
+    case: str
+    M: int
+    N: int
+    T: int
+    block: str
+    step_minutes: float
+    capacity: int
+    seats: int
+    battery_kwh: float
+    range_miles: float
+    cruise_mph: float
+    fare_per_passenger_mile: float
+    cost_per_seat_mile: float
+    pads: np.ndarray
+    miles: np.ndarray
+    feasible: np.ndarray
+    demand: np.ndarray
+    price_per_kwh: np.ndarray
+    step_starts: tuple[str, ...]
+    vertiport_ids: tuple[int, ...] = field(default=())
+
+    # --- derived quantities -------------------------------------------------------
+    @property
+    def kwh_per_mile(self) -> float:
+        """Energy per mile e = B_max / range (SPEC section 2)."""
+        return self.battery_kwh / self.range_miles
+
+    @property
+    def energy_kwh(self) -> np.ndarray:
+        """Energy of each route's flight, e * l_jk, shape (M+1, M+1)."""
+        return self.miles * self.kwh_per_mile
+
+    @property
+    def l_max(self) -> float:
+        """Longest route of R_f (paper reward normaliser); 1.0 when R_f is empty."""
+        return float(self.miles.max()) if self.feasible.any() else 1.0
+
+    @property
+    def e_max(self) -> float:
+        """Highest price of the episode (paper reward normaliser); 1.0 if all zero."""
+        m = float(self.price_per_kwh.max())
+        return m if m > 0 else 1.0
+
+    @property
+    def routes(self) -> list[tuple[int, int]]:
+        """Feasible directed routes (origin id, destination id), sorted."""
+        js, ks = np.nonzero(self.feasible)
+        return [(int(j), int(k)) for j, k in zip(js, ks, strict=True)]
+
+    @property
+    def total_pads(self) -> int:
+        return int(self.pads.sum())
+
+    # --- construction -------------------------------------------------------------
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], source: str = "<dict>") -> Instance:
+        """Validate ``data`` (SPEC section 8) and build the arrays."""
+        import jsonschema
+
+        validator = jsonschema.Draft202012Validator(instance_schema())
+        errors = sorted(validator.iter_errors(data), key=lambda e: list(e.absolute_path))
+        if errors:
+            e = errors[0]
+            raise InstanceError(
+                f"{source}: key '{_json_path(e.absolute_path)}': {e.message} "
+                f"(SPEC section 8 instance format)"
+            )
+
+        def fail(key: str, msg: str) -> None:
+            raise InstanceError(f"{source}: key '{key}': {msg}")
+
+        M, N = int(data["M"]), int(data["N"])
+        vps = data["vertiports"]
+        ids = [int(v["id"]) for v in vps]
+        if len(vps) != M:
+            fail("vertiports", f"has {len(vps)} entries, expected M = {M}")
+        if sorted(ids) != list(range(1, M + 1)):
+            fail("vertiports[].id", f"ids {ids} must be exactly 1..{M}")
+        ac = data["aircraft"]
+        if int(ac["count"]) != N:
+            fail("aircraft.count", f"is {ac['count']}, expected N = {N}")
+        if int(ac["seats"]) < int(ac["capacity"]):
+            fail("aircraft.seats", "must be at least aircraft.capacity")
+        range_miles = float(ac["range_miles"])
+
+        pads = np.zeros(M + 1, dtype=np.int64)
+        for v in vps:
+            pads[int(v["id"])] = int(v["pads"])
+        if pads.sum() < N:
+            fail(
+                "vertiports[].pads",
+                f"total pads {int(pads.sum())} < N = {N} aircraft: no initial placement fits",
+            )
+
+        miles = np.zeros((M + 1, M + 1), dtype=np.float64)
+        feasible = np.zeros((M + 1, M + 1), dtype=bool)
+        for r_i, r in enumerate(data["routes"]):
+            j, k, mi = int(r["origin"]), int(r["destination"]), float(r["miles"])
+            key = f"routes[{r_i}]"
+            if not (1 <= j <= M and 1 <= k <= M):
+                fail(key, f"origin/destination ({j}, {k}) must be vertiport ids in 1..{M}")
+            if j == k:
+                fail(key, f"origin equals destination ({j})")
+            if feasible[j, k]:
+                fail(key, f"duplicate route ({j}, {k})")
+            if mi > range_miles + 1e-9:
+                fail(
+                    key,
+                    f"route ({j}, {k}) is {mi:.3f} mi, longer than the range "
+                    f"{range_miles} mi (SPEC section 1 feasibility)",
+                )
+            miles[j, k] = mi
+            feasible[j, k] = True
+
+        steps = data["steps"]
+        T = len(steps)
+        demand = np.zeros((T, M + 1, M + 1), dtype=np.int64)
+        price = np.zeros(T, dtype=np.float64)
+        starts = []
+        for t, s in enumerate(steps):
+            if int(s["t"]) != t:
+                fail(f"steps[{t}].t", f"is {s['t']}, expected {t} (steps in order from 0)")
+            price[t] = float(s["price_per_kwh"])
+            if not math.isfinite(price[t]):
+                fail(f"steps[{t}].price_per_kwh", "must be a finite number")
+            starts.append(str(s["start"]))
+            for d_i, d in enumerate(s["demand"]):
+                j, k, p = int(d["origin"]), int(d["destination"]), int(d["passengers"])
+                if not (1 <= j <= M and 1 <= k <= M) or j == k:
+                    fail(
+                        f"steps[{t}].demand[{d_i}]",
+                        f"origin/destination ({j}, {k}) must be distinct ids in 1..{M}",
+                    )
+                demand[t, j, k] += p
+
+        for arr in (pads, miles, feasible, demand, price):
+            arr.setflags(write=False)
+        return cls(
+            data=data,
+            source=source,
+            case=str(data["case"]),
+            M=M,
+            N=N,
+            T=T,
+            block=str(data["block"]),
+            step_minutes=float(data["step_minutes"]),
+            capacity=int(ac["capacity"]),
+            seats=int(ac["seats"]),
+            battery_kwh=float(ac["battery_kwh"]),
+            range_miles=range_miles,
+            cruise_mph=float(ac["cruise_mph"]),
+            fare_per_passenger_mile=float(data["economics"]["fare_per_passenger_mile"]),
+            cost_per_seat_mile=float(data["economics"]["cost_per_seat_mile"]),
+            pads=pads,
+            miles=miles,
+            feasible=feasible,
+            demand=demand,
+            price_per_kwh=price,
+            step_starts=tuple(starts),
+            vertiport_ids=tuple(range(1, M + 1)),
+        )
+
+    def to_json(self, path: str | Path) -> None:
+        """Write the instance's JSON (exactly the validated input dict)."""
+        Path(path).write_text(json.dumps(self.data, indent=1) + "\n")
+
+    def check_placement(self, location: np.ndarray, what: str = "initial placement") -> None:
+        """Raise InstanceError unless ``location`` (ids, shape (N,)) fits the pads."""
+        location = np.asarray(location)
+        if location.shape != (self.N,):
+            raise InstanceError(f"{self.source}: {what}: expected {self.N} locations, got {location.shape}")
+        if location.min() < 1 or location.max() > self.M:
+            raise InstanceError(f"{self.source}: {what}: locations must be ids in 1..{self.M}")
+        occ = np.bincount(location, minlength=self.M + 1)
+        over = np.nonzero(occ > self.pads)[0]
+        if over.size:
+            k = int(over[0])
+            raise InstanceError(
+                f"{self.source}: {what}: vertiport {k} holds {int(occ[k])} aircraft "
+                f"but has {int(self.pads[k])} pads"
+            )
+
+
+def load_instance(path: str | Path) -> Instance:
+    """Read and validate an instance file (SPEC section 8)."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise InstanceError(f"{path}: instance file not found") from None
+    except json.JSONDecodeError as exc:
+        raise InstanceError(f"{path}: not valid JSON ({exc})") from None
+    return Instance.from_dict(data, source=str(path))

@@ -1,0 +1,52 @@
+"""Logging for library code and workflow scripts."""
+
+from __future__ import annotations
+
+import logging
+import sys
+from contextlib import contextmanager
+
+__all__ = ["script_logging", "get_logger"]
+
+FORMAT = "%(asctime)s %(levelname)s %(name)s: %(message)s"
+
+
+def get_logger(name: str) -> logging.Logger:
+    return logging.getLogger(name)
+
+
+@contextmanager
+def script_logging(snakemake=None, level: int = logging.INFO):
+    """Send the ``deepdispatch`` loggers (and warnings) to the rule's log file and stderr.
+
+    Usage in a workflow script::
+
+        with script_logging(snakemake):
+            ...
+    Exceptions are logged with their traceback before they propagate.
+    """
+    handlers: list[logging.Handler] = [logging.StreamHandler(sys.stderr)]
+    log_files = list(getattr(snakemake, "log", []) or []) if snakemake is not None else []
+    if log_files:
+        handlers.append(logging.FileHandler(log_files[0], mode="w"))
+    root = logging.getLogger()
+    old_level, old_handlers = root.level, root.handlers[:]
+    root.handlers = []
+    for h in handlers:
+        h.setFormatter(logging.Formatter(FORMAT))
+        root.addHandler(h)
+    root.setLevel(level)
+    logging.captureWarnings(True)
+    try:
+        yield logging.getLogger("deepdispatch")
+    except Exception:
+        logging.getLogger("deepdispatch").exception("script failed")
+        raise
+    finally:
+        for h in handlers:
+            h.flush()
+            if isinstance(h, logging.FileHandler):
+                h.close()
+        root.handlers = old_handlers
+        root.setLevel(old_level)
+        logging.captureWarnings(False)

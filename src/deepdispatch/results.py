@@ -1,0 +1,66 @@
+"""Profit rows (SPEC section 8, ``results/tables/profit.csv``) and their collection.
+
+Each run writes a one-row CSV with :func:`write_row`; the evaluate stage concatenates
+them with :func:`collect_rows`. Columns beyond :data:`PROFIT_COLUMNS` are kept.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from deepdispatch.config import parse_case
+
+__all__ = ["PROFIT_COLUMNS", "profit_row", "write_row", "collect_rows"]
+
+PROFIT_COLUMNS = [
+    "case", "M", "N", "block", "method", "seed", "profit",
+    "train_seconds", "solve_seconds", "status",
+]
+
+
+def profit_row(
+    case: str,
+    method: str,
+    profit: float,
+    *,
+    seed: int | None = None,
+    train_seconds: float | None = None,
+    solve_seconds: float | None = None,
+    status: str = "ok",
+    **extra: Any,
+) -> dict[str, Any]:
+    """One row of profit.csv; ``case`` must be a grid id like ``M4_N5_HDB``."""
+    c = parse_case(case)
+    row = {
+        "case": case, "M": c.M, "N": c.N, "block": c.block, "method": method,
+        "seed": seed, "profit": round(float(profit), 6),
+        "train_seconds": train_seconds, "solve_seconds": solve_seconds, "status": status,
+    }
+    row.update(extra)
+    return row
+
+
+def write_row(path: str | Path, row: dict[str, Any]) -> None:
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    pd.DataFrame([row]).to_csv(path, index=False)
+
+
+def collect_rows(paths: list[str | Path]) -> pd.DataFrame:
+    """Concatenate one-row CSVs into the profit table, ordered by case then method."""
+    if not paths:
+        return pd.DataFrame(columns=PROFIT_COLUMNS)
+    df = pd.concat([pd.read_csv(p) for p in paths], ignore_index=True)
+    missing = [c for c in PROFIT_COLUMNS if c not in df.columns]
+    if missing:
+        raise ValueError(f"profit rows lack columns {missing}")
+    extra = [c for c in df.columns if c not in PROFIT_COLUMNS]
+    df = df[PROFIT_COLUMNS + extra]
+    df["seed"] = df["seed"].astype("Int64")
+    # study order of blocks (HDB, MDB, LDB), then any other block alphabetically
+    rank = {"HDB": "0", "MDB": "1", "LDB": "2"}
+    key = df["block"].map(lambda b: rank.get(b, "3" + str(b)))
+    df = df.assign(_block=key).sort_values(["M", "N", "_block", "method", "seed"], ignore_index=True)
+    return df.drop(columns="_block")
