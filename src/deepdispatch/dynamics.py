@@ -200,7 +200,9 @@ def step(
     bought = np.where(recharge, inst.battery_kwh - battery_kwh, 0.0)
 
     next_location = np.where(flying, dest, location)
-    next_battery = np.where(recharge, inst.battery_kwh, battery_kwh - used)
+    # clamp at 0: rule 1's 1e-9 tolerance and float round-off (e.g. 140 - 3 * 46.666...)
+    # could otherwise leave a battery a hair below empty, outside [0, B_max]
+    next_battery = np.where(recharge, inst.battery_kwh, np.maximum(battery_kwh - used, 0.0))
 
     remaining = d.copy()
     if flying.any():

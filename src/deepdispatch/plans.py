@@ -1,0 +1,339 @@
+"""Plan files (SPEC section 8, ``results/plans/...``): export, import, replay, placement.
+
+A plan is one CSV row per (t, aircraft) with the columns :data:`PLAN_COLUMNS`:
+
+============== ======================================================= =========
+column         meaning                                                 unit
+============== ======================================================= =========
+t              step 0..T-1                                             -
+aircraft       aircraft number 0..N-1 (lower number has priority)      -
+action         the action *as requested* (0 = recharge, k = id k)      -
+location       vertiport id at the start of step t                     -
+battery_kwh    battery at the start of step t                          kWh
+next_location  vertiport id at the end of step t (outcome as applied)  -
+next_battery   ``next_battery_kwh``: battery at the end of step t      kWh
+passengers     passengers carried in step t                            -
+revenue        fare income of the step                                 $
+operating_cost seat-mile cost of the step                              $
+charging_cost  electricity bought in the step                          $
+profit         revenue - operating_cost - charging_cost                $
+============== ======================================================= =========
+
+The ``location`` column at t = 0 is the plan's initial placement. Replaying the
+``action`` column through :func:`deepdispatch.dynamics.simulate` from that placement
+reproduces the recorded outcomes and the profit to the cent (:func:`replay_plan`).
+
+Precision: :func:`write_plan` rounds money to 1e-6 $ (so the sum of N*T rounded row
+profits stays within 1e-3 of a cent of the exact total) and writes batteries at full
+float precision (shortest round-trip representation), which :func:`read_plan` (pandas'
+default float parser) reads back bit for bit.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from deepdispatch.dynamics import Trajectory, simulate
+from deepdispatch.instance import Instance
+
+__all__ = [
+    "PLAN_COLUMNS",
+    "INT_COLUMNS",
+    "FLOAT_COLUMNS",
+    "MONEY_COLUMNS",
+    "MONEY_DECIMALS",
+    "MONEY_TOL",
+    "BATTERY_TOL_KWH",
+    "PlanError",
+    "ReplayReport",
+    "plan_frame",
+    "write_plan",
+    "read_plan",
+    "read_placement",
+    "plan_actions",
+    "replay_plan",
+    "default_placement",
+]
+
+log = logging.getLogger(__name__)
+
+PLAN_COLUMNS = [
+    "t", "aircraft", "action", "location", "battery_kwh", "next_location",
+    "next_battery_kwh", "passengers", "revenue", "operating_cost", "charging_cost", "profit",
+]
+INT_COLUMNS = ["t", "aircraft", "action", "location", "next_location", "passengers"]
+FLOAT_COLUMNS = ["battery_kwh", "next_battery_kwh", "revenue", "operating_cost", "charging_cost", "profit"]
+MONEY_COLUMNS = ["revenue", "operating_cost", "charging_cost", "profit"]
+
+MONEY_DECIMALS = 6  # write_plan rounds dollars to 1e-6
+MONEY_TOL = 0.005  # a recorded money cell disagrees when off by half a cent or more
+BATTERY_TOL_KWH = 1e-6  # a recorded battery cell disagrees when off by more than this
+PROFIT_TOL = 0.005  # replay "to the cent": |replayed - recorded total| < half a cent
+
+# Outcome columns compared on replay (everything but the keys and the requested action).
+_COMPARED = [c for c in PLAN_COLUMNS if c not in ("t", "aircraft", "action")]
+
+
+class PlanError(ValueError):
+    """A plan file (or frame) breaks SPEC section 8's plan format."""
+
+
+# --------------------------------------------------------------------------- export
+def plan_frame(inst: Instance, traj: Trajectory) -> pd.DataFrame:
+    """The plan of ``traj`` as a frame of T*N rows, ordered by (t, aircraft).
+
+    Values are exact (no rounding); :func:`write_plan` rounds money for the file.
+    """
+    T, N = traj.actions.shape
+    if (T, N) != (inst.T, inst.N):
+        raise PlanError(f"trajectory has shape {(T, N)}, instance {inst.case} needs {(inst.T, inst.N)}")
+    rev = traj.stacked("revenue")
+    op = traj.stacked("operating_cost")
+    ch = traj.stacked("charging_cost")
+    cols = {
+        "t": np.repeat(np.arange(T), N),
+        "aircraft": np.tile(np.arange(N), T),
+        "action": traj.actions.reshape(-1),
+        "location": traj.location.reshape(-1),
+        "battery_kwh": traj.battery_kwh.reshape(-1),
+        "next_location": traj.stacked("next_location").reshape(-1),
+        "next_battery_kwh": traj.stacked("next_battery_kwh").reshape(-1),
+        "passengers": traj.stacked("passengers").reshape(-1),
+        "revenue": rev.reshape(-1),
+        "operating_cost": op.reshape(-1),
+        "charging_cost": ch.reshape(-1),
+        "profit": (rev - op - ch).reshape(-1),
+    }
+    df = pd.DataFrame(cols, columns=PLAN_COLUMNS)
+    for c in INT_COLUMNS:
+        df[c] = df[c].astype(np.int64)
+    for c in FLOAT_COLUMNS:
+        df[c] = df[c].astype(np.float64)
+    return df
+
+
+def write_plan(path: str | Path, inst: Instance, traj: Trajectory) -> None:
+    """Write ``traj`` as a plan CSV (parents created). Money rounded to 1e-6 $."""
+    df = plan_frame(inst, traj)
+    for c in MONEY_COLUMNS:
+        df[c] = df[c].round(MONEY_DECIMALS) + 0.0  # + 0.0 turns -0.0 into 0.0
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    df.to_csv(path, index=False)
+
+
+# --------------------------------------------------------------------------- import
+def _fail(source: str, column: str | None, msg: str) -> None:
+    where = f"column '{column}'" if column else "plan"
+    raise PlanError(f"{source}: {where}: {msg} (SPEC section 8 plan format)")
+
+
+def _validate_frame(df: pd.DataFrame, source: str, inst: Instance | None) -> pd.DataFrame:
+    missing = [c for c in PLAN_COLUMNS if c not in df.columns]
+    if missing:
+        _fail(source, missing[0], f"missing; a plan needs the columns {PLAN_COLUMNS} (missing {missing})")
+    if len(df) == 0:
+        _fail(source, None, "has no rows")
+    out = df[PLAN_COLUMNS].copy()
+    for c in PLAN_COLUMNS:
+        values = pd.to_numeric(out[c], errors="coerce")
+        bad = values.isna() | ~np.isfinite(values.to_numpy(dtype=np.float64, na_value=np.nan))
+        if bad.any():
+            i = int(np.nonzero(bad.to_numpy())[0][0])
+            _fail(source, c, f"row {i + 2} of the file holds {df[c].iloc[i]!r}, not a finite number")
+        if c in INT_COLUMNS:
+            fv = values.to_numpy(dtype=np.float64)
+            frac = fv != np.round(fv)
+            if frac.any():
+                i = int(np.nonzero(frac)[0][0])
+                _fail(source, c, f"row {i + 2} of the file holds {df[c].iloc[i]!r}, not an integer")
+            out[c] = np.round(fv).astype(np.int64)
+        else:
+            out[c] = values.astype(np.float64)
+
+    def check_range(c: str, lo: int, hi: int, what: str) -> None:
+        v = out[c].to_numpy()
+        bad = (v < lo) | (v > hi)
+        if bad.any():
+            i = int(np.nonzero(bad)[0][0])
+            _fail(source, c, f"row {i + 2} of the file holds {int(v[i])}; {what} must be in {lo}..{hi}")
+
+    if inst is not None:
+        check_range("t", 0, inst.T - 1, "steps")
+        check_range("aircraft", 0, inst.N - 1, "aircraft numbers")
+        check_range("action", 0, inst.M, "actions (0 = recharge, k = vertiport id)")
+        check_range("location", 1, inst.M, "vertiport ids")
+        check_range("next_location", 1, inst.M, "vertiport ids")
+        T, N = inst.T, inst.N
+    else:
+        check_range("t", 0, 10**9, "steps")
+        check_range("aircraft", 0, 10**9, "aircraft numbers")
+        T, N = int(out["t"].max()) + 1, int(out["aircraft"].max()) + 1
+    check_range("passengers", 0, 10**9, "passengers")
+    for c in ("battery_kwh", "next_battery_kwh"):
+        if (out[c] < -BATTERY_TOL_KWH).any():
+            i = int(np.nonzero((out[c] < -BATTERY_TOL_KWH).to_numpy())[0][0])
+            _fail(source, c, f"row {i + 2} of the file holds a negative battery {out[c].iloc[i]}")
+
+    dup = out.duplicated(["t", "aircraft"])
+    if dup.any():
+        i = int(np.nonzero(dup.to_numpy())[0][0])
+        _fail(source, "t", f"row {i + 2} repeats (t, aircraft) = "
+              f"({int(out['t'].iloc[i])}, {int(out['aircraft'].iloc[i])}); one row per (t, aircraft)")
+    if len(out) != T * N:
+        have = set(zip(out["t"], out["aircraft"], strict=True))
+        gap = next((t, a) for t in range(T) for a in range(N) if (t, a) not in have)
+        _fail(source, "t", f"has {len(out)} rows, expected T*N = {T}*{N} = {T * N}; "
+              f"first missing (t, aircraft) is {gap}")
+    return out.sort_values(["t", "aircraft"], ignore_index=True)
+
+
+def read_plan(path: str | Path, inst: Instance | None = None) -> pd.DataFrame:
+    """Read and validate a plan CSV; return it ordered by (t, aircraft), T*N rows.
+
+    Columns beyond :data:`PLAN_COLUMNS` are dropped. With ``inst`` the plan must cover
+    exactly t = 0..T-1 and aircraft 0..N-1 with actions in 0..M and ids in 1..M;
+    without it, a complete (t, aircraft) grid starting at 0 is required.
+    Raises :class:`PlanError` naming the file and the column.
+    """
+    path = Path(path)
+    try:
+        df = pd.read_csv(path)
+    except FileNotFoundError:
+        raise PlanError(f"{path}: plan file not found") from None
+    except pd.errors.EmptyDataError:
+        raise PlanError(f"{path}: plan file is empty (SPEC section 8 plan format)") from None
+    except (pd.errors.ParserError, UnicodeDecodeError) as exc:
+        raise PlanError(f"{path}: not a readable CSV ({exc})") from None
+    out = _validate_frame(df, str(path), inst)
+    out.attrs["source"] = str(path)
+    return out
+
+
+def plan_actions(df: pd.DataFrame, inst: Instance) -> tuple[np.ndarray, np.ndarray]:
+    """(initial placement, actions) of a plan frame.
+
+    Returns ``placement`` of shape (N,) (vertiport ids, the ``location`` column at t = 0)
+    and ``actions`` of shape (T, N) (paper codes, as requested).
+    """
+    df = _validate_frame(df, "<plan frame>", inst)
+    actions = df["action"].to_numpy(dtype=np.int64).reshape(inst.T, inst.N)
+    placement = df["location"].to_numpy(dtype=np.int64)[: inst.N].copy()
+    return placement, actions
+
+
+def read_placement(path: str | Path, inst: Instance) -> np.ndarray:
+    """Initial placement (vertiport ids, shape (N,)) = ``location`` at t = 0 of a plan.
+
+    Checked against the pads with :meth:`Instance.check_placement`. A placement whose
+    aircraft are not numbered in increasing vertiport order (SPEC section 4) is used as
+    given, with a warning.
+    """
+    placement, _ = plan_actions(read_plan(path, inst), inst)
+    inst.check_placement(placement, what=f"placement from {path} (location at t=0)")
+    if np.any(np.diff(placement) < 0):
+        log.warning("%s: aircraft are not numbered in increasing vertiport order: %s",
+                    path, placement.tolist())
+    return placement
+
+
+def default_placement(inst: Instance) -> np.ndarray:
+    """A deterministic initial placement (ids, shape (N,)) for when no optimiser plan exists.
+
+    Round-robin fill: aircraft are dealt one at a time to vertiports 1, 2, ..., M, 1, 2, ...,
+    skipping vertiports whose pads are full, so the fleet is spread as evenly as the pads
+    allow; the aircraft are then numbered in increasing vertiport order (SPEC section 4).
+    Example: M = 3, N = 5, 3 pads each -> [1, 1, 2, 2, 3].
+    """
+    counts = np.zeros(inst.M + 1, dtype=np.int64)
+    placed = 0
+    while placed < inst.N:
+        progressed = False
+        for k in range(1, inst.M + 1):
+            if placed < inst.N and counts[k] < inst.pads[k]:
+                counts[k] += 1
+                placed += 1
+                progressed = True
+        if not progressed:  # unreachable for a validated instance (total pads >= N)
+            raise PlanError(f"{inst.source}: total pads {inst.total_pads} < N = {inst.N}")
+    placement = np.repeat(np.arange(inst.M + 1), counts)
+    inst.check_placement(placement)
+    return placement
+
+
+# --------------------------------------------------------------------------- replay
+@dataclass
+class ReplayReport:
+    """The result of replaying a plan's actions through the dynamics.
+
+    profit: replayed episode profit ($); recorded_profit: sum of the plan's ``profit``
+    column ($); trajectory: the replayed :class:`Trajectory`; disagreements: one line
+    per recorded cell that differs from the replay (naming t, aircraft, column, recorded
+    and replayed values).
+    """
+
+    profit: float
+    recorded_profit: float
+    trajectory: Trajectory
+    disagreements: list[str] = field(default_factory=list)
+    source: str = "<plan>"
+
+    @property
+    def ok(self) -> bool:
+        """No disagreement, and the replayed profit matches the recorded one to the cent."""
+        return not self.disagreements and abs(self.profit - self.recorded_profit) < PROFIT_TOL
+
+    def summary(self, max_lines: int = 20) -> str:
+        """A human-readable report: profits, verdict, and the first disagreements."""
+        lines = [
+            f"plan: {self.source}",
+            f"replayed profit: ${self.profit:,.2f}",
+            f"recorded profit: ${self.recorded_profit:,.2f}",
+        ]
+        if self.ok:
+            lines.append("OK: the plan's actions reproduce its recorded outcomes and profit")
+        else:
+            diff = self.profit - self.recorded_profit
+            lines.append(f"DISAGREES: {len(self.disagreements)} recorded cell(s) differ from the "
+                         f"replay; profit difference ${diff:,.6f}")
+            lines += ["  " + d for d in self.disagreements[:max_lines]]
+            if len(self.disagreements) > max_lines:
+                lines.append(f"  ... and {len(self.disagreements) - max_lines} more")
+        return "\n".join(lines)
+
+
+def replay_plan(inst: Instance, df: pd.DataFrame, source: str | None = None) -> ReplayReport:
+    """Replay a plan's ``action`` column from its t = 0 locations (batteries full).
+
+    Every recorded outcome column is compared with the replay: integer columns exactly,
+    batteries within :data:`BATTERY_TOL_KWH`, money within :data:`MONEY_TOL` per cell.
+    """
+    source = source or str(df.attrs.get("source", "<plan>"))
+    rec = _validate_frame(df, source, inst)
+    placement, actions = plan_actions(rec, inst)
+    traj = simulate(inst, placement, actions)
+    rep = plan_frame(inst, traj)
+    found: list[tuple[int, int, str]] = []
+    for c_i, c in enumerate(_COMPARED):
+        r, p = rec[c].to_numpy(), rep[c].to_numpy()
+        if c in INT_COLUMNS:
+            bad = r != p
+        else:
+            tol = BATTERY_TOL_KWH if "battery" in c else MONEY_TOL
+            bad = np.abs(r - p) > tol
+        found += [(int(i), c_i, f"t={int(rec['t'].iloc[i])} aircraft={int(rec['aircraft'].iloc[i])} "
+                   f"{c}: recorded {r[i].item()!r}, replayed {p[i].item()!r}")
+                  for i in np.nonzero(bad)[0]]
+    disagreements = [msg for _, _, msg in sorted(found)]  # in (t, aircraft) order, then column
+    return ReplayReport(
+        profit=traj.total_profit,
+        recorded_profit=float(rec["profit"].sum()),
+        trajectory=traj,
+        disagreements=disagreements,
+        source=source,
+    )

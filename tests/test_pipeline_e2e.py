@@ -1,0 +1,77 @@
+"""End to end: the whole workflow on config/test.yaml in a temporary directory."""
+
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+import pytest
+
+from deepdispatch.config import cases, load_config
+from deepdispatch.instance import load_instance
+from deepdispatch.plans import read_plan, replay_plan
+from tests.conftest import REPO, run_snakemake
+
+pytestmark = pytest.mark.slow
+
+TEST_CONFIG = str(REPO / "config/test.yaml")
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    work = tmp_path_factory.mktemp("e2e")
+    res = run_snakemake(["--cores", "2", "--configfile", TEST_CONFIG], work, timeout=900)
+    assert res.returncode == 0, (res.stdout + res.stderr)[-5000:]
+    return work
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    return load_config(REPO / "config/config.yaml", REPO / "config/test.yaml")
+
+
+def test_instances_exist_and_load(run_dir, cfg):
+    for c in cases(cfg):
+        inst = load_instance(run_dir / f"results/instances/{c.id}.json")
+        assert (inst.M, inst.N, inst.block) == (c.M, c.N, c.block)
+
+
+def test_every_plan_replays_to_the_cent(run_dir):
+    plans = sorted((run_dir / "results/plans").rglob("*.csv"))
+    methods = {p.relative_to(run_dir / "results/plans").parts[0] for p in plans}
+    assert {"opt", "greedy", "random", "ma_dqn", "sa_dqn"} <= methods, methods
+    for p in plans:
+        inst = load_instance(run_dir / f"results/instances/{p.stem}.json")
+        rep = replay_plan(inst, read_plan(p, inst))
+        assert rep.ok, (p, rep.summary())
+
+
+def test_profit_table_has_every_method(run_dir, cfg):
+    df = pd.read_csv(run_dir / "results/tables/profit.csv")
+    ids = {c.id for c in cases(cfg)}
+    assert set(df["case"]) == ids
+    assert {"opt", "greedy", "random", "ma_dqn", "sa_dqn"} <= set(df["method"])
+    opt = df[df.method == "opt"].set_index("case")["profit"]
+    # nothing beats the proven optimum (to the cent)
+    for _, row in df.iterrows():
+        assert row["profit"] <= opt[row["case"]] + 0.01, row.to_dict()
+    assert (df[df.method == "opt"]["status"] == "optimal").all()
+
+
+def test_rerun_has_nothing_to_do(run_dir):
+    res = run_snakemake(["-n", "--configfile", TEST_CONFIG], run_dir, timeout=300)
+    assert res.returncode == 0
+    assert "Nothing to be done" in res.stdout + res.stderr, (res.stdout + res.stderr)[-2000:]
+
+
+def test_report_renders_every_figure_and_table(run_dir):
+    out = run_dir / "report.html"
+    res = run_snakemake(["--configfile", TEST_CONFIG, "--report", str(out)], run_dir, timeout=600)
+    assert res.returncode == 0, (res.stdout + res.stderr)[-3000:]
+    html = out.read_text(errors="replace")
+    figures = sorted((run_dir / "results/figures").glob("*.png"))
+    assert figures, "no figures were produced"
+    for f in figures:
+        assert f.name in html, f"{f.name} missing from the report"
+    meta = json.dumps(sorted(p.name for p in figures))
+    assert len(html) > 10_000, meta
