@@ -65,3 +65,94 @@ train:
   # The joint-action agent refuses any case whose (M+1)^N exceeds this.
   sa_max_actions: 5000
   threads: 1
+
+# --- inputs stage (issue 3): data sources, commute demand, electricity prices ---------
+# Every value below is documented, with its source or rationale, in config/README.md.
+data:
+  # A primary-source download (auto mode) gives up after this many seconds, so an offline
+  # machine falls back to the embedded tables at once.
+  download_timeout_s: 5
+
+demand:
+  flows:
+    # auto: LODES 2019 if it downloads, else the embedded ACS 2009-2013 county flows.
+    source: auto          # auto | lodes2019 | acs2009_2013
+  departures:
+    # auto: NHTS 2017 trip records if they download, else the embedded Census 2000 table.
+    source: auto          # auto | nhts2017 | census2000
+    nhts_states: [CA]
+    # San Francisco-Oakland-Hayward, San Jose-Sunnyvale-Santa Clara, Stockton-Lodi
+    nhts_cbsas: ["41860", "41940", "44700"]
+    # census2000 only: work->home curve = home->work curve shifted by this (assumption:
+    # 8-hour working day + 1-hour meal break).
+    return_shift_hours: 9
+  modechoice:
+    # estimate: conditional logit estimated on statsmodels' bundled modechoice data.
+    coefficients: {source: estimate}
+    # Constants applied to Bay Area commuting (assumption: the estimation sample's
+    # intercity constants do not transfer; 0 = no unobserved preference for any mode).
+    applied_asc: {car: 0.0, transit: 0.0, evtol: 0.0}
+    # Extra out-of-vehicle minutes per transfer beyond its wait (assumption: none; no
+    # transferable estimate offline).
+    transfer_penalty_ovt_minutes: 0
+    # County median household income (SAIPE 2018) -> class; splits the five counties at
+    # their natural gaps (63.6k | 101.5k-101.7k | 122.9k-125.9k).
+    income_classes: {low_below: 80000, high_at_or_above: 115000}
+    attributes:
+      road_circuity: 1.2          # road / great-circle distance, U.S. (Ballou et al. 2002)
+      car:
+        cost_per_mile_usd: 0.58   # IRS standard mileage rate 2019 (Notice 2019-02)
+        speed_mph: 35             # assumption: peak-period door-to-door average
+        ovt_min: 5                # assumption: walk to/from parked car
+      transit:
+        fare_usd: 8.0             # assumption: one-way cross-county rail/bus fare
+        speed_mph: 25             # assumption: average in-vehicle speed incl. stops
+        access_egress_min: 20     # assumption: walk/drive to and from stations
+        wait_min: 10              # assumption: half of a 20-min headway
+        transfers: 1              # assumption: one transfer between county systems
+        transfer_wait_min: 10     # assumption: half of a 20-min headway
+      evtol:
+        access_egress_min: 30     # assumption: 15 min to the vertiport + 15 min from it
+        processing_min: 10        # assumption: check-in and boarding
+
+prices:
+  date: "2023-06-05"   # Monday, summer weekday (the study's day)
+  suppliers:
+    amp_ev_tou:
+      supplier: Alameda Municipal Power
+      schedule: TOU rate for EV owners
+      source_url: https://www.alamedamp.com/393/TOU-Time-of-Use-Rate-for-EV-Owners
+      effective_date: null          # page undated
+      status: verified (periods and prices)
+      periods:
+        - {name: peak, hours: [["17:00", "21:00"]], price_per_kwh: 0.50}
+        - {name: off_peak, hours: [["00:00", "17:00"], ["21:00", "24:00"]], price_per_kwh: 0.1517}
+    pge_bev:
+      supplier: PG&E
+      schedule: BEV-1 / BEV-2 (business EV charging), summer (1 Jun - 30 Sep)
+      source_url: https://www.pge.com/tariffs/assets/pdf/tariffbook/ELEC_SCHEDS_BEV.pdf
+      effective_date: "2023-03-01"  # rates in force on 5 June 2023 were those of 1 Mar 2023
+      status: periods verified; prices not found (null)
+      periods:
+        - {name: super_off_peak, hours: [["09:00", "14:00"]], price_per_kwh: null}
+        - {name: peak, hours: [["16:00", "21:00"]], price_per_kwh: null}
+        - {name: off_peak, hours: [["00:00", "09:00"], ["14:00", "16:00"], ["21:00", "24:00"]], price_per_kwh: null}
+    svce:
+      supplier: Silicon Valley Clean Energy
+      schedule: generation-only schedules paralleling PG&E's (PG&E delivery applies)
+      source_url: https://svcleanenergy.org/
+      effective_date: null
+      status: missing (no periods or prices found)
+      periods: []
+
+# --- report stage (issue 7): tables, figures, snakemake --report ------------------------
+report:
+  # Worked case of the study's Figures 8-11 (training curve, dispatch decisions, passengers
+  # per route, financial profile); the first configured case when it is not in the grid.
+  case: M4_N5_HDB
+  # Method whose plan those figures show (opt when it does not run on the case).
+  method: ma_dqn
+  # Rolling-mean window of the training curve in episodes; 0 = about 1/50 of the run.
+  curve_window: 0
+  # PNG resolution (dots per inch); every figure is also written as PDF.
+  dpi: 300

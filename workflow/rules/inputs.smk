@@ -1,1 +1,306 @@
-# rules: inputs stage
+# rules: inputs stage (issue 3) - public data -> network, demand, prices -> instances.
+# Library: src/deepdispatch/inputs/. Scripts get everything through params: (never the
+# global config), so a rule reruns only when its own inputs or params change: a tariff
+# edit replans build_prices and the instances, not the demand rules.
+
+import yaml
+
+SOURCES = yaml.safe_load((RESOURCES / "sources.yaml").read_text())
+DOWNLOADS = RESOURCES / "downloads"
+INPUT_FIGURES = expand(
+    "results/figures/{name}.{ext}",
+    name=["network_map", "demand_by_route", "electricity_price"],
+    ext=["png", "pdf"],
+)
+
+
+rule inputs:
+    input:
+        expand("results/instances/{case}.json", case=CASE_IDS),
+        INPUT_FIGURES,
+
+
+rule retrieve_lodes:
+    output:
+        DOWNLOADS / "ca_od_main_JT00_2019.csv.gz",
+    log:
+        "results/logs/retrieve_lodes/retrieve_lodes.log",
+    params:
+        url=SOURCES["lodes2019"]["url"],
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=30,
+    retries: 1
+    shell:
+        "python -c 'import sys; from deepdispatch.inputs.common import download; "
+        "download(sys.argv[1], sys.argv[2], 60)' {params.url} {output} > {log} 2>&1"
+
+
+rule retrieve_nhts:
+    output:
+        DOWNLOADS / "nhts2017_csv.zip",
+    log:
+        "results/logs/retrieve_nhts/retrieve_nhts.log",
+    params:
+        url=SOURCES["nhts2017"]["url"],
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=30,
+    retries: 1
+    shell:
+        "python -c 'import sys; from deepdispatch.inputs.common import download; "
+        "download(sys.argv[1], sys.argv[2], 60)' {params.url} {output} > {log} 2>&1"
+
+
+rule build_network:
+    output:
+        vertiports="results/inputs/network/vertiports.csv",
+        routes="results/inputs/network/routes.csv",
+    log:
+        "results/logs/build_network/build_network.log",
+    benchmark:
+        "results/benchmarks/build_network/build_network.tsv"
+    params:
+        vertiports=config["network"]["vertiports"],
+        range_miles=config["aircraft"]["range_miles"],
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=5,
+    script:
+        "../scripts/inputs_network.py"
+
+
+def _flows_inputs(wildcards):
+    out = {"acs": RESOURCES / "acs_2009_2013_county_flows.csv"}
+    if config["demand"]["flows"]["source"] == "lodes2019":
+        out["lodes"] = DOWNLOADS / "ca_od_main_JT00_2019.csv.gz"
+    return out
+
+
+rule build_flows:
+    input:
+        unpack(_flows_inputs),
+        vertiports="results/inputs/network/vertiports.csv",
+    output:
+        "results/inputs/flows/county_flows.csv",
+    log:
+        "results/logs/build_flows/build_flows.log",
+    benchmark:
+        "results/benchmarks/build_flows/build_flows.tsv"
+    params:
+        source=config["demand"]["flows"]["source"],
+        lodes_url=SOURCES["lodes2019"]["url"],
+        download_dest=str(DOWNLOADS / "ca_od_main_JT00_2019.csv.gz"),
+        timeout_s=config["data"]["download_timeout_s"],
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=15,
+    script:
+        "../scripts/inputs_flows.py"
+
+
+def _departures_inputs(wildcards):
+    out = {"census": RESOURCES / "census2000_time_leaving_home.csv"}
+    if config["demand"]["departures"]["source"] == "nhts2017":
+        out["nhts"] = DOWNLOADS / "nhts2017_csv.zip"
+    return out
+
+
+rule build_departures:
+    input:
+        unpack(_departures_inputs),
+    output:
+        "results/inputs/demand/departure_curves.csv",
+    log:
+        "results/logs/build_departures/build_departures.log",
+    benchmark:
+        "results/benchmarks/build_departures/build_departures.tsv"
+    params:
+        source=config["demand"]["departures"]["source"],
+        states=config["demand"]["departures"]["nhts_states"],
+        cbsas=config["demand"]["departures"]["nhts_cbsas"],
+        return_shift_hours=config["demand"]["departures"]["return_shift_hours"],
+        nhts_url=SOURCES["nhts2017"]["url"],
+        download_dest=str(DOWNLOADS / "nhts2017_csv.zip"),
+        timeout_s=config["data"]["download_timeout_s"],
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=15,
+    script:
+        "../scripts/inputs_departures.py"
+
+
+rule build_modechoice:
+    input:
+        vertiports="results/inputs/network/vertiports.csv",
+        routes="results/inputs/network/routes.csv",
+        context=RESOURCES / "county_context.csv",
+    output:
+        coefficients="results/inputs/modechoice/coefficients.csv",
+        values_of_time="results/inputs/modechoice/values_of_time.csv",
+        shares="results/inputs/modechoice/shares.csv",
+    log:
+        "results/logs/build_modechoice/build_modechoice.log",
+    benchmark:
+        "results/benchmarks/build_modechoice/build_modechoice.tsv"
+    params:
+        modechoice=config["demand"]["modechoice"],
+        fare_per_mile=config["economics"]["fare_per_passenger_mile"],
+        cruise_mph=config["aircraft"]["cruise_mph"],
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    script:
+        "../scripts/inputs_modechoice.py"
+
+
+rule build_demand:
+    input:
+        vertiports="results/inputs/network/vertiports.csv",
+        flows="results/inputs/flows/county_flows.csv",
+        shares="results/inputs/modechoice/shares.csv",
+        curves="results/inputs/demand/departure_curves.csv",
+    output:
+        daily="results/inputs/demand/daily_demand.csv",
+        by_step="results/inputs/demand/demand_by_step.csv",
+    log:
+        "results/logs/build_demand/build_demand.log",
+    benchmark:
+        "results/benchmarks/build_demand/build_demand.tsv"
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=5,
+    script:
+        "../scripts/inputs_demand.py"
+
+
+rule build_prices:
+    output:
+        "results/inputs/prices/price_by_step.csv",
+    log:
+        "results/logs/build_prices/build_prices.log",
+    benchmark:
+        "results/benchmarks/build_prices/build_prices.tsv"
+    params:
+        date=config["prices"]["date"],
+        suppliers=config["prices"]["suppliers"],
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=5,
+    script:
+        "../scripts/inputs_prices.py"
+
+
+def _case_params(wildcards):
+    c = parse_case(wildcards.case)
+    return {
+        "case": wildcards.case,
+        "M": c.M,
+        "N": c.N,
+        "block": c.block,
+        "block_start": config["episode"]["blocks"][c.block],
+        "steps": config["episode"]["steps"],
+        "step_minutes": config["episode"]["step_minutes"],
+        "pads": pads_for(c.N),
+    }
+
+
+rule build_instance:
+    input:
+        vertiports="results/inputs/network/vertiports.csv",
+        routes="results/inputs/network/routes.csv",
+        daily="results/inputs/demand/daily_demand.csv",
+        by_step="results/inputs/demand/demand_by_step.csv",
+        prices="results/inputs/prices/price_by_step.csv",
+    output:
+        "results/instances/{case}.json",
+    log:
+        "results/logs/build_instance/{case}.log",
+    benchmark:
+        "results/benchmarks/build_instance/{case}.tsv"
+    params:
+        case=_case_params,
+        aircraft=config["aircraft"],
+        economics=config["economics"],
+        min_daily_demand=config["network"]["min_daily_demand"],
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=5,
+    script:
+        "../scripts/inputs_instance.py"
+
+
+rule plot_network_map:
+    input:
+        vertiports="results/inputs/network/vertiports.csv",
+        routes="results/inputs/network/routes.csv",
+        daily="results/inputs/demand/daily_demand.csv",
+    output:
+        png="results/figures/network_map.png",
+        pdf="results/figures/network_map.pdf",
+    log:
+        "results/logs/plot_network_map/plot_network_map.log",
+    benchmark:
+        "results/benchmarks/plot_network_map/plot_network_map.tsv"
+    params:
+        min_daily_demand=config["network"]["min_daily_demand"],
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    script:
+        "../scripts/inputs_figures.py"
+
+
+rule plot_demand_by_route:
+    input:
+        vertiports="results/inputs/network/vertiports.csv",
+        routes="results/inputs/network/routes.csv",
+        by_step="results/inputs/demand/demand_by_step.csv",
+    output:
+        png="results/figures/demand_by_route.png",
+        pdf="results/figures/demand_by_route.pdf",
+    log:
+        "results/logs/plot_demand_by_route/plot_demand_by_route.log",
+    benchmark:
+        "results/benchmarks/plot_demand_by_route/plot_demand_by_route.tsv"
+    params:
+        blocks=config["episode"]["blocks"],
+        steps=config["episode"]["steps"],
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    script:
+        "../scripts/inputs_figures.py"
+
+
+rule plot_electricity_price:
+    input:
+        prices="results/inputs/prices/price_by_step.csv",
+    output:
+        png="results/figures/electricity_price.png",
+        pdf="results/figures/electricity_price.pdf",
+    log:
+        "results/logs/plot_electricity_price/plot_electricity_price.log",
+    benchmark:
+        "results/benchmarks/plot_electricity_price/plot_electricity_price.tsv"
+    params:
+        blocks=config["episode"]["blocks"],
+        steps=config["episode"]["steps"],
+        suppliers=list(config["prices"]["suppliers"]),
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    script:
+        "../scripts/inputs_figures.py"

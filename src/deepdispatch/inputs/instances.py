@@ -1,0 +1,101 @@
+"""Build one SPEC section 8 instance (dict) per case from the inputs tables.
+
+- Vertiports: ids 1..M (the first M of the network), with airportsdata names and
+  coordinates and ``pads`` pads each (``pads_for(N)`` of the workflow).
+- Routes R_f: directed pairs among 1..M with length <= range and integer daily demand
+  (:mod:`.demand`) >= ``min_daily_demand`` (SPEC section 1), sorted by (origin, destination).
+- Steps t = 0..steps-1 start at the block's start time and follow each other every 30 min,
+  wrapping past midnight; each carries the price in force (:mod:`.prices`) and the
+  integer passengers of every route of R_f in that half-hour bin.
+"""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from ..instance import Instance
+from .common import BIN_MINUTES, BINS_PER_DAY, InputError, hhmm_to_minutes, minutes_to_hhmm
+
+__all__ = ["feasible_routes", "build_instance"]
+
+
+def feasible_routes(routes: pd.DataFrame, daily: pd.DataFrame, M: int, min_daily_demand: float) -> pd.DataFrame:
+    """R_f of the M-subnetwork: origin, destination, miles, daily_passengers."""
+    r = routes.merge(daily[["origin", "destination", "daily_passengers"]], on=["origin", "destination"], how="left")
+    if r["daily_passengers"].isna().any():
+        raise InputError("daily demand table lacks a route of the network table")
+    sel = (r["origin"] <= M) & (r["destination"] <= M) & r["within_range"] & (r["daily_passengers"] >= min_daily_demand)
+    return r[sel].sort_values(["origin", "destination"]).reset_index(drop=True)
+
+
+def build_instance(
+    case: str,
+    M: int,
+    N: int,
+    block: str,
+    block_start: str,
+    steps: int,
+    step_minutes: int,
+    pads: int,
+    vertiports: pd.DataFrame,
+    routes: pd.DataFrame,
+    daily: pd.DataFrame,
+    demand: pd.DataFrame,
+    prices: pd.DataFrame,
+    aircraft: dict,
+    economics: dict,
+    min_daily_demand: float,
+) -> dict:
+    """The instance dict; validated with :meth:`deepdispatch.instance.Instance.from_dict`."""
+    if step_minutes != BIN_MINUTES:
+        raise InputError(f"episode.step_minutes: {step_minutes}, the inputs are built on {BIN_MINUTES}-min bins")
+    rf = feasible_routes(routes, daily, M, min_daily_demand)
+    start_bin = hhmm_to_minutes(block_start, f"episode.blocks.{block}") // BIN_MINUTES
+    vps = vertiports[vertiports["id"] <= M].sort_values("id")
+    dem = demand.set_index(["bin", "origin", "destination"])["passengers"]
+    price = prices.set_index("bin")["price_per_kwh"]
+    steps_out = []
+    for t in range(steps):
+        b = (start_bin + t) % BINS_PER_DAY
+        steps_out.append(
+            {
+                "t": t,
+                "start": minutes_to_hhmm(b * BIN_MINUTES),
+                "price_per_kwh": round(float(price[b]), 6),
+                "demand": [
+                    {"origin": int(r.origin), "destination": int(r.destination),
+                     "passengers": int(dem[(b, r.origin, r.destination)])}
+                    for r in rf.itertuples()
+                ],
+            }
+        )  # fmt: skip
+    data = {
+        "case": case,
+        "M": int(M),
+        "N": int(N),
+        "block": block,
+        "step_minutes": int(step_minutes),
+        "vertiports": [
+            {"id": int(v.id), "icao": v.icao, "name": v.name, "lat": float(v.lat), "lon": float(v.lon), "pads": int(pads)}
+            for v in vps.itertuples()
+        ],
+        "routes": [
+            {"origin": int(r.origin), "destination": int(r.destination), "miles": round(float(r.miles), 6)}
+            for r in rf.itertuples()
+        ],
+        "aircraft": {
+            "count": int(N),
+            "capacity": int(aircraft["capacity"]),
+            "seats": int(aircraft["seats"]),
+            "battery_kwh": float(aircraft["battery_kwh"]),
+            "range_miles": float(aircraft["range_miles"]),
+            "cruise_mph": float(aircraft["cruise_mph"]),
+        },
+        "economics": {
+            "fare_per_passenger_mile": float(economics["fare_per_passenger_mile"]),
+            "cost_per_seat_mile": float(economics["cost_per_seat_mile"]),
+        },
+        "steps": steps_out,
+    }
+    Instance.from_dict(data, source=f"instance {case}")
+    return data

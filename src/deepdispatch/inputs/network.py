@@ -1,0 +1,75 @@
+"""Vertiport network (SPEC section 1): coordinates by ICAO, geodesic route lengths.
+
+- Coordinates and names come from the ``airportsdata`` package (keyed by ICAO).
+- Route length l_jk = WGS84 geodesic distance (pyproj ``Geod(ellps="WGS84")``) in statute
+  miles (1 mi = 1609.344 m exactly). Lengths are symmetric, l_jk = l_kj.
+- ``within_range`` marks l_jk <= aircraft range; the demand half of the feasibility rule
+  is applied where the instance is built (:mod:`.instances`), once demand is known.
+"""
+
+from __future__ import annotations
+
+import pandas as pd
+
+from .common import InputError
+
+__all__ = ["METERS_PER_MILE", "vertiport_table", "route_table", "geodesic_miles"]
+
+METERS_PER_MILE = 1609.344
+
+
+def vertiport_table(vertiports: list[dict], where: str = "network.vertiports") -> pd.DataFrame:
+    """One row per vertiport, ids 1..M in config order.
+
+    ``vertiports``: config list of ``{icao, county_fips}``. Columns: id, icao, name, lat,
+    lon (degrees WGS84), county_fips. Raises InputError naming the entry of an unknown ICAO.
+    """
+    import airportsdata
+
+    airports = airportsdata.load("ICAO")
+    rows = []
+    for i, v in enumerate(vertiports):
+        icao = str(v["icao"])
+        if icao not in airports:
+            raise InputError(f"{where}[{i}].icao: unknown ICAO code '{icao}' (not in airportsdata)")
+        a = airports[icao]
+        rows.append(
+            {
+                "id": i + 1,
+                "icao": icao,
+                "name": a["name"],
+                "lat": float(a["lat"]),
+                "lon": float(a["lon"]),
+                "county_fips": str(v["county_fips"]),
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def geodesic_miles(lat1: float, lon1: float, lat2: float, lon2: float) -> float:
+    """WGS84 geodesic distance between two points (degrees), statute miles."""
+    from pyproj import Geod
+
+    _, _, meters = Geod(ellps="WGS84").inv(lon1, lat1, lon2, lat2)
+    return float(meters) / METERS_PER_MILE
+
+
+def route_table(vertiports: pd.DataFrame, range_miles: float) -> pd.DataFrame:
+    """All directed pairs j != k: origin, destination (ids), miles, within_range."""
+    rows = []
+    for _, a in vertiports.iterrows():
+        for _, b in vertiports.iterrows():
+            if a["id"] == b["id"]:
+                continue
+            miles = geodesic_miles(a["lat"], a["lon"], b["lat"], b["lon"])
+            rows.append(
+                {
+                    "origin": int(a["id"]),
+                    "destination": int(b["id"]),
+                    "origin_icao": a["icao"],
+                    "destination_icao": b["icao"],
+                    "miles": round(miles, 6),
+                    "within_range": bool(miles <= range_miles),
+                }
+            )
+    return pd.DataFrame(rows)

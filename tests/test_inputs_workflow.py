@@ -1,0 +1,82 @@
+"""Workflow: the inputs rules build an instance offline; a tariff edit replans only prices.
+
+Runs snakemake on the tiny grid of config/test.yaml (one case) in a temporary directory,
+through a wrapper Snakefile that includes only common.smk and inputs.smk, so the test does
+not depend on the later stages' rule files.
+"""
+
+import json
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from deepdispatch.instance import load_instance
+
+ROOT = Path(__file__).resolve().parents[1]
+SNAKEMAKE = Path(sys.executable).with_name("snakemake")
+
+
+def _wrapper(tmp: Path) -> Path:
+    wf = tmp / "wf"
+    wf.mkdir()
+    (wf / "resources").symlink_to(ROOT / "resources")
+    (wf / "Snakefile").write_text(
+        f'configfile: "{ROOT}/config/config.yaml"\n'
+        f'include: "{ROOT}/workflow/rules/common.smk"\n'
+        f'include: "{ROOT}/workflow/rules/inputs.smk"\n'
+    )
+    return wf / "Snakefile"
+
+
+def _smk(snakefile: Path, workdir: Path, *args: str, extra_config: Path | None = None) -> str:
+    configs = [str(ROOT / "config" / "test.yaml")] + ([str(extra_config)] if extra_config else [])
+    # --configfile takes several values, so it comes last, after the targets
+    cmd = [str(SNAKEMAKE), *args, "--snakefile", str(snakefile), "--directory", str(workdir), "--cores", "1",
+           "--configfile", *configs]  # fmt: skip
+    env = {**os.environ, "PATH": f"{SNAKEMAKE.parent}:{os.environ['PATH']}"}
+    res = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+    assert res.returncode == 0, res.stdout + res.stderr
+    return res.stdout + res.stderr
+
+
+def _planned(out: str) -> set[str]:
+    return set(re.findall(r"^(?:local)?rule (\w+):", out, flags=re.M))
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("inputs_wf")
+    snakefile = _wrapper(tmp)
+    work = tmp / "run"
+    work.mkdir()
+    _smk(snakefile, work, "results/instances/M3_N5_HDB.json", "results/figures/electricity_price.png")
+    return snakefile, work
+
+
+def test_offline_build_writes_a_valid_instance_and_says_which_sources(built):
+    _, work = built
+    inst = load_instance(work / "results/instances/M3_N5_HDB.json")
+    assert inst.M == 3 and inst.N == 5 and inst.T == 6 and inst.step_starts[0] == "15:30"
+    assert inst.pads.tolist() == [0, 3, 3, 3]
+    assert inst.feasible.sum() >= 1 and inst.demand.sum() > 0
+    log = (work / "results/logs/build_flows/build_flows.log").read_text()
+    assert "WARNING" in log and "flows:" in log
+
+
+def test_tariff_change_replans_prices_not_demand(built, tmp_path):
+    snakefile, work = built
+    assert _planned(_smk(snakefile, work, "-n", "results/instances/M3_N5_HDB.json")) == set()
+    cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+    sup = cfg["prices"]["suppliers"]
+    sup["amp_ev_tou"]["periods"][0]["price_per_kwh"] = 0.55
+    extra = tmp_path / "tariff.yaml"
+    extra.write_text(json.dumps({"prices": {"suppliers": sup}}))
+    out = _smk(snakefile, work, "-n", "results/instances/M3_N5_HDB.json", extra_config=extra)
+    planned = _planned(out)
+    assert "build_prices" in planned and "build_instance" in planned
+    assert not planned & {"build_flows", "build_departures", "build_modechoice", "build_demand", "build_network"}
