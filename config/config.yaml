@@ -65,6 +65,65 @@ train:
   # The joint-action agent refuses any case whose (M+1)^N exceeds this.
   sa_max_actions: 5000
   threads: 1
+  # Hyperparameter profile the pipeline trains with (a key of train.profiles).
+  profile: improved
+  # paper: the study's Table 7 (SPEC section 6); the study gives no training length,
+  # warm-up, update frequency or annealing length: those are our choices (same in both).
+  # improved: measured against paper (docs: benchmarks/bench_train.py). Keys are
+  # documented in src/deepdispatch/agents/profiles.py.
+  profiles:
+    paper:
+      ma_dqn: &paper_ma
+        reward: paper
+        learning_rate: 5.0e-4
+        gamma: 0.99
+        exploration_initial_eps: 1.0
+        exploration_final_eps: 0.02
+        exploration_fraction: 0.5
+        buffer_size: 50000
+        batch_size: 32
+        target_update_interval: 500
+        net_arch: [256]
+        learning_starts: 1000
+        train_freq: 4
+        gradient_steps: 1
+        n_steps: 1
+        masking: false
+        double_q: false
+        obs_extra: false
+        keep_best: false
+        eval_every_episodes: 100
+        episodes: 2000
+        max_timesteps: 150000
+      sa_dqn:
+        <<: *paper_ma
+        learning_rate: 1.0e-5
+        net_arch: [128, 128, 128]
+        episodes: 5000
+    improved:
+      ma_dqn:
+        <<: *paper_ma
+        reward: dollar          # profit / (C * l_max): recharges weighted like any dollar
+        learning_rate: 1.0e-3
+        gamma: 1.0              # finite horizon: undiscounted, the objective itself
+        batch_size: 128
+        n_steps: 5
+        masking: true           # mask in the observation; masked Q in acting and target
+        double_q: true
+        obs_extra: true
+        keep_best: true         # keep the network with the best greedy plan
+        eval_every_episodes: 20
+      sa_dqn:
+        <<: *paper_ma
+        reward: dollar
+        learning_rate: 1.0e-4
+        gamma: 1.0
+        net_arch: [128, 128, 128]
+        masking: true
+        double_q: true
+        keep_best: true
+        eval_every_episodes: 50
+        episodes: 5000
 
 # --- inputs stage (issue 3): data sources, commute demand, electricity prices ---------
 # Every value below is documented, with its source or rationale, in config/README.md.

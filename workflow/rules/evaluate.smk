@@ -1,1 +1,93 @@
-# rules: evaluate stage
+# rules: evaluate stage (issue 7) - profit rows -> profit table, gaps, plan replay check.
+# Library: src/deepdispatch/evaluate.py. Inputs come from common.smk's all_paths, so only
+# the configured methods and cases are read (sa_dqn only where configured).
+
+import re
+
+STUDY_DIR = RESOURCES / "study"
+STUDY_FILES = [STUDY_DIR / "profits.csv", STUDY_DIR / "gaps.csv", STUDY_DIR / "study.yaml"]
+
+
+def replay_runs():
+    """One record per configured run: case, method, seed, plan, row and instance paths."""
+    runs = []
+    for c in CASE_IDS:
+        for m in case_methods(c):
+            for plan, row in zip(run_paths("plans", m, c), run_paths("rows", m, c)):
+                seed = re.search(r"/seed(\d+)/", plan)
+                runs.append(
+                    {
+                        "case": c,
+                        "method": m,
+                        "seed": int(seed.group(1)) if seed else None,
+                        "plan": plan,
+                        "row": row,
+                        "instance": f"results/instances/{c}.json",
+                    }
+                )
+    return runs
+
+
+rule profit_table:
+    input:
+        rows=all_paths("rows"),
+    output:
+        "results/tables/profit.csv",
+    log:
+        "results/logs/profit_table/profit_table.log",
+    benchmark:
+        "results/benchmarks/profit_table/profit_table.tsv"
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=5,
+    script:
+        "../scripts/report_profit_table.py"
+
+
+rule gaps:
+    input:
+        profit="results/tables/profit.csv",
+        study=STUDY_FILES,
+    output:
+        stats="results/tables/run_stats.csv",
+        gaps="results/tables/gaps.csv",
+        summary="results/tables/gap_summary.csv",
+    log:
+        "results/logs/gaps/gaps.log",
+    benchmark:
+        "results/benchmarks/gaps/gaps.tsv"
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=5,
+    script:
+        "../scripts/report_gaps.py"
+
+
+rule replay_check:
+    input:
+        plans=all_paths("plans"),
+        rows=all_paths("rows"),
+        instances=expand("results/instances/{case}.json", case=CASE_IDS),
+    output:
+        "results/tables/replay_check.csv",
+    log:
+        "results/logs/replay_check/replay_check.log",
+    benchmark:
+        "results/benchmarks/replay_check/replay_check.tsv"
+    params:
+        runs=replay_runs(),
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    script:
+        "../scripts/report_replay_check.py"
+
+
+rule evaluate:
+    input:
+        "results/tables/profit.csv",
+        rules.gaps.output,
+        "results/tables/replay_check.csv",

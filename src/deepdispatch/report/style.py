@@ -1,0 +1,110 @@
+"""The one figure style of the report: Okabe-Ito colours, fixed per method.
+
+Okabe and Ito's palette (Color Universal Design, 2008) stays distinguishable under the
+common colour-vision deficiencies; every method keeps one colour and one marker in every
+figure, so a reader can also tell them apart in greyscale. Sequential data (gap heat
+maps, passenger counts) use ``cividis``, designed to be perceptually uniform for
+colour-blind readers.
+"""
+
+from __future__ import annotations
+
+from contextlib import contextmanager
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+
+__all__ = [
+    "OKABE_ITO",
+    "METHOD_STYLE",
+    "STUDY_STYLE",
+    "SEQUENTIAL_CMAP",
+    "RECHARGE_SYMBOL",
+    "method_style",
+    "vertiport_colour",
+    "figure_style",
+    "save_figure",
+]
+
+OKABE_ITO = {
+    "black": "#000000",
+    "orange": "#E69F00",
+    "sky_blue": "#56B4E9",
+    "bluish_green": "#009E73",
+    "yellow": "#F0E442",
+    "blue": "#0072B2",
+    "vermillion": "#D55E00",
+    "reddish_purple": "#CC79A7",
+}
+
+METHOD_STYLE = {
+    "opt": {"color": OKABE_ITO["black"], "marker": "o", "label": "OPT (MILP)"},
+    "ma_dqn": {"color": OKABE_ITO["blue"], "marker": "s", "label": "MA-DQN"},
+    "sa_dqn": {"color": OKABE_ITO["vermillion"], "marker": "^", "label": "SA-DQN"},
+    "greedy": {"color": OKABE_ITO["bluish_green"], "marker": "D", "label": "Greedy"},
+    "random": {"color": OKABE_ITO["orange"], "marker": "v", "label": "Random"},
+}
+_EXTRA = [OKABE_ITO["reddish_purple"], OKABE_ITO["sky_blue"], OKABE_ITO["yellow"]]
+
+# The study's published values: grey, dashed, hollow markers.
+STUDY_STYLE = {"color": "#7F7F7F", "linestyle": "--", "markerfacecolor": "none"}
+SEQUENTIAL_CMAP = "cividis"
+RECHARGE_SYMBOL = "\u26a1"  # in DejaVu Sans, matplotlib's default font
+
+_VERTIPORT_COLOURS = [
+    OKABE_ITO["sky_blue"], OKABE_ITO["orange"], OKABE_ITO["bluish_green"],
+    OKABE_ITO["reddish_purple"], OKABE_ITO["yellow"], OKABE_ITO["blue"], OKABE_ITO["vermillion"],
+]
+
+RC = {
+    "font.family": "DejaVu Sans",
+    "font.size": 9,
+    "axes.titlesize": 10,
+    "axes.labelsize": 9,
+    "legend.fontsize": 8,
+    "xtick.labelsize": 8,
+    "ytick.labelsize": 8,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "grid.linewidth": 0.5,
+    "lines.linewidth": 1.4,
+    "lines.markersize": 5,
+    "savefig.bbox": "tight",
+    "pdf.fonttype": 42,  # embed TrueType: editable text in the PDFs
+}
+
+
+def method_style(method: str) -> dict:
+    """colour, marker and label of a method (unknown methods get a spare colour)."""
+    if method in METHOD_STYLE:
+        return dict(METHOD_STYLE[method])
+    i = sum(map(ord, method)) % len(_EXTRA)  # stable across processes
+    return {"color": _EXTRA[i], "marker": "x", "label": method}
+
+
+def vertiport_colour(vertiport_id: int) -> str:
+    """Fill colour of vertiport ``vertiport_id`` (ids 1..M)."""
+    return _VERTIPORT_COLOURS[(int(vertiport_id) - 1) % len(_VERTIPORT_COLOURS)]
+
+
+@contextmanager
+def figure_style():
+    with plt.rc_context(RC):
+        yield
+
+
+def save_figure(fig, png: str | Path, pdf: str | Path | None = None, dpi: int = 300) -> None:
+    """Write ``fig`` as PNG at ``dpi`` and, if given, as PDF; then close it."""
+    for p in (png, pdf):
+        if p is not None:
+            Path(p).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(png, dpi=dpi)
+    if pdf is not None:
+        fig.savefig(pdf)
+    plt.close(fig)

@@ -1,0 +1,363 @@
+"""Report stage: table layouts and formats, figures, captions, reproduction notes, README
+status block, and (slow) the evaluate + report rules on fake producer outputs."""
+
+from __future__ import annotations
+
+import html.parser
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from deepdispatch.config import load_config
+from deepdispatch.evaluate import gap_summary, gap_table, load_study, run_stats
+from deepdispatch.report import figures as F
+from deepdispatch.report import tables as T
+from deepdispatch.report.notes import find_missing, reproduction_notes, rst_to_html
+from deepdispatch.report.readme import END, START, replace_status_block, status_markdown
+from deepdispatch.report.style import save_figure
+from tests.conftest import REPO, run_snakemake
+
+FIXTURES = Path(__file__).parent / "fixtures" / "report"
+
+
+@pytest.fixture(scope="module")
+def study():
+    return load_study(REPO / "resources/study")
+
+
+@pytest.fixture(scope="module")
+def profit():
+    return pd.read_csv(FIXTURES / "profit_small.csv")
+
+
+@pytest.fixture(scope="module")
+def all_tables(profit, study):
+    from deepdispatch.envs.joint import decode_joint_action
+
+    stats, gaps = run_stats(profit), gap_table(profit)
+    hyper = {"ma_dqn": [{"learning_rate": 5e-4, "net_arch": [256], "gamma": 0.99, "reward": "paper"},
+                        {"learning_rate": 1e-3, "net_arch": [256], "gamma": 0.99, "reward": "paper"}]}
+    return [
+        T.action_space_table(decode_joint_action, 2, 2, study),
+        T.hyperparameter_table(hyper, study),
+        T.profit_layout_table(stats, "opt", study),
+        T.profit_layout_table(stats, "ma_dqn", study),
+        T.profit_layout_table(stats, "greedy", study),
+        T.gap_layout_table(gaps, "ma_dqn", study),
+        T.m3n5_table(stats, gaps, study),
+        T.cost_table(stats, study),
+        T.gap_summary_table(gap_summary(gaps, study), study),
+    ]
+
+
+# --- format checks -------------------------------------------------------------------
+def check_markdown(text: str) -> None:
+    rows = [ln for ln in text.splitlines() if ln.startswith("|")]
+    assert len(rows) >= 3, text
+    widths = {len(re.findall(r"(?<!\\)\|", r)) for r in rows}
+    assert len(widths) == 1, f"ragged Markdown table: {widths}\n{text}"
+    assert re.fullmatch(r"\|(:?-+:?\|)+", rows[1]), rows[1]
+
+
+def check_latex(text: str) -> None:
+    assert text.count("\\begin{") == text.count("\\end{")
+    for env in ("table", "tabular"):
+        assert text.count(f"\\begin{{{env}}}") == 1 == text.count(f"\\end{{{env}}}")
+    unescaped = re.sub(r"\\[{}]", "", text)
+    assert unescaped.count("{") == unescaped.count("}"), "unbalanced braces"
+    for rule in ("\\toprule", "\\midrule", "\\bottomrule"):
+        assert rule in text
+    spec = re.search(r"\\begin\{tabular\}\{((?:@\{\}|[^{}])*)\}", text).group(1)
+    n_cols = len(re.sub(r"@\{\}", "", spec))
+    body = text[text.index("\\toprule"): text.index("\\bottomrule")]
+    for line in body.splitlines():
+        if line.endswith("\\\\"):
+            cells = len(re.findall(r"(?<!\\)&", line)) + 1
+            spans = sum(int(s) - 1 for s in re.findall(r"\\multicolumn\{(\d+)\}", line))
+            assert cells + spans == n_cols, f"{line!r}: {cells + spans} cells, expected {n_cols}"
+    # no raw special characters outside commands and math
+    stripped = re.sub(r"\$[^$]*\$|\\label\{[^}]*\}", "", text)
+    assert not re.search(r"(?<!\\)[%#_]", stripped), "unescaped LaTeX special character"
+
+
+class _Balanced(html.parser.HTMLParser):
+    VOID = {"meta", "br", "img", "hr", "link"}
+
+    def __init__(self):
+        super().__init__()
+        self.stack: list[str] = []
+
+    def handle_starttag(self, tag, attrs):
+        if tag not in self.VOID:
+            self.stack.append(tag)
+
+    def handle_endtag(self, tag):
+        assert self.stack and self.stack[-1] == tag, f"</{tag}> closes {self.stack[-1:]}"
+        self.stack.pop()
+
+
+def check_html(text: str) -> None:
+    p = _Balanced()
+    p.feed(text)
+    p.close()
+    assert not p.stack, f"unclosed tags {p.stack}"
+
+
+def test_every_table_renders_well_formed(all_tables, tmp_path):
+    for t in all_tables:
+        check_markdown(t.to_markdown())
+        check_latex(t.to_latex())
+        check_html(t.to_html())
+        paths = T.write_table(t, tmp_path)
+        assert [p.suffix for p in paths] == [".csv", ".md", ".tex", ".html"]
+        assert all(p.stat().st_size > 0 for p in paths)
+        pd.read_csv(paths[0])
+
+
+def test_action_space_is_the_studys_table_1(all_tables):
+    t = all_tables[0]
+    assert list(t.body.index) == [f"a_{i}" for i in range(1, 10)]
+    # Table 1 of the study: a_1 = (0, 0), a_2 = (0, 1), ..., a_9 = (2, 2)
+    expected = [[a, b] for a in range(3) for b in range(3)]
+    assert t.data[["aircraft_1", "aircraft_2"]].to_numpy().tolist() == expected
+
+
+def test_profit_layout_puts_study_beside_ours(all_tables):
+    t = all_tables[3]  # ma_dqn
+    assert t.name == "profit_ma_dqn"
+    assert list(t.body.columns) == [("N = 5", "ours"), ("N = 5", "study"), ("N = 10", "ours"), ("N = 10", "study")]
+    assert list(t.body.index) == [("M = 3", "HDB"), ("M = 3", "MDB"), ("M = 4", "HDB")]
+    # two seeds: mean +- sample std
+    assert t.body.loc[("M = 3", "HDB"), ("N = 5", "ours")] == "980.00 \u00b1 14.14"
+    assert t.body.loc[("M = 3", "HDB"), ("N = 5", "study")] == "7349.58"
+    assert t.body.loc[("M = 3", "MDB"), ("N = 10", "ours")] == T.DASH
+    assert set(t.data.columns) >= {"M", "block", "N5_ours", "N5_ours_std", "N5_study"}
+    assert "$\\pm$" in t.to_latex()
+    # a method the study did not publish has no study column
+    greedy = all_tables[4]
+    assert {q for _, q in greedy.body.columns} == {"ours"}
+
+
+def test_gap_table_and_summary_values(all_tables):
+    gap = all_tables[5]
+    assert gap.body.loc[("M = 3", "MDB"), ("N = 5", "ours")] == "2.50 \u00b1 3.54"
+    assert gap.body.loc[("M = 3", "MDB"), ("N = 5", "study")] == "0.31"
+    summary = all_tables[8]
+    assert summary.body.loc["MA-DQN", ("mean gap (%)", "ours")] == "2.00"
+    assert summary.body.loc["MA-DQN", ("max gap (%)", "ours")] == "2.50 (M3_N5_MDB)"
+    assert summary.body.loc["MA-DQN", ("mean gap (%)", "study")] == "1.75"
+
+
+def test_m3n5_and_cost_tables(all_tables):
+    m3 = all_tables[6]
+    assert list(m3.body.index) == ["HDB", "MDB"]
+    assert m3.body.loc["HDB", ("OPT profit ($)", "study")] == "7407.49"
+    assert m3.body.loc["MDB", ("MA-DQN gap (%)", "study")] == "0.31"
+    cost = all_tables[7]
+    assert cost.body.loc[("all cases", "", "total"), "OPT solve (s)"] == "15.0"
+    assert cost.body.loc[("study", "", "reported per case"), "OPT solve (s)"].endswith("3600")
+
+
+def test_hyperparameters_as_used_beside_the_study(all_tables):
+    t = all_tables[1]
+    assert t.body.loc["Learning rate", ("MA-DQN", "study")] == "0.0005"
+    assert t.body.loc["Learning rate", ("MA-DQN", "ours")].startswith("varies")
+    assert t.body.loc["Hidden layers", ("MA-DQN", "ours")] == "1 [256]"
+    assert t.body.loc["reward", ("MA-DQN", "ours")] == "paper"
+
+
+def test_latex_escape():
+    assert T.latex_escape("a_b & 5% $ #") == r"a\_b \& 5\% \$ \#"
+    assert T.latex_escape("1 \u00b1 2") == r"1 $\pm$ 2"
+
+
+# --- figures ----------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def fake(tmp_path_factory):
+    from tests.fixtures.report.fake_results import write_fake_results
+
+    root = tmp_path_factory.mktemp("fake")
+    write_fake_results(root, ["M3_N5_HDB", "M3_N10_HDB", "M4_N5_HDB"], seeds=[0, 1],
+                       sa_cases=["M3_N5_HDB"], input_figures=False)
+    return root
+
+
+def _png_dpi(path: Path) -> float:
+    from PIL import Image
+
+    with Image.open(path) as im:
+        return float(im.info["dpi"][0])
+
+
+def test_every_figure_is_written_as_png_300_dpi_and_pdf(fake, study, tmp_path):
+    from deepdispatch.instance import load_instance
+    from deepdispatch.results import collect_rows
+
+    r = fake / "results"
+    inst = load_instance(r / "instances/M4_N5_HDB.json")
+    plan = pd.read_csv(r / "plans/ma_dqn/seed0/M4_N5_HDB.csv")
+    opt = pd.read_csv(r / "plans/opt/M4_N5_HDB.csv")
+    profit = collect_rows(sorted((r / "rows").rglob("*.csv")))
+    stats, gaps = run_stats(profit), gap_table(profit)
+    curves = {s: pd.read_csv(r / f"train/ma_dqn/seed{s}/M4_N5_HDB/curve.csv") for s in (0, 1)}
+    figs = {
+        "training_curve": F.training_curve_figure(curves, case="M4_N5_HDB",
+                                                  opt_reward=F.optimum_reward(inst, opt, "paper"),
+                                                  opt_profit=float(opt["profit"].sum()), study_note="study"),
+        "dispatch": F.dispatch_figure(inst, plan, case="M4_N5_HDB"),
+        "passengers": F.passengers_figure(inst, plan, case="M4_N5_HDB"),
+        "financial": F.financial_figure({"ma_dqn": plan, "opt": opt}, case="M4_N5_HDB"),
+        "gap_heatmap": F.gap_heatmap_figure(gaps, "ma_dqn", study=study),
+        "gap_heatmap_missing": F.gap_heatmap_figure(gaps, "sa_dqn_none", study=study),
+        "profit_vs_n": F.profit_vs_n_figure(stats, study=study),
+        "compute_cost": F.cost_figure(stats, study=study),
+        "placeholder": F.placeholder_figure("nothing"),
+    }
+    for name, fig in figs.items():
+        png, pdf = tmp_path / f"{name}.png", tmp_path / f"{name}.pdf"
+        save_figure(fig, png, pdf, dpi=300)
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert pdf.read_bytes()[:5] == b"%PDF-"
+        assert _png_dpi(png) == pytest.approx(300, abs=1)
+
+
+def test_plan_arrays_and_rewards(fake):
+    from deepdispatch.dynamics import simulate
+    from deepdispatch.instance import load_instance
+
+    r = fake / "results"
+    inst = load_instance(r / "instances/M3_N5_HDB.json")
+    opt = pd.read_csv(r / "plans/opt/M3_N5_HDB.csv")
+    p = F.PlanArrays(opt)
+    assert p.location.shape == (inst.T + 1, inst.N)
+    assert p.per_step()["profit"].sum() == pytest.approx(opt["profit"].sum())
+    traj = simulate(inst, p.location[0], p.action)
+    assert np.array_equal(traj.location, p.location[:-1])
+    dollar = F.optimum_reward(inst, opt, "dollar")
+    assert dollar == pytest.approx(opt["profit"].sum() / (inst.capacity * inst.l_max))
+    assert np.isfinite(F.optimum_reward(inst, opt, "paper"))
+    assert np.isnan(F.optimum_reward(inst, opt, "something else"))
+
+
+# --- captions ----------------------------------------------------------------------------------
+def test_every_report_output_has_a_caption_that_renders():
+    import jinja2
+    from docutils.core import publish_parts
+
+    smk = (REPO / "workflow/rules/report.smk").read_text()
+    names = set(re.findall(r'caption\("([a-z0-9_]+)"\)', smk))
+    names |= set(re.findall(r'tagged_table\(\s*f?"[^"]+",\s*"([a-z0-9_]+)"', smk))
+    assert {"profit_table", "gap_table", "training_curve", "dispatch", "passengers", "financial",
+            "gap_heatmap", "profit_vs_n", "compute_cost", "input_figure", "reproduction_notes",
+            "action_space_table", "hyperparameters_table", "m3_n5_table", "compute_cost_table"} <= names
+    config = load_config(REPO / "config/config.yaml", REPO / "config/test.yaml")
+    env = jinja2.Environment()
+    for name in sorted(names) + ["workflow"]:
+        path = REPO / "workflow/report" / f"{name}.rst"
+        assert path.exists(), f"missing caption {path}"
+        sm = SimpleNamespace(config=config, params=SimpleNamespace(case="M3_N5_HDB", method="ma_dqn", seed=0),
+                             wildcards=SimpleNamespace(method="ma_dqn", name="network_map"))
+        text = env.from_string(path.read_text()).render(snakemake=sm)
+        assert "test" in text, f"{name}: caption does not name the config"
+        parts = publish_parts(text, writer="html", settings_overrides={"halt_level": 2})
+        assert parts["body"].strip()
+
+
+def test_every_output_flagged_for_the_report_has_a_caption():
+    smk = (REPO / "workflow/rules/report.smk").read_text()
+    for m in re.finditer(r"report\(\s*\n?\s*([^,]+),(.*?)\)", smk, flags=re.S):
+        if "def " in m.group(0) or "path" == m.group(1).strip():
+            continue
+        assert "caption=" in m.group(2), m.group(0)
+
+
+# --- notes and README ----------------------------------------------------------------------------
+def test_reproduction_notes_list_deviations(profit, study):
+    config = load_config(REPO / "config/config.yaml", REPO / "config/test.yaml")
+    meta = {"flows": {"source": "acs2009_2013"},
+            "prices": {"pge": {"peak": None, "missing": ["super_off_peak price"]}},
+            "deviations": ["flows from ACS instead of LODES 2019"]}
+    hyper = {"ma_dqn": [{"reward": "dollar", "library": "stable-baselines3 2.9.2", "total_timesteps": 10}]}
+    rst = reproduction_notes(config, profit.assign(solver="highs"), hyper, meta, study)
+    assert "grid.M" in rst and "grid.N" in rst  # the test grid differs from the study's
+    assert "flows from ACS instead of LODES 2019" in rst
+    assert "super\\_off\\_peak price" in rst and "prices.pge.peak: no value" in rst.replace("\\", "")
+    assert "Gurobi" in rst and "highs" in rst
+    assert "stable-baselines3" in rst and "dollar" in rst
+    html_text = rst_to_html(rst)
+    assert "<html" in html_text and "Reproduction notes" in html_text
+
+
+def test_find_missing():
+    assert find_missing({"a": {"b": None, "c": 1}, "missing": ["x"], "d": [{"missing": "y"}]}) == [
+        "a.b: no value", ": x", "d[0]: y"]
+
+
+def test_readme_block_replaced_between_markers(profit):
+    summary = gap_summary(gap_table(profit))
+    block = status_markdown(profit, summary, run_name="test")
+    assert "| MA-DQN | 8 | 4 | 2.00 | 2.50 | 380 |" in block  # 4 cases x 2 seeds
+    text = f"# deepdispatch\n\nintro\n{START}\nold\n{END}\n\nrest\n"
+    new = replace_status_block(text, block)
+    assert new.startswith("# deepdispatch\n\nintro\n") and new.endswith(f"{END}\n\nrest\n")
+    assert "old" not in new and block.strip() in new
+    assert replace_status_block(new, block) == new  # idempotent
+    with pytest.raises(ValueError, match="markers"):
+        replace_status_block("no markers", block)
+
+
+def test_update_readme_script(tmp_path, profit):
+    tables = tmp_path / "tables"
+    tables.mkdir()
+    profit.to_csv(tables / "profit.csv", index=False)
+    gap_summary(gap_table(profit)).to_csv(tables / "gap_summary.csv", index=False)
+    readme = tmp_path / "README.md"
+    readme.write_text(f"x\n{START}\n{END}\n")
+    cmd = [sys.executable, str(REPO / "scripts/update_readme_status.py"), "--results", str(tables),
+           "--readme", str(readme)]
+    assert subprocess.run(cmd + ["--check"], capture_output=True).returncode == 1
+    assert subprocess.run(cmd, capture_output=True).returncode == 0
+    assert "MA-DQN" in readme.read_text()
+    assert subprocess.run(cmd + ["--check"], capture_output=True).returncode == 0
+
+
+# --- the rules on fake producer outputs (slow: one snakemake run) -------------------------------
+MY_RULES = ["profit_table", "gaps", "replay_check", "evaluate", "report_tables", "report_action_space",
+            "report_hyperparameters", "report_training_curve", "report_worked_case", "report_gap_heatmap",
+            "report_overview_figures", "report_input_figure", "report_notes", "readme_status", "report"]
+
+
+@pytest.mark.slow
+def test_evaluate_and_report_rules_on_fake_results(tmp_path):
+    from tests.fixtures.report.fake_results import write_fake_results
+
+    write_fake_results(tmp_path, ["M3_N5_HDB"], seeds=[0], sa_cases=["M3_N5_HDB"])
+    args = ["evaluate", "report", "--cores", "1", "--configfile", str(REPO / "config/test.yaml"),
+            "--allowed-rules", *MY_RULES]
+    res = run_snakemake(args, tmp_path, timeout=600)
+    assert res.returncode == 0, (res.stdout + res.stderr)[-4000:]
+    res = run_snakemake([*args, "--report", "report.html"], tmp_path, timeout=600)
+    assert res.returncode == 0, (res.stdout + res.stderr)[-4000:]
+    text = (tmp_path / "report.html").read_text()
+    expected = ["profit_opt.html", "profit_ma_dqn.html", "profit_sa_dqn.html", "profit_greedy.html",
+                "profit_random.html", "gap_ma_dqn.html", "gap_sa_dqn.html", "m3_n5_methods.html",
+                "compute_cost.html", "gap_summary.html", "replay_check.html", "action_space.html",
+                "hyperparameters.html", "training_curve_M3_N5_HDB.png", "dispatch_M3_N5_HDB.png",
+                "passengers_M3_N5_HDB.png", "financial_M3_N5_HDB.png", "gap_heatmap_ma_dqn.png",
+                "profit_vs_n.png", "compute_cost.png", "network_map.png", "demand_by_route.png",
+                "electricity_price.png", "reproduction_notes.html"]
+    for name in expected:
+        assert name in text, f"{name} missing from the report"
+    check = pd.read_csv(tmp_path / "results/tables/replay_check.csv")
+    assert check["ok"].all()
+    notes = (tmp_path / "results/report/reproduction_notes.rst").read_text()
+    assert "Data sources" in notes and "Missing input values" in notes
+    assert "price\\_per\\_kwh: no value" in notes  # the configured tariffs lack PG&E's prices
+    assert json.loads((tmp_path / "results/inputs/metadata.json").read_text())
