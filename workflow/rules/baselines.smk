@@ -23,6 +23,8 @@ rule baseline_greedy:
     resources:
         mem_mb=1000,
         runtime=10,
+    conda:
+        "../envs/deepdispatch.yaml"
     script:
         "../scripts/baseline.py"
 
@@ -46,5 +48,7 @@ rule baseline_random:
     resources:
         mem_mb=1000,
         runtime=10,
+    conda:
+        "../envs/deepdispatch.yaml"
     script:
         "../scripts/baseline.py"

@@ -56,3 +56,104 @@ def all_paths(kind, methods=None):
             if methods is None or m in methods:
                 out += run_paths(kind, m, c)
     return out
+
+
+# --- helpers of inputs.smk (functions live here, rules in inputs.smk) ---
+
+def _flows_inputs(wildcards):
+    out = {"acs": RESOURCES / "acs_2009_2013_county_flows.csv"}
+    if config["demand"]["flows"]["source"] == "lodes2019":
+        out["lodes"] = DOWNLOADS / "ca_od_main_JT00_2019.csv.gz"
+    return out
+
+
+def _departures_inputs(wildcards):
+    out = {"census": RESOURCES / "census2000_time_leaving_home.csv"}
+    if config["demand"]["departures"]["source"] == "nhts2017":
+        out["nhts"] = DOWNLOADS / "nhts2017_csv.zip"
+    return out
+
+
+def _case_params(wildcards):
+    c = parse_case(wildcards.case)
+    return {
+        "case": wildcards.case,
+        "M": c.M,
+        "N": c.N,
+        "block": c.block,
+        "block_start": config["episode"]["blocks"][c.block],
+        "steps": config["episode"]["steps"],
+        "step_minutes": config["episode"]["step_minutes"],
+        "pads": pads_for(c.N),
+    }
+
+
+# --- helpers of evaluate.smk (functions live here, rules in evaluate.smk) ---
+
+def replay_runs():
+    """One record per configured run: case, method, seed, plan, row and instance paths."""
+    runs = []
+    for c in CASE_IDS:
+        for m in case_methods(c):
+            for plan, row in zip(run_paths("plans", m, c), run_paths("rows", m, c)):
+                seed = re.search(r"/seed(\d+)/", plan)
+                runs.append(
+                    {
+                        "case": c,
+                        "method": m,
+                        "seed": int(seed.group(1)) if seed else None,
+                        "plan": plan,
+                        "row": row,
+                        "instance": f"results/instances/{c}.json",
+                    }
+                )
+    return runs
+
+
+# --- helpers of report.smk (functions live here, rules in report.smk) ---
+
+def caption(name):
+    return str(CAPTIONS / f"{name}.rst")
+
+
+def table_files(name, formats=("csv", "md", "tex", "html")):
+    return {ext: f"{TABLES}/{name}.{ext}" for ext in formats}
+
+
+def tagged_table(name, cap, category, subcategory=None, formats=("csv", "md", "tex", "html")):
+    """Output files of one table; its HTML rendering is the one shown in the report."""
+    files = table_files(name, formats)
+    out = {}
+    for ext, path in files.items():
+        key = f"{name}_{ext}"
+        if ext == "html":
+            out[key] = report(path, caption=caption(cap), category=category, subcategory=subcategory)
+        else:
+            out[key] = path
+    return out
+
+
+def train_runs(methods):
+    """(method, hyperparameters.json) of every configured training run."""
+    out = []
+    for c in CASE_IDS:
+        for m in case_methods(c):
+            if m in methods:
+                out += [(m, f"results/train/{m}/seed{s}/{c}/hyperparameters.json") for s in SEEDS]
+    return out
+
+
+def first_run(kind, method, case_id):
+    return run_paths(kind, method, case_id)[0]
+
+
+def _curve_inputs(wildcards):
+    out = {
+        "instance": f"results/instances/{REPORT_CASE}.json",
+        "opt_plan": first_run("plans", "opt", REPORT_CASE),
+        "study": STUDY_FILES,
+    }
+    if CURVE_METHOD:
+        out["curves"] = [f"results/train/{CURVE_METHOD}/seed{s}/{REPORT_CASE}/curve.csv" for s in SEEDS]
+        out["hyper"] = [f"results/train/{CURVE_METHOD}/seed{s}/{REPORT_CASE}/hyperparameters.json" for s in SEEDS]
+    return out

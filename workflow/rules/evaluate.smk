@@ -8,26 +8,6 @@ STUDY_DIR = RESOURCES / "study"
 STUDY_FILES = [STUDY_DIR / "profits.csv", STUDY_DIR / "gaps.csv", STUDY_DIR / "study.yaml"]
 
 
-def replay_runs():
-    """One record per configured run: case, method, seed, plan, row and instance paths."""
-    runs = []
-    for c in CASE_IDS:
-        for m in case_methods(c):
-            for plan, row in zip(run_paths("plans", m, c), run_paths("rows", m, c)):
-                seed = re.search(r"/seed(\d+)/", plan)
-                runs.append(
-                    {
-                        "case": c,
-                        "method": m,
-                        "seed": int(seed.group(1)) if seed else None,
-                        "plan": plan,
-                        "row": row,
-                        "instance": f"results/instances/{c}.json",
-                    }
-                )
-    return runs
-
-
 rule profit_table:
     input:
         rows=all_paths("rows"),
@@ -41,6 +21,8 @@ rule profit_table:
     resources:
         mem_mb=500,
         runtime=5,
+    conda:
+        "../envs/deepdispatch.yaml"
     script:
         "../scripts/report_profit_table.py"
 
@@ -61,6 +43,8 @@ rule gaps:
     resources:
         mem_mb=500,
         runtime=5,
+    conda:
+        "../envs/deepdispatch.yaml"
     script:
         "../scripts/report_gaps.py"
 
@@ -82,6 +66,8 @@ rule replay_check:
     resources:
         mem_mb=1000,
         runtime=10,
+    conda:
+        "../envs/deepdispatch.yaml"
     script:
         "../scripts/report_replay_check.py"
 

@@ -32,6 +32,8 @@ rule retrieve_lodes:
         mem_mb=500,
         runtime=30,
     retries: 1
+    conda:
+        "../envs/deepdispatch.yaml"
     shell:
         "python -c 'import sys; from deepdispatch.inputs.common import download; "
         "download(sys.argv[1], sys.argv[2], 60)' {params.url} {output} > {log} 2>&1"
@@ -49,6 +51,8 @@ rule retrieve_nhts:
         mem_mb=500,
         runtime=30,
     retries: 1
+    conda:
+        "../envs/deepdispatch.yaml"
     shell:
         "python -c 'import sys; from deepdispatch.inputs.common import download; "
         "download(sys.argv[1], sys.argv[2], 60)' {params.url} {output} > {log} 2>&1"
@@ -69,15 +73,10 @@ rule build_network:
     resources:
         mem_mb=500,
         runtime=5,
+    conda:
+        "../envs/deepdispatch.yaml"
     script:
         "../scripts/inputs_network.py"
-
-
-def _flows_inputs(wildcards):
-    out = {"acs": RESOURCES / "acs_2009_2013_county_flows.csv"}
-    if config["demand"]["flows"]["source"] == "lodes2019":
-        out["lodes"] = DOWNLOADS / "ca_od_main_JT00_2019.csv.gz"
-    return out
 
 
 rule build_flows:
@@ -86,6 +85,7 @@ rule build_flows:
         vertiports="results/inputs/network/vertiports.csv",
     output:
         "results/inputs/flows/county_flows.csv",
+        provenance="results/inputs/flows/provenance.json",
     log:
         "results/logs/build_flows/build_flows.log",
     benchmark:
@@ -99,15 +99,10 @@ rule build_flows:
     resources:
         mem_mb=2000,
         runtime=15,
+    conda:
+        "../envs/deepdispatch.yaml"
     script:
         "../scripts/inputs_flows.py"
-
-
-def _departures_inputs(wildcards):
-    out = {"census": RESOURCES / "census2000_time_leaving_home.csv"}
-    if config["demand"]["departures"]["source"] == "nhts2017":
-        out["nhts"] = DOWNLOADS / "nhts2017_csv.zip"
-    return out
 
 
 rule build_departures:
@@ -115,6 +110,7 @@ rule build_departures:
         unpack(_departures_inputs),
     output:
         "results/inputs/demand/departure_curves.csv",
+        provenance="results/inputs/demand/departures_provenance.json",
     log:
         "results/logs/build_departures/build_departures.log",
     benchmark:
@@ -131,6 +127,8 @@ rule build_departures:
     resources:
         mem_mb=4000,
         runtime=15,
+    conda:
+        "../envs/deepdispatch.yaml"
     script:
         "../scripts/inputs_departures.py"
 
@@ -156,6 +154,8 @@ rule build_modechoice:
     resources:
         mem_mb=1000,
         runtime=5,
+    conda:
+        "../envs/deepdispatch.yaml"
     script:
         "../scripts/inputs_modechoice.py"
 
@@ -177,6 +177,8 @@ rule build_demand:
     resources:
         mem_mb=500,
         runtime=5,
+    conda:
+        "../envs/deepdispatch.yaml"
     script:
         "../scripts/inputs_demand.py"
 
@@ -195,22 +197,10 @@ rule build_prices:
     resources:
         mem_mb=500,
         runtime=5,
+    conda:
+        "../envs/deepdispatch.yaml"
     script:
         "../scripts/inputs_prices.py"
-
-
-def _case_params(wildcards):
-    c = parse_case(wildcards.case)
-    return {
-        "case": wildcards.case,
-        "M": c.M,
-        "N": c.N,
-        "block": c.block,
-        "block_start": config["episode"]["blocks"][c.block],
-        "steps": config["episode"]["steps"],
-        "step_minutes": config["episode"]["step_minutes"],
-        "pads": pads_for(c.N),
-    }
 
 
 rule build_instance:
@@ -235,6 +225,8 @@ rule build_instance:
     resources:
         mem_mb=500,
         runtime=5,
+    conda:
+        "../envs/deepdispatch.yaml"
     script:
         "../scripts/inputs_instance.py"
 
@@ -257,6 +249,8 @@ rule plot_network_map:
     resources:
         mem_mb=1000,
         runtime=5,
+    conda:
+        "../envs/deepdispatch.yaml"
     script:
         "../scripts/inputs_figures.py"
 
@@ -280,6 +274,8 @@ rule plot_demand_by_route:
     resources:
         mem_mb=1000,
         runtime=5,
+    conda:
+        "../envs/deepdispatch.yaml"
     script:
         "../scripts/inputs_figures.py"
 
@@ -302,5 +298,31 @@ rule plot_electricity_price:
     resources:
         mem_mb=1000,
         runtime=5,
+    conda:
+        "../envs/deepdispatch.yaml"
     script:
         "../scripts/inputs_figures.py"
+
+
+rule inputs_metadata:
+    input:
+        provenance=[
+            "results/inputs/flows/provenance.json",
+            "results/inputs/demand/departures_provenance.json",
+        ],
+        coefficients="results/inputs/modechoice/coefficients.csv",
+        prices="results/inputs/prices/price_by_step.csv",
+    output:
+        "results/inputs/metadata.json",
+    log:
+        "results/logs/inputs_metadata/inputs_metadata.log",
+    params:
+        suppliers=config["prices"]["suppliers"],
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=5,
+    conda:
+        "../envs/deepdispatch.yaml"
+    script:
+        "../scripts/inputs_metadata.py"

@@ -20,9 +20,6 @@ CAPTIONS = Path(workflow.basedir) / "workflow/report"
 # its own deviations). An explicit input of the notes as soon as a rule produces it; until
 # then the notes say that the inputs stage wrote no metadata.
 INPUTS_METADATA = "results/inputs/metadata.json"
-HAVE_INPUTS_METADATA = any(INPUTS_METADATA in map(str, r.output) for r in workflow.rules)
-if not HAVE_INPUTS_METADATA:
-    logger.warning(f"report: no rule writes {INPUTS_METADATA}; the reproduction notes will lack the inputs' metadata")
 INPUT_FIGURE_NAMES = ["network_map", "demand_by_route", "electricity_price"]
 TRAINED = [m for m in config["train"]["methods"]]
 
@@ -33,41 +30,6 @@ GAP_METHODS = [m for m in METHODS_RUN if m != "opt"]
 REPORT_CASE = REPORT["case"] if REPORT["case"] in CASE_IDS else CASE_IDS[0]
 REPORT_METHOD = REPORT["method"] if REPORT["method"] in case_methods(REPORT_CASE) else "opt"
 CURVE_METHOD = "ma_dqn" if "ma_dqn" in case_methods(REPORT_CASE) else None
-
-
-def caption(name):
-    return str(CAPTIONS / f"{name}.rst")
-
-
-def table_files(name, formats=("csv", "md", "tex", "html")):
-    return {ext: f"{TABLES}/{name}.{ext}" for ext in formats}
-
-
-def tagged_table(name, cap, category, subcategory=None, formats=("csv", "md", "tex", "html")):
-    """Output files of one table; its HTML rendering is the one shown in the report."""
-    files = table_files(name, formats)
-    out = {}
-    for ext, path in files.items():
-        key = f"{name}_{ext}"
-        if ext == "html":
-            out[key] = report(path, caption=caption(cap), category=category, subcategory=subcategory)
-        else:
-            out[key] = path
-    return out
-
-
-def train_runs(methods):
-    """(method, hyperparameters.json) of every configured training run."""
-    out = []
-    for c in CASE_IDS:
-        for m in case_methods(c):
-            if m in methods:
-                out += [(m, f"results/train/{m}/seed{s}/{c}/hyperparameters.json") for s in SEEDS]
-    return out
-
-
-def first_run(kind, method, case_id):
-    return run_paths(kind, method, case_id)[0]
 
 
 RESULT_TABLE_OUTPUTS = {}
@@ -112,6 +74,8 @@ rule report_tables:
     resources:
         mem_mb=500,
         runtime=5,
+    conda:
+        "../envs/deepdispatch.yaml"
     script:
         "../scripts/report_tables.py"
 
@@ -132,6 +96,8 @@ rule report_action_space:
     resources:
         mem_mb=500,
         runtime=5,
+    conda:
+        "../envs/deepdispatch.yaml"
     script:
         "../scripts/report_action_space.py"
 
@@ -152,20 +118,10 @@ rule report_hyperparameters:
     resources:
         mem_mb=500,
         runtime=5,
+    conda:
+        "../envs/deepdispatch.yaml"
     script:
         "../scripts/report_hyperparameters.py"
-
-
-def _curve_inputs(wildcards):
-    out = {
-        "instance": f"results/instances/{REPORT_CASE}.json",
-        "opt_plan": first_run("plans", "opt", REPORT_CASE),
-        "study": STUDY_FILES,
-    }
-    if CURVE_METHOD:
-        out["curves"] = [f"results/train/{CURVE_METHOD}/seed{s}/{REPORT_CASE}/curve.csv" for s in SEEDS]
-        out["hyper"] = [f"results/train/{CURVE_METHOD}/seed{s}/{REPORT_CASE}/hyperparameters.json" for s in SEEDS]
-    return out
 
 
 rule report_training_curve:
@@ -192,6 +148,8 @@ rule report_training_curve:
     resources:
         mem_mb=1000,
         runtime=5,
+    conda:
+        "../envs/deepdispatch.yaml"
     script:
         "../scripts/report_training_curve.py"
 
@@ -236,6 +194,8 @@ rule report_worked_case:
     resources:
         mem_mb=1000,
         runtime=5,
+    conda:
+        "../envs/deepdispatch.yaml"
     script:
         "../scripts/report_worked_case.py"
 
@@ -262,6 +222,8 @@ rule report_gap_heatmap:
     resources:
         mem_mb=1000,
         runtime=5,
+    conda:
+        "../envs/deepdispatch.yaml"
     script:
         "../scripts/report_gap_heatmap.py"
 
@@ -295,6 +257,8 @@ rule report_overview_figures:
     resources:
         mem_mb=1000,
         runtime=5,
+    conda:
+        "../envs/deepdispatch.yaml"
     script:
         "../scripts/report_overview_figures.py"
 
@@ -318,6 +282,8 @@ rule report_input_figure:
     resources:
         mem_mb=200,
         runtime=2,
+    conda:
+        "../envs/deepdispatch.yaml"
     shell:
         "cp {input} {output} 2> {log}"
 
@@ -326,7 +292,7 @@ rule report_notes:
     input:
         profit="results/tables/profit.csv",
         hyper=[p for _, p in train_runs(TRAINED)],
-        inputs_metadata=[INPUTS_METADATA] if HAVE_INPUTS_METADATA else [],
+        inputs_metadata=INPUTS_METADATA,
         study=STUDY_FILES,
     output:
         rst="results/report/reproduction_notes.rst",
@@ -346,6 +312,8 @@ rule report_notes:
     resources:
         mem_mb=500,
         runtime=5,
+    conda:
+        "../envs/deepdispatch.yaml"
     script:
         "../scripts/report_notes.py"
 
@@ -365,6 +333,8 @@ rule readme_status:
     resources:
         mem_mb=500,
         runtime=2,
+    conda:
+        "../envs/deepdispatch.yaml"
     script:
         "../scripts/report_readme_status.py"
 

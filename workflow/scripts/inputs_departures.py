@@ -1,6 +1,7 @@
 """Departure-time curves (deepdispatch.inputs.departures)."""
 
 from deepdispatch.inputs.departures import build_departures
+from deepdispatch.inputs.metadata import write_provenance
 from deepdispatch.logs import script_logging
 
 with script_logging(snakemake) as log:
@@ -18,3 +19,5 @@ with script_logging(snakemake) as log:
     )
     log.warning("SOURCE %s", message)
     curves.to_csv(snakemake.output[0], index=False)
+    write_provenance(snakemake.output.provenance, name="departure curves", requested=p.source,
+                     used=[message], message=message)

@@ -3,6 +3,7 @@
 import pandas as pd
 
 from deepdispatch.inputs.flows import build_flows
+from deepdispatch.inputs.metadata import write_provenance
 from deepdispatch.logs import script_logging
 
 with script_logging(snakemake) as log:
@@ -19,4 +20,6 @@ with script_logging(snakemake) as log:
     )
     log.warning("SOURCE %s", message)
     table.to_csv(snakemake.output[0], index=False)
+    write_provenance(snakemake.output.provenance, name="commute flows", requested=p.source,
+                     used=sorted(table["source"].unique().tolist()), message=message)
     log.info("%d county pairs, %d commuters in all", len(table), int(table["commuters"].sum()))

@@ -15,8 +15,7 @@ with script_logging(snakemake):
     hyper = {}
     for method, path in zip(p.hyper_methods, snakemake.input.hyper, strict=True):
         hyper.setdefault(method, []).append(json.loads(Path(path).read_text()))
-    meta_files = list(snakemake.input.inputs_metadata)
-    meta = json.loads(Path(meta_files[0]).read_text()) if meta_files else None
+    meta = json.loads(Path(snakemake.input.inputs_metadata).read_text())
     rst = reproduction_notes(p.config, profit, hyper, meta, load_study(Path(snakemake.input.study[0]).parent))
     Path(snakemake.output.rst).write_text(rst)
     Path(snakemake.output.html).write_text(rst_to_html(rst))
