@@ -12,3 +12,11 @@ grid:
 train:
   methods: [ma_dqn, sa_dqn]
   sa_dqn_cases: [M3_N5_HDB]
+  # Short training (a few seconds per run): the test run checks the plumbing, not gaps.
+  profiles:
+    improved:
+      ma_dqn: {episodes: 150, learning_starts: 300, eval_every_episodes: 10}
+      sa_dqn: {episodes: 300, learning_starts: 300, eval_every_episodes: 20}
+    paper:
+      ma_dqn: {episodes: 150, learning_starts: 300}
+      sa_dqn: {episodes: 300, learning_starts: 300}

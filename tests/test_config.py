@@ -8,7 +8,14 @@ import re
 import pytest
 import yaml
 
-from deepdispatch.config import ConfigError, cases, config_schema, deep_merge, load_config, validate_config
+from deepdispatch.config import (
+    ConfigError,
+    cases,
+    config_schema,
+    deep_merge,
+    load_config,
+    validate_config,
+)
 from tests.conftest import REPO, run_snakemake
 
 

@@ -1,1 +1,49 @@
 # rules: train stage
+# DQN dispatchers (SPEC section 6): MA-DQN on every case, SA-DQN on train.sa_dqn_cases,
+# one run per seed, from the optimiser's initial placement (the t=0 `location` column of
+# results/plans/opt/{case}.csv). The profile (train.profile) picks the hyperparameters of
+# train.profiles; each job uses exactly `threads` torch threads.
+# Library: deepdispatch.agents.train; script: workflow/scripts/train_agent.py
+
+
+def _train_hyper(method):
+    from deepdispatch.agents.profiles import resolve_hyper
+
+    return resolve_hyper(config["train"], method)
+
+
+def _train_runtime(method):
+    """Minutes allowed for one run: generous, from the configured training length."""
+    return 30 if method == "sa_dqn" else 20
+
+
+for _method in ("ma_dqn", "sa_dqn"):
+
+    rule:
+        name:
+            f"train_{_method}"
+        input:
+            instance="results/instances/{case}.json",
+            placement="results/plans/opt/{case}.csv",
+        output:
+            model=f"results/train/{_method}/seed{{seed}}/{{case}}/model.zip",
+            curve=f"results/train/{_method}/seed{{seed}}/{{case}}/curve.csv",
+            hyper=f"results/train/{_method}/seed{{seed}}/{{case}}/hyperparameters.json",
+            plan=f"results/plans/{_method}/seed{{seed}}/{{case}}.csv",
+            row=f"results/rows/{_method}/seed{{seed}}/{{case}}.csv",
+        log:
+            f"results/logs/train_{_method}/seed{{seed}}/{{case}}.log",
+        benchmark:
+            f"results/benchmarks/train_{_method}/seed{{seed}}/{{case}}.tsv"
+        params:
+            method=_method,
+            case="{case}",
+            seed=lambda wc: int(wc.seed),
+            hyper=_train_hyper(_method),
+            sa_max_actions=config["train"]["sa_max_actions"],
+        threads: config["train"]["threads"]
+        resources:
+            mem_mb=3000,
+            runtime=_train_runtime(_method),
+        script:
+            "../scripts/train_agent.py"

@@ -1,6 +1,6 @@
 type: object
 additionalProperties: false
-required: [methods, sa_dqn_cases, sa_max_actions, threads]
+required: [methods, sa_dqn_cases, sa_max_actions, threads, profile, profiles]
 properties:
   methods:
     type: array
@@ -12,3 +12,38 @@ properties:
     items: {type: string, pattern: "^M[0-9]+_N[0-9]+_[A-Z]+$"}
   sa_max_actions: {type: integer, minimum: 1}
   threads: {type: integer, minimum: 1}
+  profile: {type: string, pattern: "^[a-z_][a-z0-9_]*$"}
+  profiles:
+    type: object
+    minProperties: 1
+    propertyNames: {pattern: "^[a-z_][a-z0-9_]*$"}
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      properties:
+        ma_dqn: &hyper
+            type: object
+            additionalProperties: false
+            properties:
+              reward: {type: string, enum: [paper, dollar]}
+              learning_rate: {type: number, exclusiveMinimum: 0}
+              gamma: {type: number, minimum: 0, maximum: 1}
+              exploration_initial_eps: {type: number, minimum: 0, maximum: 1}
+              exploration_final_eps: {type: number, minimum: 0, maximum: 1}
+              exploration_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}
+              buffer_size: {type: integer, minimum: 1}
+              batch_size: {type: integer, minimum: 1}
+              target_update_interval: {type: integer, minimum: 1}
+              net_arch: {type: array, minItems: 1, items: {type: integer, minimum: 1}}
+              learning_starts: {type: integer, minimum: 0}
+              train_freq: {type: integer, minimum: 1}
+              gradient_steps: {type: integer, minimum: 1}
+              n_steps: {type: integer, minimum: 1}
+              masking: {type: boolean}
+              double_q: {type: boolean}
+              obs_extra: {type: boolean}
+              keep_best: {type: boolean}
+              eval_every_episodes: {type: integer, minimum: 1}
+              episodes: {type: integer, minimum: 1}
+              max_timesteps: {type: integer, minimum: 0}
+        sa_dqn: *hyper

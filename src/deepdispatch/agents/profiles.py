@@ -1,0 +1,111 @@
+"""Hyperparameter profiles of the DQN dispatchers (package defaults of ``train.profiles``).
+
+``paper`` is the study's Table 7 (SPEC section 6); the study gives no training length,
+replay warm-up, update frequency or annealing length, so those are our choices (the
+same in both profiles where possible). ``improved`` is measured against it
+(see docs/developer.md and benchmarks/bench_train.py). The pipeline's values live in
+``config/config.yaml`` (``train.profiles``) with these as the shape and defaults.
+
+Keys (per method):
+
+===================== ====================================================================
+reward                ``paper`` (study Eq. 7, 10) or ``dollar`` (profit / (C * l_max))
+learning_rate         Adam step size
+gamma                 discount per *decision* (MA: N decisions per step)
+exploration_*         linear epsilon schedule: initial, final, fraction of training
+buffer_size           replay memory (transitions)
+batch_size            minibatch
+target_update_interval env decisions between target-network copies
+net_arch              hidden layer sizes (ReLU MLP)
+learning_starts       decisions before the first gradient step
+train_freq            decisions between gradient steps
+gradient_steps        gradient steps each time
+n_steps               n-step returns (1 = plain DQN)
+masking               action mask in the observation, masked Q in acting and in the target
+double_q              double-DQN target
+obs_extra             extra observation features (free pads per vertiport; MA only)
+episodes              training episodes (timesteps = episodes x decisions per episode)
+max_timesteps         cap on the timesteps (0 = none): bounds the large cases' time
+keep_best             keep the network whose greedy plan had the best profit so far
+eval_every_episodes   greedy evaluation period (episodes) for keep_best and the log
+===================== ====================================================================
+"""
+
+from __future__ import annotations
+
+import copy
+from typing import Any
+
+__all__ = ["HYPER_KEYS", "DEFAULT_PROFILES", "DEFAULT_TRAIN", "resolve_hyper"]
+
+_PAPER_COMMON = {
+    "reward": "paper",
+    "gamma": 0.99,
+    "exploration_initial_eps": 1.0,
+    "exploration_final_eps": 0.02,
+    "exploration_fraction": 0.5,
+    "buffer_size": 50000,
+    "batch_size": 32,
+    "target_update_interval": 500,
+    "learning_starts": 1000,
+    "train_freq": 4,
+    "gradient_steps": 1,
+    "n_steps": 1,
+    "masking": False,
+    "double_q": False,
+    "obs_extra": False,
+    "keep_best": False,
+    "eval_every_episodes": 100,
+    "max_timesteps": 150000,
+}
+
+DEFAULT_PROFILES: dict[str, dict[str, dict[str, Any]]] = {
+    "paper": {
+        "ma_dqn": {**_PAPER_COMMON, "learning_rate": 5e-4, "net_arch": [256], "episodes": 2000},
+        "sa_dqn": {**_PAPER_COMMON, "learning_rate": 1e-5, "net_arch": [128, 128, 128], "episodes": 5000},
+    },
+    "improved": {
+        "ma_dqn": {**_PAPER_COMMON, "reward": "dollar", "learning_rate": 1e-3, "net_arch": [256],
+                   "gamma": 1.0, "batch_size": 128, "n_steps": 5, "masking": True,
+                   "double_q": True, "obs_extra": True, "keep_best": True, "episodes": 2000,
+                   "eval_every_episodes": 20},
+        "sa_dqn": {**_PAPER_COMMON, "reward": "dollar", "learning_rate": 1e-4,
+                   "net_arch": [128, 128, 128], "gamma": 1.0, "masking": True, "double_q": True,
+                   "keep_best": True, "episodes": 5000, "eval_every_episodes": 50},
+    },
+}
+
+HYPER_KEYS = tuple(DEFAULT_PROFILES["paper"]["ma_dqn"])
+
+DEFAULT_TRAIN: dict[str, Any] = {
+    "methods": ["ma_dqn", "sa_dqn"],
+    "sa_dqn_cases": ["M3_N5_HDB", "M3_N5_MDB", "M3_N5_LDB"],
+    "sa_max_actions": 5000,
+    "threads": 1,
+    "profile": "improved",
+    "profiles": DEFAULT_PROFILES,
+}
+
+
+def resolve_hyper(train_cfg: dict[str, Any] | None, method: str, profile: str | None = None) -> dict[str, Any]:
+    """The hyperparameters of ``method`` under ``profile`` (default: ``train.profile``).
+
+    Keys missing from the configured profile fall back to the package defaults of the
+    same profile (or of ``paper`` for a new profile name). Adds ``profile`` and ``method``.
+    """
+    cfg = train_cfg or DEFAULT_TRAIN
+    profile = profile or cfg.get("profile", DEFAULT_TRAIN["profile"])
+    profiles = cfg.get("profiles", DEFAULT_PROFILES)
+    if profile not in profiles and profile not in DEFAULT_PROFILES:
+        raise ValueError(f"unknown training profile {profile!r}; expected one of {sorted(profiles)}")
+    base = DEFAULT_PROFILES.get(profile, DEFAULT_PROFILES["paper"]).get(method)
+    if base is None:
+        raise ValueError(f"unknown method {method!r}; expected ma_dqn or sa_dqn")
+    hyper = copy.deepcopy(base)
+    hyper.update(copy.deepcopy(profiles.get(profile, {}).get(method, {})))
+    unknown = sorted(set(hyper) - set(HYPER_KEYS))
+    if unknown:
+        raise ValueError(f"profile {profile!r}, method {method!r}: unknown hyperparameters {unknown}")
+    hyper["profile"] = profile
+    hyper["method"] = method
+    return hyper

@@ -1,0 +1,88 @@
+"""Shared pieces of the environments: reward scaling, cached arrays, dollar info.
+
+Rewards (SPEC section 4), per aircraft and step:
+
+- ``"paper"``: the study's normalised reward (Eq. 7 and 10), flight profit divided by
+  ``C * l_max`` and recharge cost divided by ``B_max * E_max``
+  (:func:`deepdispatch.dynamics.paper_reward`).
+- ``"dollar"``: profit in dollars divided by one constant, ``C * l_max`` (so flights get
+  the same reward as in ``"paper"``, and recharges are weighted like any other dollar).
+  Its episode return is exactly the episode profit / (C * l_max).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from deepdispatch.dynamics import BATTERY_TOL_KWH, StepOutcome
+from deepdispatch.instance import Instance
+
+__all__ = ["REWARD_TYPES", "reward_scales", "outcome_reward", "FastArrays", "dollar_info"]
+
+REWARD_TYPES = ("paper", "dollar")
+
+
+def reward_scales(inst: Instance, reward: str) -> tuple[float, float]:
+    """(flight divisor, recharge divisor) in dollars per reward unit for ``reward``."""
+    if reward not in REWARD_TYPES:
+        raise ValueError(f"reward must be one of {REWARD_TYPES}, got {reward!r}")
+    flight = inst.capacity * inst.l_max
+    recharge = inst.battery_kwh * inst.e_max if reward == "paper" else flight
+    return float(flight), float(recharge)
+
+
+def outcome_reward(outcome: StepOutcome, scales: tuple[float, float]) -> np.ndarray:
+    """Per-aircraft reward (N,) of a real step outcome under ``scales``."""
+    flight = (outcome.revenue - outcome.operating_cost) / scales[0]
+    recharge = outcome.charging_cost / scales[1]
+    return flight - recharge
+
+
+def dollar_info(outcome: StepOutcome) -> dict[str, float]:
+    """Dollar components of one step (sums over aircraft)."""
+    rev = float(outcome.revenue.sum())
+    op = float(outcome.operating_cost.sum())
+    ch = float(outcome.charging_cost.sum())
+    return {"revenue": rev, "operating_cost": op, "charging_cost": ch, "profit": rev - op - ch}
+
+
+@dataclass(frozen=True)
+class FastArrays:
+    """Instance arrays cached once per environment (the Instance recomputes properties).
+
+    routes_j/routes_k: (R,) origin/destination ids of the feasible routes (demand
+    vector order); energy (M+1, M+1) kWh; d_scale: largest demand of the instance
+    (passengers, >= 1), used to normalise demand observations.
+    """
+
+    M: int
+    N: int
+    T: int
+    pads: np.ndarray
+    feasible: np.ndarray
+    miles: np.ndarray
+    energy: np.ndarray
+    need: np.ndarray  # energy - tolerance: a flight is valid when battery >= need
+    routes_j: np.ndarray
+    routes_k: np.ndarray
+    d_scale: float
+    e_max: float
+    b_max: float
+
+    @classmethod
+    def of(cls, inst: Instance) -> FastArrays:
+        js, ks = np.nonzero(inst.feasible)
+        energy = np.asarray(inst.energy_kwh, dtype=np.float64)
+        need = np.where(inst.feasible, energy - BATTERY_TOL_KWH, np.inf)
+        return cls(
+            M=inst.M, N=inst.N, T=inst.T,
+            pads=np.asarray(inst.pads, dtype=np.int64),
+            feasible=np.asarray(inst.feasible),
+            miles=np.asarray(inst.miles, dtype=np.float64),
+            energy=energy, need=need,
+            routes_j=js.astype(np.int64), routes_k=ks.astype(np.int64),
+            d_scale=float(max(1, int(inst.demand.max()) if inst.demand.size else 1)),
+            e_max=float(inst.e_max), b_max=float(inst.battery_kwh),
+        )

@@ -1,0 +1,169 @@
+"""Single-agent (joint-action) Gymnasium environment of the study (SPEC section 6, SA-DQN).
+
+Action: one index in ``[0, (M+1)**N)``; its base-(M+1) digits are the paper action codes
+of aircraft 0..N-1 with aircraft 0 the *most* significant digit (study Table 1: for
+M = 2, N = 2, index 0 = (0, 0), 1 = (0, 1), 2 = (0, 2), 3 = (1, 0), ...).
+
+Observation (float32, shape (1 + N + N*M + 1 + R [+ A],), normalised):
+
+- ``t / T``
+- batteries B_i / B_max, i = 0..N-1
+- locations, one-hot per aircraft (N blocks of M)
+- E(t) / E_max (clipped at -1)
+- D(t) / d_max over the R feasible routes (sorted (j, k)); d_max = largest demand
+- optionally (``obs_mask=True``) the joint action mask (A = (M+1)**N entries, 0/1)
+
+After the last step the observation has t / T = 1 and zero price and demand.
+``info`` carries the step's dollar components (revenue, operating_cost, charging_cost,
+profit) and ``action_mask`` (int8, (A,)) of the new state: an
+action is masked when it requests an invalid flight (rule 1) or its end-of-step
+occupancy would exceed some vertiport's pads (rule 2 would alter it). Masks never
+change the dynamics: every action is applied by :func:`deepdispatch.dynamics.step`
+(its StepOutcome is kept in ``env.last_outcome``).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from deepdispatch.dynamics import step as dynamics_step
+from deepdispatch.envs.common import FastArrays, dollar_info, outcome_reward, reward_scales
+from deepdispatch.instance import Instance
+
+__all__ = ["decode_joint_action", "encode_joint_action", "joint_action_table", "JointDispatchEnv"]
+
+
+def decode_joint_action(index: int, M: int, N: int) -> np.ndarray:
+    """Joint index -> paper action codes, shape (N,), aircraft 0 most significant."""
+    base = M + 1
+    index = int(index)
+    if not 0 <= index < base**N:
+        raise ValueError(f"joint action {index} outside [0, {base**N})")
+    out = np.zeros(N, dtype=np.int64)
+    for i in range(N - 1, -1, -1):
+        index, out[i] = divmod(index, base)
+    return out
+
+
+def encode_joint_action(actions, M: int) -> int:
+    """Paper action codes (N,) -> joint index (inverse of :func:`decode_joint_action`)."""
+    idx = 0
+    for a in np.asarray(actions, dtype=np.int64):
+        if not 0 <= a <= M:
+            raise ValueError(f"action code {a} outside 0..{M}")
+        idx = idx * (M + 1) + int(a)
+    return idx
+
+
+def joint_action_table(M: int, N: int) -> np.ndarray:
+    """All joint actions decoded, shape ((M+1)**N, N), int64, row = joint index."""
+    base = M + 1
+    idx = np.arange(base**N, dtype=np.int64)
+    powers = base ** np.arange(N - 1, -1, -1, dtype=np.int64)
+    return (idx[:, None] // powers[None, :]) % base
+
+
+class JointDispatchEnv(gym.Env):
+    """Gymnasium env: one joint action per step, T steps per episode.
+
+    inst: the instance; placement: (N,) initial vertiport ids (batteries start full);
+    reward: "paper" or "dollar" (see :mod:`deepdispatch.envs.common`);
+    obs_mask: append the action mask to the observation; max_actions: refuse
+    instances whose (M+1)**N is larger (the decoded action table needs A x N ints).
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, inst: Instance, placement, reward: str = "paper", *,
+                 obs_mask: bool = False, max_actions: int = 100_000):
+        super().__init__()
+        self.inst = inst
+        self.fa = FastArrays.of(inst)
+        self.reward_type = reward
+        self.scales = reward_scales(inst, reward)
+        self.placement = np.asarray(placement, dtype=np.int64)
+        inst.check_placement(self.placement)
+        M, N = inst.M, inst.N
+        self.n_actions = (M + 1) ** N
+        if self.n_actions > max_actions:
+            raise ValueError(
+                f"{inst.case}: the joint action space has (M+1)^N = {M + 1}^{N} = {self.n_actions} "
+                f"actions, more than the limit {max_actions}; use the multi-agent env instead"
+            )
+        self.table = joint_action_table(M, N)
+        self.obs_mask = obs_mask
+        R = self.fa.routes_j.size
+        self._n_core = 1 + N + N * M + 1 + R
+        size = self._n_core + (self.n_actions if obs_mask else 0)
+        low = np.zeros(size, dtype=np.float32)
+        high = np.ones(size, dtype=np.float32)
+        low[1 + N + N * M] = -1.0  # price (a negative price is clipped at -E_max)
+        self.observation_space = gym.spaces.Box(low, high, dtype=np.float32)
+        self.action_space = gym.spaces.Discrete(self.n_actions)
+        self._reset_state()
+
+    # --- state ------------------------------------------------------------------
+    def _reset_state(self) -> None:
+        self.t = 0
+        self.location = self.placement.copy()
+        self.battery = np.full(self.inst.N, self.inst.battery_kwh)
+        self.actions = np.zeros((self.inst.T, self.inst.N), dtype=np.int64)
+        self.last_outcome = None
+
+    def action_mask(self) -> np.ndarray:
+        """int8 (A,): 1 where the joint action is applied unaltered by rules 1 and 2."""
+        if self.t >= self.inst.T:
+            return np.ones(self.n_actions, dtype=np.int8)
+        fa, loc, tab = self.fa, self.location, self.table
+        M, N = fa.M, fa.N
+        per = np.ones((N, M + 1), dtype=bool)  # per-aircraft valid codes
+        per[:, 1:] = self.battery[:, None] >= fa.need[loc, 1:]
+        per[np.arange(N), loc] = True  # wait
+        ok = per[np.arange(N)[None, :], tab].all(axis=1)
+        flying = (tab != 0) & (tab != loc[None, :])
+        end = np.where(flying, tab, loc[None, :])
+        for k in range(1, M + 1):
+            ok &= (end == k).sum(axis=1) <= fa.pads[k]
+        return ok.astype(np.int8)
+
+    def _obs(self, mask: np.ndarray) -> np.ndarray:
+        fa, inst = self.fa, self.inst
+        N, M = fa.N, fa.M
+        o = np.zeros(self.observation_space.shape[0], dtype=np.float32)
+        o[0] = self.t / inst.T
+        o[1:1 + N] = self.battery / fa.b_max
+        o[1 + N + np.arange(N) * M + (self.location - 1)] = 1.0
+        p = 1 + N + N * M
+        if self.t < inst.T:
+            o[p] = max(-1.0, inst.price_per_kwh[self.t] / fa.e_max)
+            o[p + 1:self._n_core] = inst.demand[self.t, fa.routes_j, fa.routes_k] / fa.d_scale
+        if self.obs_mask:
+            o[self._n_core:] = mask
+        return o
+
+    # --- gym API ------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        self._reset_state()
+        mask = self.action_mask()
+        return self._obs(mask), {"t": 0, "action_mask": mask}
+
+    def step(self, action):
+        if self.t >= self.inst.T:
+            raise RuntimeError("episode is over; call reset()")
+        a = self.table[int(action)]
+        t = self.t
+        out = dynamics_step(self.inst, t, self.location, self.battery, a)
+        self.actions[t] = a
+        reward = float(outcome_reward(out, self.scales).sum())
+        self.location, self.battery = out.next_location, out.next_battery_kwh
+        self.t = t + 1
+        mask = self.action_mask()
+        info: dict[str, Any] = dollar_info(out)
+        info.update(t=t, action_mask=mask)
+        self.last_outcome = out
+        terminated = self.t >= self.inst.T
+        return self._obs(mask), reward, terminated, False, info

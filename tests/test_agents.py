@@ -1,0 +1,109 @@
+"""DQN dispatchers: short runs learn, plans replay, seeds reproduce, limits are enforced."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+from deepdispatch.agents.profiles import DEFAULT_PROFILES, resolve_hyper
+from deepdispatch.agents.train import train
+from deepdispatch.baselines import run_baseline
+from deepdispatch.cli import main as cli_main
+from deepdispatch.plans import read_plan, replay_plan
+from deepdispatch.synthetic import synthetic_instance
+
+from .conftest import REPO
+
+
+@pytest.fixture(scope="module")
+def tiny():
+    return synthetic_instance(3, 3, seed=2)
+
+
+PLACEMENT = np.array([1, 2, 3])
+
+
+def _short(method: str, profile: str = "improved", **over) -> dict:
+    h = resolve_hyper(None, method, profile)
+    h.update(episodes=150 if method == "ma_dqn" else 300, learning_starts=200,
+             eval_every_episodes=10, exploration_fraction=0.5)
+    h.update(over)
+    return h
+
+
+@pytest.fixture(scope="module")
+def ma_run(tiny, tmp_path_factory):
+    out = tmp_path_factory.mktemp("ma")
+    return train(tiny, "ma_dqn", 0, out, _short("ma_dqn"), PLACEMENT), out
+
+
+def test_ma_dqn_beats_random_and_writes_its_files(tiny, ma_run):
+    res, out = ma_run
+    rand = np.mean([run_baseline(tiny, "random", PLACEMENT, seed=s).total_profit for s in range(5)])
+    assert res.profit > rand
+    assert {p.name for p in out.iterdir()} >= {"model.zip", "curve.csv", "hyperparameters.json", "plan.csv"}
+    curve = pd.read_csv(out / "curve.csv")
+    assert list(curve.columns) == ["episode", "timesteps", "episode_reward", "episode_profit", "exploration_rate"]
+    assert len(curve) == 150 and curve["exploration_rate"].iloc[-1] == pytest.approx(0.02)
+    hyper = json.loads((out / "hyperparameters.json").read_text())
+    assert hyper["profile"] == "improved" and hyper["reward"] == "dollar"
+    assert hyper["timesteps"] == 150 * tiny.T * tiny.N and hyper["train_seconds"] > 0
+
+
+def test_ma_dqn_plan_replays_to_its_profit(tiny, ma_run):
+    res, out = ma_run
+    report = replay_plan(tiny, read_plan(out / "plan.csv", tiny))
+    assert report.ok, report.summary()
+    assert report.profit == pytest.approx(res.profit, abs=0.005)
+    assert np.array_equal(report.trajectory.location[0], PLACEMENT)
+
+
+def test_same_seed_same_plan(tiny, ma_run, tmp_path):
+    res, out = ma_run
+    again = train(tiny, "ma_dqn", 0, tmp_path, _short("ma_dqn"), PLACEMENT)
+    assert np.array_equal(again.trajectory.actions, res.trajectory.actions)
+    assert (tmp_path / "plan.csv").read_text() == (out / "plan.csv").read_text()
+
+
+def test_paper_profile_trains_with_the_paper_reward(tiny):
+    res = train(tiny, "ma_dqn", 1, None, _short("ma_dqn", "paper", episodes=40), PLACEMENT)
+    assert res.hyper["reward"] == "paper" and res.hyper["learning_rate"] == 5e-4
+    assert res.hyper["net_arch"] == [256]
+    assert res.timesteps == 40 * tiny.T * tiny.N
+
+
+def test_sa_dqn_short_run_beats_random(tmp_path):
+    inst = synthetic_instance(2, 3, seed=3)
+    placement = np.array([1, 1, 2])
+    res = train(inst, "sa_dqn", 0, tmp_path, _short("sa_dqn"), placement)
+    rand = np.mean([run_baseline(inst, "random", placement, seed=s).total_profit for s in range(5)])
+    assert res.profit > rand
+    assert replay_plan(inst, read_plan(tmp_path / "plan.csv", inst)).ok
+
+
+def test_sa_dqn_refuses_large_action_spaces():
+    inst = synthetic_instance(3, 7, seed=0)  # 4^7 = 16384 joint actions
+    with pytest.raises(ValueError, match="sa_max_actions"):
+        train(inst, "sa_dqn", 0, None, _short("sa_dqn"), sa_max_actions=5000)
+
+
+def test_cli_train(tiny, tmp_path):
+    path = tmp_path / "inst.json"
+    tiny.to_json(path)
+    rc = cli_main(["train", str(path), "--method", "ma_dqn", "--seed", "0", "--out",
+                   str(tmp_path / "run"), "--timesteps", "900"])
+    assert rc == 0
+    assert replay_plan(tiny, read_plan(tmp_path / "run" / "plan.csv", tiny)).ok
+    assert json.loads((tmp_path / "run" / "hyperparameters.json").read_text())["timesteps"] == 900
+
+
+def test_config_profiles_match_package_defaults():
+    """config/config.yaml's train.profiles and the package defaults agree."""
+    cfg = yaml.safe_load((REPO / "config" / "config.yaml").read_text())["train"]
+    assert cfg["profiles"] == DEFAULT_PROFILES
+    for method in ("ma_dqn", "sa_dqn"):
+        assert resolve_hyper(cfg, method)["profile"] == cfg["profile"]

@@ -1,0 +1,224 @@
+"""The environments: API conformance, Table 1 decoding, masks, rewards, dollar info."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+from pettingzoo.test import api_test
+
+from deepdispatch.dynamics import paper_reward, simulate
+from deepdispatch.envs import (
+    JointDispatchEnv,
+    MultiDispatchEnv,
+    SequentialDispatchEnv,
+    decode_joint_action,
+    encode_joint_action,
+)
+from deepdispatch.envs.common import outcome_reward, reward_scales
+from deepdispatch.envs.joint import joint_action_table
+from deepdispatch.synthetic import synthetic_instance
+
+PLACEMENT = np.array([1, 1, 2, 2, 3])
+
+
+@pytest.fixture(scope="module")
+def inst():
+    return synthetic_instance(3, 5, seed=1)
+
+
+def _quiet(fn, *a, **kw):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return fn(*a, **kw)
+
+
+@pytest.mark.parametrize("flags", [{}, {"obs_mask": True, "obs_extra": True}])
+def test_check_env_sequential(inst, flags):
+    _quiet(check_env, SequentialDispatchEnv(inst, PLACEMENT, **flags), skip_render_check=True)
+
+
+@pytest.mark.parametrize("obs_mask", [False, True])
+def test_check_env_joint(inst, obs_mask):
+    _quiet(check_env, JointDispatchEnv(inst, PLACEMENT, obs_mask=obs_mask), skip_render_check=True)
+
+
+@pytest.mark.parametrize("flags", [{}, {"obs_mask": True, "obs_extra": True}])
+def test_pettingzoo_api(inst, flags):
+    _quiet(api_test, MultiDispatchEnv(inst, PLACEMENT, **flags), num_cycles=200)
+
+
+def test_table1_decoder_order():
+    """Study Table 1 (M = 2, N = 2): a_1..a_9 = (0,0), (0,1), (0,2), (1,0), ..., (2,2)."""
+    expected = [(0, 0), (0, 1), (0, 2), (1, 0), (1, 1), (1, 2), (2, 0), (2, 1), (2, 2)]
+    got = [tuple(decode_joint_action(i, 2, 2)) for i in range(9)]
+    assert got == expected
+    assert [tuple(r) for r in joint_action_table(2, 2)] == expected
+    for i in range(9):
+        assert encode_joint_action(decode_joint_action(i, 2, 2), 2) == i
+    assert tuple(decode_joint_action(4**3 - 1, 3, 3)) == (3, 3, 3)
+    with pytest.raises(ValueError):
+        decode_joint_action(9, 2, 2)
+
+
+def test_joint_env_refuses_large_action_space():
+    big = synthetic_instance(5, 20, seed=0)
+    with pytest.raises(ValueError, match="joint action space"):
+        JointDispatchEnv(big, np.repeat(np.arange(1, 6), 4), max_actions=5000)
+
+
+def _play_sequential(env, actions):
+    env.reset(seed=0)
+    profit, ret, comps = 0.0, 0.0, np.zeros(3)
+    for t in range(actions.shape[0]):
+        for i in range(actions.shape[1]):
+            assert env.agent == i
+            _, r, term, trunc, info = env.step(actions[t, i])
+            profit += info["profit"]
+            ret += r
+            comps += [info["revenue"], info["operating_cost"], info["charging_cost"]]
+    assert term and not trunc
+    return profit, ret, comps
+
+
+def _play_joint(env, actions):
+    env.reset(seed=0)
+    profit, ret = 0.0, 0.0
+    for t in range(actions.shape[0]):
+        _, r, term, _, info = env.step(encode_joint_action(actions[t], env.inst.M))
+        profit += info["profit"]
+        ret += r
+    assert term
+    return profit, ret
+
+
+@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("reward", ["paper", "dollar"])
+def test_multi_and_joint_envs_give_the_dynamics_profit(inst, seed, reward):
+    """Same joint actions -> same profit in the MA env, the joint env and simulate()."""
+    rng = np.random.default_rng(seed)
+    actions = rng.integers(0, inst.M + 1, size=(inst.T, inst.N))
+    traj = simulate(inst, PLACEMENT, actions)
+    seq = SequentialDispatchEnv(inst, PLACEMENT, reward, obs_mask=True, obs_extra=True)
+    p_seq, r_seq, comps = _play_sequential(seq, actions)
+    p_joint, r_joint = _play_joint(JointDispatchEnv(inst, PLACEMENT, reward), actions)
+    assert p_seq == pytest.approx(traj.total_profit, abs=1e-6)
+    assert p_joint == pytest.approx(traj.total_profit, abs=1e-6)
+    assert np.array_equal(seq.joint_actions(), actions)
+    # dollar components sum to the trajectory's
+    rev = traj.stacked("revenue").sum()
+    op = traj.stacked("operating_cost").sum()
+    ch = traj.stacked("charging_cost").sum()
+    assert comps == pytest.approx([rev, op, ch], abs=1e-6)
+    # the return is the real return under the chosen reward
+    scales = reward_scales(inst, reward)
+    real = sum(outcome_reward(o, scales).sum() for o in traj.outcomes)
+    assert r_seq == pytest.approx(real, abs=1e-9)
+    assert r_joint == pytest.approx(real, abs=1e-9)
+    if reward == "paper":
+        paper = sum(paper_reward(inst, o, t).sum() for t, o in enumerate(traj.outcomes))
+        assert real == pytest.approx(paper, abs=1e-9)
+    else:
+        assert real == pytest.approx(traj.total_profit / scales[0], abs=1e-9)
+
+
+def test_aec_env_rewards_are_the_real_per_aircraft_rewards(inst):
+    rng = np.random.default_rng(3)
+    actions = rng.integers(0, inst.M + 1, size=(inst.T, inst.N))
+    traj = simulate(inst, PLACEMENT, actions)
+    env = MultiDispatchEnv(inst, PLACEMENT, "dollar")
+    env.reset(seed=0)
+    total = {a: 0.0 for a in env.possible_agents}
+    for t in range(inst.T):
+        for i in range(inst.N):
+            assert env.agent_selection == f"aircraft_{i}"
+            env.step(int(actions[t, i]))
+            for a in env.agents:
+                total[a] += env.rewards[a]
+    scale = reward_scales(inst, "dollar")[0]
+    per_aircraft = traj.profit.sum(axis=0) / scale
+    assert [total[f"aircraft_{i}"] for i in range(inst.N)] == pytest.approx(per_aircraft, abs=1e-9)
+    assert all(env.terminations.values())
+
+
+def test_observation_shows_provisional_state(inst):
+    """Aircraft 1 sees aircraft 0's flight applied: location, battery, remaining demand."""
+    env = SequentialDispatchEnv(inst, PLACEMENT, "paper")
+    obs0, _ = env.reset()
+    core = env.core
+    j, k = 1, next(k for k in range(2, inst.M + 1) if inst.feasible[1, k])
+    obs1, *_ = env.step(k)  # aircraft 0 at vertiport 1 flies to k
+    N, M = inst.N, inst.M
+    assert obs1[core.o_id + 1] == 1.0 and obs0[core.o_id] == 1.0  # identity
+    assert obs1[core.o_loc + 0 * M + (k - 1)] == 1.0 and obs1[core.o_loc + 0] == 0.0
+    assert obs1[core.o_bat] == pytest.approx(1 - inst.energy_kwh[j, k] / inst.battery_kwh, rel=1e-6)
+    r = list(zip(core.fa.routes_j, core.fa.routes_k, strict=True)).index((j, k))
+    d = inst.demand[0, j, k]
+    assert obs1[core.o_dem + r] * core.fa.d_scale == pytest.approx(max(d - inst.capacity, 0))
+    assert obs0[core.o_dem + r] * core.fa.d_scale == pytest.approx(d)
+    assert obs1.shape == (core.n_obs,) and N == 5
+
+
+def test_masks_never_change_dynamics_and_mark_invalid_flights():
+    """A drained aircraft has no valid flight: its mask allows only recharge and wait,
+    and requesting a masked flight is applied by the dynamics as a wait."""
+    inst = synthetic_instance(3, 2, seed=4, battery_kwh=140.0)
+    placement = np.array([1, 2])
+    env = SequentialDispatchEnv(inst, placement, "dollar", obs_mask=True)
+    env.reset()
+    core = env.core
+    core.battery[:] = 0.0  # drain both (test-only state surgery), then rebuild the step
+    core._begin_step()
+    m = core.mask(0)
+    assert m[0] == 1 and m[1] == 1 and m[2:].sum() == 0
+    obs = core.observe(0)
+    assert np.array_equal(obs[-(inst.M + 1):], m)
+    env.step(2)  # masked flight
+    env.step(2)  # aircraft 1 waits at 2
+    assert env.core.last_outcome.kind.tolist() == [0, 0]
+    assert env.core.last_outcome.refused[0] != 0
+
+
+def test_masks_allow_swaps_and_force_departures():
+    """Two full vertiports may swap all their aircraft; once a vertiport is committed
+    full, an aircraft still there must leave; ignoring the mask is resolved by rule 2."""
+    inst = synthetic_instance(2, 4, seed=0, pads=2)  # 2 vertiports x 2 pads, both full
+    assert inst.feasible[1, 2] and inst.feasible[2, 1]
+    env = SequentialDispatchEnv(inst, np.array([1, 1, 2, 2]), "dollar")
+    env.reset()
+    assert env.core.mask(0).tolist() == [1, 1, 1]  # 2 is full now, but its aircraft may leave
+    env.step(2)
+    env.step(2)  # vertiport 2 is committed full
+    assert env.core.mask(2).tolist() == [0, 1, 0]  # must leave: only the flight to 1
+    env.step(1)
+    assert env.core.mask(3).tolist() == [0, 1, 0]
+    env.step(1)
+    out = env.core.last_outcome
+    assert out.kind.tolist() == [1, 1, 1, 1] and (out.refused == 0).all()  # full swap
+
+    env.reset()
+    env.step(2)  # 0: 1 -> 2
+    env.step(1)  # 1 waits at 1
+    env.step(2)  # 2 waits at 2: vertiport 2 committed full
+    assert env.core.mask(3).tolist() == [0, 1, 0]
+    env.step(2)  # 3 ignores its mask and waits: rule 2 drops aircraft 0's flight
+    out = env.core.last_outcome
+    assert out.kind.tolist() == [0, 0, 0, 0] and out.refused[0] == 2
+
+
+def test_joint_mask_matches_unaltered_actions(inst):
+    """The joint mask is 1 exactly where the dynamics apply the joint action unaltered."""
+    from deepdispatch.dynamics import step
+
+    env = JointDispatchEnv(inst, PLACEMENT, "paper")
+    _, info = env.reset()
+    mask = info["action_mask"]
+    assert mask.dtype == np.int8 and mask.shape == ((inst.M + 1) ** inst.N,)
+    for a in range(0, mask.size, 7):
+        acts = decode_joint_action(a, inst.M, inst.N)
+        out = step(inst, 0, PLACEMENT, np.full(inst.N, inst.battery_kwh), acts)
+        requested = (acts != 0) & (acts != PLACEMENT)
+        unaltered = bool(np.all(out.kind[requested] == 1))
+        assert bool(mask[a]) == unaltered, (a, acts)
