@@ -1,0 +1,571 @@
+"""The benchmark optimiser: an integer flow over a time-expanded graph with energy states.
+
+Why aggregate
+-------------
+The aircraft are identical, so a model with one binary per (aircraft, step, action) has
+N! symmetric copies of every plan and the branch-and-bound proves little. Counting
+aircraft per *state* removes that symmetry; the plan per aircraft is recovered afterwards
+by decomposing the flow into paths (exact, see below).
+
+Graph
+-----
+A node is ``(t, k, g)``: step t in 0..T, vertiport k, energy used since the last full
+charge g (kWh; battery B = B_max - g). Batteries change only by route energies
+e * l_jk and by full recharges, so the reachable g form a finite set, enumerated forward
+from g = 0 at t = 0 (:func:`build_graph`). Arcs leave a node at t < T and enter a node at
+t + 1:
+
+- *wait*      (t, k, g) -> (t+1, k, g),                      cost 0;
+- *recharge*  (t, k, g) -> (t+1, k, 0) for g > 0,            cost g * E(t)  (SPEC rule 4);
+- *flight*    (t, j, g) -> (t+1, k, g + e l_jk) for (j, k) in R_f with
+  B_max - g >= e l_jk - 1e-9 (rule 1's validity test),       cost rho_o (C+1) l_jk;
+- *source*    -> (0, k, 0): the initial placement, all batteries full.
+
+Variables
+---------
+- x_a in Z+ for every arc a: number of aircraft taking it (source arcs: 0..pads[k]);
+- w_tr in [0, d_r(t)] (continuous) for every route r and step t with demand: passengers.
+
+Constraints
+-----------
+- fleet:         sum of source arcs = N;
+- conservation:  for every node at t < T, inflow = outflow;
+- pads:          for t = 1..T and every k, sum of arcs entering (t, k, *) <= pads[k] (the
+                 end-of-step occupancy of step t-1; departures free pads in the same step);
+                 at t = 0 the source arcs' bounds;
+- passengers:    w_tr <= C * sum of flight arcs on r in step t (and w_tr <= d_r(t)).
+
+Objective: maximise sum rho l_r w_tr - sum cost_a x_a, the episode profit of SPEC 4.
+
+Why it is exact
+---------------
+Every SPEC-4 plan maps to a feasible flow with the same profit: rule 3 serves
+min(d, C F) passengers on a route flown F times, which the LP attains with w = min(d, C F);
+the pad rule's alterations only turn flights into waits, which a flow can express
+directly. Conversely an integer flow decomposes into N aircraft paths
+(:func:`decompose`): aircraft are numbered in increasing vertiport order at t = 0
+(SPEC 4), and at each step the aircraft sitting at a node are dealt onto its out-arcs.
+Replaying these actions through :func:`deepdispatch.dynamics.simulate` alters nothing:
+every flight is valid (the graph only has valid flights), the end occupancy fits every
+vertiport (pad constraint), and the greedy passenger rule serves min(d, C F) on every
+route, which equals w at the optimum (w's coefficient rho l > 0 and d, C F are
+integers). The replayed profit is checked against the objective to the cent.
+
+Energy discretisation (large cases only)
+----------------------------------------
+Incommensurate route energies can make the number of g values grow combinatorially
+(about (#routes)^(flights per charge)). With ``energy_step_kwh = D`` the energy used is
+counted in whole units of D: each flight's energy is rounded *up* to a multiple of D
+(``rounding="up"``, conservative) or *down* (``"down"``, optimistic), so g takes at most
+floor(B_max / D) + 1 values per vertiport. Rounding up only forbids flights and
+over-states charging costs, so the plan is feasible for the true dynamics and its
+replayed profit is >= the model's objective; rounding down (with prices >= 0) relaxes
+both, so its optimum is >= the true optimum. The pair brackets the true optimum; the
+study's 36 cases are always solved exact (``energy_step_kwh=None``).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import linopy
+import numpy as np
+import xarray as xr
+from scipy import sparse
+
+from deepdispatch.dynamics import BATTERY_TOL_KWH, RECHARGE, simulate
+from deepdispatch.instance import Instance
+from deepdispatch.optimize.highs import check_solver_options, solve_highs, solver_version
+from deepdispatch.optimize.result import ABS_GAP_TOL, OptimizeError, OptResult
+
+__all__ = [
+    "Graph",
+    "build_graph",
+    "build_model",
+    "decompose",
+    "flow_objective",
+    "solve_flow",
+    "validate_for_optimizer",
+    "DEFAULT_MAX_ARCS",
+]
+
+WAIT_ARC, RECHARGE_ARC, FLIGHT_ARC, SOURCE_ARC = 0, 1, 2, 3
+ENERGY_KEY_DECIMALS = 6  # g values equal to 1e-6 kWh are one state (exact mode)
+DEFAULT_MAX_ARCS = 3_000_000  # refuse larger graphs instead of running out of memory
+
+
+def validate_for_optimizer(inst: Instance) -> None:
+    """Raise :class:`OptimizeError` for an instance the optimiser cannot solve.
+
+    Covers instances built without :func:`deepdispatch.instance.load_instance`'s checks.
+    """
+    src = inst.source
+    if inst.N < 1:
+        raise OptimizeError(f"{src}: the fleet is empty (N = {inst.N})")
+    if inst.total_pads < inst.N:
+        raise OptimizeError(
+            f"{src}: no initial placement exists: N = {inst.N} aircraft but only "
+            f"{inst.total_pads} pads in total (pads per vertiport {inst.pads[1:].tolist()})"
+        )
+    too_long = inst.feasible & (inst.miles > inst.range_miles + 1e-9)
+    if too_long.any():
+        j, k = (int(v) for v in np.argwhere(too_long)[0])
+        raise OptimizeError(
+            f"{src}: route ({j}, {k}) is {inst.miles[j, k]:.3f} mi, longer than the aircraft "
+            f"range {inst.range_miles} mi: it could never be flown (SPEC section 1)"
+        )
+    if (inst.demand < 0).any():
+        t, j, k = (int(v) for v in np.argwhere(inst.demand < 0)[0])
+        raise OptimizeError(f"{src}: negative demand {int(inst.demand[t, j, k])} on ({j}, {k}) in step {t}")
+    if not np.all(np.isfinite(inst.price_per_kwh)):
+        raise OptimizeError(f"{src}: electricity prices must be finite")
+
+
+@dataclass(frozen=True)
+class Graph:
+    """The time-expanded energy-state graph. Node arrays (n_nodes,), arc arrays (n_arcs,).
+
+    node_t/node_k/node_g: step, vertiport id, energy used (kWh, as modelled);
+    arc_kind: WAIT_ARC/RECHARGE_ARC/FLIGHT_ARC/SOURCE_ARC; arc_tail: node id (-1 for
+    source arcs); arc_head: node id; arc_t: step of the move (-1 for source arcs);
+    arc_cost: dollars paid (operating or charging cost); arc_dest: head vertiport.
+    """
+
+    node_t: np.ndarray
+    node_k: np.ndarray
+    node_g: np.ndarray
+    arc_kind: np.ndarray
+    arc_tail: np.ndarray
+    arc_head: np.ndarray
+    arc_t: np.ndarray
+    arc_from: np.ndarray
+    arc_dest: np.ndarray
+    arc_cost: np.ndarray
+    energy_step_kwh: float | None
+
+    @property
+    def n_nodes(self) -> int:
+        return int(self.node_t.size)
+
+    @property
+    def n_arcs(self) -> int:
+        return int(self.arc_kind.size)
+
+    def energy_states(self) -> int:
+        """Largest number of energy states at one (t, vertiport)."""
+        key = self.node_t * (self.node_k.max() + 1) + self.node_k
+        return int(np.bincount(key).max())
+
+
+def _route_energy(inst: Instance, energy_step_kwh: float | None, rounding: str) -> np.ndarray:
+    """Modelled flight energy per route (kWh), shape (M+1, M+1)."""
+    e = inst.energy_kwh
+    if energy_step_kwh is None:
+        return e
+    d = float(energy_step_kwh)
+    if not d > 0:
+        raise OptimizeError(f"energy_step_kwh must be > 0 kWh, got {energy_step_kwh}")
+    if rounding == "up":
+        units = np.ceil(e / d - 1e-9)
+    elif rounding == "down":
+        units = np.floor(e / d + 1e-9)
+    else:
+        raise OptimizeError(f"rounding must be 'up' or 'down', got {rounding!r}")
+    return units * d
+
+
+def build_graph(
+    inst: Instance,
+    energy_step_kwh: float | None = None,
+    rounding: str = "up",
+    max_arcs: int = DEFAULT_MAX_ARCS,
+) -> Graph:
+    """Enumerate the reachable (t, k, g) nodes and the arcs between them.
+
+    ``energy_step_kwh``: None for the exact model, else the discretisation step (kWh) with
+    flight energies rounded ``rounding`` ("up" conservative, "down" optimistic).
+    Raises :class:`OptimizeError` when the graph would exceed ``max_arcs`` arcs.
+    """
+    M, T = inst.M, inst.T
+    bmax = inst.battery_kwh
+    energy = _route_energy(inst, energy_step_kwh, rounding)
+    op_cost = inst.cost_per_seat_mile * inst.seats * inst.miles
+    out_routes = [[int(k) for k in np.nonzero(inst.feasible[j])[0]] for j in range(M + 1)]
+
+    node_t: list[int] = []
+    node_k: list[int] = []
+    node_g: list[float] = []
+    index: dict[tuple[int, int, float], int] = {}
+
+    def node(t: int, k: int, g: float) -> int:
+        g = 0.0 if g < 1e-9 else g
+        key = (t, k, round(g, ENERGY_KEY_DECIMALS))
+        n = index.get(key)
+        if n is None:
+            n = len(node_t)
+            index[key] = n
+            node_t.append(t)
+            node_k.append(k)
+            node_g.append(g)
+        return n
+
+    kind: list[int] = []
+    tail: list[int] = []
+    head: list[int] = []
+    arc_t: list[int] = []
+    arc_from: list[int] = []
+    arc_dest: list[int] = []
+    cost: list[float] = []
+
+    def arc(kd: int, a: int, b: int, t: int, j: int, k: int, c: float) -> None:
+        kind.append(kd)
+        tail.append(a)
+        head.append(b)
+        arc_t.append(t)
+        arc_from.append(j)
+        arc_dest.append(k)
+        cost.append(c)
+
+    frontier = []
+    for k in range(1, M + 1):
+        n = node(0, k, 0.0)
+        arc(SOURCE_ARC, -1, n, -1, 0, k, 0.0)
+        frontier.append(n)
+    for t in range(T):
+        nxt: dict[int, None] = {}
+        price = float(inst.price_per_kwh[t])
+        for n in frontier:
+            j, g = node_k[n], node_g[n]
+            h = node(t + 1, j, g)
+            arc(WAIT_ARC, n, h, t, j, j, 0.0)
+            nxt[h] = None
+            if g > 0:
+                h = node(t + 1, j, 0.0)
+                arc(RECHARGE_ARC, n, h, t, j, j, g * price)
+                nxt[h] = None
+            for k in out_routes[j]:
+                if bmax - g >= energy[j, k] - BATTERY_TOL_KWH:
+                    h = node(t + 1, k, g + energy[j, k])
+                    arc(FLIGHT_ARC, n, h, t, j, k, float(op_cost[j, k]))
+                    nxt[h] = None
+            if len(kind) > max_arcs:
+                raise OptimizeError(
+                    f"{inst.source}: the energy-state graph exceeds {max_arcs} arcs at step {t} "
+                    f"(energy step {energy_step_kwh} kWh): use a coarser energy_step_kwh "
+                    "(see deepdispatch.optimize.flow) or raise max_arcs"
+                )
+        frontier = list(nxt)
+
+    i64 = np.int64
+    return Graph(
+        node_t=np.array(node_t, dtype=i64),
+        node_k=np.array(node_k, dtype=i64),
+        node_g=np.array(node_g, dtype=float),
+        arc_kind=np.array(kind, dtype=np.int8),
+        arc_tail=np.array(tail, dtype=i64),
+        arc_head=np.array(head, dtype=i64),
+        arc_t=np.array(arc_t, dtype=i64),
+        arc_from=np.array(arc_from, dtype=i64),
+        arc_dest=np.array(arc_dest, dtype=i64),
+        arc_cost=np.array(cost, dtype=float),
+        energy_step_kwh=energy_step_kwh,
+    )
+
+
+def _rows_constraint(
+    m: linopy.Model, mat: sparse.csr_matrix, labels: np.ndarray, sign: str, rhs: np.ndarray, name: str
+) -> None:
+    """Add constraints ``mat[r] @ vars sign rhs[r]`` for every row r of ``mat``.
+
+    ``mat`` columns index ``labels`` (global linopy variable labels). linopy stores a
+    constraint block as a dense (rows, terms) array, so rows are grouped by their number
+    of terms (buckets of powers of two, one block each) to keep memory within twice the
+    non-zeros even when a few rows (recharge nodes) have thousands of terms.
+    """
+    mat = sparse.csr_matrix(mat)
+    mat.eliminate_zeros()
+    n_rows = mat.shape[0]
+    if n_rows == 0:
+        return
+    rhs = np.asarray(rhs, dtype=float)
+    nnz = np.diff(mat.indptr)
+    bucket = np.ceil(np.log2(np.maximum(nnz, 1))).astype(np.int64)
+    for b in np.unique(bucket):
+        rows_b = np.nonzero(bucket == b)[0]
+        sub = mat[rows_b]
+        nnz_b = np.diff(sub.indptr)
+        width = max(int(nnz_b.max()), 1)
+        vars_ = np.full((rows_b.size, width), -1, dtype=np.int64)
+        coeffs = np.zeros((rows_b.size, width), dtype=float)
+        row = np.repeat(np.arange(rows_b.size), nnz_b)
+        pos = np.arange(sub.nnz) - np.repeat(sub.indptr[:-1], nnz_b)
+        vars_[row, pos] = labels[sub.indices]
+        coeffs[row, pos] = sub.data
+        dim = f"{name}_{b}_row"
+        coords = {dim: rows_b}
+        ds = xr.Dataset(
+            {
+                "vars": ((dim, "_term"), vars_),
+                "coeffs": ((dim, "_term"), coeffs),
+                "const": ((dim,), np.zeros(rows_b.size)),
+            },
+            coords=coords,
+        )
+        expr = linopy.LinearExpression(ds, m)
+        rhs_da = xr.DataArray(rhs[rows_b], coords=coords, dims=[dim])
+        if sign == "==":
+            m.add_constraints(expr == rhs_da, name=f"{name}_{b}")
+        elif sign == "<=":
+            m.add_constraints(expr <= rhs_da, name=f"{name}_{b}")
+        else:
+            raise ValueError(sign)
+
+
+@dataclass(frozen=True)
+class FlowModel:
+    """A built model and what is needed to read its solution."""
+
+    model: linopy.Model
+    graph: Graph
+    x: linopy.Variable
+    w: linopy.Variable | None
+
+
+def build_model(inst: Instance, graph: Graph) -> FlowModel:
+    """The linopy MILP of the module docstring on ``graph``."""
+    M, T = inst.M, inst.T
+    g = graph
+    m = linopy.Model()
+    n_arcs = g.n_arcs
+    ub = np.full(n_arcs, float(inst.N))
+    src = g.arc_kind == SOURCE_ARC
+    ub[src] = np.minimum(inst.pads[g.arc_dest[src]], inst.N)
+    x = m.add_variables(
+        lower=xr.DataArray(np.zeros(n_arcs), dims=["arc"]),
+        upper=xr.DataArray(ub, dims=["arc"]),
+        integer=True,
+        name="x",
+    )
+    xl = x.labels.values.reshape(-1)
+
+    # fleet
+    m.add_constraints(x.isel(arc=np.nonzero(src)[0]).sum() == inst.N, name="fleet")
+
+    # conservation at nodes t < T: inflow - outflow == 0
+    inner = np.nonzero(g.node_t < T)[0]
+    row_of = np.full(g.n_nodes, -1, dtype=np.int64)
+    row_of[inner] = np.arange(inner.size)
+    arcs = np.arange(n_arcs)
+    hin = row_of[g.arc_head]
+    in_ok = hin >= 0
+    has_tail = g.arc_tail >= 0
+    tout = np.where(has_tail, row_of[np.where(has_tail, g.arc_tail, 0)], -1)
+    out_ok = tout >= 0
+    rows = np.r_[hin[in_ok], tout[out_ok]]
+    cols = np.r_[arcs[in_ok], arcs[out_ok]]
+    vals = np.r_[np.ones(in_ok.sum()), -np.ones(out_ok.sum())]
+    A = sparse.csr_matrix((vals, (rows, cols)), shape=(inner.size, n_arcs))
+    _rows_constraint(m, A, xl, "==", np.zeros(inner.size), "conserve")
+
+    # pads at the end of every step: arcs entering (t, k, *), t = 1..T
+    moving = g.arc_kind != SOURCE_ARC
+    ht = g.node_t[g.arc_head]
+    hk = g.node_k[g.arc_head]
+    prow = (ht - 1) * M + (hk - 1)
+    P = sparse.csr_matrix(
+        (np.ones(moving.sum()), (prow[moving], arcs[moving])), shape=(T * M, n_arcs)
+    )
+    _rows_constraint(m, P, xl, "<=", np.tile(inst.pads[1:].astype(float), T), "pads")
+
+    # passengers: w_tr <= C * flights on r in step t, w_tr <= d
+    fl = g.arc_kind == FLIGHT_ARC
+    size = M + 1
+    fkey = g.arc_t * size * size + g.arc_from * size + g.arc_dest
+    dem = inst.demand.reshape(-1)
+    wkeys = np.nonzero(dem > 0)[0]
+    w = None
+    revenue = np.zeros(0)
+    if wkeys.size:
+        # keep only (t, route) with demand and a flight arc
+        present = np.isin(wkeys, fkey[fl])
+        wkeys = wkeys[present]
+    if wkeys.size:
+        w = m.add_variables(
+            lower=xr.DataArray(np.zeros(wkeys.size), dims=["trip"]),
+            upper=xr.DataArray(dem[wkeys].astype(float), dims=["trip"]),
+            name="w",
+        )
+        wl = w.labels.values.reshape(-1)
+        wrow = {int(kk): i for i, kk in enumerate(wkeys)}
+        fa = np.nonzero(fl)[0]
+        frow = np.array([wrow.get(int(kk), -1) for kk in fkey[fa]], dtype=np.int64)
+        ok = frow >= 0
+        labels = np.r_[wl, xl]
+        rows = np.r_[np.arange(wkeys.size), frow[ok]]
+        cols = np.r_[np.arange(wkeys.size), wkeys.size + fa[ok]]
+        vals = np.r_[np.ones(wkeys.size), -float(inst.capacity) * np.ones(ok.sum())]
+        W = sparse.csr_matrix((vals, (rows, cols)), shape=(wkeys.size, wkeys.size + n_arcs))
+        _rows_constraint(m, W, labels, "<=", np.zeros(wkeys.size), "seats")
+        j = (wkeys // size) % size
+        k = wkeys % size
+        revenue = inst.fare_per_passenger_mile * inst.miles[j, k]
+
+    obj = (x * xr.DataArray(-g.arc_cost, dims=["arc"])).sum()
+    if w is not None:
+        obj = obj + (w * xr.DataArray(revenue, dims=["trip"])).sum()
+    m.add_objective(obj, sense="max")
+    return FlowModel(model=m, graph=g, x=x, w=w)
+
+
+def decompose(inst: Instance, graph: Graph, flow: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Split an integer arc flow into per-aircraft (placement (N,), actions (T, N)).
+
+    Aircraft are numbered in increasing vertiport order at t = 0 (SPEC 4); at each step
+    the aircraft at a node take its out-arcs in arc order.
+    """
+    g = graph
+    raw = np.asarray(flow, dtype=float)
+    flow = np.rint(raw).astype(np.int64)
+    if np.abs(raw - flow).max(initial=0.0) > 1e-6 or (flow < 0).any():
+        raise OptimizeError("arc flow must be non-negative integers")
+    src = np.nonzero((g.arc_kind == SOURCE_ARC) & (flow > 0))[0]
+    src = src[np.argsort(g.arc_dest[src], kind="stable")]
+    placement = np.repeat(g.arc_dest[src], flow[src])
+    at_node = np.repeat(g.arc_head[src], flow[src])
+    if placement.size != inst.N:
+        raise OptimizeError(f"flow places {placement.size} aircraft, expected N = {inst.N}")
+    actions = np.zeros((inst.T, inst.N), dtype=np.int64)
+    used = flow.copy()
+    out_arcs: dict[int, list[int]] = {}
+    for a in np.nonzero((g.arc_tail >= 0) & (flow > 0))[0]:
+        out_arcs.setdefault(int(g.arc_tail[a]), []).append(int(a))
+    for t in range(inst.T):
+        nxt = at_node.copy()
+        for i in range(inst.N):
+            n = int(at_node[i])
+            if g.node_t[n] != t:
+                raise OptimizeError(f"flow decomposition lost aircraft {i} at step {t}")
+            arcs = out_arcs.get(n, [])
+            while arcs and used[arcs[0]] == 0:
+                arcs.pop(0)
+            if not arcs:
+                raise OptimizeError(f"flow is not conserved at node {n} (step {t})")
+            a = arcs[0]
+            used[a] -= 1
+            kd = g.arc_kind[a]
+            actions[t, i] = RECHARGE if kd == RECHARGE_ARC else int(g.arc_dest[a])
+            nxt[i] = g.arc_head[a]
+        at_node = nxt
+    return placement.astype(np.int64), actions
+
+
+def flow_objective(inst: Instance, graph: Graph, flow: np.ndarray) -> float:
+    """Profit ($) of an integer arc flow with passengers w = min(d, C F) on every route
+    and step flown F times: the model's objective with the best w for this flow."""
+    g = graph
+    x = np.rint(np.asarray(flow, dtype=float))
+    size = inst.M + 1
+    fl = (g.arc_kind == FLIGHT_ARC) & (x > 0)
+    F = np.zeros(inst.T * size * size)
+    np.add.at(F, g.arc_t[fl] * size * size + g.arc_from[fl] * size + g.arc_dest[fl], x[fl])
+    F = F.reshape(inst.T, size, size)
+    w = np.minimum(inst.demand, inst.capacity * F)
+    revenue = float((inst.fare_per_passenger_mile * w * inst.miles[None]).sum())
+    return revenue - float((g.arc_cost * x).sum())
+
+
+def solve_flow(
+    inst: Instance,
+    *,
+    time_limit_s: float = 600.0,
+    mip_rel_gap: float = 0.0,
+    threads: int = 1,
+    seed: int = 0,
+    energy_step_kwh: float | None = None,
+    rounding: str = "up",
+    log_file: str | Path | None = None,
+    max_arcs: int = DEFAULT_MAX_ARCS,
+    highs_options: dict | None = None,
+) -> OptResult:
+    """Build and solve the flow model; decompose, replay and check the plan.
+
+    Times in seconds, gaps relative. Raises :class:`OptimizeError` for bad input or when
+    the replayed profit of an exact model's solution differs from its objective by a
+    cent or more.
+    """
+    validate_for_optimizer(inst)
+    check_solver_options(time_limit_s, mip_rel_gap, threads, seed)
+    t0 = time.perf_counter()
+    graph = build_graph(inst, energy_step_kwh, rounding, max_arcs=max_arcs)
+    fm = build_model(inst, graph)
+    build_s = time.perf_counter() - t0
+    info = solve_highs(
+        fm.model, time_limit_s=time_limit_s, mip_rel_gap=mip_rel_gap, threads=threads,
+        seed=seed, log_file=log_file, highs_options=highs_options,
+    )
+    exact = energy_step_kwh is None
+    placement = actions = traj = None
+    objective = info.objective
+    if info.has_solution:
+        flow = fm.x.solution.values.reshape(-1)
+        placement, actions = decompose(inst, graph, flow)
+        # the model's objective at this flow with the best passengers, w = min(d, C F):
+        # equals HiGHS' value at a proven optimum, and may exceed a time-limited incumbent
+        objective = flow_objective(inst, graph, flow)
+        if info.termination == "optimal" and abs(objective - info.objective) >= ABS_GAP_TOL:
+            raise OptimizeError(
+                f"{inst.source}: flow objective {objective:.6f} differs from the solver's "
+                f"{info.objective:.6f}"
+            )
+        traj = simulate(inst, placement, actions)
+        diff = traj.total_profit - objective
+        if exact and abs(diff) >= ABS_GAP_TOL:
+            raise OptimizeError(
+                f"{inst.source}: replayed profit {traj.total_profit:.6f} differs from the "
+                f"model objective {objective:.6f} by {diff:.6f} $ (>= 1 cent)"
+            )
+        if not exact and rounding == "up" and diff <= -ABS_GAP_TOL:
+            raise OptimizeError(
+                f"{inst.source}: conservative discretised plan replays to {traj.total_profit:.6f}"
+                f" < objective {objective:.6f}"
+            )
+    proven = (
+        info.has_solution
+        and info.termination == "optimal"
+        and (info.bound - objective) < ABS_GAP_TOL
+    )
+    if proven:
+        status = "optimal" if exact else "optimal_discretised"
+        gap = 0.0
+    else:
+        status = info.termination
+        gap = (
+            abs(info.bound - objective) / max(abs(objective), 1e-9)
+            if info.has_solution and np.isfinite(info.bound)
+            else np.inf
+        )
+    return OptResult(
+        objective=objective,
+        bound=info.bound,
+        gap=float(gap),
+        status=status,
+        optimal=bool(proven and exact),
+        placement=placement,
+        actions=actions,
+        trajectory=traj,
+        build_seconds=build_s,
+        solve_seconds=info.seconds,
+        solver_version=solver_version(),
+        formulation="flow",
+        threads=int(threads),
+        seed=int(seed),
+        energy_step_kwh=energy_step_kwh,
+        stats={
+            "nodes": graph.n_nodes,
+            "arcs": graph.n_arcs,
+            "energy_states": graph.energy_states(),
+            "rounding": None if exact else rounding,
+        },
+    )
