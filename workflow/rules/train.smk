@@ -45,5 +45,7 @@ for _method in ("ma_dqn", "sa_dqn"):
         resources:
             mem_mb=3000,
             runtime=_train_runtime(_method),
+        conda:
+            "../envs/deepdispatch.yaml"
         script:
             "../scripts/train_agent.py"
