@@ -13,6 +13,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 __all__ = ["OKABE_ITO", "county_polygons", "plot_network_map", "plot_demand_by_route", "plot_electricity_price", "save"]
 
@@ -69,6 +70,7 @@ def plot_network_map(vertiports: pd.DataFrame, routes: pd.DataFrame, daily: pd.D
     for v in vertiports.itertuples():
         ax.annotate(f"{v.id} {v.icao}", (v.lon, v.lat), xytext=(5, 5), textcoords="offset points", fontsize=9, weight="bold")
     ax.set_xlabel("longitude (deg)")
+    ax.xaxis.set_major_locator(MaxNLocator(5))  # keep the tick labels apart at 300 dpi
     ax.set_ylabel("latitude (deg)")
     ax.set_title("Vertiport network; lines = feasible routes (width ~ daily eVTOL demand, both directions)", fontsize=9)
     ax.set_aspect(1 / np.cos(np.deg2rad(vertiports["lat"].mean())))
