@@ -26,6 +26,8 @@ from tests.conftest import REPO, run_snakemake
 
 FIXTURES = Path(__file__).parent / "fixtures" / "report"
 
+REPO_STUDY = Path(__file__).resolve().parents[1] / "resources" / "study"
+
 
 @pytest.fixture(scope="module")
 def study():
@@ -303,7 +305,13 @@ def test_find_missing():
 def test_readme_block_replaced_between_markers(profit):
     summary = gap_summary(gap_table(profit))
     block = status_markdown(profit, summary, run_name="test")
-    assert "| MA-DQN | 8 | 4 | 2.00 | 2.50 | 380 |" in block  # 4 cases x 2 seeds
+    assert "| MA-DQN | 8 | 4 | 2.00 | 2.50 | \u2013 | \u2013 | 380 |" in block  # 4 cases x 2 seeds
+    # with the study's published summary, its figures stand beside ours
+    from deepdispatch.evaluate import load_study
+
+    study = load_study(REPO_STUDY)
+    block = status_markdown(profit, gap_summary(gap_table(profit), study), run_name="test")
+    assert "| MA-DQN | 8 | 4 | 2.00 | 2.50 | 1.75 | 4.05 | 380 |" in block
     text = f"# deepdispatch\n\nintro\n{START}\nold\n{END}\n\nrest\n"
     new = replace_status_block(text, block)
     assert new.startswith("# deepdispatch\n\nintro\n") and new.endswith(f"{END}\n\nrest\n")
