@@ -21,7 +21,7 @@ from deepdispatch.report import figures as F
 from deepdispatch.report import tables as T
 from deepdispatch.report.notes import find_missing, reproduction_notes, rst_to_html
 from deepdispatch.report.readme import END, START, replace_status_block, status_markdown
-from deepdispatch.report.style import save_figure
+from deepdispatch.style import save_figure
 from tests.conftest import REPO, run_snakemake
 
 FIXTURES = Path(__file__).parent / "fixtures" / "report"

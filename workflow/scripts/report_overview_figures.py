@@ -7,7 +7,7 @@ import pandas as pd
 from deepdispatch.evaluate import load_study
 from deepdispatch.logs import script_logging
 from deepdispatch.report.figures import cost_figure, profit_vs_n_figure
-from deepdispatch.report.style import save_figure
+from deepdispatch.style import save_figure
 
 with script_logging(snakemake):
     stats = pd.read_csv(snakemake.input.stats)

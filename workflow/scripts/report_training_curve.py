@@ -9,7 +9,7 @@ from deepdispatch.evaluate import load_study
 from deepdispatch.instance import load_instance
 from deepdispatch.logs import script_logging
 from deepdispatch.report.figures import optimum_reward, placeholder_figure, training_curve_figure
-from deepdispatch.report.style import save_figure
+from deepdispatch.style import save_figure
 
 with script_logging(snakemake) as log:
     p = snakemake.params

@@ -5,8 +5,8 @@ import pandas as pd
 from deepdispatch.instance import load_instance
 from deepdispatch.logs import script_logging
 from deepdispatch.report.figures import dispatch_figure, financial_figure, passengers_figure
-from deepdispatch.report.style import save_figure
 from deepdispatch.report.tables import method_label
+from deepdispatch.style import save_figure
 
 with script_logging(snakemake):
     p = snakemake.params

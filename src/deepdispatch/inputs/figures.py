@@ -15,16 +15,17 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
-__all__ = ["OKABE_ITO", "county_polygons", "plot_network_map", "plot_demand_by_route", "plot_electricity_price", "save"]
+from deepdispatch.style import OKABE_ITO, figure_style, save_figure  # noqa: E402
 
-OKABE_ITO = ["#E69F00", "#56B4E9", "#009E73", "#F0E442", "#0072B2", "#D55E00", "#CC79A7", "#000000"]
+__all__ = ["PALETTE", "county_polygons", "plot_network_map", "plot_demand_by_route", "plot_electricity_price", "save"]
+
+# The project's one palette (deepdispatch.style), as a list: the seven colours, then black.
+PALETTE = [c for k, c in OKABE_ITO.items() if k != "black"] + [OKABE_ITO["black"]]
 
 
 def save(fig, paths: list[str | Path]) -> None:
-    """Save ``fig`` to each path (format from the suffix; PNG at 300 dpi)."""
-    for p in paths:
-        fig.savefig(p, dpi=300, bbox_inches="tight")
-    plt.close(fig)
+    """Save ``fig`` as ``paths = [png, pdf]`` (PNG at 300 dpi) with the project's saver."""
+    save_figure(fig, *paths)
 
 
 def county_shapefile() -> Path:
@@ -43,6 +44,7 @@ def county_polygons(fips: list[str]):
     return gdf[gdf["GEOID"].isin(fips)].reset_index(drop=True)
 
 
+@figure_style()
 def plot_network_map(vertiports: pd.DataFrame, routes: pd.DataFrame, daily: pd.DataFrame,
                      min_daily_demand: float, paths: list[str | Path]) -> None:  # fmt: skip
     """County outlines, vertiports labelled with id and ICAO, feasible routes (width ~ demand)."""
@@ -65,8 +67,8 @@ def plot_network_map(vertiports: pd.DataFrame, routes: pd.DataFrame, daily: pd.D
             continue
         drawn.add(key)
         a, b = pos.loc[x.origin], pos.loc[x.destination]
-        ax.plot([a.lon, b.lon], [a.lat, b.lat], color=OKABE_ITO[4], lw=0.8 + 3.0 * pax / (2 * top), alpha=0.8, zorder=2)
-    ax.scatter(vertiports["lon"], vertiports["lat"], s=60, color=OKABE_ITO[5], edgecolor="k", zorder=3)
+        ax.plot([a.lon, b.lon], [a.lat, b.lat], color=PALETTE[4], lw=0.8 + 3.0 * pax / (2 * top), alpha=0.8, zorder=2)
+    ax.scatter(vertiports["lon"], vertiports["lat"], s=60, color=PALETTE[5], edgecolor="k", zorder=3)
     for v in vertiports.itertuples():
         ax.annotate(f"{v.id} {v.icao}", (v.lon, v.lat), xytext=(5, 5), textcoords="offset points", fontsize=9, weight="bold")
     ax.set_xlabel("longitude (deg)")
@@ -77,6 +79,7 @@ def plot_network_map(vertiports: pd.DataFrame, routes: pd.DataFrame, daily: pd.D
     save(fig, paths)
 
 
+@figure_style()
 def plot_demand_by_route(demand: pd.DataFrame, vertiports: pd.DataFrame, routes: pd.DataFrame,
                          blocks: dict[str, str], steps: int, paths: list[str | Path]) -> None:  # fmt: skip
     """Stacked bars of passengers per route per half-hour through the day; blocks shaded."""
@@ -86,13 +89,13 @@ def plot_demand_by_route(demand: pd.DataFrame, vertiports: pd.DataFrame, routes:
     keep = tot[tot > 0].index
     piv = d.pivot_table(index="bin", columns=["origin", "destination"], values="passengers", aggfunc="sum").fillna(0)
     piv = piv[[c for c in piv.columns if c in keep]]
-    colors = (OKABE_ITO * 4 + list(plt.get_cmap("tab20").colors))[: piv.shape[1]]
+    colors = (PALETTE * 4 + list(plt.get_cmap("tab20").colors))[: piv.shape[1]]
     hatches = ["", "//", "..", "xx"]
     fig, ax = plt.subplots(figsize=(12, 4.5))
     bottom = np.zeros(len(piv))
     for i, col in enumerate(piv.columns):
         ax.bar(piv.index + 0.5, piv[col].to_numpy(), bottom=bottom, width=0.85, color=colors[i],
-               hatch=hatches[(i // len(OKABE_ITO)) % 4], edgecolor="white", linewidth=0.3,
+               hatch=hatches[(i // len(PALETTE)) % 4], edgecolor="white", linewidth=0.3,
                label=f"r{col[0]}{col[1]}")  # fmt: skip
         bottom += piv[col].to_numpy()
     top = bottom.max() if len(bottom) else 1
@@ -111,6 +114,7 @@ def plot_demand_by_route(demand: pd.DataFrame, vertiports: pd.DataFrame, routes:
     save(fig, paths)
 
 
+@figure_style()
 def plot_electricity_price(prices: pd.DataFrame, suppliers: list[str], blocks: dict[str, str], steps: int,
                            paths: list[str | Path]) -> None:  # fmt: skip
     """Mean price per half-hour step, with each supplier that has a price as a thin line."""
@@ -119,9 +123,9 @@ def plot_electricity_price(prices: pd.DataFrame, suppliers: list[str], blocks: d
     for i, s in enumerate(suppliers):
         v = prices[s].to_numpy(float)
         if np.isfinite(v).any():
-            ax.step(x, np.append(v, v[-1]), where="post", lw=1, ls="--", color=OKABE_ITO[(i + 1) % 8], label=s)
+            ax.step(x, np.append(v, v[-1]), where="post", lw=1, ls="--", color=PALETTE[(i + 1) % 8], label=s)
     v = prices["price_per_kwh"].to_numpy(float)
-    ax.step(x, np.append(v, v[-1]), where="post", lw=2.2, color=OKABE_ITO[7], label="mean (E(t))")
+    ax.step(x, np.append(v, v[-1]), where="post", lw=2.2, color=PALETTE[7], label="mean (E(t))")
     top = np.nanmax(v)
     for name, start in blocks.items():
         h, m = map(int, start.split(":"))

@@ -3,7 +3,7 @@
 Inputs are the pipeline's own files: plans (SPEC section 8 columns), training curves
 (episode, timesteps, episode_reward, episode_profit, exploration_rate), the evaluation
 frames of :mod:`deepdispatch.evaluate` and the instance. Save with
-:func:`deepdispatch.report.style.save_figure` (PNG at 300 dpi and PDF).
+:func:`deepdispatch.style.save_figure` (PNG at 300 dpi and PDF).
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from matplotlib.colors import ListedColormap
 from matplotlib.patches import Patch
 
 from deepdispatch.evaluate import StudyFigures, block_rank, study_values
-from deepdispatch.report.style import (
+from deepdispatch.style import (
     RECHARGE_SYMBOL,
     SEQUENTIAL_CMAP,
     STUDY_STYLE,
