@@ -95,6 +95,7 @@ train:
         eval_every_episodes: 100
         episodes: 2000
         max_timesteps: 150000
+        transitions: decision   # replay transitions: decision -> next decision (team reward)
       sa_dqn:
         <<: *paper_ma
         learning_rate: 1.0e-5
@@ -107,23 +108,26 @@ train:
         learning_rate: 1.0e-3
         gamma: 1.0              # finite horizon: undiscounted, the objective itself
         batch_size: 128
-        n_steps: 5
+        n_steps: 1              # aircraft steps (transitions: aircraft); 5-step was used with decision
         masking: true           # mask in the observation; masked Q in acting and target
         double_q: true
         obs_extra: true
         keep_best: true         # keep the network with the best greedy plan
         eval_every_episodes: 20
+        transitions: aircraft   # each aircraft's decision -> its own next one, own reward
       sa_dqn:
         <<: *paper_ma
         reward: dollar
-        learning_rate: 1.0e-4
+        learning_rate: 1.0e-3   # 1e-4 with batch 32, 1-step, 5000 episodes: 45.8% gap on M3_N5_HDB
         gamma: 1.0
+        batch_size: 128
+        n_steps: 3
         net_arch: [128, 128, 128]
         masking: true
         double_q: true
         keep_best: true
-        eval_every_episodes: 50
-        episodes: 5000
+        eval_every_episodes: 20
+        episodes: 15000         # 90k steps, about 300 s on one core
 
 # --- inputs stage (issue 3): data sources, commute demand, electricity prices ---------
 # Every value below is documented, with its source or rationale, in config/README.md.

@@ -107,3 +107,43 @@ def test_config_profiles_match_package_defaults():
     assert cfg["profiles"] == DEFAULT_PROFILES
     for method in ("ma_dqn", "sa_dqn"):
         assert resolve_hyper(cfg, method)["profile"] == cfg["profile"]
+
+
+def test_aircraft_transitions_link_each_aircraft_to_its_own_next_decision(tiny):
+    """transitions = aircraft: obs and next obs of a stored transition belong to the same
+    aircraft, one step apart (n_steps = 1), with that aircraft's own reward of the step."""
+    from deepdispatch.agents.dqn import DispatchDQN, MaskedDQNPolicy
+    from deepdispatch.envs import SequentialDispatchEnv
+
+    env = SequentialDispatchEnv(tiny, PLACEMENT, "dollar", obs_mask=True)
+    model = DispatchDQN(MaskedDQNPolicy, env, learning_starts=10**6, gamma=1.0, seed=0,
+                        aircraft_transitions=True, device="cpu")
+    per_ep = tiny.T * tiny.N
+    model.learn(total_timesteps=2 * per_ep)
+    buf, core = model.replay_buffer, env.core
+    assert buf.size() == 2 * per_ep
+    obs, nxt = buf.observations[:buf.size(), 0], buf.next_observations[:buf.size(), 0]
+    ids = obs[:, core.o_id:core.o_id + tiny.N].argmax(axis=1)
+    t = np.rint(obs[:, 0] * tiny.T)
+    done = buf.dones[:buf.size(), 0] > 0.5
+    assert done.sum() == 2 * tiny.N and np.all(t[done] == tiny.T - 1)
+    live = ~done
+    assert np.array_equal(nxt[live, core.o_id:core.o_id + tiny.N].argmax(axis=1), ids[live])
+    assert np.all(np.rint(nxt[live, 0] * tiny.T) == t[live] + 1)
+    # episode 1 replayed: each stored reward is that aircraft's real profit of the step
+    from deepdispatch.dynamics import simulate
+
+    acts = np.zeros((tiny.T, tiny.N), dtype=np.int64)
+    rew = np.zeros((tiny.T, tiny.N))
+    sl = slice(0, per_ep)
+    acts[t[sl].astype(int), ids[sl]] = buf.actions[sl, 0, 0]
+    rew[t[sl].astype(int), ids[sl]] = buf.rewards[sl, 0]
+    traj = simulate(tiny, PLACEMENT, acts)
+    assert rew * tiny.capacity * tiny.l_max == pytest.approx(traj.profit, abs=1e-3)
+
+
+def test_hyperparameters_name_the_library(ma_run):
+    res, out = ma_run
+    hyper = json.loads((out / "hyperparameters.json").read_text())
+    assert hyper["library"].startswith("stable-baselines3 ") and ", torch " in hyper["library"]
+    assert hyper["transitions"] == "aircraft"

@@ -222,3 +222,19 @@ def test_joint_mask_matches_unaltered_actions(inst):
         requested = (acts != 0) & (acts != PLACEMENT)
         unaltered = bool(np.all(out.kind[requested] == 1))
         assert bool(mask[a]) == unaltered, (a, acts)
+
+
+def test_sequential_env_reports_per_aircraft_rewards_at_step_close(inst):
+    """info["aircraft_rewards"] (used by the aircraft transitions) = real per-aircraft rewards."""
+    rng = np.random.default_rng(5)
+    actions = rng.integers(0, inst.M + 1, size=(inst.T, inst.N))
+    traj = simulate(inst, PLACEMENT, actions)
+    env = SequentialDispatchEnv(inst, PLACEMENT, "dollar", obs_mask=True)
+    env.reset(seed=0)
+    scale = reward_scales(inst, "dollar")[0]
+    for t in range(inst.T):
+        for i in range(inst.N):
+            _, reward, _, _, info = env.step(int(actions[t, i]))
+            assert info["step_closed"] == (i == inst.N - 1)
+            assert ("aircraft_rewards" in info) == info["step_closed"]
+        assert info["aircraft_rewards"] == pytest.approx(traj.profit[t] / scale, abs=1e-9)

@@ -95,6 +95,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--placement", help="plan CSV whose t=0 locations give the initial placement")
     t.add_argument("--timesteps", type=int, help="override the configured training steps")
     t.add_argument("--config", help="YAML file with the train section (default: package defaults)")
+    t.add_argument("--profile", help="hyperparameter profile (default: the config's train.profile)")
     t.set_defaults(func=_cmd_train)
     return p
 

@@ -7,6 +7,16 @@ since both ``q_net`` and ``q_net_target`` are masked networks the mask is respec
 acting greedily *and* in the bootstrap target (max over valid next actions).
 :class:`DispatchDQN` also draws its epsilon-greedy random actions among the valid ones,
 and can use the double-DQN target (online net picks, target net evaluates).
+
+Aircraft transitions (``aircraft_transitions=True``, multi-agent env only): instead of
+storing each decision -> the next decision (whoever makes it) with the decision's share
+of the team reward, the replay buffer gets, per aircraft i and step t, the transition
+from i's observation at its decision in step t to i's observation at its decision in
+step t+n, with i's own real rewards of steps t..t+n-1 (``info["aircraft_rewards"]`` of
+:class:`~deepdispatch.envs.SequentialDispatchEnv`). The shared Q-network then values an
+aircraft's action by its own future profit over T steps (the study's per-agent rewards)
+rather than the whole fleet's over T*N decisions. The transitions of an episode are added
+when it ends. n-step sums need gamma = 1 (the plain buffer bootstraps with gamma).
 """
 
 from __future__ import annotations
@@ -45,9 +55,47 @@ class DispatchDQN(DQN):
     double_q: use the double-DQN target r + gamma * Q_target(s', argmax_a Q(s', a)).
     """
 
-    def __init__(self, *args, double_q: bool = False, **kwargs):
+    def __init__(self, *args, double_q: bool = False, aircraft_transitions: bool = False,
+                 aircraft_n_steps: int = 1, **kwargs):
         self.double_q = double_q
+        self.aircraft_transitions = aircraft_transitions
+        self.aircraft_n_steps = int(aircraft_n_steps)
+        self._episode: dict[int, list] = {}
         super().__init__(*args, **kwargs)
+        if aircraft_transitions and (kwargs.get("n_steps", 1) != 1):
+            raise ValueError("aircraft_transitions computes its own n-step sums; pass n_steps=1")
+        if aircraft_transitions and self.aircraft_n_steps > 1 and self.gamma != 1.0:
+            raise ValueError("aircraft n-step returns need gamma = 1")
+
+    def _store_transition(self, replay_buffer, buffer_action, new_obs, reward, dones, infos) -> None:
+        if not self.aircraft_transitions:
+            return super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
+        info = infos[0]
+        i = int(info["agent"])
+        ep = self._episode.setdefault(i, [])
+        ep.append([np.array(self._last_obs[0], copy=True), int(np.asarray(buffer_action).ravel()[0]), 0.0])
+        if info.get("step_closed"):
+            for j, r in enumerate(info["aircraft_rewards"]):
+                self._episode[j][-1][2] = float(r)
+        if dones[0]:
+            self.add_aircraft_episode(replay_buffer, self._episode, info["terminal_observation"])
+            self._episode = {}
+        self._last_obs = new_obs
+
+    def add_aircraft_episode(self, replay_buffer, episode: dict[int, list], terminal_obs) -> None:
+        """Add one episode's per-aircraft n-step transitions: episode[i] = [[obs, action, reward], ...]."""
+        n = self.aircraft_n_steps
+        term = np.asarray(terminal_obs)[None, :]
+        for i in sorted(episode):
+            seq = episode[i]
+            T = len(seq)
+            for t in range(T):
+                end = min(t + n, T)
+                ret = sum(seq[k][2] for k in range(t, end))
+                done = end >= T
+                nxt = term if done else seq[end][0][None, :]
+                replay_buffer.add(seq[t][0][None, :], nxt, np.array([[seq[t][1]]]), np.array([ret]),
+                                  np.array([done]), [{}])
 
     @property
     def masked(self) -> bool:

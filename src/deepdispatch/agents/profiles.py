@@ -20,7 +20,8 @@ net_arch              hidden layer sizes (ReLU MLP)
 learning_starts       decisions before the first gradient step
 train_freq            decisions between gradient steps
 gradient_steps        gradient steps each time
-n_steps               n-step returns (1 = plain DQN)
+n_steps               n-step returns (1 = plain DQN); decisions, or the aircraft's own
+                      steps with ``transitions: aircraft``
 masking               action mask in the observation, masked Q in acting and in the target
 double_q              double-DQN target
 obs_extra             extra observation features (free pads per vertiport; MA only)
@@ -28,6 +29,10 @@ episodes              training episodes (timesteps = episodes x decisions per ep
 max_timesteps         cap on the timesteps (0 = none): bounds the large cases' time
 keep_best             keep the network whose greedy plan had the best profit so far
 eval_every_episodes   greedy evaluation period (episodes) for keep_best and the log
+transitions           ``decision`` (each decision -> the next one, whoever makes it; the
+                      team's rewards) or ``aircraft`` (MA only: each aircraft's decision ->
+                      its own next decision, n steps later, with its own real rewards;
+                      see :mod:`deepdispatch.agents.dqn`)
 ===================== ====================================================================
 """
 
@@ -57,6 +62,7 @@ _PAPER_COMMON = {
     "keep_best": False,
     "eval_every_episodes": 100,
     "max_timesteps": 150000,
+    "transitions": "decision",
 }
 
 DEFAULT_PROFILES: dict[str, dict[str, dict[str, Any]]] = {
@@ -66,12 +72,13 @@ DEFAULT_PROFILES: dict[str, dict[str, dict[str, Any]]] = {
     },
     "improved": {
         "ma_dqn": {**_PAPER_COMMON, "reward": "dollar", "learning_rate": 1e-3, "net_arch": [256],
-                   "gamma": 1.0, "batch_size": 128, "n_steps": 5, "masking": True,
+                   "gamma": 1.0, "batch_size": 128, "n_steps": 1, "masking": True,
                    "double_q": True, "obs_extra": True, "keep_best": True, "episodes": 2000,
+                   "eval_every_episodes": 20, "transitions": "aircraft"},
+        "sa_dqn": {**_PAPER_COMMON, "reward": "dollar", "learning_rate": 1e-3,
+                   "net_arch": [128, 128, 128], "gamma": 1.0, "batch_size": 128, "n_steps": 3,
+                   "masking": True, "double_q": True, "keep_best": True, "episodes": 15000,
                    "eval_every_episodes": 20},
-        "sa_dqn": {**_PAPER_COMMON, "reward": "dollar", "learning_rate": 1e-4,
-                   "net_arch": [128, 128, 128], "gamma": 1.0, "masking": True, "double_q": True,
-                   "keep_best": True, "episodes": 5000, "eval_every_episodes": 50},
     },
 }
 

@@ -202,18 +202,24 @@ def train(
     env.reset(seed=seed)
     eval_env = make_env(inst, placement, method, hyper)
     policy = MaskedDQNPolicy if hyper["masking"] else "MlpPolicy"
+    transitions = hyper.get("transitions", "decision")
+    if transitions not in ("decision", "aircraft"):
+        raise ValueError(f"transitions must be 'decision' or 'aircraft', got {transitions!r}")
+    per_aircraft = transitions == "aircraft" and method == "ma_dqn"
     model = DispatchDQN(
         policy, env,
         learning_rate=hyper["learning_rate"], buffer_size=int(hyper["buffer_size"]),
         learning_starts=int(hyper["learning_starts"]), batch_size=int(hyper["batch_size"]),
         gamma=float(hyper["gamma"]), train_freq=int(hyper["train_freq"]),
-        gradient_steps=int(hyper["gradient_steps"]), n_steps=int(hyper["n_steps"]),
+        gradient_steps=int(hyper["gradient_steps"]),
+        n_steps=1 if per_aircraft else int(hyper["n_steps"]),
         target_update_interval=int(hyper["target_update_interval"]),
         exploration_fraction=float(hyper["exploration_fraction"]),
         exploration_initial_eps=float(hyper["exploration_initial_eps"]),
         exploration_final_eps=float(hyper["exploration_final_eps"]),
         policy_kwargs={"net_arch": list(hyper["net_arch"])},
-        double_q=bool(hyper["double_q"]), seed=seed, device="cpu", verbose=0,
+        double_q=bool(hyper["double_q"]), aircraft_transitions=per_aircraft,
+        aircraft_n_steps=int(hyper["n_steps"]), seed=seed, device="cpu", verbose=0,
     )
     rec = _Recorder(inst, placement, method, hyper, total, eval_env)
     log.info("%s %s: training %d steps (%d episodes of %d decisions), profile %s, reward %s, "
@@ -232,7 +238,10 @@ def train(
     log.info("%s %s: greedy profit $%.2f (final network $%.2f, best at episode %s), %.1f s",
              method, inst.case, traj.total_profit, final, rec.best_episode, train_seconds)
 
+    import stable_baselines3
+
     used = {**hyper, "method": method, "seed": int(seed), "timesteps": total,
+            "library": f"stable-baselines3 {stable_baselines3.__version__}, torch {th.__version__}",
             "episodes_trained": len(rec.rows), "decisions_per_episode": per_ep,
             "threads": int(threads), "train_seconds": round(train_seconds, 3),
             "best_episode": rec.best_episode, "case": inst.case, "instance": inst.source,

@@ -284,7 +284,8 @@ class SequentialDispatchEnv(gym.Env):
     """Single-model Gymnasium view: each ``step`` is one aircraft's decision.
 
     An episode has T * N decisions. ``info``: ``agent`` (who acted), ``t``, dollar
-    components of the decision (see module docstring), ``step_closed`` and
+    components of the decision (see module docstring), ``step_closed`` (when it is,
+    ``aircraft_rewards``: (N,) every aircraft's real reward of the closed step) and
     ``action_mask`` (int8 (M+1,)) of the
     next aircraft to decide. The StepOutcome of the last closed step is
     ``env.core.last_outcome``.
@@ -323,6 +324,8 @@ class SequentialDispatchEnv(gym.Env):
         info["agent"] = i
         info["t"] = t
         info["step_closed"] = closed
+        if closed:
+            info["aircraft_rewards"] = core.last_rewards.copy()
         info["action_mask"] = mask
         return core.observe(nxt, mask), reward, terminated, False, info
 

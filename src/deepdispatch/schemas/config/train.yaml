@@ -46,4 +46,5 @@ properties:
               eval_every_episodes: {type: integer, minimum: 1}
               episodes: {type: integer, minimum: 1}
               max_timesteps: {type: integer, minimum: 0}
+              transitions: {type: string, enum: [decision, aircraft]}
         sa_dqn: *hyper
