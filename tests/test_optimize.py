@@ -248,3 +248,87 @@ def test_solve_opt_rule_writes_plan_and_proven_row(tmp_path):
     assert rep.ok and abs(rep.profit - row["profit"]) < ABS_GAP_TOL
     assert (tmp_path / "results/logs/solve_opt/M3_N5_HDB.highs.log").stat().st_size > 0
     assert (tmp_path / "results/benchmarks/solve_opt/M3_N5_HDB.tsv").exists()
+
+
+# ------------------------------------------------------------------ MIP start
+@pytest.mark.parametrize("seed", [0, 1])
+def test_greedy_start_is_the_greedy_plan_on_the_exact_graph(seed):
+    from deepdispatch.baselines import run_baseline
+    from deepdispatch.optimize.flow import build_graph, decompose, flow_objective, start_flow
+    from deepdispatch.plans import default_placement
+
+    inst = synthetic_instance(5, 12, 6, seed, range_miles=45.0)
+    graph = build_graph(inst)
+    flow = start_flow(inst, graph, "greedy")
+    greedy = run_baseline(inst, "greedy", default_placement(inst))
+    placement, actions = decompose(inst, graph, flow)
+    assert np.array_equal(placement, default_placement(inst))
+    replay = simulate(inst, placement, actions)
+    assert np.all(replay.stacked("refused") == REFUSED_NONE), "the start is feasible as it stands"
+    assert flow_objective(inst, graph, flow) == pytest.approx(greedy.total_profit, abs=ABS_GAP_TOL)
+    assert replay.total_profit == pytest.approx(greedy.total_profit, abs=ABS_GAP_TOL)
+    wait = start_flow(inst, graph, "wait")
+    assert flow_objective(inst, graph, wait) == 0.0
+
+
+@pytest.mark.parametrize("rounding", ["up", "down"])
+def test_greedy_start_is_feasible_for_the_discretised_model(rounding):
+    from deepdispatch.optimize.flow import _start_values, build_graph, build_model, start_flow
+
+    inst = synthetic_instance(4, 8, 8, 9, range_miles=40.0)
+    graph = build_graph(inst, energy_step_kwh=10.0, rounding=rounding)
+    fm = build_model(inst, graph)
+    vals = _start_values(inst, fm, start_flow(inst, graph, "greedy"))
+    # every constraint of the model holds at the start
+    for name, con in fm.model.constraints.items():
+        lhs = np.zeros(con.vars.shape)
+        for vname, var in fm.model.variables.items():
+            lab = var.labels.values.reshape(-1)
+            by_label = dict(zip(lab.tolist(), vals[vname].tolist(), strict=True))
+            lhs += np.vectorize(lambda v, by=by_label: by.get(int(v), 0.0))(con.vars.values) * con.coeffs.values
+        lhs = lhs.sum(axis=-1)
+        rhs = con.rhs.values
+        sign = con.sign.values.reshape(-1)[0] if con.sign.values.size else "="
+        if sign == "=":
+            assert np.allclose(lhs, rhs), name
+        else:
+            assert np.all(lhs <= rhs + 1e-9), name
+    x = vals["x"]
+    assert np.all(x >= 0) and np.all(x == np.rint(x))
+    assert np.all(x <= fm.x.upper.values)
+
+
+def test_solution_with_a_start_is_never_worse_than_the_start():
+    from deepdispatch.optimize.flow import solve_flow
+
+    inst = synthetic_instance(5, 20, 12, 3)
+    exact = solve(inst)
+    warm = solve_flow(inst, start="greedy")
+    assert warm.optimal and warm.objective == pytest.approx(exact.objective, abs=ABS_GAP_TOL)
+    assert warm.stats["start"] == "greedy" and warm.stats["start_objective"] > 0
+    # stopped at once: HiGHS keeps the start as its incumbent, so the plan is the start's
+    stopped = solve_flow(inst, start="greedy", time_limit_s=0.01)
+    assert not stopped.optimal and stopped.trajectory is not None
+    assert stopped.objective >= stopped.stats["start_objective"] - 1e-9
+    assert stopped.replay_profit == pytest.approx(stopped.objective, abs=ABS_GAP_TOL)
+    limited = solve_flow(inst, start="greedy", highs_options={"mip_max_improving_sols": 1})
+    assert limited.objective >= limited.stats["start_objective"] - 1e-9
+
+
+def test_conservative_discretised_solve_with_start_replays_at_least_its_objective():
+    from deepdispatch.optimize.flow import solve_flow
+
+    inst = synthetic_instance(4, 6, 8, 9, range_miles=40.0)
+    lo = solve_flow(inst, energy_step_kwh=10.0, rounding="up", start="greedy")
+    cold = solve_flow(inst, energy_step_kwh=10.0, rounding="up")
+    assert lo.status == "optimal_discretised"
+    assert lo.objective == pytest.approx(cold.objective, abs=ABS_GAP_TOL)
+    assert lo.replay_profit >= lo.objective - ABS_GAP_TOL
+    assert lo.objective >= lo.stats["start_objective"] - 1e-9
+
+
+def test_unknown_start_policy_is_rejected():
+    from deepdispatch.optimize.flow import solve_flow
+
+    with pytest.raises(OptimizeError, match="unknown start policy"):
+        solve_flow(synthetic_instance(3, 4, 6, 0), start="lp")

@@ -62,6 +62,24 @@ over-states charging costs, so the plan is feasible for the true dynamics and it
 replayed profit is >= the model's objective; rounding down (with prices >= 0) relaxes
 both, so its optimum is >= the true optimum. The pair brackets the true optimum; the
 study's 36 cases are always solved exact (``energy_step_kwh=None``).
+
+The error bound is a posteriori: the true optimum lies in [replayed profit of the
+conservative plan, HiGHS' bound on the optimistic model], and every such interval (any D)
+is valid, so the tightest is [max of the lower ends, min of the upper ends]. There is
+no useful a priori bound: each modelled flight energy is within D kWh of the true one,
+but rounding up can forbid a flight outright. Where exactness stops being affordable
+(``benchmarks/bench_scale.py``, T = 48): M = 5 (20 routes) has at most 11 energy states
+per (t, vertiport) and ~5,800 arcs for any N, solved exact in about a second; at M = 10
+(90 routes) the exact graph passes 300,000 arcs by step 18, at M = 20 (330 routes) by
+step 6, so those sizes are discretised.
+
+MIP start
+---------
+``solve_flow(..., start="greedy")`` hands HiGHS the greedy baseline's plan mapped onto
+the graph (:func:`start_flow`; run on the modelled batteries, so it is feasible for a
+discretised model too) and returns a plan never worse than it. The study's cases solve
+to optimality in about a second without one, so :func:`deepdispatch.optimize.solve`
+passes none.
 """
 
 from __future__ import annotations
@@ -86,6 +104,7 @@ __all__ = [
     "build_model",
     "decompose",
     "flow_objective",
+    "start_flow",
     "solve_flow",
     "validate_for_optimizer",
     "DEFAULT_MAX_ARCS",
@@ -144,6 +163,7 @@ class Graph:
     arc_dest: np.ndarray
     arc_cost: np.ndarray
     energy_step_kwh: float | None
+    rounding: str | None = None
 
     @property
     def n_nodes(self) -> int:
@@ -271,6 +291,7 @@ def build_graph(
         arc_dest=np.array(arc_dest, dtype=i64),
         arc_cost=np.array(cost, dtype=float),
         energy_step_kwh=energy_step_kwh,
+        rounding=None if energy_step_kwh is None else rounding,
     )
 
 
@@ -331,6 +352,7 @@ class FlowModel:
     graph: Graph
     x: linopy.Variable
     w: linopy.Variable | None
+    trip_keys: np.ndarray  # (t, origin, destination) flat index t*(M+1)^2 + j*(M+1) + k of w
 
 
 def build_model(inst: Instance, graph: Graph) -> FlowModel:
@@ -416,7 +438,7 @@ def build_model(inst: Instance, graph: Graph) -> FlowModel:
     if w is not None:
         obj = obj + (w * xr.DataArray(revenue, dims=["trip"])).sum()
     m.add_objective(obj, sense="max")
-    return FlowModel(model=m, graph=g, x=x, w=w)
+    return FlowModel(model=m, graph=g, x=x, w=w, trip_keys=wkeys if w is not None else wkeys[:0])
 
 
 def decompose(inst: Instance, graph: Graph, flow: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -476,6 +498,92 @@ def flow_objective(inst: Instance, graph: Graph, flow: np.ndarray) -> float:
     return revenue - float((g.arc_cost * x).sum())
 
 
+START_POLICIES = ("greedy", "wait")
+
+
+def _trip_flights(inst: Instance, graph: Graph, flow: np.ndarray) -> np.ndarray:
+    """Flights per (t, origin, destination), flat index t*(M+1)^2 + j*(M+1) + k."""
+    g = graph
+    size = inst.M + 1
+    fl = (g.arc_kind == FLIGHT_ARC) & (flow > 0)
+    F = np.zeros(inst.T * size * size)
+    np.add.at(F, g.arc_t[fl] * size * size + g.arc_from[fl] * size + g.arc_dest[fl], flow[fl])
+    return F
+
+
+def start_flow(
+    inst: Instance, graph: Graph, policy: str = "greedy", placement: np.ndarray | None = None
+) -> np.ndarray:
+    """A feasible integer arc flow of ``graph`` (a MIP start): the plan of ``policy``.
+
+    ``policy``: ``"wait"`` (every aircraft waits: profit 0) or ``"greedy"`` (the greedy
+    baseline of :mod:`deepdispatch.baselines`, run closed-loop on the *modelled*
+    batteries: it decides from battery B_max - g of its graph node, a flight the model
+    does not allow (rounded-up energy over the battery) becomes a wait, and SPEC rule 2
+    then resolves the pads). On the exact graph the greedy flow is the greedy baseline's
+    plan and its :func:`flow_objective` is that plan's replayed profit.
+    ``placement``: (N,) initial vertiport ids (default
+    :func:`deepdispatch.plans.default_placement`).
+    """
+    from deepdispatch.baselines import greedy_actions
+    from deepdispatch.dynamics import resolve_pads
+    from deepdispatch.plans import default_placement
+
+    if policy not in START_POLICIES:
+        raise OptimizeError(f"unknown start policy {policy!r}; expected one of {list(START_POLICIES)}")
+    g = graph
+    loc = np.asarray(default_placement(inst) if placement is None else placement, dtype=np.int64)
+    inst.check_placement(loc)
+    energy = _route_energy(inst, g.energy_step_kwh, g.rounding or "up")
+    size = inst.M + 1
+    flow = np.zeros(g.n_arcs, dtype=np.int64)
+    # source arc and its head node per vertiport
+    src = np.nonzero(g.arc_kind == SOURCE_ARC)[0]
+    src_of = np.full(size, -1, dtype=np.int64)
+    src_of[g.arc_dest[src]] = src
+    np.add.at(flow, src_of[loc], 1)
+    node = g.arc_head[src_of[loc]]
+    # moving arcs sorted by (tail, kind, destination)
+    mv = np.nonzero(g.arc_tail >= 0)[0]
+    akey = (g.arc_tail[mv] * 4 + g.arc_kind[mv]) * size + g.arc_dest[mv]
+    order = np.argsort(akey, kind="stable")
+    akey, mv = akey[order], mv[order]
+    bmax = inst.battery_kwh
+    for t in range(inst.T):
+        gval = g.node_g[node]
+        if policy == "greedy":
+            a = greedy_actions(inst, t, loc, bmax - gval)
+            requested = (a != RECHARGE) & (a != loc)
+            dest = np.where(requested, a, loc)
+            valid = (requested & inst.feasible[loc, dest]
+                     & (bmax - gval >= energy[loc, dest] - BATTERY_TOL_KWH))
+            flying = resolve_pads(inst, loc, dest, valid)
+            charging = (a == RECHARGE) & (gval > 0)
+        else:
+            dest = loc
+            flying = charging = np.zeros(inst.N, dtype=bool)
+        kind = np.where(flying, FLIGHT_ARC, np.where(charging, RECHARGE_ARC, WAIT_ARC))
+        end = np.where(flying, dest, loc)
+        want = (node * 4 + kind) * size + end
+        pos = np.searchsorted(akey, want)
+        if (pos >= akey.size).any() or (akey[np.minimum(pos, akey.size - 1)] != want).any():
+            raise OptimizeError(f"{inst.source}: the {policy} start left the graph at step {t}")
+        arcs = mv[pos]
+        np.add.at(flow, arcs, 1)
+        node = g.arc_head[arcs]
+        loc = end
+    return flow
+
+
+def _start_values(inst: Instance, fm: FlowModel, flow: np.ndarray) -> dict[str, np.ndarray]:
+    """Values of every model variable for an integer arc flow (w = min(d, C F))."""
+    vals = {"x": flow.astype(float)}
+    if fm.w is not None:
+        F = _trip_flights(inst, fm.graph, flow)
+        vals["w"] = np.minimum(inst.demand.reshape(-1)[fm.trip_keys], inst.capacity * F[fm.trip_keys])
+    return vals
+
+
 def solve_flow(
     inst: Instance,
     *,
@@ -488,8 +596,17 @@ def solve_flow(
     log_file: str | Path | None = None,
     max_arcs: int = DEFAULT_MAX_ARCS,
     highs_options: dict | None = None,
+    start: str | None = None,
+    start_placement: np.ndarray | None = None,
 ) -> OptResult:
     """Build and solve the flow model; decompose, replay and check the plan.
+
+    ``start``: None (no MIP start; the study cases need none), ``"greedy"`` (the greedy
+    baseline's plan from ``start_placement``, default
+    :func:`deepdispatch.plans.default_placement`, mapped onto the graph by
+    :func:`start_flow`; the all-wait plan instead if the greedy one loses money) or
+    ``"wait"`` (profit 0). The start is HiGHS' first incumbent, and the returned plan is
+    never worse than it (the start itself is returned if HiGHS ends with nothing better).
 
     Times in seconds, gaps relative. Raises :class:`OptimizeError` for bad input or when
     the replayed profit of an exact model's solution differs from its objective by a
@@ -500,20 +617,38 @@ def solve_flow(
     t0 = time.perf_counter()
     graph = build_graph(inst, energy_step_kwh, rounding, max_arcs=max_arcs)
     fm = build_model(inst, graph)
+    t1 = time.perf_counter()
+    sflow = None
+    start_obj = np.nan
+    start_used = None
+    if start is not None:
+        sflow = start_flow(inst, graph, start, start_placement)
+        start_obj = flow_objective(inst, graph, sflow)
+        start_used = start
+        if start == "greedy" and start_obj < 0:
+            sflow = start_flow(inst, graph, "wait", start_placement)
+            start_obj, start_used = flow_objective(inst, graph, sflow), "wait"
+    start_s = time.perf_counter() - t1
     build_s = time.perf_counter() - t0
     info = solve_highs(
         fm.model, time_limit_s=time_limit_s, mip_rel_gap=mip_rel_gap, threads=threads,
         seed=seed, log_file=log_file, highs_options=highs_options,
+        start=None if sflow is None else _start_values(inst, fm, sflow),
     )
     exact = energy_step_kwh is None
     placement = actions = traj = None
     objective = info.objective
+    flow = None
+    returned_start = False
     if info.has_solution:
         flow = fm.x.solution.values.reshape(-1)
-        placement, actions = decompose(inst, graph, flow)
         # the model's objective at this flow with the best passengers, w = min(d, C F):
         # equals HiGHS' value at a proven optimum, and may exceed a time-limited incumbent
         objective = flow_objective(inst, graph, flow)
+    if sflow is not None and (flow is None or objective < start_obj - 1e-9):
+        flow, objective, returned_start = sflow, start_obj, True
+    if flow is not None:
+        placement, actions = decompose(inst, graph, flow)
         if info.termination == "optimal" and abs(objective - info.objective) >= ABS_GAP_TOL:
             raise OptimizeError(
                 f"{inst.source}: flow objective {objective:.6f} differs from the solver's "
@@ -532,7 +667,7 @@ def solve_flow(
                 f" < objective {objective:.6f}"
             )
     proven = (
-        info.has_solution
+        flow is not None
         and info.termination == "optimal"
         and (info.bound - objective) < ABS_GAP_TOL
     )
@@ -543,7 +678,7 @@ def solve_flow(
         status = info.termination
         gap = (
             abs(info.bound - objective) / max(abs(objective), 1e-9)
-            if info.has_solution and np.isfinite(info.bound)
+            if flow is not None and np.isfinite(info.bound)
             else np.inf
         )
     return OptResult(
@@ -567,5 +702,10 @@ def solve_flow(
             "arcs": graph.n_arcs,
             "energy_states": graph.energy_states(),
             "rounding": None if exact else rounding,
+            "variables": int(fm.model.nvars),
+            "start": start_used,
+            "start_objective": float(start_obj),
+            "start_seconds": start_s,
+            "returned_start": returned_start,
         },
     )

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import highspy
 import linopy
+import numpy as np
 
 __all__ = ["SolveInfo", "solve_highs", "solver_version", "check_solver_options"]
 
@@ -54,11 +55,17 @@ def solve_highs(
     seed: int,
     log_file: str | Path | None = None,
     highs_options: dict | None = None,
+    start: dict[str, np.ndarray] | None = None,
 ) -> SolveInfo:
     """Solve the (maximisation) model ``m`` in place with HiGHS' direct API.
 
     ``log_file``: where HiGHS writes its log (nothing is printed to the console);
-    ``highs_options``: further HiGHS options (e.g. ``mip_max_improving_sols``).
+    ``highs_options``: further HiGHS options (e.g. ``mip_max_improving_sols``);
+    ``start``: a MIP start, ``{variable name: values}`` (flat, in the variable's label
+    order) for every variable of ``m``. linopy's ``Model.solve`` cannot pass one, so with
+    a start the model is built through linopy's solver API (the same direct HiGHS build)
+    and the start is handed to ``Highs.setSolution`` before the run; HiGHS checks it and
+    keeps it as the first incumbent if it is feasible.
     """
     check_solver_options(time_limit_s, mip_rel_gap, threads, seed)
     opts = dict(
@@ -75,7 +82,10 @@ def solve_highs(
         Path(log_file).parent.mkdir(parents=True, exist_ok=True)
         opts["log_file"] = str(log_file)
     t0 = time.perf_counter()
-    status, condition = m.solve(solver_name="highs", io_api="direct", progress=False, **opts)
+    if start is None:
+        status, condition = m.solve(solver_name="highs", io_api="direct", progress=False, **opts)
+    else:
+        status, condition = _solve_with_start(m, opts, start)
     seconds = time.perf_counter() - t0
     h = m.solver_model
     info = h.getInfo()
@@ -90,3 +100,43 @@ def solve_highs(
         termination=str(condition), has_solution=has_solution, objective=objective,
         bound=bound, gap=gap, seconds=seconds,
     )
+
+
+def _start_vector(m: linopy.Model, start: dict[str, np.ndarray]) -> np.ndarray:
+    """The start as HiGHS column values (columns in linopy's label order)."""
+    n_labels = 1 + max(int(v.labels.values.max(initial=-1)) for _, v in m.variables.items())
+    by_label = np.full(n_labels, np.nan)
+    for name, var in m.variables.items():
+        if name not in start:
+            raise ValueError(f"MIP start lacks variable {name!r}")
+        labels = var.labels.values.reshape(-1)
+        vals = np.asarray(start[name], dtype=float).reshape(-1)
+        if vals.shape != labels.shape:
+            raise ValueError(f"MIP start for {name!r} has {vals.size} values, expected {labels.size}")
+        ok = labels >= 0
+        by_label[labels[ok]] = vals[ok]
+    cols = by_label[m.matrices.vlabels]
+    if np.isnan(cols).any():
+        raise ValueError("MIP start does not cover every column")
+    return cols
+
+
+def _solve_with_start(m: linopy.Model, opts: dict, start: dict[str, np.ndarray]) -> tuple[str, str]:
+    """``m.solve(solver_name="highs", io_api="direct")`` with a MIP start."""
+    m.reset_solution()
+    m.constraints.sanitize_zeros()
+    m.constraints.sanitize_infinities()
+    m.solver = None
+    solver = linopy.solvers.Solver.from_name(
+        "highs", model=m, io_api="direct", options=opts,
+        explicit_coordinate_names=False, set_names=False, log_fn=None,
+    )
+    m.solver = solver
+    h = solver.solver_model
+    sol = highspy.HighsSolution()
+    sol.col_value = _start_vector(m, start).tolist()
+    sol.value_valid = True
+    if h.setSolution(sol) == highspy.HighsStatus.kError:
+        raise RuntimeError("HiGHS rejected the MIP start")
+    result = solver.solve()
+    return m.assign_result(result)
