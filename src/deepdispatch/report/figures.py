@@ -8,6 +8,8 @@ frames of :mod:`deepdispatch.evaluate` and the instance. Save with
 
 from __future__ import annotations
 
+import textwrap
+
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
@@ -149,8 +151,8 @@ def training_curve_figure(
         for ax in axes:
             ax.legend(loc="lower right")
         title = f"Training of MA-DQN, {case}"
-        if study_note:
-            title += f"\n{study_note}"
+        if study_note:  # wrapped: the figure is narrower than the note
+            title += "\n" + "\n".join(textwrap.wrap(study_note, 110))
         fig.suptitle(title)
     return fig
 
