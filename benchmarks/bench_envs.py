@@ -22,29 +22,22 @@ import numpy as np  # noqa: E402
 from deepdispatch.dynamics import step as dynamics_step  # noqa: E402
 from deepdispatch.envs import JointDispatchEnv, SequentialDispatchEnv  # noqa: E402
 from deepdispatch.instance import load_instance  # noqa: E402
+from deepdispatch.plans import default_placement  # noqa: E402
 from deepdispatch.synthetic import synthetic_instance  # noqa: E402
 
 
-def _placement(inst) -> np.ndarray:
-    """Fill vertiports 1..M in order up to their pads (aircraft in increasing id order)."""
-    out = []
-    for k in range(1, inst.M + 1):
-        out += [k] * int(inst.pads[k])
-    return np.array(out[: inst.N], dtype=np.int64)
-
-
-def bench_sequential(inst, placement, seconds: float, **kw) -> float:
-    env = SequentialDispatchEnv(inst, placement, "paper", **kw)
+def bench_env(env, seconds: float, batch: int = 1000) -> float:
+    """Steps per second of ``env`` under random valid actions (from ``info["action_mask"]``)."""
     rng = np.random.default_rng(0)
     obs, info = env.reset(seed=0)
     n, t0 = 0, time.perf_counter()
     while True:
-        for _ in range(1000):
+        for _ in range(batch):
             valid = np.flatnonzero(info["action_mask"])
             obs, r, term, trunc, info = env.step(int(valid[rng.integers(valid.size)]))
             if term:
                 obs, info = env.reset()
-        n += 1000
+        n += batch
         dt = time.perf_counter() - t0
         if dt >= seconds:
             return n / dt
@@ -68,23 +61,6 @@ def bench_dynamics(inst, placement, seconds: float) -> float:
             return n / dt
 
 
-def bench_joint(inst, placement, seconds: float) -> float:
-    env = JointDispatchEnv(inst, placement, "paper")
-    rng = np.random.default_rng(0)
-    obs, info = env.reset(seed=0)
-    n, t0 = 0, time.perf_counter()
-    while True:
-        for _ in range(200):
-            valid = np.flatnonzero(info["action_mask"])
-            obs, r, term, trunc, info = env.step(int(valid[rng.integers(valid.size)]))
-            if term:
-                obs, info = env.reset()
-        n += 200
-        dt = time.perf_counter() - t0
-        if dt >= seconds:
-            return n / dt
-
-
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("instance", nargs="?", help="instance JSON (default: synthetic M5 N20)")
@@ -95,14 +71,15 @@ def main() -> None:
     except (AttributeError, OSError):
         pass
     inst = load_instance(args.instance) if args.instance else synthetic_instance(5, 20, seed=0)
-    pl = _placement(inst)
+    pl = default_placement(inst)
     print(f"instance {inst.case}: M={inst.M} N={inst.N} T={inst.T} routes={len(inst.routes)}")
     for kw in ({}, {"obs_mask": True, "obs_extra": True}):
-        rate = bench_sequential(inst, pl, args.seconds, **kw)
+        rate = bench_env(SequentialDispatchEnv(inst, pl, "paper", **kw), args.seconds)
         print(f"SequentialDispatchEnv {kw or 'plain'}: {rate:,.0f} agent decisions/s")
     print(f"dynamics.step: {bench_dynamics(inst, pl, args.seconds):,.0f} joint steps/s")
     small = synthetic_instance(3, 5, seed=0)
-    print(f"JointDispatchEnv M3 N5 (1024 actions): {bench_joint(small, _placement(small), args.seconds):,.0f} joint steps/s")
+    joint = JointDispatchEnv(small, default_placement(small), "paper")
+    print(f"JointDispatchEnv M3 N5 (1024 actions): {bench_env(joint, args.seconds, batch=200):,.0f} joint steps/s")
 
 
 if __name__ == "__main__":
