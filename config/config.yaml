@@ -90,6 +90,7 @@ train:
         n_steps: 1
         masking: false
         double_q: false
+        dueling: false
         obs_extra: false
         keep_best: false
         eval_every_episodes: 100

@@ -147,3 +147,55 @@ def test_hyperparameters_name_the_library(ma_run):
     hyper = json.loads((out / "hyperparameters.json").read_text())
     assert hyper["library"].startswith("stable-baselines3 ") and ", torch " in hyper["library"]
     assert hyper["transitions"] == "aircraft"
+
+
+def test_team_transitions_carry_the_fleet_reward_between_an_aircraft_s_decisions(tiny):
+    """aircraft_reward = team: aircraft i's reward of step t is the fleet's profit from
+    its decision in t to its decision in t+1, divided by N; the same obs links as aircraft."""
+    from deepdispatch.agents.dqn import DispatchDQN, MaskedDQNPolicy
+    from deepdispatch.dynamics import simulate
+    from deepdispatch.envs import SequentialDispatchEnv
+
+    env = SequentialDispatchEnv(tiny, PLACEMENT, "dollar", obs_mask=True)
+    model = DispatchDQN(MaskedDQNPolicy, env, learning_starts=10**6, gamma=1.0, seed=1,
+                        aircraft_transitions=True, aircraft_reward="team", device="cpu")
+    per_ep = tiny.T * tiny.N
+    model.learn(total_timesteps=per_ep)
+    buf, core = model.replay_buffer, env.core
+    obs = buf.observations[:per_ep, 0]
+    ids = obs[:, core.o_id:core.o_id + tiny.N].argmax(axis=1)
+    t = np.rint(obs[:, 0] * tiny.T).astype(int)
+    acts = np.zeros((tiny.T, tiny.N), dtype=np.int64)
+    acts[t, ids] = buf.actions[:per_ep, 0, 0]
+    P = simulate(tiny, PLACEMENT, acts).profit / (tiny.capacity * tiny.l_max)  # (T, N)
+    want = np.zeros((tiny.T, tiny.N))
+    for s in range(tiny.T):
+        for i in range(tiny.N):
+            nxt = P[s + 1, :i].sum() if s + 1 < tiny.T else 0.0
+            want[s, i] = (P[s, i:].sum() + nxt) / tiny.N
+    got = np.zeros((tiny.T, tiny.N))
+    got[t, ids] = buf.rewards[:per_ep, 0]
+    assert got == pytest.approx(want, abs=1e-6)
+
+
+def test_dueling_masked_network_saves_and_loads(tiny, tmp_path):
+    """dueling = true: a DuelingHead under the mask; masked actions stay at MASKED_Q and
+    the saved model gives the same Q-values after loading."""
+    import torch as th
+
+    from deepdispatch.agents.dqn import MASKED_Q, DispatchDQN, DuelingHead, MaskedDQNPolicy
+    from deepdispatch.envs import SequentialDispatchEnv
+
+    env = SequentialDispatchEnv(tiny, PLACEMENT, "dollar", obs_mask=True, obs_extra=True)
+    model = DispatchDQN(MaskedDQNPolicy, env, learning_starts=10, gamma=1.0, seed=0, device="cpu",
+                        policy_kwargs={"net_arch": [32], "masked": True, "dueling": True})
+    model.learn(total_timesteps=200)
+    assert isinstance(model.q_net.q_net, DuelingHead) and isinstance(model.q_net_target.q_net, DuelingHead)
+    obs, info = env.reset()
+    x = th.as_tensor(obs[None, :])
+    q = model.q_net(x).detach().numpy()[0]
+    mask = info["action_mask"]
+    assert np.all(q[mask == 0] == MASKED_Q) and np.all(q[mask == 1] > MASKED_Q / 2)
+    model.save(tmp_path / "m.zip")
+    back = DispatchDQN.load(tmp_path / "m.zip", device="cpu")
+    assert np.allclose(back.q_net(x).detach().numpy()[0], q)

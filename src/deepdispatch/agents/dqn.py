@@ -25,28 +25,77 @@ import numpy as np
 import torch as th
 import torch.nn.functional as F
 from stable_baselines3 import DQN
+from stable_baselines3.common.torch_layers import create_mlp
 from stable_baselines3.dqn.policies import DQNPolicy, QNetwork
+from torch import nn
 
-__all__ = ["MASKED_Q", "MaskedQNetwork", "MaskedDQNPolicy", "DispatchDQN"]
+__all__ = ["MASKED_Q", "DuelingHead", "MaskedQNetwork", "MaskedDQNPolicy", "DispatchDQN"]
 
 MASKED_Q = -1e8  # Q-value given to masked actions
 
 
+class DuelingHead(nn.Module):
+    """Dueling Q head (Wang et al. 2016): Q = V + A - mean_a A over a shared ReLU MLP trunk."""
+
+    def __init__(self, features_dim: int, n_actions: int, net_arch: list[int], activation_fn) -> None:
+        super().__init__()
+        self.trunk = nn.Sequential(*create_mlp(features_dim, -1, net_arch, activation_fn))
+        last = net_arch[-1] if net_arch else features_dim
+        self.value = nn.Linear(last, 1)
+        self.advantage = nn.Linear(last, n_actions)
+
+    def forward(self, x: th.Tensor) -> th.Tensor:
+        h = self.trunk(x)
+        a = self.advantage(h)
+        return self.value(h) + a - a.mean(dim=1, keepdim=True)
+
+
 class MaskedQNetwork(QNetwork):
-    """QNetwork whose output (batch, n_actions) is MASKED_Q where obs[:, -n_actions:] < 0.5."""
+    """QNetwork whose output (batch, n_actions) is MASKED_Q where obs[:, -n_actions:] < 0.5.
+
+    masked=False gives the plain QNetwork; dueling=True replaces the MLP by a
+    :class:`DuelingHead` with the same hidden layers.
+    """
+
+    def __init__(self, *args, masked: bool = True, dueling: bool = False, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self.masked, self.dueling = bool(masked), bool(dueling)
+        if self.dueling:
+            self.q_net = DuelingHead(self.features_dim, int(self.action_space.n), list(self.net_arch),
+                                     self.activation_fn)
 
     def forward(self, obs: th.Tensor) -> th.Tensor:
         q = super().forward(obs)
+        if not self.masked:
+            return q
         n = q.shape[1]
         return q.masked_fill(obs[:, -n:] < 0.5, MASKED_Q)
 
+    def _get_constructor_parameters(self) -> dict:
+        data = super()._get_constructor_parameters()
+        data.update(masked=self.masked, dueling=self.dueling)
+        return data
+
 
 class MaskedDQNPolicy(DQNPolicy):
-    """DQNPolicy with masked online and target Q-networks (MLP features)."""
+    """DQNPolicy with :class:`MaskedQNetwork` online and target networks (MLP features).
+
+    masked: mask from the observation's last n_actions entries (the env's ``obs_mask``);
+    dueling: dueling head.
+    """
+
+    def __init__(self, *args, masked: bool = True, dueling: bool = False, **kwargs) -> None:
+        self.masked, self.dueling = bool(masked), bool(dueling)
+        super().__init__(*args, **kwargs)
 
     def make_q_net(self) -> QNetwork:
         net_args = self._update_features_extractor(self.net_args, features_extractor=None)
-        return MaskedQNetwork(**net_args).to(self.device)
+        return MaskedQNetwork(**net_args, masked=self.masked, dueling=self.dueling).to(self.device)
+
+    def _get_constructor_parameters(self) -> dict:
+        data = super()._get_constructor_parameters()
+        data.update(masked=self.masked, dueling=self.dueling)
+        return data
 
 
 class DispatchDQN(DQN):
@@ -56,9 +105,12 @@ class DispatchDQN(DQN):
     """
 
     def __init__(self, *args, double_q: bool = False, aircraft_transitions: bool = False,
-                 aircraft_n_steps: int = 1, **kwargs):
+                 aircraft_n_steps: int = 1, aircraft_reward: str = "own", **kwargs):
+        if aircraft_reward not in ("own", "team"):
+            raise ValueError(f"aircraft_reward must be 'own' or 'team', got {aircraft_reward!r}")
         self.double_q = double_q
         self.aircraft_transitions = aircraft_transitions
+        self.aircraft_reward = aircraft_reward
         self.aircraft_n_steps = int(aircraft_n_steps)
         self._episode: dict[int, list] = {}
         super().__init__(*args, **kwargs)
@@ -83,23 +135,40 @@ class DispatchDQN(DQN):
         self._last_obs = new_obs
 
     def add_aircraft_episode(self, replay_buffer, episode: dict[int, list], terminal_obs) -> None:
-        """Add one episode's per-aircraft n-step transitions: episode[i] = [[obs, action, reward], ...]."""
+        """Add one episode's per-aircraft n-step transitions: episode[i] = [[obs, action, reward], ...].
+
+        With ``aircraft_reward="team"`` the reward of aircraft i's step t is the fleet's
+        reward earned from i's decision in step t up to its decision in step t+1,
+        sum_{j>=i} r_j(t) + sum_{j<i} r_j(t+1), divided by N (so the Q-values keep the
+        scale of one aircraft's; with gamma = 1 the argmax is unchanged).
+        """
         n = self.aircraft_n_steps
         term = np.asarray(terminal_obs)[None, :]
-        for i in sorted(episode):
+        agents = sorted(episode)
+        own = np.array([[step[2] for step in episode[i]] for i in agents])  # (N, T)
+        if self.aircraft_reward == "team":
+            N, T = own.shape
+            R = own.T  # (T, N)
+            later = np.cumsum(R[:, ::-1], axis=1)[:, ::-1]  # later[t, i] = sum_{j>=i} R[t, j]
+            earlier = np.concatenate([np.zeros((T, 1)), np.cumsum(R, axis=1)[:, :-1]], axis=1)
+            nxt = np.vstack([earlier[1:], np.zeros((1, N))])  # sum_{j<i} R[t+1, j]
+            rewards = ((later + nxt) / N).T  # (N, T)
+        else:
+            rewards = own
+        for row, i in enumerate(agents):
             seq = episode[i]
             T = len(seq)
             for t in range(T):
                 end = min(t + n, T)
-                ret = sum(seq[k][2] for k in range(t, end))
+                ret = float(rewards[row, t:end].sum())
                 done = end >= T
-                nxt = term if done else seq[end][0][None, :]
-                replay_buffer.add(seq[t][0][None, :], nxt, np.array([[seq[t][1]]]), np.array([ret]),
+                nxt_obs = term if done else seq[end][0][None, :]
+                replay_buffer.add(seq[t][0][None, :], nxt_obs, np.array([[seq[t][1]]]), np.array([ret]),
                                   np.array([done]), [{}])
 
     @property
     def masked(self) -> bool:
-        return isinstance(self.policy, MaskedDQNPolicy)
+        return isinstance(self.policy, MaskedDQNPolicy) and self.policy.masked
 
     def predict(self, observation, state=None, episode_start=None, deterministic: bool = False):
         if deterministic or not self.masked:

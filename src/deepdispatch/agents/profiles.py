@@ -24,6 +24,7 @@ n_steps               n-step returns (1 = plain DQN); decisions, or the aircraft
                       steps with ``transitions: aircraft``
 masking               action mask in the observation, masked Q in acting and in the target
 double_q              double-DQN target
+dueling               dueling Q head (value + advantage streams over the same hidden layers)
 obs_extra             extra observation features (free pads per vertiport; MA only)
 episodes              training episodes (timesteps = episodes x decisions per episode)
 max_timesteps         cap on the timesteps (0 = none): bounds the large cases' time
@@ -58,6 +59,7 @@ _PAPER_COMMON = {
     "n_steps": 1,
     "masking": False,
     "double_q": False,
+    "dueling": False,
     "obs_extra": False,
     "keep_best": False,
     "eval_every_episodes": 100,

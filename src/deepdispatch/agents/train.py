@@ -201,11 +201,15 @@ def train(
     env = make_env(inst, placement, method, hyper)
     env.reset(seed=seed)
     eval_env = make_env(inst, placement, method, hyper)
-    policy = MaskedDQNPolicy if hyper["masking"] else "MlpPolicy"
+    masked, dueling = bool(hyper["masking"]), bool(hyper["dueling"])
+    policy = MaskedDQNPolicy if masked or dueling else "MlpPolicy"
+    policy_kwargs: dict[str, Any] = {"net_arch": list(hyper["net_arch"])}
+    if policy is MaskedDQNPolicy:
+        policy_kwargs.update(masked=masked, dueling=dueling)
     transitions = hyper.get("transitions", "decision")
-    if transitions not in ("decision", "aircraft"):
-        raise ValueError(f"transitions must be 'decision' or 'aircraft', got {transitions!r}")
-    per_aircraft = transitions == "aircraft" and method == "ma_dqn"
+    if transitions not in ("decision", "aircraft", "team"):
+        raise ValueError(f"transitions must be 'decision', 'aircraft' or 'team', got {transitions!r}")
+    per_aircraft = transitions in ("aircraft", "team") and method == "ma_dqn"
     model = DispatchDQN(
         policy, env,
         learning_rate=hyper["learning_rate"], buffer_size=int(hyper["buffer_size"]),
@@ -217,8 +221,9 @@ def train(
         exploration_fraction=float(hyper["exploration_fraction"]),
         exploration_initial_eps=float(hyper["exploration_initial_eps"]),
         exploration_final_eps=float(hyper["exploration_final_eps"]),
-        policy_kwargs={"net_arch": list(hyper["net_arch"])},
+        policy_kwargs=policy_kwargs,
         double_q=bool(hyper["double_q"]), aircraft_transitions=per_aircraft,
+        aircraft_reward="team" if transitions == "team" else "own",
         aircraft_n_steps=int(hyper["n_steps"]), seed=seed, device="cpu", verbose=0,
     )
     rec = _Recorder(inst, placement, method, hyper, total, eval_env)

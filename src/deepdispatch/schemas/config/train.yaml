@@ -41,10 +41,11 @@ properties:
               n_steps: {type: integer, minimum: 1}
               masking: {type: boolean}
               double_q: {type: boolean}
+              dueling: {type: boolean}
               obs_extra: {type: boolean}
               keep_best: {type: boolean}
               eval_every_episodes: {type: integer, minimum: 1}
               episodes: {type: integer, minimum: 1}
               max_timesteps: {type: integer, minimum: 0}
-              transitions: {type: string, enum: [decision, aircraft]}
+              transitions: {type: string, enum: [decision, aircraft, team]}
         sa_dqn: *hyper
