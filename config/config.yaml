@@ -97,6 +97,8 @@ train:
         episodes: 2000
         max_timesteps: 150000
         transitions: decision   # replay transitions: decision -> next decision (team reward)
+        team_spirit: 0.0        # aircraft transitions: weight of the fleet's reward in each aircraft's
+        team_spirit_fraction: 0.0  # ... reached linearly over this fraction of training
       sa_dqn:
         <<: *paper_ma
         learning_rate: 1.0e-5

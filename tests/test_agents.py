@@ -150,7 +150,7 @@ def test_hyperparameters_name_the_library(ma_run):
 
 
 def test_team_transitions_carry_the_fleet_reward_between_an_aircraft_s_decisions(tiny):
-    """aircraft_reward = team: aircraft i's reward of step t is the fleet's profit from
+    """team_spirit = 1: aircraft i's reward of step t is the fleet's profit from
     its decision in t to its decision in t+1, divided by N; the same obs links as aircraft."""
     from deepdispatch.agents.dqn import DispatchDQN, MaskedDQNPolicy
     from deepdispatch.dynamics import simulate
@@ -158,7 +158,7 @@ def test_team_transitions_carry_the_fleet_reward_between_an_aircraft_s_decisions
 
     env = SequentialDispatchEnv(tiny, PLACEMENT, "dollar", obs_mask=True)
     model = DispatchDQN(MaskedDQNPolicy, env, learning_starts=10**6, gamma=1.0, seed=1,
-                        aircraft_transitions=True, aircraft_reward="team", device="cpu")
+                        aircraft_transitions=True, team_spirit=1.0, device="cpu")
     per_ep = tiny.T * tiny.N
     model.learn(total_timesteps=per_ep)
     buf, core = model.replay_buffer, env.core

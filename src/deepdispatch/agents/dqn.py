@@ -13,7 +13,8 @@ storing each decision -> the next decision (whoever makes it) with the decision'
 of the team reward, the replay buffer gets, per aircraft i and step t, the transition
 from i's observation at its decision in step t to i's observation at its decision in
 step t+n, with i's own real rewards of steps t..t+n-1 (``info["aircraft_rewards"]`` of
-:class:`~deepdispatch.envs.SequentialDispatchEnv`). The shared Q-network then values an
+:class:`~deepdispatch.envs.SequentialDispatchEnv`), optionally mixed with the fleet's
+reward (``team_spirit``, see :meth:`DispatchDQN.add_aircraft_episode`). The shared Q-network then values an
 aircraft's action by its own future profit over T steps (the study's per-agent rewards)
 rather than the whole fleet's over T*N decisions. The transitions of an episode are added
 when it ends. n-step sums need gamma = 1 (the plain buffer bootstraps with gamma).
@@ -105,12 +106,15 @@ class DispatchDQN(DQN):
     """
 
     def __init__(self, *args, double_q: bool = False, aircraft_transitions: bool = False,
-                 aircraft_n_steps: int = 1, aircraft_reward: str = "own", **kwargs):
-        if aircraft_reward not in ("own", "team"):
-            raise ValueError(f"aircraft_reward must be 'own' or 'team', got {aircraft_reward!r}")
+                 aircraft_n_steps: int = 1, team_spirit: float = 0.0, team_spirit_fraction: float = 0.0,
+                 **kwargs):
+        if not (0.0 <= team_spirit <= 1.0 and 0.0 <= team_spirit_fraction <= 1.0):
+            raise ValueError(f"team_spirit and team_spirit_fraction must be in [0, 1], got "
+                             f"{team_spirit} and {team_spirit_fraction}")
         self.double_q = double_q
         self.aircraft_transitions = aircraft_transitions
-        self.aircraft_reward = aircraft_reward
+        self.team_spirit = float(team_spirit)
+        self.team_spirit_fraction = float(team_spirit_fraction)
         self.aircraft_n_steps = int(aircraft_n_steps)
         self._episode: dict[int, list] = {}
         super().__init__(*args, **kwargs)
@@ -134,25 +138,35 @@ class DispatchDQN(DQN):
             self._episode = {}
         self._last_obs = new_obs
 
+    @property
+    def current_team_spirit(self) -> float:
+        """tau now: team_spirit reached linearly over the first team_spirit_fraction of training."""
+        if self.team_spirit_fraction <= 0.0:
+            return self.team_spirit
+        done = 1.0 - self._current_progress_remaining
+        return self.team_spirit * min(1.0, done / self.team_spirit_fraction)
+
     def add_aircraft_episode(self, replay_buffer, episode: dict[int, list], terminal_obs) -> None:
         """Add one episode's per-aircraft n-step transitions: episode[i] = [[obs, action, reward], ...].
 
-        With ``aircraft_reward="team"`` the reward of aircraft i's step t is the fleet's
+        Reward of aircraft i's step t: (1 - tau) r_i(t) + tau W_i(t) / N, tau =
+        :attr:`current_team_spirit` (OpenAI Five's "team spirit"). W_i(t) is the fleet's
         reward earned from i's decision in step t up to its decision in step t+1,
-        sum_{j>=i} r_j(t) + sum_{j<i} r_j(t+1), divided by N (so the Q-values keep the
-        scale of one aircraft's; with gamma = 1 the argmax is unchanged).
+        sum_{j>=i} r_j(t) + sum_{j<i} r_j(t+1); dividing by N keeps the Q-values at the
+        scale of one aircraft's (with tau = 1 and gamma = 1 the argmax is unchanged).
         """
         n = self.aircraft_n_steps
         term = np.asarray(terminal_obs)[None, :]
         agents = sorted(episode)
         own = np.array([[step[2] for step in episode[i]] for i in agents])  # (N, T)
-        if self.aircraft_reward == "team":
+        tau = self.current_team_spirit
+        if tau > 0.0:
             N, T = own.shape
             R = own.T  # (T, N)
             later = np.cumsum(R[:, ::-1], axis=1)[:, ::-1]  # later[t, i] = sum_{j>=i} R[t, j]
             earlier = np.concatenate([np.zeros((T, 1)), np.cumsum(R, axis=1)[:, :-1]], axis=1)
             nxt = np.vstack([earlier[1:], np.zeros((1, N))])  # sum_{j<i} R[t+1, j]
-            rewards = ((later + nxt) / N).T  # (N, T)
+            rewards = (1.0 - tau) * own + tau * ((later + nxt) / N).T  # (N, T)
         else:
             rewards = own
         for row, i in enumerate(agents):

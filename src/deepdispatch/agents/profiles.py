@@ -34,6 +34,10 @@ transitions           ``decision`` (each decision -> the next one, whoever makes
                       team's rewards) or ``aircraft`` (MA only: each aircraft's decision ->
                       its own next decision, n steps later, with its own real rewards;
                       see :mod:`deepdispatch.agents.dqn`)
+team_spirit           tau (``transitions: aircraft``): the reward of an aircraft's step is
+                      (1 - tau) x its own + tau x the fleet's over its window / N
+team_spirit_fraction  fraction of training over which tau rises linearly from 0 to
+                      team_spirit (0 = tau from the start)
 ===================== ====================================================================
 """
 
@@ -65,6 +69,8 @@ _PAPER_COMMON = {
     "eval_every_episodes": 100,
     "max_timesteps": 150000,
     "transitions": "decision",
+    "team_spirit": 0.0,
+    "team_spirit_fraction": 0.0,
 }
 
 DEFAULT_PROFILES: dict[str, dict[str, dict[str, Any]]] = {

@@ -207,9 +207,9 @@ def train(
     if policy is MaskedDQNPolicy:
         policy_kwargs.update(masked=masked, dueling=dueling)
     transitions = hyper.get("transitions", "decision")
-    if transitions not in ("decision", "aircraft", "team"):
-        raise ValueError(f"transitions must be 'decision', 'aircraft' or 'team', got {transitions!r}")
-    per_aircraft = transitions in ("aircraft", "team") and method == "ma_dqn"
+    if transitions not in ("decision", "aircraft"):
+        raise ValueError(f"transitions must be 'decision' or 'aircraft', got {transitions!r}")
+    per_aircraft = transitions == "aircraft" and method == "ma_dqn"
     model = DispatchDQN(
         policy, env,
         learning_rate=hyper["learning_rate"], buffer_size=int(hyper["buffer_size"]),
@@ -223,7 +223,7 @@ def train(
         exploration_final_eps=float(hyper["exploration_final_eps"]),
         policy_kwargs=policy_kwargs,
         double_q=bool(hyper["double_q"]), aircraft_transitions=per_aircraft,
-        aircraft_reward="team" if transitions == "team" else "own",
+        team_spirit=float(hyper["team_spirit"]), team_spirit_fraction=float(hyper["team_spirit_fraction"]),
         aircraft_n_steps=int(hyper["n_steps"]), seed=seed, device="cpu", verbose=0,
     )
     rec = _Recorder(inst, placement, method, hyper, total, eval_env)

@@ -47,5 +47,7 @@ properties:
               eval_every_episodes: {type: integer, minimum: 1}
               episodes: {type: integer, minimum: 1}
               max_timesteps: {type: integer, minimum: 0}
-              transitions: {type: string, enum: [decision, aircraft, team]}
+              transitions: {type: string, enum: [decision, aircraft]}
+              team_spirit: {type: number, minimum: 0, maximum: 1}
+              team_spirit_fraction: {type: number, minimum: 0, maximum: 1}
         sa_dqn: *hyper
