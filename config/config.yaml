@@ -99,6 +99,7 @@ train:
         transitions: decision   # replay transitions: decision -> next decision (team reward)
         team_spirit: 0.0        # aircraft transitions: weight of the fleet's reward in each aircraft's
         team_spirit_fraction: 0.0  # ... reached linearly over this fraction of training
+        team_spirit_start: 0.0  # ... after this fraction of training (tau = 0 before)
       sa_dqn:
         <<: *paper_ma
         learning_rate: 1.0e-5

@@ -199,3 +199,20 @@ def test_dueling_masked_network_saves_and_loads(tiny, tmp_path):
     model.save(tmp_path / "m.zip")
     back = DispatchDQN.load(tmp_path / "m.zip", device="cpu")
     assert np.allclose(back.q_net(x).detach().numpy()[0], q)
+
+
+def test_team_spirit_schedule(tiny):
+    """tau is 0 before team_spirit_start, then rises linearly to team_spirit."""
+    from deepdispatch.agents.dqn import DispatchDQN, MaskedDQNPolicy
+    from deepdispatch.envs import SequentialDispatchEnv
+
+    env = SequentialDispatchEnv(tiny, PLACEMENT, "dollar", obs_mask=True)
+    model = DispatchDQN(MaskedDQNPolicy, env, gamma=1.0, aircraft_transitions=True, device="cpu",
+                        team_spirit=0.8, team_spirit_start=0.2, team_spirit_fraction=0.4)
+    taus = []
+    for done in (0.0, 0.2, 0.4, 0.6, 0.9):
+        model._current_progress_remaining = 1.0 - done
+        taus.append(model.current_team_spirit)
+    assert taus == pytest.approx([0.0, 0.0, 0.4, 0.8, 0.8])
+    with pytest.raises(ValueError, match="team_spirit_start"):
+        DispatchDQN(MaskedDQNPolicy, env, team_spirit_start=1.5, device="cpu")

@@ -107,10 +107,12 @@ class DispatchDQN(DQN):
 
     def __init__(self, *args, double_q: bool = False, aircraft_transitions: bool = False,
                  aircraft_n_steps: int = 1, team_spirit: float = 0.0, team_spirit_fraction: float = 0.0,
-                 **kwargs):
-        if not (0.0 <= team_spirit <= 1.0 and 0.0 <= team_spirit_fraction <= 1.0):
-            raise ValueError(f"team_spirit and team_spirit_fraction must be in [0, 1], got "
-                             f"{team_spirit} and {team_spirit_fraction}")
+                 team_spirit_start: float = 0.0, **kwargs):
+        for name, v in (("team_spirit", team_spirit), ("team_spirit_fraction", team_spirit_fraction),
+                        ("team_spirit_start", team_spirit_start)):
+            if not 0.0 <= v <= 1.0:
+                raise ValueError(f"{name} must be in [0, 1], got {v}")
+        self.team_spirit_start = float(team_spirit_start)
         self.double_q = double_q
         self.aircraft_transitions = aircraft_transitions
         self.team_spirit = float(team_spirit)
@@ -140,10 +142,13 @@ class DispatchDQN(DQN):
 
     @property
     def current_team_spirit(self) -> float:
-        """tau now: team_spirit reached linearly over the first team_spirit_fraction of training."""
+        """tau now: 0 until team_spirit_start of training, then linear to team_spirit over the
+        next team_spirit_fraction of training."""
+        done = 1.0 - self._current_progress_remaining - self.team_spirit_start
+        if done < 0.0:
+            return 0.0
         if self.team_spirit_fraction <= 0.0:
             return self.team_spirit
-        done = 1.0 - self._current_progress_remaining
         return self.team_spirit * min(1.0, done / self.team_spirit_fraction)
 
     def add_aircraft_episode(self, replay_buffer, episode: dict[int, list], terminal_obs) -> None:
@@ -194,7 +199,12 @@ class DispatchDQN(DQN):
                 return np.array(self.action_space.sample(mask=(obs[-n:] > 0.5).astype(np.int8))), state
             acts = [self.action_space.sample(mask=(o[-n:] > 0.5).astype(np.int8)) for o in obs]
             return np.array(acts), state
-        return self.policy.predict(observation, state, episode_start, deterministic)
+        # greedy: the masked Q-network directly (SB3's policy.predict adds ~100 us per call)
+        obs = np.asarray(observation, dtype=np.float32)
+        with th.no_grad():
+            q = self.q_net(th.from_numpy(obs.reshape(-1, obs.shape[-1])))
+        acts = q.argmax(dim=1).numpy()
+        return (acts if obs.ndim > 1 else acts[0]), state
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         if not self.double_q:
@@ -205,11 +215,14 @@ class DispatchDQN(DQN):
         for _ in range(gradient_steps):
             data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
             discounts = data.discounts if data.discounts is not None else self.gamma
+            # one online forward for obs and next obs; the next-obs half only picks actions
+            q_all = self.q_net(th.cat([data.observations, data.next_observations]))
+            b = data.observations.shape[0]
             with th.no_grad():
-                best = self.q_net(data.next_observations).argmax(dim=1, keepdim=True)
+                best = q_all[b:].argmax(dim=1, keepdim=True)
                 next_q = th.gather(self.q_net_target(data.next_observations), 1, best)
                 target = data.rewards + (1 - data.dones) * discounts * next_q
-            current = th.gather(self.q_net(data.observations), 1, data.actions.long())
+            current = th.gather(q_all[:b], 1, data.actions.long())
             loss = F.smooth_l1_loss(current, target)
             losses.append(loss.item())
             self.policy.optimizer.zero_grad()

@@ -36,8 +36,9 @@ transitions           ``decision`` (each decision -> the next one, whoever makes
                       see :mod:`deepdispatch.agents.dqn`)
 team_spirit           tau (``transitions: aircraft``): the reward of an aircraft's step is
                       (1 - tau) x its own + tau x the fleet's over its window / N
-team_spirit_fraction  fraction of training over which tau rises linearly from 0 to
-                      team_spirit (0 = tau from the start)
+team_spirit_start     fraction of training before which tau = 0
+team_spirit_fraction  fraction of training (after team_spirit_start) over which tau rises
+                      linearly from 0 to team_spirit (0 = a step to team_spirit)
 ===================== ====================================================================
 """
 
@@ -71,6 +72,7 @@ _PAPER_COMMON = {
     "transitions": "decision",
     "team_spirit": 0.0,
     "team_spirit_fraction": 0.0,
+    "team_spirit_start": 0.0,
 }
 
 DEFAULT_PROFILES: dict[str, dict[str, dict[str, Any]]] = {

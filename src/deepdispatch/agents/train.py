@@ -224,6 +224,7 @@ def train(
         policy_kwargs=policy_kwargs,
         double_q=bool(hyper["double_q"]), aircraft_transitions=per_aircraft,
         team_spirit=float(hyper["team_spirit"]), team_spirit_fraction=float(hyper["team_spirit_fraction"]),
+        team_spirit_start=float(hyper["team_spirit_start"]),
         aircraft_n_steps=int(hyper["n_steps"]), seed=seed, device="cpu", verbose=0,
     )
     rec = _Recorder(inst, placement, method, hyper, total, eval_env)

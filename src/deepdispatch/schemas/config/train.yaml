@@ -50,4 +50,5 @@ properties:
               transitions: {type: string, enum: [decision, aircraft]}
               team_spirit: {type: number, minimum: 0, maximum: 1}
               team_spirit_fraction: {type: number, minimum: 0, maximum: 1}
+              team_spirit_start: {type: number, minimum: 0, maximum: 1}
         sa_dqn: *hyper
