@@ -11,6 +11,8 @@ Usage::
     python benchmarks/bench_train.py results/instances/M3_N5_*.json \\
         --profiles paper improved --methods ma_dqn --seeds 0 --out gaps.csv
     python benchmarks/bench_train.py --synthetic 3x5 4x10 5x20   # synthetic instances
+    python benchmarks/bench_train.py results/instances/M3_N10_LDB.json \
+        --config benchmarks/configs/team_spirit.yaml --profiles own team_ramp improved
 """
 
 from __future__ import annotations
@@ -54,7 +56,8 @@ def main() -> None:
     p.add_argument("--methods", nargs="+", default=["ma_dqn"])
     p.add_argument("--seeds", nargs="+", type=int, default=[0])
     p.add_argument("--timesteps", type=int, help="override the profiles' training length")
-    p.add_argument("--config", help="config YAML whose train section gives the profiles")
+    p.add_argument("--config", nargs="+", help="config YAMLs merged on top of config/config.yaml "
+                   "(as Snakemake's --configfile); their train section gives the profiles")
     p.add_argument("--out", help="CSV of the runs")
     args = p.parse_args()
     logging.basicConfig(level=logging.WARNING)
@@ -62,7 +65,8 @@ def main() -> None:
     if args.config:
         from deepdispatch.config import load_config
 
-        train_cfg = load_config(args.config)["train"]
+        base = Path(__file__).resolve().parents[1] / "config" / "config.yaml"
+        train_cfg = load_config(base, *args.config)["train"]
 
     insts = [load_instance(f) for f in args.instances]
     if args.synthetic:

@@ -100,6 +100,7 @@ train:
         team_spirit: 0.0        # aircraft transitions: weight of the fleet's reward in each aircraft's
         team_spirit_fraction: 0.0  # ... reached linearly over this fraction of training
         team_spirit_start: 0.0  # ... after this fraction of training (tau = 0 before)
+        difference_rewards: false  # aircraft transitions: fleet's reward minus the fleet's had it waited
       sa_dqn:
         <<: *paper_ma
         learning_rate: 1.0e-5

@@ -14,7 +14,10 @@ of the team reward, the replay buffer gets, per aircraft i and step t, the trans
 from i's observation at its decision in step t to i's observation at its decision in
 step t+n, with i's own real rewards of steps t..t+n-1 (``info["aircraft_rewards"]`` of
 :class:`~deepdispatch.envs.SequentialDispatchEnv`), optionally mixed with the fleet's
-reward (``team_spirit``, see :meth:`DispatchDQN.add_aircraft_episode`). The shared Q-network then values an
+reward (``team_spirit``, see :meth:`DispatchDQN.add_aircraft_episode`). With
+``difference_rewards`` the aircraft's reward of a step is its difference reward (the
+fleet's reward of the step minus the fleet's had it waited; Wolpert & Tumer 2002) instead
+of its own, and the team-spirit mix uses the difference rewards too. The shared Q-network then values an
 aircraft's action by its own future profit over T steps (the study's per-agent rewards)
 rather than the whole fleet's over T*N decisions. The transitions of an episode are added
 when it ends. n-step sums need gamma = 1 (the plain buffer bootstraps with gamma).
@@ -107,12 +110,13 @@ class DispatchDQN(DQN):
 
     def __init__(self, *args, double_q: bool = False, aircraft_transitions: bool = False,
                  aircraft_n_steps: int = 1, team_spirit: float = 0.0, team_spirit_fraction: float = 0.0,
-                 team_spirit_start: float = 0.0, **kwargs):
+                 team_spirit_start: float = 0.0, difference_rewards: bool = False, **kwargs):
         for name, v in (("team_spirit", team_spirit), ("team_spirit_fraction", team_spirit_fraction),
                         ("team_spirit_start", team_spirit_start)):
             if not 0.0 <= v <= 1.0:
                 raise ValueError(f"{name} must be in [0, 1], got {v}")
         self.team_spirit_start = float(team_spirit_start)
+        self.difference_rewards = bool(difference_rewards)
         self.double_q = double_q
         self.aircraft_transitions = aircraft_transitions
         self.team_spirit = float(team_spirit)
@@ -133,7 +137,8 @@ class DispatchDQN(DQN):
         ep = self._episode.setdefault(i, [])
         ep.append([np.array(self._last_obs[0], copy=True), int(np.asarray(buffer_action).ravel()[0]), 0.0])
         if info.get("step_closed"):
-            for j, r in enumerate(info["aircraft_rewards"]):
+            key = "aircraft_difference" if self.difference_rewards else "aircraft_rewards"
+            for j, r in enumerate(info[key]):
                 self._episode[j][-1][2] = float(r)
         if dones[0]:
             self.add_aircraft_episode(replay_buffer, self._episode, info["terminal_observation"])

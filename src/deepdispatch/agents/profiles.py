@@ -37,6 +37,8 @@ transitions           ``decision`` (each decision -> the next one, whoever makes
 team_spirit           tau (``transitions: aircraft``): the reward of an aircraft's step is
                       (1 - tau) x its own + tau x the fleet's over its window / N
 team_spirit_start     fraction of training before which tau = 0
+difference_rewards    (``transitions: aircraft``) an aircraft's reward of a step is the
+                      fleet's reward minus the fleet's had it waited, instead of its own
 team_spirit_fraction  fraction of training (after team_spirit_start) over which tau rises
                       linearly from 0 to team_spirit (0 = a step to team_spirit)
 ===================== ====================================================================
@@ -73,6 +75,7 @@ _PAPER_COMMON = {
     "team_spirit": 0.0,
     "team_spirit_fraction": 0.0,
     "team_spirit_start": 0.0,
+    "difference_rewards": False,
 }
 
 DEFAULT_PROFILES: dict[str, dict[str, dict[str, Any]]] = {

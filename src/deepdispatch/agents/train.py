@@ -77,7 +77,8 @@ def make_env(inst: Instance, placement: np.ndarray, method: str, hyper: dict[str
 
     if method == "ma_dqn":
         return SequentialDispatchEnv(inst, placement, hyper["reward"], obs_mask=bool(hyper["masking"]),
-                                     obs_extra=bool(hyper["obs_extra"]))
+                                     obs_extra=bool(hyper["obs_extra"]),
+                                     difference=bool(hyper["difference_rewards"]))
     if method == "sa_dqn":
         return JointDispatchEnv(inst, placement, hyper["reward"], obs_mask=bool(hyper["masking"]))
     raise ValueError(f"unknown method {method!r}; expected one of {METHODS}")
@@ -225,6 +226,7 @@ def train(
         double_q=bool(hyper["double_q"]), aircraft_transitions=per_aircraft,
         team_spirit=float(hyper["team_spirit"]), team_spirit_fraction=float(hyper["team_spirit_fraction"]),
         team_spirit_start=float(hyper["team_spirit_start"]),
+        difference_rewards=bool(hyper["difference_rewards"]) and per_aircraft,
         aircraft_n_steps=int(hyper["n_steps"]), seed=seed, device="cpu", verbose=0,
     )
     rec = _Recorder(inst, placement, method, hyper, total, eval_env)

@@ -51,4 +51,5 @@ properties:
               team_spirit: {type: number, minimum: 0, maximum: 1}
               team_spirit_fraction: {type: number, minimum: 0, maximum: 1}
               team_spirit_start: {type: number, minimum: 0, maximum: 1}
+              difference_rewards: {type: boolean}
         sa_dqn: *hyper
