@@ -123,7 +123,7 @@ train:
         team_spirit: 1.0        # ... mixed into the fleet's reward (OpenAI Five's team spirit):
         team_spirit_start: 0.3  # own reward for the first 30% of training, then a linear ramp
         team_spirit_fraction: 0.3  # to the fleet's reward at 60% (see docs/developer.md)
-        max_timesteps: 200000   # N = 15: 2000 episodes, N = 20: 1667 (about 2.5 min)
+        max_timesteps: 200000   # N = 15: 2000 episodes, N = 20: 1667 (164-191 s measured)
       sa_dqn:
         <<: *paper_ma
         reward: dollar
