@@ -134,9 +134,10 @@ train:
         net_arch: [128, 128, 128]
         masking: true
         double_q: true
+        dueling: true           # 1024 joint actions: M3_N5_MDB 9.87% -> 5.93%, HDB 8.78% -> 6.05%
         keep_best: true
         eval_every_episodes: 20
-        episodes: 15000         # 90k steps, about 300 s on one core
+        episodes: 15000         # 90k steps, about 330-350 s on one core
 
 # --- inputs stage (issue 3): data sources, commute demand, electricity prices ---------
 # Every value below is documented, with its source or rationale, in config/README.md.

@@ -91,7 +91,7 @@ DEFAULT_PROFILES: dict[str, dict[str, dict[str, Any]]] = {
                    "team_spirit_start": 0.3, "team_spirit_fraction": 0.3, "max_timesteps": 200000},
         "sa_dqn": {**_PAPER_COMMON, "reward": "dollar", "learning_rate": 1e-3,
                    "net_arch": [128, 128, 128], "gamma": 1.0, "batch_size": 128, "n_steps": 3,
-                   "masking": True, "double_q": True, "keep_best": True, "episodes": 15000,
+                   "masking": True, "double_q": True, "dueling": True, "keep_best": True, "episodes": 15000,
                    "eval_every_episodes": 20},
     },
 }
