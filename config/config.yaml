@@ -134,7 +134,7 @@ train:
         net_arch: [128, 128, 128]
         masking: true
         double_q: true
-        dueling: true           # 1024 joint actions: M3_N5_MDB 9.87% -> 5.93%, HDB 8.78% -> 6.05%
+        dueling: true           # 1024 joint actions: gaps HDB/MDB/LDB 8.78/9.87/9.72% -> 6.05/5.93/11.69%
         keep_best: true
         eval_every_episodes: 20
         episodes: 15000         # 90k steps, about 330-350 s on one core
