@@ -17,10 +17,10 @@ step t+n, with i's own real rewards of steps t..t+n-1 (``info["aircraft_rewards"
 reward (``team_spirit``, see :meth:`DispatchDQN.add_aircraft_episode`). With
 ``difference_rewards`` the aircraft's reward of a step is its difference reward (the
 fleet's reward of the step minus the fleet's had it waited; Wolpert & Tumer 2002) instead
-of its own, and the team-spirit mix uses the difference rewards too. The shared Q-network then values an
-aircraft's action by its own future profit over T steps (the study's per-agent rewards)
-rather than the whole fleet's over T*N decisions. The transitions of an episode are added
-when it ends. n-step sums need gamma = 1 (the plain buffer bootstraps with gamma).
+of its own, and the team-spirit mix uses the difference rewards too. The shared Q-network
+then values an aircraft's action by its future reward over T steps (its own: the study's
+per-agent rewards; or the fleet's, with team spirit) rather than by the fleet's over
+T*N decisions. The transitions of an episode are added when it ends. n-step sums need gamma = 1 (the plain buffer bootstraps with gamma).
 """
 
 from __future__ import annotations
@@ -105,7 +105,11 @@ class MaskedDQNPolicy(DQNPolicy):
 class DispatchDQN(DQN):
     """DQN with masked exploration (when the policy is masked) and optional double Q.
 
-    double_q: use the double-DQN target r + gamma * Q_target(s', argmax_a Q(s', a)).
+    double_q: use the double-DQN target r + gamma * Q_target(s', argmax_a Q(s', a));
+    aircraft_transitions, aircraft_n_steps: per-aircraft n-step transitions (module
+    docstring); team_spirit, team_spirit_start, team_spirit_fraction: the fleet's share of
+    each aircraft's reward and its linear ramp (:attr:`current_team_spirit`);
+    difference_rewards: difference rewards instead of the aircraft's own.
     """
 
     def __init__(self, *args, double_q: bool = False, aircraft_transitions: bool = False,
@@ -115,12 +119,12 @@ class DispatchDQN(DQN):
                         ("team_spirit_start", team_spirit_start)):
             if not 0.0 <= v <= 1.0:
                 raise ValueError(f"{name} must be in [0, 1], got {v}")
-        self.team_spirit_start = float(team_spirit_start)
-        self.difference_rewards = bool(difference_rewards)
         self.double_q = double_q
         self.aircraft_transitions = aircraft_transitions
         self.team_spirit = float(team_spirit)
+        self.team_spirit_start = float(team_spirit_start)
         self.team_spirit_fraction = float(team_spirit_fraction)
+        self.difference_rewards = bool(difference_rewards)
         self.aircraft_n_steps = int(aircraft_n_steps)
         self._episode: dict[int, list] = {}
         super().__init__(*args, **kwargs)
