@@ -118,7 +118,7 @@ train:
         double_q: true
         obs_extra: true
         keep_best: true         # keep the network with the best greedy plan
-        eval_every_episodes: 20
+        eval_every_episodes: 5  # greedy evaluation (for keep_best); 20 -> 5: M4_N20_MDB 8.89% -> 6.73%
         transitions: aircraft   # each aircraft's decision -> its own next one, own reward ...
         team_spirit: 1.0        # ... mixed into the fleet's reward (OpenAI Five's team spirit):
         team_spirit_start: 0.3  # own reward for the first 30% of training, then a linear ramp
