@@ -42,5 +42,5 @@ rule baselines:
 
 rule train:
     input:
-        all_paths("plans", methods=set(config["train"]["methods"])),
-        all_paths("rows", methods=set(config["train"]["methods"])),
+        all_paths("plans", methods=set(config["train"]["methods"]) | {f"{m}_rollout" for m in ROLLOUT_METHODS}),
+        all_paths("rows", methods=set(config["train"]["methods"]) | {f"{m}_rollout" for m in ROLLOUT_METHODS}),

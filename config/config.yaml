@@ -65,6 +65,13 @@ train:
   # The joint-action agent refuses any case whose (M+1)^N exceeds this.
   sa_max_actions: 5000
   threads: 1
+  # Plan improvement by rollout (deepdispatch.agents.rollout): each trained network's
+  # greedy policy is the base policy of a fortified rollout from the same placement; the
+  # plans are reported as methods ma_dqn_rollout / sa_dqn_rollout beside the greedy ones.
+  rollout:
+    methods: [ma_dqn, sa_dqn]   # trained methods to improve; [] turns rollout off
+    passes: 3                   # searches along the incumbent plan (stops when one finds nothing)
+    beam: 1                     # plans kept per decision (1 = the rollout algorithm)
   # Hyperparameter profile the pipeline trains with (a key of train.profiles).
   profile: improved
   # paper: the study's Table 7 (SPEC section 6); the study gives no training length,

@@ -216,3 +216,81 @@ def test_team_spirit_schedule(tiny):
     assert taus == pytest.approx([0.0, 0.0, 0.4, 0.8, 0.8])
     with pytest.raises(ValueError, match="team_spirit_start"):
         DispatchDQN(MaskedDQNPolicy, env, team_spirit_start=1.5, device="cpu")
+
+
+class _AlwaysRecharge:
+    """A base policy's 'Q-network' that always prefers action 0 (recharge)."""
+
+    def __init__(self, n_actions: int):
+        self.n = n_actions
+
+    def __call__(self, obs):
+        import torch as th
+
+        q = th.zeros((obs.shape[0], self.n))
+        q[:, 0] = 1.0
+        return q
+
+
+def test_rollout_improves_a_do_nothing_base_policy(tiny):
+    from deepdispatch.agents.rollout import rollout_plan
+    from deepdispatch.agents.train import make_env
+    from deepdispatch.dynamics import simulate
+
+    hyper = resolve_hyper(None, "ma_dqn")
+    res = rollout_plan(_AlwaysRecharge(tiny.M + 1), lambda: make_env(tiny, PLACEMENT, "ma_dqn", hyper), passes=2)
+    # recharging full batteries costs nothing: the base plan earns exactly 0
+    assert res.base_profit == 0.0
+    assert res.profit > 0.0
+    assert simulate(tiny, PLACEMENT, res.actions).total_profit == pytest.approx(res.profit, abs=1e-6)
+    assert res.actions.shape == (tiny.T, tiny.N) and len(res.decisions) == tiny.T * tiny.N
+    again = rollout_plan(_AlwaysRecharge(tiny.M + 1), lambda: make_env(tiny, PLACEMENT, "ma_dqn", hyper), passes=2)
+    assert again.decisions == res.decisions
+
+
+def test_rollout_of_a_trained_run_is_no_worse_than_its_greedy_plan(tiny, ma_run):
+    from deepdispatch.agents.rollout import rollout_run
+    from deepdispatch.dynamics import simulate
+
+    res, out = ma_run
+    ro = rollout_run(out, tiny, passes=2)
+    assert ro.base_profit == pytest.approx(res.profit, abs=1e-6)
+    assert ro.profit >= res.profit - 1e-9
+    assert simulate(tiny, PLACEMENT, ro.actions).total_profit == pytest.approx(ro.profit, abs=1e-6)
+    wide = rollout_run(out, tiny, passes=1, beam=3)
+    assert wide.profit >= res.profit - 1e-9
+
+
+def test_rollout_of_sa_dqn_run(tmp_path):
+    from deepdispatch.agents.rollout import rollout_run
+
+    inst = synthetic_instance(2, 2, seed=1)
+    res = train(inst, "sa_dqn", 0, tmp_path, _short("sa_dqn", episodes=100), np.array([1, 2]))
+    ro = rollout_run(tmp_path, inst)
+    assert ro.profit >= res.profit - 1e-9 and ro.actions.shape == (inst.T, inst.N)
+
+
+def test_rollout_run_checks_its_inputs(tiny, ma_run, tmp_path):
+    from deepdispatch.agents.rollout import rollout_plan, rollout_run
+
+    with pytest.raises(FileNotFoundError, match="model.zip"):
+        rollout_run(tmp_path, tiny)
+    _, out = ma_run
+    other = synthetic_instance(3, 3, seed=5)
+    with pytest.raises(ValueError, match="trained on"):
+        rollout_run(out, other)
+    with pytest.raises(ValueError, match="passes"):
+        rollout_plan(None, lambda: None, passes=0)
+    with pytest.raises(ValueError, match="beam"):
+        rollout_plan(None, lambda: None, beam=0)
+
+
+def test_cli_rollout(tiny, ma_run, tmp_path):
+    res, out = ma_run
+    inst_file = tmp_path / "tiny.json"
+    tiny.to_json(inst_file)
+    plan = tmp_path / "ro.csv"
+    assert cli_main(["rollout", str(out), str(inst_file), "--out", str(plan), "--passes", "1"]) == 0
+    report = replay_plan(tiny, read_plan(plan, tiny))
+    assert report.ok and report.profit >= res.profit - 1e-6
+    assert cli_main(["rollout", str(tmp_path), str(inst_file), "--out", str(plan)]) == 2

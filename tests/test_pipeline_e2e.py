@@ -39,7 +39,7 @@ def test_instances_exist_and_load(run_dir, cfg):
 def test_every_plan_replays_to_the_cent(run_dir):
     plans = sorted((run_dir / "results/plans").rglob("*.csv"))
     methods = {p.relative_to(run_dir / "results/plans").parts[0] for p in plans}
-    assert {"opt", "greedy", "random", "ma_dqn", "sa_dqn"} <= methods, methods
+    assert {"opt", "greedy", "random", "ma_dqn", "sa_dqn", "ma_dqn_rollout", "sa_dqn_rollout"} <= methods, methods
     for p in plans:
         inst = load_instance(run_dir / f"results/instances/{p.stem}.json")
         rep = replay_plan(inst, read_plan(p, inst))
@@ -56,6 +56,13 @@ def test_profit_table_has_every_method(run_dir, cfg):
     for _, row in df.iterrows():
         assert row["profit"] <= opt[row["case"]] + 0.01, row.to_dict()
     assert (df[df.method == "opt"]["status"] == "optimal").all()
+    # a rollout plan never earns less than the greedy plan of the network it starts from
+    for m in ("ma_dqn", "sa_dqn"):
+        greedy = df[df.method == m].set_index(["case", "seed"])["profit"]
+        ro = df[df.method == f"{m}_rollout"].set_index(["case", "seed"])
+        assert len(ro) == len(greedy)
+        assert (ro["greedy_profit"] - greedy).abs().max() < 1e-6
+        assert (ro["profit"] >= greedy - 1e-6).all()
 
 
 def test_rerun_has_nothing_to_do(run_dir):

@@ -59,6 +59,23 @@ def _cmd_train(args: argparse.Namespace) -> int:
     return train_cli(args)
 
 
+def _cmd_rollout(args: argparse.Namespace) -> int:
+    """Improve a trained run's greedy plan by rollout; write the plan."""
+    from deepdispatch.agents.rollout import rollout_run
+    from deepdispatch.dynamics import simulate
+    from deepdispatch.instance import load_instance
+    from deepdispatch.plans import read_placement, write_plan
+
+    inst = load_instance(args.instance)
+    placement = read_placement(args.placement, inst) if args.placement else None
+    res = rollout_run(args.run, inst, placement, passes=args.passes, beam=args.beam)
+    traj = simulate(inst, placement if placement is not None else res.placement, res.actions)
+    write_plan(args.out, inst, traj)
+    print(f"rollout: profit ${traj.total_profit:,.2f} (greedy ${res.base_profit:,.2f}), {res.passes} pass(es), "
+          f"{res.completions} completions, {res.seconds:.1f} s -> {args.out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="deepdispatch", description=__doc__.splitlines()[0])
     p.add_argument("-v", "--verbose", action="store_true", help="log at DEBUG level")
@@ -97,6 +114,16 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--config", help="YAML file with the train section (default: package defaults)")
     t.add_argument("--profile", help="hyperparameter profile (default: the config's train.profile)")
     t.set_defaults(func=_cmd_train)
+
+    o = sub.add_parser("rollout", help="improve a trained run's greedy plan by rollout")
+    o.add_argument("run", help="training output directory (model.zip, hyperparameters.json)")
+    o.add_argument("instance")
+    o.add_argument("--out", required=True, help="plan CSV to write")
+    o.add_argument("--placement", help="plan CSV whose t=0 locations give the initial placement "
+                   "(default: the run's own)")
+    o.add_argument("--passes", type=int, default=3, help="searches along the incumbent plan")
+    o.add_argument("--beam", type=int, default=1, help="plans kept per decision")
+    o.set_defaults(func=_cmd_rollout)
     return p
 
 

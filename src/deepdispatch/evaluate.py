@@ -214,7 +214,7 @@ def gap_summary(gaps: pd.DataFrame, study: StudyFigures | None = None) -> pd.Dat
                        study_gap_percent_max=float(sv["value"].max()),
                        study_gap_percent_min=float(sv["value"].min()))
         rows.append(row)
-    order = {"ma_dqn": 0, "sa_dqn": 1, "greedy": 2, "random": 3}
+    order = {"ma_dqn": 0, "ma_dqn_rollout": 1, "sa_dqn": 2, "sa_dqn_rollout": 3, "greedy": 4, "random": 5}
     out = pd.DataFrame(rows)
     if out.empty:
         return pd.DataFrame(columns=["method", "cases", "gap_percent_mean", "gap_percent_max",

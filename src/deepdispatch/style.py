@@ -45,6 +45,8 @@ METHOD_STYLE = {
     "opt": {"color": OKABE_ITO["black"], "marker": "o", "label": "OPT (MILP)"},
     "ma_dqn": {"color": OKABE_ITO["blue"], "marker": "s", "label": "MA-DQN"},
     "sa_dqn": {"color": OKABE_ITO["vermillion"], "marker": "^", "label": "SA-DQN"},
+    "ma_dqn_rollout": {"color": OKABE_ITO["sky_blue"], "marker": "P", "label": "MA-DQN + rollout"},
+    "sa_dqn_rollout": {"color": OKABE_ITO["reddish_purple"], "marker": "X", "label": "SA-DQN + rollout"},
     "greedy": {"color": OKABE_ITO["bluish_green"], "marker": "D", "label": "Greedy"},
     "random": {"color": OKABE_ITO["orange"], "marker": "v", "label": "Random"},
 }

@@ -17,7 +17,9 @@ CASE_IDS = [c.id for c in CASES]
 SEEDS = list(config["run"]["seeds"])
 
 # Methods whose runs depend on a seed get a seed{seed}/ level in their paths.
-SEEDED_METHODS = {"random", "ma_dqn", "sa_dqn"}
+SEEDED_METHODS = {"random", "ma_dqn", "sa_dqn", "ma_dqn_rollout", "sa_dqn_rollout"}
+# Trained methods whose plans are also improved by rollout (method {m}_rollout).
+ROLLOUT_METHODS = [m for m in config["train"]["rollout"]["methods"] if m in config["train"]["methods"]]
 
 
 wildcard_constraints:
@@ -39,6 +41,8 @@ def case_methods(case_id):
         if m == "sa_dqn" and case_id not in config["train"]["sa_dqn_cases"]:
             continue
         methods.append(m)
+        if m in ROLLOUT_METHODS:
+            methods.append(f"{m}_rollout")
     return methods
 
 

@@ -49,3 +49,38 @@ for _method in ("ma_dqn", "sa_dqn"):
             "../envs/deepdispatch.yaml"
         script:
             "../scripts/train_agent.py"
+
+
+# Rollout plans (train.rollout): the greedy policy of each trained network is the base
+# policy of a fortified rollout from the same placement; reported as {method}_rollout.
+# Library: deepdispatch.agents.rollout; script: workflow/scripts/rollout_agent.py
+for _method in ("ma_dqn", "sa_dqn"):
+
+    rule:
+        name:
+            f"rollout_{_method}"
+        input:
+            instance="results/instances/{case}.json",
+            model=f"results/train/{_method}/seed{{seed}}/{{case}}/model.zip",
+            hyper=f"results/train/{_method}/seed{{seed}}/{{case}}/hyperparameters.json",
+        output:
+            plan=f"results/plans/{_method}_rollout/seed{{seed}}/{{case}}.csv",
+            row=f"results/rows/{_method}_rollout/seed{{seed}}/{{case}}.csv",
+        log:
+            f"results/logs/rollout_{_method}/seed{{seed}}/{{case}}.log",
+        benchmark:
+            f"results/benchmarks/rollout_{_method}/seed{{seed}}/{{case}}.tsv"
+        params:
+            method=f"{_method}_rollout",
+            case="{case}",
+            seed=lambda wc: int(wc.seed),
+            passes=config["train"]["rollout"]["passes"],
+            beam=config["train"]["rollout"]["beam"],
+        threads: config["train"]["threads"]
+        resources:
+            mem_mb=2000,
+            runtime=10,
+        conda:
+            "../envs/deepdispatch.yaml"
+        script:
+            "../scripts/rollout_agent.py"

@@ -315,7 +315,8 @@ def profit_vs_n_figure(stats: pd.DataFrame, *, study: StudyFigures | None = None
     Error bars: standard deviation over seeds. The study's OPT and MA-DQN profits are
     grey dashed lines (its inputs differ from ours, so levels differ).
     """
-    methods = methods or [m for m in ("opt", "ma_dqn", "sa_dqn", "greedy", "random") if m in set(stats["method"])]
+    methods = methods or [m for m in ("opt", "ma_dqn", "ma_dqn_rollout", "sa_dqn", "sa_dqn_rollout", "greedy", "random")
+                          if m in set(stats["method"])]
     methods += [m for m in sorted(set(stats["method"])) if m not in methods]
     Ms = sorted(set(stats["M"]))
     blocks = sorted(set(stats["block"]), key=block_rank)

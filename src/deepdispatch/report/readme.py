@@ -30,7 +30,7 @@ def status_markdown(profit: pd.DataFrame, summary: pd.DataFrame, replay: pd.Data
         lines.append("")
     lines.append("| method | runs | cases | mean gap (%) | max gap (%) | study mean gap (%) | study max gap (%) | compute (s) |")
     lines.append("|:---|---:|---:|---:|---:|---:|---:|---:|")
-    order = ["opt", "ma_dqn", "sa_dqn", "greedy", "random"]
+    order = ["opt", "ma_dqn", "ma_dqn_rollout", "sa_dqn", "sa_dqn_rollout", "greedy", "random"]
     methods = [m for m in order if m in set(profit["method"])] + sorted(set(profit["method"]) - set(order))
     s = summary.set_index("method") if len(summary) else pd.DataFrame()
     for m in methods:

@@ -49,6 +49,8 @@ METHOD_LABELS = {
     "opt": "OPT",
     "ma_dqn": "MA-DQN",
     "sa_dqn": "SA-DQN",
+    "ma_dqn_rollout": "MA-DQN + rollout",
+    "sa_dqn_rollout": "SA-DQN + rollout",
     "greedy": "Greedy",
     "random": "Random",
 }

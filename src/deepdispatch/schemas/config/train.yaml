@@ -1,6 +1,6 @@
 type: object
 additionalProperties: false
-required: [methods, sa_dqn_cases, sa_max_actions, threads, profile, profiles]
+required: [methods, sa_dqn_cases, sa_max_actions, threads, profile, profiles, rollout]
 properties:
   methods:
     type: array
@@ -12,6 +12,17 @@ properties:
     items: {type: string, pattern: "^M[0-9]+_N[0-9]+_[A-Z]+$"}
   sa_max_actions: {type: integer, minimum: 1}
   threads: {type: integer, minimum: 1}
+  rollout:
+    type: object
+    additionalProperties: false
+    required: [methods, passes, beam]
+    properties:
+      methods:
+        type: array
+        uniqueItems: true
+        items: {type: string, enum: [ma_dqn, sa_dqn]}
+      passes: {type: integer, minimum: 1}
+      beam: {type: integer, minimum: 1}
   profile: {type: string, pattern: "^[a-z_][a-z0-9_]*$"}
   profiles:
     type: object

@@ -1,0 +1,184 @@
+"""Rollout plan improvement with a trained Q-network as the base policy.
+
+The rollout algorithm (Bertsekas, Tsitsiklis & Wu 1997; Bertsekas, *Rollout,
+Policy Iteration, and Distributed Reinforcement Learning*, 2020) turns a base policy
+into a better one by one-step lookahead with simulation: at each decision, every
+allowed action is tried, the base policy (here the greedy policy of the trained
+Q-network, :func:`deepdispatch.agents.train.greedy_actions`) completes the episode from
+there in the environment (so the dynamics of :mod:`deepdispatch.dynamics` score it), and
+the action whose completed episode earns the most is kept.
+
+This module uses the *fortified* variant: the best complete plan found so far (the
+incumbent; at first the base policy's own plan) is kept, and the search moves along
+the incumbent, replacing it whenever a tried action's completion earns more. The
+plan it returns therefore never earns less than the greedy plan, and with several
+``passes`` the search restarts along the improved plan until a pass finds nothing better.
+
+The environment is deterministic (demand and prices are given), so each tried action
+costs one greedy completion; completions of all actions tried at one decision run in
+lock-step, with one batched Q-network forward per decision. Cost per pass: D decisions x
+(allowed actions) completions of at most D decisions (D = T N for ``ma_dqn``, T for
+``sa_dqn``).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["RolloutResult", "rollout_plan", "rollout_run"]
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class RolloutResult:
+    """The improved plan: env actions per decision, (T, N) paper codes, its profit ($),
+    the greedy (base) plan's profit, passes run, completions simulated, seconds, and
+    (from :func:`rollout_run`) the placement it starts from."""
+
+    decisions: list[int]
+    actions: np.ndarray
+    profit: float
+    base_profit: float
+    passes: int
+    completions: int
+    seconds: float
+    placement: np.ndarray | None = None
+
+
+def _replay(env, decisions) -> tuple[np.ndarray, float, dict, bool]:
+    """Reset ``env`` and apply ``decisions``; returns (obs, dollars so far, info, done)."""
+    obs, info = env.reset()
+    profit, done = 0.0, False
+    for a in decisions:
+        obs, _, done, _, info = env.step(int(a))
+        profit += float(info["profit"])
+    return obs, profit, info, done
+
+
+def _complete(q_net, envs, starts: list[list[int]]) -> list[tuple[list[int], float]]:
+    """Greedy completions of every prefix in ``starts`` (all of the same length), in
+    lock-step on ``envs`` (one env per prefix); returns (decisions, profit) for each."""
+    import torch as th
+
+    k = len(starts)
+    seqs = [list(s) for s in starts]
+    obs, profit, done = [], np.zeros(k), False
+    for j in range(k):
+        o, p, _, done = _replay(envs[j], seqs[j])
+        obs.append(o)
+        profit[j] = p
+    with th.no_grad():
+        while not done:
+            q = q_net(th.as_tensor(np.stack(obs)))
+            acts = q.argmax(dim=1).numpy()
+            for j in range(k):
+                o, _, done, _, info = envs[j].step(int(acts[j]))
+                obs[j] = o
+                seqs[j].append(int(acts[j]))
+                profit[j] += float(info["profit"])
+    return list(zip(seqs, profit.tolist(), strict=True))
+
+
+def rollout_plan(q_net, make_env: Callable[[], object], *, passes: int = 1, beam: int = 1,
+                 chunk: int = 64) -> RolloutResult:
+    """Fortified rollout with the greedy policy of ``q_net`` as base (module docstring).
+
+    make_env: builds a fresh environment of the trained method (same instance, placement
+    and observation options as in training); its ``info["action_mask"]`` gives the
+    actions tried at each decision and ``info["profit"]`` the dollars. passes: searches
+    along the incumbent (>= 1; stops early when a pass improves nothing). beam: complete
+    plans kept at each decision (1: the rollout algorithm; B > 1: a beam search whose
+    members are ranked by their greedy completions' profit). chunk: most completions run
+    in lock-step. Deterministic.
+    """
+    if passes < 1:
+        raise ValueError(f"rollout passes must be >= 1, got {passes}")
+    if beam < 1:
+        raise ValueError(f"rollout beam must be >= 1, got {beam}")
+    t0 = time.perf_counter()
+    envs = [make_env()]
+    (base, base_val), = _complete(q_net, envs, [[]])
+    best, best_val = base, base_val
+    n_dec = len(base)
+    completions = 1
+    done_passes = 0
+    for _ in range(passes):
+        done_passes += 1
+        start_val = best_val
+        members = [(best, best_val)]
+        for d in range(n_dec):
+            pool = {tuple(s): v for s, v in members}
+            for seq, _ in members:
+                prefix = seq[:d]
+                _, _, info, _ = _replay(envs[0], prefix)
+                allowed = np.flatnonzero(np.asarray(info["action_mask"]) > 0)
+                cands = [int(a) for a in allowed if int(a) != seq[d]]
+                for lo in range(0, len(cands), chunk):
+                    part = cands[lo:lo + chunk]
+                    while len(envs) < len(part):
+                        envs.append(make_env())
+                    for s, v in _complete(q_net, envs[:len(part)], [prefix + [a] for a in part]):
+                        pool[tuple(s)] = v
+                    completions += len(part)
+            ranked = sorted(pool.items(), key=lambda kv: -kv[1])[:beam]
+            members = [(list(s), v) for s, v in ranked]
+            if members[0][1] > best_val + 1e-6:
+                best, best_val = members[0]
+        log.info("rollout pass %d: $%.2f (greedy $%.2f), %d completions, %.1f s", done_passes,
+                 best_val, base_val, completions, time.perf_counter() - t0)
+        if best_val <= start_val + 1e-6:
+            break
+    env = envs[0]
+    _replay(env, best)
+    actions = env.joint_actions() if hasattr(env, "joint_actions") else env.actions.copy()
+    return RolloutResult(decisions=best, actions=actions, profit=best_val, base_profit=base_val,
+                         passes=done_passes, completions=completions, seconds=time.perf_counter() - t0)
+
+
+def rollout_run(run_dir, inst, placement=None, *, passes: int = 1, beam: int = 1,
+                threads: int = 1) -> RolloutResult:
+    """Rollout plan of a trained run: ``run_dir`` holds the ``model.zip`` and
+    ``hyperparameters.json`` written by :func:`deepdispatch.agents.train.train`.
+
+    inst: the instance it was trained on (its case must match the run's); placement:
+    (N,) initial vertiport ids (default: the run's own placement).
+    """
+    import json
+    import warnings
+    from pathlib import Path
+
+    import torch as th
+
+    from deepdispatch.agents.dqn import DispatchDQN
+    from deepdispatch.agents.train import make_env
+
+    run = Path(run_dir)
+    files = [run / "model.zip", run / "hyperparameters.json"]
+    missing = [str(p) for p in files if not p.exists()]
+    if missing:
+        raise FileNotFoundError(f"rollout needs a trained run; missing {', '.join(missing)}")
+    hyper = json.loads(files[1].read_text())
+    for key in ("method", "case", "placement", "reward", "masking", "obs_extra"):
+        if key not in hyper:
+            raise ValueError(f"{files[1]}: key {key!r} missing (expected the file written by train)")
+    if hyper["case"] != inst.case:
+        raise ValueError(f"{files[1]}: the run was trained on {hyper['case']}, not on {inst.case}")
+    placement = np.asarray(hyper["placement"] if placement is None else placement, dtype=np.int64)
+    inst.check_placement(placement)
+    th.set_num_threads(int(threads))
+    with warnings.catch_warnings():
+        # SB3 re-warns on load that n_steps is handled by the saved NStepReplayBuffer
+        warnings.filterwarnings("ignore", message=".*n_steps=.*is ignored")
+        model = DispatchDQN.load(files[0], device="cpu")
+    method = hyper["method"]
+    hyper = {**hyper, "difference_rewards": False}  # rewards do not matter here, only dollars
+    res = rollout_plan(model.q_net, lambda: make_env(inst, placement, method, hyper),
+                       passes=passes, beam=beam)
+    res.placement = placement
+    return res

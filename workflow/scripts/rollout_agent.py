@@ -1,0 +1,38 @@
+"""Improve one trained DQN dispatcher's plan by rollout (deepdispatch.agents.rollout).
+
+params: method ({trained}_rollout), case, seed, passes, beam. threads: torch threads.
+input: instance (JSON), model and hyper (the training run's files; the run's placement).
+output: plan (SPEC section 8 CSV), row (profit.csv row; train_seconds = the network's
+training seconds, solve_seconds = the rollout's seconds; greedy_profit beside).
+"""
+
+import json
+from pathlib import Path
+
+from deepdispatch.agents.rollout import rollout_run
+from deepdispatch.dynamics import simulate
+from deepdispatch.instance import load_instance
+from deepdispatch.logs import script_logging
+from deepdispatch.plans import read_plan, replay_plan, write_plan
+from deepdispatch.results import profit_row, write_row
+
+with script_logging(snakemake) as log:
+    p = snakemake.params
+    inst = load_instance(snakemake.input.instance)
+    run_dir = Path(snakemake.input.model).parent
+    trained = json.loads(Path(snakemake.input.hyper).read_text())
+    res = rollout_run(run_dir, inst, passes=int(p.passes), beam=int(p.beam), threads=int(snakemake.threads))
+    traj = simulate(inst, trained["placement"], res.actions)
+    write_plan(snakemake.output.plan, inst, traj)
+    report = replay_plan(inst, read_plan(snakemake.output.plan, inst))
+    if not report.ok:
+        raise RuntimeError(f"{p.method} plan does not replay:\n{report.summary()}")
+    log.info("%s on %s (seed %s): profit $%.2f (greedy $%.2f), %d pass(es), %d completions, %.1f s",
+             p.method, p.case, p.seed, report.profit, res.base_profit, res.passes, res.completions,
+             res.seconds)
+    write_row(snakemake.output.row, profit_row(
+        p.case, p.method, report.profit, seed=int(p.seed),
+        train_seconds=float(trained["train_seconds"]), solve_seconds=round(res.seconds, 3), status="ok",
+        reward=trained["reward"], profile=trained["profile"], timesteps=trained["timesteps"],
+        greedy_profit=round(res.base_profit, 6),
+        rollout_passes=res.passes, rollout_completions=res.completions))
