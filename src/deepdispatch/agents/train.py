@@ -104,20 +104,6 @@ def greedy_actions(q_net, env) -> np.ndarray:
     return env.joint_actions()
 
 
-def learning_rate_schedule(hyper: dict[str, Any]):
-    """``learning_rate`` constant, or, with ``learning_rate_final`` set, linear from
-    ``learning_rate`` to ``learning_rate_final`` over training (an SB3 schedule of the
-    remaining progress, 1 -> 0)."""
-    lr0 = float(hyper["learning_rate"])
-    final = hyper.get("learning_rate_final")
-    if final is None:
-        return lr0
-    final = float(final)
-    if final <= 0:
-        raise ValueError(f"learning_rate_final must be > 0, got {final}")
-    return lambda remaining: final + (lr0 - final) * float(remaining)
-
-
 class _Recorder(BaseCallback):
     """SB3 callback: training curve, progress log, greedy evaluation and keep-best."""
 
@@ -227,7 +213,7 @@ def train(
     per_aircraft = transitions == "aircraft" and method == "ma_dqn"
     model = DispatchDQN(
         policy, env,
-        learning_rate=learning_rate_schedule(hyper), buffer_size=int(hyper["buffer_size"]),
+        learning_rate=hyper["learning_rate"], buffer_size=int(hyper["buffer_size"]),
         learning_starts=int(hyper["learning_starts"]), batch_size=int(hyper["batch_size"]),
         gamma=float(hyper["gamma"]), train_freq=int(hyper["train_freq"]),
         gradient_steps=int(hyper["gradient_steps"]),
