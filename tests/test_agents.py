@@ -219,17 +219,13 @@ def test_team_spirit_schedule(tiny):
 
 
 class _AlwaysRecharge:
-    """A base policy's 'Q-network' that always prefers action 0 (recharge)."""
+    """A base policy that always takes action 0 (recharge)."""
 
     def __init__(self, n_actions: int):
         self.n = n_actions
 
-    def __call__(self, obs):
-        import torch as th
-
-        q = th.zeros((obs.shape[0], self.n))
-        q[:, 0] = 1.0
-        return q
+    def act(self, obs) -> int:
+        return 0
 
 
 def test_rollout_improves_a_do_nothing_base_policy(tiny):
@@ -294,3 +290,39 @@ def test_cli_rollout(tiny, ma_run, tmp_path):
     report = replay_plan(tiny, read_plan(plan, tiny))
     assert report.ok and report.profit >= res.profit - 1e-6
     assert cli_main(["rollout", str(tmp_path), str(inst_file), "--out", str(plan)]) == 2
+
+
+@pytest.mark.parametrize("masked,dueling,mask_features,arch", [
+    (True, False, True, [32]), (True, True, True, [32, 16]), (True, False, False, [32]),
+    (True, True, False, [16, 16]), (False, False, True, [32]),
+])
+def test_numpy_q_equals_the_torch_network_and_follows_its_updates(tiny, masked, dueling, mask_features, arch):
+    import torch as th
+
+    from deepdispatch.agents.dqn import DispatchDQN, MaskedDQNPolicy, NumpyQ
+    from deepdispatch.envs import SequentialDispatchEnv
+
+    env = SequentialDispatchEnv(tiny, PLACEMENT, "dollar", obs_mask=masked, obs_extra=True)
+    model = DispatchDQN(MaskedDQNPolicy, env, learning_starts=10, gamma=1.0, seed=0, device="cpu",
+                        policy_kwargs={"net_arch": arch, "masked": masked, "dueling": dueling,
+                                       "mask_features": mask_features})
+    fast = NumpyQ(model.q_net)
+    expect_inputs = env.observation_space.shape[0] - (tiny.M + 1 if masked and not mask_features else 0)
+    assert fast.n_inputs == expect_inputs
+    obs, _ = env.reset()
+    batch = [obs]
+    for a in (1, 2, 0, 3):
+        batch.append(env.step(a)[0])
+
+    def check():
+        with th.no_grad():
+            want = model.q_net(th.as_tensor(np.stack(batch))).numpy()
+        got = np.stack([fast(o) for o in batch])
+        assert got == pytest.approx(want, rel=1e-5, abs=1e-5)
+        assert [fast.act(o) for o in batch] == list(want.argmax(axis=1))
+
+    check()
+    model.learn(total_timesteps=300)  # optimiser steps update the parameters in place
+    check()
+    model.q_net.load_state_dict({k: v * 0.5 for k, v in model.q_net.state_dict().items()})
+    check()

@@ -33,7 +33,7 @@ from stable_baselines3.common.torch_layers import create_mlp
 from stable_baselines3.dqn.policies import DQNPolicy, QNetwork
 from torch import nn
 
-__all__ = ["MASKED_Q", "DuelingHead", "MaskedQNetwork", "MaskedDQNPolicy", "DispatchDQN"]
+__all__ = ["MASKED_Q", "DuelingHead", "MaskedQNetwork", "MaskedDQNPolicy", "DispatchDQN", "NumpyQ"]
 
 MASKED_Q = -1e8  # Q-value given to masked actions
 
@@ -58,18 +58,27 @@ class MaskedQNetwork(QNetwork):
     """QNetwork whose output (batch, n_actions) is MASKED_Q where obs[:, -n_actions:] < 0.5.
 
     masked=False gives the plain QNetwork; dueling=True replaces the MLP by a
-    :class:`DuelingHead` with the same hidden layers.
+    :class:`DuelingHead` with the same hidden layers; mask_features=False keeps the mask
+    entries out of the MLP's input (they still mask the output): the mask is a function
+    of the state, and for the joint action (1,024 entries against 28 of state) it would
+    otherwise make most of the input.
     """
 
-    def __init__(self, *args, masked: bool = True, dueling: bool = False, **kwargs) -> None:
+    def __init__(self, *args, masked: bool = True, dueling: bool = False, mask_features: bool = True,
+                 **kwargs) -> None:
         super().__init__(*args, **kwargs)
         self.masked, self.dueling = bool(masked), bool(dueling)
+        self.mask_features = bool(mask_features) or not self.masked
+        n = int(self.action_space.n)
+        self.n_inputs = self.features_dim - (0 if self.mask_features else n)
         if self.dueling:
-            self.q_net = DuelingHead(self.features_dim, int(self.action_space.n), list(self.net_arch),
-                                     self.activation_fn)
+            self.q_net = DuelingHead(self.n_inputs, n, list(self.net_arch), self.activation_fn)
+        elif not self.mask_features:
+            self.q_net = nn.Sequential(*create_mlp(self.n_inputs, n, list(self.net_arch), self.activation_fn))
 
     def forward(self, obs: th.Tensor) -> th.Tensor:
-        q = super().forward(obs)
+        features = self.extract_features(obs, self.features_extractor)
+        q = self.q_net(features if self.mask_features else features[:, :self.n_inputs])
         if not self.masked:
             return q
         n = q.shape[1]
@@ -77,28 +86,80 @@ class MaskedQNetwork(QNetwork):
 
     def _get_constructor_parameters(self) -> dict:
         data = super()._get_constructor_parameters()
-        data.update(masked=self.masked, dueling=self.dueling)
+        data.update(masked=self.masked, dueling=self.dueling, mask_features=self.mask_features)
         return data
+
+
+class NumpyQ:
+    """The Q-values of one observation in numpy, over zero-copy views of a Q-network's
+    parameters (so they follow every optimiser step and ``load_state_dict``).
+
+    Works for SB3's QNetwork (MLP with ReLU) and :class:`MaskedQNetwork` (masked,
+    dueling, mask_features). One observation at a time (``W @ x``, the same arithmetic
+    for every caller, so greedy plans agree wherever they are computed). About 16 us
+    against about 80 us for a torch forward of one observation on one thread; greedy
+    actions are where training and evaluation spend their forward passes.
+    """
+
+    def __init__(self, q_net) -> None:
+        head = q_net.q_net
+        self.n = int(q_net.action_space.n)
+        self.masked = bool(getattr(q_net, "masked", False))
+        self.mask_features = bool(getattr(q_net, "mask_features", True))
+        if getattr(q_net, "activation_fn", nn.ReLU) is not nn.ReLU:
+            raise ValueError("NumpyQ supports ReLU networks only")
+        self.dueling = isinstance(head, DuelingHead)
+        trunk = head.trunk if self.dueling else head
+        layers = [m for m in trunk if isinstance(m, nn.Linear)]
+        if self.dueling:
+            layers += [head.value, head.advantage]
+        if any(p.device.type != "cpu" for p in q_net.parameters()):
+            raise ValueError("NumpyQ needs a network on the CPU")
+        self.W = [m.weight.detach().numpy() for m in layers]
+        self.b = [m.bias.detach().numpy() for m in layers]
+        self.source = q_net
+        self.n_inputs = self.W[0].shape[1]
+        self.hidden = len(self.W) - (2 if self.dueling else 1)
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        """(n_actions,) float32 Q-values of one observation (n_obs,)."""
+        x = obs[:self.n_inputs] if not self.mask_features else obs
+        for i in range(self.hidden):
+            x = np.maximum(self.W[i] @ x + self.b[i], 0.0)
+        if self.dueling:
+            a = self.W[-1] @ x + self.b[-1]
+            q = (self.W[-2] @ x + self.b[-2]) + a - a.mean()
+        else:
+            q = self.W[-1] @ x + self.b[-1]
+        if self.masked:
+            q = np.where(obs[-self.n:] < 0.5, np.float32(MASKED_Q), q)
+        return q
+
+    def act(self, obs: np.ndarray) -> int:
+        """Greedy action of one observation."""
+        return int(np.argmax(self(obs)))
 
 
 class MaskedDQNPolicy(DQNPolicy):
     """DQNPolicy with :class:`MaskedQNetwork` online and target networks (MLP features).
 
     masked: mask from the observation's last n_actions entries (the env's ``obs_mask``);
-    dueling: dueling head.
+    dueling: dueling head; mask_features: feed the mask entries to the MLP too.
     """
 
-    def __init__(self, *args, masked: bool = True, dueling: bool = False, **kwargs) -> None:
-        self.masked, self.dueling = bool(masked), bool(dueling)
+    def __init__(self, *args, masked: bool = True, dueling: bool = False, mask_features: bool = True,
+                 **kwargs) -> None:
+        self.masked, self.dueling, self.mask_features = bool(masked), bool(dueling), bool(mask_features)
         super().__init__(*args, **kwargs)
 
     def make_q_net(self) -> QNetwork:
         net_args = self._update_features_extractor(self.net_args, features_extractor=None)
-        return MaskedQNetwork(**net_args, masked=self.masked, dueling=self.dueling).to(self.device)
+        return MaskedQNetwork(**net_args, masked=self.masked, dueling=self.dueling,
+                              mask_features=self.mask_features).to(self.device)
 
     def _get_constructor_parameters(self) -> dict:
         data = super()._get_constructor_parameters()
-        data.update(masked=self.masked, dueling=self.dueling)
+        data.update(masked=self.masked, dueling=self.dueling, mask_features=self.mask_features)
         return data
 
 
@@ -194,6 +255,9 @@ class DispatchDQN(DQN):
                 replay_buffer.add(seq[t][0][None, :], nxt_obs, np.array([[seq[t][1]]]), np.array([ret]),
                                   np.array([done]), [{}])
 
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "_numpy_q", "_episode"]
+
     @property
     def masked(self) -> bool:
         return isinstance(self.policy, MaskedDQNPolicy) and self.policy.masked
@@ -208,12 +272,20 @@ class DispatchDQN(DQN):
                 return np.array(self.action_space.sample(mask=(obs[-n:] > 0.5).astype(np.int8))), state
             acts = [self.action_space.sample(mask=(o[-n:] > 0.5).astype(np.int8)) for o in obs]
             return np.array(acts), state
-        # greedy: the masked Q-network directly (SB3's policy.predict adds ~100 us per call)
+        # greedy: the masked Q-network in numpy (SB3's policy.predict adds ~100 us per call)
         obs = np.asarray(observation, dtype=np.float32)
-        with th.no_grad():
-            q = self.q_net(th.from_numpy(obs.reshape(-1, obs.shape[-1])))
-        acts = q.argmax(dim=1).numpy()
+        fast = self.numpy_q
+        acts = np.array([fast.act(o) for o in obs.reshape(-1, obs.shape[-1])])
         return (acts if obs.ndim > 1 else acts[0]), state
+
+    @property
+    def numpy_q(self) -> NumpyQ:
+        """:class:`NumpyQ` of the online network (built once per network object; its views
+        follow the optimiser's in-place updates and ``load_state_dict``)."""
+        fast = getattr(self, "_numpy_q", None)
+        if fast is None or fast.source is not self.q_net:
+            fast = self._numpy_q = NumpyQ(self.q_net)
+        return fast
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         if not self.double_q:

@@ -15,8 +15,8 @@ plan it returns therefore never earns less than the greedy plan, and with severa
 ``passes`` the search restarts along the improved plan until a pass finds nothing better.
 
 The environment is deterministic (demand and prices are given), so each tried action
-costs one greedy completion; completions of all actions tried at one decision run in
-lock-step, with one batched Q-network forward per decision. Cost per pass: D decisions x
+costs one greedy completion (Q-values by :class:`~deepdispatch.agents.dqn.NumpyQ`, as
+for every greedy plan). Cost per pass: D decisions x
 (allowed actions) completions of at most D decisions (D = T N for ``ma_dqn``, T for
 ``sa_dqn``).
 """
@@ -62,10 +62,11 @@ def _replay(env, decisions) -> tuple[np.ndarray, float, dict, bool]:
 
 
 def _complete(q_net, envs, starts: list[list[int]]) -> list[tuple[list[int], float]]:
-    """Greedy completions of every prefix in ``starts`` (all of the same length), in
-    lock-step on ``envs`` (one env per prefix); returns (decisions, profit) for each."""
-    import torch as th
+    """Greedy completions of every prefix in ``starts`` (all of the same length), one env
+    per prefix; returns (decisions, profit) for each."""
+    from deepdispatch.agents.dqn import NumpyQ
 
+    fast = q_net if callable(getattr(q_net, "act", None)) else NumpyQ(q_net)
     k = len(starts)
     seqs = [list(s) for s in starts]
     obs, profit, done = [], np.zeros(k), False
@@ -73,15 +74,12 @@ def _complete(q_net, envs, starts: list[list[int]]) -> list[tuple[list[int], flo
         o, p, _, done = _replay(envs[j], seqs[j])
         obs.append(o)
         profit[j] = p
-    with th.no_grad():
-        while not done:
-            q = q_net(th.as_tensor(np.stack(obs)))
-            acts = q.argmax(dim=1).numpy()
-            for j in range(k):
-                o, _, done, _, info = envs[j].step(int(acts[j]))
-                obs[j] = o
-                seqs[j].append(int(acts[j]))
-                profit[j] += float(info["profit"])
+    while not done:
+        for j in range(k):
+            a = fast.act(obs[j])
+            obs[j], _, done, _, info = envs[j].step(a)
+            seqs[j].append(a)
+            profit[j] += float(info["profit"])
     return list(zip(seqs, profit.tolist(), strict=True))
 
 
@@ -94,13 +92,18 @@ def rollout_plan(q_net, make_env: Callable[[], object], *, passes: int = 1, beam
     actions tried at each decision and ``info["profit"]`` the dollars. passes: searches
     along the incumbent (>= 1; stops early when a pass improves nothing). beam: complete
     plans kept at each decision (1: the rollout algorithm; B > 1: a beam search whose
-    members are ranked by their greedy completions' profit). chunk: most completions run
-    in lock-step. Deterministic.
+    members are ranked by their greedy completions' profit). chunk: most environments
+    kept at once. q_net: a Q-network, or anything with ``act(obs) -> action``.
+    Deterministic.
     """
     if passes < 1:
         raise ValueError(f"rollout passes must be >= 1, got {passes}")
     if beam < 1:
         raise ValueError(f"rollout beam must be >= 1, got {beam}")
+    from deepdispatch.agents.dqn import NumpyQ
+
+    if not callable(getattr(q_net, "act", None)):
+        q_net = NumpyQ(q_net)
     t0 = time.perf_counter()
     envs = [make_env()]
     (base, base_val), = _complete(q_net, envs, [[]])

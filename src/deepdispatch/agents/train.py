@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.vec_env import DummyVecEnv
 
 from deepdispatch.agents.profiles import DEFAULT_TRAIN, resolve_hyper
 from deepdispatch.dynamics import Trajectory, simulate
@@ -87,21 +88,40 @@ def make_env(inst: Instance, placement: np.ndarray, method: str, hyper: dict[str
 def greedy_actions(q_net, env) -> np.ndarray:
     """Roll out the greedy policy of ``q_net`` in ``env`` from its reset; (T, N) codes.
 
-    The policy is deterministic (argmax of the Q-values, masked when the net is masked).
+    The policy is deterministic (argmax of the Q-values, masked when the net is masked),
+    computed by :class:`~deepdispatch.agents.dqn.NumpyQ` like every greedy action.
     """
-    import torch as th
-
+    from deepdispatch.agents.dqn import NumpyQ
     from deepdispatch.envs import JointDispatchEnv
 
+    fast = NumpyQ(q_net)
     obs, _ = env.reset()
     done = False
-    with th.no_grad():
-        while not done:
-            q = q_net(th.as_tensor(obs[None, :]))
-            obs, _, done, _, _ = env.step(int(q.argmax(dim=1)[0]))
+    while not done:
+        obs, _, done, _, _ = env.step(fast.act(obs))
     if isinstance(env, JointDispatchEnv):
         return env.actions.copy()
     return env.joint_actions()
+
+
+class FreshInfoVecEnv(DummyVecEnv):
+    """SB3's DummyVecEnv without its per-step deep copy of the infos.
+
+    The dispatch environments build new info dicts (and arrays) at every step, so the
+    copy protects nothing; on M5_N20_MDB it took about 6% of the training time. No
+    Monitor wrapper either (the training curve is written by the callback)."""
+
+    def step_wait(self):
+        for i in range(self.num_envs):
+            obs, self.buf_rews[i], terminated, truncated, info = self.envs[i].step(self.actions[i])
+            self.buf_dones[i] = terminated or truncated
+            info["TimeLimit.truncated"] = truncated and not terminated
+            if self.buf_dones[i]:
+                info["terminal_observation"] = obs
+                obs, self.reset_infos[i] = self.envs[i].reset()
+            self.buf_infos[i] = info
+            self._save_obs(i, obs)
+        return self._obs_from_buf(), np.copy(self.buf_rews), np.copy(self.buf_dones), list(self.buf_infos)
 
 
 class _Recorder(BaseCallback):
@@ -204,15 +224,16 @@ def train(
     eval_env = make_env(inst, placement, method, hyper)
     masked, dueling = bool(hyper["masking"]), bool(hyper["dueling"])
     policy = MaskedDQNPolicy if masked or dueling else "MlpPolicy"
-    policy_kwargs: dict[str, Any] = {"net_arch": list(hyper["net_arch"])}
+    # foreach Adam: the same updates bit for bit, fewer Python-level loops per step
+    policy_kwargs: dict[str, Any] = {"net_arch": list(hyper["net_arch"]), "optimizer_kwargs": {"foreach": True}}
     if policy is MaskedDQNPolicy:
-        policy_kwargs.update(masked=masked, dueling=dueling)
+        policy_kwargs.update(masked=masked, dueling=dueling, mask_features=bool(hyper.get("mask_features", True)))
     transitions = hyper.get("transitions", "decision")
     if transitions not in ("decision", "aircraft"):
         raise ValueError(f"transitions must be 'decision' or 'aircraft', got {transitions!r}")
     per_aircraft = transitions == "aircraft" and method == "ma_dqn"
     model = DispatchDQN(
-        policy, env,
+        policy, FreshInfoVecEnv([lambda: env]),
         learning_rate=hyper["learning_rate"], buffer_size=int(hyper["buffer_size"]),
         learning_starts=int(hyper["learning_starts"]), batch_size=int(hyper["batch_size"]),
         gamma=float(hyper["gamma"]), train_freq=int(hyper["train_freq"]),
