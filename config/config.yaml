@@ -96,6 +96,7 @@ train:
         gradient_steps: 1
         n_steps: 1
         masking: false
+        mask_features: true     # with masking: the mask entries are network inputs too
         double_q: false
         dueling: false
         obs_extra: false
@@ -125,7 +126,7 @@ train:
         double_q: true
         obs_extra: true
         keep_best: true         # keep the network with the best greedy plan
-        eval_every_episodes: 5  # greedy evaluation (for keep_best); 20 -> 5: M4_N20_MDB 8.89% -> 6.73%
+        eval_every_episodes: 1  # greedy evaluation (for keep_best; it never changes training); 20 -> 5 -> 1: M4_N20_MDB 8.89 -> 6.73 -> 5.38%
         transitions: aircraft   # each aircraft's decision -> its own next one, own reward ...
         team_spirit: 1.0        # ... mixed into the fleet's reward (OpenAI Five's team spirit):
         team_spirit_start: 0.3  # own reward for the first 30% of training, then a linear ramp
@@ -140,10 +141,11 @@ train:
         n_steps: 3
         net_arch: [128, 128, 128]
         masking: true
+        mask_features: false    # the 1,024 mask entries only mask the output: HDB 6.05 -> 3.91%, LDB 11.69 -> 5.55%
         double_q: true
         dueling: true           # 1024 joint actions: gaps HDB/MDB/LDB 8.78/9.87/9.72% -> 6.05/5.93/11.69%
         keep_best: true
-        eval_every_episodes: 20
+        eval_every_episodes: 1
         episodes: 15000         # 90k steps, about 330-350 s on one core
 
 # --- inputs stage (issue 3): data sources, commute demand, electricity prices ---------

@@ -326,3 +326,12 @@ def test_numpy_q_equals_the_torch_network_and_follows_its_updates(tiny, masked, 
     check()
     model.q_net.load_state_dict({k: v * 0.5 for k, v in model.q_net.state_dict().items()})
     check()
+
+
+def test_greedy_evaluation_does_not_change_training(tiny, tmp_path):
+    """Evaluating more often only lets keep_best choose among more networks: the
+    training curve is the same and the kept plan is at least as good."""
+    rare = train(tiny, "ma_dqn", 0, tmp_path / "rare", _short("ma_dqn", eval_every_episodes=25), PLACEMENT)
+    often = train(tiny, "ma_dqn", 0, tmp_path / "often", _short("ma_dqn", eval_every_episodes=1), PLACEMENT)
+    assert pd.read_csv(tmp_path / "rare/curve.csv").equals(pd.read_csv(tmp_path / "often/curve.csv"))
+    assert often.profit >= rare.profit - 1e-9

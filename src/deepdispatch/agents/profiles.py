@@ -23,6 +23,8 @@ gradient_steps        gradient steps each time
 n_steps               n-step returns (1 = plain DQN); decisions, or the aircraft's own
                       steps with ``transitions: aircraft``
 masking               action mask in the observation, masked Q in acting and in the target
+mask_features         (with masking) the mask entries are inputs of the network too; false:
+                      they only mask its output (SA: 1,024 mask entries beside 28 of state)
 double_q              double-DQN target
 dueling               dueling Q head (value + advantage streams over the same hidden layers)
 obs_extra             extra observation features (free pads per vertiport; MA only)
@@ -65,6 +67,7 @@ _PAPER_COMMON = {
     "gradient_steps": 1,
     "n_steps": 1,
     "masking": False,
+    "mask_features": True,
     "double_q": False,
     "dueling": False,
     "obs_extra": False,
@@ -87,12 +90,13 @@ DEFAULT_PROFILES: dict[str, dict[str, dict[str, Any]]] = {
         "ma_dqn": {**_PAPER_COMMON, "reward": "dollar", "learning_rate": 1e-3, "net_arch": [256],
                    "gamma": 1.0, "batch_size": 128, "n_steps": 1, "masking": True,
                    "double_q": True, "obs_extra": True, "keep_best": True, "episodes": 2000,
-                   "eval_every_episodes": 5, "transitions": "aircraft", "team_spirit": 1.0,
+                   "eval_every_episodes": 1, "transitions": "aircraft", "team_spirit": 1.0,
                    "team_spirit_start": 0.3, "team_spirit_fraction": 0.3, "max_timesteps": 200000},
         "sa_dqn": {**_PAPER_COMMON, "reward": "dollar", "learning_rate": 1e-3,
                    "net_arch": [128, 128, 128], "gamma": 1.0, "batch_size": 128, "n_steps": 3,
-                   "masking": True, "double_q": True, "dueling": True, "keep_best": True, "episodes": 15000,
-                   "eval_every_episodes": 20},
+                   "masking": True, "mask_features": False, "double_q": True, "dueling": True,
+                   "keep_best": True, "episodes": 15000,
+                   "eval_every_episodes": 1},
     },
 }
 

@@ -227,7 +227,7 @@ def train(
     # foreach Adam: the same updates bit for bit, fewer Python-level loops per step
     policy_kwargs: dict[str, Any] = {"net_arch": list(hyper["net_arch"]), "optimizer_kwargs": {"foreach": True}}
     if policy is MaskedDQNPolicy:
-        policy_kwargs.update(masked=masked, dueling=dueling, mask_features=bool(hyper.get("mask_features", True)))
+        policy_kwargs.update(masked=masked, dueling=dueling, mask_features=bool(hyper["mask_features"]))
     transitions = hyper.get("transitions", "decision")
     if transitions not in ("decision", "aircraft"):
         raise ValueError(f"transitions must be 'decision' or 'aircraft', got {transitions!r}")

@@ -51,6 +51,7 @@ properties:
               gradient_steps: {type: integer, minimum: 1}
               n_steps: {type: integer, minimum: 1}
               masking: {type: boolean}
+              mask_features: {type: boolean}
               double_q: {type: boolean}
               dueling: {type: boolean}
               obs_extra: {type: boolean}
