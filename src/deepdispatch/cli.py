@@ -62,14 +62,13 @@ def _cmd_train(args: argparse.Namespace) -> int:
 def _cmd_rollout(args: argparse.Namespace) -> int:
     """Improve a trained run's greedy plan by rollout; write the plan."""
     from deepdispatch.agents.rollout import rollout_run
-    from deepdispatch.dynamics import simulate
     from deepdispatch.instance import load_instance
     from deepdispatch.plans import read_placement, write_plan
 
     inst = load_instance(args.instance)
     placement = read_placement(args.placement, inst) if args.placement else None
     res = rollout_run(args.run, inst, placement, passes=args.passes, beam=args.beam)
-    traj = simulate(inst, placement if placement is not None else res.placement, res.actions)
+    traj = res.trajectory
     write_plan(args.out, inst, traj)
     print(f"rollout: profit ${traj.total_profit:,.2f} (greedy ${res.base_profit:,.2f}), {res.passes} pass(es), "
           f"{res.completions} completions, {res.seconds:.1f} s -> {args.out}")

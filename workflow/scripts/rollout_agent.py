@@ -10,7 +10,6 @@ import json
 from pathlib import Path
 
 from deepdispatch.agents.rollout import rollout_run
-from deepdispatch.dynamics import simulate
 from deepdispatch.instance import load_instance
 from deepdispatch.logs import script_logging
 from deepdispatch.plans import read_plan, replay_plan, write_plan
@@ -22,8 +21,7 @@ with script_logging(snakemake) as log:
     run_dir = Path(snakemake.input.model).parent
     trained = json.loads(Path(snakemake.input.hyper).read_text())
     res = rollout_run(run_dir, inst, passes=int(p.passes), beam=int(p.beam), threads=int(snakemake.threads))
-    traj = simulate(inst, trained["placement"], res.actions)
-    write_plan(snakemake.output.plan, inst, traj)
+    write_plan(snakemake.output.plan, inst, res.trajectory)
     report = replay_plan(inst, read_plan(snakemake.output.plan, inst))
     if not report.ok:
         raise RuntimeError(f"{p.method} plan does not replay:\n{report.summary()}")

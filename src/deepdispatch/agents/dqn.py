@@ -105,7 +105,6 @@ class NumpyQ:
         head = q_net.q_net
         self.n = int(q_net.action_space.n)
         self.masked = bool(getattr(q_net, "masked", False))
-        self.mask_features = bool(getattr(q_net, "mask_features", True))
         if getattr(q_net, "activation_fn", nn.ReLU) is not nn.ReLU:
             raise ValueError("NumpyQ supports ReLU networks only")
         self.dueling = isinstance(head, DuelingHead)
@@ -123,7 +122,7 @@ class NumpyQ:
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         """(n_actions,) float32 Q-values of one observation (n_obs,)."""
-        x = obs[:self.n_inputs] if not self.mask_features else obs
+        x = obs[:self.n_inputs]  # all of it unless the mask entries are left out
         for i in range(self.hidden):
             x = np.maximum(self.W[i] @ x + self.b[i], 0.0)
         if self.dueling:

@@ -30,6 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from deepdispatch.dynamics import Trajectory, simulate
+
 __all__ = ["RolloutResult", "rollout_plan", "rollout_run"]
 
 log = logging.getLogger(__name__)
@@ -39,7 +41,7 @@ log = logging.getLogger(__name__)
 class RolloutResult:
     """The improved plan: env actions per decision, (T, N) paper codes, its profit ($),
     the greedy (base) plan's profit, passes run, completions simulated, seconds, and
-    (from :func:`rollout_run`) the placement it starts from."""
+    (from :func:`rollout_run`) the placement it starts from and the plan's trajectory."""
 
     decisions: list[int]
     actions: np.ndarray
@@ -49,6 +51,7 @@ class RolloutResult:
     completions: int
     seconds: float
     placement: np.ndarray | None = None
+    trajectory: Trajectory | None = None
 
 
 def _replay(env, decisions) -> tuple[np.ndarray, float, dict, bool]:
@@ -61,12 +64,9 @@ def _replay(env, decisions) -> tuple[np.ndarray, float, dict, bool]:
     return obs, profit, info, done
 
 
-def _complete(q_net, envs, starts: list[list[int]]) -> list[tuple[list[int], float]]:
-    """Greedy completions of every prefix in ``starts`` (all of the same length), one env
-    per prefix; returns (decisions, profit) for each."""
-    from deepdispatch.agents.dqn import NumpyQ
-
-    fast = q_net if callable(getattr(q_net, "act", None)) else NumpyQ(q_net)
+def _complete(policy, envs, starts: list[list[int]]) -> list[tuple[list[int], float]]:
+    """Greedy completions (``policy.act``) of every prefix in ``starts`` (all of the same
+    length), one env per prefix; returns (decisions, profit) for each."""
     k = len(starts)
     seqs = [list(s) for s in starts]
     obs, profit, done = [], np.zeros(k), False
@@ -76,7 +76,7 @@ def _complete(q_net, envs, starts: list[list[int]]) -> list[tuple[list[int], flo
         profit[j] = p
     while not done:
         for j in range(k):
-            a = fast.act(obs[j])
+            a = policy.act(obs[j])
             obs[j], _, done, _, info = envs[j].step(a)
             seqs[j].append(a)
             profit[j] += float(info["profit"])
@@ -184,4 +184,5 @@ def rollout_run(run_dir, inst, placement=None, *, passes: int = 1, beam: int = 1
     res = rollout_plan(model.q_net, lambda: make_env(inst, placement, method, hyper),
                        passes=passes, beam=beam)
     res.placement = placement
+    res.trajectory = simulate(inst, placement, res.actions)
     return res
