@@ -25,6 +25,8 @@ import numpy as np
 import pandas as pd
 import yaml
 
+from deepdispatch.results import method_rank
+
 __all__ = [
     "BLOCK_ORDER",
     "CENT",
@@ -214,12 +216,11 @@ def gap_summary(gaps: pd.DataFrame, study: StudyFigures | None = None) -> pd.Dat
                        study_gap_percent_max=float(sv["value"].max()),
                        study_gap_percent_min=float(sv["value"].min()))
         rows.append(row)
-    order = {"ma_dqn": 0, "ma_dqn_rollout": 1, "sa_dqn": 2, "sa_dqn_rollout": 3, "greedy": 4, "random": 5}
     out = pd.DataFrame(rows)
     if out.empty:
         return pd.DataFrame(columns=["method", "cases", "gap_percent_mean", "gap_percent_max",
                                      "case_max", "gap_percent_min", "case_min"])
-    return out.sort_values("method", key=lambda s: s.map(lambda m: (order.get(m, 9), m))).reset_index(drop=True)
+    return out.sort_values("method", key=lambda s: s.map(method_rank)).reset_index(drop=True)
 
 
 # --- the study's layout --------------------------------------------------------------------

@@ -13,7 +13,15 @@ import pandas as pd
 
 from deepdispatch.config import parse_case
 
-__all__ = ["PROFIT_COLUMNS", "profit_row", "write_row", "collect_rows"]
+__all__ = ["PROFIT_COLUMNS", "METHOD_ORDER", "method_rank", "profit_row", "write_row", "collect_rows"]
+
+# Display order of the methods in tables, figures and the README status; others follow.
+METHOD_ORDER = ("opt", "ma_dqn", "ma_dqn_rollout", "sa_dqn", "sa_dqn_rollout", "greedy", "random")
+
+
+def method_rank(method: str) -> tuple[int, str]:
+    """Sort key: position in :data:`METHOD_ORDER`, unknown methods after, by name."""
+    return (METHOD_ORDER.index(method) if method in METHOD_ORDER else len(METHOD_ORDER), method)
 
 PROFIT_COLUMNS = [
     "case", "M", "N", "block", "method", "seed", "profit",

@@ -17,6 +17,7 @@ from matplotlib.colors import ListedColormap
 from matplotlib.patches import Patch
 
 from deepdispatch.evaluate import StudyFigures, block_rank, study_values
+from deepdispatch.results import method_rank
 from deepdispatch.style import (
     RECHARGE_SYMBOL,
     SEQUENTIAL_CMAP,
@@ -315,9 +316,8 @@ def profit_vs_n_figure(stats: pd.DataFrame, *, study: StudyFigures | None = None
     Error bars: standard deviation over seeds. The study's OPT and MA-DQN profits are
     grey dashed lines (its inputs differ from ours, so levels differ).
     """
-    methods = methods or [m for m in ("opt", "ma_dqn", "ma_dqn_rollout", "sa_dqn", "sa_dqn_rollout", "greedy", "random")
-                          if m in set(stats["method"])]
-    methods += [m for m in sorted(set(stats["method"])) if m not in methods]
+    methods = list(methods) if methods else sorted(set(stats["method"]), key=method_rank)
+    methods += [m for m in sorted(set(stats["method"]), key=method_rank) if m not in methods]
     Ms = sorted(set(stats["M"]))
     blocks = sorted(set(stats["block"]), key=block_rank)
     with figure_style():

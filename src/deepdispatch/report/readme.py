@@ -9,6 +9,7 @@ from __future__ import annotations
 import pandas as pd
 
 from deepdispatch.report.tables import fmt_number, method_label
+from deepdispatch.results import method_rank
 
 __all__ = ["START", "END", "status_markdown", "replace_status_block"]
 
@@ -30,8 +31,7 @@ def status_markdown(profit: pd.DataFrame, summary: pd.DataFrame, replay: pd.Data
         lines.append("")
     lines.append("| method | runs | cases | mean gap (%) | max gap (%) | study mean gap (%) | study max gap (%) | compute (s) |")
     lines.append("|:---|---:|---:|---:|---:|---:|---:|---:|")
-    order = ["opt", "ma_dqn", "ma_dqn_rollout", "sa_dqn", "sa_dqn_rollout", "greedy", "random"]
-    methods = [m for m in order if m in set(profit["method"])] + sorted(set(profit["method"]) - set(order))
+    methods = sorted(set(profit["method"]), key=method_rank)
     s = summary.set_index("method") if len(summary) else pd.DataFrame()
     for m in methods:
         p = profit[profit["method"] == m]
