@@ -260,3 +260,33 @@ def test_difference_rewards_hand_case():
     env.step(2)
     *_, info = env.step(1)  # aircraft 1 waits
     assert info["aircraft_difference"] * scale == pytest.approx([132.0, 0.0])
+
+
+def test_mask_counts_a_decided_stuck_aircraft_once():
+    """A stuck aircraft (no valid flight) that has already decided is committed once, not
+    twice: with 2 pads at vertiport 2 and one stuck aircraft there, the flight 1 -> 2 of
+    a later aircraft stays allowed, and the joint action is applied unaltered."""
+    inst = synthetic_instance(2, 3, seed=0, pads=2)
+    assert inst.feasible[1, 2]
+    env = SequentialDispatchEnv(inst, np.array([1, 1, 2]), "dollar")
+    env.reset()
+    core = env.core
+    core.battery = np.array([inst.battery_kwh, inst.battery_kwh, 0.0])  # aircraft 2 stuck at 2
+    core.location = np.array([2, 1, 2])  # aircraft 0 at 2 too, aircraft 1 at 1
+    core._begin_step()
+    assert core.stuck.tolist() == [False, False, True]
+    assert core.committed(0)[2] == 1  # only the stuck aircraft 2 (undecided)
+    env.step(2)  # aircraft 0 waits at 2: vertiport 2 now holds 0 and 2 -> full
+    assert core.mask(1)[2] == 0
+    core.reset()
+    core.battery = np.array([0.0, inst.battery_kwh, inst.battery_kwh])  # aircraft 0 stuck at 2
+    core.location = np.array([2, 1, 1])
+    core._begin_step()
+    env.step(2)  # stuck aircraft 0 stays at 2 (committed once)
+    assert core.committed(1)[2] == 1
+    assert core.mask(1)[2] == 1  # one pad of 2 is still free
+    env.step(2)  # aircraft 1: 1 -> 2
+    assert core.mask(2)[2] == 0  # now full
+    env.step(1)
+    out = core.last_outcome
+    assert out.kind.tolist() == [0, 1, 0] and (out.refused == 0).all()

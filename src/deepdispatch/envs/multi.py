@@ -155,7 +155,9 @@ class SequentialCore:
 
     # --- observation and mask ---------------------------------------------------
     def committed(self, i: int) -> np.ndarray:
-        """(M+1,) aircraft committed to end the step at each vertiport, seen by i."""
+        """(M+1,) aircraft committed to end the step at each vertiport, seen by i: the
+        provisional ends of aircraft 0..i-1 plus the aircraft after i (i excluded) that
+        have no valid flight (``fixed`` counts only the stuck aircraft yet to decide)."""
         c = self.ahead + self.fixed
         if self.stuck[i]:
             c = c.copy()
@@ -247,6 +249,8 @@ class SequentialCore:
             self._base[col + loc] = 0.0
             self._base[col + a] = 1.0
         self.ahead[end] += 1
+        if self.stuck[i]:  # now counted in ahead: fixed holds only the undecided stuck ones
+            self.fixed[loc] -= 1
         reward = (rev - op) / self.scales[0] - ch / self.scales[1]
         self.prov_reward += reward
         pd = self.prov_dollars
