@@ -72,6 +72,8 @@ train:
     methods: [ma_dqn, sa_dqn]   # trained methods to improve; [] turns rollout off
     passes: 3                   # searches along the incumbent plan (stops when one finds nothing)
     beam: 1                     # plans kept per decision (1 = the rollout algorithm)
+    local_search_evals: 150000  # then a local search of the plan (deepdispatch.localsearch), at most
+                                # this many plans scored; 0 = none
   # Hyperparameter profile the pipeline trains with (a key of train.profiles).
   profile: improved
   # paper: the study's Table 7 (SPEC section 6); the study gives no training length,

@@ -255,6 +255,13 @@ def test_rollout_of_a_trained_run_is_no_worse_than_its_greedy_plan(tiny, ma_run)
     assert simulate(tiny, PLACEMENT, ro.actions).total_profit == pytest.approx(ro.profit, abs=1e-6)
     wide = rollout_run(out, tiny, passes=1, beam=3)
     assert wide.profit >= res.profit - 1e-9
+    searched = rollout_run(out, tiny, passes=2, local_search_evals=5000)
+    assert searched.rollout_profit == pytest.approx(ro.profit, abs=1e-9)
+    assert searched.profit >= ro.profit - 1e-9 and 0 < searched.search_evals <= 5000
+    assert searched.trajectory.total_profit == pytest.approx(searched.profit, abs=1e-6)
+    assert ro.rollout_profit is None and ro.search_evals == 0
+    with pytest.raises(ValueError, match="local_search_evals"):
+        rollout_run(out, tiny, local_search_evals=-1)
 
 
 def test_rollout_of_sa_dqn_run(tmp_path):

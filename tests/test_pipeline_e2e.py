@@ -63,6 +63,9 @@ def test_profit_table_has_every_method(run_dir, cfg):
         assert len(ro) == len(greedy)
         assert (ro["greedy_profit"] - greedy).abs().max() < 1e-6
         assert (ro["profit"] >= greedy - 1e-6).all()
+        # ... and the local search after the rollout never loses what the rollout found
+        assert (ro["profit"] >= ro["rollout_profit"] - 1e-6).all()
+        assert (ro["rollout_profit"] >= greedy - 1e-6).all()
 
 
 def test_rerun_has_nothing_to_do(run_dir):

@@ -10,6 +10,8 @@ import argparse
 import logging
 import sys
 
+from deepdispatch.agents.profiles import DEFAULT_TRAIN
+
 __all__ = ["main", "build_parser"]
 
 
@@ -67,11 +69,14 @@ def _cmd_rollout(args: argparse.Namespace) -> int:
 
     inst = load_instance(args.instance)
     placement = read_placement(args.placement, inst) if args.placement else None
-    res = rollout_run(args.run, inst, placement, passes=args.passes, beam=args.beam)
+    res = rollout_run(args.run, inst, placement, passes=args.passes, beam=args.beam,
+                      local_search_evals=args.local_search_evals)
     traj = res.trajectory
     write_plan(args.out, inst, traj)
-    print(f"rollout: profit ${traj.total_profit:,.2f} (greedy ${res.base_profit:,.2f}), {res.passes} pass(es), "
-          f"{res.completions} completions, {res.seconds:.1f} s -> {args.out}")
+    searched = (f", local search from ${res.rollout_profit:,.2f} ({res.search_evals} plans scored)"
+                if res.rollout_profit is not None else "")
+    print(f"rollout: profit ${traj.total_profit:,.2f} (greedy ${res.base_profit:,.2f}{searched}), "
+          f"{res.passes} pass(es), {res.completions} completions, {res.seconds:.1f} s -> {args.out}")
     return 0
 
 
@@ -122,6 +127,9 @@ def build_parser() -> argparse.ArgumentParser:
                    "(default: the run's own)")
     o.add_argument("--passes", type=int, default=3, help="searches along the incumbent plan")
     o.add_argument("--beam", type=int, default=1, help="plans kept per decision")
+    o.add_argument("--local-search-evals", type=int,
+                   default=DEFAULT_TRAIN["rollout"]["local_search_evals"],
+                   help="then a local search of the plan scoring at most this many plans (0: none)")
     o.set_defaults(func=_cmd_rollout)
     return p
 

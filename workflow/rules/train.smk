@@ -76,6 +76,7 @@ for _method in ("ma_dqn", "sa_dqn"):
             seed=lambda wc: int(wc.seed),
             passes=config["train"]["rollout"]["passes"],
             beam=config["train"]["rollout"]["beam"],
+            local_search_evals=config["train"]["rollout"]["local_search_evals"],
         threads: config["train"]["threads"]
         resources:
             mem_mb=2000,

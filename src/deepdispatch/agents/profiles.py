@@ -107,7 +107,7 @@ DEFAULT_TRAIN: dict[str, Any] = {
     "sa_dqn_cases": ["M3_N5_HDB", "M3_N5_MDB", "M3_N5_LDB"],
     "sa_max_actions": 5000,
     "threads": 1,
-    "rollout": {"methods": ["ma_dqn", "sa_dqn"], "passes": 3, "beam": 1},
+    "rollout": {"methods": ["ma_dqn", "sa_dqn"], "passes": 3, "beam": 1, "local_search_evals": 150000},
     "profile": "improved",
     "profiles": DEFAULT_PROFILES,
 }

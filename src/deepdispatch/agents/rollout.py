@@ -41,7 +41,9 @@ log = logging.getLogger(__name__)
 class RolloutResult:
     """The improved plan: env actions per decision, (T, N) paper codes, its profit ($),
     the greedy (base) plan's profit, passes run, completions simulated, seconds, and
-    (from :func:`rollout_run`) the placement it starts from and the plan's trajectory."""
+    (from :func:`rollout_run`) the placement it starts from, the plan's trajectory and,
+    with a local search after the rollout, the rollout's own profit and the search's
+    plans scored and moves applied (``seconds`` then covers both)."""
 
     decisions: list[int]
     actions: np.ndarray
@@ -52,6 +54,9 @@ class RolloutResult:
     seconds: float
     placement: np.ndarray | None = None
     trajectory: Trajectory | None = None
+    rollout_profit: float | None = None
+    search_evals: int = 0
+    search_moves: int = 0
 
 
 def _replay(env, decisions) -> tuple[np.ndarray, float, dict, bool]:
@@ -145,13 +150,17 @@ def rollout_plan(q_net, make_env: Callable[[], object], *, passes: int = 1, beam
 
 
 def rollout_run(run_dir, inst, placement=None, *, passes: int = 1, beam: int = 1,
-                threads: int = 1) -> RolloutResult:
+                threads: int = 1, local_search_evals: int = 0) -> RolloutResult:
     """Rollout plan of a trained run: ``run_dir`` holds the ``model.zip`` and
     ``hyperparameters.json`` written by :func:`deepdispatch.agents.train.train`.
 
     inst: the instance it was trained on (its case must match the run's); placement:
-    (N,) initial vertiport ids (default: the run's own placement).
+    (N,) initial vertiport ids (default: the run's own placement); local_search_evals:
+    when > 0, the rollout plan is then improved by :func:`deepdispatch.localsearch.improve_plan`
+    with at most this many plans scored (open-loop moves the greedy completions undo).
     """
+    if local_search_evals < 0:
+        raise ValueError(f"local_search_evals must be >= 0, got {local_search_evals}")
     import json
     import warnings
     from pathlib import Path
@@ -184,5 +193,16 @@ def rollout_run(run_dir, inst, placement=None, *, passes: int = 1, beam: int = 1
     res = rollout_plan(model.q_net, lambda: make_env(inst, placement, method, hyper),
                        passes=passes, beam=beam)
     res.placement = placement
+    if local_search_evals > 0:
+        from deepdispatch.localsearch import improve_plan
+
+        ls = improve_plan(inst, placement, res.actions, max_evals=int(local_search_evals))
+        log.info("local search: $%.2f (rollout $%.2f), %d plans scored, %d moves, %.1f s%s",
+                 ls.profit, res.profit, ls.evals, ls.moves, ls.seconds,
+                 " (budget reached)" if ls.exhausted else "")
+        res.rollout_profit = res.profit
+        res.actions, res.profit = ls.actions, ls.profit
+        res.search_evals, res.search_moves = ls.evals, ls.moves
+        res.seconds += ls.seconds
     res.trajectory = simulate(inst, placement, res.actions)
     return res

@@ -15,7 +15,7 @@ properties:
   rollout:
     type: object
     additionalProperties: false
-    required: [methods, passes, beam]
+    required: [methods, passes, beam, local_search_evals]
     properties:
       methods:
         type: array
@@ -23,6 +23,7 @@ properties:
         items: {type: string, enum: [ma_dqn, sa_dqn]}
       passes: {type: integer, minimum: 1}
       beam: {type: integer, minimum: 1}
+      local_search_evals: {type: integer, minimum: 0}
   profile: {type: string, pattern: "^[a-z_][a-z0-9_]*$"}
   profiles:
     type: object

@@ -1,0 +1,185 @@
+"""Local search over a whole plan: the (T, N) action codes, scored by the dynamics.
+
+A plan-space improvement step for any method's plan (used after the rollout of a trained
+dispatcher, :mod:`deepdispatch.agents.rollout`). Where the rollout completes every tried
+action with the network's greedy policy (closed loop: the other aircraft react), this
+search keeps every other action of the plan as it is (open loop) and re-scores the
+changed plan with :func:`deepdispatch.dynamics.step`, so a move that needs the rest of
+the fleet to carry on unchanged, which the greedy completion would undo, is found here.
+
+Moves, each tried against the incumbent and kept only when the plan earns more:
+
+- *1-moves*: one aircraft's code in one step replaced by any other code 0..M;
+- *2-moves*: two such changes at once, for two cells (t1, i1) < (t2, i2) of the same
+  aircraft (any steps), or of two aircraft in the same or in adjacent steps
+  (|t1 - t2| <= 1). Exchanging which of two aircraft flies a route, or moving a recharge
+  of one aircraft to another step, are 2-moves.
+
+The search applies 1-moves until none improves, then the first improving 2-move (in a
+fixed order), and repeats; it stops at a local optimum of both neighbourhoods or when
+``max_evals`` plans have been scored. Codes are interpreted by the dynamics as in any
+plan (an invalid flight is a wait, pad resolution applies), so the result is a valid
+plan that replays to its profit exactly. Deterministic. Each scored plan re-simulates
+only the steps from its first changed step on.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from deepdispatch.dynamics import step as dynamics_step
+from deepdispatch.dynamics import valid_flights
+from deepdispatch.instance import Instance
+
+__all__ = ["LocalSearchResult", "improve_plan"]
+
+
+@dataclass
+class LocalSearchResult:
+    """The improved plan (T, N), its profit ($), the start plan's profit, plans scored,
+    improving moves applied, whether the budget stopped the search, and seconds."""
+
+    actions: np.ndarray
+    profit: float
+    start_profit: float
+    evals: int
+    moves: int
+    exhausted: bool
+    seconds: float
+
+
+class _Plan:
+    """Incumbent plan with its per-step states and profits, for partial re-simulation."""
+
+    def __init__(self, inst: Instance, placement: np.ndarray, actions: np.ndarray):
+        self.inst = inst
+        self.placement = np.asarray(placement, dtype=np.int64)
+        self.set(np.array(actions, dtype=np.int64))
+
+    def _run(self, actions: np.ndarray, t0: int, loc, bat):
+        """(locations, batteries, step profits) of steps t0..T-1 from state (loc, bat)."""
+        locs, bats, prof = [], [], []
+        for t in range(t0, self.inst.T):
+            locs.append(loc)
+            bats.append(bat)
+            out = dynamics_step(self.inst, t, loc, bat, actions[t])
+            prof.append(float(out.profit.sum()))
+            loc, bat = out.next_location, out.next_battery_kwh
+        return locs, bats, prof
+
+    def set(self, actions: np.ndarray) -> None:
+        self.actions = actions
+        bat0 = np.full(self.inst.N, self.inst.battery_kwh)
+        self.locs, self.bats, self.prof = self._run(actions, 0, self.placement, bat0)
+        self.cum = np.r_[0.0, np.cumsum(self.prof)]  # cum[t] = profit of steps < t
+        self.total = float(self.cum[-1])
+
+    def effects(self, t: int) -> np.ndarray:
+        """(N, M+1) what each code does in step t from the incumbent's state before
+        pads: 0..M for a flight to k, -1 wait, -2 a recharge that buys energy (an invalid
+        flight and a recharge of a full battery are waits)."""
+        inst, loc, bat = self.inst, self.locs[t], self.bats[t]
+        N, A = inst.N, inst.M + 1
+        eff = np.full((N, A), -1, dtype=np.int64)
+        for a in range(A):
+            col = np.full(N, a, dtype=np.int64)
+            _, valid = valid_flights(inst, loc, bat, col)
+            eff[valid, a] = a
+        eff[bat < inst.battery_kwh, 0] = -2
+        return eff
+
+    def score(self, actions: np.ndarray, t0: int) -> float:
+        """Profit of ``actions``, equal to the incumbent's before step t0."""
+        _, _, prof = self._run(actions, t0, self.locs[t0], self.bats[t0])
+        return float(self.cum[t0] + sum(prof))
+
+
+def improve_plan(inst: Instance, placement, actions, *, max_evals: int = 200_000,
+                 tol: float = 1e-6) -> LocalSearchResult:
+    """Local search from ``actions`` (T, N paper codes) starting at ``placement`` (N,).
+
+    max_evals: most plans scored (>= 0; 0 returns the plan as it is). The returned plan
+    never earns less than the given one. See the module docstring for the moves.
+    """
+    if max_evals < 0:
+        raise ValueError(f"local search max_evals must be >= 0, got {max_evals}")
+    acts = np.asarray(actions, dtype=np.int64)
+    if acts.shape != (inst.T, inst.N):
+        raise ValueError(f"plan must have shape (T, N) = ({inst.T}, {inst.N}), got {acts.shape}")
+    inst.check_placement(np.asarray(placement, dtype=np.int64))
+    t_start = time.perf_counter()
+    plan = _Plan(inst, placement, acts)
+    start = plan.total
+    T, N, A = inst.T, inst.N, inst.M + 1
+    evals = moves = 0
+    exhausted = False
+
+    def budget_left() -> bool:
+        nonlocal exhausted
+        if evals >= max_evals:
+            exhausted = True
+        return not exhausted
+
+    def one_moves() -> bool:
+        nonlocal evals, moves
+        improved = False
+        for t in range(T):
+            eff = plan.effects(t)
+            for i in range(N):
+                for a in range(A):
+                    if eff[i, a] == eff[i, plan.actions[t, i]]:
+                        continue
+                    if not budget_left():
+                        return improved
+                    cand = plan.actions.copy()
+                    cand[t, i] = a
+                    evals += 1
+                    if plan.score(cand, t) > plan.total + tol:
+                        plan.set(cand)
+                        moves += 1
+                        improved = True
+                        eff = plan.effects(t)
+        return improved
+
+    cells = [(t, i) for t in range(T) for i in range(N)]
+
+    def two_move() -> bool:
+        nonlocal evals, moves
+        effs = [plan.effects(t) for t in range(T)]
+        for x, (t1, i1) in enumerate(cells):
+            e1 = effs[t1][i1]
+            for t2, i2 in cells[x + 1:]:
+                if i1 != i2 and t2 - t1 > 1:
+                    continue
+                # the first change leaves the state of step t1 as it is: codes of the same
+                # effect there are the same plan; at t2 > t1 the state may differ
+                e2 = effs[t2][i2] if t2 == t1 else None
+                for a1 in range(A):
+                    if e1[a1] == e1[plan.actions[t1, i1]]:
+                        continue
+                    for a2 in range(A):
+                        if a2 == plan.actions[t2, i2] or (e2 is not None and e2[a2] == e2[plan.actions[t2, i2]]):
+                            continue
+                        if not budget_left():
+                            return False
+                        cand = plan.actions.copy()
+                        cand[t1, i1] = a1
+                        cand[t2, i2] = a2
+                        evals += 1
+                        if plan.score(cand, t1) > plan.total + tol:
+                            plan.set(cand)
+                            moves += 1
+                            return True
+        return False
+
+    while budget_left():
+        while one_moves():
+            pass
+        if not budget_left() or not two_move():
+            break
+    return LocalSearchResult(actions=plan.actions.copy(), profit=plan.total, start_profit=start,
+                             evals=evals, moves=moves, exhausted=exhausted,
+                             seconds=time.perf_counter() - t_start)
