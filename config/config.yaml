@@ -111,6 +111,10 @@ train:
         team_spirit_fraction: 0.0  # ... reached linearly over this fraction of training
         team_spirit_start: 0.0  # ... after this fraction of training (tau = 0 before)
         difference_rewards: false  # aircraft transitions: fleet's reward minus the fleet's had it waited
+        demo_search_evals: 0    # aircraft transitions: local searches from the best greedy plan (plans
+        demo_searches: 0        # ... scored per search; 0 = none), how many, evenly spaced from
+        demo_start: 0.0         # ... this fraction of training; the best plan found is replayed into
+        demo_every: 1           # ... the buffer after every demo_every-th episode
       sa_dqn:
         <<: *paper_ma
         learning_rate: 1.0e-5

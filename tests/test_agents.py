@@ -342,3 +342,35 @@ def test_greedy_evaluation_does_not_change_training(tiny, tmp_path):
     often = train(tiny, "ma_dqn", 0, tmp_path / "often", _short("ma_dqn", eval_every_episodes=1), PLACEMENT)
     assert pd.read_csv(tmp_path / "rare/curve.csv").equals(pd.read_csv(tmp_path / "often/curve.csv"))
     assert often.profit >= rare.profit - 1e-9
+
+
+def test_demo_episode_replays_a_plan_as_env_decisions(tiny):
+    """A plan (here the local search's from a do-nothing plan) becomes the env's episode:
+    the applied codes, every aircraft's T decisions, the plan's profit to the cent."""
+    from deepdispatch.agents.train import demo_episode
+    from deepdispatch.dynamics import simulate
+    from deepdispatch.localsearch import improve_plan
+
+    plan = improve_plan(tiny, PLACEMENT, np.tile(PLACEMENT, (tiny.T, 1))).actions
+    hyper = resolve_hyper(None, "ma_dqn")
+    episode, term, profit = demo_episode(tiny, PLACEMENT, plan, hyper)
+    traj = simulate(tiny, PLACEMENT, plan)
+    assert profit == pytest.approx(traj.total_profit, abs=1e-6) and profit > 0
+    assert sorted(episode) == list(range(tiny.N)) and all(len(v) == tiny.T for v in episode.values())
+    codes = np.array([[episode[i][t][1] for i in range(tiny.N)] for t in range(tiny.T)])
+    assert simulate(tiny, PLACEMENT, codes).total_profit == pytest.approx(profit, abs=1e-6)
+    assert term.shape == episode[0][0][0].shape
+
+
+def test_search_guided_demonstrations_run_and_reproduce(tiny, tmp_path):
+    """With demo searches, training records them, adds the demonstration to the buffer,
+    stays deterministic under a seed, and refuses methods without aircraft transitions."""
+    over = dict(demo_search_evals=2000, demo_searches=2, demo_start=0.4, demo_every=3)
+    a = train(tiny, "ma_dqn", 0, tmp_path / "a", _short("ma_dqn", **over), PLACEMENT)
+    b = train(tiny, "ma_dqn", 0, None, _short("ma_dqn", **over), PLACEMENT)
+    assert np.array_equal(a.trajectory.actions, b.trajectory.actions)
+    hyper = json.loads((tmp_path / "a" / "hyperparameters.json").read_text())
+    assert hyper["demo_searches_run"] == 2 and hyper["demo_episodes_added"] > 0
+    assert hyper["demo_profit"] is not None and hyper["search_seconds"] > 0
+    with pytest.raises(ValueError, match="demo_search_evals"):
+        train(tiny, "sa_dqn", 0, None, _short("sa_dqn", **over), PLACEMENT)

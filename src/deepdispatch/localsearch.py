@@ -13,10 +13,13 @@ Moves, each tried against the incumbent and kept only when the plan earns more:
 - *2-moves*: two such changes at once, for two cells (t1, i1) < (t2, i2) of the same
   aircraft (any steps), or of two aircraft in the same or in adjacent steps
   (|t1 - t2| <= 1). Exchanging which of two aircraft flies a route, or moving a recharge
-  of one aircraft to another step, are 2-moves.
+  of one aircraft to another step, are 2-moves;
+- *shifts*: one aircraft's codes from step t on moved one step earlier (the last code
+  repeated) or one step later (any code inserted at t, the last code dropped): the same
+  rotation, started a step sooner or later.
 
-The search applies 1-moves until none improves, then the first improving 2-move (in a
-fixed order), and repeats; it stops at a local optimum of both neighbourhoods or when
+The search applies 1-moves until none improves, then shifts, then the first improving
+2-move (in a fixed order), and repeats; it stops at a local optimum of both neighbourhoods or when
 ``max_evals`` plans have been scored. Codes are interpreted by the dynamics as in any
 plan (an invalid flight is a wait, pad resolution applies), so the result is a valid
 plan that replays to its profit exactly. Deterministic. Each scored plan re-simulates
@@ -175,9 +178,34 @@ def improve_plan(inst: Instance, placement, actions, *, max_evals: int = 200_000
                             return True
         return False
 
+    def shifts() -> bool:
+        nonlocal evals, moves
+        improved = False
+        for i in range(N):
+            for t in range(T - 1):
+                row = plan.actions[:, i]
+                tails = [np.r_[row[t + 1:], row[-1]]]  # one step earlier
+                tails += [np.r_[a, row[t:-1]] for a in range(A)]  # one step later, a inserted at t
+                for tail in tails:
+                    if np.array_equal(tail, row[t:]):
+                        continue
+                    if not budget_left():
+                        return improved
+                    cand = plan.actions.copy()
+                    cand[t:, i] = tail
+                    evals += 1
+                    if plan.score(cand, t) > plan.total + tol:
+                        plan.set(cand)
+                        moves += 1
+                        improved = True
+                        row = plan.actions[:, i]
+        return improved
+
     while budget_left():
         while one_moves():
             pass
+        if budget_left() and shifts():
+            continue
         if not budget_left() or not two_move():
             break
     return LocalSearchResult(actions=plan.actions.copy(), profit=plan.total, start_profit=start,

@@ -187,6 +187,12 @@ class DispatchDQN(DQN):
         self.difference_rewards = bool(difference_rewards)
         self.aircraft_n_steps = int(aircraft_n_steps)
         self._episode: dict[int, list] = {}
+        # search-guided demonstration (see set_demo): an episode replayed into the buffer
+        self.demo_episode: dict[int, list] | None = None
+        self.demo_terminal = None
+        self.demo_every = 0
+        self.demo_added = 0
+        self._episodes_stored = 0
         super().__init__(*args, **kwargs)
         if aircraft_transitions and (kwargs.get("n_steps", 1) != 1):
             raise ValueError("aircraft_transitions computes its own n-step sums; pass n_steps=1")
@@ -207,7 +213,24 @@ class DispatchDQN(DQN):
         if dones[0]:
             self.add_aircraft_episode(replay_buffer, self._episode, info["terminal_observation"])
             self._episode = {}
+            self._episodes_stored += 1
+            if self.demo_episode is not None and self._episodes_stored % self.demo_every == 0:
+                self.add_aircraft_episode(replay_buffer, self.demo_episode, self.demo_terminal)
+                self.demo_added += 1
         self._last_obs = new_obs
+
+    def set_demo(self, episode: dict[int, list], terminal_obs, every: int) -> None:
+        """Replay ``episode`` (per aircraft [[obs, action, own reward], ...], as collected
+        from the env; :func:`deepdispatch.agents.train.demo_episode`) into the replay buffer
+        after every ``every``-th episode of training, with the team-spirit mix of the
+        moment. Off-policy Q-learning learns from any behaviour, so a better plan found by
+        a search over the network's own plans (:mod:`deepdispatch.localsearch`) joins its
+        experience as if exploration had met it; the network's greedy plan stays the result."""
+        if not self.aircraft_transitions:
+            raise ValueError("demonstrations need aircraft transitions (transitions: aircraft)")
+        if every < 1:
+            raise ValueError(f"demo_every must be >= 1, got {every}")
+        self.demo_episode, self.demo_terminal, self.demo_every = episode, terminal_obs, int(every)
 
     @property
     def current_team_spirit(self) -> float:
@@ -255,7 +278,7 @@ class DispatchDQN(DQN):
                                   np.array([done]), [{}])
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "_numpy_q", "_episode"]
+        return [*super()._excluded_save_params(), "_numpy_q", "_episode", "demo_episode", "demo_terminal"]
 
     @property
     def masked(self) -> bool:

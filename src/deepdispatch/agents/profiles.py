@@ -43,6 +43,13 @@ difference_rewards    (``transitions: aircraft``) an aircraft's reward of a step
                       fleet's reward minus the fleet's had it waited, instead of its own
 team_spirit_fraction  fraction of training (after team_spirit_start) over which tau rises
                       linearly from 0 to team_spirit (0 = a step to team_spirit)
+demo_search_evals     (``transitions: aircraft``) search-guided demonstrations: plans scored
+                      by each local search (:mod:`deepdispatch.localsearch`) from the best
+                      greedy plan so far; 0 = none
+demo_searches         how many searches, at fractions demo_start + k (1 - demo_start) / K
+demo_start            fraction of training of the first search
+demo_every            the best plan the searches found (the demonstration) is replayed into
+                      the buffer as an episode after every demo_every-th training episode
 ===================== ====================================================================
 """
 
@@ -79,6 +86,10 @@ _PAPER_COMMON = {
     "team_spirit_fraction": 0.0,
     "team_spirit_start": 0.0,
     "difference_rewards": False,
+    "demo_search_evals": 0,
+    "demo_searches": 0,
+    "demo_start": 0.0,
+    "demo_every": 1,
 }
 
 DEFAULT_PROFILES: dict[str, dict[str, dict[str, Any]]] = {

@@ -32,7 +32,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from deepdispatch.agents.profiles import DEFAULT_TRAIN, resolve_hyper
-from deepdispatch.dynamics import Trajectory, simulate
+from deepdispatch.dynamics import FLIGHT, RECHARGE_KIND, Trajectory, simulate
 from deepdispatch.instance import Instance
 
 __all__ = ["TrainResult", "train", "train_cli", "make_env", "greedy_actions", "decisions_per_episode"]
@@ -104,6 +104,35 @@ def greedy_actions(q_net, env) -> np.ndarray:
     return env.joint_actions()
 
 
+def demo_episode(inst: Instance, placement: np.ndarray, actions: np.ndarray, hyper: dict[str, Any]):
+    """A plan (T, N codes) as the multi-agent env's episode: ({aircraft: [[obs, action, own
+    reward], ...]}, terminal obs, profit), for :meth:`DispatchDQN.set_demo`.
+
+    Each aircraft's decision is the code of what the dynamics applied (a flight, a
+    recharge or a wait), which the env's mask allows for any plan (SPEC section 4 masks);
+    a code the mask forbids raises ValueError.
+    """
+    traj = simulate(inst, placement, actions)
+    kind, nxt = traj.stacked("kind"), traj.stacked("next_location")
+    env = make_env(inst, placement, "ma_dqn", {**hyper, "difference_rewards": False})
+    obs, info = env.reset()
+    episode: dict[int, list] = {}
+    profit = 0.0
+    for t in range(inst.T):
+        for i in range(inst.N):
+            a = int(nxt[t, i]) if kind[t, i] == FLIGHT else (0 if kind[t, i] == RECHARGE_KIND
+                                                              else int(traj.location[t, i]))
+            if not info["action_mask"][a]:
+                raise ValueError(f"{inst.case}: step {t}, aircraft {i}: code {a} of the plan is masked")
+            episode.setdefault(i, []).append([obs, a, 0.0])
+            obs, _, _, _, info = env.step(a)
+            profit += float(info["profit"])
+            if info["step_closed"]:
+                for j, r in enumerate(info["aircraft_rewards"]):
+                    episode[j][-1][2] = float(r)
+    return episode, obs, profit
+
+
 class FreshInfoVecEnv(DummyVecEnv):
     """SB3's DummyVecEnv without its per-step deep copy of the infos.
 
@@ -141,6 +170,13 @@ class _Recorder(BaseCallback):
         self.eval_every = max(1, int(hyper["eval_every_episodes"]))
         self.next_log = 0.1
         self.t0 = time.perf_counter()
+        self.best_actions = None
+        # search-guided demonstrations: local searches from the best plan at these fractions
+        self.search_evals = int(hyper.get("demo_search_evals", 0))
+        k, start = int(hyper.get("demo_searches", 0)), float(hyper.get("demo_start", 0.0))
+        self.search_at = [start + j * (1.0 - start) / k for j in range(k)] if self.search_evals > 0 else []
+        self.demo_actions, self.demo_profit = None, -np.inf
+        self.searches, self.search_seconds = 0, 0.0
 
     def _on_step(self) -> bool:
         info = self.locals["infos"][0]
@@ -153,6 +189,9 @@ class _Recorder(BaseCallback):
             self.ep_reward = self.ep_profit = 0.0
             if ep % self.eval_every == 0:
                 self.evaluate(ep)
+            if self.search_at and self.num_timesteps >= self.search_at[0] * self.total:
+                self.search_at.pop(0)
+                self.search(ep)
         frac = self.num_timesteps / self.total
         if frac >= self.next_log:
             self.next_log += 0.1
@@ -164,12 +203,34 @@ class _Recorder(BaseCallback):
                      self.best_profit, time.perf_counter() - self.t0)
         return True
 
+    def search(self, ep: int) -> None:
+        """Local search (:func:`deepdispatch.localsearch.improve_plan`) from the better of the
+        best greedy plan and the current demonstration; the result becomes the model's
+        demonstration (:meth:`DispatchDQN.set_demo`) when it earns more than the old one."""
+        from deepdispatch.localsearch import improve_plan
+
+        t0 = time.perf_counter()
+        if self.best_actions is None:
+            self.evaluate(ep)
+        base = self.best_actions if self.best_profit >= self.demo_profit else self.demo_actions
+        res = improve_plan(self.inst, self.eval_env_placement, base, max_evals=self.search_evals)
+        self.searches += 1
+        if res.profit > self.demo_profit + 1e-9:
+            episode, term, profit = demo_episode(self.inst, self.eval_env_placement, res.actions, self.hyper)
+            self.model.set_demo(episode, term, int(self.hyper.get("demo_every", 1)))
+            self.demo_actions, self.demo_profit = res.actions, profit
+        self.search_seconds += time.perf_counter() - t0
+        log.info("%s %s: search %d at episode %d: $%.2f from $%.2f (%d plans scored, %.1f s); "
+                 "demonstration $%.2f", self.method, self.inst.case, self.searches, ep, res.profit,
+                 res.start_profit, res.evals, time.perf_counter() - t0, self.demo_profit)
+
     def evaluate(self, ep: int) -> float:
         acts = greedy_actions(self.model.q_net, self.eval_env)
         profit = simulate(self.inst, self.eval_env_placement, acts).total_profit
         if profit > self.best_profit + 1e-9:
             self.best_profit = profit
             self.best_episode = ep
+            self.best_actions = acts
             if self.hyper["keep_best"]:
                 self.best_state = {k: v.clone() for k, v in self.model.q_net.state_dict().items()}
         return profit
@@ -232,6 +293,9 @@ def train(
     if transitions not in ("decision", "aircraft"):
         raise ValueError(f"transitions must be 'decision' or 'aircraft', got {transitions!r}")
     per_aircraft = transitions == "aircraft" and method == "ma_dqn"
+    if int(hyper.get("demo_search_evals", 0)) > 0 and not per_aircraft:
+        raise ValueError(f"{method}: demo_search_evals > 0 needs the multi-agent method with "
+                         "transitions: aircraft")
     model = DispatchDQN(
         policy, FreshInfoVecEnv([lambda: env]),
         learning_rate=hyper["learning_rate"], buffer_size=int(hyper["buffer_size"]),
@@ -273,7 +337,10 @@ def train(
             "library": f"stable-baselines3 {stable_baselines3.__version__}, torch {th.__version__}",
             "episodes_trained": len(rec.rows), "decisions_per_episode": per_ep,
             "threads": int(threads), "train_seconds": round(train_seconds, 3),
-            "best_episode": rec.best_episode, "case": inst.case, "instance": inst.source,
+            "best_episode": rec.best_episode, "demo_searches_run": rec.searches,
+            "demo_profit": None if rec.demo_actions is None else round(rec.demo_profit, 6),
+            "demo_episodes_added": int(getattr(model, "demo_added", 0)),
+            "search_seconds": round(rec.search_seconds, 3), "case": inst.case, "instance": inst.source,
             "placement": [int(x) for x in placement], "profit": round(traj.total_profit, 6)}
     if out_dir is not None:
         out = Path(out_dir)

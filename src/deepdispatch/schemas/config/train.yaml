@@ -65,4 +65,8 @@ properties:
               team_spirit_fraction: {type: number, minimum: 0, maximum: 1}
               team_spirit_start: {type: number, minimum: 0, maximum: 1}
               difference_rewards: {type: boolean}
+              demo_search_evals: {type: integer, minimum: 0}
+              demo_searches: {type: integer, minimum: 0}
+              demo_start: {type: number, minimum: 0, maximum: 1}
+              demo_every: {type: integer, minimum: 1}
         sa_dqn: *hyper
