@@ -72,7 +72,7 @@ train:
     methods: [ma_dqn, sa_dqn]   # trained methods to improve; [] turns rollout off
     passes: 3                   # searches along the incumbent plan (stops when one finds nothing)
     beam: 1                     # plans kept per decision (1 = the rollout algorithm)
-    local_search_evals: 150000  # then a local search of the plan (deepdispatch.localsearch), at most
+    local_search_evals: 60000   # then a local search of the plan (deepdispatch.localsearch), at most
                                 # this many plans scored; 0 = none
   # Hyperparameter profile the pipeline trains with (a key of train.profiles).
   profile: improved
@@ -115,6 +115,7 @@ train:
         demo_searches: 0        # ... scored per search; 0 = none), how many, evenly spaced from
         demo_start: 0.0         # ... this fraction of training; the best plan found is replayed into
         demo_every: 1           # ... the buffer after every demo_every-th episode
+        demo_rollout: false     # ... each search after a rollout of the current network
       sa_dqn:
         <<: *paper_ma
         learning_rate: 1.0e-5

@@ -50,6 +50,9 @@ demo_searches         how many searches, at fractions demo_start + k (1 - demo_s
 demo_start            fraction of training of the first search
 demo_every            the best plan the searches found (the demonstration) is replayed into
                       the buffer as an episode after every demo_every-th training episode
+demo_rollout          each search starts with a rollout of the current network
+                      (:mod:`deepdispatch.agents.rollout`, one pass) and searches from the
+                      best of its plan, the best greedy plan and the demonstration
 ===================== ====================================================================
 """
 
@@ -90,6 +93,7 @@ _PAPER_COMMON = {
     "demo_searches": 0,
     "demo_start": 0.0,
     "demo_every": 1,
+    "demo_rollout": False,
 }
 
 DEFAULT_PROFILES: dict[str, dict[str, dict[str, Any]]] = {
@@ -118,7 +122,7 @@ DEFAULT_TRAIN: dict[str, Any] = {
     "sa_dqn_cases": ["M3_N5_HDB", "M3_N5_MDB", "M3_N5_LDB"],
     "sa_max_actions": 5000,
     "threads": 1,
-    "rollout": {"methods": ["ma_dqn", "sa_dqn"], "passes": 3, "beam": 1, "local_search_evals": 150000},
+    "rollout": {"methods": ["ma_dqn", "sa_dqn"], "passes": 3, "beam": 1, "local_search_evals": 60000},
     "profile": "improved",
     "profiles": DEFAULT_PROFILES,
 }

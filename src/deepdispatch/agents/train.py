@@ -207,12 +207,20 @@ class _Recorder(BaseCallback):
         """Local search (:func:`deepdispatch.localsearch.improve_plan`) from the better of the
         best greedy plan and the current demonstration; the result becomes the model's
         demonstration (:meth:`DispatchDQN.set_demo`) when it earns more than the old one."""
+        from deepdispatch.agents.rollout import rollout_plan
         from deepdispatch.localsearch import improve_plan
 
         t0 = time.perf_counter()
         if self.best_actions is None:
             self.evaluate(ep)
-        base = self.best_actions if self.best_profit >= self.demo_profit else self.demo_actions
+        base, base_profit = self.best_actions, self.best_profit
+        if self.demo_profit > base_profit:
+            base, base_profit = self.demo_actions, self.demo_profit
+        if self.hyper.get("demo_rollout", False):
+            ro = rollout_plan(self.model.numpy_q, lambda: make_env(
+                self.inst, self.eval_env_placement, self.method, {**self.hyper, "difference_rewards": False}))
+            if ro.profit > base_profit + 1e-9:
+                base, base_profit = ro.actions, ro.profit
         res = improve_plan(self.inst, self.eval_env_placement, base, max_evals=self.search_evals)
         self.searches += 1
         if res.profit > self.demo_profit + 1e-9:
