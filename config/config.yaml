@@ -154,6 +154,11 @@ train:
         keep_best: true
         eval_every_episodes: 1
         episodes: 15000         # 90k steps, about 330-350 s on one core
+        demo_search_evals: 30000  # search-guided demonstrations: 3 searches (rollout of the network,
+        demo_searches: 3        # ... then local search) from 30% of training, the best plan replayed
+        demo_start: 0.3         # ... every 5 episodes: MDB 8.61 -> 2.76%, LDB 5.55 -> 0.04% (seed 0)
+        demo_every: 5
+        demo_rollout: true
 
 # --- inputs stage (issue 3): data sources, commute demand, electricity prices ---------
 # Every value below is documented, with its source or rationale, in config/README.md.

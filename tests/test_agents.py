@@ -363,8 +363,8 @@ def test_demo_episode_replays_a_plan_as_env_decisions(tiny):
 
 
 def test_search_guided_demonstrations_run_and_reproduce(tiny, tmp_path):
-    """With demo searches, training records them, adds the demonstration to the buffer,
-    stays deterministic under a seed, and refuses methods without aircraft transitions."""
+    """With demo searches, training records them, adds the demonstration to the buffer and
+    stays deterministic under a seed; the same for SA-DQN (decision transitions)."""
     over = dict(demo_search_evals=2000, demo_searches=2, demo_start=0.4, demo_every=3)
     a = train(tiny, "ma_dqn", 0, tmp_path / "a", _short("ma_dqn", **over), PLACEMENT)
     b = train(tiny, "ma_dqn", 0, None, _short("ma_dqn", **over), PLACEMENT)
@@ -372,5 +372,24 @@ def test_search_guided_demonstrations_run_and_reproduce(tiny, tmp_path):
     hyper = json.loads((tmp_path / "a" / "hyperparameters.json").read_text())
     assert hyper["demo_searches_run"] == 2 and hyper["demo_episodes_added"] > 0
     assert hyper["demo_profit"] is not None and hyper["search_seconds"] > 0
-    with pytest.raises(ValueError, match="demo_search_evals"):
-        train(tiny, "sa_dqn", 0, None, _short("sa_dqn", **over), PLACEMENT)
+    inst = synthetic_instance(2, 2, seed=1)
+    sa = train(inst, "sa_dqn", 0, tmp_path / "sa", _short("sa_dqn", demo_rollout=True, **over), np.array([1, 2]))
+    sa_hyper = json.loads((tmp_path / "sa" / "hyperparameters.json").read_text())
+    assert sa_hyper["demo_searches_run"] == 2 and sa_hyper["demo_episodes_added"] > 0
+    assert sa_hyper["demo_profit"] is not None and sa.profit > 0
+
+
+def test_demo_decisions_of_the_joint_env(tiny):
+    """For SA-DQN a plan becomes T joint decisions, in order, ending in done."""
+    from deepdispatch.agents.train import demo_episode
+    from deepdispatch.dynamics import simulate
+    from deepdispatch.envs.joint import decode_joint_action
+    from deepdispatch.localsearch import improve_plan
+
+    plan = improve_plan(tiny, PLACEMENT, np.tile(PLACEMENT, (tiny.T, 1))).actions
+    steps, term, profit = demo_episode(tiny, PLACEMENT, plan, resolve_hyper(None, "sa_dqn"), "sa_dqn", False)
+    assert len(steps) == tiny.T and [d[4] for d in steps] == [False] * (tiny.T - 1) + [True]
+    assert profit == pytest.approx(simulate(tiny, PLACEMENT, plan).total_profit, abs=1e-6)
+    codes = np.array([decode_joint_action(d[1], tiny.M, tiny.N) for d in steps])
+    assert simulate(tiny, PLACEMENT, codes).total_profit == pytest.approx(profit, abs=1e-6)
+    assert np.array_equal(steps[-1][3], term)

@@ -201,7 +201,15 @@ class DispatchDQN(DQN):
 
     def _store_transition(self, replay_buffer, buffer_action, new_obs, reward, dones, infos) -> None:
         if not self.aircraft_transitions:
-            return super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
+            super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
+            if dones[0]:
+                self._episodes_stored += 1
+                if self.demo_episode is not None and self._episodes_stored % self.demo_every == 0:
+                    for obs, a, r, nobs, done in self.demo_episode:  # consecutive: n-step sums work
+                        replay_buffer.add(obs[None, :], nobs[None, :], np.array([[a]]), np.array([r]),
+                                          np.array([done]), [{}])
+                    self.demo_added += 1
+            return
         info = infos[0]
         i = int(info["agent"])
         ep = self._episode.setdefault(i, [])
@@ -219,15 +227,14 @@ class DispatchDQN(DQN):
                 self.demo_added += 1
         self._last_obs = new_obs
 
-    def set_demo(self, episode: dict[int, list], terminal_obs, every: int) -> None:
-        """Replay ``episode`` (per aircraft [[obs, action, own reward], ...], as collected
-        from the env; :func:`deepdispatch.agents.train.demo_episode`) into the replay buffer
-        after every ``every``-th episode of training, with the team-spirit mix of the
-        moment. Off-policy Q-learning learns from any behaviour, so a better plan found by
+    def set_demo(self, episode, terminal_obs, every: int) -> None:
+        """Replay ``episode`` into the replay buffer after every ``every``-th episode of
+        training (:func:`deepdispatch.agents.train.demo_episode`): with aircraft transitions
+        per aircraft [[obs, action, own reward], ...] with the team-spirit mix of the
+        moment; otherwise the env's decisions [(obs, action, reward, next obs, done), ...],
+        added in order so that n-step returns run along the demonstration. Off-policy Q-learning learns from any behaviour, so a better plan found by
         a search over the network's own plans (:mod:`deepdispatch.localsearch`) joins its
         experience as if exploration had met it; the network's greedy plan stays the result."""
-        if not self.aircraft_transitions:
-            raise ValueError("demonstrations need aircraft transitions (transitions: aircraft)")
         if every < 1:
             raise ValueError(f"demo_every must be >= 1, got {every}")
         self.demo_episode, self.demo_terminal, self.demo_every = episode, terminal_obs, int(every)

@@ -43,7 +43,7 @@ difference_rewards    (``transitions: aircraft``) an aircraft's reward of a step
                       fleet's reward minus the fleet's had it waited, instead of its own
 team_spirit_fraction  fraction of training (after team_spirit_start) over which tau rises
                       linearly from 0 to team_spirit (0 = a step to team_spirit)
-demo_search_evals     (``transitions: aircraft``) search-guided demonstrations: plans scored
+demo_search_evals     search-guided demonstrations: plans scored
                       by each local search (:mod:`deepdispatch.localsearch`) from the best
                       greedy plan so far; 0 = none
 demo_searches         how many searches, at fractions demo_start + k (1 - demo_start) / K
@@ -111,7 +111,8 @@ DEFAULT_PROFILES: dict[str, dict[str, dict[str, Any]]] = {
                    "net_arch": [128, 128, 128], "gamma": 1.0, "batch_size": 128, "n_steps": 3,
                    "masking": True, "mask_features": False, "double_q": True, "dueling": True,
                    "keep_best": True, "episodes": 15000,
-                   "eval_every_episodes": 1},
+                   "eval_every_episodes": 1, "demo_search_evals": 30000, "demo_searches": 3,
+                   "demo_start": 0.3, "demo_every": 5, "demo_rollout": True},
     },
 }
 

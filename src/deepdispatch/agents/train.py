@@ -104,33 +104,44 @@ def greedy_actions(q_net, env) -> np.ndarray:
     return env.joint_actions()
 
 
-def demo_episode(inst: Instance, placement: np.ndarray, actions: np.ndarray, hyper: dict[str, Any]):
-    """A plan (T, N codes) as the multi-agent env's episode: ({aircraft: [[obs, action, own
-    reward], ...]}, terminal obs, profit), for :meth:`DispatchDQN.set_demo`.
+def demo_episode(inst: Instance, placement: np.ndarray, actions: np.ndarray, hyper: dict[str, Any],
+                 method: str = "ma_dqn", aircraft: bool = True):
+    """A plan (T, N codes) as an episode of ``method``'s env, for :meth:`DispatchDQN.set_demo`.
 
-    Each aircraft's decision is the code of what the dynamics applied (a flight, a
-    recharge or a wait), which the env's mask allows for any plan (SPEC section 4 masks);
-    a code the mask forbids raises ValueError.
+    Returns (episode, terminal obs, profit). ``ma_dqn`` with ``aircraft``: episode =
+    {aircraft: [[obs, action, own reward], ...]} (aircraft transitions); otherwise a list
+    of the env's decisions [(obs, action, reward, next obs, done), ...] (``sa_dqn``: one
+    joint action per step). Each aircraft's code is what the dynamics applied (a flight, a
+    recharge or a wait), which the env's mask allows for any plan; a code the mask forbids
+    raises ValueError.
     """
+    from deepdispatch.envs.joint import encode_joint_action
+
     traj = simulate(inst, placement, actions)
     kind, nxt = traj.stacked("kind"), traj.stacked("next_location")
-    env = make_env(inst, placement, "ma_dqn", {**hyper, "difference_rewards": False})
+    applied = np.where(kind == FLIGHT, nxt, np.where(kind == RECHARGE_KIND, 0, traj.location))
+    env = make_env(inst, placement, method, {**hyper, "difference_rewards": False})
     obs, info = env.reset()
-    episode: dict[int, list] = {}
+    if method == "sa_dqn":
+        steps = [encode_joint_action(applied[t], inst.M) for t in range(inst.T)]
+    else:
+        steps = [int(a) for a in applied.reshape(-1)]
+    per_aircraft: dict[int, list] = {}
+    decisions: list[tuple] = []
     profit = 0.0
-    for t in range(inst.T):
-        for i in range(inst.N):
-            a = int(nxt[t, i]) if kind[t, i] == FLIGHT else (0 if kind[t, i] == RECHARGE_KIND
-                                                              else int(traj.location[t, i]))
-            if not info["action_mask"][a]:
-                raise ValueError(f"{inst.case}: step {t}, aircraft {i}: code {a} of the plan is masked")
-            episode.setdefault(i, []).append([obs, a, 0.0])
-            obs, _, _, _, info = env.step(a)
-            profit += float(info["profit"])
-            if info["step_closed"]:
-                for j, r in enumerate(info["aircraft_rewards"]):
-                    episode[j][-1][2] = float(r)
-    return episode, obs, profit
+    for d, a in enumerate(steps):
+        if not info["action_mask"][a]:
+            raise ValueError(f"{inst.case}: decision {d} of the plan (code {a}) is masked")
+        if aircraft and method == "ma_dqn":
+            per_aircraft.setdefault(d % inst.N, []).append([obs, a, 0.0])
+        nobs, r, done, _, info = env.step(a)
+        decisions.append((obs, a, float(r), nobs, bool(done)))
+        obs = nobs
+        profit += float(info["profit"])
+        if aircraft and method == "ma_dqn" and info["step_closed"]:
+            for j, rr in enumerate(info["aircraft_rewards"]):
+                per_aircraft[j][-1][2] = float(rr)
+    return (per_aircraft if aircraft and method == "ma_dqn" else decisions), obs, profit
 
 
 class FreshInfoVecEnv(DummyVecEnv):
@@ -224,7 +235,8 @@ class _Recorder(BaseCallback):
         res = improve_plan(self.inst, self.eval_env_placement, base, max_evals=self.search_evals)
         self.searches += 1
         if res.profit > self.demo_profit + 1e-9:
-            episode, term, profit = demo_episode(self.inst, self.eval_env_placement, res.actions, self.hyper)
+            episode, term, profit = demo_episode(self.inst, self.eval_env_placement, res.actions, self.hyper,
+                                                 self.method, self.model.aircraft_transitions)
             self.model.set_demo(episode, term, int(self.hyper.get("demo_every", 1)))
             self.demo_actions, self.demo_profit = res.actions, profit
         self.search_seconds += time.perf_counter() - t0
@@ -301,9 +313,6 @@ def train(
     if transitions not in ("decision", "aircraft"):
         raise ValueError(f"transitions must be 'decision' or 'aircraft', got {transitions!r}")
     per_aircraft = transitions == "aircraft" and method == "ma_dqn"
-    if int(hyper.get("demo_search_evals", 0)) > 0 and not per_aircraft:
-        raise ValueError(f"{method}: demo_search_evals > 0 needs the multi-agent method with "
-                         "transitions: aircraft")
     model = DispatchDQN(
         policy, FreshInfoVecEnv([lambda: env]),
         learning_rate=hyper["learning_rate"], buffer_size=int(hyper["buffer_size"]),
