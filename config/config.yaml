@@ -115,7 +115,7 @@ train:
         demo_searches: 0        # ... scored per search; 0 = none), how many, evenly spaced from
         demo_start: 0.0         # ... this fraction of training; the best plan found is replayed into
         demo_every: 1           # ... the buffer after every demo_every-th episode
-        demo_rollout: false     # ... each search after a rollout of the current network
+        demo_rollout: 0         # ... each search after this many rollout passes of the current network
       sa_dqn:
         <<: *paper_ma
         learning_rate: 1.0e-5
@@ -158,7 +158,7 @@ train:
         demo_searches: 3        # ... then local search) from 30% of training, the best plan replayed
         demo_start: 0.3         # ... every 5 episodes: MDB 8.61 -> 2.76%, LDB 5.55 -> 0.04% (seed 0)
         demo_every: 5
-        demo_rollout: true
+        demo_rollout: 1
 
 # --- inputs stage (issue 3): data sources, commute demand, electricity prices ---------
 # Every value below is documented, with its source or rationale, in config/README.md.

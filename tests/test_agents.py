@@ -373,7 +373,7 @@ def test_search_guided_demonstrations_run_and_reproduce(tiny, tmp_path):
     assert hyper["demo_searches_run"] == 2 and hyper["demo_episodes_added"] > 0
     assert hyper["demo_profit"] is not None and hyper["search_seconds"] > 0
     inst = synthetic_instance(2, 2, seed=1)
-    sa = train(inst, "sa_dqn", 0, tmp_path / "sa", _short("sa_dqn", demo_rollout=True, **over), np.array([1, 2]))
+    sa = train(inst, "sa_dqn", 0, tmp_path / "sa", _short("sa_dqn", demo_rollout=1, **over), np.array([1, 2]))
     sa_hyper = json.loads((tmp_path / "sa" / "hyperparameters.json").read_text())
     assert sa_hyper["demo_searches_run"] == 2 and sa_hyper["demo_episodes_added"] > 0
     assert sa_hyper["demo_profit"] is not None and sa.profit > 0

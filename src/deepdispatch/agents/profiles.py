@@ -50,9 +50,10 @@ demo_searches         how many searches, at fractions demo_start + k (1 - demo_s
 demo_start            fraction of training of the first search
 demo_every            the best plan the searches found (the demonstration) is replayed into
                       the buffer as an episode after every demo_every-th training episode
-demo_rollout          each search starts with a rollout of the current network
-                      (:mod:`deepdispatch.agents.rollout`, one pass) and searches from the
-                      best of its plan, the best greedy plan and the demonstration
+demo_rollout          passes of a rollout of the current network
+                      (:mod:`deepdispatch.agents.rollout`) that start each search, which then
+                      starts from the best of its plan, the best greedy plan and the
+                      demonstration (0: no rollout)
 ===================== ====================================================================
 """
 
@@ -93,7 +94,7 @@ _PAPER_COMMON = {
     "demo_searches": 0,
     "demo_start": 0.0,
     "demo_every": 1,
-    "demo_rollout": False,
+    "demo_rollout": 0,
 }
 
 DEFAULT_PROFILES: dict[str, dict[str, dict[str, Any]]] = {
@@ -112,7 +113,7 @@ DEFAULT_PROFILES: dict[str, dict[str, dict[str, Any]]] = {
                    "masking": True, "mask_features": False, "double_q": True, "dueling": True,
                    "keep_best": True, "episodes": 15000,
                    "eval_every_episodes": 1, "demo_search_evals": 30000, "demo_searches": 3,
-                   "demo_start": 0.3, "demo_every": 5, "demo_rollout": True},
+                   "demo_start": 0.3, "demo_every": 5, "demo_rollout": 1},
     },
 }
 

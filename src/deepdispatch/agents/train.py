@@ -227,9 +227,11 @@ class _Recorder(BaseCallback):
         base, base_profit = self.best_actions, self.best_profit
         if self.demo_profit > base_profit:
             base, base_profit = self.demo_actions, self.demo_profit
-        if self.hyper.get("demo_rollout", False):
+        passes = int(self.hyper.get("demo_rollout", 0))
+        if passes > 0:
             ro = rollout_plan(self.model.numpy_q, lambda: make_env(
-                self.inst, self.eval_env_placement, self.method, {**self.hyper, "difference_rewards": False}))
+                self.inst, self.eval_env_placement, self.method, {**self.hyper, "difference_rewards": False}),
+                passes=passes)
             if ro.profit > base_profit + 1e-9:
                 base, base_profit = ro.actions, ro.profit
         res = improve_plan(self.inst, self.eval_env_placement, base, max_evals=self.search_evals)

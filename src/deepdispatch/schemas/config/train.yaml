@@ -69,5 +69,5 @@ properties:
               demo_searches: {type: integer, minimum: 0}
               demo_start: {type: number, minimum: 0, maximum: 1}
               demo_every: {type: integer, minimum: 1}
-              demo_rollout: {type: boolean}
+              demo_rollout: {type: integer, minimum: 0}
         sa_dqn: *hyper
