@@ -188,7 +188,7 @@ class DispatchDQN(DQN):
         self.aircraft_n_steps = int(aircraft_n_steps)
         self._episode: dict[int, list] = {}
         # search-guided demonstration (see set_demo): an episode replayed into the buffer
-        self.demo_episode: dict[int, list] | None = None
+        self.demo_episode: dict[int, list] | list[tuple] | None = None
         self.demo_terminal = None
         self.demo_every = 0
         self.demo_added = 0
@@ -203,12 +203,7 @@ class DispatchDQN(DQN):
         if not self.aircraft_transitions:
             super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
             if dones[0]:
-                self._episodes_stored += 1
-                if self.demo_episode is not None and self._episodes_stored % self.demo_every == 0:
-                    for obs, a, r, nobs, done in self.demo_episode:  # consecutive: n-step sums work
-                        replay_buffer.add(obs[None, :], nobs[None, :], np.array([[a]]), np.array([r]),
-                                          np.array([done]), [{}])
-                    self.demo_added += 1
+                self._episode_stored(replay_buffer)
             return
         info = infos[0]
         i = int(info["agent"])
@@ -221,20 +216,32 @@ class DispatchDQN(DQN):
         if dones[0]:
             self.add_aircraft_episode(replay_buffer, self._episode, info["terminal_observation"])
             self._episode = {}
-            self._episodes_stored += 1
-            if self.demo_episode is not None and self._episodes_stored % self.demo_every == 0:
-                self.add_aircraft_episode(replay_buffer, self.demo_episode, self.demo_terminal)
-                self.demo_added += 1
+            self._episode_stored(replay_buffer)
         self._last_obs = new_obs
+
+    def _episode_stored(self, replay_buffer) -> None:
+        """After a training episode's transitions: add the demonstration when it is due."""
+        self._episodes_stored += 1
+        if self.demo_episode is None or self._episodes_stored % self.demo_every:
+            return
+        if self.aircraft_transitions:
+            self.add_aircraft_episode(replay_buffer, self.demo_episode, self.demo_terminal)
+        else:
+            for obs, a, r, nobs, done in self.demo_episode:  # in order: n-step sums run along it
+                replay_buffer.add(obs[None, :], nobs[None, :], np.array([[a]]), np.array([r]),
+                                  np.array([done]), [{}])
+        self.demo_added += 1
 
     def set_demo(self, episode, terminal_obs, every: int) -> None:
         """Replay ``episode`` into the replay buffer after every ``every``-th episode of
         training (:func:`deepdispatch.agents.train.demo_episode`): with aircraft transitions
         per aircraft [[obs, action, own reward], ...] with the team-spirit mix of the
         moment; otherwise the env's decisions [(obs, action, reward, next obs, done), ...],
-        added in order so that n-step returns run along the demonstration. Off-policy Q-learning learns from any behaviour, so a better plan found by
-        a search over the network's own plans (:mod:`deepdispatch.localsearch`) joins its
-        experience as if exploration had met it; the network's greedy plan stays the result."""
+        added in order so that n-step returns run along the demonstration.
+
+        Off-policy Q-learning learns from any behaviour, so a better plan found by a search
+        over the network's own plans (:mod:`deepdispatch.localsearch`) joins its experience
+        as if exploration had met it; the network's greedy plan stays the result."""
         if every < 1:
             raise ValueError(f"demo_every must be >= 1, got {every}")
         self.demo_episode, self.demo_terminal, self.demo_every = episode, terminal_obs, int(every)

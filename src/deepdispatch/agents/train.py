@@ -126,22 +126,23 @@ def demo_episode(inst: Instance, placement: np.ndarray, actions: np.ndarray, hyp
         steps = [encode_joint_action(applied[t], inst.M) for t in range(inst.T)]
     else:
         steps = [int(a) for a in applied.reshape(-1)]
-    per_aircraft: dict[int, list] = {}
-    decisions: list[tuple] = []
+    per_aircraft = aircraft and method == "ma_dqn"
+    episode: dict[int, list] | list[tuple] = {} if per_aircraft else []
     profit = 0.0
     for d, a in enumerate(steps):
         if not info["action_mask"][a]:
             raise ValueError(f"{inst.case}: decision {d} of the plan (code {a}) is masked")
-        if aircraft and method == "ma_dqn":
-            per_aircraft.setdefault(d % inst.N, []).append([obs, a, 0.0])
+        if per_aircraft:
+            episode.setdefault(env.agent, []).append([obs, a, 0.0])
         nobs, r, done, _, info = env.step(a)
-        decisions.append((obs, a, float(r), nobs, bool(done)))
+        if per_aircraft and info["step_closed"]:
+            for j, rr in enumerate(info["aircraft_rewards"]):
+                episode[j][-1][2] = float(rr)
+        elif not per_aircraft:
+            episode.append((obs, a, float(r), nobs, bool(done)))
         obs = nobs
         profit += float(info["profit"])
-        if aircraft and method == "ma_dqn" and info["step_closed"]:
-            for j, rr in enumerate(info["aircraft_rewards"]):
-                per_aircraft[j][-1][2] = float(rr)
-    return (per_aircraft if aircraft and method == "ma_dqn" else decisions), obs, profit
+    return episode, obs, profit
 
 
 class FreshInfoVecEnv(DummyVecEnv):
