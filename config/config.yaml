@@ -155,8 +155,8 @@ train:
         eval_every_episodes: 1
         episodes: 15000         # 90k steps, about 330-350 s on one core
         demo_search_evals: 30000  # search-guided demonstrations: 3 searches (rollout of the network,
-        demo_searches: 3        # ... then local search) from 50% of training, the best plan replayed
-        demo_start: 0.5         # ... every 5 episodes (M3_N5_MDB, seed 0: 8.61% without; from 30%: 2.76%, from 50%: 0.37%)
+        demo_searches: 3        # ... then local search) from 30% of training, the best plan replayed
+        demo_start: 0.3         # ... every 5 episodes: MDB 8.61 -> 2.76%, LDB 5.55 -> 0.04% (seed 0)
         demo_every: 5
         demo_rollout: 1
 

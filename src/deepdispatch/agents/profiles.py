@@ -113,7 +113,7 @@ DEFAULT_PROFILES: dict[str, dict[str, dict[str, Any]]] = {
                    "masking": True, "mask_features": False, "double_q": True, "dueling": True,
                    "keep_best": True, "episodes": 15000,
                    "eval_every_episodes": 1, "demo_search_evals": 30000, "demo_searches": 3,
-                   "demo_start": 0.5, "demo_every": 5, "demo_rollout": 1},
+                   "demo_start": 0.3, "demo_every": 5, "demo_rollout": 1},
     },
 }
 
