@@ -216,9 +216,10 @@ class _Recorder(BaseCallback):
         return True
 
     def search(self, ep: int) -> None:
-        """Local search (:func:`deepdispatch.localsearch.improve_plan`) from the better of the
-        best greedy plan and the current demonstration; the result becomes the model's
-        demonstration (:meth:`DispatchDQN.set_demo`) when it earns more than the old one."""
+        """Local search (:func:`deepdispatch.localsearch.improve_plan`) from the best of the
+        best greedy plan, the current demonstration and (``demo_rollout`` > 0) a rollout of
+        the current network; the result becomes the model's demonstration
+        (:meth:`DispatchDQN.set_demo`) when it earns more than the old one."""
         from deepdispatch.agents.rollout import rollout_plan
         from deepdispatch.localsearch import improve_plan
 
