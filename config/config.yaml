@@ -74,6 +74,8 @@ train:
     beam: 1                     # plans kept per decision (1 = the rollout algorithm)
     local_search_evals: 60000   # then a local search of the plan (deepdispatch.localsearch), at most
                                 # this many plans scored; 0 = none
+    local_search_kick: 0        # > 0: iterated local search, kicks of this many random cells, until
+                                # the budget is spent (0: stop at the first local optimum)
   # Hyperparameter profile the pipeline trains with (a key of train.profiles).
   profile: improved
   # paper: the study's Table 7 (SPEC section 6); the study gives no training length,
@@ -116,6 +118,7 @@ train:
         demo_start: 0.0         # ... this fraction of training; the best plan found is replayed into
         demo_every: 1           # ... the buffer after every demo_every-th episode
         demo_rollout: 0         # ... each search after this many rollout passes of the current network
+        demo_kick: 0            # ... iterated local search with kicks of this many cells (0: one descent)
       sa_dqn:
         <<: *paper_ma
         learning_rate: 1.0e-5
@@ -155,10 +158,11 @@ train:
         eval_every_episodes: 1
         episodes: 15000         # 90k steps, about 330-350 s on one core
         demo_search_evals: 30000  # search-guided demonstrations: 3 searches (rollout of the network,
-        demo_searches: 3        # ... then local search) from 30% of training, the best plan replayed
-        demo_start: 0.3         # ... every 5 episodes: MDB 8.61 -> 2.76%, LDB 5.55 -> 0.04% (seed 0)
-        demo_every: 5
+        demo_searches: 3        # ... then iterated local search, kicks of 2 cells) from 50% of
+        demo_start: 0.5         # ... training, the best plan replayed every 5 episodes; HDB/MDB/LDB
+        demo_every: 5           # ... 0.27/2.76/0.04% (from 30%, no kicks) -> 0.00/0.37/0.00% (seed 0)
         demo_rollout: 1
+        demo_kick: 2
 
 # --- inputs stage (issue 3): data sources, commute demand, electricity prices ---------
 # Every value below is documented, with its source or rationale, in config/README.md.

@@ -260,6 +260,9 @@ def test_rollout_of_a_trained_run_is_no_worse_than_its_greedy_plan(tiny, ma_run)
     assert searched.profit >= ro.profit - 1e-9 and 0 < searched.search_evals <= 5000
     assert searched.trajectory.total_profit == pytest.approx(searched.profit, abs=1e-6)
     assert ro.rollout_profit is None and ro.search_evals == 0
+    kicked = rollout_run(out, tiny, passes=2, local_search_evals=searched.search_evals + 3000, local_search_kick=2)
+    assert kicked.profit >= searched.profit - 1e-6 and kicked.search_evals == searched.search_evals + 3000
+    assert kicked.trajectory.total_profit == pytest.approx(kicked.profit, abs=1e-6)
     with pytest.raises(ValueError, match="local_search_evals"):
         rollout_run(out, tiny, local_search_evals=-1)
 
@@ -365,7 +368,7 @@ def test_demo_episode_replays_a_plan_as_env_decisions(tiny):
 def test_search_guided_demonstrations_run_and_reproduce(tiny, tmp_path):
     """With demo searches, training records them, adds the demonstration to the buffer and
     stays deterministic under a seed; the same for SA-DQN (decision transitions)."""
-    over = dict(demo_search_evals=2000, demo_searches=2, demo_start=0.4, demo_every=3)
+    over = dict(demo_search_evals=2000, demo_searches=2, demo_start=0.4, demo_every=3, demo_kick=2)
     a = train(tiny, "ma_dqn", 0, tmp_path / "a", _short("ma_dqn", **over), PLACEMENT)
     b = train(tiny, "ma_dqn", 0, None, _short("ma_dqn", **over), PLACEMENT)
     assert np.array_equal(a.trajectory.actions, b.trajectory.actions)

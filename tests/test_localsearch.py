@@ -58,6 +58,26 @@ def test_partial_rescoring_equals_full_simulation(inst):
         assert plan.score(cand, t0) == pytest.approx(simulate(inst, place, cand).total_profit, abs=1e-9)
 
 
+def test_iterated_local_search_escapes_the_first_local_optimum(inst):
+    """Kicks spend the whole budget, never lose the descent's plan, beat it here, replay
+    exactly and are deterministic under their seed."""
+    place = default_placement(inst)
+    start = np.random.default_rng(0).integers(0, inst.M + 1, size=(inst.T, inst.N))
+    descent = improve_plan(inst, place, start)
+    assert not descent.exhausted and descent.kicks == 0
+    ils = improve_plan(inst, place, start, max_evals=descent.evals + 2000, kick=2, seed=1)
+    assert ils.evals == descent.evals + 2000 and ils.exhausted and ils.kicks > 0
+    assert ils.profit > descent.profit + 1.0  # on this instance the kicks find a better optimum
+    assert simulate(inst, place, ils.actions).total_profit == pytest.approx(ils.profit, abs=1e-9)
+    again = improve_plan(inst, place, start, max_evals=descent.evals + 2000, kick=2, seed=1)
+    assert np.array_equal(again.actions, ils.actions) and again.kicks == ils.kicks
+    # a budget the descent uses up leaves no room for a kick: the plain descent's result
+    tight = improve_plan(inst, place, start, max_evals=descent.evals, kick=2, seed=0)
+    assert tight.kicks == 0 and np.array_equal(tight.actions, descent.actions)
+    with pytest.raises(ValueError, match="kick"):
+        improve_plan(inst, place, start, kick=-1)
+
+
 def test_budget_and_bad_input(inst):
     place = default_placement(inst)
     start = _waits(inst, place)

@@ -167,6 +167,20 @@ def test_m3n5_and_cost_tables(all_tables):
     assert cost.body.loc[("study", "", "reported per case"), "OPT solve (s)"].endswith("3600")
 
 
+def test_cost_table_gives_rollout_seconds_beside_training(profit, study):
+    ma = profit[profit["method"] == "ma_dqn"]
+    roll = ma.assign(method="ma_dqn_rollout", solve_seconds=4.0)
+    cost = T.cost_table(run_stats(pd.concat([profit, roll], ignore_index=True)), study)
+    col = "MA-DQN rollout + search (s)"
+    assert list(cost.body.columns) == ["OPT solve (s)", "MA-DQN train (s)", col]
+    assert cost.body.loc[("all cases", "", "total"), col] == f"{4.0 * ma['case'].nunique():.1f}"
+    assert cost.body.loc[("all cases", "", "mean per case"), col] == "4.0"
+    assert cost.body.loc[("study", "", "reported per case"), col] == T.DASH
+    assert any("Rollout + search" in n for n in cost.notes)
+    # without rollout rows the column is absent
+    assert col not in T.cost_table(run_stats(profit), study).body.columns
+
+
 def test_hyperparameters_as_used_beside_the_study(all_tables):
     t = all_tables[1]
     assert t.body.loc["Learning rate", ("MA-DQN", "study")] == "0.0005"

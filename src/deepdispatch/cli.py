@@ -70,7 +70,7 @@ def _cmd_rollout(args: argparse.Namespace) -> int:
     inst = load_instance(args.instance)
     placement = read_placement(args.placement, inst) if args.placement else None
     res = rollout_run(args.run, inst, placement, passes=args.passes, beam=args.beam,
-                      local_search_evals=args.local_search_evals)
+                      local_search_evals=args.local_search_evals, local_search_kick=args.local_search_kick)
     traj = res.trajectory
     write_plan(args.out, inst, traj)
     searched = (f", local search from ${res.rollout_profit:,.2f} ({res.search_evals} plans scored)"
@@ -130,6 +130,10 @@ def build_parser() -> argparse.ArgumentParser:
     o.add_argument("--local-search-evals", type=int,
                    default=DEFAULT_TRAIN["rollout"]["local_search_evals"],
                    help="then a local search of the plan scoring at most this many plans (0: none)")
+    o.add_argument("--local-search-kick", type=int,
+                   default=DEFAULT_TRAIN["rollout"]["local_search_kick"],
+                   help="> 0: iterated local search, kicks of this many random cells until the "
+                   "budget is spent (0: stop at the first local optimum)")
     o.set_defaults(func=_cmd_rollout)
     return p
 

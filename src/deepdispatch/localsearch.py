@@ -18,12 +18,20 @@ Moves, each tried against the incumbent and kept only when the plan earns more:
   repeated) or one step later (any code inserted at t, the last code dropped): the same
   rotation, started a step sooner or later.
 
-The search applies 1-moves until none improves, then shifts, then the first improving
+The descent applies 1-moves until none improves, then shifts, then the first improving
 2-move (in a fixed order), and repeats; it stops at a local optimum of both neighbourhoods or when
 ``max_evals`` plans have been scored. Codes are interpreted by the dynamics as in any
 plan (an invalid flight is a wait, pad resolution applies), so the result is a valid
-plan that replays to its profit exactly. Deterministic. Each scored plan re-simulates
-only the steps from its first changed step on.
+plan that replays to its profit exactly. Each scored plan re-simulates only the steps
+from its first changed step on.
+
+*Iterated local search* (Lourenco, Martin & Stuetzle 2003), with ``kick`` > 0: when the
+descent ends at a local optimum before the budget is spent, ``kick`` random cells of the
+best plan get random other codes (the kick), the descent runs from there, and the result
+is kept as the new incumbent when it earns at least as much as the best plan (so the
+search can move along plateaus); otherwise the search goes back to the best plan. Kicks
+repeat until ``max_evals`` plans have been scored. The random numbers come from ``seed``
+only, so the search is deterministic.
 """
 
 from __future__ import annotations
@@ -43,7 +51,8 @@ __all__ = ["LocalSearchResult", "improve_plan"]
 @dataclass
 class LocalSearchResult:
     """The improved plan (T, N), its profit ($), the start plan's profit, plans scored,
-    improving moves applied, whether the budget stopped the search, and seconds."""
+    improving moves applied, whether the budget stopped the search, seconds, and kicks of
+    the iterated local search (0 without one)."""
 
     actions: np.ndarray
     profit: float
@@ -52,6 +61,7 @@ class LocalSearchResult:
     moves: int
     exhausted: bool
     seconds: float
+    kicks: int = 0
 
 
 class _Plan:
@@ -101,14 +111,18 @@ class _Plan:
 
 
 def improve_plan(inst: Instance, placement, actions, *, max_evals: int = 200_000,
-                 tol: float = 1e-6) -> LocalSearchResult:
+                 kick: int = 0, seed: int = 0, tol: float = 1e-6) -> LocalSearchResult:
     """Local search from ``actions`` (T, N paper codes) starting at ``placement`` (N,).
 
-    max_evals: most plans scored (>= 0; 0 returns the plan as it is). The returned plan
-    never earns less than the given one. See the module docstring for the moves.
+    max_evals: most plans scored (>= 0; 0 returns the plan as it is); kick: cells changed
+    at random per kick of the iterated local search (0: one descent only); seed: its
+    random numbers. The returned plan never earns less than the given one. See the
+    module docstring for the moves.
     """
     if max_evals < 0:
         raise ValueError(f"local search max_evals must be >= 0, got {max_evals}")
+    if kick < 0:
+        raise ValueError(f"local search kick must be >= 0 cells, got {kick}")
     acts = np.asarray(actions, dtype=np.int64)
     if acts.shape != (inst.T, inst.N):
         raise ValueError(f"plan must have shape (T, N) = ({inst.T}, {inst.N}), got {acts.shape}")
@@ -201,13 +215,34 @@ def improve_plan(inst: Instance, placement, actions, *, max_evals: int = 200_000
                         row = plan.actions[:, i]
         return improved
 
-    while budget_left():
-        while one_moves():
-            pass
-        if budget_left() and shifts():
-            continue
-        if not budget_left() or not two_move():
-            break
+    def descend() -> None:
+        while budget_left():
+            while one_moves():
+                pass
+            if budget_left() and shifts():
+                continue
+            if not budget_left() or not two_move():
+                break
+
+    descend()
+    best_actions, best = plan.actions.copy(), plan.total
+    kicks = 0
+    if kick > 0:
+        rng = np.random.default_rng(seed)
+        n_cells = min(int(kick), T * N)
+        while budget_left():
+            cand = best_actions.copy()
+            for c in rng.choice(T * N, size=n_cells, replace=False):
+                t, i = divmod(int(c), N)
+                cand[t, i] = (cand[t, i] + rng.integers(1, A)) % A  # another code, uniform
+            plan.set(cand)
+            evals += 1
+            kicks += 1
+            descend()
+            if plan.total >= best - tol:
+                best_actions, best = plan.actions.copy(), max(best, plan.total)
+            # the best plan is never lost: a worse descent goes back to it
+        plan.set(best_actions)
     return LocalSearchResult(actions=plan.actions.copy(), profit=plan.total, start_profit=start,
                              evals=evals, moves=moves, exhausted=exhausted,
-                             seconds=time.perf_counter() - t_start)
+                             seconds=time.perf_counter() - t_start, kicks=kicks)

@@ -77,6 +77,7 @@ for _method in ("ma_dqn", "sa_dqn"):
             passes=config["train"]["rollout"]["passes"],
             beam=config["train"]["rollout"]["beam"],
             local_search_evals=config["train"]["rollout"]["local_search_evals"],
+            local_search_kick=config["train"]["rollout"]["local_search_kick"],
         threads: config["train"]["threads"]
         resources:
             mem_mb=2000,

@@ -1,7 +1,8 @@
 """Improve one trained DQN dispatcher's plan by rollout (deepdispatch.agents.rollout).
 
 params: method ({trained}_rollout), case, seed, passes, beam, local_search_evals (0: no
-local search after the rollout). threads: torch threads.
+local search after the rollout), local_search_kick (> 0: iterated local search).
+threads: torch threads.
 input: instance (JSON), model and hyper (the training run's files; the run's placement).
 output: plan (SPEC section 8 CSV), row (profit.csv row; train_seconds = the network's
 training seconds, solve_seconds = the rollout's and local search's seconds; greedy_profit
@@ -23,7 +24,8 @@ with script_logging(snakemake) as log:
     run_dir = Path(snakemake.input.model).parent
     trained = json.loads(Path(snakemake.input.hyper).read_text())
     res = rollout_run(run_dir, inst, passes=int(p.passes), beam=int(p.beam), threads=int(snakemake.threads),
-                      local_search_evals=int(p.local_search_evals))
+                      local_search_evals=int(p.local_search_evals),
+                      local_search_kick=int(p.local_search_kick))
     write_plan(snakemake.output.plan, inst, res.trajectory)
     report = replay_plan(inst, read_plan(snakemake.output.plan, inst))
     if not report.ok:

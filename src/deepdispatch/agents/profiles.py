@@ -50,6 +50,9 @@ demo_searches         how many searches, at fractions demo_start + k (1 - demo_s
 demo_start            fraction of training of the first search
 demo_every            the best plan the searches found (the demonstration) is replayed into
                       the buffer as an episode after every demo_every-th training episode
+demo_kick             cells changed at random per kick of an iterated local search that
+                      spends what is left of demo_search_evals after each search's first
+                      local optimum (0: one descent per search)
 demo_rollout          passes of a rollout of the current network
                       (:mod:`deepdispatch.agents.rollout`) that start each search, which then
                       starts from the best of its plan, the best greedy plan and the
@@ -95,6 +98,7 @@ _PAPER_COMMON = {
     "demo_start": 0.0,
     "demo_every": 1,
     "demo_rollout": 0,
+    "demo_kick": 0,
 }
 
 DEFAULT_PROFILES: dict[str, dict[str, dict[str, Any]]] = {
@@ -113,7 +117,8 @@ DEFAULT_PROFILES: dict[str, dict[str, dict[str, Any]]] = {
                    "masking": True, "mask_features": False, "double_q": True, "dueling": True,
                    "keep_best": True, "episodes": 15000,
                    "eval_every_episodes": 1, "demo_search_evals": 30000, "demo_searches": 3,
-                   "demo_start": 0.3, "demo_every": 5, "demo_rollout": 1},
+                   "demo_start": 0.5, "demo_every": 5, "demo_rollout": 1,
+                   "demo_kick": 2},
     },
 }
 
@@ -124,7 +129,8 @@ DEFAULT_TRAIN: dict[str, Any] = {
     "sa_dqn_cases": ["M3_N5_HDB", "M3_N5_MDB", "M3_N5_LDB"],
     "sa_max_actions": 5000,
     "threads": 1,
-    "rollout": {"methods": ["ma_dqn", "sa_dqn"], "passes": 3, "beam": 1, "local_search_evals": 60000},
+    "rollout": {"methods": ["ma_dqn", "sa_dqn"], "passes": 3, "beam": 1, "local_search_evals": 60000,
+                "local_search_kick": 0},
     "profile": "improved",
     "profiles": DEFAULT_PROFILES,
 }

@@ -150,14 +150,16 @@ def rollout_plan(q_net, make_env: Callable[[], object], *, passes: int = 1, beam
 
 
 def rollout_run(run_dir, inst, placement=None, *, passes: int = 1, beam: int = 1,
-                threads: int = 1, local_search_evals: int = 0) -> RolloutResult:
+                threads: int = 1, local_search_evals: int = 0, local_search_kick: int = 0) -> RolloutResult:
     """Rollout plan of a trained run: ``run_dir`` holds the ``model.zip`` and
     ``hyperparameters.json`` written by :func:`deepdispatch.agents.train.train`.
 
     inst: the instance it was trained on (its case must match the run's); placement:
     (N,) initial vertiport ids (default: the run's own placement); local_search_evals:
     when > 0, the rollout plan is then improved by :func:`deepdispatch.localsearch.improve_plan`
-    with at most this many plans scored (open-loop moves the greedy completions undo).
+    with at most this many plans scored (open-loop moves the greedy completions undo);
+    local_search_kick: > 0 makes it an iterated local search with kicks of this many cells,
+    seeded by the run's seed.
     """
     if local_search_evals < 0:
         raise ValueError(f"local_search_evals must be >= 0, got {local_search_evals}")
@@ -196,9 +198,10 @@ def rollout_run(run_dir, inst, placement=None, *, passes: int = 1, beam: int = 1
     if local_search_evals > 0:
         from deepdispatch.localsearch import improve_plan
 
-        ls = improve_plan(inst, placement, res.actions, max_evals=int(local_search_evals))
-        log.info("local search: $%.2f (rollout $%.2f), %d plans scored, %d moves, %.1f s%s",
-                 ls.profit, res.profit, ls.evals, ls.moves, ls.seconds,
+        ls = improve_plan(inst, placement, res.actions, max_evals=int(local_search_evals),
+                          kick=int(local_search_kick), seed=int(hyper.get("seed", 0)))
+        log.info("local search: $%.2f (rollout $%.2f), %d plans scored, %d moves, %d kicks, %.1f s%s",
+                 ls.profit, res.profit, ls.evals, ls.moves, ls.kicks, ls.seconds,
                  " (budget reached)" if ls.exhausted else "")
         res.rollout_profit = res.profit
         res.actions, res.profit = ls.actions, ls.profit

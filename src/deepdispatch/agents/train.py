@@ -168,8 +168,9 @@ class FreshInfoVecEnv(DummyVecEnv):
 class _Recorder(BaseCallback):
     """SB3 callback: training curve, progress log, greedy evaluation and keep-best."""
 
-    def __init__(self, inst, placement, method, hyper, total, eval_env):
+    def __init__(self, inst, placement, method, hyper, total, eval_env, seed=0):
         super().__init__()
+        self.seed = int(seed)
         self.eval_env_placement = placement
         self.inst, self.method, self.hyper, self.total = inst, method, hyper, total
         self.eval_env = eval_env
@@ -236,7 +237,8 @@ class _Recorder(BaseCallback):
                 passes=passes)
             if ro.profit > base_profit + 1e-9:
                 base, base_profit = ro.actions, ro.profit
-        res = improve_plan(self.inst, self.eval_env_placement, base, max_evals=self.search_evals)
+        res = improve_plan(self.inst, self.eval_env_placement, base, max_evals=self.search_evals,
+                           kick=int(self.hyper.get("demo_kick", 0)), seed=[self.seed, self.searches])
         self.searches += 1
         if res.profit > self.demo_profit + 1e-9:
             episode, term, profit = demo_episode(self.inst, self.eval_env_placement, res.actions, self.hyper,
@@ -244,9 +246,10 @@ class _Recorder(BaseCallback):
             self.model.set_demo(episode, term, int(self.hyper.get("demo_every", 1)))
             self.demo_actions, self.demo_profit = res.actions, profit
         self.search_seconds += time.perf_counter() - t0
-        log.info("%s %s: search %d at episode %d: $%.2f from $%.2f (%d plans scored, %.1f s); "
-                 "demonstration $%.2f", self.method, self.inst.case, self.searches, ep, res.profit,
-                 res.start_profit, res.evals, time.perf_counter() - t0, self.demo_profit)
+        log.info("%s %s: search %d at episode %d: $%.2f from $%.2f (%d plans scored, %d kicks, "
+                 "%.1f s); demonstration $%.2f", self.method, self.inst.case, self.searches, ep,
+                 res.profit, res.start_profit, res.evals, res.kicks, time.perf_counter() - t0,
+                 self.demo_profit)
 
     def evaluate(self, ep: int) -> float:
         acts = greedy_actions(self.model.q_net, self.eval_env)
@@ -335,7 +338,7 @@ def train(
         difference_rewards=bool(hyper["difference_rewards"]) and per_aircraft,
         aircraft_n_steps=int(hyper["n_steps"]), seed=seed, device="cpu", verbose=0,
     )
-    rec = _Recorder(inst, placement, method, hyper, total, eval_env)
+    rec = _Recorder(inst, placement, method, hyper, total, eval_env, seed=seed)
     log.info("%s %s: training %d steps (%d episodes of %d decisions), profile %s, reward %s, "
              "seed %d, %d thread(s)", method, inst.case, total, total // per_ep, per_ep,
              hyper.get("profile"), hyper["reward"], seed, threads)

@@ -589,7 +589,9 @@ def m3n5_table(stats: pd.DataFrame, gaps: pd.DataFrame, study: StudyFigures | No
 def cost_table(stats: pd.DataFrame, study: StudyFigures | None = None) -> Table:
     """Computational cost per case: optimiser solve seconds vs agent training seconds.
 
-    stats: run_stats (train_seconds_mean, solve_seconds_mean). Summary rows give the total
+    stats: run_stats (train_seconds_mean, solve_seconds_mean). Where rollout rows exist, a
+    column gives their rollout + local search seconds (spent after, and on top of, the
+    training of the same network). Summary rows give the total
     and the mean per case, and the study's reported cost per case (no per-case times were
     published).
     """
@@ -598,6 +600,9 @@ def cost_table(stats: pd.DataFrame, study: StudyFigures | None = None) -> Table:
     for m in ("ma_dqn", "sa_dqn"):
         if m in present:
             cols.append((m, "train_seconds_mean", f"{method_label(m)} train (s)"))
+        # a rollout row's solve_seconds are its rollout and local search, after training
+        if f"{m}_rollout" in present:
+            cols.append((f"{m}_rollout", "solve_seconds_mean", f"{method_label(m)} rollout + search (s)"))
     case_rows = stats[CASE_COLS].drop_duplicates()
     case_rows = case_rows.assign(_b=case_rows["block"].map(lambda b: "{}{}".format(*block_rank(b))))
     case_rows = case_rows.sort_values(["M", "N", "_b"]).drop(columns="_b")
@@ -630,6 +635,9 @@ def cost_table(stats: pd.DataFrame, study: StudyFigures | None = None) -> Table:
         notes.append(f"Study: {study.citation}, section 'Experimental Configuration' and Conclusion; "
                      "it published no per-case times.")
     notes.insert(0, "Wall-clock seconds per run (mean over seeds for seeded methods), measured by the producing rules.")
+    if any(m.endswith("_rollout") for m, _, _ in cols):
+        notes.insert(1, "Rollout + search: the rollout and local search of a trained network's plan "
+                        "(rows 'DQN + rollout'), on top of that network's training time.")
     body = pd.DataFrame(body_rows, index=pd.MultiIndex.from_tuples(index, names=["", "", "block"]),
                         columns=[label for _, _, label in cols])
     return Table(name="compute_cost", title="Computational cost: optimiser solve time vs agent training time",

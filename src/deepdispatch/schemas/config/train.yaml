@@ -15,7 +15,7 @@ properties:
   rollout:
     type: object
     additionalProperties: false
-    required: [methods, passes, beam, local_search_evals]
+    required: [methods, passes, beam, local_search_evals, local_search_kick]
     properties:
       methods:
         type: array
@@ -24,6 +24,7 @@ properties:
       passes: {type: integer, minimum: 1}
       beam: {type: integer, minimum: 1}
       local_search_evals: {type: integer, minimum: 0}
+      local_search_kick: {type: integer, minimum: 0}
   profile: {type: string, pattern: "^[a-z_][a-z0-9_]*$"}
   profiles:
     type: object
@@ -70,4 +71,5 @@ properties:
               demo_start: {type: number, minimum: 0, maximum: 1}
               demo_every: {type: integer, minimum: 1}
               demo_rollout: {type: integer, minimum: 0}
+              demo_kick: {type: integer, minimum: 0}
         sa_dqn: *hyper
