@@ -37,6 +37,7 @@ only, so the search is deterministic.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -111,12 +112,12 @@ class _Plan:
 
 
 def improve_plan(inst: Instance, placement, actions, *, max_evals: int = 200_000,
-                 kick: int = 0, seed: int = 0, tol: float = 1e-6) -> LocalSearchResult:
+                 kick: int = 0, seed: int | Sequence[int] = 0, tol: float = 1e-6) -> LocalSearchResult:
     """Local search from ``actions`` (T, N paper codes) starting at ``placement`` (N,).
 
     max_evals: most plans scored (>= 0; 0 returns the plan as it is); kick: cells changed
     at random per kick of the iterated local search (0: one descent only); seed: its
-    random numbers. The returned plan never earns less than the given one. See the
+    random numbers (anything :func:`numpy.random.default_rng` takes, e.g. ``[seed, k]``). The returned plan never earns less than the given one. See the
     module docstring for the moves.
     """
     if max_evals < 0:
