@@ -168,9 +168,8 @@ class FreshInfoVecEnv(DummyVecEnv):
 class _Recorder(BaseCallback):
     """SB3 callback: training curve, progress log, greedy evaluation and keep-best."""
 
-    def __init__(self, inst, placement, method, hyper, total, eval_env, seed=0):
+    def __init__(self, inst, placement, method, hyper, total, eval_env):
         super().__init__()
-        self.seed = int(seed)
         self.eval_env_placement = placement
         self.inst, self.method, self.hyper, self.total = inst, method, hyper, total
         self.eval_env = eval_env
@@ -238,7 +237,7 @@ class _Recorder(BaseCallback):
             if ro.profit > base_profit + 1e-9:
                 base, base_profit = ro.actions, ro.profit
         res = improve_plan(self.inst, self.eval_env_placement, base, max_evals=self.search_evals,
-                           kick=int(self.hyper.get("demo_kick", 0)), seed=[self.seed, self.searches])
+                           kick=int(self.hyper.get("demo_kick", 0)), seed=[int(self.model.seed), self.searches])
         self.searches += 1
         if res.profit > self.demo_profit + 1e-9:
             episode, term, profit = demo_episode(self.inst, self.eval_env_placement, res.actions, self.hyper,
@@ -338,7 +337,7 @@ def train(
         difference_rewards=bool(hyper["difference_rewards"]) and per_aircraft,
         aircraft_n_steps=int(hyper["n_steps"]), seed=seed, device="cpu", verbose=0,
     )
-    rec = _Recorder(inst, placement, method, hyper, total, eval_env, seed=seed)
+    rec = _Recorder(inst, placement, method, hyper, total, eval_env)
     log.info("%s %s: training %d steps (%d episodes of %d decisions), profile %s, reward %s, "
              "seed %d, %d thread(s)", method, inst.case, total, total // per_ep, per_ep,
              hyper.get("profile"), hyper["reward"], seed, threads)
