@@ -5,8 +5,14 @@ import math
 from pathlib import Path
 
 from deepdispatch.config import cases, parse_case, validate_config
+from deepdispatch.snakemake_compat import single_reevaluation_timer
 
 validate_config(config, source="workflow config")
+
+# Snakemake's scheduler starts one more 1-s wake-up timer chain per finished job while
+# jobs wait (snakemake/snakemake#3804): in a full run its process took ~20% of a core
+# from the training jobs. Keep one pending wake-up per scheduler (see the module).
+single_reevaluation_timer()
 
 # Shipped inputs (curated tables with their sources) live beside the Snakefile, so the
 # workflow can run with --directory elsewhere.
