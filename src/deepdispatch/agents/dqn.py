@@ -161,6 +161,22 @@ class MaskedDQNPolicy(DQNPolicy):
         data.update(masked=self.masked, dueling=self.dueling, mask_features=self.mask_features)
         return data
 
+    def set_training_mode(self, mode: bool) -> None:
+        """SB3 switches the policy between training and evaluation mode around every
+        rollout and every gradient step (``nn.Module.train`` over every submodule: about
+        3% of MA training). When no module behaves differently in the two modes (no
+        dropout, no batch norm: our MLPs) only the flags of the policy and its networks
+        change; every output is the same."""
+        if not hasattr(self, "_mode_free"):
+            self._mode_free = not any(isinstance(m, _MODE_DEPENDENT) for m in self.modules())
+        if not self._mode_free:
+            return super().set_training_mode(mode)
+        self.training = self.q_net.training = self.q_net_target.training = bool(mode)
+
+
+# modules whose forward depends on training mode
+_MODE_DEPENDENT = (nn.modules.dropout._DropoutNd, nn.modules.batchnorm._NormBase, nn.MultiheadAttention)
+
 
 class DispatchDQN(DQN):
     """DQN with masked exploration (when the policy is masked) and optional double Q.

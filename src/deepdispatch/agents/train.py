@@ -146,7 +146,7 @@ def demo_episode(inst: Instance, placement: np.ndarray, actions: np.ndarray, hyp
 
 
 class FreshInfoVecEnv(DummyVecEnv):
-    """SB3's DummyVecEnv without its per-step deep copy of the infos.
+    """SB3's DummyVecEnv without its per-step deep copies of the infos and observations.
 
     The dispatch environments build new info dicts (and arrays) at every step, so the
     copy protects nothing; on M5_N20_MDB it took about 6% of the training time. No
@@ -163,6 +163,12 @@ class FreshInfoVecEnv(DummyVecEnv):
             self.buf_infos[i] = info
             self._save_obs(i, obs)
         return self._obs_from_buf(), np.copy(self.buf_rews), np.copy(self.buf_dones), list(self.buf_infos)
+
+    def _obs_from_buf(self):
+        """A copy of the observation buffer (SB3 deep-copies its dict of one array)."""
+        if list(self.buf_obs) == [None]:
+            return self.buf_obs[None].copy()
+        return super()._obs_from_buf()
 
 
 class _Recorder(BaseCallback):
