@@ -141,7 +141,7 @@ train:
         team_spirit: 1.0        # ... mixed into the fleet's reward (OpenAI Five's team spirit):
         team_spirit_start: 0.3  # own reward for the first 30% of training, then a linear ramp
         team_spirit_fraction: 0.3  # to the fleet's reward at 60% (see docs/developer.md)
-        max_timesteps: 200000   # N = 15: 2000 episodes, N = 20: 1667 (164-191 s measured)
+        max_timesteps: 150000   # N = 15: 1667 episodes, N = 20: 1250 (200000: up to 225 s in a full run)
       sa_dqn:
         <<: *paper_ma
         reward: dollar

@@ -396,3 +396,50 @@ def test_demo_decisions_of_the_joint_env(tiny):
     codes = np.array([decode_joint_action(d[1], tiny.M, tiny.N) for d in steps])
     assert simulate(tiny, PLACEMENT, codes).total_profit == pytest.approx(profit, abs=1e-6)
     assert np.array_equal(steps[-1][3], term)
+
+
+@pytest.mark.parametrize("scale", [1e-3, 1e3])  # clipping inactive / active
+def test_clip_grad_norm_equals_torch_bit_for_bit(scale):
+    import torch as th
+
+    from deepdispatch.agents.dqn import _clip_grad_norm
+
+    gen = th.Generator().manual_seed(0)
+    shapes = [(256, 40), (256,), (6, 256), (6,)]
+    mine = [th.nn.Parameter(th.zeros(s)) for s in shapes]
+    ref = [th.nn.Parameter(th.zeros(s)) for s in shapes]
+    for a, b in zip(mine, ref, strict=True):
+        g = th.randn(a.shape, generator=gen) * scale
+        a.grad, b.grad = g.clone(), g.clone()
+    ref.append(th.nn.Parameter(th.zeros(3)))  # a parameter without a gradient is skipped
+    mine.append(th.nn.Parameter(th.zeros(3)))
+    _clip_grad_norm(mine, 10.0)
+    th.nn.utils.clip_grad_norm_(ref, 10.0)
+    for a, b in zip(mine, ref, strict=True):
+        assert (a.grad is None) == (b.grad is None)
+        if a.grad is not None:
+            assert th.equal(a.grad, b.grad)
+    if scale > 1:
+        total = th.linalg.vector_norm(th.cat([p.grad.ravel() for p in mine if p.grad is not None]))
+        assert abs(float(total) - 10.0) < 1e-3  # it did clip
+
+
+def test_mode_free_policy_only_flips_flags(tiny):
+    import torch as th
+
+    from deepdispatch.agents.dqn import DispatchDQN, MaskedDQNPolicy
+    from deepdispatch.agents.train import make_env
+    from deepdispatch.plans import default_placement
+
+    hyper = resolve_hyper(None, "ma_dqn")
+    env = make_env(tiny, default_placement(tiny), "ma_dqn", hyper)
+    model = DispatchDQN(MaskedDQNPolicy, env, learning_starts=10, seed=0, device="cpu")
+    model.policy.set_training_mode(False)
+    assert not model.policy.training and not model.q_net.training
+    model.policy.set_training_mode(True)
+    assert model.policy.training and model.q_net.training and model.q_net_target.training
+    # a network with dropout gets SB3's full switch, down to every module
+    model.q_net.q_net.append(th.nn.Dropout(0.5))
+    del model.policy._mode_free
+    model.policy.set_training_mode(False)
+    assert not any(m.training for m in model.q_net.modules())

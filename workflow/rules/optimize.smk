@@ -20,6 +20,8 @@ rule solve_opt:
         time_limit_s=config["optimize"]["time_limit_s"],
         mip_rel_gap=config["optimize"]["mip_rel_gap"],
         seed=config["optimize"]["seed"],
+    # before any training (a case's agents start from its optimal placement): see train.smk
+    priority: 100
     threads: config["optimize"]["threads"]
     resources:
         mem_mb=2000,

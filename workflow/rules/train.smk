@@ -17,6 +17,15 @@ def _train_runtime(method):
     return 30 if method == "sa_dqn" else 20
 
 
+def _train_priority(method):
+    """Longest jobs first (LPT: a short last job leaves less of the cores idle at the end):
+    the SA runs (about 6 minutes each), then the MA runs by fleet size (1-3 minutes).
+    Jobs without a priority (rollouts, baselines, tables) fill the cores in between."""
+    if method == "sa_dqn":
+        return 50
+    return lambda wc: parse_case(wc.case).N
+
+
 for _method in ("ma_dqn", "sa_dqn"):
 
     rule:
@@ -41,6 +50,7 @@ for _method in ("ma_dqn", "sa_dqn"):
             seed=lambda wc: int(wc.seed),
             hyper=_train_hyper(_method),
             sa_max_actions=config["train"]["sa_max_actions"],
+        priority: _train_priority(_method)
         threads: config["train"]["threads"]
         resources:
             mem_mb=3000,

@@ -111,7 +111,7 @@ DEFAULT_PROFILES: dict[str, dict[str, dict[str, Any]]] = {
                    "gamma": 1.0, "batch_size": 128, "n_steps": 1, "masking": True,
                    "double_q": True, "obs_extra": True, "keep_best": True, "episodes": 2000,
                    "eval_every_episodes": 1, "transitions": "aircraft", "team_spirit": 1.0,
-                   "team_spirit_start": 0.3, "team_spirit_fraction": 0.3, "max_timesteps": 200000},
+                   "team_spirit_start": 0.3, "team_spirit_fraction": 0.3, "max_timesteps": 150000},
         "sa_dqn": {**_PAPER_COMMON, "reward": "dollar", "learning_rate": 1e-3,
                    "net_arch": [128, 128, 128], "gamma": 1.0, "batch_size": 128, "n_steps": 3,
                    "masking": True, "mask_features": False, "double_q": True, "dueling": True,
