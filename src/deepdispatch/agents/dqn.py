@@ -325,8 +325,7 @@ class DispatchDQN(DQN):
                                   np.array([done]), [{}])
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "_numpy_q", "_episode", "demo_episode", "demo_terminal",
-                "_clip_source", "_clip_params"]
+        return [*super()._excluded_save_params(), "_numpy_q", "_episode", "demo_episode", "demo_terminal"]
 
     @property
     def masked(self) -> bool:
@@ -362,8 +361,7 @@ class DispatchDQN(DQN):
             return super().train(gradient_steps, batch_size)
         self.policy.set_training_mode(True)
         self._update_learning_rate(self.policy.optimizer)
-        if getattr(self, "_clip_source", None) is not self.policy:
-            self._clip_source, self._clip_params = self.policy, list(self.policy.parameters())
+        params = list(self.policy.parameters())
         losses = []
         for _ in range(gradient_steps):
             data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
@@ -380,7 +378,7 @@ class DispatchDQN(DQN):
             losses.append(loss.item())
             self.policy.optimizer.zero_grad()
             loss.backward()
-            _clip_grad_norm(self._clip_params, self.max_grad_norm)
+            _clip_grad_norm(params, self.max_grad_norm)
             self.policy.optimizer.step()
         self._n_updates += gradient_steps
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
