@@ -83,8 +83,8 @@ def main() -> None:
                 for seed in args.seeds:
                     hyper = resolve_hyper(train_cfg, method, profile)
                     t0 = time.perf_counter()
-                    res = train(inst, method, seed, None, hyper, placement, threads=1,
-                                timesteps=args.timesteps)
+                    res = train(inst, method, seed, None, hyper, placement, profile=profile,
+                                threads=1, timesteps=args.timesteps)
                     gap = (opt - res.profit) / opt if opt else float("nan")
                     row = {"case": inst.case, "method": method, "profile": profile, "seed": seed,
                            "opt": round(opt, 2), "profit": round(res.profit, 2),

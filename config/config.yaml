@@ -76,93 +76,13 @@ train:
                                 # this many plans scored; 0 = none
     local_search_kick: 0        # > 0: iterated local search, kicks of this many random cells, until
                                 # the budget is spent (0: stop at the first local optimum)
-  # Hyperparameter profile the pipeline trains with (a key of train.profiles).
+  # Hyperparameter profile the pipeline trains with: `paper` (the study's table) or
+  # `improved` (paper + the changes measured in docs/dqn.md). Both are defined, every key,
+  # in src/deepdispatch/agents/profiles.py; config/README.md lists their values.
   profile: improved
-  # paper: the study's Table 7 (SPEC section 6); the study gives no training length,
-  # warm-up, update frequency or annealing length: those are our choices (same in both).
-  # improved: measured against paper (docs: benchmarks/bench_train.py). Keys are
-  # documented in src/deepdispatch/agents/profiles.py.
-  profiles:
-    paper:
-      ma_dqn: &paper_ma
-        reward: paper
-        learning_rate: 5.0e-4
-        gamma: 0.99
-        exploration_initial_eps: 1.0
-        exploration_final_eps: 0.02
-        exploration_fraction: 0.5
-        buffer_size: 50000
-        batch_size: 32
-        target_update_interval: 500
-        net_arch: [256]
-        learning_starts: 1000
-        train_freq: 4
-        gradient_steps: 1
-        n_steps: 1
-        masking: false
-        mask_features: true     # with masking: the mask entries are network inputs too
-        double_q: false
-        dueling: false
-        obs_extra: false
-        keep_best: false
-        eval_every_episodes: 100
-        episodes: 2000
-        max_timesteps: 150000
-        transitions: decision   # replay transitions: decision -> next decision (team reward)
-        team_spirit: 0.0        # aircraft transitions: weight of the fleet's reward in each aircraft's
-        team_spirit_fraction: 0.0  # ... reached linearly over this fraction of training
-        team_spirit_start: 0.0  # ... after this fraction of training (tau = 0 before)
-        difference_rewards: false  # aircraft transitions: fleet's reward minus the fleet's had it waited
-        demo_search_evals: 0    # aircraft transitions: local searches from the best greedy plan (plans
-        demo_searches: 0        # ... scored per search; 0 = none), how many, evenly spaced from
-        demo_start: 0.0         # ... this fraction of training; the best plan found is replayed into
-        demo_every: 1           # ... the buffer after every demo_every-th episode
-        demo_rollout: 0         # ... each search after this many rollout passes of the current network
-        demo_kick: 0            # ... iterated local search with kicks of this many cells (0: one descent)
-      sa_dqn:
-        <<: *paper_ma
-        learning_rate: 1.0e-5
-        net_arch: [128, 128, 128]
-        episodes: 5000
-    improved:
-      ma_dqn:
-        <<: *paper_ma
-        reward: dollar          # profit / (C * l_max): recharges weighted like any dollar
-        learning_rate: 1.0e-3
-        gamma: 1.0              # finite horizon: undiscounted, the objective itself
-        batch_size: 128
-        n_steps: 1              # aircraft steps (transitions: aircraft); 5-step was used with decision
-        masking: true           # mask in the observation; masked Q in acting and target
-        double_q: true
-        obs_extra: true
-        keep_best: true         # keep the network with the best greedy plan
-        eval_every_episodes: 1  # greedy evaluation (for keep_best; it never changes training); 20 -> 5 -> 1: M4_N20_MDB 8.89 -> 6.73 -> 5.38%
-        transitions: aircraft   # each aircraft's decision -> its own next one, own reward ...
-        team_spirit: 1.0        # ... mixed into the fleet's reward (OpenAI Five's team spirit):
-        team_spirit_start: 0.3  # own reward for the first 30% of training, then a linear ramp
-        team_spirit_fraction: 0.3  # to the fleet's reward at 60% (see docs/developer.md)
-        max_timesteps: 150000   # N = 15: 1667 episodes, N = 20: 1250 (200000: up to 225 s in a full run)
-      sa_dqn:
-        <<: *paper_ma
-        reward: dollar
-        learning_rate: 1.0e-3   # 1e-4 with batch 32, 1-step, 5000 episodes: 45.8% gap on M3_N5_HDB
-        gamma: 1.0
-        batch_size: 128
-        n_steps: 3
-        net_arch: [128, 128, 128]
-        masking: true
-        mask_features: false    # the 1,024 mask entries only mask the output: HDB 6.05 -> 3.91%, LDB 11.69 -> 5.55%
-        double_q: true
-        dueling: true           # 1024 joint actions: gaps HDB/MDB/LDB 8.78/9.87/9.72% -> 6.05/5.93/11.69%
-        keep_best: true
-        eval_every_episodes: 1
-        episodes: 15000         # 90k steps, about 330-350 s on one core
-        demo_search_evals: 30000  # search-guided demonstrations: 3 searches (rollout of the network,
-        demo_searches: 3        # ... then iterated local search, kicks of 2 cells) from 50% of
-        demo_start: 0.5         # ... training, the best plan replayed every 5 episodes; HDB/MDB/LDB
-        demo_every: 5           # ... 0.27/2.76/0.04% (from 30%, no kicks) -> 0.00/0.37/0.00% (seed 0)
-        demo_rollout: 1
-        demo_kick: 2
+  # Overrides only: {profile: {ma_dqn: {key: value}, sa_dqn: {...}}}; a new profile name
+  # also needs `base: paper|improved`. Empty: the package profiles as defined.
+  profiles: {}
 
 # --- inputs stage (issue 3): data sources, commute demand, electricity prices ---------
 # Every value below is documented, with its source or rationale, in config/README.md.

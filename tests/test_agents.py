@@ -7,16 +7,14 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
-import yaml
 
-from deepdispatch.agents.profiles import DEFAULT_PROFILES, resolve_hyper
+from deepdispatch.agents.common import demo_episode, make_env
+from deepdispatch.agents.profiles import resolve_hyper, with_overrides
 from deepdispatch.agents.train import train
 from deepdispatch.baselines import run_baseline
 from deepdispatch.cli import main as cli_main
 from deepdispatch.plans import read_plan, replay_plan
 from deepdispatch.synthetic import synthetic_instance
-
-from .conftest import REPO
 
 
 @pytest.fixture(scope="module")
@@ -27,18 +25,16 @@ def tiny():
 PLACEMENT = np.array([1, 2, 3])
 
 
-def _short(method: str, profile: str = "improved", **over) -> dict:
-    h = resolve_hyper(None, method, profile)
-    h.update(episodes=150 if method == "ma_dqn" else 300, learning_starts=200,
-             eval_every_episodes=10, exploration_fraction=0.5)
-    h.update(over)
-    return h
+def _short(method: str, profile: str = "improved", **over):
+    short = dict(episodes=150 if method == "ma_dqn" else 300, learning_starts=200,
+                 eval_every_episodes=10, exploration_fraction=0.5)
+    return with_overrides(resolve_hyper(None, method, profile), {**short, **over})
 
 
 @pytest.fixture(scope="module")
 def ma_run(tiny, tmp_path_factory):
     out = tmp_path_factory.mktemp("ma")
-    return train(tiny, "ma_dqn", 0, out, _short("ma_dqn"), PLACEMENT), out
+    return train(tiny, "ma_dqn", 0, out, _short("ma_dqn"), PLACEMENT, profile="improved"), out
 
 
 def test_ma_dqn_beats_random_and_writes_its_files(tiny, ma_run):
@@ -70,7 +66,8 @@ def test_same_seed_same_plan(tiny, ma_run, tmp_path):
 
 
 def test_paper_profile_trains_with_the_paper_reward(tiny):
-    res = train(tiny, "ma_dqn", 1, None, _short("ma_dqn", "paper", episodes=40), PLACEMENT)
+    res = train(tiny, "ma_dqn", 1, None, _short("ma_dqn", "paper", episodes=40), PLACEMENT, profile="paper")
+    assert res.hyper["profile"] == "paper"
     assert res.hyper["reward"] == "paper" and res.hyper["learning_rate"] == 5e-4
     assert res.hyper["net_arch"] == [256]
     assert res.timesteps == 40 * tiny.T * tiny.N
@@ -99,14 +96,6 @@ def test_cli_train(tiny, tmp_path):
     assert rc == 0
     assert replay_plan(tiny, read_plan(tmp_path / "run" / "plan.csv", tiny)).ok
     assert json.loads((tmp_path / "run" / "hyperparameters.json").read_text())["timesteps"] == 900
-
-
-def test_config_profiles_match_package_defaults():
-    """config/config.yaml's train.profiles and the package defaults agree."""
-    cfg = yaml.safe_load((REPO / "config" / "config.yaml").read_text())["train"]
-    assert cfg["profiles"] == DEFAULT_PROFILES
-    for method in ("ma_dqn", "sa_dqn"):
-        assert resolve_hyper(cfg, method)["profile"] == cfg["profile"]
 
 
 def test_aircraft_transitions_link_each_aircraft_to_its_own_next_decision(tiny):
@@ -230,17 +219,16 @@ class _AlwaysRecharge:
 
 def test_rollout_improves_a_do_nothing_base_policy(tiny):
     from deepdispatch.agents.rollout import rollout_plan
-    from deepdispatch.agents.train import make_env
     from deepdispatch.dynamics import simulate
 
     hyper = resolve_hyper(None, "ma_dqn")
-    res = rollout_plan(_AlwaysRecharge(tiny.M + 1), lambda: make_env(tiny, PLACEMENT, "ma_dqn", hyper), passes=2)
+    res = rollout_plan(_AlwaysRecharge(tiny.M + 1), lambda: make_env(tiny, PLACEMENT, hyper), passes=2)
     # recharging full batteries costs nothing: the base plan earns exactly 0
     assert res.base_profit == 0.0
     assert res.profit > 0.0
     assert simulate(tiny, PLACEMENT, res.actions).total_profit == pytest.approx(res.profit, abs=1e-6)
     assert res.actions.shape == (tiny.T, tiny.N) and len(res.decisions) == tiny.T * tiny.N
-    again = rollout_plan(_AlwaysRecharge(tiny.M + 1), lambda: make_env(tiny, PLACEMENT, "ma_dqn", hyper), passes=2)
+    again = rollout_plan(_AlwaysRecharge(tiny.M + 1), lambda: make_env(tiny, PLACEMENT, hyper), passes=2)
     assert again.decisions == res.decisions
 
 
@@ -350,7 +338,6 @@ def test_greedy_evaluation_does_not_change_training(tiny, tmp_path):
 def test_demo_episode_replays_a_plan_as_env_decisions(tiny):
     """A plan (here the local search's from a do-nothing plan) becomes the env's episode:
     the applied codes, every aircraft's T decisions, the plan's profit to the cent."""
-    from deepdispatch.agents.train import demo_episode
     from deepdispatch.dynamics import simulate
     from deepdispatch.localsearch import improve_plan
 
@@ -384,13 +371,12 @@ def test_search_guided_demonstrations_run_and_reproduce(tiny, tmp_path):
 
 def test_demo_decisions_of_the_joint_env(tiny):
     """For SA-DQN a plan becomes T joint decisions, in order, ending in done."""
-    from deepdispatch.agents.train import demo_episode
     from deepdispatch.dynamics import simulate
     from deepdispatch.envs.joint import decode_joint_action
     from deepdispatch.localsearch import improve_plan
 
     plan = improve_plan(tiny, PLACEMENT, np.tile(PLACEMENT, (tiny.T, 1))).actions
-    steps, term, profit = demo_episode(tiny, PLACEMENT, plan, resolve_hyper(None, "sa_dqn"), "sa_dqn", False)
+    steps, term, profit = demo_episode(tiny, PLACEMENT, plan, resolve_hyper(None, "sa_dqn"), False)
     assert len(steps) == tiny.T and [d[4] for d in steps] == [False] * (tiny.T - 1) + [True]
     assert profit == pytest.approx(simulate(tiny, PLACEMENT, plan).total_profit, abs=1e-6)
     codes = np.array([decode_joint_action(d[1], tiny.M, tiny.N) for d in steps])
@@ -428,11 +414,10 @@ def test_mode_free_policy_only_flips_flags(tiny):
     import torch as th
 
     from deepdispatch.agents.dqn import DispatchDQN, MaskedDQNPolicy
-    from deepdispatch.agents.train import make_env
     from deepdispatch.plans import default_placement
 
     hyper = resolve_hyper(None, "ma_dqn")
-    env = make_env(tiny, default_placement(tiny), "ma_dqn", hyper)
+    env = make_env(tiny, default_placement(tiny), hyper)
     model = DispatchDQN(MaskedDQNPolicy, env, learning_starts=10, seed=0, device="cpu")
     model.policy.set_training_mode(False)
     assert not model.policy.training and not model.q_net.training

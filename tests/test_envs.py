@@ -240,28 +240,6 @@ def test_sequential_env_reports_per_aircraft_rewards_at_step_close(inst):
         assert info["aircraft_rewards"] == pytest.approx(traj.profit[t] / scale, abs=1e-9)
 
 
-def test_difference_rewards_hand_case():
-    """Two aircraft at vertiport 1 both fly 1 -> 2 where 5 passengers wait (capacity 4):
-    own profits $132 and -$12; had either waited the other would carry 4 ($132), so each
-    flight adds -$12 to the fleet: difference rewards [-12, -12]. A wait's is 0."""
-    from deepdispatch.envs import SequentialDispatchEnv
-
-    from .test_dynamics import tiny_instance
-
-    inst = tiny_instance(demand={(1, 2): 5})
-    env = SequentialDispatchEnv(inst, np.array([1, 1]), "dollar", difference=True)
-    env.reset()
-    env.step(2)
-    *_, info = env.step(2)
-    scale = inst.capacity * inst.l_max  # dollar reward unit
-    assert info["aircraft_rewards"] * scale == pytest.approx([132.0, -12.0])
-    assert info["aircraft_difference"] * scale == pytest.approx([-12.0, -12.0])
-    env.reset()
-    env.step(2)
-    *_, info = env.step(1)  # aircraft 1 waits
-    assert info["aircraft_difference"] * scale == pytest.approx([132.0, 0.0])
-
-
 def test_mask_counts_a_decided_stuck_aircraft_once():
     """A stuck aircraft (no valid flight) that has already decided is committed once, not
     twice: with 2 pads at vertiport 2 and one stuck aircraft there, the flight 1 -> 2 of

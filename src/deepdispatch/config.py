@@ -1,7 +1,9 @@
 """Configuration: schema validation with clear errors, and the experiment grid.
 
 The schema is assembled from one JSON-Schema-in-YAML file per top-level section,
-``schemas/config/<section>.yaml``; unknown sections and unknown keys are errors.
+``schemas/config/<section>.yaml``; unknown sections and unknown keys are errors. The
+schema of ``train.profiles`` is generated from the hyperparameter definitions
+(:func:`deepdispatch.agents.profiles.profiles_schema`).
 Cross-field rules that JSON Schema cannot express (grid blocks must be defined, M must
 fit the network, ...) are checked in :func:`validate_config`.
 """
@@ -16,6 +18,8 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+
+from deepdispatch.agents.profiles import key_hint, profiles_schema, resolve_hyper
 
 __all__ = ["ConfigError", "config_schema", "validate_config", "load_config", "cases", "Case", "parse_case"]
 
@@ -34,6 +38,7 @@ def config_schema() -> dict[str, Any]:
     for entry in sorted(folder.iterdir(), key=lambda p: p.name):
         if entry.name.endswith(".yaml"):
             props[entry.name[: -len(".yaml")]] = yaml.safe_load(entry.read_text())
+    props["train"]["properties"]["profiles"] = profiles_schema()
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "type": "object",
@@ -54,7 +59,11 @@ def _describe(err) -> str:
     if err.validator == "additionalProperties":
         allowed = sorted(err.schema.get("properties", {}))
         extra = sorted(set(err.instance) - set(allowed))
-        return f"unknown key(s) {extra}; expected one of {allowed}"
+        path = list(err.absolute_path)
+        hints = ""
+        if len(path) == 4 and path[:2] == ["train", "profiles"]:  # train.profiles.<p>.<method>
+            hints = "".join(key_hint(str(path[3]), k) for k in extra)
+        return f"unknown key(s) {extra}{hints}; expected one of {allowed}"
     if err.validator == "required":
         return err.message
     expected = {k: err.schema[k] for k in ("type", "minimum", "maximum", "enum", "pattern") if k in err.schema}
@@ -98,6 +107,13 @@ def validate_config(config: dict[str, Any], source: str = "config") -> dict[str,
                 raise ConfigError(
                     f"{source}: key 'network.pads': {p} pads x {m} vertiports cannot hold N = {n} aircraft"
                 )
+    train = config["train"]
+    for profile in sorted({train["profile"], *train["profiles"]}):
+        for method in train["methods"]:
+            try:
+                resolve_hyper(train, method, profile)
+            except ValueError as exc:
+                raise ConfigError(f"{source}: key 'train.profiles': {exc}") from None
     all_cases = {c.id for c in cases(config)}
     for i, c in enumerate(config["train"].get("sa_dqn_cases", [])):
         if c not in all_cases:

@@ -1,15 +1,19 @@
 # rules: train stage
 # DQN dispatchers (SPEC section 6): MA-DQN on every case, SA-DQN on train.sa_dqn_cases,
 # one run per seed, from the optimiser's initial placement (the t=0 `location` column of
-# results/plans/opt/{case}.csv). The profile (train.profile) picks the hyperparameters of
-# train.profiles; each job uses exactly `threads` torch threads.
+# results/plans/opt/{case}.csv). The profile (train.profile: a package profile of
+# deepdispatch.agents.profiles, with the overrides of train.profiles) gives the
+# hyperparameters; each job uses exactly `threads` torch threads.
 # Library: deepdispatch.agents.train; script: workflow/scripts/train_agent.py
+
+from dataclasses import asdict
+
+from deepdispatch.agents.profiles import resolve_hyper
 
 
 def _train_hyper(method):
-    from deepdispatch.agents.profiles import resolve_hyper
-
-    return resolve_hyper(config["train"], method)
+    """The resolved hyperparameters as a dict (a params: value Snakemake can compare)."""
+    return asdict(resolve_hyper(config["train"], method))
 
 
 def _train_runtime(method):
@@ -49,6 +53,7 @@ for _method in ("ma_dqn", "sa_dqn"):
             case="{case}",
             seed=lambda wc: int(wc.seed),
             hyper=_train_hyper(_method),
+            profile=config["train"]["profile"],
             sa_max_actions=config["train"]["sa_max_actions"],
         priority: _train_priority(_method)
         threads: config["train"]["threads"]

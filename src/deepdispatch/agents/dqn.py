@@ -14,10 +14,7 @@ of the team reward, the replay buffer gets, per aircraft i and step t, the trans
 from i's observation at its decision in step t to i's observation at its decision in
 step t+n, with i's own real rewards of steps t..t+n-1 (``info["aircraft_rewards"]`` of
 :class:`~deepdispatch.envs.SequentialDispatchEnv`), optionally mixed with the fleet's
-reward (``team_spirit``, see :meth:`DispatchDQN.add_aircraft_episode`). With
-``difference_rewards`` the aircraft's reward of a step is its difference reward (the
-fleet's reward of the step minus the fleet's had it waited; Wolpert & Tumer 2002) instead
-of its own, and the team-spirit mix uses the difference rewards too. The shared Q-network
+reward (``team_spirit``, see :meth:`DispatchDQN.add_aircraft_episode`). The shared Q-network
 then values an aircraft's action by its future reward over T steps (its own: the study's
 per-agent rewards; or the fleet's, with team spirit) rather than by the fleet's over
 T*N decisions. The transitions of an episode are added when it ends. n-step sums need gamma = 1 (the plain buffer bootstraps with gamma).
@@ -201,13 +198,12 @@ class DispatchDQN(DQN):
     double_q: use the double-DQN target r + gamma * Q_target(s', argmax_a Q(s', a));
     aircraft_transitions, aircraft_n_steps: per-aircraft n-step transitions (module
     docstring); team_spirit, team_spirit_start, team_spirit_fraction: the fleet's share of
-    each aircraft's reward and its linear ramp (:attr:`current_team_spirit`);
-    difference_rewards: difference rewards instead of the aircraft's own.
+    each aircraft's reward and its linear ramp (:attr:`current_team_spirit`).
     """
 
     def __init__(self, *args, double_q: bool = False, aircraft_transitions: bool = False,
                  aircraft_n_steps: int = 1, team_spirit: float = 0.0, team_spirit_fraction: float = 0.0,
-                 team_spirit_start: float = 0.0, difference_rewards: bool = False, **kwargs):
+                 team_spirit_start: float = 0.0, **kwargs):
         for name, v in (("team_spirit", team_spirit), ("team_spirit_fraction", team_spirit_fraction),
                         ("team_spirit_start", team_spirit_start)):
             if not 0.0 <= v <= 1.0:
@@ -217,7 +213,6 @@ class DispatchDQN(DQN):
         self.team_spirit = float(team_spirit)
         self.team_spirit_start = float(team_spirit_start)
         self.team_spirit_fraction = float(team_spirit_fraction)
-        self.difference_rewards = bool(difference_rewards)
         self.aircraft_n_steps = int(aircraft_n_steps)
         self._episode: dict[int, list] = {}
         # search-guided demonstration (see set_demo): an episode replayed into the buffer
@@ -243,8 +238,7 @@ class DispatchDQN(DQN):
         ep = self._episode.setdefault(i, [])
         ep.append([np.array(self._last_obs[0], copy=True), int(np.asarray(buffer_action).ravel()[0]), 0.0])
         if info.get("step_closed"):
-            key = "aircraft_difference" if self.difference_rewards else "aircraft_rewards"
-            for j, r in enumerate(info[key]):
+            for j, r in enumerate(info["aircraft_rewards"]):
                 self._episode[j][-1][2] = float(r)
         if dones[0]:
             self.add_aircraft_episode(replay_buffer, self._episode, info["terminal_observation"])
@@ -267,7 +261,7 @@ class DispatchDQN(DQN):
 
     def set_demo(self, episode, terminal_obs, every: int) -> None:
         """Replay ``episode`` into the replay buffer after every ``every``-th episode of
-        training (:func:`deepdispatch.agents.train.demo_episode`): with aircraft transitions
+        training (:func:`deepdispatch.agents.common.demo_episode`): with aircraft transitions
         per aircraft [[obs, action, own reward], ...] with the team-spirit mix of the
         moment; otherwise the env's decisions [(obs, action, reward, next obs, done), ...],
         added in order so that n-step returns run along the demonstration.

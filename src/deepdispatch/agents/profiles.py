@@ -1,129 +1,219 @@
-"""Hyperparameter profiles of the DQN dispatchers (package defaults of ``train.profiles``).
+"""Hyperparameters of the DQN dispatchers: their one definition, and what derives from it.
 
-``paper`` is the study's Table 7 (SPEC section 6); the study gives no training length,
-replay warm-up, update frequency or annealing length, so those are our choices (the
-same in both profiles where possible). ``improved`` is measured against it
-(see docs/developer.md and benchmarks/bench_train.py). The pipeline's values live in
-``config/config.yaml`` (``train.profiles``) with these as the shape and defaults.
+Each method has its own frozen dataclass, :class:`MAHyper` (``ma_dqn``) and
+:class:`SAHyper` (``sa_dqn``), over the keys they share (:class:`DQNHyper`). Every field
+carries its documentation and its JSON-Schema constraint in its metadata, and every
+field is required: a profile spells out each value. The profiles are in
+:data:`PROFILES`:
 
-Keys (per method):
+- ``paper``: the study's hyperparameter table (SPEC section 6). The study gives no
+  training length, replay warm-up, update frequency or annealing length: those are our
+  choices, the same for both methods where possible.
+- ``improved``: ``paper`` with the changes measured in ``docs/dqn.md`` (each change is
+  listed there with what it bought).
 
-===================== ====================================================================
-reward                ``paper`` (study Eq. 7, 10) or ``dollar`` (profit / (C * l_max))
-learning_rate         Adam step size
-gamma                 discount per *decision* (MA: N decisions per step)
-exploration_*         linear epsilon schedule: initial, final, fraction of training
-buffer_size           replay memory (transitions)
-batch_size            minibatch
-target_update_interval env decisions between target-network copies
-net_arch              hidden layer sizes (ReLU MLP)
-learning_starts       decisions before the first gradient step
-train_freq            decisions between gradient steps
-gradient_steps        gradient steps each time
-n_steps               n-step returns (1 = plain DQN); decisions, or the aircraft's own
-                      steps with ``transitions: aircraft``
-masking               action mask in the observation, masked Q in acting and in the target
-mask_features         (with masking) the mask entries are inputs of the network too; false:
-                      they only mask its output (SA: 1,024 mask entries beside 28 of state)
-double_q              double-DQN target
-dueling               dueling Q head (value + advantage streams over the same hidden layers)
-obs_extra             extra observation features (free pads per vertiport; MA only)
-episodes              training episodes (timesteps = episodes x decisions per episode)
-max_timesteps         cap on the timesteps (0 = none): bounds the large cases' time
-keep_best             keep the network whose greedy plan had the best profit so far
-eval_every_episodes   greedy evaluation period (episodes) for keep_best and the log
-transitions           ``decision`` (each decision -> the next one, whoever makes it; the
-                      team's rewards) or ``aircraft`` (MA only: each aircraft's decision ->
-                      its own next decision, n steps later, with its own real rewards;
-                      see :mod:`deepdispatch.agents.dqn`)
-team_spirit           tau (``transitions: aircraft``): the reward of an aircraft's step is
-                      (1 - tau) x its own + tau x the fleet's over its window / N
-team_spirit_start     fraction of training before which tau = 0
-difference_rewards    (``transitions: aircraft``) an aircraft's reward of a step is the
-                      fleet's reward minus the fleet's had it waited, instead of its own
-team_spirit_fraction  fraction of training (after team_spirit_start) over which tau rises
-                      linearly from 0 to team_spirit (0 = a step to team_spirit)
-demo_search_evals     search-guided demonstrations: plans scored
-                      by each local search (:mod:`deepdispatch.localsearch`) from the best
-                      greedy plan so far; 0 = none
-demo_searches         how many searches, at fractions demo_start + k (1 - demo_start) / K
-demo_start            fraction of training of the first search
-demo_every            the best plan the searches found (the demonstration) is replayed into
-                      the buffer as an episode after every demo_every-th training episode
-demo_kick             cells changed at random per kick of an iterated local search that
-                      spends what is left of demo_search_evals after each search's first
-                      local optimum (0: one descent per search)
-demo_rollout          passes of a rollout of the current network
-                      (:mod:`deepdispatch.agents.rollout`) that start each search, which then
-                      starts from the best of its plan, the best greedy plan and the
-                      demonstration (0: no rollout)
-===================== ====================================================================
+Derived from these definitions, never written by hand elsewhere:
+
+- the config schema of ``train.profiles`` (:func:`profiles_schema`, inserted into the
+  schema of the ``train`` section by :func:`deepdispatch.config.config_schema`);
+- the key list of ``config/README.md`` (:func:`hyperparameter_markdown`; a test checks
+  that the file holds exactly it, ``scripts/update_config_readme.py`` rewrites it);
+- each training run's ``hyperparameters.json`` (:func:`dataclasses.asdict` of the
+  hyperparameters used, plus what describes the run).
+
+A config names the profile (``train.profile``) and carries only overrides
+(``train.profiles``, see :func:`resolve_hyper`).
 """
 
 from __future__ import annotations
 
-import copy
+import dataclasses
+from dataclasses import dataclass, field, fields
 from typing import Any
 
-__all__ = ["HYPER_KEYS", "DEFAULT_PROFILES", "DEFAULT_TRAIN", "resolve_hyper"]
+__all__ = [
+    "DQNHyper",
+    "MAHyper",
+    "SAHyper",
+    "HYPER_CLASSES",
+    "PROFILES",
+    "DEFAULT_TRAIN",
+    "resolve_hyper",
+    "hyper_from_dict",
+    "with_overrides",
+    "hyper_schema",
+    "profiles_schema",
+    "hyperparameter_markdown",
+    "key_hint",
+]
 
-_PAPER_COMMON = {
-    "reward": "paper",
-    "gamma": 0.99,
-    "exploration_initial_eps": 1.0,
-    "exploration_final_eps": 0.02,
-    "exploration_fraction": 0.5,
-    "buffer_size": 50000,
-    "batch_size": 32,
-    "target_update_interval": 500,
-    "learning_starts": 1000,
-    "train_freq": 4,
-    "gradient_steps": 1,
-    "n_steps": 1,
-    "masking": False,
-    "mask_features": True,
-    "double_q": False,
-    "dueling": False,
-    "obs_extra": False,
-    "keep_best": False,
-    "eval_every_episodes": 100,
-    "max_timesteps": 150000,
-    "transitions": "decision",
-    "team_spirit": 0.0,
-    "team_spirit_fraction": 0.0,
-    "team_spirit_start": 0.0,
-    "difference_rewards": False,
-    "demo_search_evals": 0,
-    "demo_searches": 0,
-    "demo_start": 0.0,
-    "demo_every": 1,
-    "demo_rollout": 0,
-    "demo_kick": 0,
-}
+_UNIT = {"type": "number", "minimum": 0, "maximum": 1}
 
-DEFAULT_PROFILES: dict[str, dict[str, dict[str, Any]]] = {
-    "paper": {
-        "ma_dqn": {**_PAPER_COMMON, "learning_rate": 5e-4, "net_arch": [256], "episodes": 2000},
-        "sa_dqn": {**_PAPER_COMMON, "learning_rate": 1e-5, "net_arch": [128, 128, 128], "episodes": 5000},
-    },
+
+def _h(doc: str, **schema: Any):
+    """A required field with its documentation and JSON-Schema constraint."""
+    return field(metadata={"doc": doc, "schema": schema})
+
+
+def _field_names(cls: type[DQNHyper]) -> list[str]:
+    return [f.name for f in fields(cls)]
+
+
+def hyper_schema(cls: type[DQNHyper], required: bool = True) -> dict[str, Any]:
+    """JSON Schema of one method's hyperparameters (every field required unless not ``required``)."""
+    out: dict[str, Any] = {
+        "type": "object",
+        "additionalProperties": False,
+        "properties": {f.name: dict(f.metadata["schema"]) for f in fields(cls)},
+    }
+    if required:
+        out["required"] = _field_names(cls)
+    return out
+
+
+
+@dataclass(frozen=True)
+class DQNHyper:
+    """Hyperparameters that both DQN dispatchers have (see the module docstring)."""
+
+    reward: str = _h("`paper` (study Eq. 7, 10) or `dollar` (profit / (C l_max): recharges "
+                     "weighted like any dollar)", type="string", enum=["paper", "dollar"])
+    learning_rate: float = _h("Adam step size", type="number", exclusiveMinimum=0)
+    gamma: float = _h("discount per env decision (MA: N decisions per step; 1 = the finite-horizon "
+                      "objective itself)", **_UNIT)
+    exploration_initial_eps: float = _h("epsilon-greedy: initial epsilon", **_UNIT)
+    exploration_final_eps: float = _h("epsilon-greedy: final epsilon", **_UNIT)
+    exploration_fraction: float = _h("fraction of training over which epsilon falls linearly",
+                                     type="number", exclusiveMinimum=0, maximum=1)
+    buffer_size: int = _h("replay memory (transitions)", type="integer", minimum=1)
+    batch_size: int = _h("minibatch of each gradient step", type="integer", minimum=1)
+    target_update_interval: int = _h("env decisions between target-network copies",
+                                     type="integer", minimum=1)
+    net_arch: tuple[int, ...] = _h("hidden layer sizes (ReLU MLP)", type="array", minItems=1,
+                                   items={"type": "integer", "minimum": 1})
+    learning_starts: int = _h("env decisions before the first gradient step", type="integer", minimum=0)
+    train_freq: int = _h("env decisions between gradient steps", type="integer", minimum=1)
+    gradient_steps: int = _h("gradient steps each time", type="integer", minimum=1)
+    n_steps: int = _h("n-step returns (1 = plain DQN); in decisions, or in the aircraft's own steps "
+                      "with `transitions: aircraft`", type="integer", minimum=1)
+    masking: bool = _h("action mask in the observation; masked Q-values in acting and in the "
+                       "bootstrap target; exploration among valid actions", type="boolean")
+    mask_features: bool = _h("(with masking) the mask entries are inputs of the network too; false: "
+                             "they only mask its output", type="boolean")
+    double_q: bool = _h("double-DQN target (online network picks, target network evaluates)",
+                        type="boolean")
+    dueling: bool = _h("dueling Q head (value and advantage streams over the same hidden layers)",
+                       type="boolean")
+    keep_best: bool = _h("keep the network whose greedy plan earned most in the greedy "
+                         "evaluations (else the final network)", type="boolean")
+    eval_every_episodes: int = _h("greedy evaluation period in episodes (keep_best and the log; "
+                                  "evaluation never changes training)", type="integer", minimum=1)
+    episodes: int = _h("training episodes (timesteps = episodes x decisions per episode)",
+                       type="integer", minimum=1)
+    max_timesteps: int = _h("cap on the timesteps (0 = none): bounds the large cases' time",
+                            type="integer", minimum=0)
+    demo_search_evals: int = _h("search-guided demonstrations: plans scored by each local search "
+                                "(`deepdispatch.localsearch`) of the best plan so far; 0 = none",
+                                type="integer", minimum=0)
+    demo_searches: int = _h("how many searches, at fractions demo_start + k (1 - demo_start) / K "
+                            "of training", type="integer", minimum=0)
+    demo_start: float = _h("fraction of training of the first search", **_UNIT)
+    demo_every: int = _h("the best plan found (the demonstration) is replayed into the buffer "
+                         "after every demo_every-th training episode", type="integer", minimum=1)
+    demo_kick: int = _h("cells changed at random per kick of an iterated local search that spends "
+                        "what is left of demo_search_evals after each search's first local optimum "
+                        "(0: one descent per search)", type="integer", minimum=0)
+    demo_rollout: int = _h("passes of a rollout of the current network (`deepdispatch.agents."
+                           "rollout`) that start each search (0: none); the search starts from the "
+                           "best of its plan, the best greedy plan and the demonstration",
+                           type="integer", minimum=0)
+
+    def __post_init__(self) -> None:
+        if isinstance(self.net_arch, list):
+            object.__setattr__(self, "net_arch", tuple(self.net_arch))
+        import jsonschema
+
+        data = dataclasses.asdict(self)
+        data["net_arch"] = list(data["net_arch"])
+        err = jsonschema.exceptions.best_match(
+            jsonschema.Draft202012Validator(hyper_schema(type(self))).iter_errors(data))
+        if err is not None:
+            key = ".".join(str(p) for p in err.absolute_path) or "<hyperparameters>"
+            raise ValueError(f"{self.method} hyperparameter {key!r}: {err.message}")
+        if self.demo_search_evals > 0 and self.demo_searches < 1:
+            raise ValueError(f"{self.method}: demo_search_evals = {self.demo_search_evals} needs "
+                             "demo_searches >= 1")
+
+    method = "dqn"  # class attribute (not a field): the method these hyperparameters are for
+
+
+@dataclass(frozen=True)
+class MAHyper(DQNHyper):
+    """Hyperparameters of the multi-agent DQN (``ma_dqn``): one shared Q-network on
+    :class:`~deepdispatch.envs.SequentialDispatchEnv`."""
+
+    obs_extra: bool = _h("extra observation features: free pads per vertiport, route demand, "
+                         "lengths and battery after each flight, next step's demand and price",
+                         type="boolean")
+    transitions: str = _h("`decision` (each decision -> the next one, whoever makes it; the team's "
+                          "rewards) or `aircraft` (each aircraft's decision -> its own next one, "
+                          "n steps later, with its own real rewards; `deepdispatch.agents.dqn`)",
+                          type="string", enum=["decision", "aircraft"])
+    team_spirit: float = _h("tau (`transitions: aircraft`): an aircraft's reward of a step is "
+                            "(1 - tau) x its own + tau x the fleet's over its window / N", **_UNIT)
+    team_spirit_start: float = _h("fraction of training before which tau = 0", **_UNIT)
+    team_spirit_fraction: float = _h("fraction of training (after team_spirit_start) over which tau "
+                                     "rises linearly to team_spirit (0 = a step)", **_UNIT)
+
+    method = "ma_dqn"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.transitions == "aircraft" and self.n_steps > 1 and self.gamma != 1.0:
+            raise ValueError("ma_dqn: aircraft n-step returns (transitions: aircraft, n_steps > 1) "
+                             f"need gamma = 1, got {self.gamma}")
+
+
+@dataclass(frozen=True)
+class SAHyper(DQNHyper):
+    """Hyperparameters of the single-agent DQN (``sa_dqn``): one Q-network over the joint
+    action on :class:`~deepdispatch.envs.JointDispatchEnv`."""
+
+    method = "sa_dqn"
+
+
+HYPER_CLASSES: dict[str, type[DQNHyper]] = {"ma_dqn": MAHyper, "sa_dqn": SAHyper}
+
+_PAPER_COMMON = dict(
+    reward="paper", gamma=0.99, exploration_initial_eps=1.0, exploration_final_eps=0.02,
+    exploration_fraction=0.5, buffer_size=50000, batch_size=32, target_update_interval=500,
+    learning_starts=1000, train_freq=4, gradient_steps=1, n_steps=1, masking=False,
+    mask_features=True, double_q=False, dueling=False, keep_best=False, eval_every_episodes=100,
+    max_timesteps=150000, demo_search_evals=0, demo_searches=0, demo_start=0.0, demo_every=1,
+    demo_kick=0, demo_rollout=0,
+)
+_PAPER_MA = MAHyper(**_PAPER_COMMON, learning_rate=5e-4, net_arch=(256,), episodes=2000,
+                    obs_extra=False, transitions="decision", team_spirit=0.0,
+                    team_spirit_start=0.0, team_spirit_fraction=0.0)
+_PAPER_SA = SAHyper(**_PAPER_COMMON, learning_rate=1e-5, net_arch=(128, 128, 128), episodes=5000)
+_IMPROVED_COMMON = dict(reward="dollar", learning_rate=1e-3, gamma=1.0, batch_size=128, masking=True,
+                        double_q=True, keep_best=True, eval_every_episodes=1)
+
+PROFILES: dict[str, dict[str, DQNHyper]] = {
+    "paper": {"ma_dqn": _PAPER_MA, "sa_dqn": _PAPER_SA},
     "improved": {
-        "ma_dqn": {**_PAPER_COMMON, "reward": "dollar", "learning_rate": 1e-3, "net_arch": [256],
-                   "gamma": 1.0, "batch_size": 128, "n_steps": 1, "masking": True,
-                   "double_q": True, "obs_extra": True, "keep_best": True, "episodes": 2000,
-                   "eval_every_episodes": 1, "transitions": "aircraft", "team_spirit": 1.0,
-                   "team_spirit_start": 0.3, "team_spirit_fraction": 0.3, "max_timesteps": 150000},
-        "sa_dqn": {**_PAPER_COMMON, "reward": "dollar", "learning_rate": 1e-3,
-                   "net_arch": [128, 128, 128], "gamma": 1.0, "batch_size": 128, "n_steps": 3,
-                   "masking": True, "mask_features": False, "double_q": True, "dueling": True,
-                   "keep_best": True, "episodes": 15000,
-                   "eval_every_episodes": 1, "demo_search_evals": 30000, "demo_searches": 3,
-                   "demo_start": 0.5, "demo_every": 5, "demo_rollout": 1,
-                   "demo_kick": 2},
+        "ma_dqn": dataclasses.replace(
+            _PAPER_MA, **_IMPROVED_COMMON, obs_extra=True, transitions="aircraft", team_spirit=1.0,
+            team_spirit_start=0.3, team_spirit_fraction=0.3),
+        "sa_dqn": dataclasses.replace(
+            _PAPER_SA, **_IMPROVED_COMMON, n_steps=3, mask_features=False, dueling=True,
+            episodes=15000, demo_search_evals=30000, demo_searches=3, demo_start=0.5, demo_every=5,
+            demo_kick=2, demo_rollout=1),
     },
 }
 
-HYPER_KEYS = tuple(DEFAULT_PROFILES["paper"]["ma_dqn"])
-
+# The train section's other keys as the package uses them outside the pipeline
+# (`deepdispatch train` without --config); config/config.yaml holds the same (tested).
 DEFAULT_TRAIN: dict[str, Any] = {
     "methods": ["ma_dqn", "sa_dqn"],
     "sa_dqn_cases": ["M3_N5_HDB", "M3_N5_MDB", "M3_N5_LDB"],
@@ -132,29 +222,107 @@ DEFAULT_TRAIN: dict[str, Any] = {
     "rollout": {"methods": ["ma_dqn", "sa_dqn"], "passes": 3, "beam": 1, "local_search_evals": 60000,
                 "local_search_kick": 0},
     "profile": "improved",
-    "profiles": DEFAULT_PROFILES,
+    "profiles": {},
 }
 
 
-def resolve_hyper(train_cfg: dict[str, Any] | None, method: str, profile: str | None = None) -> dict[str, Any]:
+def key_hint(method: str, key: str) -> str:
+    """' (an MA-DQN-only hyperparameter)' when ``key`` belongs to another method, else ''."""
+    for other, cls in HYPER_CLASSES.items():
+        if other != method and key in _field_names(cls) and key not in _field_names(HYPER_CLASSES[method]):
+            return f" ({key!r} is a hyperparameter of {other} only)"
+    return ""
+
+
+def with_overrides(base: DQNHyper, overrides: dict[str, Any], where: str = "overrides") -> DQNHyper:
+    """``base`` with the values of ``overrides``; an unknown key (or another method's) is a
+    ValueError naming ``where`` and the key."""
+    names = _field_names(type(base))
+    unknown = [k for k in overrides if k not in names]
+    if unknown:
+        hints = "".join(key_hint(base.method, k) for k in unknown)
+        raise ValueError(f"{where}: unknown {base.method} hyperparameter(s) {unknown}{hints}; "
+                         f"expected some of {names}")
+    try:
+        return dataclasses.replace(base, **overrides)
+    except ValueError as exc:
+        raise ValueError(f"{where}: {exc}") from None
+
+
+def hyper_from_dict(method: str, data: dict[str, Any], source: str = "hyperparameters") -> DQNHyper:
+    """The hyperparameters of ``method`` from a dict holding every field (e.g. a run's
+    ``hyperparameters.json``, whose other keys describe the run and are ignored)."""
+    if method not in HYPER_CLASSES:
+        raise ValueError(f"unknown method {method!r}; expected one of {sorted(HYPER_CLASSES)}")
+    cls = HYPER_CLASSES[method]
+    missing = [n for n in _field_names(cls) if n not in data]
+    if missing:
+        raise ValueError(f"{source}: {method} hyperparameter(s) {missing} missing")
+    return cls(**{n: data[n] for n in _field_names(cls)})
+
+
+def resolve_hyper(train_cfg: dict[str, Any] | None, method: str, profile: str | None = None) -> DQNHyper:
     """The hyperparameters of ``method`` under ``profile`` (default: ``train.profile``).
 
-    Keys missing from the configured profile fall back to the package defaults of the
-    same profile (or of ``paper`` for a new profile name). Adds ``profile`` and ``method``.
+    A package profile (:data:`PROFILES`) is used as defined, with the overrides of
+    ``train.profiles[profile][method]`` if the config has any. A config may also define
+    a new profile, ``train.profiles[name] = {base: <package profile>, ma_dqn: {...},
+    sa_dqn: {...}}``: the base profile with those overrides.
     """
-    cfg = train_cfg or DEFAULT_TRAIN
+    cfg = DEFAULT_TRAIN if train_cfg is None else train_cfg
     profile = profile or cfg.get("profile", DEFAULT_TRAIN["profile"])
-    profiles = cfg.get("profiles", DEFAULT_PROFILES)
-    if profile not in profiles and profile not in DEFAULT_PROFILES:
-        raise ValueError(f"unknown training profile {profile!r}; expected one of {sorted(profiles)}")
-    base = DEFAULT_PROFILES.get(profile, DEFAULT_PROFILES["paper"]).get(method)
-    if base is None:
-        raise ValueError(f"unknown method {method!r}; expected ma_dqn or sa_dqn")
-    hyper = copy.deepcopy(base)
-    hyper.update(copy.deepcopy(profiles.get(profile, {}).get(method, {})))
-    unknown = sorted(set(hyper) - set(HYPER_KEYS))
-    if unknown:
-        raise ValueError(f"profile {profile!r}, method {method!r}: unknown hyperparameters {unknown}")
-    hyper["profile"] = profile
-    hyper["method"] = method
-    return hyper
+    if method not in HYPER_CLASSES:
+        raise ValueError(f"unknown method {method!r}; expected one of {sorted(HYPER_CLASSES)}")
+    custom = cfg.get("profiles") or {}
+    spec = custom.get(profile) or {}
+    if profile in PROFILES:
+        if spec.get("base", profile) != profile:
+            raise ValueError(f"train.profiles.{profile}.base: {profile!r} is a package profile; "
+                             "only a new profile names a base")
+        base = profile
+    elif profile in custom:
+        base = spec.get("base")
+        if base not in PROFILES:
+            raise ValueError(f"train.profiles.{profile}.base = {base!r}: a new profile needs a base, "
+                             f"one of {sorted(PROFILES)}")
+    else:
+        raise ValueError(f"unknown training profile {profile!r}; expected one of "
+                         f"{sorted(set(PROFILES) | set(custom))}")
+    return with_overrides(PROFILES[base][method], spec.get(method) or {},
+                          where=f"train.profiles.{profile}.{method}")
+
+
+def profiles_schema() -> dict[str, Any]:
+    """JSON Schema of ``train.profiles``: per profile an optional ``base`` and per method
+    the overrides (any subset of that method's keys)."""
+    body = {"base": {"type": "string", "enum": sorted(PROFILES)}}
+    body.update({m: hyper_schema(cls, required=False) for m, cls in HYPER_CLASSES.items()})
+    return {
+        "type": "object",
+        "propertyNames": {"pattern": "^[a-z_][a-z0-9_]*$"},
+        "additionalProperties": {"type": "object", "additionalProperties": False, "properties": body},
+    }
+
+
+def _fmt(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, tuple):
+        return "[" + ", ".join(map(str, v)) + "]"
+    if isinstance(v, float):
+        return f"{v:g}"
+    return str(v)
+
+
+def hyperparameter_markdown() -> str:
+    """The Markdown table of every hyperparameter: methods, meaning, and each profile's value."""
+    names = list(dict.fromkeys(n for cls in HYPER_CLASSES.values() for n in _field_names(cls)))
+    docs = {f.name: f.metadata["doc"] for cls in HYPER_CLASSES.values() for f in fields(cls)}
+    cols = [(p, m) for p in PROFILES for m in HYPER_CLASSES]
+    head = "| key | methods | meaning | " + " | ".join(f"{p} {m}" for p, m in cols) + " |"
+    lines = [head, "|" + "---|" * (3 + len(cols))]
+    for n in names:
+        methods = [m for m, cls in HYPER_CLASSES.items() if n in _field_names(cls)]
+        vals = [_fmt(getattr(PROFILES[p][m], n)) if m in methods else "–" for p, m in cols]
+        lines.append(f"| `{n}` | {', '.join(methods)} | {docs[n]} | " + " | ".join(vals) + " |")
+    return "\n".join(lines) + "\n"

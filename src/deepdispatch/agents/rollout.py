@@ -4,7 +4,7 @@ The rollout algorithm (Bertsekas, Tsitsiklis & Wu 1997; Bertsekas, *Rollout,
 Policy Iteration, and Distributed Reinforcement Learning*, 2020) turns a base policy
 into a better one by one-step lookahead with simulation: at each decision, every
 allowed action is tried, the base policy (here the greedy policy of the trained
-Q-network, :func:`deepdispatch.agents.train.greedy_actions`) completes the episode from
+Q-network, :func:`deepdispatch.agents.common.greedy_actions`) completes the episode from
 there in the environment (so the dynamics of :mod:`deepdispatch.dynamics` score it), and
 the action whose completed episode earns the most is kept.
 
@@ -23,14 +23,22 @@ for every greedy plan). Cost per pass: D decisions x
 
 from __future__ import annotations
 
+import json
 import logging
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
+import torch as th
 
+from deepdispatch.agents.common import make_env
+from deepdispatch.agents.dqn import DispatchDQN, NumpyQ
+from deepdispatch.agents.profiles import hyper_from_dict
 from deepdispatch.dynamics import Trajectory, simulate
+from deepdispatch.localsearch import improve_plan
 
 __all__ = ["RolloutResult", "rollout_plan", "rollout_run"]
 
@@ -105,8 +113,6 @@ def rollout_plan(q_net, make_env: Callable[[], object], *, passes: int = 1, beam
         raise ValueError(f"rollout passes must be >= 1, got {passes}")
     if beam < 1:
         raise ValueError(f"rollout beam must be >= 1, got {beam}")
-    from deepdispatch.agents.dqn import NumpyQ
-
     if not callable(getattr(q_net, "act", None)):
         q_net = NumpyQ(q_net)
     t0 = time.perf_counter()
@@ -163,43 +169,30 @@ def rollout_run(run_dir, inst, placement=None, *, passes: int = 1, beam: int = 1
     """
     if local_search_evals < 0:
         raise ValueError(f"local_search_evals must be >= 0, got {local_search_evals}")
-    import json
-    import warnings
-    from pathlib import Path
-
-    import torch as th
-
-    from deepdispatch.agents.dqn import DispatchDQN
-    from deepdispatch.agents.train import make_env
-
     run = Path(run_dir)
     files = [run / "model.zip", run / "hyperparameters.json"]
     missing = [str(p) for p in files if not p.exists()]
     if missing:
         raise FileNotFoundError(f"rollout needs a trained run; missing {', '.join(missing)}")
-    hyper = json.loads(files[1].read_text())
-    for key in ("method", "case", "placement", "reward", "masking", "obs_extra"):
-        if key not in hyper:
+    used = json.loads(files[1].read_text())
+    for key in ("method", "case", "placement", "seed"):
+        if key not in used:
             raise ValueError(f"{files[1]}: key {key!r} missing (expected the file written by train)")
-    if hyper["case"] != inst.case:
-        raise ValueError(f"{files[1]}: the run was trained on {hyper['case']}, not on {inst.case}")
-    placement = np.asarray(hyper["placement"] if placement is None else placement, dtype=np.int64)
+    if used["case"] != inst.case:
+        raise ValueError(f"{files[1]}: the run was trained on {used['case']}, not on {inst.case}")
+    hyper = hyper_from_dict(used["method"], used, source=str(files[1]))
+    placement = np.asarray(used["placement"] if placement is None else placement, dtype=np.int64)
     inst.check_placement(placement)
     th.set_num_threads(int(threads))
     with warnings.catch_warnings():
         # SB3 re-warns on load that n_steps is handled by the saved NStepReplayBuffer
         warnings.filterwarnings("ignore", message=".*n_steps=.*is ignored")
         model = DispatchDQN.load(files[0], device="cpu")
-    method = hyper["method"]
-    hyper = {**hyper, "difference_rewards": False}  # rewards do not matter here, only dollars
-    res = rollout_plan(model.q_net, lambda: make_env(inst, placement, method, hyper),
-                       passes=passes, beam=beam)
+    res = rollout_plan(model.q_net, lambda: make_env(inst, placement, hyper), passes=passes, beam=beam)
     res.placement = placement
     if local_search_evals > 0:
-        from deepdispatch.localsearch import improve_plan
-
         ls = improve_plan(inst, placement, res.actions, max_evals=int(local_search_evals),
-                          kick=int(local_search_kick), seed=int(hyper.get("seed", 0)))
+                          kick=int(local_search_kick), seed=int(used["seed"]))
         log.info("local search: $%.2f (rollout $%.2f), %d plans scored, %d moves, %d kicks, %.1f s%s",
                  ls.profit, res.profit, ls.evals, ls.moves, ls.kicks, ls.seconds,
                  " (budget reached)" if ls.exhausted else "")

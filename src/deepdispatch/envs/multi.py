@@ -71,9 +71,8 @@ class SequentialCore:
     """
 
     def __init__(self, inst: Instance, placement, reward: str = "paper", *,
-                 obs_mask: bool = False, obs_extra: bool = False, difference: bool = False):
+                 obs_mask: bool = False, obs_extra: bool = False):
         self.inst = inst
-        self.difference = bool(difference)
         self.fa = fa = FastArrays.of(inst)
         self.reward_type = reward
         self.scales = reward_scales(inst, reward)
@@ -265,8 +264,6 @@ class SequentialCore:
         out = dynamics_step(self.inst, t, self.location, self.battery, self.actions[t])
         self.last_outcome = out
         self.last_rewards = outcome_reward(out, self.scales)
-        if self.difference:
-            self.last_difference = self.difference_rewards(t, out)
         real = dollar_info(out)
         reward += float(self.last_rewards.sum()) - self.prov_reward
         dollars["revenue"] += real["revenue"] - pd[0]
@@ -278,23 +275,6 @@ class SequentialCore:
         self.i = 0
         self._begin_step()
         return i, reward, dollars, True
-
-    def difference_rewards(self, t: int, out) -> np.ndarray:
-        """(N,) difference rewards of step t: the fleet's reward of the step minus the
-        fleet's reward had aircraft i waited instead (every other action unchanged),
-        both through :func:`deepdispatch.dynamics.step`. A wait's is 0."""
-        total = float(outcome_reward(out, self.scales).sum())
-        acts = self.actions[t]
-        diff = np.zeros(self.fa.N)
-        for i in range(self.fa.N):
-            stay = int(self.location[i])
-            if acts[i] == stay:
-                continue
-            cf = acts.copy()
-            cf[i] = stay
-            alt = dynamics_step(self.inst, t, self.location, self.battery, cf)
-            diff[i] = total - float(outcome_reward(alt, self.scales).sum())
-        return diff
 
     @property
     def _route_keys(self) -> np.ndarray:
@@ -309,21 +289,17 @@ class SequentialDispatchEnv(gym.Env):
 
     An episode has T * N decisions. ``info``: ``agent`` (who acted), ``t``, dollar
     components of the decision (see module docstring), ``step_closed`` (when it is,
-    ``aircraft_rewards``: (N,) every aircraft's real reward of the closed step, and with
-    ``difference=True`` ``aircraft_difference``: (N,) their difference rewards, see
-    :meth:`SequentialCore.difference_rewards`) and
-    ``action_mask`` (int8 (M+1,)) of the
-    next aircraft to decide. The StepOutcome of the last closed step is
+    ``aircraft_rewards``: (N,) every aircraft's real reward of the closed step) and
+    ``action_mask`` (int8 (M+1,)) of the next aircraft to decide. The StepOutcome of the last closed step is
     ``env.core.last_outcome``.
     """
 
     metadata = {"render_modes": []}
 
     def __init__(self, inst: Instance, placement, reward: str = "paper", *,
-                 obs_mask: bool = False, obs_extra: bool = False, difference: bool = False):
+                 obs_mask: bool = False, obs_extra: bool = False):
         super().__init__()
-        self.core = SequentialCore(inst, placement, reward, obs_mask=obs_mask, obs_extra=obs_extra,
-                                   difference=difference)
+        self.core = SequentialCore(inst, placement, reward, obs_mask=obs_mask, obs_extra=obs_extra)
         self.inst = inst
         self.reward_type = reward
         self.observation_space = self.core.observation_space
@@ -353,8 +329,6 @@ class SequentialDispatchEnv(gym.Env):
         info["step_closed"] = closed
         if closed:
             info["aircraft_rewards"] = core.last_rewards.copy()
-            if core.difference:
-                info["aircraft_difference"] = core.last_difference.copy()
         info["action_mask"] = mask
         return core.observe(nxt, mask), reward, terminated, False, info
 

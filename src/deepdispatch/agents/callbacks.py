@@ -1,0 +1,182 @@
+"""stable-baselines3 callbacks of DQN training, one concern each, combined with
+``CallbackList`` by :func:`deepdispatch.agents.train.train` in this order:
+
+1. :class:`CurveCallback`: the training curve (one row per episode).
+2. :class:`GreedyEvalCallback`: the greedy plan every ``eval_every_episodes`` episodes;
+   keeps the best plan and (``keep_best``) the network that made it. Evaluation reads
+   the network and steps its own environment only: it never changes training (tested).
+3. :class:`DemoSearchCallback`: search-guided demonstrations (``demo_search_evals`` > 0):
+   local searches from the best plan so far, whose best plan is replayed into the replay
+   buffer (:meth:`~deepdispatch.agents.dqn.DispatchDQN.set_demo`).
+4. :class:`ProgressLogCallback`: a log line every 10% of training.
+
+Each callback counts episodes on its own from the ``dones`` of the single training env.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+
+from deepdispatch.agents.common import demo_episode, greedy_actions, make_env
+from deepdispatch.agents.profiles import DQNHyper
+from deepdispatch.agents.rollout import rollout_plan
+from deepdispatch.dynamics import simulate
+from deepdispatch.instance import Instance
+from deepdispatch.localsearch import improve_plan
+
+__all__ = ["CURVE_COLUMNS", "CurveCallback", "GreedyEvalCallback", "DemoSearchCallback",
+           "ProgressLogCallback"]
+
+log = logging.getLogger(__name__)
+
+CURVE_COLUMNS = ["episode", "timesteps", "episode_reward", "episode_profit", "exploration_rate"]
+
+
+class CurveCallback(BaseCallback):
+    """Per training episode: episode, timesteps, episode_reward, episode_profit (dollars,
+    from the dynamics via ``info["profit"]``), exploration_rate (:data:`CURVE_COLUMNS`)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.rows: list[tuple] = []
+        self._reward = 0.0
+        self._profit = 0.0
+
+    def _on_step(self) -> bool:
+        self._reward += float(self.locals["rewards"][0])
+        self._profit += self.locals["infos"][0]["profit"]
+        if self.locals["dones"][0]:
+            self.rows.append((len(self.rows) + 1, self.num_timesteps, self._reward, self._profit,
+                              float(self.model.exploration_rate)))
+            self._reward = self._profit = 0.0
+        return True
+
+
+class GreedyEvalCallback(BaseCallback):
+    """The greedy plan of the online network after every ``every``-th episode (and on
+    :meth:`evaluate`): ``best_profit``, ``best_actions``, ``best_episode`` of the best so
+    far and, with ``keep_best``, a copy of that network's parameters (:meth:`restore_best`)."""
+
+    def __init__(self, inst: Instance, placement: np.ndarray, hyper: DQNHyper) -> None:
+        super().__init__()
+        self.inst, self.placement = inst, placement
+        self.env = make_env(inst, placement, hyper)
+        self.every = hyper.eval_every_episodes
+        self.keep_best = hyper.keep_best
+        self.episodes = 0
+        self.best_profit = -np.inf
+        self.best_actions: np.ndarray | None = None
+        self.best_episode: int | None = None
+        self.best_state: dict | None = None
+
+    def _on_step(self) -> bool:
+        if self.locals["dones"][0]:
+            self.episodes += 1
+            if self.episodes % self.every == 0:
+                self.evaluate()
+        return True
+
+    def evaluate(self) -> float:
+        """Profit of the current network's greedy plan; remembers it when it is the best."""
+        acts = greedy_actions(self.model.q_net, self.env)
+        profit = simulate(self.inst, self.placement, acts).total_profit
+        if profit > self.best_profit + 1e-9:
+            self.best_profit, self.best_episode, self.best_actions = profit, self.episodes, acts
+            if self.keep_best:
+                self.best_state = {k: v.clone() for k, v in self.model.q_net.state_dict().items()}
+        return profit
+
+    def restore_best(self) -> None:
+        """Load the kept network into the model's online and target networks (keep_best)."""
+        if self.keep_best and self.best_state is not None:
+            self.model.q_net.load_state_dict(self.best_state)
+            self.model.q_net_target.load_state_dict(self.best_state)
+
+
+class DemoSearchCallback(BaseCallback):
+    """Search-guided demonstrations: ``demo_searches`` local searches
+    (:func:`deepdispatch.localsearch.improve_plan`, ``demo_search_evals`` plans each, kicks
+    of ``demo_kick`` cells) at fractions ``demo_start + k (1 - demo_start) / K`` of the
+    ``total`` timesteps, each from the best of the best greedy plan (``evaluator``), the
+    current demonstration and (``demo_rollout`` > 0) a rollout of the current network.
+    A better plan becomes the model's demonstration, replayed every ``demo_every`` episodes."""
+
+    def __init__(self, inst: Instance, placement: np.ndarray, hyper: DQNHyper, total: int,
+                 evaluator: GreedyEvalCallback) -> None:
+        super().__init__()
+        if hyper.demo_search_evals <= 0:
+            raise ValueError("DemoSearchCallback needs demo_search_evals > 0")
+        self.inst, self.placement, self.hyper, self.total = inst, placement, hyper, total
+        self.evaluator = evaluator
+        k, start = hyper.demo_searches, hyper.demo_start
+        self.search_at = [start + j * (1.0 - start) / k for j in range(k)]
+        self.demo_actions: np.ndarray | None = None
+        self.demo_profit = -np.inf
+        self.searches = 0
+        self.seconds = 0.0
+        self.episodes = 0
+
+    def _on_step(self) -> bool:
+        if self.locals["dones"][0]:
+            self.episodes += 1
+            if self.search_at and self.num_timesteps >= self.search_at[0] * self.total:
+                self.search_at.pop(0)
+                self.search()
+        return True
+
+    def search(self) -> None:
+        t0 = time.perf_counter()
+        ev = self.evaluator
+        if ev.best_actions is None:
+            ev.evaluate()
+        base, base_profit = ev.best_actions, ev.best_profit
+        if self.demo_profit > base_profit:
+            base, base_profit = self.demo_actions, self.demo_profit
+        if self.hyper.demo_rollout > 0:
+            ro = rollout_plan(self.model.numpy_q, lambda: make_env(self.inst, self.placement, self.hyper),
+                              passes=self.hyper.demo_rollout)
+            if ro.profit > base_profit + 1e-9:
+                base, base_profit = ro.actions, ro.profit
+        res = improve_plan(self.inst, self.placement, base, max_evals=self.hyper.demo_search_evals,
+                           kick=self.hyper.demo_kick, seed=[int(self.model.seed), self.searches])
+        self.searches += 1
+        if res.profit > self.demo_profit + 1e-9:
+            episode, term, profit = demo_episode(self.inst, self.placement, res.actions, self.hyper,
+                                                 self.model.aircraft_transitions)
+            self.model.set_demo(episode, term, self.hyper.demo_every)
+            self.demo_actions, self.demo_profit = res.actions, profit
+        self.seconds += time.perf_counter() - t0
+        log.info("%s %s: search %d at episode %d: $%.2f from $%.2f (%d plans scored, %d kicks, "
+                 "%.1f s); demonstration $%.2f", self.hyper.method, self.inst.case, self.searches,
+                 self.episodes, res.profit, res.start_profit, res.evals, res.kicks,
+                 time.perf_counter() - t0, self.demo_profit)
+
+
+class ProgressLogCallback(BaseCallback):
+    """A log line at every 10% of the ``total`` timesteps: episodes, epsilon, the mean
+    profit of the last 50 training episodes, the best greedy profit, seconds."""
+
+    def __init__(self, inst: Instance, method: str, total: int, curve: CurveCallback,
+                 evaluator: GreedyEvalCallback) -> None:
+        super().__init__()
+        self.inst, self.method, self.total = inst, method, total
+        self.curve, self.evaluator = curve, evaluator
+        self.next_log = 0.1
+        self.t0 = time.perf_counter()
+
+    def _on_step(self) -> bool:
+        frac = self.num_timesteps / self.total
+        if frac >= self.next_log:
+            self.next_log += 0.1
+            rows = self.curve.rows
+            recent = [r[3] for r in rows[-50:]]
+            log.info("%s %s: %3.0f%% %d/%d steps, %d episodes, eps %.3f, mean profit (last "
+                     "50 ep.) $%.2f, best greedy $%.2f, %.0f s", self.method, self.inst.case,
+                     100 * frac, self.num_timesteps, self.total, len(rows),
+                     self.model.exploration_rate, np.mean(recent) if recent else float("nan"),
+                     self.evaluator.best_profit, time.perf_counter() - self.t0)
+        return True

@@ -1,0 +1,113 @@
+"""What training, rollout and evaluation of the DQN dispatchers share: the environment of
+each method, its greedy plan, and a plan turned into an episode of that environment.
+
+- ``ma_dqn``: :class:`~deepdispatch.envs.SequentialDispatchEnv` (one decision per aircraft,
+  in aircraft order within each step), one shared Q-network.
+- ``sa_dqn``: :class:`~deepdispatch.envs.JointDispatchEnv` (one joint action per step);
+  refused when (M+1)^N exceeds ``sa_max_actions``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from deepdispatch.agents.dqn import NumpyQ
+from deepdispatch.agents.profiles import HYPER_CLASSES, DQNHyper, MAHyper
+from deepdispatch.dynamics import FLIGHT, RECHARGE_KIND, simulate
+from deepdispatch.envs import JointDispatchEnv, SequentialDispatchEnv, encode_joint_action
+from deepdispatch.instance import Instance
+
+__all__ = ["METHODS", "check_method", "check_sa_size", "decisions_per_episode", "make_env",
+           "greedy_actions", "demo_episode"]
+
+METHODS = tuple(HYPER_CLASSES)
+
+
+def check_method(method: str, hyper: DQNHyper | None = None) -> None:
+    """ValueError unless ``method`` is a DQN method (and ``hyper`` its hyperparameters)."""
+    if method not in HYPER_CLASSES:
+        raise ValueError(f"unknown method {method!r}; expected one of {METHODS}")
+    if hyper is not None and not isinstance(hyper, HYPER_CLASSES[method]):
+        raise ValueError(f"{method} needs {HYPER_CLASSES[method].__name__} hyperparameters, "
+                         f"got {type(hyper).__name__}")
+
+
+def decisions_per_episode(inst: Instance, method: str) -> int:
+    """Env steps per episode: T * N for ma_dqn, T for sa_dqn."""
+    return inst.T * inst.N if method == "ma_dqn" else inst.T
+
+
+def check_sa_size(inst: Instance, sa_max_actions: int) -> None:
+    """Raise ValueError when the joint action space exceeds ``sa_max_actions``."""
+    n = (inst.M + 1) ** inst.N
+    if n > sa_max_actions:
+        raise ValueError(
+            f"sa_dqn refuses {inst.case}: its joint action space has (M+1)^N = {inst.M + 1}^{inst.N} "
+            f"= {n:,} actions, above train.sa_max_actions = {sa_max_actions:,} "
+            "(the Q-network's output layer and the action table would not fit); use ma_dqn"
+        )
+
+
+def make_env(inst: Instance, placement: np.ndarray, hyper: DQNHyper):
+    """The Gymnasium env of ``hyper``'s method, configured by it (reward, masking, obs_extra)."""
+    if isinstance(hyper, MAHyper):
+        return SequentialDispatchEnv(inst, placement, hyper.reward, obs_mask=hyper.masking,
+                                     obs_extra=hyper.obs_extra)
+    check_method(hyper.method, hyper)
+    return JointDispatchEnv(inst, placement, hyper.reward, obs_mask=hyper.masking)
+
+
+def greedy_actions(q_net, env) -> np.ndarray:
+    """Roll out the greedy policy of ``q_net`` in ``env`` from its reset; (T, N) codes.
+
+    The policy is deterministic (argmax of the Q-values, masked when the net is masked),
+    computed by :class:`~deepdispatch.agents.dqn.NumpyQ` like every greedy action.
+    """
+    fast = NumpyQ(q_net)
+    obs, _ = env.reset()
+    done = False
+    while not done:
+        obs, _, done, _, _ = env.step(fast.act(obs))
+    if isinstance(env, JointDispatchEnv):
+        return env.actions.copy()
+    return env.joint_actions()
+
+
+def demo_episode(inst: Instance, placement: np.ndarray, actions: np.ndarray, hyper: DQNHyper,
+                 aircraft: bool = True):
+    """A plan (T, N codes) as an episode of ``hyper``'s env, for :meth:`DispatchDQN.set_demo`.
+
+    Returns (episode, terminal obs, profit). ``ma_dqn`` with ``aircraft``: episode =
+    {aircraft: [[obs, action, own reward], ...]} (aircraft transitions); otherwise a list
+    of the env's decisions [(obs, action, reward, next obs, done), ...] (``sa_dqn``: one
+    joint action per step). Each aircraft's code is what the dynamics applied (a flight, a
+    recharge or a wait), which the env's mask allows for any plan; a code the mask forbids
+    raises ValueError.
+    """
+    traj = simulate(inst, placement, actions)
+    kind, nxt = traj.stacked("kind"), traj.stacked("next_location")
+    applied = np.where(kind == FLIGHT, nxt, np.where(kind == RECHARGE_KIND, 0, traj.location))
+    env = make_env(inst, placement, hyper)
+    obs, info = env.reset()
+    multi = isinstance(hyper, MAHyper)
+    if multi:
+        steps = [int(a) for a in applied.reshape(-1)]
+    else:
+        steps = [encode_joint_action(applied[t], inst.M) for t in range(inst.T)]
+    per_aircraft = aircraft and multi
+    episode: dict[int, list] | list[tuple] = {} if per_aircraft else []
+    profit = 0.0
+    for d, a in enumerate(steps):
+        if not info["action_mask"][a]:
+            raise ValueError(f"{inst.case}: decision {d} of the plan (code {a}) is masked")
+        if per_aircraft:
+            episode.setdefault(env.agent, []).append([obs, a, 0.0])
+        nobs, r, done, _, info = env.step(a)
+        if per_aircraft and info["step_closed"]:
+            for j, rr in enumerate(info["aircraft_rewards"]):
+                episode[j][-1][2] = float(rr)
+        elif not per_aircraft:
+            episode.append((obs, a, float(r), nobs, bool(done)))
+        obs = nobs
+        profit += float(info["profit"])
+    return episode, obs, profit
