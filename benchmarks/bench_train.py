@@ -82,7 +82,7 @@ def main() -> None:
             for profile in args.profiles:
                 for seed in args.seeds:
                     hyper = resolve_hyper(train_cfg, method, profile)
-                    t0 = time.perf_counter()
+                    t0, c0 = time.perf_counter(), time.process_time()
                     res = train(inst, method, seed, None, hyper, placement, profile=profile,
                                 threads=1, timesteps=args.timesteps)
                     gap = (opt - res.profit) / opt if opt else float("nan")
@@ -90,13 +90,14 @@ def main() -> None:
                            "opt": round(opt, 2), "profit": round(res.profit, 2),
                            "gap_pct": round(100 * gap, 3), "train_seconds": round(res.train_seconds, 1),
                            "wall_seconds": round(time.perf_counter() - t0, 1),
+                           "cpu_seconds": round(time.process_time() - c0, 1),
                            "timesteps": res.timesteps, "best_episode": res.best_episode}
                     rows.append(row)
                     print(" ".join(f"{k}={v}" for k, v in row.items()), flush=True)
     df = pd.DataFrame(rows)
     if not df.empty:
         print(df.groupby(["method", "profile"])["gap_pct"].agg(["mean", "max", "count"]).to_string())
-        print(df.groupby(["method", "profile"])["train_seconds"].agg(["mean", "max"]).to_string())
+        print(df.groupby(["method", "profile"])[["train_seconds", "cpu_seconds"]].agg(["mean", "max"]).to_string())
     if args.out:
         df.to_csv(args.out, index=False)
 

@@ -59,8 +59,12 @@ baselines:
   methods: [greedy, random]
 
 train:
-  # Methods trained by the pipeline; sa_dqn only on sa_dqn_cases.
-  methods: [ma_dqn, sa_dqn]
+  # Methods trained by the pipeline; sa_dqn* only on sa_dqn_cases. ma_dqn / sa_dqn train
+  # with train.profile; ma_dqn_paper / sa_dqn_paper are the study's own recipe (profile
+  # paper), reported beside them.
+  methods: [ma_dqn, sa_dqn, ma_dqn_paper, sa_dqn_paper]
+  # Seeds of the *_paper methods (the other seeded methods train run.seeds).
+  paper_seeds: [0]
   sa_dqn_cases: [M3_N5_HDB, M3_N5_MDB, M3_N5_LDB]
   # The joint-action agent refuses any case whose (M+1)^N exceeds this.
   sa_max_actions: 5000

@@ -10,7 +10,7 @@ grid:
   blocks: [HDB]
 
 train:
-  methods: [ma_dqn, sa_dqn]
+  methods: [ma_dqn, sa_dqn, ma_dqn_paper, sa_dqn_paper]
   sa_dqn_cases: [M3_N5_HDB]
   # Short training (a few seconds per run): the test run checks the plumbing, not gaps.
   profiles:

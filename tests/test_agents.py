@@ -428,3 +428,30 @@ def test_mode_free_policy_only_flips_flags(tiny):
     del model.policy._mode_free
     model.policy.set_training_mode(False)
     assert not any(m.training for m in model.q_net.modules())
+
+
+def test_lean_sampler_draws_the_replay_buffer_s_minibatches(tiny):
+    """DispatchDQN's sampler for a plain ReplayBuffer gives SB3's own minibatches: the same
+    rows under the same numpy seed, the same values and dtypes."""
+    import torch as th
+
+    from deepdispatch.agents.dqn import DispatchDQN, MaskedDQNPolicy
+
+    env = make_env(tiny, PLACEMENT, resolve_hyper(None, "ma_dqn"))
+    model = DispatchDQN(MaskedDQNPolicy, env, learning_starts=10**6, seed=0, device="cpu", double_q=True)
+    model.learn(total_timesteps=200)
+    sample = model._sampler()
+    for n in (1, 7, 64):
+        np.random.seed(n)
+        want = model.replay_buffer.sample(n)
+        np.random.seed(n)
+        got = sample(n)
+        for a, b in zip(want[:5], got[:5], strict=True):
+            assert a.dtype == b.dtype and a.shape == b.shape and th.equal(a, b)
+        assert got.discounts is None
+    nstep = DispatchDQN(MaskedDQNPolicy, env, learning_starts=10**6, seed=0, device="cpu", n_steps=3)
+    nstep.learn(total_timesteps=50)
+    np.random.seed(3)
+    want = nstep.replay_buffer.sample(5)
+    np.random.seed(3)
+    assert th.equal(nstep._sampler()(5).rewards, want.rewards)  # other buffers: SB3's sample

@@ -16,7 +16,9 @@ from deepdispatch.evaluate import (
     gap_summary,
     gap_table,
     load_study,
+    mean_ci,
     replay_check,
+    run_gaps,
     run_stats,
     sort_cases,
     study_layout,
@@ -85,6 +87,40 @@ def test_gap_summary_mean_max_min(profit, study):
     assert ma["study_gap_percent_max"] == 4.05
     assert s.loc["greedy", "gap_percent_mean"] == pytest.approx(20.0)
     assert list(s.index) == ["ma_dqn", "greedy"]
+
+
+def test_run_gaps_and_the_worst_seed(profit):
+    r = run_gaps(profit)
+    ma = r[(r["method"] == "ma_dqn") & (r["case"] == "M3_N5_MDB")].set_index("seed")
+    assert ma.loc[0, "gap_percent"] == pytest.approx(0.0) and ma.loc[1, "gap_percent"] == pytest.approx(5.0)
+    assert len(r) == len(profit) - (profit["method"] == "opt").sum()
+    g = gap_table(profit).set_index(["case", "method"])
+    assert g.loc[("M3_N5_MDB", "ma_dqn"), "gap_percent_max"] == pytest.approx(5.0)
+
+
+def test_mean_ci_is_a_seeded_percentile_bootstrap():
+    rng = np.random.default_rng(1)
+    x = rng.normal(2.0, 1.0, size=200)
+    lo, hi = mean_ci(x)
+    assert lo < x.mean() < hi and hi - lo == pytest.approx(2 * 1.96 / np.sqrt(200), rel=0.25)
+    assert mean_ci(x) == (lo, hi)  # deterministic
+    assert mean_ci([3.0, 3.0, 3.0]) == (3.0, 3.0) and mean_ci([1.5]) == (1.5, 1.5)
+    assert all(math.isnan(v) for v in mean_ci([]))
+
+
+def test_gap_summary_over_runs(profit, study):
+    s = gap_summary(gap_table(profit), study, runs=run_gaps(profit)).set_index("method")
+    ma = s.loc["ma_dqn"]
+    assert ma["runs"] == 6 and ma["seeds"] == "2"  # M4_N5_HDB's gaps are undefined
+    assert ma["gap_percent_run_max"] == pytest.approx(5.0)
+    assert ma["case_run_max"] == "M3_N5_MDB" and ma["seed_run_max"] == 1
+    assert ma["gap_percent_ci_low"] < ma["gap_percent_mean"] < ma["gap_percent_ci_high"]
+    assert ma["gap_percent_seed_std"] == pytest.approx(np.mean([math.sqrt(2), math.sqrt(12.5), math.sqrt(0.5)]))
+    assert math.isnan(s.loc["greedy", "gap_percent_seed_std"])
+    paper = profit[profit["method"] == "ma_dqn"].assign(method="ma_dqn_paper")
+    both = pd.concat([profit, paper], ignore_index=True)
+    s = gap_summary(gap_table(both), study).set_index("method")
+    assert s.loc["ma_dqn_paper", "study_gap_percent_mean"] == 1.75  # the study's own MA-DQN figure
 
 
 def test_run_stats_mean_std_and_times(profit):

@@ -39,7 +39,8 @@ def test_instances_exist_and_load(run_dir, cfg):
 def test_every_plan_replays_to_the_cent(run_dir):
     plans = sorted((run_dir / "results/plans").rglob("*.csv"))
     methods = {p.relative_to(run_dir / "results/plans").parts[0] for p in plans}
-    assert {"opt", "greedy", "random", "ma_dqn", "sa_dqn", "ma_dqn_rollout", "sa_dqn_rollout"} <= methods, methods
+    assert {"opt", "greedy", "random", "ma_dqn", "sa_dqn", "ma_dqn_rollout", "sa_dqn_rollout",
+            "ma_dqn_paper", "sa_dqn_paper"} <= methods, methods
     for p in plans:
         inst = load_instance(run_dir / f"results/instances/{p.stem}.json")
         rep = replay_plan(inst, read_plan(p, inst))
@@ -50,7 +51,10 @@ def test_profit_table_has_every_method(run_dir, cfg):
     df = pd.read_csv(run_dir / "results/tables/profit.csv")
     ids = {c.id for c in cases(cfg)}
     assert set(df["case"]) == ids
-    assert {"opt", "greedy", "random", "ma_dqn", "sa_dqn"} <= set(df["method"])
+    assert {"opt", "greedy", "random", "ma_dqn", "sa_dqn", "ma_dqn_paper", "sa_dqn_paper"} <= set(df["method"])
+    # the study's recipe trains with the paper profile, ours with the configured one
+    assert set(df[df.method.str.endswith("_paper")]["profile"]) == {"paper"}
+    assert set(df[df.method.isin(["ma_dqn", "sa_dqn"])]["profile"]) == {cfg["train"]["profile"]}
     opt = df[df.method == "opt"].set_index("case")["profit"]
     # nothing beats the proven optimum (to the cent)
     for _, row in df.iterrows():

@@ -157,6 +157,31 @@ def test_gap_table_and_summary_values(all_tables):
     assert summary.body.loc["MA-DQN", ("mean gap (%)", "study")] == "1.75"
 
 
+def test_gap_summary_table_with_runs(profit, study):
+    from deepdispatch.evaluate import run_gaps
+
+    t = T.gap_summary_table(gap_summary(gap_table(profit), study, runs=run_gaps(profit)), study)
+    row = t.body.loc["MA-DQN"]
+    assert row[("runs", "ours")] == "6" and row[("seeds per case", "ours")] == "2"
+    assert row[("worst run (%)", "ours")] == "5.00 (M3_N5_MDB, seed 1)"
+    lo, hi = (float(x) for x in row[("mean gap 95% CI (%)", "ours")].split("\u2013"))
+    assert 0.0 <= lo < 2.0 < hi <= 5.0
+    assert t.body.loc["Greedy", ("std over seeds (%)", "ours")] == "\u2013"  # one run per case
+    assert "percentile bootstrap" in " ".join(t.notes)
+
+
+def test_recipe_gap_table_sets_the_study_its_recipe_and_ours_side_by_side(profit, study):
+    paper = profit[profit["method"] == "greedy"].assign(method="ma_dqn_paper", seed=0)
+    gaps = gap_table(pd.concat([profit, paper], ignore_index=True))
+    t = T.recipe_gap_table(gaps, "ma_dqn", study)
+    assert t.name == "gap_recipes_ma_dqn"
+    row = t.body.loc[("M = 3", "MDB")]
+    assert row[("N = 5", "study")] == "0.31"  # the study's published MA-DQN gap
+    assert row[("N = 5", "study's recipe")] == "25.00"  # the greedy plan posing as the recipe
+    assert row[("N = 5", "ours")] == "2.50"
+    assert "study's recipe: mean 20.00%" in " ".join(t.notes)
+
+
 def test_m3n5_and_cost_tables(all_tables):
     m3 = all_tables[6]
     assert list(m3.body.index) == ["HDB", "MDB"]
@@ -319,13 +344,20 @@ def test_find_missing():
 def test_readme_block_replaced_between_markers(profit):
     summary = gap_summary(gap_table(profit))
     block = status_markdown(profit, summary, run_name="test")
-    assert "| MA-DQN | 8 | 4 | 2.00 | 2.50 | \u2013 | \u2013 | 380 |" in block  # 4 cases x 2 seeds
+    assert "| MA-DQN | 8 | 4 | 2.00 | \u2013 | 2.50 | \u2013 | \u2013 | 380 |" in block  # 4 cases x 2 seeds
     # with the study's published summary, its figures stand beside ours
     from deepdispatch.evaluate import load_study
 
     study = load_study(REPO_STUDY)
     block = status_markdown(profit, gap_summary(gap_table(profit), study), run_name="test")
-    assert "| MA-DQN | 8 | 4 | 2.00 | 2.50 | 1.75 | 4.05 | 380 |" in block
+    assert "| MA-DQN | 8 | 4 | 2.00 | \u2013 | 2.50 | 1.75 | 4.05 | 380 |" in block
+    # with the runs, the mean's bootstrap interval too
+    from deepdispatch.evaluate import run_gaps
+
+    block = status_markdown(profit, gap_summary(gap_table(profit), study, runs=run_gaps(profit)), run_name="test")
+    row = next(line for line in block.splitlines() if line.startswith("| MA-DQN |"))
+    lo, hi = (float(x) for x in row.split(" | ")[4].split("\u2013"))
+    assert lo < 2.0 < hi and row.endswith("| 2.50 | 1.75 | 4.05 | 380 |")
     text = f"# deepdispatch\n\nintro\n{START}\nold\n{END}\n\nrest\n"
     new = replace_status_block(text, block)
     assert new.startswith("# deepdispatch\n\nintro\n") and new.endswith(f"{END}\n\nrest\n")

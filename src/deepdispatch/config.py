@@ -19,7 +19,7 @@ from typing import Any
 
 import yaml
 
-from deepdispatch.agents.profiles import key_hint, profiles_schema, resolve_hyper
+from deepdispatch.agents.profiles import key_hint, profiles_schema, resolve_hyper, trained_method
 
 __all__ = ["ConfigError", "config_schema", "validate_config", "load_config", "cases", "Case", "parse_case"]
 
@@ -108,8 +108,9 @@ def validate_config(config: dict[str, Any], source: str = "config") -> dict[str,
                     f"{source}: key 'network.pads': {p} pads x {m} vertiports cannot hold N = {n} aircraft"
                 )
     train = config["train"]
+    algorithms = sorted({trained_method(m, train)[0] for m in train["methods"]})
     for profile in sorted({train["profile"], *train["profiles"]}):
-        for method in train["methods"]:
+        for method in algorithms:
             try:
                 resolve_hyper(train, method, profile)
             except ValueError as exc:

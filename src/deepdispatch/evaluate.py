@@ -24,8 +24,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 import yaml
+from scipy.stats import bootstrap
 
-from deepdispatch.results import method_rank
+from deepdispatch.results import method_rank, study_method
 
 __all__ = [
     "BLOCK_ORDER",
@@ -106,12 +107,13 @@ def load_study(folder: str | Path) -> StudyFigures:
 def study_values(study: StudyFigures | None, kind: str, method: str) -> pd.DataFrame | None:
     """The study's per-case values for one method as (case, M, N, block, value), or None.
 
-    kind: ``"profit"`` (dollars) or ``"gap"`` (percent).
+    kind: ``"profit"`` (dollars) or ``"gap"`` (percent). A ``*_paper`` method (the study's
+    own recipe, run here) gets the study's values of its base method.
     """
     if study is None:
         return None
     df, col = (study.profits, "profit_usd") if kind == "profit" else (study.gaps, "gap_percent")
-    sel = df[df["method"] == method]
+    sel = df[df["method"] == study_method(method)]
     if sel.empty:
         return None
     return sel[CASE_KEYS].assign(value=sel[col].to_numpy())
@@ -144,18 +146,14 @@ def run_stats(profit: pd.DataFrame) -> pd.DataFrame:
     return sort_cases(out, extra=["method"])
 
 
-def gap_table(profit: pd.DataFrame, reference: str = "opt") -> pd.DataFrame:
-    """Optimality gap of every non-reference run, per case and method.
+def run_gaps(profit: pd.DataFrame, reference: str = "opt") -> pd.DataFrame:
+    """The optimality gap of every non-reference run (one row per case, method and seed).
 
-    gap = (opt - method) / opt, in percent. Per seed first, then mean and sample std over
-    seeds. Cases without a reference row are dropped; a reference profit <= 0 gives NaN
-    (a gap relative to a non-positive optimum means nothing).
-
-    Columns: case, M, N, block, method, n_runs, opt_profit, profit_mean, profit_std,
-    gap_percent_mean, gap_percent_std, opt_status.
+    gap = (opt - method) / opt, in percent. Cases without a reference row are dropped; a
+    reference profit <= 0 gives NaN (a gap relative to a non-positive optimum means
+    nothing). Columns: case, M, N, block, method, seed, profit, opt_profit, gap_percent.
     """
-    cols = [*CASE_KEYS, "method", "n_runs", "opt_profit", "profit_mean", "profit_std",
-            "gap_percent_mean", "gap_percent_std", "opt_status"]
+    cols = [*CASE_KEYS, "method", "seed", "profit", "opt_profit", "gap_percent"]
     ref = profit[profit["method"] == reference]
     if ref["case"].duplicated().any():
         raise ValueError(f"more than one '{reference}' row for a case: {sorted(ref['case'][ref['case'].duplicated()])}")
@@ -166,6 +164,21 @@ def gap_table(profit: pd.DataFrame, reference: str = "opt") -> pd.DataFrame:
     opt = runs["case"].map(ref["profit"]).astype(float)
     runs["opt_profit"] = opt
     runs["gap_percent"] = np.where(opt > 0, (opt - runs["profit"]) / opt.where(opt > 0) * 100.0, np.nan)
+    return runs[cols].reset_index(drop=True)
+
+
+def gap_table(profit: pd.DataFrame, reference: str = "opt") -> pd.DataFrame:
+    """Optimality gap per case and method: mean and sample std over seeds of
+    :func:`run_gaps`, and the worst seed's gap.
+
+    Columns: case, M, N, block, method, n_runs, opt_profit, profit_mean, profit_std,
+    gap_percent_mean, gap_percent_std, gap_percent_max, opt_status.
+    """
+    cols = [*CASE_KEYS, "method", "n_runs", "opt_profit", "profit_mean", "profit_std",
+            "gap_percent_mean", "gap_percent_std", "gap_percent_max", "opt_status"]
+    runs = run_gaps(profit, reference)
+    if runs.empty:
+        return pd.DataFrame(columns=cols)
     g = runs.groupby([*CASE_KEYS, "method"], sort=False)
     out = g.agg(
         n_runs=("profit", "size"),
@@ -174,17 +187,44 @@ def gap_table(profit: pd.DataFrame, reference: str = "opt") -> pd.DataFrame:
         profit_std=("profit", "std"),
         gap_percent_mean=("gap_percent", "mean"),
         gap_percent_std=("gap_percent", "std"),
+        gap_percent_max=("gap_percent", "max"),
     ).reset_index()
+    ref = profit[profit["method"] == reference].set_index("case")
     status = ref["status"] if "status" in ref.columns else pd.Series(dtype=object)
     out["opt_status"] = out["case"].map(status)
     return sort_cases(out, extra=["method"])[cols]
 
 
-def gap_summary(gaps: pd.DataFrame, study: StudyFigures | None = None) -> pd.DataFrame:
-    """Mean, max and min of the per-case mean gap, per method.
+BOOTSTRAP_RESAMPLES = 10_000
+BOOTSTRAP_SEED = 0
+
+
+def mean_ci(values, confidence: float = 0.95) -> tuple[float, float]:
+    """Percentile bootstrap interval of the mean of ``values`` (``scipy.stats.bootstrap``,
+    :data:`BOOTSTRAP_RESAMPLES` resamples, seeded by :data:`BOOTSTRAP_SEED`: the same
+    values give the same interval). One value, or all equal: (value, value)."""
+    x = np.asarray(values, dtype=float)
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return float("nan"), float("nan")
+    if x.size == 1 or np.all(x == x[0]):
+        return float(x[0]), float(x[0])
+    res = bootstrap((x,), np.mean, confidence_level=confidence, n_resamples=BOOTSTRAP_RESAMPLES,
+                    method="percentile", rng=np.random.default_rng(BOOTSTRAP_SEED))
+    return float(res.confidence_interval.low), float(res.confidence_interval.high)
+
+
+def gap_summary(gaps: pd.DataFrame, study: StudyFigures | None = None,
+                runs: pd.DataFrame | None = None) -> pd.DataFrame:
+    """Mean, max and min of the per-case mean gap, per method; with ``runs``
+    (:func:`run_gaps`) also the statistics over the single runs.
 
     Columns: method, cases, gap_percent_mean, gap_percent_max, case_max, gap_percent_min,
-    case_min, and, where the study published a summary for the method (study.yaml
+    case_min; with runs: runs, seeds (how many per case, e.g. ``3``, or ``1-3``),
+    gap_percent_ci_low / _high (95% percentile bootstrap interval of the mean gap over
+    the (case, seed) runs, :func:`mean_ci`), gap_percent_seed_std (mean over cases of the
+    std over seeds), gap_percent_run_max with case_run_max and seed_run_max (the worst
+    single run); and, where the study published a summary for the method (study.yaml
     ``gap_summary``) or per-case gaps, study_gap_percent_mean / _max / _min.
     """
     rows = []
@@ -205,7 +245,20 @@ def gap_summary(gaps: pd.DataFrame, study: StudyFigures | None = None) -> pd.Dat
         else:
             row.update(gap_percent_mean=np.nan, gap_percent_max=np.nan, case_max=None,
                        gap_percent_min=np.nan, case_min=None)
-        pub = published.get(method)
+        if runs is not None:
+            r = runs[runs["method"] == method].dropna(subset=["gap_percent"])
+            per_case = r.groupby("case")["gap_percent"]
+            n = per_case.size()
+            low, high = mean_ci(r["gap_percent"])
+            row.update(runs=int(len(r)),
+                       seeds=(str(n.min()) if n.min() == n.max() else f"{n.min()}-{n.max()}") if len(n) else "0",
+                       gap_percent_ci_low=low, gap_percent_ci_high=high,
+                       gap_percent_seed_std=float(per_case.std().mean()) if (n > 1).any() else np.nan)
+            if len(r):
+                w = r.loc[r["gap_percent"].idxmax()]
+                row.update(gap_percent_run_max=float(w["gap_percent"]), case_run_max=w["case"],
+                           seed_run_max=None if pd.isna(w["seed"]) else int(w["seed"]))
+        pub = published.get(study_method(method))
         sv = study_values(study, "gap", method)
         if pub:
             row.update(study_cases=pub.get("cases"), study_gap_percent_mean=pub.get("mean_percent"),

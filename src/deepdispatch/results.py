@@ -11,12 +11,21 @@ from typing import Any
 
 import pandas as pd
 
+from deepdispatch.agents.profiles import PAPER_SUFFIX
 from deepdispatch.config import parse_case
 
-__all__ = ["PROFIT_COLUMNS", "METHOD_ORDER", "method_rank", "profit_row", "write_row", "collect_rows"]
+__all__ = ["PROFIT_COLUMNS", "METHOD_ORDER", "method_rank", "study_method", "profit_row", "write_row",
+           "collect_rows"]
 
 # Display order of the methods in tables, figures and the README status; others follow.
-METHOD_ORDER = ("opt", "ma_dqn", "ma_dqn_rollout", "sa_dqn", "sa_dqn_rollout", "greedy", "random")
+METHOD_ORDER = ("opt", "ma_dqn", "ma_dqn_rollout", "ma_dqn_paper", "sa_dqn", "sa_dqn_rollout",
+                "sa_dqn_paper", "greedy", "random")
+
+
+def study_method(method: str) -> str:
+    """The study's method that ``method`` reproduces: a ``*_paper`` method (the study's own
+    recipe) is its base method (``ma_dqn_paper`` -> ``ma_dqn``); others are themselves."""
+    return method[: -len(PAPER_SUFFIX)] if method.endswith(PAPER_SUFFIX) else method
 
 
 def method_rank(method: str) -> tuple[int, str]:

@@ -4,6 +4,7 @@
 import math
 from pathlib import Path
 
+from deepdispatch.agents.profiles import trained_method
 from deepdispatch.config import cases, parse_case, validate_config
 from deepdispatch.snakemake_compat import single_reevaluation_timer
 
@@ -23,9 +24,17 @@ CASE_IDS = [c.id for c in CASES]
 SEEDS = list(config["run"]["seeds"])
 
 # Methods whose runs depend on a seed get a seed{seed}/ level in their paths.
-SEEDED_METHODS = {"random", "ma_dqn", "sa_dqn", "ma_dqn_rollout", "sa_dqn_rollout"}
+SEEDED_METHODS = {"random", "ma_dqn", "sa_dqn", "ma_dqn_rollout", "sa_dqn_rollout", "ma_dqn_paper",
+                  "sa_dqn_paper"}
+# Seeds of the study's recipe (*_paper methods); every other seeded method runs SEEDS.
+PAPER_SEEDS = list(config["train"]["paper_seeds"])
 # Trained methods whose plans are also improved by rollout (method {m}_rollout).
 ROLLOUT_METHODS = [m for m in config["train"]["rollout"]["methods"] if m in config["train"]["methods"]]
+
+
+def method_seeds(method):
+    """The seeds a seeded method runs."""
+    return PAPER_SEEDS if method.endswith("_paper") else SEEDS
 
 
 wildcard_constraints:
@@ -44,7 +53,7 @@ def case_methods(case_id):
     """Methods evaluated on one case, as configured."""
     methods = ["opt"] + list(config["baselines"]["methods"])
     for m in config["train"]["methods"]:
-        if m == "sa_dqn" and case_id not in config["train"]["sa_dqn_cases"]:
+        if trained_method(m)[0] == "sa_dqn" and case_id not in config["train"]["sa_dqn_cases"]:
             continue
         methods.append(m)
         if m in ROLLOUT_METHODS:
@@ -55,7 +64,7 @@ def case_methods(case_id):
 def run_paths(kind, method, case_id):
     """Paths of one method on one case (kind: 'plans' or 'rows'), one per seed."""
     if method in SEEDED_METHODS:
-        return [f"results/{kind}/{method}/seed{s}/{case_id}.csv" for s in SEEDS]
+        return [f"results/{kind}/{method}/seed{s}/{case_id}.csv" for s in method_seeds(method)]
     return [f"results/{kind}/{method}/{case_id}.csv"]
 
 
@@ -149,7 +158,7 @@ def train_runs(methods):
     for c in CASE_IDS:
         for m in case_methods(c):
             if m in methods:
-                out += [(m, f"results/train/{m}/seed{s}/{c}/hyperparameters.json") for s in SEEDS]
+                out += [(m, f"results/train/{m}/seed{s}/{c}/hyperparameters.json") for s in method_seeds(m)]
     return out
 
 

@@ -41,6 +41,12 @@ for _m in GAP_METHODS:
     RESULT_TABLE_OUTPUTS.update(
         tagged_table(f"gap_{_m}", "gap_table", "2 Tables of the study", "Optimality gap")
     )
+# The study's gap | its recipe run here | our profile, for each trained method run both ways.
+RECIPE_METHODS = [m for m in ("ma_dqn", "sa_dqn") if m in GAP_METHODS and f"{m}_paper" in GAP_METHODS]
+for _m in RECIPE_METHODS:
+    RESULT_TABLE_OUTPUTS.update(
+        tagged_table(f"gap_recipes_{_m}", "gap_recipes_table", "2 Tables of the study", "Optimality gap")
+    )
 RESULT_TABLE_OUTPUTS.update(
     tagged_table("m3_n5_methods", "m3_n5_table", "2 Tables of the study", "SA-DQN vs MA-DQN vs OPT")
 )
@@ -70,6 +76,7 @@ rule report_tables:
         "results/benchmarks/report_tables/report_tables.tsv"
     params:
         methods=METHODS_RUN,
+        recipe_methods=RECIPE_METHODS,
     threads: 1
     resources:
         mem_mb=500,

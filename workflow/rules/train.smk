@@ -1,5 +1,6 @@
 # rules: train stage
 # DQN dispatchers (SPEC section 6): MA-DQN on every case, SA-DQN on train.sa_dqn_cases,
+# each also with the study's own recipe (ma_dqn_paper, sa_dqn_paper),
 # one run per seed, from the optimiser's initial placement (the t=0 `location` column of
 # results/plans/opt/{case}.csv). The profile (train.profile: a package profile of
 # deepdispatch.agents.profiles, with the overrides of train.profiles) gives the
@@ -8,29 +9,32 @@
 
 from dataclasses import asdict
 
-from deepdispatch.agents.profiles import resolve_hyper
+from deepdispatch.agents.profiles import TRAINED_METHODS, resolve_hyper, trained_method
 
 
 def _train_hyper(method):
     """The resolved hyperparameters as a dict (a params: value Snakemake can compare)."""
-    return asdict(resolve_hyper(config["train"], method))
+    algorithm, profile = trained_method(method, config["train"])
+    return asdict(resolve_hyper(config["train"], algorithm, profile))
 
 
 def _train_runtime(method):
     """Minutes allowed for one run: generous, from the configured training length."""
-    return 30 if method == "sa_dqn" else 20
+    return 30 if trained_method(method)[0] == "sa_dqn" else 20
 
 
 def _train_priority(method):
     """Longest jobs first (LPT: a short last job leaves less of the cores idle at the end):
     the SA runs (about 6 minutes each), then the MA runs by fleet size (1-3 minutes).
     Jobs without a priority (rollouts, baselines, tables) fill the cores in between."""
-    if method == "sa_dqn":
+    if trained_method(method)[0] == "sa_dqn":
         return 50
     return lambda wc: parse_case(wc.case).N
 
 
-for _method in ("ma_dqn", "sa_dqn"):
+# A training rule for each trained method (ma_dqn, sa_dqn with train.profile; their *_paper versions
+# (the study's recipe, profile paper, seeds train.paper_seeds).
+for _method in TRAINED_METHODS:
 
     rule:
         name:
@@ -50,10 +54,11 @@ for _method in ("ma_dqn", "sa_dqn"):
             f"results/benchmarks/train_{_method}/seed{{seed}}/{{case}}.tsv"
         params:
             method=_method,
+            algorithm=trained_method(_method)[0],
+            profile=trained_method(_method, config["train"])[1],
             case="{case}",
             seed=lambda wc: int(wc.seed),
             hyper=_train_hyper(_method),
-            profile=config["train"]["profile"],
             sa_max_actions=config["train"]["sa_max_actions"],
         priority: _train_priority(_method)
         threads: config["train"]["threads"]

@@ -12,6 +12,7 @@ from deepdispatch.report.tables import (
     gap_summary_table,
     m3n5_table,
     profit_layout_table,
+    recipe_gap_table,
     replay_table,
     write_table,
 )
@@ -25,6 +26,7 @@ with script_logging(snakemake) as log:
     folder = Path(snakemake.output[0]).parent
     tables = [profit_layout_table(stats, m, study) for m in snakemake.params.methods]
     tables += [gap_layout_table(gaps, m, study) for m in snakemake.params.methods if m != "opt"]
+    tables += [recipe_gap_table(gaps, m, study) for m in snakemake.params.recipe_methods]
     tables += [m3n5_table(stats, gaps, study), cost_table(stats, study)]
     for t in tables:
         write_table(t, folder)

@@ -1,7 +1,8 @@
 """Train one DQN dispatcher (ma_dqn or sa_dqn) on one case and seed.
 
-params: method, case (grid id), seed (int), hyper (the resolved hyperparameters of the
-configured profile, as a dict), profile (its name), sa_max_actions (int). threads: torch threads of the rule.
+params: method (the reported method: ma_dqn, sa_dqn, ma_dqn_paper, sa_dqn_paper),
+algorithm (ma_dqn or sa_dqn), profile (its hyperparameter profile), case (grid id), seed
+(int), hyper (the resolved hyperparameters, as a dict), sa_max_actions (int). threads: torch threads of the rule.
 input: instance (JSON), placement (the optimiser's plan; its t=0 locations).
 output: model, curve, hyper (run directory files), plan (SPEC section 8 CSV), row.
 """
@@ -21,8 +22,8 @@ with script_logging(snakemake) as log:
     inst = load_instance(snakemake.input.instance)
     placement = read_placement(snakemake.input.placement, inst)
     out_dir = Path(snakemake.output.model).parent
-    hyper = hyper_from_dict(p.method, dict(p.hyper), source=f"params of rule train_{p.method}")
-    res = train(inst, p.method, int(p.seed), out_dir, hyper, placement, profile=p.profile,
+    hyper = hyper_from_dict(p.algorithm, dict(p.hyper), source=f"params of rule train_{p.method}")
+    res = train(inst, p.algorithm, int(p.seed), out_dir, hyper, placement, profile=p.profile,
                 threads=int(snakemake.threads), sa_max_actions=int(p.sa_max_actions))
     Path(snakemake.output.plan).parent.mkdir(parents=True, exist_ok=True)
     shutil.move(out_dir / "plan.csv", snakemake.output.plan)

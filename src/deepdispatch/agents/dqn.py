@@ -26,7 +26,9 @@ import numpy as np
 import torch as th
 import torch.nn.functional as F
 from stable_baselines3 import DQN
+from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.torch_layers import create_mlp
+from stable_baselines3.common.type_aliases import ReplayBufferSamples
 from stable_baselines3.dqn.policies import DQNPolicy, QNetwork
 from torch import nn
 
@@ -350,6 +352,27 @@ class DispatchDQN(DQN):
             fast = self._numpy_q = NumpyQ(self.q_net)
         return fast
 
+    def _sampler(self):
+        """``replay_buffer.sample``, or for a plain :class:`ReplayBuffer` (no n-step
+        returns, no memory optimisation, no VecNormalize) the same draws (the same two
+        ``np.random.randint`` calls, so the same minibatches) as zero-copy tensors of the
+        gathered rows instead of SB3's copies (about a third of its time)."""
+        buf = self.replay_buffer
+        if type(buf) is not ReplayBuffer or buf.optimize_memory_usage or self._vec_normalize_env is not None:
+            return lambda n: buf.sample(n, env=self._vec_normalize_env)
+
+        def sample(n: int) -> ReplayBufferSamples:
+            upper = buf.buffer_size if buf.full else buf.pos
+            rows = np.random.randint(0, upper, size=n)
+            envs = np.random.randint(0, high=buf.n_envs, size=(len(rows),))
+            done = buf.dones[rows, envs] * (1 - buf.timeouts[rows, envs])
+            return ReplayBufferSamples(
+                th.from_numpy(buf.observations[rows, envs, :]), th.from_numpy(buf.actions[rows, envs, :]),
+                th.from_numpy(buf.next_observations[rows, envs, :]), th.from_numpy(done.reshape(-1, 1)),
+                th.from_numpy(buf.rewards[rows, envs].reshape(-1, 1)))
+
+        return sample
+
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
         if not self.double_q:
             return super().train(gradient_steps, batch_size)
@@ -357,17 +380,18 @@ class DispatchDQN(DQN):
         self._update_learning_rate(self.policy.optimizer)
         params = list(self.policy.parameters())
         losses = []
+        sample = self._sampler()
         for _ in range(gradient_steps):
-            data = self.replay_buffer.sample(batch_size, env=self._vec_normalize_env)
+            data = sample(batch_size)
             discounts = data.discounts if data.discounts is not None else self.gamma
-            # one online forward for obs and next obs; the next-obs half only picks actions
-            q_all = self.q_net(th.cat([data.observations, data.next_observations]))
-            b = data.observations.shape[0]
+            # the next observations only pick actions: forwards without autograd, so the
+            # backward pass covers the batch's own rows only (a joint forward of both
+            # halves made SA-DQN's backward through its 1,024-wide head twice as long)
             with th.no_grad():
-                best = q_all[b:].argmax(dim=1, keepdim=True)
+                best = self.q_net(data.next_observations).argmax(dim=1, keepdim=True)
                 next_q = th.gather(self.q_net_target(data.next_observations), 1, best)
                 target = data.rewards + (1 - data.dones) * discounts * next_q
-            current = th.gather(q_all[:b], 1, data.actions.long())
+            current = th.gather(self.q_net(data.observations), 1, data.actions.long())
             loss = F.smooth_l1_loss(current, target)
             losses.append(loss.item())
             self.policy.optimizer.zero_grad()

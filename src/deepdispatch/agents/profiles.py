@@ -45,6 +45,9 @@ __all__ = [
     "profiles_schema",
     "hyperparameter_markdown",
     "key_hint",
+    "PAPER_SUFFIX",
+    "TRAINED_METHODS",
+    "trained_method",
 ]
 
 _UNIT = {"type": "number", "minimum": 0, "maximum": 1}
@@ -184,6 +187,23 @@ class SAHyper(DQNHyper):
 
 HYPER_CLASSES: dict[str, type[DQNHyper]] = {"ma_dqn": MAHyper, "sa_dqn": SAHyper}
 
+# Trained methods as the pipeline reports them: `ma_dqn` / `sa_dqn` train with the
+# configured profile (train.profile); `ma_dqn_paper` / `sa_dqn_paper` are the study's own
+# recipe (profile `paper`), reported beside them.
+PAPER_SUFFIX = "_paper"
+TRAINED_METHODS = (*HYPER_CLASSES, *(f"{m}{PAPER_SUFFIX}" for m in HYPER_CLASSES))
+
+
+def trained_method(name: str, train_cfg: dict[str, Any] | None = None) -> tuple[str, str]:
+    """(algorithm, profile) of a trained method: ``ma_dqn`` -> (ma_dqn, train.profile),
+    ``ma_dqn_paper`` -> (ma_dqn, paper); the same for ``sa_dqn``."""
+    if name not in TRAINED_METHODS:
+        raise ValueError(f"unknown trained method {name!r}; expected one of {list(TRAINED_METHODS)}")
+    if name.endswith(PAPER_SUFFIX):
+        return name[: -len(PAPER_SUFFIX)], "paper"
+    cfg = DEFAULT_TRAIN if train_cfg is None else train_cfg
+    return name, cfg.get("profile", DEFAULT_TRAIN["profile"])
+
 _PAPER_COMMON = dict(
     reward="paper", gamma=0.99, exploration_initial_eps=1.0, exploration_final_eps=0.02,
     exploration_fraction=0.5, buffer_size=50000, batch_size=32, target_update_interval=500,
@@ -215,7 +235,8 @@ PROFILES: dict[str, dict[str, DQNHyper]] = {
 # The train section's other keys as the package uses them outside the pipeline
 # (`deepdispatch train` without --config); config/config.yaml holds the same (tested).
 DEFAULT_TRAIN: dict[str, Any] = {
-    "methods": ["ma_dqn", "sa_dqn"],
+    "methods": ["ma_dqn", "sa_dqn", "ma_dqn_paper", "sa_dqn_paper"],
+    "paper_seeds": [0],
     "sa_dqn_cases": ["M3_N5_HDB", "M3_N5_MDB", "M3_N5_LDB"],
     "sa_max_actions": 5000,
     "threads": 1,

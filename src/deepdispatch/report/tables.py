@@ -21,12 +21,14 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from deepdispatch.agents.profiles import PAPER_SUFFIX
 from deepdispatch.evaluate import (
     StudyFigures,
     block_rank,
     study_layout,
     study_values,
 )
+from deepdispatch.results import study_method
 
 __all__ = [
     "Table",
@@ -39,6 +41,7 @@ __all__ = [
     "hyperparameter_table",
     "profit_layout_table",
     "gap_layout_table",
+    "recipe_gap_table",
     "m3n5_table",
     "cost_table",
     "gap_summary_table",
@@ -51,6 +54,8 @@ METHOD_LABELS = {
     "sa_dqn": "SA-DQN",
     "ma_dqn_rollout": "MA-DQN + rollout",
     "sa_dqn_rollout": "SA-DQN + rollout",
+    "ma_dqn_paper": "MA-DQN, study's recipe",
+    "sa_dqn_paper": "SA-DQN, study's recipe",
     "greedy": "Greedy",
     "random": "Random",
 }
@@ -421,7 +426,8 @@ def hyperparameter_table(used: dict[str, list[dict[str, Any]]], study: StudyFigu
     for label, study_key, keys in HYPERPARAMETER_ROWS:
         row = []
         for m in methods:
-            row.append(_show(pub[m][study_key]) if m in pub and study_key in pub[m] else DASH)
+            sm = study_method(m)
+            row.append(_show(pub[sm][study_key]) if sm in pub and study_key in pub[sm] else DASH)
             row.append(_values(flat[m], keys))
         rows.append(row)
         index.append(label)
@@ -533,6 +539,46 @@ def gap_layout_table(gaps: pd.DataFrame, method: str, study: StudyFigures | None
         body=_layout_body(wide, 2, multi),
         notes=notes,
     )
+
+
+def recipe_gap_table(gaps: pd.DataFrame, method: str, study: StudyFigures | None = None) -> Table:
+    """The study's published gap | the study's recipe run here (``{method}_paper``) | our
+    profile (``method``), per case in the study's layout (mean over seeds)."""
+    recipe = f"{method}{PAPER_SUFFIX}"
+    keys = ["M", "block", "N"]
+    cases = gaps[gaps["method"].isin([method, recipe])][keys].drop_duplicates()
+    sv = study_values(study, "gap", method)
+    cols = {"study": sv.set_index(keys)["value"] if sv is not None else pd.Series(dtype=float)}
+    for label, m in (("study's recipe", recipe), ("ours", method)):
+        cols[label] = gaps[gaps["method"] == m].set_index(keys)["gap_percent_mean"]
+    long = pd.DataFrame({k: v.reindex(pd.MultiIndex.from_frame(cases)) for k, v in cols.items()})
+    wide = long.unstack("N").swaplevel(0, 1, axis=1)
+    Ns = sorted({n for n, _ in wide.columns})
+    quantities = list(cols)
+    wide = wide.reindex(columns=pd.MultiIndex.from_product([Ns, quantities], names=["N", "quantity"]))
+    order = sorted(wide.index, key=lambda mb: (mb[0], block_rank(mb[1])))
+    wide = wide.reindex(pd.MultiIndex.from_tuples(order, names=["M", "block"])) if order else wide
+    body = pd.DataFrame({(f"N = {n}", q): [fmt_number(v) for v in wide[(n, q)]] for n in Ns for q in quantities},
+                        index=pd.MultiIndex.from_tuples([(f"M = {m}", b) for m, b in wide.index],
+                                                        names=["", "block"]) if len(wide.index) else None)
+    key = f"gap_{method}"
+    ref = study.table_ref(key) if study is not None and key in study.meta.get("tables", {}) else "not published"
+    notes = ["Optimality gap (OPT - method) / OPT in percent.",
+             f"study: the study's published gap of {method_label(method)} ({ref}).",
+             f"study's recipe: {method_label(recipe)} run here (profile paper: the study's hyperparameter "
+             "table, our choices where it is silent).",
+             f"ours: {method_label(method)} with the configured profile."]
+    for label, m in (("study's recipe", recipe), ("ours", method)):
+        g = gaps[gaps["method"] == m]["gap_percent_mean"].dropna()
+        if len(g):
+            notes.append(f"{label}: mean {fmt_number(g.mean())}%, max {fmt_number(g.max())}% over {len(g)} case(s)"
+                         + (" (mean over seeds)." if (gaps[gaps["method"] == m]["n_runs"] > 1).any() else "."))
+    if sv is not None and len(sv):
+        notes.append(f"study: mean {fmt_number(sv['value'].mean())}%, max {fmt_number(sv['value'].max())}% "
+                     f"over {len(sv)} case(s).")
+    return Table(name=f"gap_recipes_{method}",
+                 title=f"Optimality gap (%) of {method_label(method)}: the study's, its recipe here, ours",
+                 data=_layout_data(wide), body=body, notes=notes)
 
 
 def m3n5_table(stats: pd.DataFrame, gaps: pd.DataFrame, study: StudyFigures | None = None,
@@ -648,28 +694,53 @@ CASE_COLS = ["case", "M", "N", "block"]
 
 
 def gap_summary_table(summary: pd.DataFrame, study: StudyFigures | None = None) -> Table:
-    """Mean and max optimality gap per method, the study's figures beside."""
+    """Mean (with its 95% bootstrap interval over the runs), max and min optimality gap
+    per method, the worst single run, the study's figures beside."""
     rows = []
+    has_runs = "gap_percent_ci_low" in summary.columns
     for r in summary.itertuples():
         sc = getattr(r, "study_cases", np.nan)
-        rows.append([
+        row = [
             str(r.cases), DASH if pd.isna(sc) else str(int(sc)),
             fmt_number(r.gap_percent_mean), fmt_number(getattr(r, "study_gap_percent_mean", np.nan)),
+        ]
+        if has_runs:
+            lo, hi = r.gap_percent_ci_low, r.gap_percent_ci_high
+            row += [str(r.runs), str(r.seeds),
+                    DASH if pd.isna(lo) else f"{fmt_number(lo)}\u2013{fmt_number(hi)}",
+                    fmt_number(r.gap_percent_seed_std)]
+        row += [
             fmt_number(r.gap_percent_max) + (f" ({r.case_max})" if isinstance(r.case_max, str) else ""),
             fmt_number(getattr(r, "study_gap_percent_max", np.nan)),
             fmt_number(r.gap_percent_min) + (f" ({r.case_min})" if isinstance(r.case_min, str) else ""),
             fmt_number(getattr(r, "study_gap_percent_min", np.nan)),
-        ])
-    cols = pd.MultiIndex.from_tuples([
-        ("cases", "ours"), ("cases", "study"), ("mean gap (%)", "ours"), ("mean gap (%)", "study"),
-        ("max gap (%)", "ours"), ("max gap (%)", "study"), ("min gap (%)", "ours"), ("min gap (%)", "study"),
-    ])
+        ]
+        if has_runs:
+            worst = getattr(r, "case_run_max", None)
+            seed = getattr(r, "seed_run_max", None)
+            where = f" ({worst}" + (f", seed {int(seed)})" if pd.notna(seed) else ")") if isinstance(worst, str) else ""
+            row.append(fmt_number(getattr(r, "gap_percent_run_max", np.nan)) + where)
+        rows.append(row)
+    cols = [("cases", "ours"), ("cases", "study"), ("mean gap (%)", "ours"), ("mean gap (%)", "study")]
+    if has_runs:
+        cols += [("runs", "ours"), ("seeds per case", "ours"), ("mean gap 95% CI (%)", "ours"),
+                 ("std over seeds (%)", "ours")]
+    cols += [("max gap (%)", "ours"), ("max gap (%)", "study"), ("min gap (%)", "ours"), ("min gap (%)", "study")]
+    if has_runs:
+        cols += [("worst run (%)", "ours")]
     body = pd.DataFrame(rows, index=pd.Index([method_label(m) for m in summary["method"]], name="method"),
-                        columns=cols)
+                        columns=pd.MultiIndex.from_tuples(cols))
     notes = ["Gap = (OPT - method) / OPT per case (mean over seeds), then mean / max / min over the cases."]
+    if has_runs:
+        notes.append("95% CI: percentile bootstrap (scipy.stats.bootstrap, 10,000 resamples, seed 0) of the "
+                     "mean gap over the (case, seed) runs; std over seeds: the mean over cases of each case's "
+                     "sample standard deviation over seeds (a dash with one seed); worst run: the largest "
+                     "gap of a single (case, seed).")
     if study is not None:
         notes.append(f"Study: {study.citation}, text of section 'Multi-agent Deep Q-learning eVTOL Dispatch "
-                     f"Algorithm' (MA-DQN, 36 cases) and {study.table_ref('gap_m3_n5')} (SA-DQN, 3 cases).")
+                     f"Algorithm' (MA-DQN, 36 cases) and {study.table_ref('gap_m3_n5')} (SA-DQN, 3 cases); "
+                     "its figures are single runs. A study's-recipe row is compared with the study's own "
+                     "figures of that method.")
     return Table(name="gap_summary", title="Optimality gap per method: mean, max and min over the cases",
                  data=summary, body=body, notes=notes)
 

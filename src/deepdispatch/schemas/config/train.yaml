@@ -1,11 +1,16 @@
 type: object
 additionalProperties: false
-required: [methods, sa_dqn_cases, sa_max_actions, threads, profile, profiles, rollout]
+required: [methods, paper_seeds, sa_dqn_cases, sa_max_actions, threads, profile, profiles, rollout]
 properties:
   methods:
     type: array
     uniqueItems: true
-    items: {type: string, enum: [ma_dqn, sa_dqn]}
+    items: {type: string, enum: [ma_dqn, sa_dqn, ma_dqn_paper, sa_dqn_paper]}
+  paper_seeds:
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {type: integer, minimum: 0}
   sa_dqn_cases:
     type: array
     uniqueItems: true
