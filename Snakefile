@@ -14,6 +14,7 @@ include: "workflow/rules/baselines.smk"
 include: "workflow/rules/train.smk"
 include: "workflow/rules/evaluate.smk"
 include: "workflow/rules/report.smk"
+include: "workflow/rules/stochastic.smk"
 
 
 rule all:
@@ -44,3 +45,11 @@ rule train:
     input:
         all_paths("plans", methods=set(config["train"]["methods"]) | {f"{m}_rollout" for m in ROLLOUT_METHODS}),
         all_paths("rows", methods=set(config["train"]["methods"]) | {f"{m}_rollout" for m in ROLLOUT_METHODS}),
+
+
+# Online dispatch on sampled days (issue 16); not yet in `all` (the trained methods come later).
+rule stochastic:
+    input:
+        rules.stochastic_tables.output,
+        rules.stochastic_sweep_table.output,
+        rules.stochastic_figures.output,

@@ -178,3 +178,29 @@ report:
   curve_window: 0
   # PNG resolution (dots per inch); every figure is also written as PDF.
   dpi: 300
+
+# --- stochastic stage (issue 16): online dispatch on sampled days (SPEC section 9) -------
+# `snakemake --cores 2 stochastic` (not yet in the default run: the trained methods come
+# later). Every key is documented in config/README.md; the same values are the package's
+# defaults (deepdispatch.stochastic.defaults, tested).
+stochastic:
+  demand:
+    distribution: poisson   # poisson | negative_binomial (around the instance's demand)
+    dispersion: null        # negative_binomial: k, variance = mean + mean^2 / k
+    sigma: 0.0              # sd of ln S, S = a day's lognormal shock (mean 1); 0 = none
+  test_days: 100            # per case; the 95% CI of mean % of hindsight within +-1 point
+  seed: 0                   # seed of the test and training day streams
+  cases: null               # null = every case of the grid
+  methods: [hindsight, opt_plan, mpc, greedy, mpc_saa]
+  time_limit_s: 60          # HiGHS limit of each (re-)solve, seconds
+  mpc_saa:
+    futures: 10             # sampled futures K of the lookahead (training-stream days)
+    cases: [M4_N10_HDB, M4_N10_MDB, M4_N10_LDB]
+  # Dispersion sweep: every method again on these cases under each demand model below
+  # (Poisson is the main run's), for the regret-vs-dispersion figure.
+  sweep:
+    cases: [M4_N10_HDB, M4_N10_MDB, M4_N10_LDB]
+    test_days: 30
+    demands:
+      - {distribution: negative_binomial, dispersion: 10.0, sigma: 0.0}
+      - {distribution: negative_binomial, dispersion: 2.0, sigma: 0.0}

@@ -11,6 +11,7 @@ import logging
 import sys
 
 from deepdispatch.agents.profiles import DEFAULT_TRAIN
+from deepdispatch.stochastic.cli import add_online_parser
 
 __all__ = ["main", "build_parser"]
 
@@ -80,6 +81,13 @@ def _cmd_rollout(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_online(args: argparse.Namespace) -> int:
+    """Run one method of the stochastic stage on every day of a scenario file."""
+    from deepdispatch.stochastic.cli import online_cli
+
+    return online_cli(args)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="deepdispatch", description=__doc__.splitlines()[0])
     p.add_argument("-v", "--verbose", action="store_true", help="log at DEBUG level")
@@ -135,6 +143,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="> 0: iterated local search, kicks of this many random cells until the "
                    "budget is spent (0: stop at the first local optimum)")
     o.set_defaults(func=_cmd_rollout)
+    add_online_parser(sub, _cmd_online)
     return p
 
 

@@ -355,8 +355,12 @@ class FlowModel:
     trip_keys: np.ndarray  # (t, origin, destination) flat index t*(M+1)^2 + j*(M+1) + k of w
 
 
-def build_model(inst: Instance, graph: Graph) -> FlowModel:
-    """The linopy MILP of the module docstring on ``graph``."""
+def build_model(inst: Instance, graph: Graph, placement: np.ndarray | None = None) -> FlowModel:
+    """The linopy MILP of the module docstring on ``graph``.
+
+    ``placement``: (N,) vertiport ids of a fixed initial placement (source arcs fixed to
+    its counts per vertiport); None lets the model choose it.
+    """
     M, T = inst.M, inst.T
     g = graph
     m = linopy.Model()
@@ -364,8 +368,12 @@ def build_model(inst: Instance, graph: Graph) -> FlowModel:
     ub = np.full(n_arcs, float(inst.N))
     src = g.arc_kind == SOURCE_ARC
     ub[src] = np.minimum(inst.pads[g.arc_dest[src]], inst.N)
+    lb = np.zeros(n_arcs)
+    if placement is not None:
+        counts = np.bincount(np.asarray(placement, dtype=np.int64), minlength=M + 1)
+        lb[src] = ub[src] = counts[g.arc_dest[src]]
     x = m.add_variables(
-        lower=xr.DataArray(np.zeros(n_arcs), dims=["arc"]),
+        lower=xr.DataArray(lb, dims=["arc"]),
         upper=xr.DataArray(ub, dims=["arc"]),
         integer=True,
         name="x",
@@ -598,8 +606,13 @@ def solve_flow(
     highs_options: dict | None = None,
     start: str | None = None,
     start_placement: np.ndarray | None = None,
+    placement: np.ndarray | None = None,
 ) -> OptResult:
     """Build and solve the flow model; decompose, replay and check the plan.
+
+    ``placement``: (N,) vertiport ids: the initial placement is fixed to it (the optimum
+    over plans from that placement; the plan's aircraft keep these numbers) instead of
+    chosen by the model; it is also the MIP start's placement.
 
     ``start``: None (no MIP start; the study cases need none), ``"greedy"`` (the greedy
     baseline's plan from ``start_placement``, default
@@ -614,9 +627,13 @@ def solve_flow(
     """
     validate_for_optimizer(inst)
     check_solver_options(time_limit_s, mip_rel_gap, threads, seed)
+    fixed = None if placement is None else np.asarray(placement, dtype=np.int64)
+    if fixed is not None:
+        inst.check_placement(fixed)
+        start_placement = fixed if start_placement is None else start_placement
     t0 = time.perf_counter()
     graph = build_graph(inst, energy_step_kwh, rounding, max_arcs=max_arcs)
-    fm = build_model(inst, graph)
+    fm = build_model(inst, graph, fixed)
     t1 = time.perf_counter()
     sflow = None
     start_obj = np.nan
@@ -649,6 +666,13 @@ def solve_flow(
         flow, objective, returned_start = sflow, start_obj, True
     if flow is not None:
         placement, actions = decompose(inst, graph, flow)
+        if fixed is not None:
+            # decompose numbers aircraft in increasing vertiport order; give each column to
+            # the fixed placement's aircraft at that vertiport (identical aircraft, and the
+            # plan alters nothing on replay, so the profit is the same)
+            order = np.argsort(fixed, kind="stable")
+            actions[:, order] = actions.copy()
+            placement = fixed.copy()
         if info.termination == "optimal" and abs(objective - info.objective) >= ABS_GAP_TOL:
             raise OptimizeError(
                 f"{inst.source}: flow objective {objective:.6f} differs from the solver's "

@@ -1,0 +1,84 @@
+type: object
+description: >-
+  Online dispatch on sampled days (issue 16, SPEC section 9); documented in
+  config/README.md, defaults in config/config.yaml (= deepdispatch.stochastic.defaults).
+additionalProperties: false
+required: [demand, test_days, seed, cases, methods, time_limit_s, mpc_saa, sweep]
+properties:
+  demand: &demand_model
+    type: object
+    additionalProperties: false
+    required: [distribution, dispersion, sigma]
+    properties:
+      distribution:
+        type: string
+        enum: [poisson, negative_binomial]
+        description: draw of each (step, route) count around the instance's demand (the mean)
+      dispersion:
+        type: [number, "null"]
+        exclusiveMinimum: 0
+        description: negative binomial k (variance = mean + mean^2 / k); null for poisson
+      sigma:
+        type: number
+        minimum: 0
+        description: sd of ln S of the day-level lognormal shock S (E[S] = 1); 0 = no shock
+    if:
+      properties: {distribution: {const: negative_binomial}}
+    then:
+      properties: {dispersion: {type: number}}
+  test_days:
+    type: integer
+    minimum: 1
+    description: test days per case (results/scenarios/test/{case}.csv)
+  seed:
+    type: integer
+    minimum: 0
+    description: seed of the test and training day streams
+  cases:
+    description: cases of the stage (ids of the grid); null = every case of the grid
+    type: [array, "null"]
+    uniqueItems: true
+    items: {type: string, pattern: "^M[0-9]+_N[0-9]+_[A-Z]+$"}
+  methods:
+    type: array
+    uniqueItems: true
+    minItems: 1
+    items: {type: string, enum: [hindsight, opt_plan, mpc, mpc_saa, greedy]}
+    contains: {const: hindsight}
+    description: methods run on every day (hindsight is required, the bound of the others)
+  time_limit_s:
+    type: number
+    exclusiveMinimum: 0
+    description: HiGHS wall-clock limit of each (re-)solve, seconds
+  mpc_saa:
+    type: object
+    additionalProperties: false
+    required: [futures, cases]
+    properties:
+      futures:
+        type: integer
+        minimum: 1
+        description: sampled futures K of the sample-average lookahead
+      cases:
+        type: array
+        uniqueItems: true
+        items: {type: string, pattern: "^M[0-9]+_N[0-9]+_[A-Z]+$"}
+        description: cases mpc_saa runs on (those of the stage's cases; others are skipped)
+  sweep:
+    type: object
+    additionalProperties: false
+    required: [cases, test_days, demands]
+    properties:
+      cases:
+        type: array
+        uniqueItems: true
+        items: {type: string, pattern: "^M[0-9]+_N[0-9]+_[A-Z]+$"}
+        description: cases of the dispersion sweep (grid ids)
+      test_days:
+        type: integer
+        minimum: 1
+        description: test days per case and demand model of the sweep
+      demands:
+        type: array
+        items: *demand_model
+        description: demand models of the sweep besides the main run's (Poisson)

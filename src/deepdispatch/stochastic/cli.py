@@ -1,0 +1,89 @@
+"""``deepdispatch online METHOD INSTANCE.json SCENARIOS.csv --out PLANS.csv``.
+
+Runs one method of the stochastic stage (:mod:`deepdispatch.stochastic.methods`) on every
+day of a scenario file (SPEC section 9 format), writes the days' plans (plan columns plus
+``scenario``), replays each day's plan on that day, and prints the mean profit; the
+per-day rows (``results/tables/stochastic.csv`` columns) go to ``--rows`` if given.
+The initial placement (and opt_plan's plan) is the t = 0 ``location`` (and the actions)
+of ``--placement``, by default the deterministic optimum of the instance, solved here.
+Only argparse is imported at module level: ``deepdispatch --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from deepdispatch.stochastic.defaults import TRAINED_METHODS
+
+__all__ = ["add_online_parser", "online_cli"]
+
+
+def add_online_parser(sub, func) -> None:
+    """Add the ``online`` subcommand to the subparsers ``sub`` (handler ``func``)."""
+    from deepdispatch.stochastic.defaults import DEFAULTS, METHODS
+
+    o = sub.add_parser("online", help="run one online method (or hindsight) on sampled days")
+    o.add_argument("method", choices=[*METHODS, *TRAINED_METHODS])
+    o.add_argument("instance", help="instance JSON (SPEC section 8): its demand is the mean")
+    o.add_argument("scenarios", help="scenario CSV (SPEC section 9): the days")
+    o.add_argument("--out", required=True, help="plans CSV to write (plan columns plus scenario)")
+    o.add_argument("--placement", help="plan CSV whose t=0 locations give the initial placement and whose "
+                   "actions opt_plan executes (default: the instance's optimum, solved here)")
+    o.add_argument("--rows", help="CSV of one row per day (results/tables/stochastic.csv columns)")
+    o.add_argument("--time-limit", type=float, default=DEFAULTS["time_limit_s"],
+                   help="HiGHS limit per (re-)solve, seconds")
+    o.add_argument("--seed", type=int, default=0, help="mpc_saa: run seed (which training days)")
+    o.add_argument("--futures", type=int, default=DEFAULTS["mpc_saa"]["futures"],
+                   help="mpc_saa: sampled futures K")
+    o.add_argument("--scenario-seed", type=int, default=DEFAULTS["seed"],
+                   help="mpc_saa: seed of the training stream its futures come from")
+    o.add_argument("--distribution", choices=["poisson", "negative_binomial"],
+                   default=DEFAULTS["demand"]["distribution"],
+                   help="demand model of the days (labels the rows; mpc_saa draws its futures from it)")
+    o.add_argument("--dispersion", type=float, default=DEFAULTS["demand"]["dispersion"],
+                   help="negative binomial k of that model")
+    o.add_argument("--sigma", type=float, default=DEFAULTS["demand"]["sigma"],
+                   help="sd of the log of that model's day-level shock")
+    o.add_argument("--run", help="training run directory of a trained method (ma_dqn, ma_dqn_stoch): "
+                   "not available yet")
+    o.set_defaults(func=func)
+
+
+def online_cli(args: argparse.Namespace) -> int:
+    import logging
+
+    from deepdispatch.instance import load_instance
+    from deepdispatch.optimize import solve
+    from deepdispatch.plans import plan_actions, read_placement, read_plan
+    from deepdispatch.stochastic.methods import score_method
+    from deepdispatch.stochastic.scenarios import DemandModel, read_scenarios
+
+    if args.method in TRAINED_METHODS or args.run:
+        raise ValueError(f"{args.method}: the trained methods ({', '.join(TRAINED_METHODS)}) and --run "
+                         "are not available yet; methods: hindsight, opt_plan, mpc, mpc_saa, greedy")
+    inst = load_instance(args.instance)
+    scenarios = read_scenarios(args.scenarios, inst)  # checked before any work
+    if args.placement:
+        placement = read_placement(args.placement, inst)
+        _, actions = plan_actions(read_plan(args.placement, inst), inst)
+    else:
+        res = solve(inst)
+        if res.actions is None:
+            raise ValueError(f"{args.instance}: no plan for the initial placement ({res.status})")
+        placement, actions = res.placement, res.actions
+    rows = score_method(
+        args.method, inst, scenarios, placement, args.out, opt_actions=actions,
+        seed=args.seed if args.method == "mpc_saa" else None,
+        demand=DemandModel(args.distribution, args.dispersion, args.sigma), scenario_seed=args.scenario_seed,
+        futures=args.futures, time_limit_s=args.time_limit, log=logging.getLogger("deepdispatch.online"),
+    )
+    if args.rows:
+        rows.to_csv(args.rows, index=False)
+    steps = rows["online_seconds"] / rows["steps"]
+    print(f"{args.method}: {len(rows)} days, mean profit ${rows['profit'].mean():,.2f} "
+          f"(min ${rows['profit'].min():,.2f}, max ${rows['profit'].max():,.2f}), decision "
+          f"{steps.mean():.4f} s per step (max {rows['max_step_seconds'].max():.4f}) -> {args.out}")
+    bad = rows[~rows["status"].isin(["ok", "optimal"])]
+    if not bad.empty:
+        print(f"warning: {len(bad)} day(s) with status {sorted(set(bad['status']))}")
+    return 0

@@ -1,0 +1,33 @@
+"""Names and default settings of the stochastic stage (no heavy imports: the CLI reads them).
+
+:data:`DEFAULTS` is the stage's configuration as the package uses it outside the pipeline
+(``deepdispatch online``); ``config/config.yaml``'s ``stochastic:`` section holds the same
+values (tested), and ``config/README.md`` documents each key.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["ONLINE_METHODS", "METHODS", "SEEDED_METHODS", "TRAINED_METHODS", "DEFAULTS"]
+
+ONLINE_METHODS = ("opt_plan", "mpc", "mpc_saa", "greedy")
+METHODS = ("hindsight", *ONLINE_METHODS)
+SEEDED_METHODS = frozenset({"mpc_saa"})  # its K futures are drawn with the run's seed
+TRAINED_METHODS = ("ma_dqn", "ma_dqn_stoch")  # issue 16's trained policies: not available yet
+
+DEFAULTS: dict[str, Any] = {
+    "demand": {"distribution": "poisson", "dispersion": None, "sigma": 0.0},
+    "test_days": 100,
+    "seed": 0,
+    "cases": None,
+    "methods": ["hindsight", "opt_plan", "mpc", "greedy", "mpc_saa"],
+    "time_limit_s": 60,
+    "mpc_saa": {"futures": 10, "cases": ["M4_N10_HDB", "M4_N10_MDB", "M4_N10_LDB"]},
+    "sweep": {
+        "cases": ["M4_N10_HDB", "M4_N10_MDB", "M4_N10_LDB"],
+        "test_days": 30,
+        "demands": [{"distribution": "negative_binomial", "dispersion": 10.0, "sigma": 0.0},
+                    {"distribution": "negative_binomial", "dispersion": 2.0, "sigma": 0.0}],
+    },
+}

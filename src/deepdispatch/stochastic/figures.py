@@ -1,0 +1,119 @@
+"""Figures of the stochastic stage (style: :mod:`deepdispatch.style`).
+
+- :func:`pct_hindsight_figure`: mean % of hindsight per method on every case, with 95% CIs;
+- :func:`compute_figure`: % of hindsight vs decision time per step (log x), per method;
+- :func:`sweep_figure`: regret (100 - % of hindsight) vs the demand's dispersion, one
+  panel per case of the sweep.
+
+Inputs are :func:`deepdispatch.stochastic.summary.summary_frame` /
+:func:`~deepdispatch.stochastic.summary.sweep_frame` frames.
+"""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+from deepdispatch.stochastic.defaults import METHODS
+from deepdispatch.stochastic.summary import METHOD_LABELS
+from deepdispatch.style import OKABE_ITO, figure_style, method_style
+
+__all__ = ["stochastic_style", "pct_hindsight_figure", "compute_figure", "sweep_figure"]
+
+_STYLE = {
+    "hindsight": {"color": OKABE_ITO["black"], "marker": "o"},
+    "opt_plan": {"color": OKABE_ITO["vermillion"], "marker": "^"},
+    "mpc": {"color": OKABE_ITO["blue"], "marker": "s"},
+    "mpc_saa": {"color": OKABE_ITO["sky_blue"], "marker": "P"},
+    "greedy": {k: v for k, v in method_style("greedy").items() if k != "label"},
+}
+MIN_SECONDS = 1e-6  # a decision faster than this (a fixed plan) is drawn at 1 microsecond
+
+
+def stochastic_style(method: str) -> dict:
+    """colour, marker and label of a stochastic-stage method (others: deepdispatch.style)."""
+    style = dict(_STYLE.get(method) or {k: v for k, v in method_style(method).items() if k != "label"})
+    style["label"] = METHOD_LABELS.get(method, method)
+    return style
+
+
+def _methods(frame: pd.DataFrame, skip=("hindsight",)) -> list[str]:
+    present = list(dict.fromkeys(frame["method"]))
+    ordered = [m for m in METHODS if m in present] + [m for m in present if m not in METHODS]
+    return [m for m in ordered if m not in skip]
+
+
+def pct_hindsight_figure(summary: pd.DataFrame) -> plt.Figure:
+    """Mean % of hindsight (95% CI) per method across the cases (x: cases in grid order)."""
+    f = summary[summary["case"] != "all"]
+    cases = list(dict.fromkeys(f["case"]))
+    x = np.arange(len(cases))
+    with figure_style():
+        fig, ax = plt.subplots(figsize=(max(6.0, 0.28 * len(cases) + 2), 3.4))
+        methods = _methods(f)
+        width = 0.6 / max(len(methods), 1)
+        for i, m in enumerate(methods):
+            g = f[f["method"] == m].set_index("case").reindex(cases)
+            st = stochastic_style(m)
+            ax.errorbar(x + (i - (len(methods) - 1) / 2) * width, g["pct_hindsight_mean"],
+                        yerr=g["pct_hindsight_ci95"], fmt=st["marker"], color=st["color"], label=st["label"],
+                        markersize=4, capsize=1.5, linewidth=0.8)
+        ax.axhline(100, color=OKABE_ITO["black"], linewidth=0.8, linestyle=":")
+        ax.set_xticks(x, cases, rotation=90)
+        ax.set_ylabel("profit, % of the day's hindsight optimum")
+        ax.set_title("Online dispatch on sampled days (mean over days, 95% CI)")
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+        fig.tight_layout()
+    return fig
+
+
+def compute_figure(summary: pd.DataFrame) -> plt.Figure:
+    """% of hindsight vs decision seconds per step (log x): small points per case, large
+    points the mean over cases."""
+    f = summary[summary["case"] != "all"]
+    with figure_style():
+        fig, ax = plt.subplots(figsize=(5.2, 3.6))
+        for m in _methods(f):
+            g = f[f["method"] == m]
+            st = stochastic_style(m)
+            sec = np.maximum(g["decision_seconds_mean"].to_numpy(dtype=float), MIN_SECONDS)
+            ax.scatter(sec, g["pct_hindsight_mean"], color=st["color"], marker=st["marker"], s=10, alpha=0.45)
+            ax.scatter([np.exp(np.log(sec).mean())], [g["pct_hindsight_mean"].mean()], color=st["color"],
+                       marker=st["marker"], s=60, edgecolor="black", linewidth=0.6, label=st["label"])
+        ax.set_xscale("log")
+        ax.set_xlabel("decision time per step (s, log scale; means: geometric)")
+        ax.set_ylabel("profit, % of hindsight")
+        ax.set_title("Profit vs online compute per decision")
+        ax.legend(frameon=False, loc="lower right")
+        fig.tight_layout()
+    return fig
+
+
+def sweep_figure(sweep: pd.DataFrame) -> plt.Figure:
+    """Regret (100 - mean % of hindsight, 95% CI) vs dispersion: Poisson, then k large to
+    small (more uncertain to the right), one panel per case."""
+    if sweep.empty:
+        from deepdispatch.report.figures import placeholder_figure
+
+        return placeholder_figure("no dispersion sweep configured")
+    cases = list(dict.fromkeys(sweep["case"]))
+    order = (sweep[["demand", "dispersion"]].drop_duplicates().sort_values("dispersion", ascending=False))
+    labels = order["demand"].tolist()
+    names = ["Poisson" if not np.isfinite(k) else f"NB k={k:g}" for k in order["dispersion"]]
+    with figure_style():
+        fig, axes = plt.subplots(1, len(cases), figsize=(2.6 * len(cases) + 0.6, 3.2), sharey=True, squeeze=False)
+        for ax, case in zip(axes[0], cases, strict=True):
+            f = sweep[sweep["case"] == case]
+            for m in _methods(f):
+                g = f[f["method"] == m].set_index("demand").reindex(labels)
+                st = stochastic_style(m)
+                ax.errorbar(np.arange(len(labels)), 100 - g["pct_hindsight_mean"], yerr=g["pct_hindsight_ci95"],
+                            color=st["color"], marker=st["marker"], label=st["label"], capsize=2, markersize=4)
+            ax.set_xticks(np.arange(len(labels)), names)
+            ax.set_title(case)
+            ax.set_xlabel("demand (more dispersed to the right)")
+        axes[0][0].set_ylabel("regret, % of hindsight")
+        axes[0][-1].legend(frameon=False, fontsize=7)
+        fig.tight_layout()
+    return fig

@@ -1,0 +1,287 @@
+"""The methods of the stochastic stage, all on the same days (common random numbers).
+
+=========== ================================================================= ========
+method      what it does on a day                                             online
+=========== ================================================================= ========
+hindsight   exact optimum of the day (perfect information) from the fixed     no
+            placement: an upper bound on every method, not an operator
+opt_plan    the deterministic optimum's plan (results/plans/opt) as is        yes
+mpc         rolling horizon, mean lookahead (:mod:`.mpc`)                     yes
+mpc_saa     rolling horizon, sample-average lookahead over K training days    yes
+greedy      the greedy baseline closed-loop on the forecast (:mod:`.online`)  yes
+=========== ================================================================= ========
+
+Every method starts from the same placement (the t = 0 ``location`` of the deterministic
+optimum's plan) with full batteries, and every plan is stepped through the dynamics on
+the day's demand. ``hindsight`` re-solves one built flow model per case
+(:class:`~deepdispatch.stochastic.mpc.FlowResolver` at t = 0 with the whole day known),
+the same exact model as :func:`deepdispatch.optimize.solve` with ``placement`` fixed
+(tested equal), at a tenth of the cost of rebuilding it for every day; its plan is the
+flow decomposed by :func:`deepdispatch.optimize.flow.decompose`, replayed and checked
+against the objective to the cent.
+
+Outputs: :func:`write_day_plans` (``results/stochastic/plans/...``: the plan columns of
+SPEC section 8 plus ``scenario``), :func:`day_rows` (``results/tables/stochastic.csv``
+rows) and :func:`replay_day_plans` (each day's rows replayed on that day).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from deepdispatch.dynamics import Trajectory, simulate
+from deepdispatch.instance import Instance
+from deepdispatch.optimize import ABS_GAP_TOL
+from deepdispatch.optimize.flow import decompose
+from deepdispatch.plans import (
+    MONEY_COLUMNS,
+    MONEY_DECIMALS,
+    PLAN_COLUMNS,
+    ReplayReport,
+    plan_frame,
+    replay_plan,
+)
+from deepdispatch.stochastic.defaults import DEFAULTS, METHODS, ONLINE_METHODS, SEEDED_METHODS
+from deepdispatch.stochastic.mpc import FlowResolver, MPCPolicy, SAAPolicy
+from deepdispatch.stochastic.online import GreedyPolicy, OnlinePolicy, OptPlanPolicy, run_online
+from deepdispatch.stochastic.scenarios import (
+    DemandModel,
+    Scenarios,
+    scenario_instance,
+    training_days,
+)
+
+__all__ = [
+    "METHODS",
+    "ONLINE_METHODS",
+    "SEEDED_METHODS",
+    "STOCHASTIC_COLUMNS",
+    "DEFAULTS",
+    "DayResult",
+    "make_policy",
+    "saa_futures",
+    "hindsight_day",
+    "run_method",
+    "day_plan_frame",
+    "write_day_plans",
+    "read_day_plans",
+    "replay_day_plans",
+    "day_rows",
+    "score_method",
+]
+
+STOCHASTIC_COLUMNS = ["case", "M", "N", "block", "method", "seed", "scenario", "profit",
+                      "online_seconds", "status"]
+
+
+@dataclass(frozen=True)
+class DayResult:
+    """One method on one day: trajectory on the day, decision seconds per step (T,)
+    (hindsight: its solve time at t = 0), status (``ok``/``optimal`` or what failed)."""
+
+    scenario: int
+    trajectory: Trajectory
+    step_seconds: np.ndarray
+    status: str
+
+    @property
+    def profit(self) -> float:
+        return self.trajectory.total_profit
+
+    @property
+    def online_seconds(self) -> float:
+        return float(np.sum(self.step_seconds))
+
+
+def saa_futures(mean: Instance, model: DemandModel, scenario_seed: int, k: int, run_seed: int = 0,
+                exclude: np.ndarray | None = None) -> np.ndarray:
+    """The K lookahead days (K, T, M+1, M+1) of ``mpc_saa`` with seed ``run_seed``: the
+    training days ``run_seed * K .. run_seed * K + K - 1`` of the stream of
+    ``scenario_seed`` (so seeds use disjoint days), none equal to a day of ``exclude``."""
+    if int(k) < 1:
+        raise ValueError(f"mpc_saa needs at least one future, got {k}")
+    it = training_days(mean, model, scenario_seed, exclude=exclude)
+    for _ in range(int(run_seed) * int(k)):
+        next(it)
+    return np.stack([next(it) for _ in range(int(k))])
+
+
+def make_policy(method: str, mean: Instance, *, opt_actions: np.ndarray | None = None,
+                futures: np.ndarray | None = None, time_limit_s: float = DEFAULTS["time_limit_s"],
+                threads: int = 1, solver_seed: int = 0) -> OnlinePolicy:
+    """The online policy of ``method`` for the case whose mean instance is ``mean``.
+
+    opt_plan needs ``opt_actions`` ((T, N), the deterministic optimum's plan); mpc_saa
+    needs ``futures`` ((K, T, M+1, M+1) training days, :func:`saa_futures`).
+    """
+    if method == "opt_plan":
+        if opt_actions is None:
+            raise ValueError("opt_plan needs the deterministic optimum's actions")
+        return OptPlanPolicy(opt_actions)
+    if method == "greedy":
+        return GreedyPolicy(mean)
+    if method == "mpc":
+        return MPCPolicy(mean, time_limit_s=time_limit_s, threads=threads, seed=solver_seed)
+    if method == "mpc_saa":
+        if futures is None:
+            raise ValueError("mpc_saa needs its sampled futures")
+        return SAAPolicy(mean, futures, time_limit_s=time_limit_s, threads=threads, seed=solver_seed)
+    raise ValueError(f"unknown online method {method!r}; expected one of {list(ONLINE_METHODS)}")
+
+
+def hindsight_day(resolver: FlowResolver, day: Instance, placement: np.ndarray, scenario: int = 0
+                  ) -> DayResult:
+    """Exact optimum of ``day`` from ``placement`` on the resolver's built model."""
+    g = resolver.graph
+    past = np.zeros(g.n_arcs, dtype=np.int64)
+    np.add.at(past, resolver.source_arcs(placement), 1)
+    t0 = time.perf_counter()
+    sol = resolver.solve(0, past, day.demand[0], np.asarray(day.demand)[None])
+    if sol.flow is None:
+        raise RuntimeError(f"{day.source}: hindsight found no plan ({sol.status})")
+    sorted_place, actions = decompose(day, g, sol.flow)
+    order = np.argsort(placement, kind="stable")
+    if not np.array_equal(sorted_place, np.asarray(placement)[order]):
+        raise RuntimeError(f"{day.source}: hindsight flow does not start from the placement")
+    actions[:, order] = actions.copy()  # to the placement's own aircraft numbers
+    traj = simulate(day, placement, actions)
+    if abs(traj.total_profit - sol.objective) >= ABS_GAP_TOL:
+        raise RuntimeError(f"{day.source}: hindsight plan replays to {traj.total_profit:.6f}, "
+                           f"objective {sol.objective:.6f}")
+    seconds = np.zeros(day.T)
+    seconds[0] = time.perf_counter() - t0
+    return DayResult(scenario, traj, seconds, sol.status)
+
+
+def run_method(method: str, mean: Instance, scenarios: Scenarios, placement: np.ndarray, *,
+               opt_actions: np.ndarray | None = None, futures: np.ndarray | None = None,
+               time_limit_s: float = DEFAULTS["time_limit_s"], threads: int = 1,
+               days: Sequence[Instance] | None = None, log=None) -> list[DayResult]:
+    """Run ``method`` on every day of ``scenarios`` from ``placement`` ((N,) ids).
+
+    ``days``: the scenario instances if already built (else built here).
+    """
+    if method not in METHODS:
+        raise ValueError(f"unknown method {method!r}; expected one of {list(METHODS)}")
+    placement = np.asarray(placement, dtype=np.int64)
+    mean.check_placement(placement)
+    if days is None:
+        days = [scenario_instance(mean, scenarios.demand[s], s) for s in range(len(scenarios))]
+    out = []
+    if method == "hindsight":
+        resolver = FlowResolver(mean, 1, time_limit_s=time_limit_s, threads=threads)
+        for s, day in enumerate(days):
+            out.append(hindsight_day(resolver, day, placement, s))
+    else:
+        policy = make_policy(method, mean, opt_actions=opt_actions, futures=futures,
+                             time_limit_s=time_limit_s, threads=threads)
+        resolver = getattr(policy, "resolver", None)  # the rolling-horizon model, if any
+        for s, day in enumerate(days):
+            r = run_online(day, policy, placement)
+            out.append(DayResult(s, r.trajectory, r.step_seconds, r.status))
+    if log is not None:
+        prof = np.array([r.profit for r in out])
+        log.info("%s on %s: %d days, mean profit $%.2f, decision %.4f s per step (max %.4f)",
+                 method, mean.case, len(out), prof.mean() if prof.size else float("nan"),
+                 np.mean([r.step_seconds.mean() for r in out]) if out else float("nan"),
+                 max((r.step_seconds.max() for r in out), default=float("nan")))
+        if resolver is not None and resolver.solve_seconds:
+            sec = np.array(resolver.solve_seconds)
+            log.info("%s on %s: %d HiGHS solves of one model built in %.3f s: %.4f s per solve "
+                     "(median %.4f, max %.4f)", method, mean.case, sec.size, resolver.build_seconds,
+                     sec.mean(), np.median(sec), sec.max())
+    return out
+
+
+# --------------------------------------------------------------------------- plan files
+def day_plan_frame(days: Sequence[Instance], results: Sequence[DayResult]) -> pd.DataFrame:
+    """All days' plans: ``scenario`` then the plan columns of SPEC section 8."""
+    frames = []
+    for r in results:
+        f = plan_frame(days[r.scenario], r.trajectory)
+        f.insert(0, "scenario", r.scenario)
+        frames.append(f)
+    if not frames:
+        return pd.DataFrame(columns=["scenario", *PLAN_COLUMNS])
+    return pd.concat(frames, ignore_index=True)
+
+
+def write_day_plans(path: str | Path, days: Sequence[Instance], results: Sequence[DayResult]) -> None:
+    """Write the days' plans (money rounded to 1e-6 $ as :func:`deepdispatch.plans.write_plan`)."""
+    df = day_plan_frame(days, results)
+    for c in MONEY_COLUMNS:
+        df[c] = df[c].round(MONEY_DECIMALS) + 0.0
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    df.to_csv(path, index=False)
+
+
+def read_day_plans(path: str | Path) -> dict[int, pd.DataFrame]:
+    """A stochastic plan file split by scenario (each frame checked on replay)."""
+    df = pd.read_csv(path)
+    if "scenario" not in df.columns:
+        raise ValueError(f"{path}: column 'scenario' missing (SPEC section 9 stochastic plan)")
+    return {int(s): g.drop(columns="scenario").reset_index(drop=True) for s, g in df.groupby("scenario")}
+
+
+def replay_day_plans(path: str | Path, days: Sequence[Instance]) -> dict[int, ReplayReport]:
+    """Replay every day's rows of a stochastic plan file on that day's instance."""
+    out = {}
+    for s, f in read_day_plans(path).items():
+        if not 0 <= s < len(days):
+            raise ValueError(f"{path}: scenario {s} is not one of the {len(days)} days")
+        out[s] = replay_plan(days[s], f, source=f"{path} scenario {s}")
+    return out
+
+
+def day_rows(mean: Instance, method: str, seed: int | None, results: Sequence[DayResult],
+             demand: str = "poisson") -> pd.DataFrame:
+    """Rows of results/tables/stochastic.csv (SPEC section 9) plus ``max_step_seconds``
+    (the longest decision of the day), ``steps`` (T) and ``demand`` (the label of the
+    days' demand model, :meth:`DemandModel.label`)."""
+    rows = [{
+        "case": mean.case, "M": mean.M, "N": mean.N, "block": mean.block, "method": method, "seed": seed,
+        "scenario": r.scenario, "profit": round(r.profit, 6), "online_seconds": round(r.online_seconds, 6),
+        "status": r.status, "max_step_seconds": round(float(np.max(r.step_seconds)), 6),
+        "steps": int(r.step_seconds.size), "demand": demand,
+    } for r in results]
+    df = pd.DataFrame(rows, columns=[*STOCHASTIC_COLUMNS, "max_step_seconds", "steps", "demand"])
+    df["seed"] = df["seed"].astype("Int64")
+    return df
+
+
+def score_method(method: str, mean: Instance, scenarios: Scenarios, placement: np.ndarray, out_plan: str | Path,
+                 *, opt_actions: np.ndarray | None = None, seed: int | None = None,
+                 demand: DemandModel | None = None, scenario_seed: int = DEFAULTS["seed"],
+                 futures: int = DEFAULTS["mpc_saa"]["futures"], time_limit_s: float = DEFAULTS["time_limit_s"],
+                 threads: int = 1, log=None) -> pd.DataFrame:
+    """Run ``method`` on every day, write its plan file, replay it, return its rows.
+
+    mpc_saa draws its ``futures`` lookahead days from the training stream of
+    ``scenario_seed`` with ``demand``'s model (:func:`saa_futures`, run seed ``seed``),
+    none equal to a test day. Raises RuntimeError when a day's written plan does not
+    replay to its profit.
+    """
+    fut = None
+    if method == "mpc_saa":
+        if seed is None:
+            raise ValueError("mpc_saa is seeded: give its seed")
+        fut = saa_futures(mean, demand or DemandModel(), scenario_seed, futures, run_seed=int(seed),
+                          exclude=scenarios.demand)
+    days = [scenario_instance(mean, scenarios.demand[s], s) for s in range(len(scenarios))]
+    results = run_method(method, mean, scenarios, placement, opt_actions=opt_actions, futures=fut,
+                         time_limit_s=time_limit_s, threads=threads, days=days, log=log)
+    write_day_plans(out_plan, days, results)
+    reports = replay_day_plans(out_plan, days)
+    bad = [s for s, r in reports.items() if not r.ok or abs(r.profit - results[s].profit) >= 0.005]
+    if bad or len(reports) != len(results):
+        s = bad[0] if bad else None
+        detail = reports[s].summary() if s is not None else f"{len(reports)} of {len(results)} days written"
+        raise RuntimeError(f"{out_plan}: {method} plan of scenario {s} does not replay:\n{detail}")
+    return day_rows(mean, method, seed, results, demand=(demand or DemandModel()).label())

@@ -1,0 +1,352 @@
+"""Sampled days (SPEC section 9): the demand model, seeded streams, scenario files.
+
+Demand model
+------------
+A case's instance demand d_jk(t) is the *mean*. A sampled day draws every (t, j, k)
+count independently, given the day's shock S:
+
+- ``poisson`` (default): n ~ Poisson(S d), variance (without shock) = d;
+- ``negative_binomial`` with dispersion k: n ~ NB with mean S d and variance
+  S d + (S d)^2 / k, drawn as numpy's ``negative_binomial(k, k / (k + S d))``
+  (a Gamma(k, S d / k)-mixed Poisson); k -> infinity is the Poisson.
+
+The optional day-level shock is lognormal, shared by every route and step of the day:
+S = exp(sigma Z - sigma^2 / 2), Z ~ N(0, 1), so ``sigma`` is the standard deviation of
+ln S and E[S] = 1: the drift -sigma^2/2 makes the shock mean-preserving, E[n] = d. With
+the shock the variance grows by d^2 (e^{sigma^2} - 1) (Poisson) or becomes
+d + d^2 e^{sigma^2} / k + d^2 (e^{sigma^2} - 1) (negative binomial). sigma = 0: no shock.
+Prices are the instance's.
+
+Streams
+-------
+Test days and training days come from separate numpy ``SeedSequence`` streams: day s of
+stream ``test`` (``train``) of a case is drawn from
+``SeedSequence(seed, spawn_key=(stream id, crc32(case), s))`` with stream ids 0 (test)
+and 1 (train), i.e. the s-th child of the case's child of the stream's child of
+``SeedSequence(seed)``. Day s is the same however many days are drawn. Independent
+streams can still produce an equal day by chance when the demand is tiny, so
+:func:`training_days` skips any day equal to a given test day: training days never
+equal test days.
+
+Scenario files
+--------------
+``results/scenarios/test/{case}.csv``: columns ``scenario, t, origin, destination,
+passengers`` (:data:`SCENARIO_COLUMNS`), one row per (scenario, t, route of the
+instance's R_f), zeros included, scenarios numbered 0..S-1. :func:`read_scenarios`
+checks a file against an instance before any work and raises :class:`ScenarioError`
+naming the file, the column, the row (or key) and what was expected.
+:func:`scenario_instance` turns (instance, one day's demand) into an
+:class:`~deepdispatch.instance.Instance` with that demand (the one place that does).
+"""
+
+from __future__ import annotations
+
+import copy
+import zlib
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from deepdispatch.instance import Instance
+
+__all__ = [
+    "DISTRIBUTIONS",
+    "STREAMS",
+    "SCENARIO_COLUMNS",
+    "DemandModel",
+    "ScenarioError",
+    "Scenarios",
+    "day_seed",
+    "sample_day",
+    "sample_days",
+    "training_days",
+    "scenario_frame",
+    "write_scenarios",
+    "read_scenarios",
+    "scenario_instance",
+]
+
+DISTRIBUTIONS = ("poisson", "negative_binomial")
+STREAMS = {"test": 0, "train": 1}
+SCENARIO_COLUMNS = ["scenario", "t", "origin", "destination", "passengers"]
+MAX_SKIPS = 10_000  # training_days gives up after this many test-day repeats in a row
+
+
+class ScenarioError(ValueError):
+    """A scenario file (or demand array) breaks SPEC section 9's scenario format."""
+
+
+@dataclass(frozen=True)
+class DemandModel:
+    """How a day is drawn around the instance's mean demand (module docstring).
+
+    distribution: ``poisson`` or ``negative_binomial``; dispersion: k of the negative
+    binomial (> 0; ignored for Poisson); sigma: sd of the log of the day's lognormal
+    shock (>= 0; 0 = no shock).
+    """
+
+    distribution: str = "poisson"
+    dispersion: float | None = None
+    sigma: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.distribution not in DISTRIBUTIONS:
+            raise ValueError(f"distribution must be one of {list(DISTRIBUTIONS)}, got {self.distribution!r}")
+        if self.distribution == "negative_binomial":
+            if self.dispersion is None or not float(self.dispersion) > 0:
+                raise ValueError(f"negative_binomial needs a dispersion k > 0, got {self.dispersion!r}")
+        if not float(self.sigma) >= 0:
+            raise ValueError(f"sigma must be >= 0, got {self.sigma!r}")
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> DemandModel:
+        """From ``{distribution, dispersion, sigma}`` (the config's ``stochastic.demand``)."""
+        return cls(distribution=str(d.get("distribution", "poisson")),
+                   dispersion=None if d.get("dispersion") is None else float(d["dispersion"]),
+                   sigma=float(d.get("sigma", 0.0)))
+
+    def variance(self, mean: np.ndarray | float) -> np.ndarray:
+        """Variance of one count with mean ``mean`` (unconditional on the shock)."""
+        mean = np.asarray(mean, dtype=float)
+        s2 = np.exp(self.sigma**2)  # E[S^2]
+        if self.distribution == "poisson":
+            return mean + mean**2 * (s2 - 1.0)
+        return mean + mean**2 * s2 / float(self.dispersion) + mean**2 * (s2 - 1.0)
+
+    def label(self) -> str:
+        """Short name: ``poisson``, ``nb_k2``, ``poisson_sigma0.2``, ..."""
+        base = "poisson" if self.distribution == "poisson" else f"nb_k{self.dispersion:g}"
+        return base + (f"_sigma{self.sigma:g}" if self.sigma > 0 else "")
+
+
+def day_seed(seed: int, stream: str, case: str, scenario: int) -> np.random.SeedSequence:
+    """The SeedSequence of day ``scenario`` of ``stream`` ("test" / "train") of ``case``."""
+    if stream not in STREAMS:
+        raise ValueError(f"stream must be one of {list(STREAMS)}, got {stream!r}")
+    if int(seed) < 0 or int(scenario) < 0:
+        raise ValueError(f"seed and scenario must be >= 0, got {seed}, {scenario}")
+    case_key = zlib.crc32(str(case).encode())
+    return np.random.SeedSequence(int(seed), spawn_key=(STREAMS[stream], case_key, int(scenario)))
+
+
+def sample_day(mean: np.ndarray, model: DemandModel, rng: np.random.Generator) -> np.ndarray:
+    """One day's integer demand, the shape of ``mean`` (e.g. (T, M+1, M+1)), >= 0."""
+    mean = np.asarray(mean, dtype=float)
+    shock = 1.0
+    if model.sigma > 0:
+        shock = float(np.exp(model.sigma * rng.standard_normal() - 0.5 * model.sigma**2))
+    lam = mean * shock
+    if model.distribution == "poisson":
+        out = rng.poisson(lam)
+    else:
+        k = float(model.dispersion)
+        out = rng.negative_binomial(k, k / (k + lam))  # p = 1 where lam = 0: draws 0
+    return out.astype(np.int64)
+
+
+def sample_days(inst: Instance, model: DemandModel, seed: int, n: int, stream: str = "test",
+                first: int = 0) -> np.ndarray:
+    """Days ``first..first+n-1`` of ``stream``: demand of shape (n, T, M+1, M+1).
+
+    Only routes of R_f get demand (the instance has none elsewhere).
+    """
+    mean = np.where(inst.feasible[None], inst.demand, 0)
+    out = np.empty((n, *mean.shape), dtype=np.int64)
+    for i in range(n):
+        rng = np.random.default_rng(day_seed(seed, stream, inst.case, first + i))
+        out[i] = sample_day(mean, model, rng)
+    return out
+
+
+def training_days(inst: Instance, model: DemandModel, seed: int,
+                  exclude: np.ndarray | None = None) -> Iterator[np.ndarray]:
+    """Endless training days (T, M+1, M+1) of the ``train`` stream, in order.
+
+    Any day equal to one of ``exclude`` (test days, shape (S, T, M+1, M+1)) is skipped,
+    so training days never equal test days. Raises :class:`ScenarioError` after
+    :data:`MAX_SKIPS` skips in a row (a demand so small that nearly every day is a test day).
+    """
+    banned = set()
+    if exclude is not None:
+        banned = {np.ascontiguousarray(d, dtype=np.int64).tobytes() for d in exclude}
+    s, skipped = 0, 0
+    while True:
+        day = sample_days(inst, model, seed, 1, stream="train", first=s)[0]
+        s += 1
+        if day.tobytes() not in banned:
+            skipped = 0
+            yield day
+        else:
+            skipped += 1
+            if skipped >= MAX_SKIPS:
+                raise ScenarioError(f"{inst.case}: {MAX_SKIPS} training days in a row equal test days: "
+                                    "the demand leaves too few distinct days")
+
+
+# --------------------------------------------------------------------------- files
+@dataclass(frozen=True)
+class Scenarios:
+    """Sampled days of one instance. demand: (S, T, M+1, M+1) integers >= 0, indexed by
+    vertiport id like :attr:`Instance.demand`; ids: scenario numbers 0..S-1."""
+
+    demand: np.ndarray
+    source: str = "<scenarios>"
+
+    @property
+    def ids(self) -> np.ndarray:
+        return np.arange(self.demand.shape[0])
+
+    def __len__(self) -> int:
+        return int(self.demand.shape[0])
+
+
+def scenario_frame(inst: Instance, demand: np.ndarray) -> pd.DataFrame:
+    """The scenario-file frame of ``demand`` (S, T, M+1, M+1): one row per (s, t, route)."""
+    demand = _check_demand(inst, demand)
+    S = demand.shape[0]
+    routes = np.array(inst.routes, dtype=np.int64).reshape(-1, 2)
+    R = routes.shape[0]
+    s_idx = np.repeat(np.arange(S), inst.T * R)
+    t_idx = np.tile(np.repeat(np.arange(inst.T), R), S)
+    j = np.tile(routes[:, 0], S * inst.T)
+    k = np.tile(routes[:, 1], S * inst.T)
+    return pd.DataFrame({"scenario": s_idx, "t": t_idx, "origin": j, "destination": k,
+                         "passengers": demand[s_idx, t_idx, j, k]}, columns=SCENARIO_COLUMNS)
+
+
+def write_scenarios(path: str | Path, inst: Instance, demand: np.ndarray) -> None:
+    """Write a scenario file (parents created)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    scenario_frame(inst, demand).to_csv(path, index=False)
+
+
+def _check_demand(inst: Instance, demand: np.ndarray) -> np.ndarray:
+    d = np.asarray(demand)
+    if d.ndim == 3:
+        d = d[None]
+    if d.shape[1:] != (inst.T, inst.M + 1, inst.M + 1):
+        raise ScenarioError(f"demand must have shape (S, {inst.T}, {inst.M + 1}, {inst.M + 1}), got {d.shape}")
+    if not np.all(np.equal(np.mod(d, 1), 0)) or (d < 0).any():
+        raise ScenarioError("demand must be integers >= 0")
+    off = (d != 0) & ~inst.feasible[None, None]
+    if off.any():
+        s, t, j, k = (int(v) for v in np.argwhere(off)[0])
+        raise ScenarioError(f"scenario {s} step {t}: demand on ({j}, {k}), which is not a route of the instance")
+    return d.astype(np.int64)
+
+
+def _cell(v: Any) -> str:
+    return repr(v) if isinstance(v, str) else str(v)
+
+
+def read_scenarios(path: str | Path, inst: Instance) -> Scenarios:
+    """Read a scenario file and check it against ``inst`` (module docstring).
+
+    Raises :class:`ScenarioError` ("FILE: column 'c': row r of the file ...: what was
+    expected") for: a missing column, a value that is not an integer, a negative count,
+    an unknown step or route, a repeated (scenario, t, origin, destination), scenario
+    numbers that are not 0..S-1, or a (scenario, t, route) without a row.
+    """
+    path = Path(path)
+    src = str(path)
+
+    def fail(column: str | None, msg: str) -> None:
+        where = f"column '{column}': " if column else ""
+        raise ScenarioError(f"{src}: {where}{msg} (SPEC section 9 scenario format)")
+
+    try:
+        df = pd.read_csv(path)
+    except FileNotFoundError:
+        raise ScenarioError(f"{src}: scenario file not found") from None
+    except pd.errors.EmptyDataError:
+        raise ScenarioError(f"{src}: scenario file is empty (SPEC section 9 scenario format)") from None
+    except (pd.errors.ParserError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"{src}: not a readable CSV ({exc})") from None
+    missing = [c for c in SCENARIO_COLUMNS if c not in df.columns]
+    if missing:
+        fail(missing[0], f"missing; a scenario file needs the columns {SCENARIO_COLUMNS}")
+    if len(df) == 0:
+        fail(None, "has no rows")
+    vals = {}
+    for c in SCENARIO_COLUMNS:
+        v = pd.to_numeric(df[c], errors="coerce").to_numpy(dtype=np.float64, na_value=np.nan)
+        bad = ~np.isfinite(v)
+        if bad.any():
+            i = int(np.nonzero(bad)[0][0])
+            fail(c, f"row {i + 2} of the file holds {_cell(df[c].iloc[i])}, not a finite number")
+        frac = v != np.round(v)
+        if frac.any():
+            i = int(np.nonzero(frac)[0][0])
+            fail(c, f"row {i + 2} of the file holds {_cell(df[c].iloc[i])}, not an integer")
+        vals[c] = np.round(v).astype(np.int64)
+
+    def first_bad(c: str, bad: np.ndarray, what: str) -> None:
+        if bad.any():
+            i = int(np.nonzero(bad)[0][0])
+            fail(c, f"row {i + 2} of the file holds {int(vals[c][i])}: {what}")
+
+    s, t, j, k, p = (vals[c] for c in SCENARIO_COLUMNS)
+    first_bad("passengers", p < 0, "passenger counts must be integers >= 0")
+    first_bad("scenario", s < 0, "scenario numbers must be integers >= 0")
+    first_bad("t", (t < 0) | (t >= inst.T), f"unknown step; the instance has steps 0..{inst.T - 1}")
+    in_ids = (j >= 1) & (j <= inst.M) & (k >= 1) & (k <= inst.M)
+    first_bad("origin", (j < 1) | (j > inst.M), f"unknown vertiport; ids are 1..{inst.M}")
+    first_bad("destination", (k < 1) | (k > inst.M), f"unknown vertiport; ids are 1..{inst.M}")
+    on_route = in_ids & inst.feasible[np.where(in_ids, j, 0), np.where(in_ids, k, 0)]
+    if (~on_route).any():
+        i = int(np.nonzero(~on_route)[0][0])
+        fail("origin", f"row {i + 2} of the file: ({int(j[i])}, {int(k[i])}) is not a route of the "
+             f"instance {inst.case}; its routes are {inst.routes}")
+    ids = np.unique(s)
+    if not np.array_equal(ids, np.arange(ids.size)):
+        gap = int(np.setdiff1d(np.arange(ids.max() + 1), ids)[0])
+        fail("scenario", f"scenario numbers must be 0..S-1 without gaps; {gap} is missing "
+             f"(found {ids.size} scenarios, largest {int(ids.max())})")
+    S = int(ids.size)
+    size = inst.M + 1
+    key = ((s * inst.T + t) * size + j) * size + k
+    dup = pd.Series(key).duplicated().to_numpy()
+    if dup.any():
+        i = int(np.nonzero(dup)[0][0])
+        fail("scenario", f"row {i + 2} of the file repeats (scenario, t, origin, destination) = "
+             f"({int(s[i])}, {int(t[i])}, {int(j[i])}, {int(k[i])})")
+    routes = inst.routes
+    expected = S * inst.T * len(routes)
+    if len(df) != expected:
+        have = set(key.tolist())
+        gap = next((sc, tt, a, b) for sc in range(S) for tt in range(inst.T) for a, b in routes
+                   if ((sc * inst.T + tt) * size + a) * size + b not in have)
+        fail(None, f"has {len(df)} rows, expected one per (scenario, t, route) = {S} x {inst.T} x "
+             f"{len(routes)} = {expected}; missing route ({gap[2]}, {gap[3]}) at step {gap[1]} of "
+             f"scenario {gap[0]}")
+    demand = np.zeros((S, inst.T, size, size), dtype=np.int64)
+    demand[s, t, j, k] = p
+    demand.setflags(write=False)
+    return Scenarios(demand=demand, source=src)
+
+
+def scenario_instance(inst: Instance, demand: np.ndarray, scenario: int | None = None) -> Instance:
+    """``inst`` with the demand of one day, ``demand`` (T, M+1, M+1) integers >= 0.
+
+    Built by :meth:`Instance.from_dict` from a copy of the instance's JSON with every
+    step's ``demand`` list replaced (one entry per route, zeros included), so the result
+    is validated like any instance file. Prices and everything else stay as they are.
+    """
+    d = _check_demand(inst, demand)
+    if d.shape[0] != 1:
+        raise ScenarioError(f"one day's demand expected, got {d.shape[0]}")
+    d = d[0]
+    data = copy.deepcopy({k: v for k, v in inst.data.items() if k != "steps"})
+    steps = []
+    for t, step in enumerate(inst.data["steps"]):
+        s = {k: v for k, v in step.items() if k != "demand"}
+        s["demand"] = [{"origin": j, "destination": k, "passengers": int(d[t, j, k])} for j, k in inst.routes]
+        steps.append(s)
+    data["steps"] = steps
+    what = "day" if scenario is None else f"scenario {scenario}"
+    return Instance.from_dict(data, source=f"{inst.source} ({what})")
