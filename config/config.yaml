@@ -1,6 +1,6 @@
 # deepdispatch: the full Deep-Dispatch study (SPEC sections 1-7).
-# Every key is documented in config/README.md and validated against
-# src/deepdispatch/schemas/config.schema.yaml when the workflow starts.
+# Every key is documented in config/README.md and validated against the schema files
+# src/deepdispatch/schemas/config/<section>.yaml when the workflow starts.
 
 run:
   name: study

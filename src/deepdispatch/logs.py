@@ -6,13 +6,9 @@ import logging
 import sys
 from contextlib import contextmanager
 
-__all__ = ["script_logging", "get_logger"]
+__all__ = ["script_logging"]
 
 FORMAT = "%(asctime)s %(levelname)s %(name)s: %(message)s"
-
-
-def get_logger(name: str) -> logging.Logger:
-    return logging.getLogger(name)
 
 
 @contextmanager

@@ -19,7 +19,8 @@ def _train_hyper(method):
 
 
 def _train_runtime(method):
-    """Minutes allowed for one run: generous, from the configured training length."""
+    """Minutes allowed for one run (the cluster's time limit): generous for the default
+    profiles, whose SA runs take about 6 minutes and MA runs 1-3 minutes (docs/dqn.md)."""
     return 30 if trained_method(method)[0] == "sa_dqn" else 20
 
 

@@ -91,6 +91,7 @@ from pathlib import Path
 import linopy
 import numpy as np
 import xarray as xr
+from linopy.constants import TERM_DIM
 from scipy import sparse
 
 from deepdispatch.dynamics import BATTERY_TOL_KWH, RECHARGE, simulate
@@ -328,8 +329,8 @@ def _rows_constraint(
         coords = {dim: rows_b}
         ds = xr.Dataset(
             {
-                "vars": ((dim, "_term"), vars_),
-                "coeffs": ((dim, "_term"), coeffs),
+                "vars": ((dim, TERM_DIM), vars_),
+                "coeffs": ((dim, TERM_DIM), coeffs),
                 "const": ((dim,), np.zeros(rows_b.size)),
             },
             coords=coords,

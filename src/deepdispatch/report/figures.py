@@ -17,6 +17,7 @@ from matplotlib.colors import ListedColormap
 from matplotlib.patches import Patch
 
 from deepdispatch.evaluate import StudyFigures, block_rank, study_values
+from deepdispatch.plans import PLAN_COLUMNS
 from deepdispatch.results import method_rank
 from deepdispatch.style import (
     RECHARGE_SYMBOL,
@@ -29,7 +30,6 @@ from deepdispatch.style import (
 
 __all__ = [
     "PlanArrays",
-    "plan_arrays",
     "optimum_reward",
     "training_curve_figure",
     "dispatch_figure",
@@ -39,10 +39,6 @@ __all__ = [
     "profit_vs_n_figure",
     "cost_figure",
 ]
-
-PLAN_COLUMNS = ["t", "aircraft", "action", "location", "battery_kwh", "next_location",
-                "next_battery_kwh", "passengers", "revenue", "operating_cost", "charging_cost", "profit"]
-
 
 class PlanArrays:
     """A plan file as arrays. Shapes: (T, N) unless noted; money in dollars.
@@ -86,10 +82,6 @@ class PlanArrays:
             "charging_cost": self.charging_cost.sum(axis=1),
             "profit": self.profit.sum(axis=1),
         })
-
-
-def plan_arrays(df: pd.DataFrame) -> PlanArrays:
-    return PlanArrays(df)
 
 
 def optimum_reward(inst, opt_plan: pd.DataFrame, reward: str = "paper") -> float:
