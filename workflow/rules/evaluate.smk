@@ -2,10 +2,9 @@
 # Library: src/deepdispatch/evaluate.py. Inputs come from common.smk's all_paths, so only
 # the configured methods and cases are read (sa_dqn only where configured).
 
-import re
 
-STUDY_DIR = RESOURCES / "study"
-STUDY_FILES = [STUDY_DIR / "profits.csv", STUDY_DIR / "gaps.csv", STUDY_DIR / "study.yaml"]
+include: "helpers/evaluate.smk"
+
 
 
 rule profit_table:

@@ -3,10 +3,10 @@
 # global config), so a rule reruns only when its own inputs or params change: a tariff
 # edit replans build_prices and the instances, not the demand rules.
 
-import yaml
 
-SOURCES = yaml.safe_load((RESOURCES / "sources.yaml").read_text())
-DOWNLOADS = RESOURCES / "downloads"
+include: "helpers/inputs.smk"
+
+
 INPUT_FIGURES = expand(
     "results/figures/{name}.{ext}",
     name=["network_map", "demand_by_route", "electricity_price"],

@@ -3,6 +3,8 @@
 # with its plan (which fixes every method's initial placement) and profit row.
 # Library: deepdispatch.optimize (flow model, linopy + HiGHS); script: workflow/scripts/solve_opt.py
 
+import math
+
 
 rule solve_opt:
     input:

@@ -5,31 +5,10 @@
 # common.smk, so a grid without sa_dqn (or with one case) simply has fewer tables.
 
 
-from snakemake.logging import logger
-
-
 report: "../report/workflow.rst"
 
 
-REPORT = config["report"]
-REPORT_DPI = REPORT["dpi"]
-TABLES = "results/tables"
-FIGURES = "results/figures"
-CAPTIONS = Path(workflow.basedir) / "workflow/report"
-# Run metadata of the inputs stage (data sources used, tariff values and which are missing,
-# its own deviations). An explicit input of the notes as soon as a rule produces it; until
-# then the notes say that the inputs stage wrote no metadata.
-INPUTS_METADATA = "results/inputs/metadata.json"
-INPUT_FIGURE_NAMES = ["network_map", "demand_by_route", "electricity_price"]
-TRAINED = [m for m in config["train"]["methods"]]
-
-# Methods that run on at least one configured case, in study order.
-METHODS_RUN = list(dict.fromkeys(m for c in CASE_IDS for m in case_methods(c)))
-GAP_METHODS = [m for m in METHODS_RUN if m != "opt"]
-# The worked case of the study's Figures 8-11, or the first configured case.
-REPORT_CASE = REPORT["case"] if REPORT["case"] in CASE_IDS else CASE_IDS[0]
-REPORT_METHOD = REPORT["method"] if REPORT["method"] in case_methods(REPORT_CASE) else "opt"
-CURVE_METHOD = "ma_dqn" if "ma_dqn" in case_methods(REPORT_CASE) else None
+include: "helpers/report.smk"
 
 
 RESULT_TABLE_OUTPUTS = {}

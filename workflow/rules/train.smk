@@ -10,6 +10,7 @@
 from dataclasses import asdict
 
 from deepdispatch.agents.profiles import TRAINED_METHODS, resolve_hyper, trained_method
+from deepdispatch.config import parse_case
 
 
 def _train_hyper(method):

@@ -1,0 +1,43 @@
+# Helpers of the inputs stage (workflow/rules/inputs.smk): the sources table, the download
+# folder, the inputs each build rule reads, and the parameters of one case's instance.
+
+import math
+
+import yaml
+
+SOURCES = yaml.safe_load((RESOURCES / "sources.yaml").read_text())
+DOWNLOADS = RESOURCES / "downloads"
+
+
+def pads_for(n):
+    """Pads per vertiport for a fleet of n (SPEC section 1; config may override)."""
+    p = config["network"]["pads"]
+    return math.ceil(n / 2) if p is None else int(p)
+
+
+def _flows_inputs(wildcards):
+    out = {"acs": RESOURCES / "acs_2009_2013_county_flows.csv"}
+    if config["demand"]["flows"]["source"] == "lodes2019":
+        out["lodes"] = DOWNLOADS / "ca_od_main_JT00_2019.csv.gz"
+    return out
+
+
+def _departures_inputs(wildcards):
+    out = {"census": RESOURCES / "census2000_time_leaving_home.csv"}
+    if config["demand"]["departures"]["source"] == "nhts2017":
+        out["nhts"] = DOWNLOADS / "nhts2017_csv.zip"
+    return out
+
+
+def _case_params(wildcards):
+    c = parse_case(wildcards.case)
+    return {
+        "case": wildcards.case,
+        "M": c.M,
+        "N": c.N,
+        "block": c.block,
+        "block_start": config["episode"]["blocks"][c.block],
+        "steps": config["episode"]["steps"],
+        "step_minutes": config["episode"]["step_minutes"],
+        "pads": pads_for(c.N),
+    }
