@@ -18,11 +18,12 @@ the energy model is exact when the energy-state graph is small enough (<= --max-
 arcs), else discretised with step D kWh: the conservative model (flight energies rounded
 up) gives a plan whose replayed profit is a true lower bound, the optimistic model
 (rounded down) an upper bound on the true optimum; the table reports both and the
-resulting bracket width (the discretisation error bound actually achieved).
+resulting bracket width (the discretisation error bound actually achieved; see
+:mod:`deepdispatch.optimize.discretise`).
 
 Every solve gets a MIP start (``--start greedy``): the greedy baseline's plan from
 :func:`deepdispatch.plans.default_placement`, run on the model's (rounded) batteries and
-mapped onto the graph's arcs (:func:`deepdispatch.optimize.flow.start_flow`), so a
+mapped onto the graph's arcs (:func:`deepdispatch.optimize.start.start_flow`), so a
 time-limited solve is never worse than the greedy plan.
 
 Columns: ``model`` exact or ``D{step} up/down``; ``arcs``/``variables`` of the MILP;
@@ -198,7 +199,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--lp-solver", default="ipm", help="HiGHS mip_lp_solver (ipm: fast root LP "
                    "on these degenerate time-space LPs; choose: HiGHS default, dual simplex)")
     p.add_argument("--start", default="greedy", choices=["greedy", "wait", "none"],
-                   help="MIP start (see deepdispatch.optimize.flow.start_flow)")
+                   help="MIP start (see deepdispatch.optimize.start.start_flow)")
     p.add_argument("--quick", action="store_true", help="only the two smaller sizes")
     p.add_argument("--sizes", help="M:N pairs, e.g. 10:50,20:100 (default: the four sizes)")
     p.add_argument("--out", default="results/benchmarks/scale.csv",

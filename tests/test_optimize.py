@@ -165,6 +165,21 @@ def test_discretised_energy_brackets_the_exact_optimum():
     assert hi.objective >= exact.objective - ABS_GAP_TOL
 
 
+def test_discretised_route_energies_are_whole_steps_either_side_of_the_true_ones():
+    from deepdispatch.optimize.discretise import route_energy_kwh
+
+    inst = synthetic_instance(4, 6, 8, 9, range_miles=40.0)
+    assert np.array_equal(route_energy_kwh(inst, None, "up"), inst.energy_kwh)
+    up, down = route_energy_kwh(inst, 10.0, "up"), route_energy_kwh(inst, 10.0, "down")
+    assert np.allclose(up / 10.0, np.rint(up / 10.0)) and np.allclose(down / 10.0, np.rint(down / 10.0))
+    assert np.all(down <= inst.energy_kwh + 1e-9) and np.all(inst.energy_kwh <= up + 1e-9)
+    assert np.all(up - down <= 10.0 + 1e-9)
+    with pytest.raises(OptimizeError, match="energy_step_kwh must be > 0"):
+        route_energy_kwh(inst, 0.0, "up")
+    with pytest.raises(OptimizeError, match="rounding must be"):
+        route_energy_kwh(inst, 10.0, "nearest")
+
+
 # ----------------------------------------------------------------------- bad input
 def test_more_aircraft_than_pads_is_a_clear_error():
     d = synthetic_instance_dict(3, 7, 6, 0, pads=2)
@@ -254,7 +269,8 @@ def test_solve_opt_rule_writes_plan_and_proven_row(tmp_path):
 @pytest.mark.parametrize("seed", [0, 1])
 def test_greedy_start_is_the_greedy_plan_on_the_exact_graph(seed):
     from deepdispatch.baselines import run_baseline
-    from deepdispatch.optimize.flow import build_graph, decompose, flow_objective, start_flow
+    from deepdispatch.optimize.flow import build_graph, decompose, flow_objective
+    from deepdispatch.optimize.start import start_flow
     from deepdispatch.plans import default_placement
 
     inst = synthetic_instance(5, 12, 6, seed, range_miles=45.0)
@@ -273,12 +289,13 @@ def test_greedy_start_is_the_greedy_plan_on_the_exact_graph(seed):
 
 @pytest.mark.parametrize("rounding", ["up", "down"])
 def test_greedy_start_is_feasible_for_the_discretised_model(rounding):
-    from deepdispatch.optimize.flow import _start_values, build_graph, build_model, start_flow
+    from deepdispatch.optimize.flow import build_graph, build_model
+    from deepdispatch.optimize.start import start_flow, start_values
 
     inst = synthetic_instance(4, 8, 8, 9, range_miles=40.0)
     graph = build_graph(inst, energy_step_kwh=10.0, rounding=rounding)
     fm = build_model(inst, graph)
-    vals = _start_values(inst, fm, start_flow(inst, graph, "greedy"))
+    vals = start_values(inst, fm, start_flow(inst, graph, "greedy"))
     # every constraint of the model holds at the start
     for name, con in fm.model.constraints.items():
         lhs = np.zeros(con.vars.shape)

@@ -18,6 +18,7 @@ import pytest
 from deepdispatch.config import load_config
 from deepdispatch.evaluate import gap_summary, gap_table, load_study, run_stats
 from deepdispatch.report import figures as F
+from deepdispatch.report import render as R
 from deepdispatch.report import tables as T
 from deepdispatch.report.notes import find_missing, reproduction_notes, rst_to_html
 from deepdispatch.report.readme import END, START, replace_status_block, status_markdown
@@ -117,7 +118,7 @@ def test_every_table_renders_well_formed(all_tables, tmp_path):
         check_markdown(t.to_markdown())
         check_latex(t.to_latex())
         check_html(t.to_html())
-        paths = T.write_table(t, tmp_path)
+        paths = R.write_table(t, tmp_path)
         assert [p.suffix for p in paths] == [".csv", ".md", ".tex", ".html"]
         assert all(p.stat().st_size > 0 for p in paths)
         pd.read_csv(paths[0])
@@ -139,7 +140,7 @@ def test_profit_layout_puts_study_beside_ours(all_tables):
     # two seeds: mean +- sample std
     assert t.body.loc[("M = 3", "HDB"), ("N = 5", "ours")] == "980.00 \u00b1 14.14"
     assert t.body.loc[("M = 3", "HDB"), ("N = 5", "study")] == "7349.58"
-    assert t.body.loc[("M = 3", "MDB"), ("N = 10", "ours")] == T.DASH
+    assert t.body.loc[("M = 3", "MDB"), ("N = 10", "ours")] == R.DASH
     assert set(t.data.columns) >= {"M", "block", "N5_ours", "N5_ours_std", "N5_study"}
     assert "$\\pm$" in t.to_latex()
     # a method the study did not publish has no study column
@@ -200,7 +201,7 @@ def test_cost_table_gives_rollout_seconds_beside_training(profit, study):
     assert list(cost.body.columns) == ["OPT solve (s)", "MA-DQN train (s)", col]
     assert cost.body.loc[("all cases", "", "total"), col] == f"{4.0 * ma['case'].nunique():.1f}"
     assert cost.body.loc[("all cases", "", "mean per case"), col] == "4.0"
-    assert cost.body.loc[("study", "", "reported per case"), col] == T.DASH
+    assert cost.body.loc[("study", "", "reported per case"), col] == R.DASH
     assert any("Rollout + search" in n for n in cost.notes)
     # without rollout rows the column is absent
     assert col not in T.cost_table(run_stats(profit), study).body.columns
@@ -215,8 +216,15 @@ def test_hyperparameters_as_used_beside_the_study(all_tables):
 
 
 def test_latex_escape():
-    assert T.latex_escape("a_b & 5% $ #") == r"a\_b \& 5\% \$ \#"
-    assert T.latex_escape("1 \u00b1 2") == r"1 $\pm$ 2"
+    assert R.latex_escape("a_b & 5% $ #") == r"a\_b \& 5\% \$ \#"
+    assert R.latex_escape("1 \u00b1 2") == r"1 $\pm$ 2"
+
+
+def test_renderer_names_still_importable_from_tables():
+    # deepdispatch.stochastic.summary imports these from tables (re-exported there)
+    from deepdispatch.report.tables import PM, Table, fmt_number
+
+    assert (Table, fmt_number, PM) == (R.Table, R.fmt_number, R.PM)
 
 
 # --- figures ----------------------------------------------------------------------------
@@ -320,25 +328,147 @@ def test_every_output_flagged_for_the_report_has_a_caption():
 
 
 # --- notes and README ----------------------------------------------------------------------------
+def list_tables(rst: str) -> list[list[list[str]]]:
+    """The rows (header first) of every ``list-table`` of an rst text, cells as written."""
+    tables, rows = [], None
+    for line in rst.splitlines():
+        if line.startswith(".. list-table::"):
+            rows = []
+            tables.append(rows)
+        elif rows is not None and line.startswith("   * -"):
+            rows.append([line[6:].strip()])
+        elif rows is not None and line.startswith("     -"):
+            rows[-1].append(line[6:].strip())
+        elif rows is not None and line and not line.startswith("   "):
+            rows = None
+    return tables
+
+
+def section_table(rst: str, title: str) -> list[list[str]]:
+    """The first list-table after the section heading ``title``."""
+    part = rst.split(f"\n{title}\n", 1)[1]
+    return list_tables(part)[0]
+
+
+def check_rst(rst: str) -> None:
+    """docutils renders it without a warning; no Python dict repr, no bullet without a key."""
+    from docutils.core import publish_parts
+
+    publish_parts(rst, writer="html", settings_overrides={"report_level": 2, "halt_level": 2})
+    assert "{'" not in rst and "': " not in rst, "a Python dict printed raw"
+    assert not re.search(r"^\s*- :", rst, flags=re.M), "a bullet line with an empty key"
+
+
+# the inputs stage's metadata as results/inputs/metadata.json holds it (offline run)
+INPUTS_METADATA = {
+    "data_sources": {
+        "commute flows": {"requested": "auto", "used": ["acs2009_2013"],
+                          "message": "flows: auto -> offline embedded ACS 2009-2013 because download failed"},
+        "departure curves": {"requested": "auto", "used": ["departures: auto -> offline Census 2000 table"],
+                             "message": "departures: auto -> offline Census 2000 table"},
+        "mode choice coefficients": {"used": ["estimated: statsmodels ConditionalLogit"]},
+        "network": {"used": ["airportsdata coordinates"]},
+    },
+    "tariffs": {
+        "amp_ev_tou": {"supplier": "Alameda Municipal Power", "status": "verified (periods and prices)",
+                       "effective_date": None, "prices_present": True},
+        "pge_bev": {"supplier": "PG&E", "status": "periods verified; prices not found (null)",
+                    "effective_date": "2023-03-01", "prices_present": False},
+    },
+    "missing": ["PG&E (pge_bev): periods verified; prices not found (null)"],
+    "suppliers_with_price_per_step": {"min": 1, "max": 1},
+    "deviations": ["commute flows: flows: auto -> offline embedded ACS 2009-2013 because download failed",
+                   "departure curves: departures: auto -> offline Census 2000 table",
+                   "electricity price: mean over 1..1 supplier(s) with a price in force; missing: PG&E"],
+}
+
+
+def profile_runs(profile: str, method: str, **run) -> list[dict]:
+    """One run's hyperparameters.json of ``method`` trained with ``profile``."""
+    import dataclasses
+
+    from deepdispatch.agents.profiles import PROFILES
+
+    algo = method.removesuffix("_paper")
+    hyper = dataclasses.asdict(PROFILES[profile][algo])
+    hyper["net_arch"] = list(hyper["net_arch"])
+    return [{"profile": profile, "method": method, **hyper, "seed": 0, "case": "M3_N5_HDB",
+             "library": "stable-baselines3 2.9.2", "timesteps": 4500, **run}]
+
+
 def test_reproduction_notes_list_deviations(profit, study):
     config = load_config(REPO / "config/config.yaml", REPO / "config/test.yaml")
+    hyper = {"ma_dqn": profile_runs("improved", "ma_dqn"), "sa_dqn": profile_runs("improved", "sa_dqn"),
+             "ma_dqn_paper": profile_runs("paper", "ma_dqn_paper")}
+    rst = reproduction_notes(config, profit.assign(solver="highs"), hyper, INPUTS_METADATA, study)
+    check_rst(rst)
+
+    # settings: key | study | here, the config's differences then every differing hyperparameter
+    settings = section_table(rst, "Settings that differ from the study")
+    assert settings[0] == ["setting", "study", "here"]
+    rows = {r[0].strip("`"): r[1:] for r in settings[1:]}
+    assert rows["grid.M"] == ["3, 4, 5", "3"]  # the test grid differs from the study's
+    assert rows["ma_dqn.reward"] == ["paper (Eq. 7 and 10, normalised)", "dollar"]
+    assert rows["ma_dqn.learning_rate"] == ["0.0005", "0.001"]  # the study's published value
+    assert rows["sa_dqn.learning_rate"] == ["1e-05", "0.001"]
+    assert rows["ma_dqn.masking"] == ["not published (recipe: false)", "true"]
+    assert rows["sa_dqn.episodes"] == ["not published (recipe: 5000)", "15000"]  # training length
+    assert "ma_dqn.buffer_size" not in rows  # the same as the study's
+    assert not any(k.startswith("ma_dqn_paper.") for k in rows)  # the recipe as defined
+    assert all(len(r) == 3 for r in settings)
+
+    # data sources: one row per input, the study's and this run's side by side
+    sources = section_table(rst, "Data sources")
+    assert sources[0] == ["input", "the study's source", "this run's source", "note"]
+    by_input = {r[0]: r[1:] for r in sources[1:]}
+    assert set(by_input) == {"commute flows", "departure curves", "mode choice coefficients",
+                             "electricity price", "network"}
+    study_src, used, note = by_input["commute flows"]
+    assert study_src.startswith("LEHD LODES 2019") and used == "acs2009\\_2013"
+    assert note.startswith("requested auto; flows: auto -> offline embedded ACS")
+    assert by_input["departure curves"][2] == "requested auto"  # the message is the source itself
+    assert by_input["electricity price"][2].startswith("mean over 1..1 supplier(s)")
+    assert by_input["network"][0] == "not listed by the study"
+    tariffs = list_tables(rst)[2]
+    assert [r[0] for r in tariffs[1:]] == ["``amp_ev_tou``", "``pge_bev``"]
+    assert tariffs[2][1:] == ["PG&E", "periods verified; prices not found (null)", "2023-03-01", "no"]
+
+    # missing values: one row per value, each with its path (tariff facts counted once)
+    missing = section_table(rst, "Missing input values (e.g. tariff values)")
+    paths = [r[0].strip("`") for r in missing[1:]]
+    assert "prices.suppliers.pge_bev.periods[0].price_per_kwh" in paths
+    assert all(paths) and len(paths) == len(set(paths))
+    assert not any(p.startswith(("tariffs.", "missing")) for p in paths)
+
+    assert "Gurobi" in rst and "highs" in rst
+    rl = next(line for line in rst.splitlines() if line.startswith("- **ma\\_dqn\\_paper**"))
+    assert "stable-baselines3" in rl and "(study: Ray RLlib)" in rl  # the study's method of the recipe
+    html_text = rst_to_html(rst)
+    assert "<html" in html_text and "Reproduction notes" in html_text and html_text.count("<table") == 4
+
+
+def test_reproduction_notes_of_unknown_metadata_and_partial_runs(profit, study):
+    """Metadata keys the tables do not know are listed by path; a run's record without the
+    keys of a profile compares what it has."""
+    config = load_config(REPO / "config/config.yaml", REPO / "config/test.yaml")
     meta = {"flows": {"source": "acs2009_2013"},
-            "prices": {"pge": {"peak": None, "missing": ["super_off_peak price"]}},
+            "prices": {"pge": {"peak": None, "missing": ["super_off_peak price"]}, "list": [{"a": 1}]},
             "deviations": ["flows from ACS instead of LODES 2019"]}
     hyper = {"ma_dqn": [{"reward": "dollar", "library": "stable-baselines3 2.9.2", "total_timesteps": 10}]}
     rst = reproduction_notes(config, profit.assign(solver="highs"), hyper, meta, study)
-    assert "grid.M" in rst and "grid.N" in rst  # the test grid differs from the study's
+    check_rst(rst)
     assert "flows from ACS instead of LODES 2019" in rst
-    assert "super\\_off\\_peak price" in rst and "prices.pge.peak: no value" in rst.replace("\\", "")
-    assert "Gurobi" in rst and "highs" in rst
-    assert "stable-baselines3" in rst and "dollar" in rst
-    html_text = rst_to_html(rst)
-    assert "<html" in html_text and "Reproduction notes" in html_text
+    assert "- ``flows.source``: acs2009\\_2013" in rst and "- ``prices.list[0].a``: 1" in rst
+    rows = {r[0].strip("`"): r[1:] for r in section_table(rst, "Settings that differ from the study")[1:]}
+    assert rows["ma_dqn.reward"][1] == "dollar" and not any(k.startswith("ma_dqn.learning") for k in rows)
+    missing = {r[0].strip("`"): r[1] for r in section_table(rst, "Missing input values (e.g. tariff values)")[1:]}
+    assert missing["prices.pge.peak"] == "no value" and missing["prices.pge"] == "super\\_off\\_peak price"
+    assert "dollar" in rst
 
 
 def test_find_missing():
     assert find_missing({"a": {"b": None, "c": 1}, "missing": ["x"], "d": [{"missing": "y"}]}) == [
-        "a.b: no value", ": x", "d[0]: y"]
+        "a.b: no value", "missing: x", "d[0]: y"]
 
 
 def test_readme_block_replaced_between_markers(profit):
@@ -413,5 +543,7 @@ def test_evaluate_and_report_rules_on_fake_results(tmp_path):
     assert check["ok"].all()
     notes = (tmp_path / "results/report/reproduction_notes.rst").read_text()
     assert "Data sources" in notes and "Missing input values" in notes
-    assert "price\\_per\\_kwh: no value" in notes  # the configured tariffs lack PG&E's prices
+    # the configured tariffs lack PG&E's prices
+    assert re.search(r"``prices\.suppliers\.\w+\.periods\[0\]\.price_per_kwh``\n\s+- no value", notes)
+    check_rst(notes)
     assert json.loads((tmp_path / "results/inputs/metadata.json").read_text())

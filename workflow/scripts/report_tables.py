@@ -6,6 +6,7 @@ import pandas as pd
 
 from deepdispatch.evaluate import load_study
 from deepdispatch.logs import script_logging
+from deepdispatch.report.render import write_table
 from deepdispatch.report.tables import (
     cost_table,
     gap_layout_table,
@@ -14,7 +15,6 @@ from deepdispatch.report.tables import (
     profit_layout_table,
     recipe_gap_table,
     replay_table,
-    write_table,
 )
 
 with script_logging(snakemake) as log:

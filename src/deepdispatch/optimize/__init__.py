@@ -5,7 +5,10 @@
 flow into per-aircraft actions and replays them through
 :func:`deepdispatch.dynamics.simulate` (checked to the cent).
 :mod:`deepdispatch.optimize.per_aircraft` is an independent per-vehicle model, used to
-cross-check the flow model on small instances.
+cross-check the flow model on small instances. Two options of the flow model that only
+the scale benchmark uses have modules of their own: the energy discretisation
+(:mod:`deepdispatch.optimize.discretise`) and the MIP start
+(:mod:`deepdispatch.optimize.start`).
 """
 
 from __future__ import annotations

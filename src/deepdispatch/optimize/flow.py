@@ -51,35 +51,14 @@ vertiport (pad constraint), and the greedy passenger rule serves min(d, C F) on 
 route, which equals w at the optimum (w's coefficient rho l > 0 and d, C F are
 integers). The replayed profit is checked against the objective to the cent.
 
-Energy discretisation (large cases only)
-----------------------------------------
-Incommensurate route energies can make the number of g values grow combinatorially
-(about (#routes)^(flights per charge)). With ``energy_step_kwh = D`` the energy used is
-counted in whole units of D: each flight's energy is rounded *up* to a multiple of D
-(``rounding="up"``, conservative) or *down* (``"down"``, optimistic), so g takes at most
-floor(B_max / D) + 1 values per vertiport. Rounding up only forbids flights and
-over-states charging costs, so the plan is feasible for the true dynamics and its
-replayed profit is >= the model's objective; rounding down (with prices >= 0) relaxes
-both, so its optimum is >= the true optimum. The pair brackets the true optimum; the
-study's 36 cases are always solved exact (``energy_step_kwh=None``).
-
-The error bound is a posteriori: the true optimum lies in [replayed profit of the
-conservative plan, HiGHS' bound on the optimistic model], and every such interval (any D)
-is valid, so the tightest is [max of the lower ends, min of the upper ends]. There is
-no useful a priori bound: each modelled flight energy is within D kWh of the true one,
-but rounding up can forbid a flight outright. Where exactness stops being affordable
-(``benchmarks/bench_scale.py``, T = 48): M = 5 (20 routes) has at most 11 energy states
-per (t, vertiport) and ~5,800 arcs for any N, solved exact in about a second; at M = 10
-(90 routes) the exact graph passes 300,000 arcs by step 18, at M = 20 (330 routes) by
-step 6, so those sizes are discretised.
-
-MIP start
----------
-``solve_flow(..., start="greedy")`` hands HiGHS the greedy baseline's plan mapped onto
-the graph (:func:`start_flow`; run on the modelled batteries, so it is feasible for a
-discretised model too) and returns a plan never worse than it. The study's cases solve
-to optimality in about a second without one, so :func:`deepdispatch.optimize.solve`
-passes none.
+Energy discretisation and MIP start
+-----------------------------------
+Two options serve the scale benchmark (``benchmarks/bench_scale.py``), not the study's
+36 cases (always solved exact and without a start), and their code lives in its own
+modules: ``energy_step_kwh``/``rounding`` round flight energies to whole steps of D kWh
+so that large networks keep few energy states (:mod:`deepdispatch.optimize.discretise`:
+the rounding, and why the two roundings bracket the true optimum); ``start`` hands HiGHS
+a feasible plan as its first incumbent (:mod:`deepdispatch.optimize.start`).
 """
 
 from __future__ import annotations
@@ -96,6 +75,7 @@ from scipy import sparse
 
 from deepdispatch.dynamics import BATTERY_TOL_KWH, RECHARGE, simulate
 from deepdispatch.instance import Instance
+from deepdispatch.optimize.discretise import route_energy_kwh
 from deepdispatch.optimize.highs import check_solver_options, solve_highs, solver_version
 from deepdispatch.optimize.result import ABS_GAP_TOL, OptimizeError, OptResult
 
@@ -105,7 +85,6 @@ __all__ = [
     "build_model",
     "decompose",
     "flow_objective",
-    "start_flow",
     "solve_flow",
     "validate_for_optimizer",
     "DEFAULT_MAX_ARCS",
@@ -180,23 +159,6 @@ class Graph:
         return int(np.bincount(key).max())
 
 
-def _route_energy(inst: Instance, energy_step_kwh: float | None, rounding: str) -> np.ndarray:
-    """Modelled flight energy per route (kWh), shape (M+1, M+1)."""
-    e = inst.energy_kwh
-    if energy_step_kwh is None:
-        return e
-    d = float(energy_step_kwh)
-    if not d > 0:
-        raise OptimizeError(f"energy_step_kwh must be > 0 kWh, got {energy_step_kwh}")
-    if rounding == "up":
-        units = np.ceil(e / d - 1e-9)
-    elif rounding == "down":
-        units = np.floor(e / d + 1e-9)
-    else:
-        raise OptimizeError(f"rounding must be 'up' or 'down', got {rounding!r}")
-    return units * d
-
-
 def build_graph(
     inst: Instance,
     energy_step_kwh: float | None = None,
@@ -206,12 +168,13 @@ def build_graph(
     """Enumerate the reachable (t, k, g) nodes and the arcs between them.
 
     ``energy_step_kwh``: None for the exact model, else the discretisation step (kWh) with
-    flight energies rounded ``rounding`` ("up" conservative, "down" optimistic).
+    flight energies rounded ``rounding`` ("up" conservative, "down" optimistic; see
+    :mod:`deepdispatch.optimize.discretise`).
     Raises :class:`OptimizeError` when the graph would exceed ``max_arcs`` arcs.
     """
     M, T = inst.M, inst.T
     bmax = inst.battery_kwh
-    energy = _route_energy(inst, energy_step_kwh, rounding)
+    energy = route_energy_kwh(inst, energy_step_kwh, rounding)
     op_cost = inst.cost_per_seat_mile * inst.seats * inst.miles
     out_routes = [[int(k) for k in np.nonzero(inst.feasible[j])[0]] for j in range(M + 1)]
 
@@ -275,7 +238,7 @@ def build_graph(
                 raise OptimizeError(
                     f"{inst.source}: the energy-state graph exceeds {max_arcs} arcs at step {t} "
                     f"(energy step {energy_step_kwh} kWh): use a coarser energy_step_kwh "
-                    "(see deepdispatch.optimize.flow) or raise max_arcs"
+                    "(see deepdispatch.optimize.discretise) or raise max_arcs"
                 )
         frontier = list(nxt)
 
@@ -507,92 +470,6 @@ def flow_objective(inst: Instance, graph: Graph, flow: np.ndarray) -> float:
     return revenue - float((g.arc_cost * x).sum())
 
 
-START_POLICIES = ("greedy", "wait")
-
-
-def _trip_flights(inst: Instance, graph: Graph, flow: np.ndarray) -> np.ndarray:
-    """Flights per (t, origin, destination), flat index t*(M+1)^2 + j*(M+1) + k."""
-    g = graph
-    size = inst.M + 1
-    fl = (g.arc_kind == FLIGHT_ARC) & (flow > 0)
-    F = np.zeros(inst.T * size * size)
-    np.add.at(F, g.arc_t[fl] * size * size + g.arc_from[fl] * size + g.arc_dest[fl], flow[fl])
-    return F
-
-
-def start_flow(
-    inst: Instance, graph: Graph, policy: str = "greedy", placement: np.ndarray | None = None
-) -> np.ndarray:
-    """A feasible integer arc flow of ``graph`` (a MIP start): the plan of ``policy``.
-
-    ``policy``: ``"wait"`` (every aircraft waits: profit 0) or ``"greedy"`` (the greedy
-    baseline of :mod:`deepdispatch.baselines`, run closed-loop on the *modelled*
-    batteries: it decides from battery B_max - g of its graph node, a flight the model
-    does not allow (rounded-up energy over the battery) becomes a wait, and SPEC rule 2
-    then resolves the pads). On the exact graph the greedy flow is the greedy baseline's
-    plan and its :func:`flow_objective` is that plan's replayed profit.
-    ``placement``: (N,) initial vertiport ids (default
-    :func:`deepdispatch.plans.default_placement`).
-    """
-    from deepdispatch.baselines import greedy_actions
-    from deepdispatch.dynamics import resolve_pads
-    from deepdispatch.plans import default_placement
-
-    if policy not in START_POLICIES:
-        raise OptimizeError(f"unknown start policy {policy!r}; expected one of {list(START_POLICIES)}")
-    g = graph
-    loc = np.asarray(default_placement(inst) if placement is None else placement, dtype=np.int64)
-    inst.check_placement(loc)
-    energy = _route_energy(inst, g.energy_step_kwh, g.rounding or "up")
-    size = inst.M + 1
-    flow = np.zeros(g.n_arcs, dtype=np.int64)
-    # source arc and its head node per vertiport
-    src = np.nonzero(g.arc_kind == SOURCE_ARC)[0]
-    src_of = np.full(size, -1, dtype=np.int64)
-    src_of[g.arc_dest[src]] = src
-    np.add.at(flow, src_of[loc], 1)
-    node = g.arc_head[src_of[loc]]
-    # moving arcs sorted by (tail, kind, destination)
-    mv = np.nonzero(g.arc_tail >= 0)[0]
-    akey = (g.arc_tail[mv] * 4 + g.arc_kind[mv]) * size + g.arc_dest[mv]
-    order = np.argsort(akey, kind="stable")
-    akey, mv = akey[order], mv[order]
-    bmax = inst.battery_kwh
-    for t in range(inst.T):
-        gval = g.node_g[node]
-        if policy == "greedy":
-            a = greedy_actions(inst, t, loc, bmax - gval)
-            requested = (a != RECHARGE) & (a != loc)
-            dest = np.where(requested, a, loc)
-            valid = (requested & inst.feasible[loc, dest]
-                     & (bmax - gval >= energy[loc, dest] - BATTERY_TOL_KWH))
-            flying = resolve_pads(inst, loc, dest, valid)
-            charging = (a == RECHARGE) & (gval > 0)
-        else:
-            dest = loc
-            flying = charging = np.zeros(inst.N, dtype=bool)
-        kind = np.where(flying, FLIGHT_ARC, np.where(charging, RECHARGE_ARC, WAIT_ARC))
-        end = np.where(flying, dest, loc)
-        want = (node * 4 + kind) * size + end
-        pos = np.searchsorted(akey, want)
-        if (pos >= akey.size).any() or (akey[np.minimum(pos, akey.size - 1)] != want).any():
-            raise OptimizeError(f"{inst.source}: the {policy} start left the graph at step {t}")
-        arcs = mv[pos]
-        np.add.at(flow, arcs, 1)
-        node = g.arc_head[arcs]
-        loc = end
-    return flow
-
-
-def _start_values(inst: Instance, fm: FlowModel, flow: np.ndarray) -> dict[str, np.ndarray]:
-    """Values of every model variable for an integer arc flow (w = min(d, C F))."""
-    vals = {"x": flow.astype(float)}
-    if fm.w is not None:
-        F = _trip_flights(inst, fm.graph, flow)
-        vals["w"] = np.minimum(inst.demand.reshape(-1)[fm.trip_keys], inst.capacity * F[fm.trip_keys])
-    return vals
-
-
 def solve_flow(
     inst: Instance,
     *,
@@ -618,9 +495,10 @@ def solve_flow(
     ``start``: None (no MIP start; the study cases need none), ``"greedy"`` (the greedy
     baseline's plan from ``start_placement``, default
     :func:`deepdispatch.plans.default_placement`, mapped onto the graph by
-    :func:`start_flow`; the all-wait plan instead if the greedy one loses money) or
-    ``"wait"`` (profit 0). The start is HiGHS' first incumbent, and the returned plan is
-    never worse than it (the start itself is returned if HiGHS ends with nothing better).
+    :func:`deepdispatch.optimize.start.start_flow`; the all-wait plan instead if the
+    greedy one loses money) or ``"wait"`` (profit 0). The start is HiGHS' first
+    incumbent, and the returned plan is never worse than it (the start itself is returned
+    if HiGHS ends with nothing better).
 
     Times in seconds, gaps relative. Raises :class:`OptimizeError` for bad input or when
     the replayed profit of an exact model's solution differs from its objective by a
@@ -640,6 +518,9 @@ def solve_flow(
     start_obj = np.nan
     start_used = None
     if start is not None:
+        # imported here, not at the top: deepdispatch.optimize.start imports this module
+        from deepdispatch.optimize.start import start_flow, start_values
+
         sflow = start_flow(inst, graph, start, start_placement)
         start_obj = flow_objective(inst, graph, sflow)
         start_used = start
@@ -651,7 +532,7 @@ def solve_flow(
     info = solve_highs(
         fm.model, time_limit_s=time_limit_s, mip_rel_gap=mip_rel_gap, threads=threads,
         seed=seed, log_file=log_file, highs_options=highs_options,
-        start=None if sflow is None else _start_values(inst, fm, sflow),
+        start=None if sflow is None else start_values(inst, fm, sflow),
     )
     exact = energy_step_kwh is None
     placement = actions = traj = None

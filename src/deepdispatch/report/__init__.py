@@ -1,7 +1,8 @@
 """Post-processing: tables, figures, reproduction notes and the README status block.
 
-- :mod:`.tables`: the study's tables (and ours) as CSV, Markdown, LaTeX booktabs and HTML.
-- :mod:`.style`: the one figure style (colour-blind-safe Okabe-Ito palette).
+- :mod:`.render`: one :class:`~.render.Table` written as CSV, Markdown, LaTeX booktabs and HTML.
+- :mod:`.tables`: the builders of the study's tables (and ours).
+- :mod:`deepdispatch.style`: the one figure style (colour-blind-safe Okabe-Ito palette).
 - :mod:`.figures`: every figure of the report, PNG at the configured dpi and PDF.
 - :mod:`.notes`: the reproduction-notes page (deviations from the study).
 - :mod:`.readme`: the README status block between ``<!-- status:start -->`` markers.

@@ -4,32 +4,68 @@ Sources, all produced by the pipeline (never typed here):
 
 - the configuration (as the report rule hands it over), compared key by key with the
   study's setup in ``resources/study/study.yaml`` (``setup``);
+- each agent's ``hyperparameters.json`` (RL library, reward, every hyperparameter as
+  used), compared with the study's recipe: the study's published hyperparameters
+  (``hyperparameters`` and ``setup.reward`` in ``study.yaml``) and, where it publishes
+  none, the values this project chose for it (profile ``paper`` of
+  :mod:`deepdispatch.agents.profiles`);
 - the inputs stage's metadata file (data sources, tariff values and which are missing,
-  the stage's own list of deviations), rendered generically so new keys show up;
-- the profit rows (solver name, status, bound and gap of the optimiser; run status);
-- each agent's ``hyperparameters.json`` (RL library, reward, training budget).
+  the stage's own list of deviations);
+- the profit rows (solver name, status, bound and gap of the optimiser; run status).
 
-The page is reStructuredText, converted to a self-contained HTML page with docutils.
+The page is reStructuredText: the settings that differ from the study, the data sources
+and the tariffs are ``list-table`` tables with one row per setting, input or tariff;
+it is converted to a self-contained HTML page with docutils (:func:`rst_to_html`).
 """
 
 from __future__ import annotations
 
+import dataclasses
+import re
 from typing import Any
 
 import pandas as pd
 
+from deepdispatch.agents.profiles import HYPER_CLASSES, PROFILES
 from deepdispatch.evaluate import StudyFigures
+from deepdispatch.report.tables import HYPERPARAMETER_ROWS
+from deepdispatch.results import study_method
 
 __all__ = ["reproduction_notes", "rst_to_html", "find_missing"]
 
 OK_STATUSES = {"ok", "optimal"}
 
+# The study's inputs (keys of ``setup.data_sources`` in study.yaml) and the names under
+# which the inputs stage records the input it built in their place (``data_sources`` of
+# results/inputs/metadata.json; the electricity price is its ``tariffs``).
+STUDY_INPUTS = {
+    "commute_flows": "commute flows",
+    "departure_times": "departure curves",
+    "mode_choice": "mode choice coefficients",
+    "electricity": "electricity price",
+}
+ELECTRICITY = STUDY_INPUTS["electricity"]
+# Keys of the inputs metadata that the tables show (``missing`` restates the tariffs'
+# status, ``suppliers_with_price_per_step`` the electricity price's deviation); any other
+# key is listed by its path.
+RENDERED_METADATA = {"data_sources", "tariffs", "missing", "suppliers_with_price_per_step", "deviations"}
+
+# hyperparameters.json key -> key of the study's published table (study.yaml
+# ``hyperparameters``), from the report's hyperparameter table. The study's exploration
+# row ("linear annealed") gives the schedule's shape, not the fraction of training it
+# lasts, so ``exploration_fraction`` counts as not published.
+PUBLISHED_HYPERPARAMETERS = {
+    k: study_key for _, study_key, keys in HYPERPARAMETER_ROWS if study_key != "exploration" for k in keys
+}
+
 
 def _fmt(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
     if isinstance(v, float):
         return f"{v:g}"
     if isinstance(v, list | tuple):
-        return "[" + ", ".join(_fmt(x) for x in v) + "]"
+        return ", ".join(_fmt(x) for x in v)
     if v is None:
         return "null"
     return str(v)
@@ -43,20 +79,42 @@ def _rst(text: Any) -> str:
     return s
 
 
+# text that rst would read as the start of a list, field list, directive or doctest
+_BLOCK_START = re.compile(r"^([-+*:.>#]|\(?[0-9A-Za-z#]{1,4}[.)](\s|$))")
+
+
+def _cell(text: Any) -> str:
+    """One table cell or list item of running text, escaped (one line)."""
+    s = _rst(" ".join(str(text).split()))
+    return "\\" + s if _BLOCK_START.match(s) else s
+
+
+def _literal(key: Any) -> str:
+    return f"``{key}``"
+
+
 def _diff(study: Any, ours: Any, key: str, out: list[tuple[str, Any, Any]]) -> None:
     if isinstance(study, dict) and isinstance(ours, dict):
         for k, v in study.items():
             _diff(v, ours.get(k, "<not set>"), f"{key}.{k}" if key else k, out)
         return
-    same = study == ours
-    if isinstance(study, int | float) and isinstance(ours, int | float):
-        same = abs(float(study) - float(ours)) < 1e-12
-    if not same:
+    if not _same(study, ours):
         out.append((key, study, ours))
 
 
+def _same(a: Any, b: Any) -> bool:
+    if isinstance(a, bool) or isinstance(b, bool):
+        return a is b
+    if isinstance(a, int | float) and isinstance(b, int | float):
+        return abs(float(a) - float(b)) < 1e-12
+    if isinstance(a, list | tuple) and isinstance(b, list | tuple):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+    return a == b
+
+
 def find_missing(obj: Any, path: str = "") -> list[str]:
-    """Paths of values that are None, or listed under a key named ``missing``."""
+    """Paths of values that are None, or listed under a key named ``missing`` (whose path
+    is that of the dict holding it, or ``missing`` at the top)."""
     out: list[str] = []
     if isinstance(obj, dict):
         for k, v in obj.items():
@@ -65,7 +123,7 @@ def find_missing(obj: Any, path: str = "") -> list[str]:
                 out.append(f"{p}: {v}")
             elif k == "missing" and v:
                 items = v if isinstance(v, list) else [v]
-                out += [f"{path}: {_fmt(x)}" for x in items]
+                out += [f"{path or k}: {_fmt(x)}" for x in items]
             else:
                 out += find_missing(v, p)
     elif isinstance(obj, list):
@@ -80,36 +138,97 @@ def _bullets(items: list[str]) -> list[str]:
     return [f"- {x}" for x in items] if items else ["- (none)"]
 
 
-def _render_metadata(obj: Any, depth: int = 0) -> list[str]:
-    pad = "  " * depth
-    lines: list[str] = []
-    if isinstance(obj, dict):
-        for k, v in obj.items():
-            if isinstance(v, dict | list) and v and not all(isinstance(x, str | int | float) for x in (v if isinstance(v, list) else [0])):
-                lines.append(f"{pad}- **{_rst(k)}**:")
-                lines.append("")
-                lines += _render_metadata(v, depth + 1)
-                lines.append("")
-            else:
-                lines.append(f"{pad}- **{_rst(k)}**: {_rst(_fmt(v))}")
-    elif isinstance(obj, list):
-        for v in obj:
-            if isinstance(v, dict):
-                inner = _render_metadata(v, depth + 1)
-                if inner:
-                    lines.append(f"{pad}- item:")
-                    lines.append("")
-                    lines += inner
-                    lines.append("")
-            else:
-                lines.append(f"{pad}- {_rst(_fmt(v))}")
-    else:
-        lines.append(f"{pad}- {_rst(_fmt(obj))}")
-    return lines
+def _list_table(header: list[str], rows: list[list[str]], widths: list[int] | None = None) -> list[str]:
+    """A ``list-table`` directive; cells are rst already (see :func:`_cell`)."""
+    lines = [".. list-table::", "   :header-rows: 1"]
+    if widths:
+        lines.append("   :widths: " + " ".join(map(str, widths)))
+    lines.append("")
+    for row in [header, *rows]:
+        for i, c in enumerate(row):
+            mark = "   * -" if i == 0 else "     -"
+            lines.append(f"{mark} {c}" if c else mark)
+    return lines + [""]
 
 
 def _section(title: str, char: str = "-") -> list[str]:
     return ["", title, char * len(title), ""]
+
+
+def _hyperparameter_deviations(
+    hyperparameters: dict[str, list[dict[str, Any]]], study: StudyFigures
+) -> list[tuple[str, str, str]]:
+    """(``method.key``, study, here) for every hyperparameter of every trained method
+    whose value as used (in any run) differs from the study's recipe."""
+    published = study.meta.get("hyperparameters", {}) or {}
+    setup = study.meta.get("setup", {})
+    out = []
+    for method, runs in hyperparameters.items():
+        algo = study_method(method)
+        if algo not in HYPER_CLASSES:
+            continue
+        recipe = dataclasses.asdict(PROFILES["paper"][algo])
+        pub = published.get(algo, {})
+        for f in dataclasses.fields(HYPER_CLASSES[algo]):
+            values = [r[f.name] for r in runs if f.name in r]
+            if not values or all(_same(v, recipe[f.name]) for v in values):
+                continue
+            here = list(dict.fromkeys(_fmt(v) for v in values))
+            if f.name == "reward" and setup.get("reward"):
+                shown = setup["reward"]
+            elif PUBLISHED_HYPERPARAMETERS.get(f.name) in pub:
+                shown = _fmt(pub[PUBLISHED_HYPERPARAMETERS[f.name]])
+            else:
+                shown = f"not published (recipe: {_fmt(recipe[f.name])})"
+            out.append((f"{method}.{f.name}", shown, here[0] if len(here) == 1 else "varies: " + "; ".join(here)))
+    return out
+
+
+def _source_rows(study_sources: dict[str, Any], meta: dict[str, Any]) -> list[list[str]]:
+    """One row per input: input | the study's source | this run's source | note."""
+    run_sources = dict(meta.get("data_sources") or {})
+    tariffs = meta.get("tariffs") or {}
+    if tariffs:
+        with_prices = [t for t in tariffs.values() if isinstance(t, dict) and t.get("prices_present")]
+        run_sources.setdefault(ELECTRICITY, {"used": [
+            f"tariff sheets of {len(tariffs)} supplier(s), {len(with_prices)} with prices (see Tariffs)"]})
+    devs = meta.get("deviations") or []
+    devs = devs if isinstance(devs, list) else [devs]
+    notes: dict[str, list[str]] = {}
+    for d in map(str, devs):
+        name = next((n for n in run_sources if d.startswith(f"{n}: ")), None)
+        notes.setdefault(name or "", []).append(d[len(name) + 2:] if name else d)
+    names = [STUDY_INPUTS.get(k, k.replace("_", " ")) for k in study_sources]
+    names += [n for n in run_sources if n not in names]
+    study_of = {STUDY_INPUTS.get(k, k.replace("_", " ")): v for k, v in study_sources.items()}
+    rows = []
+    for name in names:
+        rec = run_sources.get(name)
+        note = list(notes.get(name, []))
+        if isinstance(rec, dict):
+            used = rec.get("used")
+            here = "; ".join(map(str, used)) if isinstance(used, list) else _fmt(used) if used else "not recorded"
+            if not note and rec.get("message"):
+                note.append(str(rec["message"]))
+            note = [n for n in note if n != here]  # already in the source column
+            if rec.get("requested"):
+                note.insert(0, f"requested {rec['requested']}")
+        else:
+            here = "not recorded" if rec is None else _fmt(rec)
+        rows.append([_cell(name), _cell(study_of.get(name, "not listed by the study")), _cell(here),
+                     _cell("; ".join(note))])
+    for d in notes.get("", []):
+        rows.append([_cell("(other)"), "", "", _cell(d)])
+    return rows
+
+
+def _flat(obj: Any, prefix: str = "") -> list[tuple[str, Any]]:
+    """(dotted path, value) of every leaf; lists of scalars are one leaf."""
+    if isinstance(obj, dict):
+        return [kv for k, v in obj.items() for kv in _flat(v, f"{prefix}.{k}" if prefix else str(k))]
+    if isinstance(obj, list | tuple) and any(isinstance(v, dict | list | tuple) for v in obj):
+        return [kv for i, v in enumerate(obj) for kv in _flat(v, f"{prefix}[{i}]")]
+    return [(prefix, obj)]
 
 
 def reproduction_notes(
@@ -119,7 +238,10 @@ def reproduction_notes(
     inputs_metadata: dict[str, Any] | None,
     study: StudyFigures,
 ) -> str:
-    """The notes page as reStructuredText (see the module docstring for the sources)."""
+    """The notes page as reStructuredText (see the module docstring for the sources).
+
+    hyperparameters: trained method -> the ``hyperparameters.json`` dicts of its runs.
+    """
     setup = study.meta.get("setup", {})
     name = config.get("run", {}).get("name", "?")
     L = ["Reproduction notes", "==================", ""]
@@ -130,12 +252,12 @@ def reproduction_notes(
     grid = config.get("grid", {})
     L.append("")
     L.append(
-        f"Grid: M = {_fmt(grid.get('M'))}, N = {_fmt(grid.get('N'))}, blocks = {_fmt(grid.get('blocks'))}; "
-        f"seeds = {_fmt(config.get('run', {}).get('seeds'))}."
+        f"Grid: M = {_rst(_fmt(grid.get('M')))}, N = {_rst(_fmt(grid.get('N')))}, "
+        f"blocks = {_rst(_fmt(grid.get('blocks')))}; seeds = {_rst(_fmt(config.get('run', {}).get('seeds')))}."
     )
 
-    # 1. configuration vs the study's setup
-    L += _section("Configuration values that differ from the study")
+    # 1. configuration and hyperparameters vs the study's setup
+    L += _section("Settings that differ from the study")
     diffs: list[tuple[str, Any, Any]] = []
     for section in ("aircraft", "economics", "episode", "grid", "network"):
         if section in setup:
@@ -143,7 +265,21 @@ def reproduction_notes(
     sa_cases = config.get("train", {}).get("sa_dqn_cases")
     if "sa_dqn" in config.get("train", {}).get("methods", []) and "sa_dqn_cases" in setup and sa_cases != setup["sa_dqn_cases"]:
         diffs.append(("train.sa_dqn_cases", setup["sa_dqn_cases"], sa_cases))
-    L += _bullets([f"``{k}``: study {_rst(_fmt(s))}, here {_rst(_fmt(o))}" for k, s, o in diffs])
+    rows = [(k, _fmt(s), _fmt(o)) for k, s, o in diffs] + _hyperparameter_deviations(hyperparameters, study)
+    n_runs = ", ".join(f"{_rst(m)} {len(r)}" for m, r in hyperparameters.items())
+    L.append(
+        "One row per configured value that differs from the study's setup, then per hyperparameter "
+        "of a trained method (``method.key``) whose value as used, read from each run's "
+        f"``hyperparameters.json`` (runs: {n_runs or 'none'}), differs from the study's. Where the "
+        "study publishes no value, the study column gives the one this project chose for its recipe "
+        "(profile ``paper``, the methods ``*_paper``)."
+    )
+    L.append("")
+    if rows:
+        L += _list_table(["setting", "study", "here"], [[_literal(k), _cell(s), _cell(o)] for k, s, o in rows],
+                         widths=[30, 35, 35])
+    else:
+        L += ["None: every configured value and hyperparameter matches the study's.", ""]
     methods = ["opt", *config.get("baselines", {}).get("methods", []), *config.get("train", {}).get("methods", [])]
     extra = [m for m in methods if m in ("greedy", "random")]
     missing = [m for m in ("ma_dqn", "sa_dqn") if m not in methods]
@@ -153,33 +289,52 @@ def reproduction_notes(
     if missing:
         notes.append(f"Methods of the study not configured: {', '.join(missing)}.")
     if notes:
-        L.append("")
         L += _bullets(notes)
 
     # 2. data sources
     L += _section("Data sources")
     src = setup.get("data_sources", {})
-    if src:
-        L.append("The study's inputs:")
-        L.append("")
-        L += _bullets([f"**{_rst(k)}**: {_rst(v)}" for k, v in src.items()])
-        L.append("")
+    body: dict[str, Any] = {}
     if inputs_metadata:
-        L.append("This run's inputs (from the inputs stage's metadata):")
+        body = inputs_metadata
+        L.append("One row per input: the study's source, the one this run used (from the inputs "
+                 "stage's metadata, ``results/inputs/metadata.json``) and the stage's note on it.")
         L.append("")
-        body = {k: v for k, v in inputs_metadata.items() if k != "deviations"}
-        L += _render_metadata(body) or ["- (empty)"]
-        L.append("")
-        devs = inputs_metadata.get("deviations") or []
-        L.append("Deviations reported by the inputs stage:")
-        L.append("")
-        L += _bullets([_rst(d) for d in (devs if isinstance(devs, list) else [devs])])
+        L += _list_table(["input", "the study's source", "this run's source", "note"],
+                         _source_rows(src, inputs_metadata), widths=[15, 25, 25, 35])
+        tariffs = inputs_metadata.get("tariffs") or {}
+        if tariffs:
+            L.append("Tariffs (one row per supplier):")
+            L.append("")
+            L += _list_table(
+                ["tariff", "supplier", "status", "effective date", "prices present"],
+                [[_literal(k), _cell(t.get("supplier", "")), _cell(_fmt(t.get("status"))),
+                  _cell(_fmt(t.get("effective_date")) if t.get("effective_date") else "not recorded"),
+                  "yes" if t.get("prices_present") else "no"]
+                 for k, t in tariffs.items() if isinstance(t, dict)],
+                widths=[15, 25, 30, 15, 15],
+            )
+        other = _flat({k: v for k, v in inputs_metadata.items() if k not in RENDERED_METADATA})
+        if other:
+            L.append("Other metadata of the inputs stage:")
+            L.append("")
+            L += [f"- {_literal(k)}: {_cell(_fmt(v))}" for k, v in other]
+            L.append("")
     else:
+        if src:
+            L += _list_table(["input", "the study's source"],
+                             [[_cell(STUDY_INPUTS.get(k, k)), _cell(v)] for k, v in src.items()])
         L.append("- The inputs stage wrote no metadata: data sources used are not recorded.")
-        body = {}
+
     L += _section("Missing input values (e.g. tariff values)")
-    missing_values = [f"prices.{m}" for m in find_missing(config.get("prices", {}))] + find_missing(body)
-    L += _bullets([_rst(m) for m in dict.fromkeys(missing_values)])
+    # the metadata's tariffs and missing restate config prices.suppliers: count them once
+    found = [f"prices.{m}" for m in find_missing(config.get("prices", {}))]
+    found += find_missing({k: v for k, v in body.items() if k not in ("tariffs", "missing")})
+    rows_missing = [m.split(": ", 1) if ": " in m else [m, ""] for m in dict.fromkeys(found)]
+    if rows_missing:
+        L += _list_table(["value", "state"], [[_literal(k), _cell(v)] for k, v in rows_missing], widths=[55, 45])
+    else:
+        L += ["None.", ""]
 
     # 3. solver
     L += _section("Optimiser")
@@ -211,7 +366,7 @@ def reproduction_notes(
 
         L.append(
             f"- **{_rst(m)}** ({len(runs)} run(s)): library {_rst(vals(('library', 'rl_library')))} "
-            f"(study: {_rst(libs.get(m, '?'))}); reward {_rst(vals(('reward',)))} "
+            f"(study: {_rst(libs.get(study_method(m), '?'))}); reward {_rst(vals(('reward',)))} "
             f"(study: {_rst(setup.get('reward', '?'))}); training steps {_rst(vals(('total_timesteps', 'timesteps')))}."
         )
     if not hyperparameters:
@@ -230,6 +385,13 @@ def reproduction_notes(
     return "\n".join(L) + "\n"
 
 
+# Added to docutils' stylesheet: the tables take the page's width and their columns the
+# list-table's widths, and long cells (URLs in the inputs' notes) wrap instead of running
+# off the page.
+TABLE_CSS = ("<style>table { width: 100%; table-layout: fixed; } "
+             "td { overflow-wrap: anywhere; }</style>")
+
+
 def rst_to_html(rst: str) -> str:
     """A standalone HTML page from reStructuredText (docutils, embedded stylesheet)."""
     from docutils.core import publish_string
@@ -240,4 +402,5 @@ def rst_to_html(rst: str) -> str:
         settings_overrides={"embed_stylesheet": True, "report_level": 3, "halt_level": 4,
                             "output_encoding": "unicode"},
     )
-    return out if isinstance(out, str) else out.decode("utf-8")
+    page = out if isinstance(out, str) else out.decode("utf-8")
+    return page.replace("</head>", TABLE_CSS + "\n</head>", 1)

@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import pandas as pd
 
-from deepdispatch.report.tables import fmt_number, method_label
+from deepdispatch.report.render import fmt_number
+from deepdispatch.report.tables import method_label
 from deepdispatch.results import method_rank
 
 __all__ = ["START", "END", "status_markdown", "replace_status_block"]
