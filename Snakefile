@@ -47,7 +47,8 @@ rule train:
         all_paths("rows", methods=set(config["train"]["methods"]) | {f"{m}_rollout" for m in ROLLOUT_METHODS}),
 
 
-# Online dispatch on sampled days (issue 16); not yet in `all` (the trained methods come later).
+# Online dispatch on sampled days (issue 16); not in `all`: training ma_dqn_stoch on every
+# case costs about an hour of CPU per seed, beyond the default run's budget.
 rule stochastic:
     input:
         rules.stochastic_tables.output,

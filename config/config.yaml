@@ -191,11 +191,16 @@ stochastic:
   test_days: 100            # per case; the 95% CI of mean % of hindsight within +-1 point
   seed: 0                   # seed of the test and training day streams
   cases: null               # null = every case of the grid
-  methods: [hindsight, opt_plan, mpc, greedy, mpc_saa]
+  methods: [hindsight, opt_plan, mpc, greedy, mpc_saa, ma_dqn, ma_dqn_stoch]
   time_limit_s: 60          # HiGHS limit of each (re-)solve, seconds
   mpc_saa:
     futures: 10             # sampled futures K of the lookahead (training-stream days)
     cases: [M4_N10_HDB, M4_N10_MDB, M4_N10_LDB]
+  # MA-DQN trained on sampled training days (train.profile's ma_dqn otherwise)
+  ma_dqn_stoch:
+    cases: null             # null = every case of the stage
+    eval_days: 10           # held-out training days keep-best scores a network on
+    eval_every_episodes: 10 # its greedy evaluation period (the profile's is for one day)
   # Dispersion sweep: every method again on these cases under each demand model below
   # (Poisson is the main run's), for the regret-vs-dispersion figure.
   sweep:

@@ -12,11 +12,15 @@ import pandas as pd
 import pytest
 import yaml
 
+from deepdispatch.agents.profiles import resolve_hyper, with_overrides
+from deepdispatch.agents.train import train
 from deepdispatch.baselines import run_baseline
 from deepdispatch.config import ConfigError, deep_merge, validate_config
-from deepdispatch.dynamics import step
+from deepdispatch.dynamics import simulate, step
+from deepdispatch.envs import SequentialDispatchEnv
+from deepdispatch.envs.multi import SequentialCore
 from deepdispatch.optimize import solve
-from deepdispatch.plans import write_plan
+from deepdispatch.plans import plan_actions, read_plan, write_plan
 from deepdispatch.stochastic.defaults import DEFAULTS, ONLINE_METHODS
 from deepdispatch.stochastic.methods import (
     hindsight_day,
@@ -46,6 +50,14 @@ from deepdispatch.stochastic.summary import (
     collect_rows,
     summary_frame,
 )
+from deepdispatch.stochastic.trained import (
+    SEED_BLOCK,
+    QNetworkPolicy,
+    load_run,
+    online_profit,
+    stochastic_days,
+    train_stochastic,
+)
 from deepdispatch.synthetic import synthetic_instance
 from tests.conftest import REPO, run_snakemake
 
@@ -71,11 +83,34 @@ def days(tiny):
     return sample_days(tiny, DemandModel(), seed=7, n=6)
 
 
+def _short_ma(**over):
+    """The default MA-DQN profile, trained briefly (a few seconds on the tiny case)."""
+    short = dict(episodes=150, learning_starts=200, eval_every_episodes=10)
+    return with_overrides(resolve_hyper(None, "ma_dqn"), {**short, **over})
+
+
 @pytest.fixture(scope="module")
-def policies(tiny, opt):
+def ma_run(tiny, opt, tmp_path_factory):
+    """A short ma_dqn run on the mean day (as the pipeline's), from the optimum's placement."""
+    out = tmp_path_factory.mktemp("ma_dqn")
+    return train(tiny, "ma_dqn", 0, out, _short_ma(), opt.placement, profile="improved"), out
+
+
+@pytest.fixture(scope="module")
+def stoch_run(tiny, opt, days, tmp_path_factory):
+    """A short ma_dqn_stoch run (sampled training days, test days ``days`` excluded)."""
+    out = tmp_path_factory.mktemp("ma_dqn_stoch")
+    res = train_stochastic(tiny, 0, out, _short_ma(), opt.placement, profile="improved", eval_days=3,
+                           exclude=days)
+    return res, out
+
+
+@pytest.fixture(scope="module")
+def policies(tiny, opt, ma_run, stoch_run):
     """One policy per online method (their models are built once)."""
     fut = saa_futures(tiny, DemandModel(), 0, 4)
-    return {m: make_policy(m, tiny, opt_actions=opt.actions, futures=fut) for m in ONLINE_METHODS}
+    runs = {"ma_dqn": load_run(ma_run[1], tiny), "ma_dqn_stoch": load_run(stoch_run[1], tiny)}
+    return {m: make_policy(m, tiny, opt_actions=opt.actions, futures=fut, run=runs.get(m)) for m in ONLINE_METHODS}
 
 
 # --------------------------------------------------------------------------- sampler
@@ -331,9 +366,10 @@ def test_online_methods_are_non_anticipative(tiny, opt, days, policies, method):
     policy is only ever shown one step's demand, read-only."""
     base = days[0]
     differs_later = False
-    for t in range(tiny.T - 1):
+    # after step t: nobody travels, or the day's steps in reverse order
+    for t, later in itertools.product(range(tiny.T - 1), (np.zeros_like(base), base[::-1])):
         other = base.copy()
-        other[t + 1:] = 0  # nobody travels after step t
+        other[t + 1:] = later[t + 1:]
         spy = _Spy(policies[method])
         a = run_online(scenario_instance(tiny, base), spy, opt.placement).trajectory.actions
         b = run_online(scenario_instance(tiny, other), spy, opt.placement).trajectory.actions
@@ -341,8 +377,7 @@ def test_online_methods_are_non_anticipative(tiny, opt, days, policies, method):
         differs_later |= not np.array_equal(a, b)
         shape = (tiny.M + 1, tiny.M + 1)
         assert spy.seen == [(s, shape, False) for s in range(tiny.T)] * 2
-    if method in ("mpc", "mpc_saa", "greedy"):
-        assert differs_later, f"{method} never reacted to later demand: the test has no power"
+    assert differs_later or method == "opt_plan", f"{method} never reacted to later demand: no power"
 
 
 def test_mpc_resolves_one_model_and_reports_its_solve_times(tiny, opt, days, policies):
@@ -385,6 +420,160 @@ def test_cli_online_runs_every_method(tiny, opt, days, tmp_path):
                      "--placement", str(plan)]) == 0
         assert len(pd.read_csv(rows)) == 2 and out.exists()
     assert main(["online", "ma_dqn", str(inst_path), str(sc_path), "--out", str(tmp_path / "x.csv")]) == 2
+    assert main(["online", "mpc", str(inst_path), str(sc_path), "--out", str(tmp_path / "x.csv"),
+                 "--run", str(tmp_path)]) == 2
+
+
+# --------------------------------------------------------------------------- trained methods
+def _observations(env, actions):
+    """Play ``actions`` (T, N) in ``env`` from its current state; every observation seen."""
+    seen = []
+    for a in actions.reshape(-1):
+        seen.append(env.core.observe(env.agent))
+        env.step(int(a))
+    return seen
+
+
+def test_core_start_step_resumes_an_episode_exactly(tiny, opt):
+    """Beginning step t from the state an episode reached (and its demand row) gives the
+    observations, masks and outcome of the episode itself."""
+    ref = SequentialCore(tiny, opt.placement, "dollar", obs_mask=True, obs_extra=True)
+    other = SequentialCore(tiny, opt.placement, "dollar", obs_mask=True, obs_extra=True)
+    for t in range(tiny.T):
+        loc, bat = ref.location.copy(), ref.battery.copy()
+        other.start_step(t, loc, bat, tiny.demand[t] if t % 2 else None)
+        for i in range(tiny.N):
+            assert np.array_equal(ref.mask(i), other.mask(i)) and np.array_equal(ref.observe(i), other.observe(i))
+            a = int(opt.actions[t, i])
+            ref.decide(a)
+            other.decide(a)
+        assert np.array_equal(ref.location, other.location) and np.array_equal(ref.battery, other.battery)
+    with pytest.raises(ValueError, match="step 4 outside"):
+        other.start_step(tiny.T, loc, bat)
+
+
+def test_env_plays_other_requests_and_keeps_the_forecast(tiny, opt, days):
+    """reset(options={'demand': day}) plays the day: profits are the day's (dynamics),
+    step t's demand block is the day's, the next-step features stay the instance's; a plain
+    reset is the instance again, bit for bit."""
+    env = SequentialDispatchEnv(tiny, opt.placement, "dollar", obs_mask=True, obs_extra=True)
+    core = env.core
+    env.reset()
+    plain = _observations(env, opt.actions)
+    day = days[1]
+    env.reset(options={"demand": day})
+    profit, obs = 0.0, []
+    for t in range(tiny.T):
+        for i in range(tiny.N):
+            obs.append(core.observe(i))
+            if i == 0:
+                routes = core.fa.routes_j, core.fa.routes_k
+                assert np.allclose(obs[-1][core.o_dem:core.o_id], day[t][routes] / core.fa.d_scale)
+            profit += env.step(int(opt.actions[t, i]))[4]["profit"]
+    ref = scenario_instance(tiny, day)
+    assert profit == pytest.approx(simulate(ref, opt.placement, opt.actions).total_profit, abs=1e-9)
+    f, M = core.o_free, tiny.M
+    nxt = slice(f + 5 * M, f + 6 * M + 1)  # next step's outbound demand and price: the forecast's
+    assert all(np.array_equal(a[nxt], b[nxt]) for a, b in zip(plain, obs, strict=True))
+    assert any(not np.array_equal(a, b) for a, b in zip(plain, obs, strict=True))
+    env.reset()
+    assert core.demand is tiny.demand
+    assert all(np.array_equal(a, b) for a, b in zip(plain, _observations(env, opt.actions), strict=True))
+    with pytest.raises(ValueError, match="integers >= 0 of shape"):
+        core.set_demand(day[:2])
+
+
+def test_online_ma_dqn_on_the_mean_day_is_the_run_s_greedy_plan(tiny, ma_run, stoch_run):
+    for res, out in (ma_run, stoch_run):
+        run = load_run(out, tiny)
+        placement, plan = plan_actions(read_plan(out / "plan.csv", tiny), tiny)
+        online = run_online(tiny, QNetworkPolicy(tiny, run.q, run.hyper, run.placement), placement)
+        assert np.array_equal(online.trajectory.actions, plan)
+        assert online.profit == pytest.approx(res.profit, abs=1e-9)
+
+
+def test_online_ma_dqn_on_a_day_is_the_greedy_episode_of_that_day(tiny, ma_run, days):
+    """Acting online (fresh step t from the real state each step) equals one greedy
+    episode of the env played on the day (the core carried from step to step)."""
+    run = load_run(ma_run[1], tiny)
+    policy = QNetworkPolicy(tiny, run.q, run.hyper, run.placement)
+    env = SequentialDispatchEnv(tiny, run.placement, run.hyper.reward, obs_mask=run.hyper.masking,
+                                obs_extra=run.hyper.obs_extra)
+    for s in range(3):
+        online = run_online(scenario_instance(tiny, days[s]), policy, run.placement)
+        obs, _ = env.reset(options={"demand": days[s]})
+        done, profit = False, 0.0
+        while not done:
+            obs, _, done, _, info = env.step(run.q.act(obs))
+            profit += info["profit"]
+        assert np.array_equal(online.trajectory.actions, env.joint_actions())
+        assert online.profit == pytest.approx(profit, abs=1e-9)
+
+
+def test_train_demand_sampler_hook(tiny, opt, tmp_path):
+    """A sampler that returns the instance's own demand changes nothing (same curve and
+    plan as no sampler); one that draws days is called once per episode and the episodes
+    then earn the days' profits (the curve differs)."""
+    hyper = _short_ma(episodes=40, learning_starts=100)
+    plain = train(tiny, "ma_dqn", 3, tmp_path / "plain", hyper, opt.placement)
+    same = train(tiny, "ma_dqn", 3, tmp_path / "same", hyper, opt.placement, demand_sampler=lambda: tiny.demand)
+    assert (tmp_path / "plain/curve.csv").read_text() == (tmp_path / "same/curve.csv").read_text()
+    assert np.array_equal(plain.trajectory.actions, same.trajectory.actions)
+    drawn = []
+    it = training_days(tiny, DemandModel(), 0)
+
+    def sampler():
+        drawn.append(next(it))
+        return drawn[-1]
+
+    train(tiny, "ma_dqn", 3, tmp_path / "days", hyper, opt.placement, demand_sampler=sampler)
+    curve = pd.read_csv(tmp_path / "days/curve.csv")
+    assert len(drawn) >= len(curve) == 40  # one per episode (and SB3's first reset)
+    assert len({d.tobytes() for d in drawn}) == len(drawn)
+    assert not curve.equals(pd.read_csv(tmp_path / "plain/curve.csv"))
+    with pytest.raises(ValueError, match="needs ma_dqn"):
+        train(tiny, "sa_dqn", 0, None, resolve_hyper(None, "sa_dqn"), opt.placement, demand_sampler=sampler)
+
+
+def test_ma_dqn_stoch_keeps_the_best_network_on_held_out_training_days(tiny, opt, days, stoch_run):
+    res, out = stoch_run
+    rec = res.hyper["training_demand"]
+    assert rec["eval_days"] == 3 and rec["first_day"] == 0 and rec["episode_days_drawn"] >= 150
+    held, it = stochastic_days(tiny, DemandModel(), 0, 0, 3, exclude=days)
+    episodes = [next(it) for _ in range(rec["episode_days_drawn"])]
+    test = {d.tobytes() for d in days}
+    assert not any(d.tobytes() in test for d in [*held, *episodes])  # never a test day
+    assert not {d.tobytes() for d in held} & {d.tobytes() for d in episodes}  # held out
+    run = load_run(out, tiny)
+    assert run.stochastic and run.seed == 0
+    kept = online_profit(run.q, run.hyper, tiny, opt.placement, [scenario_instance(tiny, d) for d in held])
+    assert kept == pytest.approx(rec["best_eval_profit"], abs=1e-6)  # the best score seen, restored
+    other, _ = stochastic_days(tiny, DemandModel(), 0, 1, 3)
+    assert SEED_BLOCK > 10**5 and not np.array_equal(other, held)  # seeds use other days
+
+
+def test_trained_methods_score_and_check_their_runs(tiny, opt, days, ma_run, stoch_run, tmp_path):
+    from deepdispatch.cli import main
+
+    sc = Scenarios(days[:2])
+    rows = score_method("ma_dqn_stoch", tiny, sc, opt.placement, tmp_path / "p.csv", run_dir=stoch_run[1])
+    assert rows["seed"].tolist() == [0, 0] and rows["method"].tolist() == ["ma_dqn_stoch"] * 2
+    with pytest.raises(ValueError, match="trained on the mean day is not method ma_dqn_stoch"):
+        score_method("ma_dqn_stoch", tiny, sc, opt.placement, tmp_path / "p.csv", run_dir=ma_run[1])
+    with pytest.raises(ValueError, match="has seed 0, not 2"):
+        score_method("ma_dqn", tiny, sc, opt.placement, tmp_path / "p.csv", run_dir=ma_run[1], seed=2)
+    inst_path, sc_path = tmp_path / "i.json", tmp_path / "s.csv"
+    tiny.to_json(inst_path)
+    write_scenarios(sc_path, tiny, days[:2])
+    out, rows_path = tmp_path / "ma.csv", tmp_path / "ma_rows.csv"
+    assert main(["online", "ma_dqn", str(inst_path), str(sc_path), "--out", str(out), "--rows", str(rows_path),
+                 "--run", str(ma_run[1])]) == 0
+    cli_rows = pd.read_csv(rows_path)
+    assert cli_rows["seed"].tolist() == [0, 0]
+    day_insts = [scenario_instance(tiny, days[s], s) for s in range(2)]
+    assert all(r.ok for r in replay_day_plans(out, day_insts).values())
+    direct = run_method("ma_dqn", tiny, sc, opt.placement, run=load_run(ma_run[1], tiny))
+    assert cli_rows["profit"].tolist() == pytest.approx([r.profit for r in direct], abs=1e-6)
 
 
 # --------------------------------------------------------------------------- tables
@@ -464,9 +653,11 @@ def test_workflow_plans_the_stochastic_target_apart_from_all(tmp_path):
     jobs = {m.group(1): int(m.group(2)) for m in
             re.finditer(r"^(\w+)\s+(\d+)\s*$", out, flags=re.M)}
     assert jobs["stochastic_scenarios"] == 36
-    # hindsight, opt_plan, mpc, greedy on every case; mpc_saa on its 3 cases, one seed
-    assert jobs["stochastic_method"] == 36 * 4 + 3
-    assert jobs["stochastic_sweep_method"] == 3 * 2 * 5  # 3 cases, 2 more demand models
+    # hindsight, opt_plan, mpc, greedy, ma_dqn, ma_dqn_stoch on every case (one seed);
+    # mpc_saa on its 3 cases
+    assert jobs["stochastic_method"] == 36 * 6 + 3
+    assert jobs["stochastic_train"] == jobs["train_ma_dqn"] == 36  # ma_dqn_stoch's and the pipeline's
+    assert jobs["stochastic_sweep_method"] == 3 * 2 * 7  # 3 cases, 2 more demand models
     assert jobs["stochastic_tables"] == jobs["stochastic_figures"] == 1
     snakefile = (REPO / "Snakefile").read_text()
     rule_all = snakefile.split("rule all:")[1].split("\nrule ")[0]
@@ -493,11 +684,14 @@ def test_figures_draw_from_the_tables(tmp_path):
 
 def test_rule_paths_and_run_settings():
     from deepdispatch.stochastic.paths import (
+        RUN_PATTERN,
         run_files,
         run_params,
         saa_cases,
         stage_cases,
+        stoch_train_hyper,
         sweep_cases,
+        trained_run_files,
     )
 
     stoch = copy.deepcopy(DEFAULTS)
@@ -506,10 +700,21 @@ def test_rule_paths_and_run_settings():
     assert cases == grid
     saa = saa_cases(stoch, ["M3_N5_HDB", "M4_N10_MDB"])
     assert saa == ["M4_N10_MDB"]
-    files = run_files(stoch, "rows", ["M3_N5_HDB", "M4_N10_MDB"], saa, [0, 1])
+    stoch["ma_dqn_stoch"]["cases"] = ["M3_N5_HDB"]
+    files = run_files(stoch, "rows", ["M3_N5_HDB", "M4_N10_MDB"], [0, 1])
     assert "results/stochastic/rows/mpc_saa/seed1/M4_N10_MDB.csv" in files
     assert not any("mpc_saa" in f and "M3_N5_HDB" in f for f in files)
-    assert len(files) == 4 * 2 + 2
+    assert "results/stochastic/rows/ma_dqn/seed1/M4_N10_MDB.csv" in files
+    assert not any("ma_dqn_stoch" in f and "M4_N10_MDB" in f for f in files)
+    assert len(files) == 4 * 2 + 2 + 2 * 2 + 2
+    assert trained_run_files("ma_dqn/seed1", "M3_N5_HDB") == [
+        "results/train/ma_dqn/seed1/M3_N5_HDB/model.zip", "results/train/ma_dqn/seed1/M3_N5_HDB/hyperparameters.json"]
+    assert trained_run_files("ma_dqn_stoch/seed0", "M3_N5_HDB")[0] == \
+        "results/stochastic/train/ma_dqn_stoch/seed0/M3_N5_HDB/model.zip"
+    assert trained_run_files("mpc", "M3_N5_HDB") == []
+    assert re.fullmatch(RUN_PATTERN, "ma_dqn_stoch/seed2") and not re.fullmatch(RUN_PATTERN, "ma_dqn")
+    hyper = stoch_train_hyper(stoch, {"profile": "improved", "profiles": {}})
+    assert hyper["eval_every_episodes"] == 10 and hyper["obs_extra"] is True
     p = run_params(stoch, "mpc_saa/seed3", "M4_N10_MDB", "nb_k2")
     assert (p["method"], p["seed"], p["demand"]["dispersion"]) == ("mpc_saa", 3, 2.0)
     assert run_params(stoch, "mpc", "M4_N10_MDB")["seed"] is None
@@ -520,27 +725,29 @@ def test_rule_paths_and_run_settings():
 
 @pytest.mark.slow
 def test_stochastic_target_end_to_end_on_the_test_config(tmp_path):
-    """`snakemake stochastic` on config/test.yaml with 3 days: tables, figures, and every
-    day's plan replays on that day to its row's profit."""
+    """`snakemake stochastic` on config/test.yaml with 3 days (and the trained methods'
+    networks trained for 40 episodes): tables, figures, and every day's plan replays on
+    that day to its row's profit."""
     extra = tmp_path / "few_days.yaml"
-    extra.write_text(yaml.safe_dump({"stochastic": {"test_days": 3}}))
+    extra.write_text(yaml.safe_dump({"stochastic": {"test_days": 3, "ma_dqn_stoch": {"eval_days": 2}},
+                                     "train": {"profiles": {"improved": {"ma_dqn": {"episodes": 40}}}}}))
     work = tmp_path / "run"
     work.mkdir()
     res = run_snakemake(["--cores", "2", "--configfile", str(REPO / "config/test.yaml"), str(extra), "--",
                          "stochastic"], work, timeout=600)
     assert res.returncode == 0, (res.stdout + res.stderr)[-5000:]
     table = pd.read_csv(work / "results/tables/stochastic.csv")
-    assert sorted(set(table["method"])) == ["greedy", "hindsight", "mpc", "opt_plan"]
-    assert len(table) == 4 * 3 and list(table.columns[:10]) == [
+    assert sorted(set(table["method"])) == ["greedy", "hindsight", "ma_dqn", "ma_dqn_stoch", "mpc", "opt_plan"]
+    assert len(table) == 6 * 3 and list(table.columns[:10]) == [
         "case", "M", "N", "block", "method", "seed", "scenario", "profit", "online_seconds", "status"]
     from deepdispatch.instance import load_instance
 
     inst = load_instance(work / "results/instances/M3_N5_HDB.json")
     sc = read_scenarios(work / "results/scenarios/test/M3_N5_HDB.csv", inst)
     day_insts = [scenario_instance(inst, sc.demand[s], s) for s in range(len(sc))]
-    for m in ("hindsight", "opt_plan", "mpc", "greedy"):
+    for m in ("hindsight", "opt_plan", "mpc", "greedy", "ma_dqn/seed0", "ma_dqn_stoch/seed0"):
         reps = replay_day_plans(work / f"results/stochastic/plans/{m}/M3_N5_HDB.csv", day_insts)
-        rows = table[table["method"] == m].set_index("scenario")["profit"]
+        rows = table[table["method"] == m.split("/")[0]].set_index("scenario")["profit"]
         assert all(r.ok and abs(r.profit - rows[s]) < 0.005 for s, r in reps.items()), m
     for name in ("stochastic_summary.md", "stochastic_summary.tex", "stochastic_summary.csv", "stochastic_sweep.csv"):
         assert (work / "results/tables" / name).exists()

@@ -1,29 +1,32 @@
 # rules: stochastic stage (issue 16, SPEC section 9) - online dispatch on sampled days.
 # Test days per case -> every method on the same days (hindsight, opt_plan, mpc, greedy;
-# mpc_saa, seeded, on its cases) -> per-day rows -> results/tables/stochastic.csv, the
-# hindsight-bound check, the summary table and the figures; the dispersion sweep redoes
-# the methods on the sweep's cases under each of its demand models.
+# mpc_saa, seeded, on its cases; ma_dqn with the pipeline's networks of every seed;
+# ma_dqn_stoch, trained here on sampled training days) -> per-day rows ->
+# results/tables/stochastic.csv, the hindsight-bound check, the summary table and the
+# figures; the dispersion sweep redoes the methods on the sweep's cases under each of its
+# demand models (the trained methods with the same networks).
 # Target: `snakemake --cores 2 stochastic`.
 # Library: src/deepdispatch/stochastic/; scripts: workflow/scripts/stochastic_*.py.
-# Uses CASE_IDS and SEEDS of common.smk (included first by the Snakefile).
+# Uses CASE_IDS, SEEDS and parse_case of common.smk (included first by the Snakefile).
 #
 # A run of a method is `{run}` in the paths: the method, or `{method}/seed{seed}` for a
-# seeded one (mpc_saa), as in results/plans/.
+# seeded one (mpc_saa, ma_dqn, ma_dqn_stoch), as in results/plans/.
 
 from deepdispatch.stochastic.paths import (
     RUN_PATTERN,
+    STOCH_TRAIN_DIR,
     run_files,
     run_minutes,
     run_params,
-    saa_cases,
     stage_cases,
+    stoch_train_hyper,
     sweep_cases,
     sweep_demands,
+    trained_run_files,
 )
 
 STOCH = config["stochastic"]
 STOCH_CASES = stage_cases(STOCH, CASE_IDS)
-STOCH_SAA_CASES = saa_cases(STOCH, STOCH_CASES)
 STOCH_SWEEP_CASES = sweep_cases(STOCH, STOCH_CASES)
 SWEEP_DEMANDS = sweep_demands(STOCH)  # label -> model; Poisson is the main run's
 STOCH_FIGURES = ["stochastic_pct_hindsight", "stochastic_compute", "stochastic_sweep"]
@@ -53,11 +56,47 @@ rule stochastic_scenarios:
         "../scripts/stochastic_scenarios.py"
 
 
+# ma_dqn_stoch's training: the pipeline's MA-DQN profile, every episode on a fresh training
+# day (never a test day), keep-best on held-out training days (deepdispatch.stochastic.trained).
+rule stochastic_train:
+    input:
+        instance="results/instances/{case}.json",
+        placement="results/plans/opt/{case}.csv",
+        scenarios="results/scenarios/test/{case}.csv",
+    output:
+        model=f"{STOCH_TRAIN_DIR}/model.zip",
+        curve=f"{STOCH_TRAIN_DIR}/curve.csv",
+        hyper=f"{STOCH_TRAIN_DIR}/hyperparameters.json",
+        plan=f"{STOCH_TRAIN_DIR}/plan.csv",
+    log:
+        "results/logs/stochastic_train/seed{seed}/{case}.log",
+    benchmark:
+        "results/benchmarks/stochastic_train/seed{seed}/{case}.tsv"
+    params:
+        case="{case}",
+        seed=lambda wc: int(wc.seed),
+        profile=config["train"]["profile"],
+        hyper=stoch_train_hyper(STOCH, config["train"]),
+        demand=STOCH["demand"],
+        scenario_seed=STOCH["seed"],
+        eval_days=STOCH["ma_dqn_stoch"]["eval_days"],
+    priority: lambda wc: parse_case(wc.case).N
+    threads: config["train"]["threads"]
+    resources:
+        mem_mb=3000,
+        runtime=20,
+    conda:
+        "../envs/deepdispatch.yaml"
+    script:
+        "../scripts/stochastic_train.py"
+
+
 rule stochastic_method:
     input:
         instance="results/instances/{case}.json",
         scenarios="results/scenarios/test/{case}.csv",
         opt_plan="results/plans/opt/{case}.csv",
+        run=lambda wc: trained_run_files(wc.run, wc.case),
     output:
         plan="results/stochastic/plans/{run}/{case}.csv",
         rows="results/stochastic/rows/{run}/{case}.csv",
@@ -81,7 +120,7 @@ rule stochastic_method:
 
 rule stochastic_tables:
     input:
-        rows=run_files(STOCH, "rows", STOCH_CASES, STOCH_SAA_CASES, SEEDS),
+        rows=run_files(STOCH, "rows", STOCH_CASES, SEEDS),
     output:
         table="results/tables/stochastic.csv",
         summary_csv="results/tables/stochastic_summary.csv",
@@ -135,6 +174,7 @@ rule stochastic_sweep_method:
         instance="results/instances/{case}.json",
         scenarios="results/scenarios/sweep/{demand}/{case}.csv",
         opt_plan="results/plans/opt/{case}.csv",
+        run=lambda wc: trained_run_files(wc.run, wc.case),
     output:
         plan="results/stochastic/sweep/{demand}/plans/{run}/{case}.csv",
         rows="results/stochastic/sweep/{demand}/rows/{run}/{case}.csv",
@@ -163,9 +203,7 @@ rule stochastic_sweep_table:
         rows=[
             f
             for d in SWEEP_DEMANDS
-            for f in run_files(
-                STOCH, "rows", STOCH_SWEEP_CASES, STOCH_SAA_CASES, SEEDS, f"results/stochastic/sweep/{d}"
-            )
+            for f in run_files(STOCH, "rows", STOCH_SWEEP_CASES, SEEDS, f"results/stochastic/sweep/{d}")
         ],
     output:
         table="results/tables/stochastic_sweep.csv",

@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
@@ -28,8 +30,8 @@ from deepdispatch.dynamics import simulate
 from deepdispatch.instance import Instance
 from deepdispatch.localsearch import improve_plan
 
-__all__ = ["CURVE_COLUMNS", "CurveCallback", "GreedyEvalCallback", "DemoSearchCallback",
-           "ProgressLogCallback"]
+__all__ = ["CURVE_COLUMNS", "CurveCallback", "GreedyEvalCallback", "ScoredEvalCallback",
+           "DemoSearchCallback", "ProgressLogCallback"]
 
 log = logging.getLogger(__name__)
 
@@ -95,6 +97,26 @@ class GreedyEvalCallback(BaseCallback):
         if self.keep_best and self.best_state is not None:
             self.model.q_net.load_state_dict(self.best_state)
             self.model.q_net_target.load_state_dict(self.best_state)
+
+
+class ScoredEvalCallback(GreedyEvalCallback):
+    """:class:`~deepdispatch.agents.callbacks.GreedyEvalCallback` whose evaluations rank a
+    network by ``score(q_net)`` (higher is better); ``best_actions`` stays the greedy plan
+    on the instance of the best-scored network."""
+
+    def __init__(self, inst: Instance, placement: np.ndarray, hyper: DQNHyper,
+                 score: Callable[[Any], float]) -> None:
+        super().__init__(inst, placement, hyper)
+        self.score = score
+
+    def evaluate(self) -> float:
+        value = float(self.score(self.model.q_net))
+        if value > self.best_profit + 1e-9:
+            self.best_profit, self.best_episode = value, self.episodes
+            self.best_actions = greedy_actions(self.model.q_net, self.env)
+            if self.keep_best:
+                self.best_state = {k: v.clone() for k, v in self.model.q_net.state_dict().items()}
+        return value
 
 
 class DemoSearchCallback(BaseCallback):

@@ -16,6 +16,13 @@ Files written into ``out_dir`` by :func:`train`:
 - ``plan.csv``: the greedy policy's plan from the given placement
   (:func:`deepdispatch.plans.write_plan`; replays exactly)
 
+Uncertain demand (``ma_dqn`` only, :mod:`deepdispatch.stochastic`): with a
+``demand_sampler``, every training episode is played on a fresh day of requests drawn
+from it (the env's ``reset`` option ``demand``; the instance stays the forecast the
+observations read), and with a ``score``, the greedy evaluations rank networks by it
+(e.g. their mean profit online on fixed days) instead of the greedy plan's profit on the
+instance. Without them training is unchanged.
+
 Hyperparameters: :mod:`deepdispatch.agents.profiles` (one typed definition per method);
 the environments and greedy plans: :mod:`deepdispatch.agents.common`; what happens during
 training besides SB3's own loop (curve, greedy evaluation and keep-best, demonstrations,
@@ -27,10 +34,12 @@ from __future__ import annotations
 import json
 import logging
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 import pandas as pd
 import stable_baselines3
@@ -46,6 +55,7 @@ from deepdispatch.agents.callbacks import (
     DemoSearchCallback,
     GreedyEvalCallback,
     ProgressLogCallback,
+    ScoredEvalCallback,
 )
 from deepdispatch.agents.common import (
     check_method,
@@ -60,7 +70,7 @@ from deepdispatch.dynamics import Trajectory, simulate
 from deepdispatch.instance import Instance, load_instance
 from deepdispatch.plans import default_placement, read_placement, write_plan
 
-__all__ = ["TrainResult", "train", "train_cli", "total_timesteps"]
+__all__ = ["TrainResult", "SampledDemand", "train", "train_cli", "total_timesteps"]
 
 log = logging.getLogger(__name__)
 
@@ -112,6 +122,18 @@ class FreshInfoVecEnv(DummyVecEnv):
         return super()._obs_from_buf()
 
 
+class SampledDemand(gym.Wrapper):
+    """Each episode of the wrapped :class:`~deepdispatch.envs.SequentialDispatchEnv` on a
+    fresh day: ``reset`` passes ``options={"demand": sampler()}`` ((T, M+1, M+1) requests)."""
+
+    def __init__(self, env: gym.Env, sampler: Callable[[], np.ndarray]):
+        super().__init__(env)
+        self.sampler = sampler
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        return self.env.reset(seed=seed, options={**(options or {}), "demand": self.sampler()})
+
+
 def train(
     inst: Instance,
     method: str,
@@ -124,6 +146,8 @@ def train(
     threads: int = 1,
     timesteps: int | None = None,
     sa_max_actions: int = DEFAULT_TRAIN["sa_max_actions"],
+    demand_sampler: Callable[[], np.ndarray] | None = None,
+    score: Callable[[Any], float] | None = None,
 ) -> TrainResult:
     """Train ``method`` on ``inst`` with seed ``seed``; write the run's files to ``out_dir``.
 
@@ -132,13 +156,21 @@ def train(
     ``hyperparameters.json`` (default: the default profile's name when ``hyper`` is None,
     else ``custom``); placement: (N,) initial vertiport ids (default:
     :func:`deepdispatch.plans.default_placement`); timesteps: env steps (default:
-    :func:`total_timesteps`); threads: torch threads. Returns the greedy policy's profit
-    and trajectory. Same inputs and seed give the same plan.
+    :func:`total_timesteps`); threads: torch threads. demand_sampler (``ma_dqn``): called
+    at every episode's start for that episode's (T, M+1, M+1) requests
+    (:class:`SampledDemand`); score: ranks the networks of the greedy evaluations and
+    keep-best (:class:`ScoredEvalCallback`; not with demonstrations). Returns the greedy
+    policy's profit and trajectory on ``inst``. Same inputs and seed give the same plan.
     """
     if hyper is None:
         hyper = resolve_hyper(None, method)
         profile = profile or DEFAULT_TRAIN["profile"]
     check_method(method, hyper)
+    if demand_sampler is not None and method != "ma_dqn":
+        raise ValueError(f"{method}: a demand sampler needs ma_dqn's environment")
+    if score is not None and hyper.demo_search_evals > 0:
+        raise ValueError(f"{method}: a score for the greedy evaluations excludes demonstrations "
+                         "(demo_search_evals > 0 search plans on the instance)")
     profile = profile or "custom"
     if method == "sa_dqn":
         check_sa_size(inst, sa_max_actions)
@@ -150,6 +182,8 @@ def train(
     set_random_seed(seed)
 
     env = make_env(inst, placement, hyper)
+    if demand_sampler is not None:
+        env = SampledDemand(env, demand_sampler)
     env.reset(seed=seed)
     policy = MaskedDQNPolicy if hyper.masking or hyper.dueling else "MlpPolicy"
     # fused Adam: one kernel per step instead of ~10 foreach ops (78 vs 184 us a step on the MA
@@ -175,7 +209,8 @@ def train(
         aircraft_n_steps=hyper.n_steps, seed=seed, device="cpu", verbose=0, **team,
     )
     curve = CurveCallback()
-    evaluator = GreedyEvalCallback(inst, placement, hyper)
+    evaluator = (GreedyEvalCallback(inst, placement, hyper) if score is None
+                 else ScoredEvalCallback(inst, placement, hyper, score))
     demos = DemoSearchCallback(inst, placement, hyper, total, evaluator) if hyper.demo_search_evals > 0 else None
     callbacks = [curve, evaluator, *([demos] if demos else []),
                  ProgressLogCallback(inst, method, total, curve, evaluator)]

@@ -46,6 +46,17 @@ staying would overfill its own vertiport and some flight is allowed, recharge an
 are masked (the aircraft must leave). Followed by every aircraft, such masks make the
 provisional state the real one (pad resolution never drops a flight), and they allow two
 full vertiports to swap aircraft. Masks never change the dynamics.
+
+Requests other than the instance's (uncertain demand, :mod:`deepdispatch.stochastic`):
+the instance is then the *forecast* and an episode's requests may differ from it.
+:meth:`SequentialCore.set_demand` (or ``SequentialDispatchEnv.reset(options={"demand":
+...})``) plays the episode on other (T, M+1, M+1) requests: each step's remaining demand
+and its real transition use them, while the observation's next-step features (extra
+block) and every normalisation constant (d_max, E_max) stay the instance's, so the
+observation at step t holds the realized requests of step t and only the forecast of
+step t+1, as an online dispatcher knows them. :meth:`SequentialCore.start_step` begins a
+step from any state and requests (the online policy of a trained network). A demand
+above the instance's d_max gives demand features above 1.
 """
 
 from __future__ import annotations
@@ -66,8 +77,10 @@ class SequentialCore:
     """State machine of the turn-by-turn process shared by both views.
 
     Attributes: t (step), i (aircraft to decide), location/battery (N,) at the start of
-    the step, ploc/pbat (N,) provisional, rem (M+1, M+1) remaining demand of step t,
-    actions (T, N) chosen so far, last_outcome (StepOutcome of the last closed step).
+    the step, ploc/pbat (N,) provisional, demand (T, M+1, M+1) the episode's requests
+    (the instance's unless :meth:`set_demand`), step_demand (M+1, M+1) the requests of
+    step t, rem (M+1, M+1) remaining demand of step t, actions (T, N) chosen so far,
+    last_outcome (StepOutcome of the last closed step).
     """
 
     def __init__(self, inst: Instance, placement, reward: str = "paper", *,
@@ -110,6 +123,7 @@ class SequentialCore:
         self._pads = fa.pads
         self._inv_pads = np.where(fa.pads > 0, 1.0 / np.maximum(fa.pads, 1), 0.0)
         self._loc_cols = np.arange(N) * M - 1  # one-hot column of aircraft n at id k: base + k
+        self.demand = inst.demand
         self.reset()
 
     # --- episode -----------------------------------------------------------------
@@ -122,11 +136,43 @@ class SequentialCore:
         self.last_outcome = None
         self._begin_step()
 
+    def set_demand(self, demand: np.ndarray | None) -> None:
+        """Play the next steps begun (:meth:`reset`, :meth:`start_step`) on the requests
+        ``demand`` (T, M+1, M+1) integers >= 0 (None: the instance's own). The
+        observation's next-step features and its normalisation stay the instance's
+        (module docstring)."""
+        if demand is None:
+            self.demand = self.inst.demand
+            return
+        d = np.asarray(demand)
+        shape = (self.fa.T, self.fa.M + 1, self.fa.M + 1)
+        if d.shape != shape or not np.issubdtype(d.dtype, np.integer) or (d < 0).any():
+            raise ValueError(f"demand must be integers >= 0 of shape {shape}, got {d.dtype} {d.shape}")
+        self.demand = d.astype(np.int64)
+
+    def start_step(self, t: int, location: np.ndarray, battery_kwh: np.ndarray,
+                   demand_t: np.ndarray | None = None) -> None:
+        """Begin step ``t`` (0 <= t < T) from the state ``location`` (N,) ids and
+        ``battery_kwh`` (N,) with step t's requests ``demand_t`` (M+1, M+1) (None: row t
+        of :attr:`demand`), as if the episode had reached it: aircraft 0 decides next.
+        The actions of other steps are left as they are."""
+        if not 0 <= int(t) < self.fa.T:
+            raise ValueError(f"step {t} outside 0..{self.fa.T - 1}")
+        loc = np.asarray(location, dtype=np.int64)
+        bat = np.asarray(battery_kwh, dtype=np.float64)
+        if loc.shape != (self.fa.N,) or bat.shape != (self.fa.N,):
+            raise ValueError(f"location and battery_kwh must have shape ({self.fa.N},)")
+        if demand_t is not None and np.shape(demand_t) != (self.fa.M + 1, self.fa.M + 1):
+            raise ValueError(f"demand_t must have shape ({self.fa.M + 1}, {self.fa.M + 1})")
+        self.t, self.i = int(t), 0
+        self.location, self.battery = loc.copy(), bat.copy()
+        self._begin_step(demand_t)
+
     @property
     def done(self) -> bool:
         return self.t >= self.fa.T
 
-    def _begin_step(self) -> None:
+    def _begin_step(self, demand_t: np.ndarray | None = None) -> None:
         fa, N = self.fa, self.fa.N
         self.ploc = self.location.copy()
         self.pbat = self.battery.copy()
@@ -138,7 +184,8 @@ class SequentialCore:
         base[self.o_loc + self._loc_cols + 1 + self.location] = 1.0
         if self.t < fa.T:
             t = self.t
-            self.rem = np.array(self.inst.demand[t], dtype=np.int64)
+            self.step_demand = self.demand[t] if demand_t is None else demand_t
+            self.rem = np.array(self.step_demand, dtype=np.int64)
             base[0] = t / fa.T
             base[self.o_price] = max(-1.0, self._prices[t] / fa.e_max)
             base[self.o_dem:self.o_id] = self.rem[fa.routes_j, fa.routes_k] / fa.d_scale
@@ -261,7 +308,8 @@ class SequentialCore:
         if self.i < fa.N:
             return i, reward, dollars, False
         # close the step: the real transition
-        out = dynamics_step(self.inst, t, self.location, self.battery, self.actions[t])
+        out = dynamics_step(self.inst, t, self.location, self.battery, self.actions[t],
+                            demand=self.step_demand)
         self.last_outcome = out
         self.last_rewards = outcome_reward(out, self.scales)
         real = dollar_info(out)
@@ -311,7 +359,13 @@ class SequentialDispatchEnv(gym.Env):
         return self.core.i
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Start an episode; ``options={"demand": (T, M+1, M+1) array}`` plays it on those
+        requests instead of the instance's (:meth:`SequentialCore.set_demand`); without
+        it, on the instance's."""
         super().reset(seed=seed)
+        demand = (options or {}).get("demand")
+        if demand is not None or self.core.demand is not self.inst.demand:
+            self.core.set_demand(demand)
         self.core.reset()
         mask = self.core.mask(0)
         return self.core.observe(0, mask), {"t": 0, "agent": 0, "action_mask": mask}

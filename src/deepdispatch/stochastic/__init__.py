@@ -10,6 +10,8 @@ Modules, in the order data flows:
   construction), the fixed-plan and greedy policies;
 - :mod:`.mpc`: the rolling-horizon optimisers (``mpc``, ``mpc_saa``) on one exact flow
   model per case, re-solved (not rebuilt) at every step;
+- :mod:`.trained`: the trained MA-DQN networks online (``ma_dqn``, ``ma_dqn_stoch``) and
+  ``ma_dqn_stoch``'s training on sampled days;
 - :mod:`.methods`: every method on the same days (``hindsight`` included), plan files and
   per-day rows;
 - :mod:`.summary`: the collected table, the hindsight-bound check and the summary table;

@@ -5,8 +5,11 @@ day of a scenario file (SPEC section 9 format), writes the days' plans (plan col
 ``scenario``), replays each day's plan on that day, and prints the mean profit; the
 per-day rows (``results/tables/stochastic.csv`` columns) go to ``--rows`` if given.
 The initial placement (and opt_plan's plan) is the t = 0 ``location`` (and the actions)
-of ``--placement``, by default the deterministic optimum of the instance, solved here.
-Only argparse is imported at module level: ``deepdispatch --help`` stays fast.
+of ``--placement``, by default the deterministic optimum of the instance, solved here;
+the trained methods (``ma_dqn``, ``ma_dqn_stoch``) act with the network of ``--run DIR``
+(a training run directory: ``model.zip``, ``hyperparameters.json``) and start by default
+from the placement it was trained from. Only argparse is imported at module level:
+``deepdispatch --help`` stays fast.
 """
 
 from __future__ import annotations
@@ -28,7 +31,8 @@ def add_online_parser(sub, func) -> None:
     o.add_argument("scenarios", help="scenario CSV (SPEC section 9): the days")
     o.add_argument("--out", required=True, help="plans CSV to write (plan columns plus scenario)")
     o.add_argument("--placement", help="plan CSV whose t=0 locations give the initial placement and whose "
-                   "actions opt_plan executes (default: the instance's optimum, solved here)")
+                   "actions opt_plan executes (default: the instance's optimum, solved here; for a "
+                   "trained method, its run's placement)")
     o.add_argument("--rows", help="CSV of one row per day (results/tables/stochastic.csv columns)")
     o.add_argument("--time-limit", type=float, default=DEFAULTS["time_limit_s"],
                    help="HiGHS limit per (re-)solve, seconds")
@@ -44,8 +48,9 @@ def add_online_parser(sub, func) -> None:
                    help="negative binomial k of that model")
     o.add_argument("--sigma", type=float, default=DEFAULTS["demand"]["sigma"],
                    help="sd of the log of that model's day-level shock")
-    o.add_argument("--run", help="training run directory of a trained method (ma_dqn, ma_dqn_stoch): "
-                   "not available yet")
+    o.add_argument("--run", help="training run directory of a trained method (ma_dqn: trained on the mean "
+                   "day, e.g. results/train/ma_dqn/seed0/CASE; ma_dqn_stoch: on sampled days, "
+                   "results/stochastic/train/ma_dqn_stoch/seed0/CASE)")
     o.set_defaults(func=func)
 
 
@@ -58,14 +63,26 @@ def online_cli(args: argparse.Namespace) -> int:
     from deepdispatch.stochastic.methods import score_method
     from deepdispatch.stochastic.scenarios import DemandModel, read_scenarios
 
-    if args.method in TRAINED_METHODS or args.run:
-        raise ValueError(f"{args.method}: the trained methods ({', '.join(TRAINED_METHODS)}) and --run "
-                         "are not available yet; methods: hindsight, opt_plan, mpc, mpc_saa, greedy")
+    trained = args.method in TRAINED_METHODS
+    if trained != bool(args.run):
+        raise ValueError(f"{args.method}: --run DIR is for the trained methods ({', '.join(TRAINED_METHODS)}), "
+                         "and they need it")
     inst = load_instance(args.instance)
     scenarios = read_scenarios(args.scenarios, inst)  # checked before any work
+    actions = None
     if args.placement:
         placement = read_placement(args.placement, inst)
         _, actions = plan_actions(read_plan(args.placement, inst), inst)
+    elif trained:
+        import json
+        from pathlib import Path
+
+        hyper = Path(args.run) / "hyperparameters.json"
+        if not hyper.exists():
+            raise FileNotFoundError(f"{args.method} needs a training run; missing {hyper}")
+        placement = json.loads(hyper.read_text()).get("placement")
+        if placement is None:
+            raise ValueError(f"{hyper}: key 'placement' missing (expected the file written by train)")
     else:
         res = solve(inst)
         if res.actions is None:
@@ -73,7 +90,7 @@ def online_cli(args: argparse.Namespace) -> int:
         placement, actions = res.placement, res.actions
     rows = score_method(
         args.method, inst, scenarios, placement, args.out, opt_actions=actions,
-        seed=args.seed if args.method == "mpc_saa" else None,
+        seed=args.seed if args.method == "mpc_saa" else None, run_dir=args.run,
         demand=DemandModel(args.distribution, args.dispersion, args.sigma), scenario_seed=args.scenario_seed,
         futures=args.futures, time_limit_s=args.time_limit, log=logging.getLogger("deepdispatch.online"),
     )

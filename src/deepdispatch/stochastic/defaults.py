@@ -11,19 +11,21 @@ from typing import Any
 
 __all__ = ["ONLINE_METHODS", "METHODS", "SEEDED_METHODS", "TRAINED_METHODS", "DEFAULTS"]
 
-ONLINE_METHODS = ("opt_plan", "mpc", "mpc_saa", "greedy")
+TRAINED_METHODS = ("ma_dqn", "ma_dqn_stoch")  # act with a trained network (a run directory)
+ONLINE_METHODS = ("opt_plan", "mpc", "mpc_saa", "greedy", *TRAINED_METHODS)
 METHODS = ("hindsight", *ONLINE_METHODS)
-SEEDED_METHODS = frozenset({"mpc_saa"})  # its K futures are drawn with the run's seed
-TRAINED_METHODS = ("ma_dqn", "ma_dqn_stoch")  # issue 16's trained policies: not available yet
+# mpc_saa: its K futures are drawn with the run's seed; the trained methods: one network per seed
+SEEDED_METHODS = frozenset({"mpc_saa", *TRAINED_METHODS})
 
 DEFAULTS: dict[str, Any] = {
     "demand": {"distribution": "poisson", "dispersion": None, "sigma": 0.0},
     "test_days": 100,
     "seed": 0,
     "cases": None,
-    "methods": ["hindsight", "opt_plan", "mpc", "greedy", "mpc_saa"],
+    "methods": ["hindsight", "opt_plan", "mpc", "greedy", "mpc_saa", "ma_dqn", "ma_dqn_stoch"],
     "time_limit_s": 60,
     "mpc_saa": {"futures": 10, "cases": ["M4_N10_HDB", "M4_N10_MDB", "M4_N10_LDB"]},
+    "ma_dqn_stoch": {"cases": None, "eval_days": 10, "eval_every_episodes": 10},
     "sweep": {
         "cases": ["M4_N10_HDB", "M4_N10_MDB", "M4_N10_LDB"],
         "test_days": 30,

@@ -27,6 +27,9 @@ _STYLE = {
     "mpc": {"color": OKABE_ITO["blue"], "marker": "s"},
     "mpc_saa": {"color": OKABE_ITO["sky_blue"], "marker": "P"},
     "greedy": {k: v for k, v in method_style("greedy").items() if k != "label"},
+    # the report's MA-DQN blue is mpc's here
+    "ma_dqn": {"color": OKABE_ITO["reddish_purple"], "marker": "X"},
+    "ma_dqn_stoch": {"color": OKABE_ITO["orange"], "marker": "*"},
 }
 MIN_SECONDS = 1e-6  # a decision faster than this (a fixed plan) is drawn at 1 microsecond
 

@@ -9,6 +9,10 @@ opt_plan    the deterministic optimum's plan (results/plans/opt) as is        ye
 mpc         rolling horizon, mean lookahead (:mod:`.mpc`)                     yes
 mpc_saa     rolling horizon, sample-average lookahead over K training days    yes
 greedy      the greedy baseline closed-loop on the forecast (:mod:`.online`)  yes
+ma_dqn      the pipeline's MA-DQN network (trained on the mean day), greedy   yes
+            on realized demand (:mod:`.trained`), one run per seed
+ma_dqn_stoch  MA-DQN trained on sampled training days (:mod:`.trained`),      yes
+            acting as ma_dqn
 =========== ================================================================= ========
 
 Every method starts from the same placement (the t = 0 ``location`` of the deterministic
@@ -47,7 +51,13 @@ from deepdispatch.plans import (
     plan_frame,
     replay_plan,
 )
-from deepdispatch.stochastic.defaults import DEFAULTS, METHODS, ONLINE_METHODS, SEEDED_METHODS
+from deepdispatch.stochastic.defaults import (
+    DEFAULTS,
+    METHODS,
+    ONLINE_METHODS,
+    SEEDED_METHODS,
+    TRAINED_METHODS,
+)
 from deepdispatch.stochastic.mpc import FlowResolver, MPCPolicy, SAAPolicy
 from deepdispatch.stochastic.online import GreedyPolicy, OnlinePolicy, OptPlanPolicy, run_online
 from deepdispatch.stochastic.scenarios import (
@@ -56,6 +66,7 @@ from deepdispatch.stochastic.scenarios import (
     scenario_instance,
     training_days,
 )
+from deepdispatch.stochastic.trained import QNetworkPolicy, TrainedRun, load_run
 
 __all__ = [
     "METHODS",
@@ -114,12 +125,17 @@ def saa_futures(mean: Instance, model: DemandModel, scenario_seed: int, k: int, 
 
 def make_policy(method: str, mean: Instance, *, opt_actions: np.ndarray | None = None,
                 futures: np.ndarray | None = None, time_limit_s: float = DEFAULTS["time_limit_s"],
-                threads: int = 1, solver_seed: int = 0) -> OnlinePolicy:
+                threads: int = 1, solver_seed: int = 0, run: TrainedRun | None = None) -> OnlinePolicy:
     """The online policy of ``method`` for the case whose mean instance is ``mean``.
 
     opt_plan needs ``opt_actions`` ((T, N), the deterministic optimum's plan); mpc_saa
-    needs ``futures`` ((K, T, M+1, M+1) training days, :func:`saa_futures`).
+    needs ``futures`` ((K, T, M+1, M+1) training days, :func:`saa_futures`); ma_dqn and
+    ma_dqn_stoch need their training ``run`` (:func:`deepdispatch.stochastic.trained.load_run`).
     """
+    if method in TRAINED_METHODS:
+        if run is None:
+            raise ValueError(f"{method} needs a trained run (--run DIR)")
+        return QNetworkPolicy(mean, run.q, run.hyper, run.placement)
     if method == "opt_plan":
         if opt_actions is None:
             raise ValueError("opt_plan needs the deterministic optimum's actions")
@@ -162,10 +178,12 @@ def hindsight_day(resolver: FlowResolver, day: Instance, placement: np.ndarray, 
 def run_method(method: str, mean: Instance, scenarios: Scenarios, placement: np.ndarray, *,
                opt_actions: np.ndarray | None = None, futures: np.ndarray | None = None,
                time_limit_s: float = DEFAULTS["time_limit_s"], threads: int = 1,
-               days: Sequence[Instance] | None = None, log=None) -> list[DayResult]:
+               days: Sequence[Instance] | None = None, run: TrainedRun | None = None,
+               log=None) -> list[DayResult]:
     """Run ``method`` on every day of ``scenarios`` from ``placement`` ((N,) ids).
 
-    ``days``: the scenario instances if already built (else built here).
+    ``days``: the scenario instances if already built (else built here); ``run``: the
+    trained run of ma_dqn / ma_dqn_stoch.
     """
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; expected one of {list(METHODS)}")
@@ -180,7 +198,7 @@ def run_method(method: str, mean: Instance, scenarios: Scenarios, placement: np.
             out.append(hindsight_day(resolver, day, placement, s))
     else:
         policy = make_policy(method, mean, opt_actions=opt_actions, futures=futures,
-                             time_limit_s=time_limit_s, threads=threads)
+                             time_limit_s=time_limit_s, threads=threads, run=run)
         resolver = getattr(policy, "resolver", None)  # the rolling-horizon model, if any
         for s, day in enumerate(days):
             r = run_online(day, policy, placement)
@@ -260,15 +278,27 @@ def score_method(method: str, mean: Instance, scenarios: Scenarios, placement: n
                  *, opt_actions: np.ndarray | None = None, seed: int | None = None,
                  demand: DemandModel | None = None, scenario_seed: int = DEFAULTS["seed"],
                  futures: int = DEFAULTS["mpc_saa"]["futures"], time_limit_s: float = DEFAULTS["time_limit_s"],
-                 threads: int = 1, log=None) -> pd.DataFrame:
+                 threads: int = 1, run_dir: str | Path | None = None, log=None) -> pd.DataFrame:
     """Run ``method`` on every day, write its plan file, replay it, return its rows.
 
     mpc_saa draws its ``futures`` lookahead days from the training stream of
     ``scenario_seed`` with ``demand``'s model (:func:`saa_futures`, run seed ``seed``),
-    none equal to a test day. Raises RuntimeError when a day's written plan does not
-    replay to its profit.
+    none equal to a test day. ma_dqn / ma_dqn_stoch act with the network of ``run_dir``
+    (its seed is the rows' seed; ``seed``, if given, must agree; an ma_dqn_stoch run must
+    have been trained on sampled days, an ma_dqn run on the mean day). Raises
+    RuntimeError when a day's written plan does not replay to its profit.
     """
-    fut = None
+    fut, run = None, None
+    if method in TRAINED_METHODS:
+        if run_dir is None:
+            raise ValueError(f"{method} needs a trained run directory")
+        run = load_run(run_dir, mean)
+        if run.stochastic != (method == "ma_dqn_stoch"):
+            kind = "sampled days" if run.stochastic else "the mean day"
+            raise ValueError(f"{run_dir}: a network trained on {kind} is not method {method}")
+        if seed is not None and int(seed) != run.seed:
+            raise ValueError(f"{run_dir}: the run has seed {run.seed}, not {seed}")
+        seed = run.seed
     if method == "mpc_saa":
         if seed is None:
             raise ValueError("mpc_saa is seeded: give its seed")
@@ -276,7 +306,7 @@ def score_method(method: str, mean: Instance, scenarios: Scenarios, placement: n
                           exclude=scenarios.demand)
     days = [scenario_instance(mean, scenarios.demand[s], s) for s in range(len(scenarios))]
     results = run_method(method, mean, scenarios, placement, opt_actions=opt_actions, futures=fut,
-                         time_limit_s=time_limit_s, threads=threads, days=days, log=log)
+                         time_limit_s=time_limit_s, threads=threads, days=days, run=run, log=log)
     write_day_plans(out_plan, days, results)
     reports = replay_day_plans(out_plan, days)
     bad = [s for s, r in reports.items() if not r.ok or abs(r.profit - results[s].profit) >= 0.005]

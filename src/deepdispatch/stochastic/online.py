@@ -12,7 +12,8 @@ policy's actions up to step t depend on the day only through its demand of steps
 
 Policies here: :class:`OptPlanPolicy` (a fixed plan, e.g. the deterministic optimum's)
 and :class:`GreedyPolicy` (the greedy baseline of :mod:`deepdispatch.baselines` on the
-forecast); the rolling-horizon optimisers are in :mod:`deepdispatch.stochastic.mpc`.
+forecast); the rolling-horizon optimisers are in :mod:`deepdispatch.stochastic.mpc`, the
+trained networks in :mod:`deepdispatch.stochastic.trained`.
 """
 
 from __future__ import annotations

@@ -2,22 +2,28 @@
 
 Pure functions of the config's ``stochastic`` section, so the rule file holds rules only
 (``snakemake --lint``) and the logic is tested here. A *run* of a method is its name, or
-``{method}/seed{seed}`` for a seeded method (mpc_saa), as in ``results/plans/``.
+``{method}/seed{seed}`` for a seeded method (mpc_saa, ma_dqn, ma_dqn_stoch), as in
+``results/plans/``. The trained methods read a training run: ``ma_dqn`` the pipeline's
+(``results/train/ma_dqn/seed{seed}/{case}/``), ``ma_dqn_stoch`` the stage's own
+(:data:`STOCH_TRAIN_DIR`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from typing import Any
 
-from deepdispatch.stochastic.defaults import SEEDED_METHODS
+from deepdispatch.stochastic.defaults import SEEDED_METHODS, TRAINED_METHODS
 from deepdispatch.stochastic.scenarios import DemandModel
 
-__all__ = ["RUN_PATTERN", "stage_cases", "saa_cases", "sweep_cases", "sweep_demands", "run_files", "run_params",
+__all__ = ["RUN_PATTERN", "STOCH_TRAIN_DIR", "stage_cases", "saa_cases", "stoch_train_cases", "method_cases",
+           "sweep_cases", "sweep_demands", "run_files", "trained_run_files", "stoch_train_hyper", "run_params",
            "run_minutes"]
 
-RUN_PATTERN = r"(hindsight|opt_plan|mpc|greedy|mpc_saa/seed\d+)"  # the {run} wildcard
+RUN_PATTERN = r"(hindsight|opt_plan|mpc|greedy|(mpc_saa|ma_dqn|ma_dqn_stoch)/seed\d+)"  # the {run} wildcard
+STOCH_TRAIN_DIR = "results/stochastic/train/ma_dqn_stoch/seed{seed}/{case}"  # ma_dqn_stoch's runs
 
 
 def stage_cases(stoch: dict[str, Any], case_ids: Sequence[str]) -> list[str]:
@@ -35,6 +41,22 @@ def saa_cases(stoch: dict[str, Any], cases: Sequence[str]) -> list[str]:
     return [c for c in stoch["mpc_saa"]["cases"] if c in cases]
 
 
+def stoch_train_cases(stoch: dict[str, Any], cases: Sequence[str]) -> list[str]:
+    """ma_dqn_stoch's cases among the stage's ``cases`` (``stochastic.ma_dqn_stoch.cases``,
+    null = all of them; others are skipped)."""
+    wanted = stoch["ma_dqn_stoch"]["cases"]
+    return list(cases) if wanted is None else [c for c in wanted if c in cases]
+
+
+def method_cases(stoch: dict[str, Any], method: str, cases: Sequence[str]) -> list[str]:
+    """The cases ``method`` runs on among the stage's ``cases``."""
+    if method == "mpc_saa":
+        return saa_cases(stoch, cases)
+    if method == "ma_dqn_stoch":
+        return stoch_train_cases(stoch, cases)
+    return list(cases)
+
+
 def sweep_cases(stoch: dict[str, Any], cases: Sequence[str]) -> list[str]:
     """The sweep's cases among the stage's ``cases`` (others are skipped)."""
     return [c for c in stoch["sweep"]["cases"] if c in cases]
@@ -45,18 +67,38 @@ def sweep_demands(stoch: dict[str, Any]) -> dict[str, dict[str, Any]]:
     return {DemandModel.from_dict(d).label(): d for d in stoch["sweep"]["demands"]}
 
 
-def run_files(stoch: dict[str, Any], kind: str, cases: Sequence[str], saa: Sequence[str], seeds: Sequence[int],
+def run_files(stoch: dict[str, Any], kind: str, cases: Sequence[str], seeds: Sequence[int],
               prefix: str = "results/stochastic") -> list[str]:
-    """``{prefix}/{kind}/{run}/{case}.csv`` of every configured method on ``cases``
-    (mpc_saa only on ``saa``; seeded methods once per seed)."""
+    """``{prefix}/{kind}/{run}/{case}.csv`` of every configured method on its cases among
+    ``cases`` (:func:`method_cases`; seeded methods once per seed)."""
     out = []
     for m in stoch["methods"]:
-        for c in cases:
-            if m == "mpc_saa" and c not in saa:
-                continue
+        for c in method_cases(stoch, m, cases):
             runs = [f"{m}/seed{s}" for s in seeds] if m in SEEDED_METHODS else [m]
             out += [f"{prefix}/{kind}/{r}/{c}.csv" for r in runs]
     return out
+
+
+def trained_run_files(run: str, case: str) -> list[str]:
+    """The training run files (model.zip, hyperparameters.json) a run of a trained method
+    acts with; [] for the other methods."""
+    method, seed = _split_run(run)
+    if method not in TRAINED_METHODS:
+        return []
+    d = (f"results/train/ma_dqn/seed{seed}/{case}" if method == "ma_dqn"
+         else STOCH_TRAIN_DIR.format(seed=seed, case=case))
+    return [f"{d}/model.zip", f"{d}/hyperparameters.json"]
+
+
+def stoch_train_hyper(stoch: dict[str, Any], train_cfg: dict[str, Any]) -> dict[str, Any]:
+    """ma_dqn_stoch's hyperparameters as a dict: ma_dqn's under ``train.profile`` (with
+    its overrides), with ``stochastic.ma_dqn_stoch.eval_every_episodes``."""
+    from deepdispatch.agents.profiles import resolve_hyper, with_overrides
+
+    hyper = with_overrides(resolve_hyper(train_cfg, "ma_dqn"),
+                           {"eval_every_episodes": int(stoch["ma_dqn_stoch"]["eval_every_episodes"])},
+                           where="stochastic.ma_dqn_stoch")
+    return dataclasses.asdict(hyper)
 
 
 def _split_run(run: str) -> tuple[str, int | None]:
@@ -84,7 +126,8 @@ def run_params(stoch: dict[str, Any], run: str, case: str, demand: str | None = 
 
 
 def run_minutes(stoch: dict[str, Any], run: str, sweep: bool = False) -> int:
-    """Runtime request (minutes): about K / 6 s per day for mpc_saa, 0.5 s for the others."""
+    """Runtime request (minutes): about K / 6 s per day for mpc_saa, 0.5 s for the others
+    (the trained methods take a few milliseconds per day)."""
     days = stoch["sweep"]["test_days"] if sweep else stoch["test_days"]
     per_day = stoch["mpc_saa"]["futures"] / 6 if run.startswith("mpc_saa") else 0.5
     return 5 + math.ceil(days * per_day / 60)

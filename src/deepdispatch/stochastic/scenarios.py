@@ -163,8 +163,9 @@ def sample_days(inst: Instance, model: DemandModel, seed: int, n: int, stream: s
 
 
 def training_days(inst: Instance, model: DemandModel, seed: int,
-                  exclude: np.ndarray | None = None) -> Iterator[np.ndarray]:
-    """Endless training days (T, M+1, M+1) of the ``train`` stream, in order.
+                  exclude: np.ndarray | None = None, first: int = 0) -> Iterator[np.ndarray]:
+    """Endless training days (T, M+1, M+1) of the ``train`` stream, in order from day
+    ``first``.
 
     Any day equal to one of ``exclude`` (test days, shape (S, T, M+1, M+1)) is skipped,
     so training days never equal test days. Raises :class:`ScenarioError` after
@@ -173,7 +174,7 @@ def training_days(inst: Instance, model: DemandModel, seed: int,
     banned = set()
     if exclude is not None:
         banned = {np.ascontiguousarray(d, dtype=np.int64).tobytes() for d in exclude}
-    s, skipped = 0, 0
+    s, skipped = int(first), 0
     while True:
         day = sample_days(inst, model, seed, 1, stream="train", first=s)[0]
         s += 1

@@ -3,7 +3,7 @@ description: >-
   Online dispatch on sampled days (issue 16, SPEC section 9); documented in
   config/README.md, defaults in config/config.yaml (= deepdispatch.stochastic.defaults).
 additionalProperties: false
-required: [demand, test_days, seed, cases, methods, time_limit_s, mpc_saa, sweep]
+required: [demand, test_days, seed, cases, methods, time_limit_s, mpc_saa, ma_dqn_stoch, sweep]
 properties:
   demand: &demand_model
     type: object
@@ -43,7 +43,7 @@ properties:
     type: array
     uniqueItems: true
     minItems: 1
-    items: {type: string, enum: [hindsight, opt_plan, mpc, mpc_saa, greedy]}
+    items: {type: string, enum: [hindsight, opt_plan, mpc, mpc_saa, greedy, ma_dqn, ma_dqn_stoch]}
     contains: {const: hindsight}
     description: methods run on every day (hindsight is required, the bound of the others)
   time_limit_s:
@@ -64,6 +64,24 @@ properties:
         uniqueItems: true
         items: {type: string, pattern: "^M[0-9]+_N[0-9]+_[A-Z]+$"}
         description: cases mpc_saa runs on (those of the stage's cases; others are skipped)
+  ma_dqn_stoch:
+    type: object
+    additionalProperties: false
+    required: [cases, eval_days, eval_every_episodes]
+    properties:
+      cases:
+        description: cases ma_dqn_stoch trains and runs on (those of the stage's cases); null = all of them
+        type: [array, "null"]
+        uniqueItems: true
+        items: {type: string, pattern: "^M[0-9]+_N[0-9]+_[A-Z]+$"}
+      eval_days:
+        type: integer
+        minimum: 1
+        description: held-out training days on which keep-best scores a network (mean online profit)
+      eval_every_episodes:
+        type: integer
+        minimum: 1
+        description: greedy evaluation period in episodes (overrides the profile's)
   sweep:
     type: object
     additionalProperties: false

@@ -1,0 +1,200 @@
+"""Trained dispatchers online (SPEC section 9): ``ma_dqn`` and ``ma_dqn_stoch``.
+
+Acting online
+-------------
+:class:`QNetworkPolicy` is the greedy policy of a trained MA-DQN network behind the
+:class:`~deepdispatch.stochastic.online.OnlinePolicy` interface. It holds a
+:class:`~deepdispatch.envs.multi.SequentialCore` of the case's *mean* instance, and at
+step t it begins that core's step t from the real state and step t's realized requests
+(:meth:`~deepdispatch.envs.multi.SequentialCore.start_step`); the aircraft then decide in
+aircraft order exactly as in training (the same observations, provisional state and
+masks), and the joint action is returned to the runner, which applies it to the day
+through the dynamics. The core's observation reads step t's remaining demand from the
+realized requests and its next-step features (outbound demand of step t+1, E(t+1)) from
+the mean instance, so the policy is non-anticipative by construction. On the mean day it
+is the run's own greedy plan (tested).
+
+Methods
+-------
+- ``ma_dqn``: the networks the pipeline trains on the mean day
+  (``results/train/ma_dqn/seed{seed}/{case}/``), one run per trained seed.
+- ``ma_dqn_stoch``: :func:`train_stochastic`, MA-DQN with the same profile trained on
+  sampled training days: every training episode is played on a fresh day of the
+  ``train`` stream (:func:`~deepdispatch.stochastic.scenarios.training_days`), never a
+  test day, through :func:`deepdispatch.agents.train.train`'s ``demand_sampler``; the
+  environment's observations are the online ones (realized requests of step t, the
+  mean's next step), so the network learns on what it will see. Keep-best ranks the
+  greedy evaluations by the network's mean online profit on ``eval_days`` fixed
+  training days held out from the training episodes (``score``): run seed r uses the
+  training-stream days from r x :data:`SEED_BLOCK` on, the first ``eval_days`` of them for
+  the evaluations and the rest, in order, one per episode (test days skipped). Its
+  ``hyperparameters.json`` records that under :data:`STOCH_KEY`.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import warnings
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from deepdispatch.agents.profiles import MAHyper, hyper_from_dict
+from deepdispatch.envs.multi import SequentialCore
+from deepdispatch.instance import Instance
+from deepdispatch.stochastic.online import run_online
+from deepdispatch.stochastic.scenarios import DemandModel, scenario_instance, training_days
+
+__all__ = ["SEED_BLOCK", "STOCH_KEY", "TrainedRun", "load_run", "QNetworkPolicy", "online_profit",
+           "stochastic_days", "train_stochastic"]
+
+if TYPE_CHECKING:  # torch and stable-baselines3 are imported only where a network is used
+    from deepdispatch.agents.dqn import NumpyQ
+
+log = logging.getLogger(__name__)
+
+SEED_BLOCK = 1_000_000  # training-stream days reserved for each run seed of ma_dqn_stoch
+STOCH_KEY = "training_demand"  # hyperparameters.json: how an ma_dqn_stoch run's days were drawn
+
+
+@dataclass(frozen=True)
+class TrainedRun:
+    """A trained MA-DQN run: its greedy Q-values (``q``), hyperparameters, the record of
+    ``hyperparameters.json`` and the placement (N,) it was trained from."""
+
+    path: Path
+    q: NumpyQ
+    hyper: MAHyper
+    record: dict[str, Any]
+    placement: np.ndarray
+
+    @property
+    def seed(self) -> int:
+        return int(self.record["seed"])
+
+    @property
+    def stochastic(self) -> bool:
+        """Trained on sampled days (ma_dqn_stoch)?"""
+        return STOCH_KEY in self.record
+
+
+def load_run(run_dir: str | Path, inst: Instance) -> TrainedRun:
+    """Load the run written by :func:`deepdispatch.agents.train.train` into ``run_dir``
+    (``model.zip``, ``hyperparameters.json``) for the case of ``inst``; ValueError when it
+    is not an ma_dqn run of that case, FileNotFoundError when a file is missing."""
+    from deepdispatch.agents.dqn import DispatchDQN, NumpyQ
+
+    run = Path(run_dir)
+    files = [run / "model.zip", run / "hyperparameters.json"]
+    missing = [str(p) for p in files if not p.exists()]
+    if missing:
+        raise FileNotFoundError(f"a trained method needs a training run; missing {', '.join(missing)}")
+    record = json.loads(files[1].read_text())
+    for key in ("method", "case", "placement", "seed"):
+        if key not in record:
+            raise ValueError(f"{files[1]}: key {key!r} missing (expected the file written by train)")
+    if record["method"] != "ma_dqn":
+        raise ValueError(f"{files[1]}: a {record['method']} run; online dispatch needs an ma_dqn network")
+    if record["case"] != inst.case:
+        raise ValueError(f"{files[1]}: the run was trained on {record['case']}, not on {inst.case}")
+    hyper = hyper_from_dict("ma_dqn", record, source=str(files[1]))
+    placement = np.asarray(record["placement"], dtype=np.int64)
+    inst.check_placement(placement, what=f"placement of {files[1]}")
+    with warnings.catch_warnings():
+        # SB3 re-warns on load that n_steps is handled by the saved NStepReplayBuffer
+        warnings.filterwarnings("ignore", message=".*n_steps=.*is ignored")
+        model = DispatchDQN.load(files[0], device="cpu")
+    return TrainedRun(path=run, q=NumpyQ(model.q_net), hyper=hyper, record=record, placement=placement)
+
+
+class QNetworkPolicy:
+    """The greedy policy of an MA-DQN network acting online (module docstring).
+
+    mean: the case's mean instance (the one the network's observations are built on);
+    q: :class:`~deepdispatch.agents.dqn.NumpyQ` (or anything with ``act(obs) -> code``);
+    hyper: the run's hyperparameters (reward, observation options); placement: any valid
+    placement (N,) (the core needs one to exist; each step begins from the given state).
+    """
+
+    def __init__(self, mean: Instance, q, hyper: MAHyper, placement: np.ndarray):
+        if not isinstance(hyper, MAHyper):
+            raise ValueError(f"QNetworkPolicy needs MA-DQN hyperparameters, got {type(hyper).__name__}")
+        self.q = q
+        self.core = SequentialCore(mean, placement, hyper.reward, obs_mask=hyper.masking,
+                                   obs_extra=hyper.obs_extra)
+        self.status = "ok"
+
+    def reset(self, placement: np.ndarray) -> None:
+        self.status = "ok"
+
+    def act(self, t, location, battery_kwh, demand_t):
+        core = self.core
+        core.start_step(t, location, battery_kwh, demand_t)
+        for i in range(core.fa.N):
+            mask = core.mask(i)
+            core.decide(self.q.act(core.observe(i, mask)))  # the last one closes the core's step
+        return core.actions[t].copy()
+
+
+def online_profit(q, hyper: MAHyper, mean: Instance, placement: np.ndarray, days: Sequence[Instance]) -> float:
+    """Mean profit ($) of the network's online policy over ``days`` (day instances) from
+    ``placement``: what ``ma_dqn_stoch``'s keep-best ranks networks by."""
+    policy = QNetworkPolicy(mean, q, hyper, placement)
+    return float(np.mean([run_online(day, policy, placement).profit for day in days]))
+
+
+def stochastic_days(mean: Instance, demand: DemandModel, scenario_seed: int, run_seed: int, eval_days: int,
+                    exclude: np.ndarray | None = None) -> tuple[np.ndarray, Iterator[np.ndarray]]:
+    """(evaluation days (K, T, M+1, M+1), the training episodes' days) of run seed
+    ``run_seed`` (module docstring): training-stream days of ``scenario_seed`` from
+    ``run_seed * SEED_BLOCK`` on, none equal to a day of ``exclude`` (the test days)."""
+    if int(eval_days) < 1:
+        raise ValueError(f"ma_dqn_stoch needs at least one evaluation day, got {eval_days}")
+    it = training_days(mean, demand, scenario_seed, exclude=exclude, first=int(run_seed) * SEED_BLOCK)
+    held_out = np.stack([next(it) for _ in range(int(eval_days))])
+    return held_out, it
+
+
+def train_stochastic(mean: Instance, seed: int, out_dir: str | Path | None, hyper: MAHyper,
+                     placement: np.ndarray, *, profile: str, demand: DemandModel | None = None,
+                     scenario_seed: int = 0, eval_days: int = 10, exclude: np.ndarray | None = None,
+                     threads: int = 1):
+    """Train ``ma_dqn_stoch`` (module docstring) on the case whose mean instance is
+    ``mean``; ``exclude``: its test days (S, T, M+1, M+1). Writes the run's files like
+    :func:`deepdispatch.agents.train.train` (``plan.csv``: its greedy plan on the mean
+    day) and records the days in ``hyperparameters.json`` under :data:`STOCH_KEY`.
+    Returns the :class:`~deepdispatch.agents.train.TrainResult`."""
+    from deepdispatch.agents.dqn import NumpyQ
+    from deepdispatch.agents.train import train
+
+    demand = demand or DemandModel()
+    held_out, days = stochastic_days(mean, demand, scenario_seed, seed, eval_days, exclude)
+    eval_insts = [scenario_instance(mean, d, k) for k, d in enumerate(held_out)]
+    drawn, scores = [0], [-np.inf]
+
+    def sampler() -> np.ndarray:
+        drawn[0] += 1
+        return next(days)
+
+    def score(q_net) -> float:
+        value = online_profit(NumpyQ(q_net), hyper, mean, placement, eval_insts)
+        scores[0] = max(scores[0], value)
+        return value
+
+    res = train(mean, "ma_dqn", seed, out_dir, hyper, placement, profile=profile, threads=threads,
+                demand_sampler=sampler, score=score)
+    record = {"demand": {"distribution": demand.distribution, "dispersion": demand.dispersion,
+                         "sigma": demand.sigma}, "label": demand.label(), "scenario_seed": int(scenario_seed),
+              "stream": "train", "first_day": int(seed) * SEED_BLOCK, "eval_days": int(eval_days),
+              "episode_days_drawn": drawn[0], "test_days_excluded": 0 if exclude is None else len(exclude),
+              "best_eval_profit": round(scores[0], 6)}
+    res.hyper[STOCH_KEY] = record
+    if out_dir is not None:
+        (Path(out_dir) / "hyperparameters.json").write_text(json.dumps(res.hyper, indent=1) + "\n")
+    log.info("ma_dqn_stoch %s seed %d: %d training days drawn, kept network from episode %s", mean.case,
+             seed, drawn[0], res.best_episode)
+    return res
