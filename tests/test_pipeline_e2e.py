@@ -1,4 +1,8 @@
-"""End to end: the whole workflow on config/test.yaml in a temporary directory."""
+"""End to end: the whole workflow on config/test.yaml in a temporary directory.
+
+The run is the session's reference run (``tests/conftest.py``: ``reference_run``), which
+``tests/test_infra.py`` compares its SLURM, interrupted and repeated runs against.
+"""
 
 from __future__ import annotations
 
@@ -18,11 +22,8 @@ TEST_CONFIG = str(REPO / "config/test.yaml")
 
 
 @pytest.fixture(scope="module")
-def run_dir(tmp_path_factory):
-    work = tmp_path_factory.mktemp("e2e")
-    res = run_snakemake(["--cores", "2", "--configfile", TEST_CONFIG], work, timeout=900)
-    assert res.returncode == 0, (res.stdout + res.stderr)[-5000:]
-    return work
+def run_dir(reference_run):
+    return reference_run
 
 
 @pytest.fixture(scope="module")
@@ -78,10 +79,9 @@ def test_rerun_has_nothing_to_do(run_dir):
     assert "Nothing to be done" in res.stdout + res.stderr, (res.stdout + res.stderr)[-2000:]
 
 
-def test_report_renders_every_figure_and_table(run_dir):
-    out = run_dir / "report.html"
-    res = run_snakemake(["--configfile", TEST_CONFIG, "--report", str(out)], run_dir, timeout=600)
-    assert res.returncode == 0, (res.stdout + res.stderr)[-3000:]
+def test_report_renders_every_figure_and_table(run_dir, reference_report):
+    # reference_report: `snakemake --report run_dir/report.html` (it must succeed)
+    out = reference_report
     html = out.read_text(errors="replace")
     figures = sorted((run_dir / "results/figures").glob("*.png"))
     assert figures, "no figures were produced"
