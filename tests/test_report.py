@@ -547,3 +547,10 @@ def test_evaluate_and_report_rules_on_fake_results(tmp_path):
     assert re.search(r"``prices\.suppliers\.\w+\.periods\[0\]\.price_per_kwh``\n\s+- no value", notes)
     check_rst(notes)
     assert json.loads((tmp_path / "results/inputs/metadata.json").read_text())
+
+
+def test_replay_table_shows_seeds_as_integers():
+    check = pd.DataFrame({"case": ["M3_N5_HDB"] * 2, "method": ["opt", "ma_dqn"], "seed": [np.nan, 0.0],
+                          "replayed_profit": [1.0, 2.0], "row_profit": [1.0, 2.0], "max_abs_diff": [0.0, 0.0],
+                          "ok": [True, True]})
+    assert T.replay_table(check).body["seed"].tolist() == ["\u2013", "0"]

@@ -495,7 +495,7 @@ def replay_table(check: pd.DataFrame) -> Table:
     """The plan replay check as a table."""
     body = pd.DataFrame(
         {
-            "seed": [DASH if pd.isna(s) else str(s) for s in check["seed"]],
+            "seed": [DASH if pd.isna(s) else str(int(s)) for s in check["seed"]],
             "replayed ($)": [fmt_number(v) for v in check["replayed_profit"]],
             "reported ($)": [fmt_number(v) for v in check["row_profit"]],
             "max diff ($)": [fmt_number(v, 6) for v in check["max_abs_diff"]],
