@@ -7,7 +7,7 @@
 from pathlib import Path
 
 from deepdispatch.agents.profiles import trained_method
-from deepdispatch.config import cases, parse_case, validate_config
+from deepdispatch.config import cases, validate_config
 from deepdispatch.snakemake_compat import single_reevaluation_timer
 
 validate_config(config, source="workflow config")

@@ -7,11 +7,12 @@
 # demand models (the trained methods with the same networks).
 # Target: `snakemake --cores 2 stochastic`.
 # Library: src/deepdispatch/stochastic/; scripts: workflow/scripts/stochastic_*.py.
-# Uses CASE_IDS, SEEDS and parse_case of common.smk (included first by the Snakefile).
+# Uses CASE_IDS and SEEDS of common.smk (included first by the Snakefile).
 #
 # A run of a method is `{run}` in the paths: the method, or `{method}/seed{seed}` for a
 # seeded one (mpc_saa, ma_dqn, ma_dqn_stoch), as in results/plans/.
 
+from deepdispatch.config import parse_case
 from deepdispatch.stochastic.paths import (
     RUN_PATTERN,
     STOCH_TRAIN_DIR,
