@@ -5,6 +5,8 @@ import math
 
 import yaml
 
+from deepdispatch.config import parse_case
+
 SOURCES = yaml.safe_load((RESOURCES / "sources.yaml").read_text())
 DOWNLOADS = RESOURCES / "downloads"
 
