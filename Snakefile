@@ -15,6 +15,7 @@ include: "workflow/rules/train.smk"
 include: "workflow/rules/evaluate.smk"
 include: "workflow/rules/report.smk"
 include: "workflow/rules/stochastic.smk"
+include: "workflow/rules/study_regime.smk"
 
 
 rule all:
@@ -54,3 +55,12 @@ rule stochastic:
         rules.stochastic_tables.output,
         rules.stochastic_sweep_table.output,
         rules.stochastic_figures.output,
+
+
+# The study regime (issue 18): the inputs implied by the study's published OPT profits, the
+# study's methods on them, and the two-regime gap table; not in `all` (it retrains every
+# case on the implied instances).
+rule study_regime:
+    input:
+        rules.report_study_regime.output,
+        rules.replay_check_study_regime.output,

@@ -209,3 +209,21 @@ stochastic:
     demands:
       - {distribution: negative_binomial, dispersion: 10.0, sigma: 0.0}
       - {distribution: negative_binomial, dispersion: 2.0, sigma: 0.0}
+
+# --- study regime (issue 18): the demand, lengths and prices implied by the study's OPT ---
+# `snakemake --cores 2 study_regime` (not in the default run). Parameters fitted so that our
+# exact optima match the study's published OPT profits (Table 3): labelled as implied by the
+# study's results, never observed. Every key is documented in config/README.md.
+study_regime:
+  parameters: null          # null: fit them; or {demand, route_length_factor, range_factor, price_supplier, prices}
+  fit:
+    demand_bounds: [0.25, 8.0]        # every demand multiplier (block x route group)
+    route_length_bounds: [0.9, 1.1]   # the global route-length factor; null = not fitted
+    range_bounds: [1.0, 1.2]          # the range factor (same battery); null = not fitted
+    price_supplier: pge_bev           # its null-priced periods are implied; null = prices as configured
+    price_bounds: [0.05, 1.0]         # $/kWh
+    passes: 3                         # cycles of the coordinate search
+    grid: 7                           # grid points of each 1-D search
+    refine: 5                         # golden-section steps after the grid
+    tolerance: 0.05                   # "within 5%" of the study's OPT (issue 18's target)
+  methods: [opt, greedy, ma_dqn, ma_dqn_rollout, sa_dqn, sa_dqn_rollout]

@@ -20,6 +20,8 @@ from typing import Any
 import yaml
 
 from deepdispatch.agents.profiles import key_hint, profiles_schema, resolve_hyper, trained_method
+from deepdispatch.inputs.common import InputError
+from deepdispatch.inputs.regime import RegimeParameters, demand_groups, implied_periods
 
 __all__ = ["ConfigError", "config_schema", "validate_config", "load_config", "cases", "Case", "parse_case"]
 
@@ -115,11 +117,26 @@ def validate_config(config: dict[str, Any], source: str = "config") -> dict[str,
                 resolve_hyper(train, method, profile)
             except ValueError as exc:
                 raise ConfigError(f"{source}: key 'train.profiles': {exc}") from None
+    _validate_study_regime(config, source)
     all_cases = {c.id for c in cases(config)}
     for i, c in enumerate(config["train"].get("sa_dqn_cases", [])):
         if c not in all_cases:
             raise ConfigError(f"{source}: key 'train.sa_dqn_cases[{i}]': '{c}' is not a case of the grid")
     return config
+
+
+def _validate_study_regime(config: dict[str, Any], source: str) -> None:
+    """Given study-regime parameters name every block and demand group of the grid."""
+    sr = config["study_regime"]
+    suppliers = config["prices"]["suppliers"]
+    try:
+        implied_periods(suppliers, sr["fit"]["price_supplier"])
+        if sr["parameters"] is not None:
+            base = min(config["grid"]["M"])
+            groups = demand_groups(max(config["grid"]["M"]), base)
+            RegimeParameters.from_dict(sr["parameters"], list(config["grid"]["blocks"]), groups, suppliers)
+    except InputError as exc:
+        raise ConfigError(f"{source}: key {exc}") from None
 
 
 def load_config(*paths: str | Path) -> dict[str, Any]:

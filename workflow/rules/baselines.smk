@@ -17,7 +17,7 @@ rule baseline_greedy:
         "results/benchmarks/baseline_greedy/{case}.tsv"
     params:
         method="greedy",
-        case="{case}",
+        case=bare_case,
         seed=None,
     threads: 1
     resources:
@@ -42,7 +42,7 @@ rule baseline_random:
         "results/benchmarks/baseline_random/seed{seed}/{case}.tsv"
     params:
         method="random",
-        case="{case}",
+        case=bare_case,
         seed=lambda wc: int(wc.seed),
     threads: 1
     resources:

@@ -42,10 +42,21 @@ def method_seeds(method):
     return PAPER_SEEDS if method.endswith("_paper") else SEEDS
 
 
+# The study regime's cases (issue 18: instances implied by the study's published OPT
+# profits) are the grid's cases under this folder: results/instances/study_regime/{case}.json,
+# results/plans/{method}/[seed{seed}/]study_regime/{case}.csv, ... : the same rules make them.
+REGIME = "study_regime"
+
+
 wildcard_constraints:
-    case=r"M\d+_N\d+_[A-Z]+",
+    case=r"(study_regime/)?M\d+_N\d+_[A-Z]+",
     method=r"[a-z_]+",
     seed=r"\d+",
+
+
+def bare_case(wildcards):
+    """The grid id of a case wildcard (its study-regime folder, if any, dropped)."""
+    return wildcards.case.rsplit("/", 1)[-1]
 
 
 def case_methods(case_id):
@@ -67,10 +78,14 @@ def run_paths(kind, method, case_id):
     return [f"results/{kind}/{method}/{case_id}.csv"]
 
 
-def all_paths(kind, methods=None):
+def all_paths(kind, methods=None, regime=None):
+    """Paths of every configured run (kind: 'plans' or 'rows'); regime=REGIME: the study
+    regime's runs (its cases, the methods of study_regime.methods)."""
     out = []
     for c in CASE_IDS:
         for m in case_methods(c):
+            if regime is not None and m not in config["study_regime"]["methods"]:
+                continue
             if methods is None or m in methods:
-                out += run_paths(kind, m, c)
+                out += run_paths(kind, m, c if regime is None else f"{regime}/{c}")
     return out

@@ -205,6 +205,7 @@ rule build_prices:
 
 rule build_instance:
     input:
+        unpack(_regime_inputs),
         vertiports="results/inputs/network/vertiports.csv",
         routes="results/inputs/network/routes.csv",
         daily="results/inputs/demand/daily_demand.csv",

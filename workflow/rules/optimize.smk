@@ -18,7 +18,7 @@ rule solve_opt:
     benchmark:
         "results/benchmarks/solve_opt/{case}.tsv"
     params:
-        case="{case}",
+        case=bare_case,
         time_limit_s=config["optimize"]["time_limit_s"],
         mip_rel_gap=config["optimize"]["mip_rel_gap"],
         seed=config["optimize"]["seed"],

@@ -31,7 +31,7 @@ def _train_priority(method):
     Jobs without a priority (rollouts, baselines, tables) fill the cores in between."""
     if trained_method(method)[0] == "sa_dqn":
         return 50
-    return lambda wc: parse_case(wc.case).N
+    return lambda wc: parse_case(bare_case(wc)).N
 
 
 # A training rule for each trained method (ma_dqn, sa_dqn with train.profile; their *_paper versions
@@ -58,7 +58,7 @@ for _method in TRAINED_METHODS:
             method=_method,
             algorithm=trained_method(_method)[0],
             profile=trained_method(_method, config["train"])[1],
-            case="{case}",
+            case=bare_case,
             seed=lambda wc: int(wc.seed),
             hyper=_train_hyper(_method),
             sa_max_actions=config["train"]["sa_max_actions"],
@@ -94,7 +94,7 @@ for _method in ("ma_dqn", "sa_dqn"):
             f"results/benchmarks/rollout_{_method}/seed{{seed}}/{{case}}.tsv"
         params:
             method=f"{_method}_rollout",
-            case="{case}",
+            case=bare_case,
             seed=lambda wc: int(wc.seed),
             passes=config["train"]["rollout"]["passes"],
             beam=config["train"]["rollout"]["beam"],

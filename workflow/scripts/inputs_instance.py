@@ -1,22 +1,34 @@
-"""One SPEC section 8 instance file (deepdispatch.inputs.instances)."""
+"""One SPEC section 8 instance file (deepdispatch.inputs.instances).
+
+A study-regime case (issue 18) also has input ``regime``, the fitted parameters
+(deepdispatch.inputs.regime): its tables are the default ones under those parameters.
+"""
 
 import json
 
 import pandas as pd
 
 from deepdispatch.inputs.instances import build_instance
+from deepdispatch.inputs.regime import load_fit, regime_inputs
 from deepdispatch.logs import script_logging
 
 with script_logging(snakemake) as log:
     i, p = snakemake.input, snakemake.params
+    tables = {
+        "routes": pd.read_csv(i.routes),
+        "daily": pd.read_csv(i.daily),
+        "demand": pd.read_csv(i.by_step),
+        "prices": pd.read_csv(i.prices),
+        "aircraft": p.aircraft,
+    }
+    if "regime" in i.keys():
+        params, base_size, suppliers = load_fit(i.regime)
+        tables = regime_inputs(params, p.case["block"], **tables, suppliers=suppliers, base_size=base_size)
+        log.info("%s: study regime (parameters implied by the study's OPT profits, %s)", p.case["case"], i.regime)
     data = build_instance(
         **p.case,
         vertiports=pd.read_csv(i.vertiports, dtype={"county_fips": str}),
-        routes=pd.read_csv(i.routes),
-        daily=pd.read_csv(i.daily),
-        demand=pd.read_csv(i.by_step),
-        prices=pd.read_csv(i.prices),
-        aircraft=p.aircraft,
+        **tables,
         economics=p.economics,
         min_daily_demand=float(p.min_daily_demand),
     )

@@ -32,9 +32,9 @@ def _departures_inputs(wildcards):
 
 
 def _case_params(wildcards):
-    c = parse_case(wildcards.case)
+    c = parse_case(bare_case(wildcards))
     return {
-        "case": wildcards.case,
+        "case": c.id,
         "M": c.M,
         "N": c.N,
         "block": c.block,
@@ -43,3 +43,10 @@ def _case_params(wildcards):
         "step_minutes": config["episode"]["step_minutes"],
         "pads": pads_for(c.N),
     }
+
+
+def _regime_inputs(wildcards):
+    """A study-regime case's instance also reads the fitted parameters (issue 18)."""
+    if wildcards.case.startswith(f"{REGIME}/"):
+        return {"regime": f"results/inputs/{REGIME}/parameters.json"}
+    return {}

@@ -1,0 +1,59 @@
+"""The two instance sets side by side (issue 18): gaps of every method on our instances and
+on the study regime's, the fit's residuals and parameters, two figures and a notes page.
+
+input: default_profit, regime_profit (profit tables of both sets), residuals, parameters
+(the calibration's), study (the study's files). params: methods (the methods compared;
+each runs in both sets), dpi. output: gaps_csv, summary, the tables ``regime_gap_{method}``,
+``regime_gap_summary``, ``regime_fit`` and ``regime_parameters`` as ``{table}_{md|tex|html}``
+(each in the folder of its output path), notes (reST), notes_html, profit_png/pdf, fit_png/pdf.
+"""
+
+import json
+from pathlib import Path
+
+import pandas as pd
+
+from deepdispatch.evaluate import load_study
+from deepdispatch.logs import script_logging
+from deepdispatch.report.notes import rst_to_html
+from deepdispatch.report.regime import (
+    regime_fit_figure,
+    regime_fit_table,
+    regime_gap_summary,
+    regime_gap_summary_table,
+    regime_gap_table,
+    regime_gaps,
+    regime_notes,
+    regime_parameters_table,
+    regime_profit_figure,
+)
+from deepdispatch.report.render import write_table
+from deepdispatch.style import save_figure
+
+with script_logging(snakemake) as log:
+    i, o, p = snakemake.input, snakemake.output, snakemake.params
+    study = load_study(Path(i.study[0]).parent)
+    default = pd.read_csv(i.default_profit)
+    regime = pd.read_csv(i.regime_profit)
+    residuals = pd.read_csv(i.residuals)
+    fit = json.loads(Path(i.parameters).read_text())
+    methods = list(p.methods)
+    summary = regime_gap_summary(default, regime, study, methods)
+    tables = [regime_gap_table(default, regime, study, m) for m in methods]
+    tables += [regime_gap_summary_table(summary), regime_fit_table(residuals, fit["tolerance"]),
+               regime_parameters_table(fit)]  # fmt: skip
+    for t in tables:
+        folder = Path(getattr(o, f"{t.name}_md")).parent
+        write_table(t, folder, formats=("md", "tex", "html"))
+        log.info("table %s -> %s", t.name, folder)
+    pd.concat([regime_gaps(default, regime, study, m) for m in methods], ignore_index=True).to_csv(o.gaps_csv, index=False)
+    summary.to_csv(o.summary, index=False)
+    for r in summary.itertuples():
+        log.info("%s, %s: %d case(s), mean gap %.3f%% (95%% CI %.3f-%.3f%%), max %.3f%% (%s)", r.method, r.regime,
+                 r.cases, r.gap_percent_mean, r.gap_percent_ci_low, r.gap_percent_ci_high, r.gap_percent_max,
+                 r.case_max)  # fmt: skip
+    rst = regime_notes(fit, residuals)
+    Path(o.notes).write_text(rst)
+    Path(o.notes_html).write_text(rst_to_html(rst))
+    save_figure(regime_profit_figure(default, regime, study), o.profit_png, o.profit_pdf, dpi=p.dpi)
+    save_figure(regime_fit_figure(residuals, fit), o.fit_png, o.fit_pdf, dpi=p.dpi)
