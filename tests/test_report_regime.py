@@ -341,7 +341,10 @@ class _Named(dict):
 def test_report_study_regime_script_writes_every_output(tmp_path, default, implied, residuals, fit):
     import matplotlib.pyplot as plt
 
-    default.to_csv(tmp_path / "profit.csv", index=False)
+    rows = []
+    for k, row in enumerate(default.to_dict("records")):  # one row file per run, as the rules write them
+        rows.append(tmp_path / f"row{k}.csv")
+        pd.DataFrame([row]).to_csv(rows[-1], index=False)
     implied.to_csv(tmp_path / "regime_profit.csv", index=False)
     residuals.to_csv(tmp_path / "residuals.csv", index=False)
     (tmp_path / "parameters.json").write_text(json.dumps(fit))
@@ -368,7 +371,7 @@ def test_report_study_regime_script_writes_every_output(tmp_path, default, impli
     out.mkdir()
     sm = _Named(
         input=_Named(
-            default_profit=str(tmp_path / "profit.csv"),
+            default_rows=[str(r) for r in rows],
             regime_profit=str(tmp_path / "regime_profit.csv"),
             residuals=str(tmp_path / "residuals.csv"),
             parameters=str(tmp_path / "parameters.json"),

@@ -78,7 +78,9 @@ use rule replay_check as replay_check_study_regime with:
 
 rule report_study_regime:
     input:
-        default_profit="results/tables/profit.csv",
+        # the default run's rows of the compared methods only (not its whole profit table:
+        # the target then trains nothing the comparison does not show)
+        default_rows=all_paths("rows", methods=set(REGIME_METHODS)),
         regime_profit=f"results/tables/{REGIME}/profit.csv",
         residuals=f"results/inputs/{REGIME}/residuals.csv",
         parameters=f"results/inputs/{REGIME}/parameters.json",

@@ -1,7 +1,8 @@
 """The two instance sets side by side (issue 18): gaps of every method on our instances and
 on the study regime's, the fit's residuals and parameters, two figures and a notes page.
 
-input: default_profit, regime_profit (profit tables of both sets), residuals, parameters
+input: default_rows (the default run's profit rows of the compared methods), regime_profit
+(the study regime's profit table), residuals, parameters
 (the calibration's), study (the study's files). params: methods (the methods compared;
 each runs in both sets), dpi. output: gaps_csv, summary, the tables ``regime_gap_{method}``,
 ``regime_gap_summary``, ``regime_fit`` and ``regime_parameters`` as ``{table}_{md|tex|html}``
@@ -28,12 +29,13 @@ from deepdispatch.report.regime import (
     regime_profit_figure,
 )
 from deepdispatch.report.render import write_table
+from deepdispatch.results import collect_rows
 from deepdispatch.style import save_figure
 
 with script_logging(snakemake) as log:
     i, o, p = snakemake.input, snakemake.output, snakemake.params
     study = load_study(Path(i.study[0]).parent)
-    default = pd.read_csv(i.default_profit)
+    default = collect_rows(list(i.default_rows))
     regime = pd.read_csv(i.regime_profit)
     residuals = pd.read_csv(i.residuals)
     fit = json.loads(Path(i.parameters).read_text())

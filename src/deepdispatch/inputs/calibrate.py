@@ -39,7 +39,7 @@ from deepdispatch.optimize import solve
 
 from .common import BIN_MINUTES, BINS_PER_DAY, InputError, hhmm_to_minutes
 from .instances import build_instance
-from .regime import BASE_GROUP, RegimeParameters, implied_periods, regime_inputs, route_group
+from .regime import BASE_GROUP, RegimeParameters, demand_groups, implied_periods, regime_inputs
 
 __all__ = ["FitSettings", "FitResult", "RegimeBuilder", "fit_regime", "score_regime", "residual_table"]
 
@@ -99,7 +99,7 @@ class RegimeBuilder:
         self.suppliers = suppliers
         self.base_size = int(base_size)
         self.blocks = list(dict.fromkeys(c["block"] for c in cases))
-        self.groups = sorted({g for g in _groups_of(tables["routes"], base_size)}, key=_group_order)
+        self.groups = demand_groups(max(int(c["M"]) for c in cases), self.base_size)
 
     def block_inputs(self, params: RegimeParameters, block: str) -> dict[str, Any]:
         t = self.tables
@@ -145,14 +145,6 @@ class RegimeBuilder:
             bins = set(np.nonzero(~np.isclose(a, b))[0].tolist())
             return [cid for cid, c in self.cases.items() if bins & set(_case_bins(c))]
         return list(self.cases)
-
-
-def _group_order(g: str) -> tuple[int, str]:
-    return (0, "") if g == BASE_GROUP else (int(g[1:]), g)
-
-
-def _groups_of(routes: pd.DataFrame, base_size: int) -> set[str]:
-    return {route_group(o, d, base_size) for o, d in zip(routes["origin"], routes["destination"], strict=True)}
 
 
 def _period_bins(spec: dict, name: str) -> list[int]:

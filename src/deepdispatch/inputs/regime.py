@@ -218,7 +218,7 @@ def regime_inputs(
         totals = {}
         idx = 0
         for (o, d), part in out_demand.groupby(["origin", "destination"], sort=False):
-            m = mult[route_group(o, d, base_size)]
+            m = mult.get(route_group(o, d, base_size), 1.0)  # a group beyond the grid's M: in no instance
             x = part["expected"].to_numpy(float) * m
             n = apportion(x)
             expected[idx : idx + len(x)] = x
