@@ -8,7 +8,10 @@ Usage (after `snakemake --cores 2`):
 
 The block is results/tables/readme_status.md when the workflow wrote it (rule
 readme_status); otherwise it is generated here from profit.csv, gap_summary.csv and
-replay_check.csv. --check exits 1 when README.md is out of date instead of writing it.
+replay_check.csv. The study regime's block (<!-- study_regime:start --> ... end) is
+results/tables/study_regime/readme_block.md, written by `snakemake --cores 2 study_regime`,
+and is rewritten only when that file exists. --check exits 1 when README.md is out of
+date instead of writing it.
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from deepdispatch.report.readme import replace_status_block, status_markdown
+from deepdispatch.report.readme import replace_block, replace_status_block, status_markdown
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -39,6 +42,9 @@ def main(argv: list[str] | None = None) -> int:
     readme = Path(args.readme)
     old = readme.read_text()
     new = replace_status_block(old, block)
+    regime_block = tables / "study_regime" / "readme_block.md"
+    if regime_block.exists():
+        new = replace_block(new, regime_block.read_text(), "study_regime")
     if args.check:
         if new != old:
             print(f"{readme}: status block is out of date; run {Path(__file__).name}", file=sys.stderr)

@@ -16,6 +16,8 @@ from deepdispatch.evaluate import StudyFigures
 from deepdispatch.report import regime as G
 from deepdispatch.report.notes import rst_to_html
 from deepdispatch.report.render import DASH, PM
+from tests.test_inputs_regime import AIRCRAFT, ECON, SUPPLIERS
+from tests.test_inputs_regime import _tables as regime_tables
 from tests.test_report import check_html, check_latex, check_markdown, check_rst
 
 REPO = Path(__file__).resolve().parents[1]
@@ -347,11 +349,25 @@ def test_report_study_regime_script_writes_every_output(tmp_path, default, impli
         pd.DataFrame([row]).to_csv(rows[-1], index=False)
     implied.to_csv(tmp_path / "regime_profit.csv", index=False)
     residuals.to_csv(tmp_path / "residuals.csv", index=False)
+    # the inputs tables and tariffs of the regime tests (4 vertiports, a tariff without prices)
+    tables = regime_tables()
+    names = {"vertiports": "vertiports", "routes": "routes", "daily": "daily", "by_step": "demand", "prices": "prices"}
+    for key, name in names.items():
+        tables[name].to_csv(tmp_path / f"{key}.csv", index=False)
+    fit = {**fit, "suppliers": SUPPLIERS, "parameters": {**fit["parameters"], "range_factor": 1.1,
+           "price_supplier": "hidden", "prices": {"day": 0.3, "night": 0.2}}}  # fmt: skip
     (tmp_path / "parameters.json").write_text(json.dumps(fit))
+    build = {
+        "cases": [{"case": c, "M": M, "N": N, "block": b, "block_start": {"HDB": "15:30", "MDB": "09:00"}[b],
+                   "steps": 6, "step_minutes": 30, "pads": -(-N // 2)} for c, (M, N, b) in CASES.items()],
+        "aircraft": AIRCRAFT, "economics": ECON, "min_daily_demand": 1, "suppliers": SUPPLIERS, "base_size": 3,
+    }  # fmt: skip
     out = tmp_path / "out"
     outputs = {
         "gaps_csv": out / "regime_gaps.csv",
         "summary": out / "regime_gap_summary.csv",
+        "bounds": out / "aircraft_bound.csv",
+        "readme": out / "readme_block.md",
         "notes": out / "study_regime.rst",
         "notes_html": out / "study_regime.html",
         "profit_png": out / "p.png",
@@ -376,9 +392,10 @@ def test_report_study_regime_script_writes_every_output(tmp_path, default, impli
             residuals=str(tmp_path / "residuals.csv"),
             parameters=str(tmp_path / "parameters.json"),
             study=[str(REPO / "resources/study/profits.csv")],
+            **{key: str(tmp_path / f"{key}.csv") for key in names},
         ),
         output=_Named({k: str(v) for k, v in outputs.items()}),
-        params=_Named(methods=["greedy", "ma_dqn"], dpi=40),
+        params=_Named(methods=["greedy", "ma_dqn"], dpi=40, **build),
         log=[],
     )
     script = REPO / "workflow/scripts/report_study_regime.py"
@@ -393,4 +410,18 @@ def test_report_study_regime_script_writes_every_output(tmp_path, default, impli
     assert len(pd.read_csv(outputs["summary"])) == 6  # (greedy, ma_dqn) x (study, default, implied)
     assert "MA-DQN" in outputs["regime_gap_ma_dqn_md"].read_text()
     assert re.search(r"\\begin\{tabular\}", outputs["regime_fit_tex"].read_text())
+    bounds = pd.read_csv(outputs["bounds"]).set_index("block")
+    assert bounds.loc["HDB", "study_case"] == "M3_N5_HDB"  # 4100 / 5 per aircraft beats 8100 / 10
+    assert bounds.loc["HDB", "study_per_aircraft"] == pytest.approx(820.0)
+    # a longer range (same battery) lets one aircraft earn more
+    assert (bounds["bound_implied"] > bounds["bound_default"]).all()
+    assert "What demand and route lengths cannot explain" in outputs["notes"].read_text()
+    block = outputs["readme"].read_text()
+    assert "on 1 of 3 cases" in block and "| MA-DQN |" in block and "| Greedy |" in block
+    from deepdispatch.report.readme import replace_block
+
+    text = "a\n<!-- study_regime:start -->\nold\n<!-- study_regime:end -->\nb\n"
+    assert replace_block(text, block, "study_regime") == text.replace("old\n", block)
+    with pytest.raises(ValueError, match="study_regime:start"):
+        replace_block("no markers", block, "study_regime")
     plt.close("all")

@@ -15,11 +15,7 @@ include: "helpers/study_regime.smk"
 
 rule calibrate_study_regime:
     input:
-        vertiports="results/inputs/network/vertiports.csv",
-        routes="results/inputs/network/routes.csv",
-        daily="results/inputs/demand/daily_demand.csv",
-        by_step="results/inputs/demand/demand_by_step.csv",
-        prices="results/inputs/prices/price_by_step.csv",
+        **REGIME_TABLES,
         study=STUDY_DIR / "profits.csv",
     output:
         parameters=f"results/inputs/{REGIME}/parameters.json",
@@ -30,12 +26,7 @@ rule calibrate_study_regime:
     benchmark:
         "results/benchmarks/calibrate_study_regime/calibrate_study_regime.tsv"
     params:
-        cases=regime_case_params(),
-        aircraft=config["aircraft"],
-        economics=config["economics"],
-        min_daily_demand=config["network"]["min_daily_demand"],
-        suppliers=config["prices"]["suppliers"],
-        base_size=min(config["grid"]["M"]),
+        **REGIME_BUILD_PARAMS,
         study_regime=config["study_regime"],
         time_limit_s=config["optimize"]["time_limit_s"],
     # before the regime's training jobs wait on it
@@ -85,9 +76,13 @@ rule report_study_regime:
         residuals=f"results/inputs/{REGIME}/residuals.csv",
         parameters=f"results/inputs/{REGIME}/parameters.json",
         study=STUDY_FILES,
+        # the default inputs, for the most one aircraft can earn (deepdispatch.inputs.calibrate.aircraft_bound)
+        **REGIME_TABLES,
     output:
         gaps_csv=f"{TABLES}/regime_gaps.csv",
         summary=f"{TABLES}/{REGIME}/gap_summary.csv",
+        bounds=f"{TABLES}/{REGIME}/aircraft_bound.csv",
+        readme=f"{TABLES}/{REGIME}/readme_block.md",
         **{k: v for m in REGIME_GAP_METHODS for k, v in regime_table(f"regime_gap_{m}", "regime_gap_table").items()},
         **regime_table("regime_gap_summary", "regime_gap_summary_table"),
         **regime_table("regime_fit", "regime_fit_table"),
@@ -104,6 +99,7 @@ rule report_study_regime:
     benchmark:
         "results/benchmarks/report_study_regime/report_study_regime.tsv"
     params:
+        **REGIME_BUILD_PARAMS,
         methods=REGIME_GAP_METHODS,
         dpi=REPORT_DPI,
     threads: 1

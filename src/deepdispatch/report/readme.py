@@ -1,7 +1,9 @@
-"""The README's status block, generated from results.
+"""The README's generated blocks: the status of the default run, and the study regime's.
 
-The block sits between ``<!-- status:start -->`` and ``<!-- status:end -->`` in
-README.md; :func:`replace_status_block` rewrites only what is between the markers.
+A block sits between ``<!-- {name}:start -->`` and ``<!-- {name}:end -->`` in README.md;
+:func:`replace_block` rewrites only what is between the markers (``status``: the default
+run, :func:`status_markdown`; ``study_regime``: issue 18's target,
+:func:`deepdispatch.report.regime.regime_readme_markdown`).
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ from deepdispatch.report.render import fmt_number
 from deepdispatch.report.tables import method_label
 from deepdispatch.results import method_rank
 
-__all__ = ["START", "END", "status_markdown", "replace_status_block"]
+__all__ = ["START", "END", "status_markdown", "replace_block", "replace_status_block"]
 
 START = "<!-- status:start -->"
 END = "<!-- status:end -->"
@@ -60,12 +62,18 @@ def status_markdown(profit: pd.DataFrame, summary: pd.DataFrame, replay: pd.Data
     return "\n".join(lines) + "\n"
 
 
-def replace_status_block(text: str, block: str) -> str:
-    """``text`` with everything between the status markers replaced by ``block``.
+def replace_block(text: str, block: str, name: str) -> str:
+    """``text`` with everything between the markers of block ``name`` replaced by ``block``.
 
     Raises ValueError when the markers are missing or out of order.
     """
-    i, j = text.find(START), text.find(END)
+    start, end = f"<!-- {name}:start -->", f"<!-- {name}:end -->"
+    i, j = text.find(start), text.find(end)
     if i < 0 or j < 0 or j < i:
-        raise ValueError(f"README lacks the markers {START} ... {END} (in that order)")
-    return text[: i + len(START)] + "\n" + block.rstrip("\n") + "\n" + text[j:]
+        raise ValueError(f"README lacks the markers {start} ... {end} (in that order)")
+    return text[: i + len(start)] + "\n" + block.rstrip("\n") + "\n" + text[j:]
+
+
+def replace_status_block(text: str, block: str) -> str:
+    """:func:`replace_block` of the status block (the default run)."""
+    return replace_block(text, block, "status")

@@ -15,6 +15,26 @@ def regime_case_params():
     return [_case_params(SimpleNamespace(case=c)) for c in CASE_IDS]
 
 
+# The default inputs tables and the params that build the grid's instances from them under a
+# parameter set (deepdispatch.inputs.calibrate.RegimeBuilder): the calibration's, and the
+# report's (its per-aircraft bound).
+REGIME_TABLES = {
+    "vertiports": "results/inputs/network/vertiports.csv",
+    "routes": "results/inputs/network/routes.csv",
+    "daily": "results/inputs/demand/daily_demand.csv",
+    "by_step": "results/inputs/demand/demand_by_step.csv",
+    "prices": "results/inputs/prices/price_by_step.csv",
+}
+REGIME_BUILD_PARAMS = {
+    "cases": regime_case_params(),
+    "aircraft": config["aircraft"],
+    "economics": config["economics"],
+    "min_daily_demand": config["network"]["min_daily_demand"],
+    "suppliers": config["prices"]["suppliers"],
+    "base_size": min(config["grid"]["M"]),
+}
+
+
 def regime_table(name, cap, formats=("md", "tex", "html")):
     """Output files of one study-regime table, its HTML shown in the report."""
     out = {}
