@@ -512,6 +512,20 @@ def test_update_readme_script(tmp_path, profit):
     assert subprocess.run(cmd + ["--check"], capture_output=True).returncode == 0
 
 
+def test_update_readme_script_study_regime_block_alone(tmp_path):
+    tables = tmp_path / "tables"
+    readme = tmp_path / "README.md"
+    text = f"x\n{START}\nkept\n{END}\n<!-- study_regime:start -->\nold\n<!-- study_regime:end -->\n"
+    readme.write_text(text)
+    cmd = [sys.executable, str(REPO / "scripts/update_readme_status.py"), "--results", str(tables),
+           "--readme", str(readme), "--only", "study_regime"]
+    assert subprocess.run(cmd, capture_output=True).returncode == 1  # the target has not run
+    (tables / "study_regime").mkdir(parents=True)
+    (tables / "study_regime/readme_block.md").write_text("| method | gap |\n")
+    assert subprocess.run(cmd, capture_output=True).returncode == 0
+    assert readme.read_text() == text.replace("old\n", "| method | gap |\n")  # the status block untouched
+
+
 # --- the rules on fake producer outputs (slow: one snakemake run) -------------------------------
 MY_RULES = ["profit_table", "gaps", "replay_check", "evaluate", "report_tables", "report_action_space",
             "report_hyperparameters", "report_training_curve", "report_worked_case", "report_gap_heatmap",
