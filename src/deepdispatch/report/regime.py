@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from typing import Any
 
 import matplotlib.pyplot as plt
@@ -43,6 +43,7 @@ from deepdispatch.evaluate import (
     sort_cases,
     study_values,
 )
+from deepdispatch.report.notes import _cell, _list_table, _section
 from deepdispatch.report.render import DASH, PM, Table, fmt_number
 from deepdispatch.report.tables import method_label
 from deepdispatch.results import study_method
@@ -788,35 +789,6 @@ def regime_fit_figure(residuals: pd.DataFrame, fit: dict[str, Any]) -> plt.Figur
 
 
 # --- notes ---------------------------------------------------------------------------------------
-_BLOCK_START = re.compile(r"^([-+*:.>#|]|\(?[0-9A-Za-z#]{1,4}[.)](\s|$))")
-
-
-def _rst(text: Any) -> str:
-    """Running text escaped for rst (one line, no markup, no block start)."""
-    s = " ".join(str(text).split())
-    for ch in ("\\", "*", "`", "|", "_"):
-        s = s.replace(ch, "\\" + ch)
-    return "\\" + s if _BLOCK_START.match(s) else s
-
-
-def _list_table(
-    header: Sequence[str], rows: Sequence[Sequence[str]], widths: Sequence[int] | None = None
-) -> list[str]:
-    lines = [".. list-table::", "   :header-rows: 1"]
-    if widths:
-        lines.append("   :widths: " + " ".join(map(str, widths)))
-    lines.append("")
-    for row in [header, *rows]:
-        for i, c in enumerate(row):
-            mark = "   * -" if i == 0 else "     -"
-            lines.append(f"{mark} {c}" if c else mark)
-    return lines + [""]
-
-
-def _section(title: str, char: str = "-") -> list[str]:
-    return ["", title, char * len(title), ""]
-
-
 def regime_notes(fit: dict[str, Any], residuals: pd.DataFrame, bounds: pd.DataFrame | None = None) -> str:
     """The study regime's page (reStructuredText): what the parameters are, how they were
     obtained, their values, and how many cases they bring within the tolerance; with
@@ -844,7 +816,7 @@ def regime_notes(fit: dict[str, Any], residuals: pd.DataFrame, bounds: pd.DataFr
 
     L += _section("How they were obtained")
     method = fit.get("method")
-    L += [_rst(method) if method else "The fit recorded no description of its method.", ""]
+    L += [_cell(method) if method else "The fit recorded no description of its method.", ""]
     facts = []
     if fit.get("objective") is not None:
         start = fit.get("start_objective")
@@ -858,7 +830,7 @@ def regime_notes(fit: dict[str, Any], residuals: pd.DataFrame, bounds: pd.DataFr
     if fit.get("seconds") is not None:
         facts.append(f"{float(fit['seconds']):.0f} s")
     if facts:
-        L += [_rst("Fit: " + "; ".join(facts) + "."), ""]
+        L += [_cell("Fit: " + "; ".join(facts) + "."), ""]
 
     L += _section("Parameters")
     params = regime_parameters(fit)
@@ -866,7 +838,7 @@ def regime_notes(fit: dict[str, Any], residuals: pd.DataFrame, bounds: pd.DataFr
         L += _list_table(
             ["kind", "parameter", "value", "unit"],
             [
-                [_rst(r.kind), _rst(r.parameter), _value_text(r), _rst(r.unit)]
+                [_cell(r.kind), _cell(r.parameter), _value_text(r), _cell(r.unit)]
                 for r in params.itertuples()
             ],
             widths=[20, 45, 15, 20],
@@ -895,7 +867,7 @@ def regime_notes(fit: dict[str, Any], residuals: pd.DataFrame, bounds: pd.DataFr
     if bounds is not None and len(bounds):
         L += _section("What demand and route lengths cannot explain")
         L += [
-            _rst(
+            _cell(
                 "One aircraft flies at most one charge per flight and one flight per charge, so in "
                 "an episode it earns at most what it earns on a network whose every route is at the "
                 "range, fully loaded on every step (the exact optimum of that one-aircraft instance at "
@@ -910,7 +882,7 @@ def regime_notes(fit: dict[str, Any], residuals: pd.DataFrame, bounds: pd.DataFr
         rows = []
         for r in bounds.itertuples():
             over = "yes" if r.study_per_aircraft > r.bound_default + 0.005 else "no"
-            rows.append([_rst(r.block), _rst(r.study_case), fmt_number(r.study_per_aircraft),
+            rows.append([_cell(r.block), _cell(r.study_case), fmt_number(r.study_per_aircraft),
                          fmt_number(r.bound_default), over, fmt_number(r.bound_implied)])  # fmt: skip
         L += _list_table(
             ["block", "study's best case per aircraft", "study OPT per aircraft ($)",
@@ -932,7 +904,7 @@ def regime_notes(fit: dict[str, Any], residuals: pd.DataFrame, bounds: pd.DataFr
             ],
             [
                 [
-                    _rst(r.case),
+                    _cell(r.case),
                     fmt_number(r.study_opt),
                     fmt_number(r.implied_opt),
                     _signed(r.implied_rel_error, scale=100),
