@@ -455,3 +455,87 @@ def test_lean_sampler_draws_the_replay_buffer_s_minibatches(tiny):
     want = nstep.replay_buffer.sample(5)
     np.random.seed(3)
     assert th.equal(nstep._sampler()(5).rewards, want.rewards)  # other buffers: SB3's sample
+
+
+@pytest.mark.parametrize("masked,dueling,mask_features,arch", [
+    (True, False, True, [32]), (True, True, True, [32, 16]), (True, False, False, [32]),
+    (True, True, False, [16, 16]), (False, False, True, [32]),
+])
+def test_torch_q_is_the_network_s_forward_bit_for_bit(tiny, masked, dueling, mask_features, arch):
+    """TorchQ (the gradient step's forward pass) gives the modules' Q-values and gradients
+    exactly, and follows in-place parameter updates."""
+    import torch as th
+
+    from deepdispatch.agents.dqn import DispatchDQN, MaskedDQNPolicy, TorchQ
+
+    env = make_env(tiny, PLACEMENT, with_overrides(resolve_hyper(None, "ma_dqn"), {"masking": masked}))
+    model = DispatchDQN(MaskedDQNPolicy, env, learning_starts=10, gamma=1.0, seed=0, device="cpu",
+                        policy_kwargs={"net_arch": arch, "masked": masked, "dueling": dueling,
+                                       "mask_features": mask_features})
+    model.learn(total_timesteps=300)
+    fast = TorchQ.of(model.q_net)
+    assert isinstance(fast, TorchQ)
+    obs = th.as_tensor(np.stack([env.reset()[0], *(env.step(a)[0] for a in (1, 2, 0))]))
+    for _ in range(2):
+        want = model.q_net(obs)
+        got = fast(obs)
+        assert th.equal(want, got)
+        grads = []
+        for out in (want, got):
+            model.q_net.zero_grad()
+            out.clamp(-1e3, 1e3).sum().backward()
+            grads.append([p.grad.clone() for p in model.q_net.parameters()])
+        assert all(th.equal(a, b) for a, b in zip(*grads, strict=True))
+        with th.no_grad():  # in-place updates, as the optimiser and load_state_dict make them
+            for p in model.q_net.parameters():
+                p.mul_(0.5)
+    # a network it does not cover is used as it is
+    (model.q_net.q_net.trunk if dueling else model.q_net.q_net).append(th.nn.Tanh())
+    assert TorchQ.of(model.q_net) is model.q_net
+
+
+@pytest.mark.parametrize("double_q", [False, True])
+def test_gradient_steps_equal_sb3_s_dqn_update(tiny, double_q):
+    """DispatchDQN.train is SB3's DQN.train (plain target) or its double-DQN form: the same
+    minibatches and arithmetic, so the same parameters bit for bit after many steps."""
+    import torch as th
+    from stable_baselines3 import DQN
+
+    from deepdispatch.agents.dqn import DispatchDQN, MaskedDQNPolicy
+
+    env = make_env(tiny, PLACEMENT, resolve_hyper(None, "ma_dqn"))
+    model = DispatchDQN(MaskedDQNPolicy, env, learning_starts=10**6, seed=0, device="cpu",
+                        double_q=double_q, policy_kwargs={"net_arch": [32]})
+    model.learn(total_timesteps=400)  # fills the buffer, no update yet
+    start = {k: v.clone() for k, v in model.policy.state_dict().items()}
+
+    def run(update) -> list:
+        model.policy.load_state_dict(start)
+        model.policy.optimizer = model.policy.optimizer_class(model.q_net.parameters(),
+                                                              lr=1e-3, **model.policy.optimizer_kwargs)
+        np.random.seed(7)
+        update(model, gradient_steps=50, batch_size=16)
+        return [p.detach().clone() for p in model.q_net.parameters()]
+
+    mine = run(DispatchDQN.train)
+    if double_q:  # the double-DQN target written out with the modules themselves
+        def reference(self, gradient_steps, batch_size):
+            self._update_learning_rate(self.policy.optimizer)
+            for _ in range(gradient_steps):
+                data = self.replay_buffer.sample(batch_size)
+                with th.no_grad():
+                    best = self.q_net(data.next_observations).argmax(dim=1, keepdim=True)
+                    next_q = th.gather(self.q_net_target(data.next_observations), 1, best)
+                    target = data.rewards + (1 - data.dones) * self.gamma * next_q
+                current = th.gather(self.q_net(data.observations), 1, data.actions.long())
+                loss = th.nn.functional.smooth_l1_loss(current, target)
+                self.policy.optimizer.zero_grad()
+                loss.backward()
+                th.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
+                self.policy.optimizer.step()
+    else:
+        reference = DQN.train
+    theirs = run(reference)
+    assert any(not th.equal(a, start[k]) for a, k in zip(mine, [f"q_net.{n}" for n, _ in
+                                                                model.q_net.named_parameters()], strict=True))
+    assert all(th.equal(a, b) for a, b in zip(mine, theirs, strict=True))

@@ -220,13 +220,6 @@ def test_latex_escape():
     assert R.latex_escape("1 \u00b1 2") == r"1 $\pm$ 2"
 
 
-def test_renderer_names_still_importable_from_tables():
-    # deepdispatch.stochastic.summary imports these from tables (re-exported there)
-    from deepdispatch.report.tables import PM, Table, fmt_number
-
-    assert (Table, fmt_number, PM) == (R.Table, R.fmt_number, R.PM)
-
-
 # --- figures ----------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def fake(tmp_path_factory):

@@ -9,18 +9,58 @@ each method, its greedy plan, and a plan turned into an episode of that environm
 
 from __future__ import annotations
 
+import json
+import warnings
+from pathlib import Path
+from typing import Any
+
 import numpy as np
 
-from deepdispatch.agents.dqn import NumpyQ
-from deepdispatch.agents.profiles import HYPER_CLASSES, DQNHyper, MAHyper
+from deepdispatch.agents.dqn import DispatchDQN, NumpyQ
+from deepdispatch.agents.profiles import HYPER_CLASSES, DQNHyper, MAHyper, hyper_from_dict
 from deepdispatch.dynamics import FLIGHT, RECHARGE_KIND, simulate
 from deepdispatch.envs import JointDispatchEnv, SequentialDispatchEnv, encode_joint_action
 from deepdispatch.instance import Instance
 
 __all__ = ["METHODS", "check_method", "check_sa_size", "decisions_per_episode", "make_env",
-           "greedy_actions", "demo_episode"]
+           "greedy_actions", "demo_episode", "RUN_FILES", "load_trained_run"]
 
 METHODS = tuple(HYPER_CLASSES)
+
+# what :func:`deepdispatch.agents.train.train` writes that a trained network is loaded from
+RUN_FILES = ("model.zip", "hyperparameters.json")
+_RUN_KEYS = ("method", "case", "placement", "seed")
+
+
+def load_trained_run(run_dir: str | Path, inst: Instance, method: str | None = None,
+                     ) -> tuple[DispatchDQN, DQNHyper, dict[str, Any], np.ndarray]:
+    """(model, hyperparameters, record, placement) of the run that
+    :func:`~deepdispatch.agents.train.train` wrote into ``run_dir``, for the case of
+    ``inst`` (``record``: its ``hyperparameters.json``; ``placement``: the run's own).
+
+    FileNotFoundError naming a missing file; ValueError naming the file when a key is
+    missing, the run is of another case or, with ``method``, of another method."""
+    run = Path(run_dir)
+    model_file, record_file = (run / f for f in RUN_FILES)
+    missing = [str(p) for p in (model_file, record_file) if not p.exists()]
+    if missing:
+        raise FileNotFoundError(f"a trained network needs its training run; missing {', '.join(missing)}")
+    record = json.loads(record_file.read_text())
+    for key in _RUN_KEYS:
+        if key not in record:
+            raise ValueError(f"{record_file}: key {key!r} missing (expected the file written by train)")
+    if method is not None and record["method"] != method:
+        raise ValueError(f"{record_file}: a {record['method']} run; expected an {method} network")
+    if record["case"] != inst.case:
+        raise ValueError(f"{record_file}: the run was trained on {record['case']}, not on {inst.case}")
+    hyper = hyper_from_dict(record["method"], record, source=str(record_file))
+    placement = np.asarray(record["placement"], dtype=np.int64)
+    inst.check_placement(placement, what=f"placement of {record_file}")
+    with warnings.catch_warnings():
+        # SB3 re-warns on load that n_steps is handled by the saved NStepReplayBuffer
+        warnings.filterwarnings("ignore", message=".*n_steps=.*is ignored")
+        model = DispatchDQN.load(model_file, device="cpu")
+    return model, hyper, record, placement
 
 
 def check_method(method: str, hyper: DQNHyper | None = None) -> None:

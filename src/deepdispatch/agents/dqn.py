@@ -27,12 +27,12 @@ import torch as th
 import torch.nn.functional as F
 from stable_baselines3 import DQN
 from stable_baselines3.common.buffers import ReplayBuffer
-from stable_baselines3.common.torch_layers import create_mlp
+from stable_baselines3.common.torch_layers import FlattenExtractor, create_mlp
 from stable_baselines3.common.type_aliases import ReplayBufferSamples
 from stable_baselines3.dqn.policies import DQNPolicy, QNetwork
 from torch import nn
 
-__all__ = ["MASKED_Q", "DuelingHead", "MaskedQNetwork", "MaskedDQNPolicy", "DispatchDQN", "NumpyQ"]
+__all__ = ["MASKED_Q", "DuelingHead", "MaskedQNetwork", "MaskedDQNPolicy", "DispatchDQN", "NumpyQ", "TorchQ"]
 
 MASKED_Q = -1e8  # Q-value given to masked actions
 
@@ -136,6 +136,56 @@ class NumpyQ:
     def act(self, obs: np.ndarray) -> int:
         """Greedy action of one observation."""
         return int(np.argmax(self(obs)))
+
+
+class TorchQ:
+    """The batched forward pass of a Q-network (SB3's QNetwork or :class:`MaskedQNetwork`
+    over MLP features) as a function of its modules' current parameters: the same
+    ``F.linear`` / ``F.relu`` / mask operations in the same order as the modules (so the
+    same values and gradients bit for bit), without ``nn.Module.__call__`` around each of
+    them (about a third of a gradient step of the MA network). :meth:`of` falls back to
+    the network itself for anything else (another features extractor or activation)."""
+
+    def __init__(self, q_net) -> None:
+        head = q_net.q_net
+        self.dueling = isinstance(head, DuelingHead)
+        trunk = head.trunk if self.dueling else head
+        self.layers = list(trunk)
+        self.value, self.advantage = (head.value, head.advantage) if self.dueling else (None, None)
+        self.n = int(q_net.action_space.n)
+        self.masked = bool(getattr(q_net, "masked", False))
+        self.n_inputs = getattr(q_net, "n_inputs", None) if not getattr(q_net, "mask_features", True) else None
+        self.source = q_net
+
+    @staticmethod
+    def supports(q_net) -> bool:
+        head = getattr(q_net, "q_net", None)
+        trunk = head.trunk if isinstance(head, DuelingHead) else head
+        return (isinstance(q_net, QNetwork) and isinstance(trunk, nn.Sequential)
+                and type(q_net.features_extractor) is FlattenExtractor
+                and all(type(m) in (nn.Linear, nn.ReLU) for m in trunk))
+
+    @classmethod
+    def of(cls, q_net):
+        """The :class:`TorchQ` of ``q_net``, or ``q_net`` itself when it is not supported."""
+        return cls(q_net) if cls.supports(q_net) else q_net
+
+    def __call__(self, obs: th.Tensor) -> th.Tensor:
+        # SB3: preprocess_obs (float() of a Box observation) and flatten, both no-ops on a
+        # float32 (batch, n_obs) tensor
+        x = obs.float().flatten(1) if obs.dtype != th.float32 or obs.dim() != 2 else obs
+        if self.n_inputs is not None:
+            x = x[:, :self.n_inputs]
+        for m in self.layers:
+            x = F.linear(x, m.weight, m.bias) if type(m) is nn.Linear else F.relu(x)
+        if self.dueling:
+            a = F.linear(x, self.advantage.weight, self.advantage.bias)
+            q = F.linear(x, self.value.weight, self.value.bias) + a - a.mean(dim=1, keepdim=True)
+        else:
+            q = x
+        if self.masked:
+            q = q.masked_fill(obs[:, -self.n:] < 0.5, MASKED_Q)
+        return q
 
 
 class MaskedDQNPolicy(DQNPolicy):
@@ -321,7 +371,7 @@ class DispatchDQN(DQN):
                                   np.array([done]), [{}])
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "_numpy_q", "_episode", "demo_episode", "demo_terminal"]
+        return [*super()._excluded_save_params(), "_numpy_q", "_torch_q", "_episode", "demo_episode", "demo_terminal"]
 
     @property
     def masked(self) -> bool:
@@ -374,30 +424,47 @@ class DispatchDQN(DQN):
         return sample
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
-        if not self.double_q:
-            return super().train(gradient_steps, batch_size)
+        """SB3's DQN update (Huber loss on the TD error, gradient-norm clipping, the
+        policy's optimiser), with the double-DQN target when ``double_q``.
+
+        The same arithmetic as ``DQN.train`` (the same minibatches, operations and order,
+        so the same network bit for bit; tested), cheaper per step: the networks' forward
+        passes are :class:`TorchQ` functions over their modules' parameters, gradients are
+        reset by dropping them (``zero_grad(set_to_none=True)`` without its per-call
+        bookkeeping) and clipped by :func:`_clip_grad_norm`."""
         self.policy.set_training_mode(True)
         self._update_learning_rate(self.policy.optimizer)
-        params = list(self.policy.parameters())
+        fast = getattr(self, "_torch_q", None)
+        if fast is None or fast[0] is not self.q_net or fast[1] is not self.q_net_target:
+            fast = self._torch_q = (self.q_net, self.q_net_target, TorchQ.of(self.q_net),
+                                    TorchQ.of(self.q_net_target))
+        online, target_net = fast[2], fast[3]
+        params = list(self.q_net.parameters())
+        optimizer = self.policy.optimizer
         losses = []
         sample = self._sampler()
         for _ in range(gradient_steps):
             data = sample(batch_size)
             discounts = data.discounts if data.discounts is not None else self.gamma
-            # the next observations only pick actions: forwards without autograd, so the
+            # the next observations only give the target: forwards without autograd, so the
             # backward pass covers the batch's own rows only (a joint forward of both
             # halves made SA-DQN's backward through its 1,024-wide head twice as long)
             with th.no_grad():
-                best = self.q_net(data.next_observations).argmax(dim=1, keepdim=True)
-                next_q = th.gather(self.q_net_target(data.next_observations), 1, best)
+                if self.double_q:  # online network picks, target network evaluates
+                    best = online(data.next_observations).argmax(dim=1, keepdim=True)
+                    next_q = th.gather(target_net(data.next_observations), 1, best)
+                else:  # SB3's target: the target network's max
+                    next_q, _ = target_net(data.next_observations).max(dim=1)
+                    next_q = next_q.reshape(-1, 1)
                 target = data.rewards + (1 - data.dones) * discounts * next_q
-            current = th.gather(self.q_net(data.observations), 1, data.actions.long())
+            current = th.gather(online(data.observations), 1, data.actions.long())
             loss = F.smooth_l1_loss(current, target)
             losses.append(loss.item())
-            self.policy.optimizer.zero_grad()
+            for p in params:
+                p.grad = None
             loss.backward()
             _clip_grad_norm(params, self.max_grad_norm)
-            self.policy.optimizer.step()
+            optimizer.step()
         self._n_updates += gradient_steps
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/loss", np.mean(losses))

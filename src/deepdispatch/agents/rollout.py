@@ -23,20 +23,16 @@ for every greedy plan). Cost per pass: D decisions x
 
 from __future__ import annotations
 
-import json
 import logging
 import time
-import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 import torch as th
 
-from deepdispatch.agents.common import make_env
-from deepdispatch.agents.dqn import DispatchDQN, NumpyQ
-from deepdispatch.agents.profiles import hyper_from_dict
+from deepdispatch.agents.common import load_trained_run, make_env
+from deepdispatch.agents.dqn import NumpyQ
 from deepdispatch.dynamics import Trajectory, simulate
 from deepdispatch.localsearch import improve_plan
 
@@ -169,25 +165,10 @@ def rollout_run(run_dir, inst, placement=None, *, passes: int = 1, beam: int = 1
     """
     if local_search_evals < 0:
         raise ValueError(f"local_search_evals must be >= 0, got {local_search_evals}")
-    run = Path(run_dir)
-    files = [run / "model.zip", run / "hyperparameters.json"]
-    missing = [str(p) for p in files if not p.exists()]
-    if missing:
-        raise FileNotFoundError(f"rollout needs a trained run; missing {', '.join(missing)}")
-    used = json.loads(files[1].read_text())
-    for key in ("method", "case", "placement", "seed"):
-        if key not in used:
-            raise ValueError(f"{files[1]}: key {key!r} missing (expected the file written by train)")
-    if used["case"] != inst.case:
-        raise ValueError(f"{files[1]}: the run was trained on {used['case']}, not on {inst.case}")
-    hyper = hyper_from_dict(used["method"], used, source=str(files[1]))
-    placement = np.asarray(used["placement"] if placement is None else placement, dtype=np.int64)
+    model, hyper, used, own = load_trained_run(run_dir, inst)
+    placement = own if placement is None else np.asarray(placement, dtype=np.int64)
     inst.check_placement(placement)
     th.set_num_threads(int(threads))
-    with warnings.catch_warnings():
-        # SB3 re-warns on load that n_steps is handled by the saved NStepReplayBuffer
-        warnings.filterwarnings("ignore", message=".*n_steps=.*is ignored")
-        model = DispatchDQN.load(files[0], device="cpu")
     res = rollout_plan(model.q_net, lambda: make_env(inst, placement, hyper), passes=passes, beam=beam)
     res.placement = placement
     if local_search_evals > 0:

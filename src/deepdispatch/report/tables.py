@@ -22,7 +22,7 @@ from deepdispatch.evaluate import (
     study_layout,
     study_values,
 )
-from deepdispatch.report.render import DASH, PM, Table, fmt_number
+from deepdispatch.report.render import DASH, Table, fmt_number
 from deepdispatch.results import study_method
 
 __all__ = [
@@ -38,10 +38,6 @@ __all__ = [
     "gap_summary_table",
     "replay_table",
 ]
-# Re-exports: the renderer moved to deepdispatch.report.render, and
-# deepdispatch.stochastic.summary still imports these three from here (that package was
-# being edited elsewhere at the split). New code imports them from render.
-__all__ += ["PM", "Table", "fmt_number"]
 
 METHOD_LABELS = {
     "opt": "OPT",

@@ -24,8 +24,8 @@ from typing import Protocol
 
 import numpy as np
 
-from deepdispatch.baselines import greedy_actions
-from deepdispatch.dynamics import Trajectory, step
+from deepdispatch.baselines import greedy_actions, rollout
+from deepdispatch.dynamics import Trajectory
 from deepdispatch.instance import Instance
 from deepdispatch.stochastic.scenarios import scenario_instance
 
@@ -75,23 +75,18 @@ def run_online(day: Instance, policy: OnlinePolicy, placement: np.ndarray) -> On
     """
     loc = np.asarray(placement, dtype=np.int64).copy()
     day.check_placement(loc)
-    bat = np.full(day.N, day.battery_kwh)
     policy.reset(loc.copy())
-    acts, locs, bats, outs, secs = [], [], [], [], []
-    for t in range(day.T):
+    secs: list[float] = []
+
+    def act(t: int, location: np.ndarray, battery_kwh: np.ndarray) -> np.ndarray:
         d_t = np.array(day.demand[t], dtype=np.int64)
         d_t.setflags(write=False)
         t0 = time.perf_counter()
-        a = np.asarray(policy.act(t, loc.copy(), bat.copy(), d_t), dtype=np.int64)
+        a = policy.act(t, location.copy(), battery_kwh.copy(), d_t)
         secs.append(time.perf_counter() - t0)
-        out = step(day, t, loc, bat, a)
-        acts.append(a)
-        locs.append(loc)
-        bats.append(bat)
-        outs.append(out)
-        loc, bat = out.next_location, out.next_battery_kwh
-    traj = Trajectory(actions=np.stack(acts), location=np.stack(locs), battery_kwh=np.stack(bats),
-                      outcomes=tuple(outs))
+        return a
+
+    traj = rollout(day, loc, act)
     return OnlineRun(trajectory=traj, step_seconds=np.array(secs), status=str(policy.status))
 
 

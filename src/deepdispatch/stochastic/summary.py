@@ -26,6 +26,7 @@ import pandas as pd
 from scipy import stats
 
 from deepdispatch.optimize import ABS_GAP_TOL
+from deepdispatch.report.render import PM, Table, fmt_number
 from deepdispatch.stochastic.methods import METHODS, STOCHASTIC_COLUMNS
 
 __all__ = ["StochasticCheckError", "METHOD_LABELS", "collect_rows", "check_rows", "ci95",
@@ -147,16 +148,12 @@ def summary_frame(df: pd.DataFrame, reference: str = "mpc") -> pd.DataFrame:
 
 
 def _pm(mean: float, half: float, digits: int) -> str:
-    from deepdispatch.report.tables import PM, fmt_number
-
     s = fmt_number(mean, digits)
     return s + (f"{PM}{half:.{digits}f}" if np.isfinite(half) else "")
 
 
 def summary_table(frame: pd.DataFrame, reference: str = "mpc"):
-    """The summary as a :class:`deepdispatch.report.tables.Table` (CSV, Markdown, LaTeX)."""
-    from deepdispatch.report.tables import Table, fmt_number
-
+    """The summary as a :class:`deepdispatch.report.render.Table` (CSV, Markdown, LaTeX)."""
     ref_label = METHOD_LABELS.get(reference, reference)
     rows, index = [], []
     for _, r in frame.iterrows():

@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import json
 import logging
-import warnings
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -43,7 +42,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from deepdispatch.agents.profiles import MAHyper, hyper_from_dict
+from deepdispatch.agents.profiles import MAHyper
 from deepdispatch.envs.multi import SequentialCore
 from deepdispatch.instance import Instance
 from deepdispatch.stochastic.online import run_online
@@ -86,28 +85,11 @@ def load_run(run_dir: str | Path, inst: Instance) -> TrainedRun:
     """Load the run written by :func:`deepdispatch.agents.train.train` into ``run_dir``
     (``model.zip``, ``hyperparameters.json``) for the case of ``inst``; ValueError when it
     is not an ma_dqn run of that case, FileNotFoundError when a file is missing."""
-    from deepdispatch.agents.dqn import DispatchDQN, NumpyQ
+    from deepdispatch.agents.common import load_trained_run
+    from deepdispatch.agents.dqn import NumpyQ
 
+    model, hyper, record, placement = load_trained_run(run_dir, inst, method="ma_dqn")
     run = Path(run_dir)
-    files = [run / "model.zip", run / "hyperparameters.json"]
-    missing = [str(p) for p in files if not p.exists()]
-    if missing:
-        raise FileNotFoundError(f"a trained method needs a training run; missing {', '.join(missing)}")
-    record = json.loads(files[1].read_text())
-    for key in ("method", "case", "placement", "seed"):
-        if key not in record:
-            raise ValueError(f"{files[1]}: key {key!r} missing (expected the file written by train)")
-    if record["method"] != "ma_dqn":
-        raise ValueError(f"{files[1]}: a {record['method']} run; online dispatch needs an ma_dqn network")
-    if record["case"] != inst.case:
-        raise ValueError(f"{files[1]}: the run was trained on {record['case']}, not on {inst.case}")
-    hyper = hyper_from_dict("ma_dqn", record, source=str(files[1]))
-    placement = np.asarray(record["placement"], dtype=np.int64)
-    inst.check_placement(placement, what=f"placement of {files[1]}")
-    with warnings.catch_warnings():
-        # SB3 re-warns on load that n_steps is handled by the saved NStepReplayBuffer
-        warnings.filterwarnings("ignore", message=".*n_steps=.*is ignored")
-        model = DispatchDQN.load(files[0], device="cpu")
     return TrainedRun(path=run, q=NumpyQ(model.q_net), hyper=hyper, record=record, placement=placement)
 
 
