@@ -4,9 +4,10 @@
 
 run:
   name: study
-  # Seeds of the seeded methods (random baseline, MA-DQN, SA-DQN). With several,
-  # tables report mean and standard deviation over seeds.
-  seeds: [0]
+  # Seeds of the seeded methods (random baseline, MA-DQN, SA-DQN and their rollouts).
+  # Tables report mean and standard deviation over seeds and a 95% bootstrap interval
+  # of the mean gap over (case, seed).
+  seeds: [0, 1, 2]
 
 network:
   # Vertiports 1..5 of the study, in order; a network of size M uses the first M.
