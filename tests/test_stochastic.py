@@ -653,11 +653,14 @@ def test_workflow_plans_the_stochastic_target_apart_from_all(tmp_path):
     jobs = {m.group(1): int(m.group(2)) for m in
             re.finditer(r"^(\w+)\s+(\d+)\s*$", out, flags=re.M)}
     assert jobs["stochastic_scenarios"] == 36
-    # hindsight, opt_plan, mpc, greedy, ma_dqn, ma_dqn_stoch on every case (one seed);
-    # mpc_saa on its 3 cases
-    assert jobs["stochastic_method"] == 36 * 6 + 3
-    assert jobs["stochastic_train"] == jobs["train_ma_dqn"] == 36  # ma_dqn_stoch's and the pipeline's
-    assert jobs["stochastic_sweep_method"] == 3 * 2 * 7  # 3 cases, 2 more demand models
+    seeds = len(yaml.safe_load((REPO / "config" / "config.yaml").read_text())["run"]["seeds"])
+    # hindsight, opt_plan, mpc, greedy on every case; ma_dqn, ma_dqn_stoch on every case
+    # per seed; mpc_saa (seeded) on its 3 cases
+    assert jobs["stochastic_method"] == 36 * 4 + 36 * 2 * seeds + 3 * seeds
+    # ma_dqn_stoch's training and the pipeline's mean-day training, per seed
+    assert jobs["stochastic_train"] == jobs["train_ma_dqn"] == 36 * seeds
+    # 3 cases, 2 more demand models: the 4 unseeded methods and the 3 seeded ones
+    assert jobs["stochastic_sweep_method"] == 3 * 2 * (4 + 3 * seeds)
     assert jobs["stochastic_tables"] == jobs["stochastic_figures"] == 1
     snakefile = (REPO / "Snakefile").read_text()
     rule_all = snakefile.split("rule all:")[1].split("\nrule ")[0]

@@ -226,10 +226,8 @@ PROFILES: dict[str, dict[str, DQNHyper]] = {
         "ma_dqn": dataclasses.replace(
             _PAPER_MA, **_IMPROVED_COMMON, obs_extra=True, transitions="aircraft", team_spirit=1.0,
             team_spirit_start=0.3, team_spirit_fraction=0.3, train_freq=16),
-        # train_freq 8, greedy evaluation every 2nd episode: 1.6x faster (docs/dqn.md, session 9)
         "sa_dqn": dataclasses.replace(
-            _PAPER_SA, **{**_IMPROVED_COMMON, "eval_every_episodes": 2}, train_freq=8, n_steps=3,
-            mask_features=False, dueling=True,
+            _PAPER_SA, **_IMPROVED_COMMON, n_steps=3, mask_features=False, dueling=True,
             episodes=15000, demo_search_evals=30000, demo_searches=3, demo_start=0.5, demo_every=5,
             demo_kick=2, demo_rollout=1),
     },
