@@ -55,6 +55,7 @@ rule stochastic:
         rules.stochastic_tables.output,
         rules.stochastic_sweep_table.output,
         rules.stochastic_figures.output,
+        rules.report_stochastic.output,
 
 
 # The study regime (issue 18): the inputs implied by the study's published OPT profits, the

@@ -8,11 +8,17 @@ Usage (after `snakemake --cores 2`):
 
 The block is results/tables/readme_status.md when the workflow wrote it (rule
 readme_status); otherwise it is generated here from profit.csv, gap_summary.csv and
-replay_check.csv. The study regime's block (<!-- study_regime:start --> ... end) is
-results/tables/study_regime/readme_block.md, written by `snakemake --cores 2 study_regime`,
-and is rewritten only when that file exists (--only study_regime: that block alone, for a
-run of the study_regime target without the default run's tables). --check exits 1 when
-README.md is out of date instead of writing it.
+replay_check.csv. Two more blocks are rewritten only when the target that writes them has
+run (README.md without a block's markers: that block is skipped, with a note on stderr):
+
+- study_regime (<!-- study_regime:start --> ... end): results/tables/study_regime/
+  readme_block.md, written by `snakemake --cores 2 study_regime`;
+- stochastic (<!-- stochastic:start --> ... end): results/tables/stochastic_readme_block.md,
+  written by `snakemake --cores 2 stochastic`.
+
+--only study_regime / --only stochastic: that block alone (for a run of that target without
+the default run's tables); it is an error (exit 1) if its file is missing or README.md lacks
+its markers. --check exits 1 when README.md is out of date instead of writing it.
 """
 
 from __future__ import annotations
@@ -25,13 +31,19 @@ import pandas as pd
 
 from deepdispatch.report.readme import replace_block, replace_status_block, status_markdown
 
+# block name -> (its file under --results, the target that writes it)
+BLOCKS = {
+    "study_regime": ("study_regime/readme_block.md", "study_regime"),
+    "stochastic": ("stochastic_readme_block.md", "stochastic"),
+}
+
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--results", default="results/tables", help="folder of the result tables")
     ap.add_argument("--readme", default="README.md")
     ap.add_argument("--check", action="store_true", help="only check that the block is current")
-    ap.add_argument("--only", choices=["study_regime"], help="rewrite only this block")
+    ap.add_argument("--only", choices=list(BLOCKS), help="rewrite only this block")
     args = ap.parse_args(argv)
     tables = Path(args.results)
     readme = Path(args.readme)
@@ -46,19 +58,33 @@ def main(argv: list[str] | None = None) -> int:
             block = status_markdown(pd.read_csv(tables / "profit.csv"), pd.read_csv(tables / "gap_summary.csv"),
                                     pd.read_csv(replay) if replay.exists() else None)
         new = replace_status_block(new, block)
-    regime_block = tables / "study_regime" / "readme_block.md"
-    if regime_block.exists():
-        new = replace_block(new, regime_block.read_text(), "study_regime")
-    elif args.only:
-        print(f"{regime_block} does not exist: run `snakemake --cores 2 study_regime` first", file=sys.stderr)
-        return 1
+    for name, (rel, target) in BLOCKS.items():
+        if args.only not in (None, name):
+            continue
+        block_file = tables / rel
+        if not block_file.exists():
+            if args.only:
+                print(f"{block_file} does not exist: run `snakemake --cores 2 {target}` first",
+                      file=sys.stderr)
+                return 1
+            continue
+        try:
+            new = replace_block(new, block_file.read_text(), name)
+        except ValueError:
+            markers = f"<!-- {name}:start --> ... <!-- {name}:end -->"
+            if args.only:
+                print(f"{readme} has no {name} block: add the markers {markers} (in that order) "
+                      "where it belongs, then rerun", file=sys.stderr)
+                return 1
+            print(f"{readme}: no markers {markers}; {block_file} not copied in", file=sys.stderr)
+    what = f"{args.only} block" if args.only else "generated blocks"
     if args.check:
         if new != old:
-            print(f"{readme}: status block is out of date; run {Path(__file__).name}", file=sys.stderr)
+            print(f"{readme}: {what} out of date; run {Path(__file__).name}", file=sys.stderr)
             return 1
         return 0
     readme.write_text(new)
-    print(f"{readme}: status block updated")
+    print(f"{readme}: {what} updated")
     return 0
 
 

@@ -662,6 +662,7 @@ def test_workflow_plans_the_stochastic_target_apart_from_all(tmp_path):
     # 3 cases, 2 more demand models: the 4 unseeded methods and the 3 seeded ones
     assert jobs["stochastic_sweep_method"] == 3 * 2 * (4 + 3 * seeds)
     assert jobs["stochastic_tables"] == jobs["stochastic_figures"] == 1
+    assert jobs["report_stochastic"] == 1  # the report's page and the README block
     snakefile = (REPO / "Snakefile").read_text()
     rule_all = snakefile.split("rule all:")[1].split("\nrule ")[0]
     assert "stochastic" not in rule_all  # not yet in the default run

@@ -4,10 +4,14 @@
 # ma_dqn_stoch, trained here on sampled training days) -> per-day rows ->
 # results/tables/stochastic.csv, the hindsight-bound check, the summary table and the
 # figures; the dispersion sweep redoes the methods on the sweep's cases under each of its
-# demand models (the trained methods with the same networks).
+# demand models (the trained methods with the same networks); report_stochastic states
+# from the summary and the sweep where each method stands (the report's page, category
+# "7 Uncertain demand", and the README's block).
 # Target: `snakemake --cores 2 stochastic`.
-# Library: src/deepdispatch/stochastic/; scripts: workflow/scripts/stochastic_*.py.
-# Uses CASE_IDS and SEEDS of common.smk (included first by the Snakefile).
+# Library: src/deepdispatch/stochastic/, src/deepdispatch/report/stochastic.py; scripts:
+# workflow/scripts/stochastic_*.py, workflow/scripts/report_stochastic.py.
+# Uses CASE_IDS and SEEDS of common.smk (included first by the Snakefile) and caption() of
+# helpers/report.smk (included by report.smk, before this file).
 #
 # A run of a method is `{run}` in the paths: the method, or `{method}/seed{seed}` for a
 # seeded one (mpc_saa, ma_dqn, ma_dqn_stoch), as in results/plans/.
@@ -31,6 +35,7 @@ STOCH_CASES = stage_cases(STOCH, CASE_IDS)
 STOCH_SWEEP_CASES = sweep_cases(STOCH, STOCH_CASES)
 SWEEP_DEMANDS = sweep_demands(STOCH)  # label -> model; Poisson is the main run's
 STOCH_FIGURES = ["stochastic_pct_hindsight", "stochastic_compute", "stochastic_sweep"]
+STOCH_CATEGORY = "7 Uncertain demand"  # of the report (captions: workflow/report/stochastic_*.rst)
 
 
 rule stochastic_scenarios:
@@ -231,7 +236,10 @@ rule stochastic_figures:
         table="results/tables/stochastic.csv",
         sweep="results/tables/stochastic_sweep.csv",
     output:
-        png=expand("results/figures/{name}.png", name=STOCH_FIGURES),
+        png=[
+            report(f"results/figures/{name}.png", caption=caption(name), category=STOCH_CATEGORY)
+            for name in STOCH_FIGURES
+        ],
         pdf=expand("results/figures/{name}.pdf", name=STOCH_FIGURES),
     log:
         "results/logs/stochastic_figures/stochastic_figures.log",
@@ -248,3 +256,35 @@ rule stochastic_figures:
         "../envs/deepdispatch.yaml"
     script:
         "../scripts/stochastic_figures.py"
+
+
+# The stage's page of the report and the README's block (scripts/update_readme_status.py):
+# where each method stands, stated from the summary (and the sweep's regret per demand
+# model) by deepdispatch.report.stochastic.
+rule report_stochastic:
+    input:
+        summary="results/tables/stochastic_summary.csv",
+        sweep=["results/tables/stochastic_sweep.csv"] if STOCH_SWEEP_CASES else [],
+    output:
+        notes="results/tables/stochastic_notes.rst",
+        notes_html=report(
+            "results/tables/stochastic_notes.html",
+            caption=caption("stochastic_notes"),
+            category=STOCH_CATEGORY,
+        ),
+        readme="results/tables/stochastic_readme_block.md",
+    log:
+        "results/logs/report_stochastic/report_stochastic.log",
+    benchmark:
+        "results/benchmarks/report_stochastic/report_stochastic.tsv"
+    params:
+        days=STOCH["test_days"],
+        demand=STOCH["demand"],
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=5,
+    conda:
+        "../envs/deepdispatch.yaml"
+    script:
+        "../scripts/report_stochastic.py"

@@ -1,0 +1,47 @@
+"""The stochastic stage's page of the report and the README's block (issue 16).
+
+input: summary (results/tables/stochastic_summary.csv), sweep (results/tables/
+stochastic_sweep.csv; an empty list when no sweep case is configured). params: days
+(configured test days per case), demand (the main run's demand model, config
+``stochastic.demand``). output: notes (reST, deepdispatch.report.stochastic.stochastic_notes),
+notes_html (the same page as HTML, the report's item), readme (Markdown, stochastic_readme_markdown; scripts/update_readme_status.py copies it
+into README.md).
+"""
+
+from pathlib import Path
+
+from deepdispatch.logs import script_logging
+from deepdispatch.report.notes import rst_to_html
+from deepdispatch.report.stochastic import (
+    method_stats,
+    read_summary,
+    read_sweep,
+    stochastic_notes,
+    stochastic_readme_markdown,
+    target_verdicts,
+)
+
+with script_logging(snakemake) as log:
+    i, o, p = snakemake.input, snakemake.output, snakemake.params
+    summary = read_summary(i.summary)
+    sweep_in = getattr(i, "sweep", None) or []
+    sweep_files = [sweep_in] if isinstance(sweep_in, str) else list(sweep_in)
+    sweep = read_sweep(sweep_files[0]) if sweep_files else None
+    rst = stochastic_notes(summary, sweep)
+    Path(o.notes).write_text(rst)
+    Path(o.notes_html).write_text(rst_to_html(rst))
+    Path(o.readme).write_text(stochastic_readme_markdown(summary, days=p.days, demand=p.demand))
+    for r in method_stats(summary).itertuples():
+        log.info(
+            "%s: %.2f%% of hindsight over %d case(s), %+.2f $/day vs mpc "
+            "(95%% CI above 0 on %d cases, below on %d)",
+            r.method,
+            r.pct_mean,
+            r.cases,
+            r.diff_mean,
+            r.above,
+            r.below,
+        )
+    for v in target_verdicts(summary).values():
+        log.info("%s", v["text"])
+    log.info("notes -> %s, README block -> %s", o.notes, o.readme)
