@@ -66,6 +66,18 @@ def run_snakemake_in_group(args: list[str], workdir: Path, timeout: int, log: Pa
     return rc, log.read_text(errors="replace")
 
 
+
+class Named(dict):
+    """A dict read by attribute, like Snakemake's input/output/params of a script's
+    ``snakemake`` object (for running a workflow script in a test)."""
+
+    def __getattr__(self, key):
+        try:
+            return self[key]
+        except KeyError as e:
+            raise AttributeError(key) from e
+
+
 @pytest.fixture
 def repo() -> Path:
     return REPO

@@ -16,6 +16,7 @@ from deepdispatch.evaluate import StudyFigures
 from deepdispatch.report import regime as G
 from deepdispatch.report.notes import rst_to_html
 from deepdispatch.report.render import DASH, PM
+from tests.conftest import Named
 from tests.test_inputs_regime import AIRCRAFT, ECON, SUPPLIERS
 from tests.test_inputs_regime import _tables as regime_tables
 from tests.test_report import check_html, check_latex, check_markdown, check_rst
@@ -332,14 +333,6 @@ def test_regime_fit_figure(residuals, fit):
 
 
 # --- the script -------------------------------------------------------------------------------
-class _Named(dict):
-    def __getattr__(self, key):
-        try:
-            return self[key]
-        except KeyError as e:
-            raise AttributeError(key) from e
-
-
 def test_report_study_regime_script_writes_every_output(tmp_path, default, implied, residuals, fit):
     import matplotlib.pyplot as plt
 
@@ -385,8 +378,8 @@ def test_report_study_regime_script_writes_every_output(tmp_path, default, impli
         for ext in ("md", "tex", "html"):
             outputs[f"{name}_{ext}"] = out / f"{name}.{ext}"
     out.mkdir()
-    sm = _Named(
-        input=_Named(
+    sm = Named(
+        input=Named(
             default_rows=[str(r) for r in rows],
             regime_profit=str(tmp_path / "regime_profit.csv"),
             residuals=str(tmp_path / "residuals.csv"),
@@ -394,8 +387,8 @@ def test_report_study_regime_script_writes_every_output(tmp_path, default, impli
             study=[str(REPO / "resources/study/profits.csv")],
             **{key: str(tmp_path / f"{key}.csv") for key in names},
         ),
-        output=_Named({k: str(v) for k, v in outputs.items()}),
-        params=_Named(methods=["greedy", "ma_dqn"], dpi=40, **build),
+        output=Named({k: str(v) for k, v in outputs.items()}),
+        params=Named(methods=["greedy", "ma_dqn"], dpi=40, **build),
         log=[],
     )
     script = REPO / "workflow/scripts/report_study_regime.py"

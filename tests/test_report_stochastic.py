@@ -18,6 +18,7 @@ from deepdispatch.report import stochastic as S
 from deepdispatch.report.notes import rst_to_html
 from deepdispatch.report.render import DASH
 from deepdispatch.stochastic.summary import check_rows, summary_frame, sweep_frame
+from tests.conftest import Named
 from tests.test_report import check_rst
 
 REPO = Path(__file__).resolve().parents[1]
@@ -383,14 +384,6 @@ def test_readme_block_ranges_differ_between_cases():
 
 
 # --- the rule's script and captions --------------------------------------------------------------
-class _Named(dict):
-    def __getattr__(self, key):
-        try:
-            return self[key]
-        except KeyError as e:
-            raise AttributeError(key) from e
-
-
 @pytest.mark.parametrize("with_sweep", [True, False])
 def test_report_stochastic_script_writes_both_outputs(tmp_path, summary, sweep, with_sweep):
     summary.to_csv(tmp_path / "stochastic_summary.csv", index=False)  # as Table.to_csv writes it
@@ -401,13 +394,13 @@ def test_report_stochastic_script_writes_both_outputs(tmp_path, summary, sweep, 
         "readme": tmp_path / "out" / "readme_block.md",
     }
     out["notes"].parent.mkdir()
-    sm = _Named(
-        input=_Named(
+    sm = Named(
+        input=Named(
             summary=str(tmp_path / "stochastic_summary.csv"),
             sweep=[str(tmp_path / "stochastic_sweep.csv")] if with_sweep else [],
         ),
-        output=_Named({k: str(v) for k, v in out.items()}),
-        params=_Named(days=4, demand={"distribution": "poisson", "dispersion": None, "sigma": 0.0}),
+        output=Named({k: str(v) for k, v in out.items()}),
+        params=Named(days=4, demand={"distribution": "poisson", "dispersion": None, "sigma": 0.0}),
         log=[str(tmp_path / "report_stochastic.log")],
     )
     runpy.run_path(

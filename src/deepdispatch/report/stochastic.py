@@ -277,6 +277,12 @@ def _case_means(
     return float(v.mean()) if v.notna().any() else float("nan")
 
 
+def _missing_rows(head: str, absent: list[str]) -> dict[str, Any]:
+    """The verdict of a target whose methods ``absent`` the summary lacks."""
+    return {"verdict": UNKNOWN, "text": f"{head}: {UNKNOWN}; the summary has no rows of "
+            + " and ".join(_label(m) for m in absent) + "."}
+
+
 def target_verdicts(summary: pd.DataFrame) -> dict[str, dict[str, Any]]:
     """Issue 16's targets, each ``{"verdict": holds | does not hold | cannot be judged,
     "text": the sentence that says why, with the numbers}``.
@@ -297,12 +303,7 @@ def target_verdicts(summary: pd.DataFrame) -> dict[str, dict[str, Any]]:
     head = f"{target} ahead of {_label(PLAN)} on every case"
     absent = [m for m in (TARGET, PLAN) if m not in methods]
     if absent:
-        out["plan"] = {
-            "verdict": UNKNOWN,
-            "text": f"{head}: {UNKNOWN}; the summary has no rows of "
-            + " and ".join(_label(m) for m in absent)
-            + ".",
-        }
+        out["plan"] = _missing_rows(head, absent)
     else:
         t = f[f["method"] == TARGET].set_index("case")["profit_mean"]
         p = f[f["method"] == PLAN].set_index("case")["profit_mean"]
@@ -351,12 +352,7 @@ def target_verdicts(summary: pd.DataFrame) -> dict[str, dict[str, Any]]:
     head = f"{target} ahead of {_label(REFERENCE)} on average"
     absent = [m for m in (TARGET, REFERENCE) if m not in methods]
     if absent:
-        out["mpc"] = {
-            "verdict": UNKNOWN,
-            "text": f"{head}: {UNKNOWN}; the summary has no rows of "
-            + " and ".join(_label(m) for m in absent)
-            + ".",
-        }
+        out["mpc"] = _missing_rows(head, absent)
     elif not _finite(stats.loc[TARGET, "diff_mean"]):
         out["mpc"] = {
             "verdict": UNKNOWN,
