@@ -16,6 +16,7 @@ from deepdispatch.dynamics import (
     WAIT,
     simulate,
     step,
+    step_batch,
 )
 from deepdispatch.instance import Instance
 from deepdispatch.plans import default_placement
@@ -262,3 +263,64 @@ def test_bad_actions_are_rejected():
         step(inst, 0, np.array([1, 2]), np.full(2, 140.0), np.array([3, 0]))
     with pytest.raises(ValueError, match="shape"):
         step(inst, 0, np.array([1, 2]), np.full(2, 140.0), np.array([1]))
+
+
+# --------------------------------------------------------------------------- step_batch
+
+_OUTCOME_FIELDS = ("kind", "refused", "next_location", "next_battery_kwh", "passengers", "miles",
+                   "energy_bought_kwh", "revenue", "operating_cost", "charging_cost",
+                   "remaining_demand")
+
+
+def _bits(x: np.ndarray) -> bytes:
+    """An array's dtype, shape and bytes: equal only when equal bit for bit."""
+    x = np.ascontiguousarray(x)
+    return str(x.dtype).encode() + str(x.shape).encode() + x.tobytes()
+
+
+@PROPS
+@given(inst=instances, seed=st.integers(0, 2**32 - 1), B=st.integers(1, 12),
+       own_demand=st.booleans())
+def test_step_batch_equals_step_row_by_row(inst: Instance, seed: int, B: int, own_demand: bool):
+    """Every row of step_batch is step on that row's state, bit for bit (all fields, the
+    step's total profit too), with the instance's demand or one demand per row."""
+    rng = np.random.default_rng(seed)
+    t = int(rng.integers(inst.T))
+    states = [random_state(inst, rng) for _ in range(B)]
+    loc = np.stack([s[0] for s in states])
+    bat = np.stack([s[1] for s in states])
+    acts = np.stack([random_actions(inst, rng, loc[b]) for b in range(B)])
+    demand = rng.integers(0, 12, size=(B, inst.M + 1, inst.M + 1)) if own_demand else None
+    batch = step_batch(inst, t, loc, bat, acts, demand)
+    totals = batch.total_profit
+    for b in range(B):
+        one = step(inst, t, loc[b], bat[b], acts[b], None if demand is None else demand[b])
+        row = batch.row(b)
+        for f in _OUTCOME_FIELDS:
+            assert _bits(getattr(row, f)) == _bits(getattr(one, f)), (b, f)
+        assert totals[b] == one.total_profit  # the same summation, not only close
+
+
+def test_step_batch_resolves_pads_per_row():
+    """Two states of the tiny case: one fits, one is over the pads at vertiport 2 and
+    drops its highest-numbered flight, as step does."""
+    inst = tiny_instance(pads=(2, 1), demand={(1, 2): 3})
+    loc = np.array([[1, 2], [1, 1]])
+    bat = np.full((2, 2), 140.0)
+    acts = np.array([[2, 1], [2, 2]])  # row 0: swap; row 1: both to vertiport 2 (1 pad)
+    out = step_batch(inst, 0, loc, bat, acts)
+    assert out.kind.tolist() == [[FLIGHT, FLIGHT], [FLIGHT, WAIT]]
+    assert out.refused.tolist() == [[REFUSED_NONE, REFUSED_NONE], [REFUSED_NONE, REFUSED_PADS]]
+    assert out.passengers.tolist() == [[3, 0], [3, 0]]
+
+
+def test_step_batch_rejects_bad_shapes_and_codes():
+    inst = tiny_instance()
+    loc = np.array([[1, 2]])
+    bat = np.full((1, 2), 140.0)
+    with pytest.raises(ValueError, match="shape"):
+        step_batch(inst, 0, loc, bat, np.array([1, 2]))
+    with pytest.raises(ValueError, match="0..2"):
+        step_batch(inst, 0, loc, bat, np.array([[3, 1]]))
+    with pytest.raises(ValueError, match="demand must have shape"):
+        step_batch(inst, 0, loc, bat, np.array([[1, 2]]), np.zeros((2, 3, 3), dtype=np.int64))

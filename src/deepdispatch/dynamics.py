@@ -2,6 +2,9 @@
 
 The environments, the optimiser's plan replay, the baselines and the tests all step the
 system through :func:`step` (one joint action) or :func:`simulate` (a whole plan).
+:func:`step_batch` applies the same rules to B independent states at once (numpy over a
+leading batch axis, the same arithmetic per row, so the same floats bit for bit; tested
+against :func:`step`): for callers that score many plans, such as the local search.
 
 Conventions
 -----------
@@ -46,6 +49,8 @@ __all__ = [
     "resolve_pads",
     "assign_passengers",
     "step",
+    "BatchOutcome",
+    "step_batch",
     "simulate",
     "paper_reward",
 ]
@@ -210,6 +215,140 @@ def step(
 
     kind = np.where(flying, FLIGHT, np.where(recharge, RECHARGE_KIND, WAIT)).astype(np.int8)
     return StepOutcome(
+        kind=kind,
+        refused=refused,
+        next_location=next_location,
+        next_battery_kwh=next_battery,
+        passengers=w,
+        miles=miles,
+        energy_bought_kwh=bought,
+        revenue=inst.fare_per_passenger_mile * w * miles,
+        operating_cost=inst.cost_per_seat_mile * inst.seats * miles,
+        charging_cost=bought * inst.price_per_kwh[t],
+        remaining_demand=remaining,
+    )
+
+
+@dataclass(frozen=True)
+class BatchOutcome:
+    """What :func:`step_batch` did to B states: every :class:`StepOutcome` field with a
+    leading batch axis ((B, N) per aircraft, remaining_demand (B, M+1, M+1)); row b is
+    the StepOutcome of :func:`step` on state b, bit for bit."""
+
+    kind: np.ndarray
+    refused: np.ndarray
+    next_location: np.ndarray
+    next_battery_kwh: np.ndarray
+    passengers: np.ndarray
+    miles: np.ndarray
+    energy_bought_kwh: np.ndarray
+    revenue: np.ndarray
+    operating_cost: np.ndarray
+    charging_cost: np.ndarray
+    remaining_demand: np.ndarray
+
+    @property
+    def profit(self) -> np.ndarray:
+        """(B, N) per-aircraft profit (dollars)."""
+        return self.revenue - self.operating_cost - self.charging_cost
+
+    @property
+    def total_profit(self) -> np.ndarray:
+        """(B,) profit of each state's step: row b equals ``step(...).total_profit``."""
+        return self.profit.sum(axis=1)
+
+    def row(self, b: int) -> StepOutcome:
+        """The :class:`StepOutcome` of state b."""
+        return StepOutcome(**{f: getattr(self, f)[b] for f in StepOutcome.__dataclass_fields__})
+
+
+def step_batch(
+    inst: Instance,
+    t: int,
+    location: np.ndarray,
+    battery_kwh: np.ndarray,
+    actions: np.ndarray,
+    demand: np.ndarray | None = None,
+) -> BatchOutcome:
+    """:func:`step` on B independent states of step ``t`` at once.
+
+    location, battery_kwh, actions: (B, N); demand: step t's demand, (M+1, M+1) for every
+    state or (B, M+1, M+1) one per state (default ``inst.demand[t]``). Rules 1-4 as in
+    :func:`step`, row by row: rule 2's loop drops, in every state still over some pads,
+    that state's flight :func:`resolve_pads` would drop next, until none is over.
+    """
+    loc = np.asarray(location, dtype=np.int64)
+    bat = np.asarray(battery_kwh, dtype=np.float64)
+    a = np.asarray(actions)
+    B, N, M = loc.shape[0], inst.N, inst.M
+    if loc.shape != (B, N) or bat.shape != (B, N) or a.shape != (B, N):
+        raise ValueError(f"location, battery_kwh and actions must have shape (B, {N}), got "
+                         f"{loc.shape}, {bat.shape} and {a.shape}")
+    if not np.issubdtype(a.dtype, np.integer) and not np.all(np.equal(np.mod(a, 1), 0)):
+        raise ValueError("actions must be integers")
+    a = a.astype(np.int64)
+    if B and (a.min() < 0 or a.max() > M):
+        raise ValueError(f"actions must be in 0..{M} (0 = recharge, k = vertiport id)")
+    size = M + 1
+    d = inst.demand[t] if demand is None else np.asarray(demand)
+    d = np.broadcast_to(d, (B, size, size)) if d.ndim == 2 else d
+    if d.shape != (B, size, size):
+        raise ValueError(f"demand must have shape ({size}, {size}) or ({B}, {size}, {size}), got {d.shape}")
+
+    # rule 1
+    requested = (a != RECHARGE) & (a != loc)
+    dest = np.where(requested, a, loc)
+    valid = requested & inst.feasible[loc, dest] & (bat >= inst.energy_kwh[loc, dest] - BATTERY_TOL_KWH)
+
+    # rule 2: in each state over some pads, drop the highest-numbered flight into the
+    # lowest-numbered such vertiport, until no state is over
+    flying = valid.copy()
+    rows_all = np.arange(B)
+    offsets = (rows_all * size)[:, None]
+    while True:
+        end = np.where(flying, dest, loc)
+        occ = np.bincount((end + offsets).ravel(), minlength=B * size).reshape(B, size)
+        over = occ > inst.pads[None, :]
+        rows = np.nonzero(over.any(axis=1))[0]
+        if rows.size == 0:
+            break
+        k = over[rows].argmax(axis=1)  # lowest-numbered vertiport over its pads
+        incoming = flying[rows] & (dest[rows] == k[:, None])
+        has = incoming.any(axis=1)
+        if not has.all():
+            b = int(rows[~has][0])
+            raise ValueError(
+                f"state {b}: vertiport {int(k[~has][0])} is over its {int(inst.pads[k[~has][0]])} pads "
+                "with no incoming flight: the state before the step already broke the pad limit")
+        last = N - 1 - incoming[:, ::-1].argmax(axis=1)  # highest-numbered incoming flight
+        flying[rows, last] = False
+    recharge = a == RECHARGE
+
+    refused = np.full((B, N), REFUSED_NONE, dtype=np.int8)
+    refused[requested & ~valid] = REFUSED_INVALID
+    refused[valid & ~flying] = REFUSED_PADS
+
+    # rule 3: the r-th flight (aircraft order) on a route takes clip(d - r C, 0, C)
+    route = np.where(flying, loc * size + dest, -1)
+    earlier = np.tri(N, N, -1, dtype=bool)  # earlier[i, j]: j < i
+    same = (route[:, :, None] == route[:, None, :]) & flying[:, None, :] & earlier[None, :, :]
+    rank = same.sum(axis=2)
+    dem = d[rows_all[:, None], loc, dest]
+    w = np.where(flying, np.clip(dem - rank * inst.capacity, 0, inst.capacity), 0).astype(np.int64)
+
+    miles = np.where(flying, inst.miles[loc, dest], 0.0)
+    used = miles * inst.kwh_per_mile
+    bought = np.where(recharge, inst.battery_kwh - bat, 0.0)
+    next_location = np.where(flying, dest, loc)
+    next_battery = np.where(recharge, inst.battery_kwh, np.maximum(bat - used, 0.0))
+
+    remaining = np.array(d)  # a writable copy, d's dtype (as step's d.copy())
+    if flying.any():
+        bi, ii = np.nonzero(flying)
+        np.subtract.at(remaining, (bi, loc[bi, ii], dest[bi, ii]), w[bi, ii])
+
+    kind = np.where(flying, FLIGHT, np.where(recharge, RECHARGE_KIND, WAIT)).astype(np.int8)
+    return BatchOutcome(
         kind=kind,
         refused=refused,
         next_location=next_location,

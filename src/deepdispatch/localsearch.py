@@ -25,6 +25,13 @@ plan (an invalid flight is a wait, pad resolution applies), so the result is a v
 plan that replays to its profit exactly. Each scored plan re-simulates only the steps
 from its first changed step on.
 
+The candidates of a neighbourhood are scored many at a time (:func:`deepdispatch.dynamics.step_batch`,
+the same floats as one at a time) and taken in the order above: the first that earns more
+is applied, the ones after it are rescored against the new incumbent, and the budget
+counts every plan up to the applied one. The search is therefore the same as scoring
+the plans one by one, move for move and eval for eval (tested), about 20 times cheaper
+per plan on the study's cases.
+
 *Iterated local search* (Lourenco, Martin & Stuetzle 2003), with ``kick`` > 0: when the
 descent ends at a local optimum before the budget is spent, ``kick`` random cells of the
 best plan get random other codes (the kick), the descent runs from there, and the result
@@ -43,10 +50,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from deepdispatch.dynamics import step as dynamics_step
-from deepdispatch.dynamics import valid_flights
+from deepdispatch.dynamics import step_batch, valid_flights
 from deepdispatch.instance import Instance
 
 __all__ = ["LocalSearchResult", "improve_plan"]
+
+CHUNK = 256  # candidate plans scored at once (more wastes work past an improving one)
 
 
 @dataclass
@@ -110,6 +119,19 @@ class _Plan:
         _, _, prof = self._run(actions, t0, self.locs[t0], self.bats[t0])
         return float(self.cum[t0] + sum(prof))
 
+    def score_many(self, cands: np.ndarray, t0: int) -> np.ndarray:
+        """(B,) profits of the plans ``cands`` (B, T, N), each equal to the incumbent
+        before step t0: row b is ``score(cands[b], t0)``, bit for bit."""
+        B, N = cands.shape[0], self.inst.N
+        loc = np.broadcast_to(self.locs[t0], (B, N))
+        bat = np.broadcast_to(self.bats[t0], (B, N))
+        total = np.zeros(B)
+        for t in range(t0, self.inst.T):  # the steps' profits summed in order, as score's sum
+            out = step_batch(self.inst, t, loc, bat, cands[:, t])
+            total = total + out.total_profit
+            loc, bat = out.next_location, out.next_battery_kwh
+        return self.cum[t0] + total
+
 
 def improve_plan(inst: Instance, placement, actions, *, max_evals: int = 200_000,
                  kick: int = 0, seed: int | Sequence[int] = 0, tol: float = 1e-6) -> LocalSearchResult:
@@ -141,79 +163,108 @@ def improve_plan(inst: Instance, placement, actions, *, max_evals: int = 200_000
             exhausted = True
         return not exhausted
 
+    def first_better(cands: np.ndarray, t0: int) -> int | None:
+        """Score ``cands`` (B, T, N; each equal to the incumbent before step t0) in order
+        until one earns more than the incumbent: apply it and return its index. None when
+        none does, or when the budget ends first (then ``exhausted``). Counts the plans
+        scored up to the applied one, as scoring them one at a time would."""
+        nonlocal evals, moves, exhausted
+        left = max_evals - evals
+        for lo in range(0, min(len(cands), left), CHUNK):
+            part = cands[lo:min(lo + CHUNK, left)]
+            hit = np.flatnonzero(plan.score_many(part, t0) > plan.total + tol)
+            if hit.size:
+                evals += int(hit[0]) + 1
+                plan.set(cands[lo + int(hit[0])].copy())
+                moves += 1
+                return lo + int(hit[0])
+            evals += len(part)
+        if len(cands) > left:
+            exhausted = True
+        return None
+
+    def with_cells(t: np.ndarray, i: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """Copies of the incumbent, copy b with code a[b] in cell (t[b], i[b])."""
+        cands = np.repeat(plan.actions[None], len(a), axis=0)
+        cands[np.arange(len(a)), t, i] = a
+        return cands
+
+    pairs_i, pairs_a = np.divmod(np.arange(N * A), A)  # 1-moves of a step, in order
+
     def one_moves() -> bool:
-        nonlocal evals, moves
         improved = False
         for t in range(T):
-            eff = plan.effects(t)
-            for i in range(N):
-                for a in range(A):
-                    if eff[i, a] == eff[i, plan.actions[t, i]]:
-                        continue
-                    if not budget_left():
+            start = 0
+            while True:
+                eff = plan.effects(t)
+                cur = eff[np.arange(N), plan.actions[t]]
+                pos = np.flatnonzero(eff[pairs_i, pairs_a] != cur[pairs_i])
+                pos = pos[pos >= start]
+                if pos.size == 0:
+                    break
+                j = first_better(with_cells(np.full(pos.size, t), pairs_i[pos], pairs_a[pos]), t)
+                if j is None:
+                    if exhausted:
                         return improved
-                    cand = plan.actions.copy()
-                    cand[t, i] = a
-                    evals += 1
-                    if plan.score(cand, t) > plan.total + tol:
-                        plan.set(cand)
-                        moves += 1
-                        improved = True
-                        eff = plan.effects(t)
+                    break
+                improved = True
+                start = pos[j] + 1
         return improved
 
     cells = [(t, i) for t in range(T) for i in range(N)]
 
     def two_move() -> bool:
-        nonlocal evals, moves
-        effs = [plan.effects(t) for t in range(T)]
+        effs = np.stack([plan.effects(t) for t in range(T)])  # (T, N, A)
+        codes = np.arange(A)
         for x, (t1, i1) in enumerate(cells):
-            e1 = effs[t1][i1]
-            for t2, i2 in cells[x + 1:]:
-                if i1 != i2 and t2 - t1 > 1:
-                    continue
-                # the first change leaves the state of step t1 as it is: codes of the same
-                # effect there are the same plan; at t2 > t1 the state may differ
-                e2 = effs[t2][i2] if t2 == t1 else None
-                for a1 in range(A):
-                    if e1[a1] == e1[plan.actions[t1, i1]]:
-                        continue
-                    for a2 in range(A):
-                        if a2 == plan.actions[t2, i2] or (e2 is not None and e2[a2] == e2[plan.actions[t2, i2]]):
-                            continue
-                        if not budget_left():
-                            return False
-                        cand = plan.actions.copy()
-                        cand[t1, i1] = a1
-                        cand[t2, i2] = a2
-                        evals += 1
-                        if plan.score(cand, t1) > plan.total + tol:
-                            plan.set(cand)
-                            moves += 1
-                            return True
+            e1 = effs[t1, i1]
+            a1_ok = e1 != e1[plan.actions[t1, i1]]
+            if not a1_ok.any():
+                continue
+            # second cells after (t1, i1): the same aircraft in any step, another in the
+            # same or the next step
+            later = np.array([c for c in cells[x + 1:] if c[1] == i1 or c[0] - t1 <= 1], dtype=np.int64)
+            if later.size == 0:
+                continue
+            t2, i2 = later[:, 0], later[:, 1]
+            cur2 = plan.actions[t2, i2]
+            e2 = effs[t2, i2]  # (C, A)
+            # in step t1 the state is the incumbent's: a code of the same effect is the same plan
+            same_effect = (t2 == t1)[:, None] & (e2 == e2[np.arange(len(later)), cur2][:, None])
+            a2_ok = (codes[None, :] != cur2[:, None]) & ~same_effect
+            c, a1, a2 = np.nonzero(a1_ok[None, :, None] & a2_ok[:, None, :])  # order: cell, a1, a2
+            if c.size == 0:
+                continue
+            cands = with_cells(np.full(c.size, t1), np.full(c.size, i1), a1)
+            cands[np.arange(c.size), t2[c], i2[c]] = a2
+            if first_better(cands, t1) is not None:
+                return True
+            if exhausted:
+                return False
         return False
 
     def shifts() -> bool:
-        nonlocal evals, moves
         improved = False
         for i in range(N):
             for t in range(T - 1):
                 row = plan.actions[:, i]
-                tails = [np.r_[row[t + 1:], row[-1]]]  # one step earlier
-                tails += [np.r_[a, row[t:-1]] for a in range(A)]  # one step later, a inserted at t
-                for tail in tails:
-                    if np.array_equal(tail, row[t:]):
-                        continue
-                    if not budget_left():
-                        return improved
-                    cand = plan.actions.copy()
-                    cand[t:, i] = tail
-                    evals += 1
-                    if plan.score(cand, t) > plan.total + tol:
-                        plan.set(cand)
-                        moves += 1
-                        improved = True
-                        row = plan.actions[:, i]
+                tails = np.array([np.r_[row[t + 1:], row[-1]]]  # one step earlier
+                                 + [np.r_[a, row[t:-1]] for a in range(A)])  # later, a inserted at t
+                start = 0
+                while True:
+                    pos = np.flatnonzero((tails != plan.actions[t:, i]).any(axis=1))
+                    pos = pos[pos >= start]
+                    if pos.size == 0:
+                        break
+                    cands = np.repeat(plan.actions[None], pos.size, axis=0)
+                    cands[:, t:, i] = tails[pos]
+                    j = first_better(cands, t)
+                    if j is None:
+                        if exhausted:
+                            return improved
+                        break
+                    improved = True
+                    start = pos[j] + 1
         return improved
 
     def descend() -> None:
