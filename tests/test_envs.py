@@ -224,6 +224,25 @@ def test_joint_mask_matches_unaltered_actions(inst):
         assert bool(mask[a]) == unaltered, (a, acts)
 
 
+def test_joint_masks_looked_up_equal_masks_computed_afresh(inst):
+    """Over random episodes (states revisited, batteries drained), every mask the env
+    returns equals the mask an env without stored masks computes for the same state, and
+    changing a returned mask changes no later one."""
+    env = JointDispatchEnv(inst, PLACEMENT, "paper")
+    rng = np.random.default_rng(3)
+    for _ in range(12):
+        _, info = env.reset()
+        done = False
+        while not done:
+            fresh = JointDispatchEnv(inst, PLACEMENT, "paper")
+            fresh.t, fresh.location, fresh.battery = env.t, env.location.copy(), env.battery.copy()
+            assert np.array_equal(info["action_mask"], fresh.action_mask())
+            info["action_mask"][:] = 0  # a caller's change stays its own
+            valid = np.flatnonzero(env.action_mask())
+            _, _, done, _, info = env.step(int(rng.choice(valid)))
+    assert len(env._masks) < 12 * inst.T  # states were revisited
+
+
 def test_sequential_env_reports_per_aircraft_rewards_at_step_close(inst):
     """info["aircraft_rewards"] (used by the aircraft transitions) = real per-aircraft rewards."""
     rng = np.random.default_rng(5)

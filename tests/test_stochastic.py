@@ -653,14 +653,15 @@ def test_workflow_plans_the_stochastic_target_apart_from_all(tmp_path):
     jobs = {m.group(1): int(m.group(2)) for m in
             re.finditer(r"^(\w+)\s+(\d+)\s*$", out, flags=re.M)}
     assert jobs["stochastic_scenarios"] == 36
-    seeds = len(yaml.safe_load((REPO / "config" / "config.yaml").read_text())["run"]["seeds"])
-    # hindsight, opt_plan, mpc, greedy on every case; ma_dqn, ma_dqn_stoch on every case
-    # per seed; mpc_saa (seeded) on its 3 cases
-    assert jobs["stochastic_method"] == 36 * 4 + 36 * 2 * seeds + 3 * seeds
-    # ma_dqn_stoch's training and the pipeline's mean-day training, per seed
-    assert jobs["stochastic_train"] == jobs["train_ma_dqn"] == 36 * seeds
+    cfg = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+    seeds, own = len(cfg["run"]["seeds"]), len(cfg["stochastic"]["seeds"])
+    # hindsight, opt_plan, mpc, greedy on every case; ma_dqn on every case per trained
+    # seed, ma_dqn_stoch per stage seed; mpc_saa (seeded by the stage) on its 3 cases
+    assert jobs["stochastic_method"] == 36 * 4 + 36 * seeds + 36 * own + 3 * own
+    # ma_dqn_stoch's training per stage seed; the mean-day training per trained seed
+    assert jobs["stochastic_train"] == 36 * own and jobs["train_ma_dqn"] == 36 * seeds
     # 3 cases, 2 more demand models: the 4 unseeded methods and the 3 seeded ones
-    assert jobs["stochastic_sweep_method"] == 3 * 2 * (4 + 3 * seeds)
+    assert jobs["stochastic_sweep_method"] == 3 * 2 * (4 + seeds + 2 * own)
     assert jobs["stochastic_tables"] == jobs["stochastic_figures"] == 1
     assert jobs["report_stochastic"] == 1  # the report's page and the README block
     snakefile = (REPO / "Snakefile").read_text()
@@ -696,6 +697,7 @@ def test_rule_paths_and_run_settings():
         stoch_train_hyper,
         sweep_cases,
         trained_run_files,
+        warm_start_files,
     )
 
     stoch = copy.deepcopy(DEFAULTS)
@@ -705,12 +707,19 @@ def test_rule_paths_and_run_settings():
     saa = saa_cases(stoch, ["M3_N5_HDB", "M4_N10_MDB"])
     assert saa == ["M4_N10_MDB"]
     stoch["ma_dqn_stoch"]["cases"] = ["M3_N5_HDB"]
+    # ma_dqn acts with every trained seed; mpc_saa and ma_dqn_stoch run stochastic.seeds ([0])
     files = run_files(stoch, "rows", ["M3_N5_HDB", "M4_N10_MDB"], [0, 1])
-    assert "results/stochastic/rows/mpc_saa/seed1/M4_N10_MDB.csv" in files
+    assert "results/stochastic/rows/mpc_saa/seed0/M4_N10_MDB.csv" in files
+    assert not any("mpc_saa/seed1" in f or "ma_dqn_stoch/seed1" in f for f in files)
     assert not any("mpc_saa" in f and "M3_N5_HDB" in f for f in files)
     assert "results/stochastic/rows/ma_dqn/seed1/M4_N10_MDB.csv" in files
     assert not any("ma_dqn_stoch" in f and "M4_N10_MDB" in f for f in files)
-    assert len(files) == 4 * 2 + 2 + 2 * 2 + 2
+    assert len(files) == 4 * 2 + 1 + 2 * 2 + 1
+    stoch["seeds"] = [0, 1]
+    assert len(run_files(stoch, "rows", ["M3_N5_HDB", "M4_N10_MDB"], [0, 1])) == 4 * 2 + 2 + 2 * 2 + 2
+    assert warm_start_files(stoch, 1, "M3_N5_HDB") == trained_run_files("ma_dqn/seed1", "M3_N5_HDB")
+    assert warm_start_files(deep_merge(copy.deepcopy(stoch), {"ma_dqn_stoch": {"warm_start": False}}),
+                            1, "M3_N5_HDB") == []
     assert trained_run_files("ma_dqn/seed1", "M3_N5_HDB") == [
         "results/train/ma_dqn/seed1/M3_N5_HDB/model.zip", "results/train/ma_dqn/seed1/M3_N5_HDB/hyperparameters.json"]
     assert trained_run_files("ma_dqn_stoch/seed0", "M3_N5_HDB")[0] == \
@@ -719,6 +728,10 @@ def test_rule_paths_and_run_settings():
     assert re.fullmatch(RUN_PATTERN, "ma_dqn_stoch/seed2") and not re.fullmatch(RUN_PATTERN, "ma_dqn")
     hyper = stoch_train_hyper(stoch, {"profile": "improved", "profiles": {}})
     assert hyper["eval_every_episodes"] == 10 and hyper["obs_extra"] is True
+    assert (hyper["episodes"], hyper["team_spirit_start"]) == (400, 0.0)
+    bad = deep_merge(copy.deepcopy(stoch), {"ma_dqn_stoch": {"overrides": {"demo_kick": 1, "colour": 2}}})
+    with pytest.raises(ValueError, match=r"stochastic.ma_dqn_stoch.overrides: unknown ma_dqn .*colour"):
+        stoch_train_hyper(bad, {"profile": "improved", "profiles": {}})
     p = run_params(stoch, "mpc_saa/seed3", "M4_N10_MDB", "nb_k2")
     assert (p["method"], p["seed"], p["demand"]["dispersion"]) == ("mpc_saa", 3, 2.0)
     assert run_params(stoch, "mpc", "M4_N10_MDB")["seed"] is None

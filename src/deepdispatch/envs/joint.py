@@ -35,6 +35,8 @@ from deepdispatch.instance import Instance
 
 __all__ = ["decode_joint_action", "encode_joint_action", "joint_action_table", "JointDispatchEnv"]
 
+_MASK_CACHE = 4096  # most masks kept per env (a mask of 1,024 actions is 1 KB)
+
 
 def decode_joint_action(index: int, M: int, N: int) -> np.ndarray:
     """Joint index -> paper action codes, shape (N,), aircraft 0 most significant."""
@@ -94,6 +96,7 @@ class JointDispatchEnv(gym.Env):
                 f"actions, more than the limit {max_actions}; use the multi-agent env instead"
             )
         self.table = joint_action_table(M, N)
+        self._masks: dict[bytes, np.ndarray] = {}  # action_mask's by (locations, valid codes)
         self.obs_mask = obs_mask
         R = self.fa.routes_j.size
         self._n_core = 1 + N + N * M + 1 + R
@@ -114,7 +117,10 @@ class JointDispatchEnv(gym.Env):
         self.last_outcome = None
 
     def action_mask(self) -> np.ndarray:
-        """int8 (A,): 1 where the joint action is applied unaltered by rules 1 and 2."""
+        """int8 (A,): 1 where the joint action is applied unaltered by rules 1 and 2.
+
+        The mask is a function of the locations and of which flights each battery allows;
+        masks already computed for those are looked up (an episode revisits few states)."""
         if self.t >= self.inst.T:
             return np.ones(self.n_actions, dtype=np.int8)
         fa, loc, tab = self.fa, self.location, self.table
@@ -122,12 +128,20 @@ class JointDispatchEnv(gym.Env):
         per = np.ones((N, M + 1), dtype=bool)  # per-aircraft valid codes
         per[:, 1:] = self.battery[:, None] >= fa.need[loc, 1:]
         per[np.arange(N), loc] = True  # wait
+        key = loc.tobytes() + per.tobytes()
+        hit = self._masks.get(key)
+        if hit is not None:
+            return hit.copy()
         ok = per[np.arange(N)[None, :], tab].all(axis=1)
         flying = (tab != 0) & (tab != loc[None, :])
         end = np.where(flying, tab, loc[None, :])
         for k in range(1, M + 1):
             ok &= (end == k).sum(axis=1) <= fa.pads[k]
-        return ok.astype(np.int8)
+        mask = ok.astype(np.int8)
+        if len(self._masks) >= _MASK_CACHE:
+            self._masks.clear()
+        self._masks[key] = mask
+        return mask.copy()
 
     def _obs(self, mask: np.ndarray) -> np.ndarray:
         fa, inst = self.fa, self.inst

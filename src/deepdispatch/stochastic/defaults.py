@@ -21,11 +21,16 @@ DEFAULTS: dict[str, Any] = {
     "demand": {"distribution": "poisson", "dispersion": None, "sigma": 0.0},
     "test_days": 100,
     "seed": 0,
+    "seeds": [0],
     "cases": None,
     "methods": ["hindsight", "opt_plan", "mpc", "greedy", "mpc_saa", "ma_dqn", "ma_dqn_stoch"],
     "time_limit_s": 60,
     "mpc_saa": {"futures": 10, "cases": ["M4_N10_HDB", "M4_N10_MDB", "M4_N10_LDB"]},
-    "ma_dqn_stoch": {"cases": None, "eval_days": 10, "eval_every_episodes": 10},
+    "ma_dqn_stoch": {
+        "cases": None, "eval_days": 10, "warm_start": True,
+        "overrides": {"eval_every_episodes": 10, "episodes": 400, "max_timesteps": 30000,
+                      "exploration_initial_eps": 0.1, "team_spirit_start": 0.0, "team_spirit_fraction": 0.0},
+    },
     "sweep": {
         "cases": ["M4_N10_HDB", "M4_N10_MDB", "M4_N10_LDB"],
         "test_days": 30,

@@ -19,8 +19,8 @@ from deepdispatch.stochastic.defaults import SEEDED_METHODS, TRAINED_METHODS
 from deepdispatch.stochastic.scenarios import DemandModel
 
 __all__ = ["RUN_PATTERN", "STOCH_TRAIN_DIR", "stage_cases", "saa_cases", "stoch_train_cases", "method_cases",
-           "sweep_cases", "sweep_demands", "run_files", "trained_run_files", "stoch_train_hyper", "run_params",
-           "run_minutes"]
+           "sweep_cases", "sweep_demands", "run_seeds", "run_files", "trained_run_files", "stoch_train_hyper",
+           "warm_start_files", "run_params", "run_minutes"]
 
 RUN_PATTERN = r"(hindsight|opt_plan|mpc|greedy|(mpc_saa|ma_dqn|ma_dqn_stoch)/seed\d+)"  # the {run} wildcard
 STOCH_TRAIN_DIR = "results/stochastic/train/ma_dqn_stoch/seed{seed}/{case}"  # ma_dqn_stoch's runs
@@ -67,14 +67,20 @@ def sweep_demands(stoch: dict[str, Any]) -> dict[str, dict[str, Any]]:
     return {DemandModel.from_dict(d).label(): d for d in stoch["sweep"]["demands"]}
 
 
-def run_files(stoch: dict[str, Any], kind: str, cases: Sequence[str], seeds: Sequence[int],
+def run_seeds(stoch: dict[str, Any], method: str, trained_seeds: Sequence[int]) -> list[int]:
+    """Run seeds of a seeded ``method``: ``ma_dqn`` acts with the pipeline's networks of
+    ``trained_seeds`` (run.seeds), the stage's own seeded methods run ``stochastic.seeds``."""
+    return list(trained_seeds) if method == "ma_dqn" else list(stoch["seeds"])
+
+
+def run_files(stoch: dict[str, Any], kind: str, cases: Sequence[str], trained_seeds: Sequence[int],
               prefix: str = "results/stochastic") -> list[str]:
     """``{prefix}/{kind}/{run}/{case}.csv`` of every configured method on its cases among
-    ``cases`` (:func:`method_cases`; seeded methods once per seed)."""
+    ``cases`` (:func:`method_cases`; seeded methods once per seed of :func:`run_seeds`)."""
     out = []
     for m in stoch["methods"]:
         for c in method_cases(stoch, m, cases):
-            runs = [f"{m}/seed{s}" for s in seeds] if m in SEEDED_METHODS else [m]
+            runs = [f"{m}/seed{s}" for s in run_seeds(stoch, m, trained_seeds)] if m in SEEDED_METHODS else [m]
             out += [f"{prefix}/{kind}/{r}/{c}.csv" for r in runs]
     return out
 
@@ -92,13 +98,20 @@ def trained_run_files(run: str, case: str) -> list[str]:
 
 def stoch_train_hyper(stoch: dict[str, Any], train_cfg: dict[str, Any]) -> dict[str, Any]:
     """ma_dqn_stoch's hyperparameters as a dict: ma_dqn's under ``train.profile`` (with
-    its overrides), with ``stochastic.ma_dqn_stoch.eval_every_episodes``."""
+    its overrides), with ``stochastic.ma_dqn_stoch.overrides`` (an unknown or SA-only key
+    is a ValueError naming it)."""
     from deepdispatch.agents.profiles import resolve_hyper, with_overrides
 
-    hyper = with_overrides(resolve_hyper(train_cfg, "ma_dqn"),
-                           {"eval_every_episodes": int(stoch["ma_dqn_stoch"]["eval_every_episodes"])},
-                           where="stochastic.ma_dqn_stoch")
+    hyper = with_overrides(resolve_hyper(train_cfg, "ma_dqn"), dict(stoch["ma_dqn_stoch"]["overrides"]),
+                           where="stochastic.ma_dqn_stoch.overrides")
     return dataclasses.asdict(hyper)
+
+
+def warm_start_files(stoch: dict[str, Any], seed: int | str, case: str) -> list[str]:
+    """The mean-day ma_dqn run files an ma_dqn_stoch run fine-tunes (``warm_start``), or []."""
+    if not stoch["ma_dqn_stoch"]["warm_start"]:
+        return []
+    return trained_run_files(f"ma_dqn/seed{seed}", case)
 
 
 def _split_run(run: str) -> tuple[str, int | None]:

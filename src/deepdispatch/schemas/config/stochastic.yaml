@@ -3,7 +3,7 @@ description: >-
   Online dispatch on sampled days (issue 16, SPEC section 9); documented in
   config/README.md, defaults in config/config.yaml (= deepdispatch.stochastic.defaults).
 additionalProperties: false
-required: [demand, test_days, seed, cases, methods, time_limit_s, mpc_saa, ma_dqn_stoch, sweep]
+required: [demand, test_days, seed, seeds, cases, methods, time_limit_s, mpc_saa, ma_dqn_stoch, sweep]
 properties:
   demand: &demand_model
     type: object
@@ -34,6 +34,12 @@ properties:
     type: integer
     minimum: 0
     description: seed of the test and training day streams
+  seeds:
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {type: integer, minimum: 0}
+    description: run seeds of the stage's own seeded methods (mpc_saa, ma_dqn_stoch); ma_dqn acts with the networks of every run.seeds
   cases:
     description: cases of the stage (ids of the grid); null = every case of the grid
     type: [array, "null"]
@@ -67,7 +73,7 @@ properties:
   ma_dqn_stoch:
     type: object
     additionalProperties: false
-    required: [cases, eval_days, eval_every_episodes]
+    required: [cases, eval_days, warm_start, overrides]
     properties:
       cases:
         description: cases ma_dqn_stoch trains and runs on (those of the stage's cases); null = all of them
@@ -78,10 +84,12 @@ properties:
         type: integer
         minimum: 1
         description: held-out training days on which keep-best scores a network (mean online profit)
-      eval_every_episodes:
-        type: integer
-        minimum: 1
-        description: greedy evaluation period in episodes (overrides the profile's)
+      warm_start:
+        type: boolean
+        description: start from the pipeline's mean-day ma_dqn network of the same case and seed and fine-tune it (false = train from scratch)
+      overrides:
+        type: object
+        description: ma_dqn hyperparameters that differ from train.profile's for ma_dqn_stoch (checked against the ma_dqn key set)
   sweep:
     type: object
     additionalProperties: false
