@@ -202,14 +202,8 @@ stochastic:
   ma_dqn_stoch:
     cases: null             # null = every case of the stage
     eval_days: 10           # held-out training days keep-best scores a network on
-    warm_start: true        # fine-tune the mean-day ma_dqn network of the same case and seed
     overrides:              # ma_dqn hyperparameters that differ for ma_dqn_stoch
       eval_every_episodes: 10      # the profile's is for one day
-      episodes: 400                # a fifth of the profile's episodes and cap: a fine-tune
-      max_timesteps: 30000
-      exploration_initial_eps: 0.1 # explore around the mean-day policy, not from random
-      team_spirit_start: 0.0       # the fleet's reward from the start (the network ended on it)
-      team_spirit_fraction: 0.0
   # Dispersion sweep: every method again on these cases under each demand model below
   # (Poisson is the main run's), for the regret-vs-dispersion figure.
   sweep:

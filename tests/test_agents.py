@@ -539,22 +539,3 @@ def test_gradient_steps_equal_sb3_s_dqn_update(tiny, double_q):
     assert any(not th.equal(a, start[k]) for a, k in zip(mine, [f"q_net.{n}" for n, _ in
                                                                 model.q_net.named_parameters()], strict=True))
     assert all(th.equal(a, b) for a, b in zip(mine, theirs, strict=True))
-
-
-def test_warm_start_begins_from_the_run_s_network_and_never_keeps_worse(tiny, ma_run, tmp_path):
-    """A warm start loads the earlier run's network (online and target), scores it first
-    (episode 0), so the kept plan earns at least the earlier run's greedy plan; the record
-    names the run; a network of other settings is refused by name."""
-    res, out = ma_run
-    fine = train(tiny, "ma_dqn", 1, tmp_path / "fine", _short("ma_dqn", episodes=20, learning_starts=10**6),
-                 PLACEMENT, init_from=out)
-    # no gradient step (learning_starts beyond the run): the kept network is the loaded one
-    assert fine.best_episode == 0 and fine.profit == pytest.approx(res.profit, abs=1e-9)
-    assert json.loads((tmp_path / "fine/hyperparameters.json").read_text())["init_from"] == str(out)
-    tuned = train(tiny, "ma_dqn", 1, None, _short("ma_dqn", episodes=30, learning_starts=100), PLACEMENT,
-                  init_from=out)
-    assert tuned.profit >= res.profit - 1e-9
-    with pytest.raises(ValueError, match="net_arch"):
-        train(tiny, "ma_dqn", 1, None, _short("ma_dqn", net_arch=[32]), PLACEMENT, init_from=out)
-    with pytest.raises(FileNotFoundError, match="model.zip"):
-        train(tiny, "ma_dqn", 1, None, _short("ma_dqn"), PLACEMENT, init_from=tmp_path / "nothing")

@@ -697,7 +697,6 @@ def test_rule_paths_and_run_settings():
         stoch_train_hyper,
         sweep_cases,
         trained_run_files,
-        warm_start_files,
     )
 
     stoch = copy.deepcopy(DEFAULTS)
@@ -717,9 +716,6 @@ def test_rule_paths_and_run_settings():
     assert len(files) == 4 * 2 + 1 + 2 * 2 + 1
     stoch["seeds"] = [0, 1]
     assert len(run_files(stoch, "rows", ["M3_N5_HDB", "M4_N10_MDB"], [0, 1])) == 4 * 2 + 2 + 2 * 2 + 2
-    assert warm_start_files(stoch, 1, "M3_N5_HDB") == trained_run_files("ma_dqn/seed1", "M3_N5_HDB")
-    assert warm_start_files(deep_merge(copy.deepcopy(stoch), {"ma_dqn_stoch": {"warm_start": False}}),
-                            1, "M3_N5_HDB") == []
     assert trained_run_files("ma_dqn/seed1", "M3_N5_HDB") == [
         "results/train/ma_dqn/seed1/M3_N5_HDB/model.zip", "results/train/ma_dqn/seed1/M3_N5_HDB/hyperparameters.json"]
     assert trained_run_files("ma_dqn_stoch/seed0", "M3_N5_HDB")[0] == \
@@ -728,7 +724,7 @@ def test_rule_paths_and_run_settings():
     assert re.fullmatch(RUN_PATTERN, "ma_dqn_stoch/seed2") and not re.fullmatch(RUN_PATTERN, "ma_dqn")
     hyper = stoch_train_hyper(stoch, {"profile": "improved", "profiles": {}})
     assert hyper["eval_every_episodes"] == 10 and hyper["obs_extra"] is True
-    assert (hyper["episodes"], hyper["team_spirit_start"]) == (400, 0.0)
+    assert hyper["episodes"] == resolve_hyper(None, "ma_dqn").episodes
     bad = deep_merge(copy.deepcopy(stoch), {"ma_dqn_stoch": {"overrides": {"demo_kick": 1, "colour": 2}}})
     with pytest.raises(ValueError, match=r"stochastic.ma_dqn_stoch.overrides: unknown ma_dqn .*colour"):
         stoch_train_hyper(bad, {"profile": "improved", "profiles": {}})

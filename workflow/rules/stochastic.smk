@@ -28,7 +28,6 @@ from deepdispatch.stochastic.paths import (
     sweep_cases,
     sweep_demands,
     trained_run_files,
-    warm_start_files,
 )
 
 STOCH = config["stochastic"]
@@ -65,13 +64,12 @@ rule stochastic_scenarios:
 
 # ma_dqn_stoch's training: the pipeline's MA-DQN profile with the stage's overrides, every
 # episode on a fresh training day (never a test day), keep-best on held-out training days
-# (deepdispatch.stochastic.trained); with warm_start, fine-tuning the mean-day network.
+# (deepdispatch.stochastic.trained).
 rule stochastic_train:
     input:
         instance="results/instances/{case}.json",
         placement="results/plans/opt/{case}.csv",
         scenarios="results/scenarios/test/{case}.csv",
-        warm=lambda wc: warm_start_files(STOCH, wc.seed, wc.case),
     output:
         model=f"{STOCH_TRAIN_DIR}/model.zip",
         curve=f"{STOCH_TRAIN_DIR}/curve.csv",

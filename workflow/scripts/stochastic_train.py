@@ -5,8 +5,7 @@ hyperparameters with the stage's eval_every_episodes, as a dict), demand ({distr
 dispersion, sigma}: the training days' model), scenario_seed (seed of the day streams),
 eval_days (training days held out for keep-best). threads: torch threads.
 input: instance (JSON: the mean), placement (the optimiser's plan; its t=0 locations),
-scenarios (the test days: never a training day), warm (with warm_start: the mean-day
-ma_dqn run's model.zip and hyperparameters.json to fine-tune; else empty). output: model, curve, hyper, plan (the
+scenarios (the test days: never a training day). output: model, curve, hyper, plan (the
 run directory; plan.csv: the greedy plan on the mean day, replay-checked).
 """
 
@@ -26,11 +25,9 @@ with script_logging(snakemake) as log:
     test = read_scenarios(snakemake.input.scenarios, inst)
     hyper = hyper_from_dict("ma_dqn", dict(p.hyper), source="params of rule stochastic_train")
     out_dir = Path(snakemake.output.model).parent
-    warm = Path(snakemake.input.warm[0]).parent if len(snakemake.input.warm) else None
     res = train_stochastic(inst, int(p.seed), out_dir, hyper, placement, profile=p.profile,
                            demand=DemandModel.from_dict(dict(p.demand)), scenario_seed=int(p.scenario_seed),
-                           eval_days=int(p.eval_days), exclude=test.demand, threads=int(snakemake.threads),
-                           init_from=warm)
+                           eval_days=int(p.eval_days), exclude=test.demand, threads=int(snakemake.threads))
     report = replay_plan(inst, read_plan(snakemake.output.plan, inst))
     if not report.ok:
         raise RuntimeError(f"ma_dqn_stoch plan on the mean day does not replay:\n{report.summary()}")

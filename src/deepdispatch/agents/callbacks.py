@@ -61,12 +61,10 @@ class CurveCallback(BaseCallback):
 class GreedyEvalCallback(BaseCallback):
     """The greedy plan of the online network after every ``every``-th episode (and on
     :meth:`evaluate`): ``best_profit``, ``best_actions``, ``best_episode`` of the best so
-    far and, with ``keep_best``, a copy of that network's parameters (:meth:`restore_best`).
-    at_start: also evaluate the network training starts from (episode 0; a warm start)."""
+    far and, with ``keep_best``, a copy of that network's parameters (:meth:`restore_best`)."""
 
-    def __init__(self, inst: Instance, placement: np.ndarray, hyper: DQNHyper, *, at_start: bool = False) -> None:
+    def __init__(self, inst: Instance, placement: np.ndarray, hyper: DQNHyper) -> None:
         super().__init__()
-        self.at_start = at_start
         self.inst, self.placement = inst, placement
         self.env = make_env(inst, placement, hyper)
         self.every = hyper.eval_every_episodes
@@ -76,10 +74,6 @@ class GreedyEvalCallback(BaseCallback):
         self.best_actions: np.ndarray | None = None
         self.best_episode: int | None = None
         self.best_state: dict | None = None
-
-    def _on_training_start(self) -> None:
-        if self.at_start:
-            self.evaluate()
 
     def _on_step(self) -> bool:
         if self.locals["dones"][0]:
@@ -111,8 +105,8 @@ class ScoredEvalCallback(GreedyEvalCallback):
     on the instance of the best-scored network."""
 
     def __init__(self, inst: Instance, placement: np.ndarray, hyper: DQNHyper,
-                 score: Callable[[Any], float], *, at_start: bool = False) -> None:
-        super().__init__(inst, placement, hyper, at_start=at_start)
+                 score: Callable[[Any], float]) -> None:
+        super().__init__(inst, placement, hyper)
         self.score = score
 
     def evaluate(self) -> float:

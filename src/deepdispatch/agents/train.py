@@ -62,7 +62,6 @@ from deepdispatch.agents.common import (
     check_sa_size,
     decisions_per_episode,
     greedy_actions,
-    load_trained_run,
     make_env,
 )
 from deepdispatch.agents.dqn import DispatchDQN, MaskedDQNPolicy
@@ -149,7 +148,6 @@ def train(
     sa_max_actions: int = DEFAULT_TRAIN["sa_max_actions"],
     demand_sampler: Callable[[], np.ndarray] | None = None,
     score: Callable[[Any], float] | None = None,
-    init_from: str | Path | None = None,
 ) -> TrainResult:
     """Train ``method`` on ``inst`` with seed ``seed``; write the run's files to ``out_dir``.
 
@@ -161,8 +159,7 @@ def train(
     :func:`total_timesteps`); threads: torch threads. demand_sampler (``ma_dqn``): called
     at every episode's start for that episode's (T, M+1, M+1) requests
     (:class:`SampledDemand`); score: ranks the networks of the greedy evaluations and
-    keep-best (:class:`ScoredEvalCallback`; not with demonstrations); init_from: a run
-    directory of the same method and case to warm-start from (module docstring). Returns the greedy
+    keep-best (:class:`ScoredEvalCallback`; not with demonstrations). Returns the greedy
     policy's profit and trajectory on ``inst``. Same inputs and seed give the same plan.
     """
     if hyper is None:
@@ -211,12 +208,9 @@ def train(
         policy_kwargs=policy_kwargs, double_q=hyper.double_q, aircraft_transitions=per_aircraft,
         aircraft_n_steps=hyper.n_steps, seed=seed, device="cpu", verbose=0, **team,
     )
-    if init_from is not None:
-        _warm_start(model, init_from, inst, method, hyper)
     curve = CurveCallback()
-    warm = init_from is not None
-    evaluator = (GreedyEvalCallback(inst, placement, hyper, at_start=warm) if score is None
-                 else ScoredEvalCallback(inst, placement, hyper, score, at_start=warm))
+    evaluator = (GreedyEvalCallback(inst, placement, hyper) if score is None
+                 else ScoredEvalCallback(inst, placement, hyper, score))
     demos = DemoSearchCallback(inst, placement, hyper, total, evaluator) if hyper.demo_search_evals > 0 else None
     callbacks = [curve, evaluator, *([demos] if demos else []),
                  ProgressLogCallback(inst, method, total, curve, evaluator)]
@@ -242,8 +236,7 @@ def train(
             "demo_searches_run": demos.searches if demos else 0,
             "demo_profit": None if demos is None or demos.demo_actions is None else round(demos.demo_profit, 6),
             "demo_episodes_added": int(model.demo_added),
-            "search_seconds": round(demos.seconds, 3) if demos else 0.0,
-            "init_from": None if init_from is None else str(init_from), "case": inst.case,
+            "search_seconds": round(demos.seconds, 3) if demos else 0.0, "case": inst.case,
             "instance": inst.source, "placement": [int(x) for x in placement],
             "profit": round(traj.total_profit, 6)}
     used["net_arch"] = list(hyper.net_arch)
@@ -258,24 +251,6 @@ def train(
                        train_seconds=train_seconds, timesteps=total, hyper=used,
                        out_dir=Path(out_dir) if out_dir is not None else None,
                        best_episode=evaluator.best_episode)
-
-
-# what a warm start's network must share with the run it continues
-_NETWORK_KEYS = ("net_arch", "masking", "mask_features", "dueling", "reward", "obs_extra")
-
-
-def _warm_start(model: DispatchDQN, run_dir: str | Path, inst: Instance, method: str, hyper: DQNHyper) -> None:
-    """Load the network of the run in ``run_dir`` (same method and case) into ``model``'s
-    online and target networks; ValueError naming the setting where the networks differ."""
-    src, src_hyper, _, _ = load_trained_run(run_dir, inst, method=method)
-    for key in _NETWORK_KEYS:
-        if hasattr(hyper, key) and getattr(src_hyper, key) != getattr(hyper, key):
-            raise ValueError(f"warm start from {run_dir}: its {key} is {getattr(src_hyper, key)!r}, "
-                             f"this run's {getattr(hyper, key)!r}")
-    state = src.q_net.state_dict()
-    model.q_net.load_state_dict(state)
-    model.q_net_target.load_state_dict(state)
-    log.info("%s %s: warm start from the network of %s", method, inst.case, run_dir)
 
 
 def train_cli(args) -> int:

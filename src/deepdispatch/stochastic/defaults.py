@@ -26,11 +26,7 @@ DEFAULTS: dict[str, Any] = {
     "methods": ["hindsight", "opt_plan", "mpc", "greedy", "mpc_saa", "ma_dqn", "ma_dqn_stoch"],
     "time_limit_s": 60,
     "mpc_saa": {"futures": 10, "cases": ["M4_N10_HDB", "M4_N10_MDB", "M4_N10_LDB"]},
-    "ma_dqn_stoch": {
-        "cases": None, "eval_days": 10, "warm_start": True,
-        "overrides": {"eval_every_episodes": 10, "episodes": 400, "max_timesteps": 30000,
-                      "exploration_initial_eps": 0.1, "team_spirit_start": 0.0, "team_spirit_fraction": 0.0},
-    },
+    "ma_dqn_stoch": {"cases": None, "eval_days": 10, "overrides": {"eval_every_episodes": 10}},
     "sweep": {
         "cases": ["M4_N10_HDB", "M4_N10_MDB", "M4_N10_LDB"],
         "test_days": 30,

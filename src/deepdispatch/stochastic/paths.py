@@ -20,7 +20,7 @@ from deepdispatch.stochastic.scenarios import DemandModel
 
 __all__ = ["RUN_PATTERN", "STOCH_TRAIN_DIR", "stage_cases", "saa_cases", "stoch_train_cases", "method_cases",
            "sweep_cases", "sweep_demands", "run_seeds", "run_files", "trained_run_files", "stoch_train_hyper",
-           "warm_start_files", "run_params", "run_minutes"]
+           "run_params", "run_minutes"]
 
 RUN_PATTERN = r"(hindsight|opt_plan|mpc|greedy|(mpc_saa|ma_dqn|ma_dqn_stoch)/seed\d+)"  # the {run} wildcard
 STOCH_TRAIN_DIR = "results/stochastic/train/ma_dqn_stoch/seed{seed}/{case}"  # ma_dqn_stoch's runs
@@ -105,13 +105,6 @@ def stoch_train_hyper(stoch: dict[str, Any], train_cfg: dict[str, Any]) -> dict[
     hyper = with_overrides(resolve_hyper(train_cfg, "ma_dqn"), dict(stoch["ma_dqn_stoch"]["overrides"]),
                            where="stochastic.ma_dqn_stoch.overrides")
     return dataclasses.asdict(hyper)
-
-
-def warm_start_files(stoch: dict[str, Any], seed: int | str, case: str) -> list[str]:
-    """The mean-day ma_dqn run files an ma_dqn_stoch run fine-tunes (``warm_start``), or []."""
-    if not stoch["ma_dqn_stoch"]["warm_start"]:
-        return []
-    return trained_run_files(f"ma_dqn/seed{seed}", case)
 
 
 def _split_run(run: str) -> tuple[str, int | None]:

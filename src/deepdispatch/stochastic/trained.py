@@ -144,13 +144,11 @@ def stochastic_days(mean: Instance, demand: DemandModel, scenario_seed: int, run
 def train_stochastic(mean: Instance, seed: int, out_dir: str | Path | None, hyper: MAHyper,
                      placement: np.ndarray, *, profile: str, demand: DemandModel | None = None,
                      scenario_seed: int = 0, eval_days: int = 10, exclude: np.ndarray | None = None,
-                     threads: int = 1, init_from: str | Path | None = None):
+                     threads: int = 1):
     """Train ``ma_dqn_stoch`` (module docstring) on the case whose mean instance is
     ``mean``; ``exclude``: its test days (S, T, M+1, M+1). Writes the run's files like
     :func:`deepdispatch.agents.train.train` (``plan.csv``: its greedy plan on the mean
     day) and records the days in ``hyperparameters.json`` under :data:`STOCH_KEY`.
-    init_from: the mean-day ``ma_dqn`` run of the same case and seed to fine-tune (a warm
-    start, :func:`deepdispatch.agents.train.train`); its network is the first one scored.
     Returns the :class:`~deepdispatch.agents.train.TrainResult`."""
     from deepdispatch.agents.dqn import NumpyQ
     from deepdispatch.agents.train import train
@@ -170,7 +168,7 @@ def train_stochastic(mean: Instance, seed: int, out_dir: str | Path | None, hype
         return value
 
     res = train(mean, "ma_dqn", seed, out_dir, hyper, placement, profile=profile, threads=threads,
-                demand_sampler=sampler, score=score, init_from=init_from)
+                demand_sampler=sampler, score=score)
     record = {"demand": {"distribution": demand.distribution, "dispersion": demand.dispersion,
                          "sigma": demand.sigma}, "label": demand.label(), "scenario_seed": int(scenario_seed),
               "stream": "train", "first_day": int(seed) * SEED_BLOCK, "eval_days": int(eval_days),

@@ -73,7 +73,7 @@ properties:
   ma_dqn_stoch:
     type: object
     additionalProperties: false
-    required: [cases, eval_days, warm_start, overrides]
+    required: [cases, eval_days, overrides]
     properties:
       cases:
         description: cases ma_dqn_stoch trains and runs on (those of the stage's cases); null = all of them
@@ -84,9 +84,6 @@ properties:
         type: integer
         minimum: 1
         description: held-out training days on which keep-best scores a network (mean online profit)
-      warm_start:
-        type: boolean
-        description: start from the pipeline's mean-day ma_dqn network of the same case and seed and fine-tune it (false = train from scratch)
       overrides:
         type: object
         description: ma_dqn hyperparameters that differ from train.profile's for ma_dqn_stoch (checked against the ma_dqn key set)
