@@ -539,3 +539,24 @@ def test_gradient_steps_equal_sb3_s_dqn_update(tiny, double_q):
     assert any(not th.equal(a, start[k]) for a, k in zip(mine, [f"q_net.{n}" for n, _ in
                                                                 model.q_net.named_parameters()], strict=True))
     assert all(th.equal(a, b) for a, b in zip(mine, theirs, strict=True))
+
+
+@pytest.mark.filterwarnings("ignore:.*n_steps=.*is ignored")  # SB3's full load of the SA model
+def test_loaded_q_network_is_the_saved_model_s_online_network(tiny, ma_run, tmp_path):
+    """load_q_network gives the saved model's online network (same class, same outputs),
+    in evaluation mode, for the MA run and a dueling SA run."""
+    import torch as th
+
+    from deepdispatch.agents.common import load_q_network
+    from deepdispatch.agents.dqn import DispatchDQN
+
+    sa = tmp_path / "sa"
+    train(tiny, "sa_dqn", 0, sa, _short("sa_dqn", episodes=30), PLACEMENT)
+    for run in (ma_run[1], sa):
+        full = DispatchDQN.load(run / "model.zip", device="cpu").q_net
+        q = load_q_network(run / "model.zip")
+        assert type(q) is type(full) and not q.training
+        obs = th.rand(16, full.observation_space.shape[0])
+        obs[:, -int(full.action_space.n):] = (obs[:, -int(full.action_space.n):] > 0.3).float()
+        with th.no_grad():
+            assert th.equal(q(obs), full(obs))

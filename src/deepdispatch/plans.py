@@ -57,6 +57,7 @@ __all__ = [
     "read_placement",
     "plan_actions",
     "replay_plan",
+    "replay_plans",
     "default_placement",
 ]
 
@@ -89,6 +90,12 @@ def plan_frame(inst: Instance, traj: Trajectory) -> pd.DataFrame:
 
     Values are exact (no rounding); :func:`write_plan` rounds money for the file.
     """
+    return pd.DataFrame(_plan_columns(inst, traj), columns=PLAN_COLUMNS)
+
+
+def _plan_columns(inst: Instance, traj: Trajectory) -> dict[str, np.ndarray]:
+    """The plan columns of ``traj`` as arrays of T*N cells in (t, aircraft) order (int64
+    for :data:`INT_COLUMNS`, float64 otherwise)."""
     T, N = traj.actions.shape
     if (T, N) != (inst.T, inst.N):
         raise PlanError(f"trajectory has shape {(T, N)}, instance {inst.case} needs {(inst.T, inst.N)}")
@@ -109,12 +116,7 @@ def plan_frame(inst: Instance, traj: Trajectory) -> pd.DataFrame:
         "charging_cost": ch.reshape(-1),
         "profit": (rev - op - ch).reshape(-1),
     }
-    df = pd.DataFrame(cols, columns=PLAN_COLUMNS)
-    for c in INT_COLUMNS:
-        df[c] = df[c].astype(np.int64)
-    for c in FLOAT_COLUMNS:
-        df[c] = df[c].astype(np.float64)
-    return df
+    return {c: v.astype(np.int64 if c in INT_COLUMNS else np.float64) for c, v in cols.items()}
 
 
 def write_plan(path: str | Path, inst: Instance, traj: Trajectory) -> None:
@@ -133,20 +135,25 @@ def _fail(source: str, column: str | None, msg: str) -> None:
     raise PlanError(f"{source}: {where}: {msg} (SPEC section 8 plan format)")
 
 
-def _validate_frame(df: pd.DataFrame, source: str, inst: Instance | None) -> pd.DataFrame:
-    missing = [c for c in PLAN_COLUMNS if c not in df.columns]
+def _validate_frame(df: pd.DataFrame, source: str, inst: Instance | None,
+                    group: str | None = None) -> pd.DataFrame:
+    """The checked plan frame, ordered by (t, aircraft). ``group``: an integer column
+    (e.g. ``scenario``) whose every value holds one whole plan; kept, and first in the order."""
+    columns = [group, *PLAN_COLUMNS] if group else PLAN_COLUMNS
+    ints = [group, *INT_COLUMNS] if group else INT_COLUMNS
+    missing = [c for c in columns if c not in df.columns]
     if missing:
-        _fail(source, missing[0], f"missing; a plan needs the columns {PLAN_COLUMNS} (missing {missing})")
+        _fail(source, missing[0], f"missing; a plan needs the columns {columns} (missing {missing})")
     if len(df) == 0:
         _fail(source, None, "has no rows")
-    out = df[PLAN_COLUMNS].copy()
-    for c in PLAN_COLUMNS:
+    out = df[columns].copy()
+    for c in columns:
         values = pd.to_numeric(out[c], errors="coerce")
         bad = values.isna() | ~np.isfinite(values.to_numpy(dtype=np.float64, na_value=np.nan))
         if bad.any():
             i = int(np.nonzero(bad.to_numpy())[0][0])
             _fail(source, c, f"row {i + 2} of the file holds {df[c].iloc[i]!r}, not a finite number")
-        if c in INT_COLUMNS:
+        if c in ints:
             fv = values.to_numpy(dtype=np.float64)
             frac = fv != np.round(fv)
             if frac.any():
@@ -180,17 +187,21 @@ def _validate_frame(df: pd.DataFrame, source: str, inst: Instance | None) -> pd.
             i = int(np.nonzero((out[c] < -BATTERY_TOL_KWH).to_numpy())[0][0])
             _fail(source, c, f"row {i + 2} of the file holds a negative battery {out[c].iloc[i]}")
 
-    dup = out.duplicated(["t", "aircraft"])
+    keys = [group, "t", "aircraft"] if group else ["t", "aircraft"]
+    dup = out.duplicated(keys)
     if dup.any():
         i = int(np.nonzero(dup.to_numpy())[0][0])
-        _fail(source, "t", f"row {i + 2} repeats (t, aircraft) = "
-              f"({int(out['t'].iloc[i])}, {int(out['aircraft'].iloc[i])}); one row per (t, aircraft)")
-    if len(out) != T * N:
-        have = set(zip(out["t"], out["aircraft"], strict=True))
-        gap = next((t, a) for t in range(T) for a in range(N) if (t, a) not in have)
-        _fail(source, "t", f"has {len(out)} rows, expected T*N = {T}*{N} = {T * N}; "
-              f"first missing (t, aircraft) is {gap}")
-    return out.sort_values(["t", "aircraft"], ignore_index=True)
+        _fail(source, "t", f"row {i + 2} repeats ({', '.join(keys)}) = "
+              f"({', '.join(str(int(out[k].iloc[i])) for k in keys)}); one row per ({', '.join(keys)})")
+    parts = out.groupby(group, sort=True) if group else [(None, out)]
+    for g, part in parts:
+        if len(part) != T * N:
+            have = set(zip(part["t"], part["aircraft"], strict=True))
+            gap = next(((t, a) for t in range(T) for a in range(N) if (t, a) not in have), None)
+            where = f"{group} {g} " if group else ""
+            _fail(source, "t", f"{where}has {len(part)} rows, expected T*N = {T}*{N} = {T * N}; "
+                  f"first missing (t, aircraft) is {gap}")
+    return out.sort_values(keys, ignore_index=True)
 
 
 def read_plan(path: str | Path, inst: Instance | None = None) -> pd.DataFrame:
@@ -222,8 +233,13 @@ def plan_actions(df: pd.DataFrame, inst: Instance) -> tuple[np.ndarray, np.ndarr
     and ``actions`` of shape (T, N) (paper codes, as requested).
     """
     df = _validate_frame(df, "<plan frame>", inst)
-    actions = df["action"].to_numpy(dtype=np.int64).reshape(inst.T, inst.N)
-    placement = df["location"].to_numpy(dtype=np.int64)[: inst.N].copy()
+    return _placement_actions({c: df[c].to_numpy() for c in ("action", "location")}, inst)
+
+
+def _placement_actions(cols, inst: Instance) -> tuple[np.ndarray, np.ndarray]:
+    """(placement, actions) of checked plan columns in (t, aircraft) order."""
+    actions = np.asarray(cols["action"], dtype=np.int64).reshape(inst.T, inst.N)
+    placement = np.asarray(cols["location"], dtype=np.int64)[: inst.N].copy()
     return placement, actions
 
 
@@ -315,18 +331,42 @@ def replay_plan(inst: Instance, df: pd.DataFrame, source: str | None = None) -> 
     """
     source = source or str(df.attrs.get("source", "<plan>"))
     rec = _validate_frame(df, source, inst)
-    placement, actions = plan_actions(rec, inst)
+    return _replay_columns(inst, {c: rec[c].to_numpy() for c in PLAN_COLUMNS}, source)
+
+
+def replay_plans(insts, df: pd.DataFrame, group: str, source: str) -> dict[int, ReplayReport]:
+    """:func:`replay_plan` of each plan in one frame: the rows of each value g of the
+    integer column ``group`` are a whole plan, replayed on ``insts[g]`` (instances of the
+    same T, N, M, e.g. sampled days of one case). The frame is checked once (a bad cell,
+    a repeated or missing (g, t, aircraft) is a :class:`PlanError` naming it)."""
+    rec = _validate_frame(df, source, insts[0], group=group)
+    values = rec[group].to_numpy()
+    cols = {c: rec[c].to_numpy() for c in PLAN_COLUMNS}
+    cells = insts[0].T * insts[0].N
+    out = {}
+    for lo in range(0, len(rec), cells):
+        g = int(values[lo])
+        if not 0 <= g < len(insts):
+            _fail(source, group, f"{group} {g} is not one of the {len(insts)} plans' numbers 0..{len(insts) - 1}")
+        out[g] = _replay_columns(insts[g], {c: v[lo:lo + cells] for c, v in cols.items()},
+                                 f"{source} {group} {g}")
+    return out
+
+
+def _replay_columns(inst: Instance, rec: dict[str, np.ndarray], source: str) -> ReplayReport:
+    """Replay checked plan columns (T*N cells in (t, aircraft) order) and compare them."""
+    placement, actions = _placement_actions(rec, inst)
     traj = simulate(inst, placement, actions)
-    rep = plan_frame(inst, traj)
+    rep = _plan_columns(inst, traj)
     found: list[tuple[int, int, str]] = []
     for c_i, c in enumerate(_COMPARED):
-        r, p = rec[c].to_numpy(), rep[c].to_numpy()
+        r, p = rec[c], rep[c]
         if c in INT_COLUMNS:
             bad = r != p
         else:
             tol = BATTERY_TOL_KWH if "battery" in c else MONEY_TOL
             bad = np.abs(r - p) > tol
-        found += [(int(i), c_i, f"t={int(rec['t'].iloc[i])} aircraft={int(rec['aircraft'].iloc[i])} "
+        found += [(int(i), c_i, f"t={int(rec['t'][i])} aircraft={int(rec['aircraft'][i])} "
                    f"{c}: recorded {r[i].item()!r}, replayed {p[i].item()!r}")
                   for i in np.nonzero(bad)[0]]
     disagreements = [msg for _, _, msg in sorted(found)]  # in (t, aircraft) order, then column

@@ -10,20 +10,21 @@ each method, its greedy plan, and a plan turned into an episode of that environm
 from __future__ import annotations
 
 import json
-import warnings
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from stable_baselines3.common.save_util import load_from_zip_file
+from stable_baselines3.dqn.policies import QNetwork
 
-from deepdispatch.agents.dqn import DispatchDQN, NumpyQ
+from deepdispatch.agents.dqn import NumpyQ
 from deepdispatch.agents.profiles import HYPER_CLASSES, DQNHyper, MAHyper, hyper_from_dict
 from deepdispatch.dynamics import FLIGHT, RECHARGE_KIND, simulate
 from deepdispatch.envs import JointDispatchEnv, SequentialDispatchEnv, encode_joint_action
 from deepdispatch.instance import Instance
 
 __all__ = ["METHODS", "check_method", "check_sa_size", "decisions_per_episode", "make_env",
-           "greedy_actions", "demo_episode", "RUN_FILES", "load_trained_run"]
+           "greedy_actions", "demo_episode", "RUN_FILES", "load_trained_run", "load_q_network"]
 
 METHODS = tuple(HYPER_CLASSES)
 
@@ -33,10 +34,11 @@ _RUN_KEYS = ("method", "case", "placement", "seed")
 
 
 def load_trained_run(run_dir: str | Path, inst: Instance, method: str | None = None,
-                     ) -> tuple[DispatchDQN, DQNHyper, dict[str, Any], np.ndarray]:
-    """(model, hyperparameters, record, placement) of the run that
+                     ) -> tuple[QNetwork, DQNHyper, dict[str, Any], np.ndarray]:
+    """(Q-network, hyperparameters, record, placement) of the run that
     :func:`~deepdispatch.agents.train.train` wrote into ``run_dir``, for the case of
     ``inst`` (``record``: its ``hyperparameters.json``; ``placement``: the run's own).
+    The network is the saved model's online network, to act with (:func:`load_q_network`).
 
     FileNotFoundError naming a missing file; ValueError naming the file when a key is
     missing, the run is of another case or, with ``method``, of another method."""
@@ -56,11 +58,29 @@ def load_trained_run(run_dir: str | Path, inst: Instance, method: str | None = N
     hyper = hyper_from_dict(record["method"], record, source=str(record_file))
     placement = np.asarray(record["placement"], dtype=np.int64)
     inst.check_placement(placement, what=f"placement of {record_file}")
-    with warnings.catch_warnings():
-        # SB3 re-warns on load that n_steps is handled by the saved NStepReplayBuffer
-        warnings.filterwarnings("ignore", message=".*n_steps=.*is ignored")
-        model = DispatchDQN.load(model_file, device="cpu")
-    return model, hyper, record, placement
+    return load_q_network(model_file), hyper, record, placement
+
+
+class _NoOptimizer:
+    """The optimizer of a policy that is loaded to act only: the first torch optimizer of a
+    process imports torch._dynamo (about 1.4 s), and a loaded network takes no step."""
+
+    def __init__(self, params, lr=None, **kwargs) -> None:
+        pass
+
+
+def load_q_network(model_file: str | Path) -> QNetwork:
+    """The online Q-network of a saved :class:`~deepdispatch.agents.dqn.DispatchDQN`
+    (``model.zip``), in evaluation mode, without the model around it (no replay buffer,
+    no optimizer): the policy is rebuilt from the saved class, spaces and keyword
+    arguments and loaded with the saved parameters."""
+    data, params, _ = load_from_zip_file(model_file, device="cpu")
+    kwargs = {**data["policy_kwargs"], "optimizer_class": _NoOptimizer}
+    kwargs.pop("optimizer_kwargs", None)
+    policy = data["policy_class"](data["observation_space"], data["action_space"], lambda _: 0.0, **kwargs)
+    policy.load_state_dict(params["policy"])
+    policy.set_training_mode(False)
+    return policy.q_net
 
 
 def check_method(method: str, hyper: DQNHyper | None = None) -> None:

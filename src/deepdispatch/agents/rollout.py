@@ -165,11 +165,11 @@ def rollout_run(run_dir, inst, placement=None, *, passes: int = 1, beam: int = 1
     """
     if local_search_evals < 0:
         raise ValueError(f"local_search_evals must be >= 0, got {local_search_evals}")
-    model, hyper, used, own = load_trained_run(run_dir, inst)
+    q_net, hyper, used, own = load_trained_run(run_dir, inst)
     placement = own if placement is None else np.asarray(placement, dtype=np.int64)
     inst.check_placement(placement)
     th.set_num_threads(int(threads))
-    res = rollout_plan(model.q_net, lambda: make_env(inst, placement, hyper), passes=passes, beam=beam)
+    res = rollout_plan(q_net, lambda: make_env(inst, placement, hyper), passes=passes, beam=beam)
     res.placement = placement
     if local_search_evals > 0:
         ls = improve_plan(inst, placement, res.actions, max_evals=int(local_search_evals),

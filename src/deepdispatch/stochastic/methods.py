@@ -49,7 +49,7 @@ from deepdispatch.plans import (
     PLAN_COLUMNS,
     ReplayReport,
     plan_frame,
-    replay_plan,
+    replay_plans,
 )
 from deepdispatch.stochastic.defaults import (
     DEFAULTS,
@@ -249,13 +249,12 @@ def read_day_plans(path: str | Path) -> dict[int, pd.DataFrame]:
 
 
 def replay_day_plans(path: str | Path, days: Sequence[Instance]) -> dict[int, ReplayReport]:
-    """Replay every day's rows of a stochastic plan file on that day's instance."""
-    out = {}
-    for s, f in read_day_plans(path).items():
-        if not 0 <= s < len(days):
-            raise ValueError(f"{path}: scenario {s} is not one of the {len(days)} days")
-        out[s] = replay_plan(days[s], f, source=f"{path} scenario {s}")
-    return out
+    """Replay every day's rows of a stochastic plan file on that day's instance (the file
+    checked once, :func:`deepdispatch.plans.replay_plans`)."""
+    df = pd.read_csv(path)
+    if "scenario" not in df.columns:
+        raise ValueError(f"{path}: column 'scenario' missing (SPEC section 9 stochastic plan)")
+    return replay_plans(days, df, "scenario", str(path))
 
 
 def day_rows(mean: Instance, method: str, seed: int | None, results: Sequence[DayResult],

@@ -88,9 +88,9 @@ def load_run(run_dir: str | Path, inst: Instance) -> TrainedRun:
     from deepdispatch.agents.common import load_trained_run
     from deepdispatch.agents.dqn import NumpyQ
 
-    model, hyper, record, placement = load_trained_run(run_dir, inst, method="ma_dqn")
+    q_net, hyper, record, placement = load_trained_run(run_dir, inst, method="ma_dqn")
     run = Path(run_dir)
-    return TrainedRun(path=run, q=NumpyQ(model.q_net), hyper=hyper, record=record, placement=placement)
+    return TrainedRun(path=run, q=NumpyQ(q_net), hyper=hyper, record=record, placement=placement)
 
 
 class QNetworkPolicy:
