@@ -19,6 +19,7 @@ from deepdispatch.config import ConfigError, deep_merge, validate_config
 from deepdispatch.dynamics import simulate, step
 from deepdispatch.envs import SequentialDispatchEnv
 from deepdispatch.envs.multi import SequentialCore
+from deepdispatch.instance import Instance
 from deepdispatch.optimize import solve
 from deepdispatch.plans import plan_actions, read_plan, write_plan
 from deepdispatch.stochastic.defaults import DEFAULTS, ONLINE_METHODS
@@ -192,6 +193,12 @@ def test_scenario_file_round_trip_and_day_instance(tiny, days, tmp_path):
     day = scenario_instance(tiny, days[1], 1)
     assert np.array_equal(day.demand, days[1])
     assert np.array_equal(day.price_per_kwh, tiny.price_per_kwh) and day.routes == tiny.routes
+    # the day's JSON is the day: validated as an instance file, it gives the same arrays
+    again = Instance.from_dict(day.data)
+    for f in ("demand", "pads", "miles", "feasible", "price_per_kwh"):
+        assert np.array_equal(getattr(again, f), getattr(day, f)), f
+    with pytest.raises(ScenarioError, match="not a route"):
+        scenario_instance(tiny, np.ones_like(days[1]))
 
 
 def _bad(df: pd.DataFrame, kind: str, inst) -> pd.DataFrame:

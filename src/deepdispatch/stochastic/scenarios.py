@@ -44,7 +44,7 @@ from __future__ import annotations
 import copy
 import zlib
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -334,9 +334,12 @@ def read_scenarios(path: str | Path, inst: Instance) -> Scenarios:
 def scenario_instance(inst: Instance, demand: np.ndarray, scenario: int | None = None) -> Instance:
     """``inst`` with the demand of one day, ``demand`` (T, M+1, M+1) integers >= 0.
 
-    Built by :meth:`Instance.from_dict` from a copy of the instance's JSON with every
-    step's ``demand`` list replaced (one entry per route, zeros included), so the result
-    is validated like any instance file. Prices and everything else stay as they are.
+    The instance's JSON with every step's ``demand`` list replaced (one entry per route,
+    zeros included; what :meth:`Instance.write` writes) and its demand array replaced. The
+    demand is checked here (shape, integers >= 0, routes of R_f only: what the instance
+    schema asks of it); everything else is the already validated instance's, so the JSON
+    is not validated again (that took 9 ms a day, most of an online greedy run). Prices and
+    everything else stay as they are.
     """
     d = _check_demand(inst, demand)
     if d.shape[0] != 1:
@@ -350,4 +353,4 @@ def scenario_instance(inst: Instance, demand: np.ndarray, scenario: int | None =
         steps.append(s)
     data["steps"] = steps
     what = "day" if scenario is None else f"scenario {scenario}"
-    return Instance.from_dict(data, source=f"{inst.source} ({what})")
+    return replace(inst, data=data, demand=d, source=f"{inst.source} ({what})")
