@@ -12,20 +12,18 @@ never end below the greedy plan.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from deepdispatch.dynamics import BATTERY_TOL_KWH, RECHARGE
 from deepdispatch.instance import Instance
 from deepdispatch.optimize.discretise import route_energy_kwh
-from deepdispatch.optimize.flow import (
-    FLIGHT_ARC,
-    RECHARGE_ARC,
-    SOURCE_ARC,
-    WAIT_ARC,
-    FlowModel,
-    Graph,
-)
+from deepdispatch.optimize.graph import FLIGHT_ARC, RECHARGE_ARC, SOURCE_ARC, WAIT_ARC, Graph
 from deepdispatch.optimize.result import OptimizeError
+
+if TYPE_CHECKING:  # the flow model only as a type: deepdispatch.optimize.flow imports this module
+    from deepdispatch.optimize.flow import FlowModel
 
 __all__ = ["START_POLICIES", "start_flow", "start_values"]
 
