@@ -48,8 +48,8 @@ rule train:
         all_paths("rows", methods=set(config["train"]["methods"]) | {f"{m}_rollout" for m in ROLLOUT_METHODS}),
 
 
-# Online dispatch on sampled days (issue 16); not in `all`: training ma_dqn_stoch on every
-# case costs about an hour of CPU per seed, beyond the default run's budget.
+# Online dispatch on sampled days (issue 16); not in `all`: on all 36 cases it adds about
+# 27 minutes on 2 cores (half of it training ma_dqn_stoch), beyond its 20-minute budget.
 rule stochastic:
     input:
         rules.stochastic_tables.output,
