@@ -21,7 +21,7 @@ from deepdispatch.envs import SequentialDispatchEnv
 from deepdispatch.envs.multi import SequentialCore
 from deepdispatch.instance import Instance
 from deepdispatch.optimize import solve
-from deepdispatch.plans import plan_actions, read_plan, write_plan
+from deepdispatch.plans import PlanError, plan_actions, read_plan, write_plan
 from deepdispatch.stochastic.defaults import DEFAULTS, ONLINE_METHODS
 from deepdispatch.stochastic.methods import (
     hindsight_day,
@@ -412,6 +412,13 @@ def test_score_method_writes_plans_that_replay_on_each_day(tiny, opt, days, tmp_
     df.loc[df["scenario"] == 1, "profit"] += 1.0
     df.to_csv(out, index=False)
     assert not replay_day_plans(out, day_insts)[1].ok
+    # the file is checked once for every day: a missing row or an unknown day is named
+    df.drop(index=df.index[(df["scenario"] == 2) & (df["t"] == 1)][:1]).to_csv(out, index=False)
+    with pytest.raises(PlanError, match=r"scenario 2 has .* rows, expected T\*N"):
+        replay_day_plans(out, day_insts)
+    df.assign(scenario=df["scenario"] + 1).to_csv(out, index=False)
+    with pytest.raises(PlanError, match=r"scenario 3 is not one of the 3 plans"):
+        replay_day_plans(out, day_insts)
 
 
 def test_cli_online_runs_every_method(tiny, opt, days, tmp_path):
