@@ -200,33 +200,35 @@ def step(
     refused[valid & ~flying] = REFUSED_PADS
 
     w = assign_passengers(inst, d, location, dest, flying)
-    miles = np.where(flying, inst.miles[location, dest], 0.0)
-    used = miles * inst.kwh_per_mile
-    bought = np.where(recharge, inst.battery_kwh - battery_kwh, 0.0)
-
-    next_location = np.where(flying, dest, location)
-    # clamp at 0: rule 1's 1e-9 tolerance and float round-off (e.g. 140 - 3 * 46.666...)
-    # could otherwise leave a battery a hair below empty, outside [0, B_max]
-    next_battery = np.where(recharge, inst.battery_kwh, np.maximum(battery_kwh - used, 0.0))
-
     remaining = d.copy()
     if flying.any():
         np.subtract.at(remaining, (location[flying], dest[flying]), w[flying])
+    return StepOutcome(refused=refused, remaining_demand=remaining,
+                       **_moves(inst, t, location, battery_kwh, recharge, flying, dest, w))
 
-    kind = np.where(flying, FLIGHT, np.where(recharge, RECHARGE_KIND, WAIT)).astype(np.int8)
-    return StepOutcome(
-        kind=kind,
-        refused=refused,
-        next_location=next_location,
-        next_battery_kwh=next_battery,
-        passengers=w,
-        miles=miles,
-        energy_bought_kwh=bought,
-        revenue=inst.fare_per_passenger_mile * w * miles,
-        operating_cost=inst.cost_per_seat_mile * inst.seats * miles,
-        charging_cost=bought * inst.price_per_kwh[t],
-        remaining_demand=remaining,
-    )
+
+def _moves(inst: Instance, t: int, location: np.ndarray, battery_kwh: np.ndarray, recharge: np.ndarray,
+           flying: np.ndarray, dest: np.ndarray, w: np.ndarray) -> dict[str, np.ndarray]:
+    """Rule 4 and the dollars, elementwise over arrays of any shape ((N,) for :func:`step`,
+    (B, N) for :func:`step_batch`): the outcome fields but ``refused`` and
+    ``remaining_demand``."""
+    miles = np.where(flying, inst.miles[location, dest], 0.0)
+    used = miles * inst.kwh_per_mile
+    bought = np.where(recharge, inst.battery_kwh - battery_kwh, 0.0)
+    # clamp at 0: rule 1's 1e-9 tolerance and float round-off (e.g. 140 - 3 * 46.666...)
+    # could otherwise leave a battery a hair below empty, outside [0, B_max]
+    next_battery = np.where(recharge, inst.battery_kwh, np.maximum(battery_kwh - used, 0.0))
+    return {
+        "kind": np.where(flying, FLIGHT, np.where(recharge, RECHARGE_KIND, WAIT)).astype(np.int8),
+        "next_location": np.where(flying, dest, location),
+        "next_battery_kwh": next_battery,
+        "passengers": w,
+        "miles": miles,
+        "energy_bought_kwh": bought,
+        "revenue": inst.fare_per_passenger_mile * w * miles,
+        "operating_cost": inst.cost_per_seat_mile * inst.seats * miles,
+        "charging_cost": bought * inst.price_per_kwh[t],
+    }
 
 
 @dataclass(frozen=True)
@@ -336,31 +338,12 @@ def step_batch(
     dem = d[rows_all[:, None], loc, dest]
     w = np.where(flying, np.clip(dem - rank * inst.capacity, 0, inst.capacity), 0).astype(np.int64)
 
-    miles = np.where(flying, inst.miles[loc, dest], 0.0)
-    used = miles * inst.kwh_per_mile
-    bought = np.where(recharge, inst.battery_kwh - bat, 0.0)
-    next_location = np.where(flying, dest, loc)
-    next_battery = np.where(recharge, inst.battery_kwh, np.maximum(bat - used, 0.0))
-
     remaining = np.array(d)  # a writable copy, d's dtype (as step's d.copy())
     if flying.any():
         bi, ii = np.nonzero(flying)
         np.subtract.at(remaining, (bi, loc[bi, ii], dest[bi, ii]), w[bi, ii])
-
-    kind = np.where(flying, FLIGHT, np.where(recharge, RECHARGE_KIND, WAIT)).astype(np.int8)
-    return BatchOutcome(
-        kind=kind,
-        refused=refused,
-        next_location=next_location,
-        next_battery_kwh=next_battery,
-        passengers=w,
-        miles=miles,
-        energy_bought_kwh=bought,
-        revenue=inst.fare_per_passenger_mile * w * miles,
-        operating_cost=inst.cost_per_seat_mile * inst.seats * miles,
-        charging_cost=bought * inst.price_per_kwh[t],
-        remaining_demand=remaining,
-    )
+    return BatchOutcome(refused=refused, remaining_demand=remaining,
+                        **_moves(inst, t, loc, bat, recharge, flying, dest, w))
 
 
 def paper_reward(inst: Instance, outcome: StepOutcome, t: int) -> np.ndarray:
