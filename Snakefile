@@ -1,6 +1,7 @@
 # deepdispatch: public data -> instances -> optimum, agents, baselines -> tables, figures.
 # Usage: `snakemake --cores 2` (full study) or a named target:
 #   snakemake --cores 2 instances | opt | baselines | train | evaluate | report | stochastic
+#   (not in the default run: scale_instances | scale | study_regime)
 import os
 
 
@@ -16,6 +17,7 @@ include: "workflow/rules/evaluate.smk"
 include: "workflow/rules/report.smk"
 include: "workflow/rules/stochastic.smk"
 include: "workflow/rules/study_regime.smk"
+include: "workflow/rules/scale.smk"
 
 
 rule instances:
@@ -64,6 +66,15 @@ rule all:
 rule scale_instances:
     input:
         expand("results/instances/{case}.json", case=SCALE_CASE_IDS),
+
+
+# The scale stage (issue 17): every method of scale.methods on every scale case, as % of the
+# optimiser's certified bound: results/tables/scale.{csv,md}, results/figures/scale_*; not in
+# `all`.
+rule scale:
+    input:
+        rules.scale_table.output,
+        rules.scale_figures.output,
 
 
 # The study regime (issue 18): the inputs implied by the study's published OPT profits, the

@@ -228,6 +228,12 @@ scale:
     - {icao: KSAC, county_fips: "06067"}   # Sacramento Executive (Sacramento)
   day: {start: "06:00", steps: 36}         # 06:00-24:00
   cases: [M5_N20_DAY, M5_N50_DAY, M8_N50_DAY, M8_N100_DAY, M12_N50_DAY, M12_N100_DAY]
+  # The scale stage (target `scale`): every method on every scale case, scored as % of the
+  # optimiser's certified upper bound (results/tables/scale.csv).
+  methods: [opt, rolling, greedy, random, ma_dqn]
+  seeds: [0]                # of the seeded methods (random, ma_dqn)
+  rolling: {window: 10, commit: 5, time_limit_s: 20}   # method `rolling`; also opt's MIP start
+  optimize: {time_limit_s: 120}                        # the whole-day model, from that start
 
 # --- study regime (issue 18): the demand, lengths and prices implied by the study's OPT ---
 # `snakemake --cores 2 study_regime` (not in the default run). Parameters fitted so that our

@@ -134,6 +134,10 @@ def _validate_scale(config: dict[str, Any], source: str) -> None:
     dup = sorted({i for i in icaos if icaos.count(i) > 1})
     if dup:
         raise ConfigError(f"{source}: key 'scale.vertiports': {dup} already in the network")
+    roll = config["scale"]["rolling"]
+    if roll["commit"] > roll["window"]:
+        raise ConfigError(f"{source}: key 'scale.rolling.commit': {roll['commit']} steps exceed the "
+                          f"window of {roll['window']}")
     for i, c in enumerate(scale_cases(config)):
         where = f"{source}: key 'scale.cases[{i}]': '{c.id}'"
         if c.M > len(vps):
@@ -223,3 +227,24 @@ def scale_vertiports(config: dict[str, Any]) -> list[dict]:
 def scale_cases(config: dict[str, Any]) -> list[Case]:
     """The scale grid's cases (``scale.cases``), in config order."""
     return [parse_case(c) for c in config["scale"]["cases"]]
+
+
+def optimizer_options(config: dict[str, Any], case_id: str) -> dict[str, Any]:
+    """The optimiser's options for one case: the study's (``optimize``: no MIP start) or, for
+    a scale case (block ``DAY``), ``scale.optimize``'s time limit with the rolling horizon
+    of ``scale.rolling`` as the MIP start (``rolling_start``; None for the study's cases)."""
+    opt = config["optimize"]
+    out = {"time_limit_s": float(opt["time_limit_s"]), "mip_rel_gap": float(opt["mip_rel_gap"]),
+           "seed": int(opt["seed"]), "rolling_start": None}
+    if parse_case(case_id).block == DAY_BLOCK:
+        out["time_limit_s"] = float(config["scale"]["optimize"]["time_limit_s"])
+        out["rolling_start"] = dict(config["scale"]["rolling"])
+    return out
+
+
+def optimizer_seconds(options: dict[str, Any], T: int = 48) -> float:
+    """The most HiGHS time :func:`optimizer_options`' solve may take (seconds): the whole
+    model's limit plus, with a rolling start, every window's (at most ``T`` steps a day)."""
+    roll = options["rolling_start"]
+    windows = 0 if roll is None else -(-T // int(roll["commit"]))
+    return float(options["time_limit_s"]) + windows * (0.0 if roll is None else float(roll["time_limit_s"]))

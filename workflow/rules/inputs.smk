@@ -127,6 +127,7 @@ for _net, (_dir, _vertiports) in NETWORKS.items():
             coefficients=f"{_dir}/modechoice/coefficients.csv",
             values_of_time=f"{_dir}/modechoice/values_of_time.csv",
             shares=f"{_dir}/modechoice/shares.csv",
+            incomes=f"{_dir}/modechoice/incomes.json",
         log:
             f"results/logs/build_modechoice{_sfx}/build_modechoice{_sfx}.log",
         benchmark:
@@ -319,25 +320,35 @@ rule plot_electricity_price:
         "../scripts/inputs_figures.py"
 
 
-rule inputs_metadata:
-    input:
-        provenance=[
-            "results/inputs/flows/provenance.json",
-            "results/inputs/demand/departures_provenance.json",
-        ],
-        coefficients="results/inputs/modechoice/coefficients.csv",
-        prices="results/inputs/prices/price_by_step.csv",
-    output:
-        "results/inputs/metadata.json",
-    log:
-        "results/logs/inputs_metadata/inputs_metadata.log",
-    params:
-        suppliers=config["prices"]["suppliers"],
-    threads: 1
-    resources:
-        mem_mb=500,
-        runtime=5,
-    conda:
-        "../envs/deepdispatch.yaml"
-    script:
-        "../scripts/inputs_metadata.py"
+# Provenance of each network's inputs (the scale network's under results/inputs/scale/):
+# sources used, tariffs, deviations, and the extrapolations (modelled flows, rescaled incomes).
+for _net, (_dir, _vertiports) in NETWORKS.items():
+    _sfx = "" if _net == "study" else f"_{_net}"
+
+    rule:
+        name:
+            f"inputs_metadata{_sfx}"
+        input:
+            provenance=[
+                f"{_dir}/flows/provenance.json",
+                "results/inputs/demand/departures_provenance.json",
+            ],
+            coefficients=f"{_dir}/modechoice/coefficients.csv",
+            prices="results/inputs/prices/price_by_step.csv",
+            gravity=f"{_dir}/flows/gravity.json",
+            incomes=f"{_dir}/modechoice/incomes.json",
+        output:
+            f"{_dir}/metadata.json",
+        log:
+            f"results/logs/inputs_metadata{_sfx}/inputs_metadata{_sfx}.log",
+        params:
+            suppliers=config["prices"]["suppliers"],
+            network=_net,
+        threads: 1
+        resources:
+            mem_mb=500,
+            runtime=5,
+        conda:
+            "../envs/deepdispatch.yaml"
+        script:
+            "../scripts/inputs_metadata.py"

@@ -1,9 +1,12 @@
 # rules: optimize stage
-# The benchmark optimiser (SPEC section 6, OPT): exact optimum of every case, proven,
-# with its plan (which fixes every method's initial placement) and profit row.
+# The benchmark optimiser (SPEC section 6, OPT): exact optimum of every case, proven (a
+# scale case: time-limited from a rolling-horizon start, with its certified bound), with
+# its plan (which fixes every method's initial placement) and profit row.
 # Library: deepdispatch.optimize (flow model, linopy + HiGHS); script: workflow/scripts/solve_opt.py
 
 import math
+
+from deepdispatch.config import optimizer_options, optimizer_seconds
 
 
 rule solve_opt:
@@ -19,15 +22,15 @@ rule solve_opt:
         "results/benchmarks/solve_opt/{case}.tsv"
     params:
         case=bare_case,
-        time_limit_s=config["optimize"]["time_limit_s"],
-        mip_rel_gap=config["optimize"]["mip_rel_gap"],
-        seed=config["optimize"]["seed"],
+        # the study's options; a scale case (DAY) gets scale.optimize's limit and the rolling
+        # horizon of scale.rolling as its MIP start (deepdispatch.config.optimizer_options)
+        options=lambda wc: optimizer_options(config, bare_case(wc)),
     # before any training (a case's agents start from its optimal placement): see train.smk
     priority: 100
     threads: config["optimize"]["threads"]
     resources:
         mem_mb=2000,
-        runtime=lambda wc: 5 + math.ceil(config["optimize"]["time_limit_s"] / 60),
+        runtime=lambda wc: 5 + math.ceil(optimizer_seconds(optimizer_options(config, bare_case(wc))) / 60),
     conda:
         "../envs/deepdispatch.yaml"
     script:

@@ -11,6 +11,9 @@ with script_logging(snakemake) as log:
         snakemake.input.coefficients,
         snakemake.input.prices,
         dict(snakemake.params.suppliers),
+        gravity_json=snakemake.input.gravity,
+        incomes_json=snakemake.input.incomes,
+        network=snakemake.params.network,
     )
     with open(snakemake.output[0], "w") as fh:
         json.dump(meta, fh, indent=1)

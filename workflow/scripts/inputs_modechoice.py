@@ -5,6 +5,8 @@ from the ACS 2014-2018 table (input ``acs_income``) rescaled to the SAIPE level,
 loudly (complete_incomes).
 """
 
+import json
+
 import pandas as pd
 
 from deepdispatch.inputs.common import read_table
@@ -46,6 +48,9 @@ with script_logging(snakemake) as log:
     coef.to_csv(snakemake.output.coefficients, index=False)
     vot.to_csv(snakemake.output.values_of_time, index=False)
     shares.to_csv(snakemake.output.shares, index=False)
+    with open(snakemake.output.incomes, "w") as f:  # the extrapolation record (null: none)
+        json.dump(rescaled, f, indent=1)
+        f.write("\n")
     s = shares["share_evtol"]
     log.info("eVTOL share per county pair: min %.4f, median %.4f, max %.4f", s.min(), s.median(), s.max())
     if (s > 0.05).any():

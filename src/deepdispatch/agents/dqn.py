@@ -384,6 +384,11 @@ class DispatchDQN(DQN):
         passes are :class:`TorchQ` functions over their modules' parameters, gradients are
         reset by dropping them (``zero_grad(set_to_none=True)`` without its per-call
         bookkeeping) and clipped by :func:`_clip_grad_norm`."""
+        if self.replay_buffer.size() == 0:
+            # nothing stored yet: with `transitions: aircraft` an episode's transitions enter
+            # the buffer when it ends, and a full day's episode (3,600 decisions at N = 100,
+            # T = 36) can outlast learning_starts; no update until then
+            return
         self.policy.set_training_mode(True)
         self._update_learning_rate(self.policy.optimizer)
         fast = getattr(self, "_torch_q", None)

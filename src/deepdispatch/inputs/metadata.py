@@ -30,10 +30,19 @@ def inputs_metadata(
     coefficients_csv: str | Path,
     price_by_step_csv: str | Path,
     suppliers: dict[str, dict[str, Any]],
+    gravity_json: str | Path | None = None,
+    incomes_json: str | Path | None = None,
+    network: str = "study",
 ) -> dict[str, Any]:
-    """The metadata dict: data sources used, tariff values present and missing, deviations.
+    """The metadata dict: data sources used, tariff values present and missing, deviations,
+    and the network's extrapolations.
 
-    suppliers: the ``prices.suppliers`` config section (periods with ``price_per_kwh``).
+    suppliers: the ``prices.suppliers`` config section (periods with ``price_per_kwh``);
+    gravity_json: the flows rule's gravity-model record (null when every county pair has
+    published flows); incomes_json: the mode-choice rule's rescaled-income record (null
+    when every county has a SAIPE income); network: its name (``study``, ``scale``).
+    Each non-null record becomes one entry of ``extrapolations``: what was modelled rather
+    than observed, and from what.
     """
     sources: dict[str, Any] = {}
     for p in provenance_files:
@@ -73,7 +82,33 @@ def inputs_metadata(
             f"electricity price: mean over {n_min}..{n_max} supplier(s) with a price in force; "
             f"missing: {'; '.join(missing)}"
         )
+    extrapolations = []
+    grav = json.loads(Path(gravity_json).read_text()) if gravity_json is not None else None
+    if grav:
+        c = grav["coef"]
+        extrapolations.append({
+            "input": "commute flows",
+            "counties": grav["modelled_counties"],
+            "method": f"gravity model {grav['model']}, fitted to the {grav['pairs']} published flows among "
+                      f"{', '.join(grav['fitted_on'])} (pseudo-R^2 {grav['pseudo_r2']:.3f}); county "
+                      f"populations from {grav['population']}",
+            "coefficients": c,
+            "modelled_pairs": grav["modelled_pairs"],
+        })
+    inc = json.loads(Path(incomes_json).read_text()) if incomes_json is not None else None
+    if inc:
+        extrapolations.append({
+            "input": "median household income (mode choice's income class)",
+            "counties": inc["counties"],
+            "method": f"{inc['source']} (ACS 2014-2018) x {inc['ratio']}, the mean SAIPE 2018 / ACS ratio of "
+                      f"{', '.join(inc['matched_on'])}",
+            "income": inc.get("income"),
+        })
+    for e in extrapolations:
+        deviations.append(f"EXTRAPOLATION {e['input']} of {', '.join(e['counties'])}: {e['method']}")
     return {
+        "network": network,
+        "extrapolations": extrapolations,
         "data_sources": sources,
         "tariffs": tariffs,
         "missing": missing,

@@ -33,18 +33,21 @@ def solve(
     energy_step_kwh: float | None = None,
     log_file: str | Path | None = None,
     placement: np.ndarray | None = None,
+    start: str | np.ndarray | None = None,
 ) -> OptResult:
     """Solve ``inst`` (exact unless ``energy_step_kwh`` is given, kWh).
 
     time_limit_s: solver wall-clock limit (seconds); mip_rel_gap: relative gap at which
     HiGHS stops (0: proven optimum; a bound within one cent also counts as proven);
     threads, seed: HiGHS options; log_file: HiGHS log path; placement: (N,) vertiport
-    ids to fix the initial placement to (None: the optimiser chooses it). A time-out
-    returns the best plan found with ``optimal=False``, its status and gap.
+    ids to fix the initial placement to (None: the optimiser chooses it); start: a MIP
+    start (None: none, the study's cases need none; else see
+    :func:`deepdispatch.optimize.flow.solve_flow`). A time-out returns the best plan found
+    with ``optimal=False``, its status and gap.
     """
     from deepdispatch.optimize.flow import solve_flow
 
     return solve_flow(
         inst, time_limit_s=time_limit_s, mip_rel_gap=mip_rel_gap, threads=threads, seed=seed,
-        energy_step_kwh=energy_step_kwh, log_file=log_file, placement=placement,
+        energy_step_kwh=energy_step_kwh, log_file=log_file, placement=placement, start=start,
     )

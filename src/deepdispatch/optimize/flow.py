@@ -355,7 +355,7 @@ def solve_flow(
     log_file: str | Path | None = None,
     max_arcs: int = DEFAULT_MAX_ARCS,
     highs_options: dict | None = None,
-    start: str | None = None,
+    start: str | np.ndarray | None = None,
     start_placement: np.ndarray | None = None,
     placement: np.ndarray | None = None,
 ) -> OptResult:
@@ -369,9 +369,10 @@ def solve_flow(
     baseline's plan from ``start_placement``, default
     :func:`deepdispatch.plans.default_placement`, mapped onto the graph by
     :func:`deepdispatch.optimize.start.start_flow`; the all-wait plan instead if the
-    greedy one loses money) or ``"wait"`` (profit 0). The start is HiGHS' first
-    incumbent, and the returned plan is never worse than it (the start itself is returned
-    if HiGHS ends with nothing better).
+    greedy one loses money), ``"wait"`` (profit 0), or an integer arc flow of this graph
+    (``(n_arcs,)``: e.g. :attr:`deepdispatch.optimize.rolling.RollingResult.flow`, built on
+    the same graph options). The start is HiGHS' first incumbent, and the returned plan is
+    never worse than it (the start itself is returned if HiGHS ends with nothing better).
 
     Times in seconds, gaps relative. Raises :class:`OptimizeError` for bad input or when
     the replayed profit of an exact model's solution differs from its objective by a
@@ -390,7 +391,15 @@ def solve_flow(
     sflow = None
     start_obj = np.nan
     start_used = None
-    if start is not None:
+    if isinstance(start, np.ndarray):
+        sflow = np.asarray(start, dtype=np.int64)
+        if sflow.shape != (graph.n_arcs,) or (sflow < 0).any():
+            raise OptimizeError(f"{inst.source}: a MIP start flow needs {graph.n_arcs} counts >= 0 "
+                                f"(one per arc of this graph), got shape {sflow.shape}")
+        decompose(inst, graph, sflow)  # a whole-day flow of N aircraft, or OptimizeError
+        start_obj = flow_objective(inst, graph, sflow)
+        start_used = "flow"
+    elif start is not None:
         sflow = start_flow(inst, graph, start, start_placement)
         start_obj = flow_objective(inst, graph, sflow)
         start_used = start

@@ -46,9 +46,11 @@ STUDY_INPUTS = {
 }
 ELECTRICITY = STUDY_INPUTS["electricity"]
 # Keys of the inputs metadata that the tables show (``missing`` restates the tariffs'
-# status, ``suppliers_with_price_per_step`` the electricity price's deviation); any other
-# key is listed by its path.
-RENDERED_METADATA = {"data_sources", "tariffs", "missing", "suppliers_with_price_per_step", "deviations"}
+# status, ``suppliers_with_price_per_step`` the electricity price's deviation,
+# ``extrapolations`` are among the deviations, ``network`` names the file's network); any
+# other key is listed by its path.
+RENDERED_METADATA = {"data_sources", "tariffs", "missing", "suppliers_with_price_per_step", "deviations",
+                     "extrapolations", "network"}
 
 # hyperparameters.json key -> key of the study's published table (study.yaml
 # ``hyperparameters``), from the report's hyperparameter table. The study's exploration

@@ -1,6 +1,6 @@
 type: object
 additionalProperties: false
-required: [vertiports, day, cases]
+required: [vertiports, day, cases, methods, seeds, rolling, optimize]
 properties:
   vertiports:
     type: array
@@ -21,3 +21,28 @@ properties:
   cases:
     type: array
     items: {type: string, pattern: "^M[1-9][0-9]*_N[1-9][0-9]*_DAY$"}
+  methods:
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {type: string, enum: [opt, rolling, greedy, random, ma_dqn]}
+    contains: {const: opt}
+  seeds:
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {type: integer, minimum: 0}
+  rolling:
+    type: object
+    additionalProperties: false
+    required: [window, commit, time_limit_s]
+    properties:
+      window: {type: integer, minimum: 1, description: "steps optimised per solve"}
+      commit: {type: integer, minimum: 1, description: "steps committed per solve (<= window)"}
+      time_limit_s: {type: number, exclusiveMinimum: 0, description: "HiGHS limit per window, seconds"}
+  optimize:
+    type: object
+    additionalProperties: false
+    required: [time_limit_s]
+    properties:
+      time_limit_s: {type: number, exclusiveMinimum: 0, description: "HiGHS limit of the whole-day model, seconds"}
