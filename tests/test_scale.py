@@ -11,7 +11,13 @@ import pytest
 import yaml
 
 from deepdispatch.baselines import run_baseline
-from deepdispatch.config import ConfigError, load_config, optimizer_options, optimizer_seconds, parse_case
+from deepdispatch.config import (
+    ConfigError,
+    load_config,
+    optimizer_options,
+    optimizer_seconds,
+    parse_case,
+)
 from deepdispatch.dynamics import simulate
 from deepdispatch.optimize import solve
 from deepdispatch.optimize.flow import WAIT_ARC, solve_flow
