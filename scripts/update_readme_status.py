@@ -14,9 +14,11 @@ run (README.md without a block's markers: that block is skipped, with a note on 
 - study_regime (<!-- study_regime:start --> ... end): results/tables/study_regime/
   readme_block.md, written by `snakemake --cores 2 study_regime`;
 - stochastic (<!-- stochastic:start --> ... end): results/tables/stochastic_readme_block.md,
-  written by `snakemake --cores 2 stochastic`.
+  written by `snakemake --cores 2 stochastic`;
+- scale (<!-- scale:start --> ... end): results/tables/scale_readme_block.md, written by
+  `snakemake --cores 2 scale`.
 
---only study_regime / --only stochastic: that block alone (for a run of that target without
+--only study_regime / stochastic / scale: that block alone (for a run of that target without
 the default run's tables); it is an error (exit 1) if its file is missing or README.md lacks
 its markers. --check exits 1 when README.md is out of date instead of writing it.
 """
@@ -35,6 +37,7 @@ from deepdispatch.report.readme import replace_block, replace_status_block, stat
 BLOCKS = {
     "study_regime": ("study_regime/readme_block.md", "study_regime"),
     "stochastic": ("stochastic_readme_block.md", "stochastic"),
+    "scale": ("scale_readme_block.md", "scale"),
 }
 
 

@@ -28,6 +28,7 @@ from deepdispatch.report.scale import (
     SCALE_COLUMNS,
     largest_within,
     scale_markdown,
+    scale_readme_block,
     scale_summary,
     scale_table,
 )
@@ -161,6 +162,8 @@ def test_scale_table_scores_every_run_against_its_case_bound():
     md = scale_markdown(t, extra)
     assert "| M8_N50_DAY | 8 | 50 | 36 | 200.0 | 190.0 | rolling | 5.0 |" in md
     assert "- EXTRAPOLATION commute flows of 06041, 06055: gravity model" in md
+    block = scale_readme_block(t)
+    assert "| M8_N50_DAY | 200.00 | 5.0000 | 90.00 (122.0) | 95.00 (30.0) | – | 75.00 (700.0) |" in block
     with pytest.raises(ValueError, match="no optimiser row with a finite bound"):
         scale_table(_rows().iloc[1:], {"M5_N20_DAY": 36, "M8_N50_DAY": 36})
 
@@ -197,6 +200,7 @@ def test_the_scale_target_on_two_small_day_cases(tmp_path):
     (flows,) = [e for e in meta["extrapolations"] if e["input"] == "commute flows"]
     assert len(flows["counties"]) == 7 and "gravity model" in flows["method"]  # the 7 beyond the study's
     (incomes,) = [e for e in meta["extrapolations"] if e["input"].startswith("median household income")]
-    assert incomes["counties"] == ["06041", "06055", "06087"]  # no SAIPE 2018 row
+    assert incomes["counties"] == flows["counties"]  # none of the seven has a SAIPE 2018 row
+    assert "county_income_acs_2014_2018.csv (ACS 2014-2018) x 1.07716" in incomes["method"]
     assert any(d.startswith("EXTRAPOLATION commute flows of 06041") for d in meta["deviations"])
     assert "EXTRAPOLATION commute flows of 06041" in (tmp_path / "results/tables/scale.md").read_text()

@@ -47,6 +47,7 @@ rule scale_table:
         table="results/tables/scale.csv",
         summary="results/tables/scale_summary.csv",
         markdown="results/tables/scale.md",
+        readme="results/tables/scale_readme_block.md",
     log:
         "results/logs/scale_table/scale_table.log",
     params:

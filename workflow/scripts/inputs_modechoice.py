@@ -6,6 +6,7 @@ loudly (complete_incomes).
 """
 
 import json
+from pathlib import Path
 
 import pandas as pd
 
@@ -48,6 +49,8 @@ with script_logging(snakemake) as log:
     coef.to_csv(snakemake.output.coefficients, index=False)
     vot.to_csv(snakemake.output.values_of_time, index=False)
     shares.to_csv(snakemake.output.shares, index=False)
+    if rescaled is not None:  # the file's name, not this machine's path
+        rescaled = {**rescaled, "source": Path(rescaled["source"]).name}
     with open(snakemake.output.incomes, "w") as f:  # the extrapolation record (null: none)
         json.dump(rescaled, f, indent=1)
         f.write("\n")

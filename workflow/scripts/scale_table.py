@@ -4,7 +4,8 @@ params: methods (scale.methods, their order). input: instances (the scale cases'
 rows (every run's profit row), plans (the same runs' plans, in the same order),
 metadata (the scale network's inputs metadata: its extrapolations).
 output: table (results/tables/scale.csv: case, M, N, T, method, seed, profit, bound,
-compute_seconds, status), summary (the bracket per case), markdown (the stage's page).
+compute_seconds, status), summary (the bracket per case), markdown (the stage's page),
+readme (README's scale block, scripts/update_readme_status.py).
 Library: deepdispatch.report.scale.
 """
 
@@ -16,7 +17,7 @@ import pandas as pd
 from deepdispatch.instance import load_instance
 from deepdispatch.logs import script_logging
 from deepdispatch.plans import MONEY_TOL, read_plan, replay_plan
-from deepdispatch.report.scale import scale_markdown, scale_summary, scale_table
+from deepdispatch.report.scale import scale_markdown, scale_readme_block, scale_summary, scale_table
 
 with script_logging(snakemake) as log:
     insts = {Path(p).stem: load_instance(p) for p in snakemake.input.instances}
@@ -34,6 +35,7 @@ with script_logging(snakemake) as log:
     table.to_csv(snakemake.output.table, index=False)
     summary = scale_summary(table)
     summary.to_csv(snakemake.output.summary, index=False)
+    Path(snakemake.output.readme).write_text(scale_readme_block(table))
     meta = json.loads(Path(snakemake.input.metadata).read_text())
     Path(snakemake.output.markdown).write_text(scale_markdown(table, meta["extrapolations"]))
     for e in meta["extrapolations"]:

@@ -100,8 +100,8 @@ def inputs_metadata(
         extrapolations.append({
             "input": "median household income (mode choice's income class)",
             "counties": inc["counties"],
-            "method": f"{inc['source']} (ACS 2014-2018) x {inc['ratio']}, the mean SAIPE 2018 / ACS ratio of "
-                      f"{', '.join(inc['matched_on'])}",
+            "method": f"{Path(inc['source']).name} (ACS 2014-2018) x {inc['ratio']}, the mean SAIPE 2018 / "
+                      f"ACS ratio of {', '.join(inc['matched_on'])}",
             "income": inc.get("income"),
         })
     for e in extrapolations:

@@ -53,9 +53,9 @@ integers). The replayed profit is checked against the objective to the cent.
 
 Energy discretisation and MIP start
 -----------------------------------
-Two options serve the scale benchmark (``benchmarks/bench_scale.py``), not the study's
-36 cases (always solved exact and without a start), and their code lives in its own
-modules: ``energy_step_kwh``/``rounding`` round flight energies to whole steps of D kWh
+Two options serve the scale benchmark (``benchmarks/bench_scale.py``) and the scale
+stage (a MIP start: the rolling horizon's flow), not the study's 36 cases (always solved
+exact and without a start), and their code lives in its own modules: ``energy_step_kwh``/``rounding`` round flight energies to whole steps of D kWh
 so that large networks keep few energy states (:mod:`deepdispatch.optimize.discretise`:
 the rounding, and why the two roundings bracket the true optimum); ``start`` hands HiGHS
 a feasible plan as its first incumbent (:mod:`deepdispatch.optimize.start`).

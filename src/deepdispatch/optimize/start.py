@@ -5,9 +5,11 @@ HiGHS the greedy baseline's plan mapped onto the graph (:func:`start_flow`; run 
 modelled batteries, so it is feasible for a discretised model too, see
 :mod:`deepdispatch.optimize.discretise`) as its first incumbent (:func:`start_values`)
 and returns a plan never worse than it. The study's cases solve to optimality in about a
-second without one, so :func:`deepdispatch.optimize.solve` passes none; the scale
-benchmark (``benchmarks/bench_scale.py``) uses it, where a time-limited solve must
-never end below the greedy plan.
+second without one, so the study's rule passes none; the scale benchmark
+(``benchmarks/bench_scale.py``) uses it, where a time-limited solve must never end below
+the greedy plan. The scale stage's optimiser starts instead from the rolling horizon's
+committed flow (:mod:`deepdispatch.optimize.rolling`), handed to ``solve_flow`` as an arc
+flow.
 """
 
 from __future__ import annotations
