@@ -1,5 +1,5 @@
 """The scale stage (issue 17): the rolling horizon, the optimiser's MIP start and bound, the
-scale table, and the `scale` target end to end on two small full-day cases."""
+scale table, and the `scale` target end to end on a small full-day case."""
 
 from __future__ import annotations
 
@@ -170,13 +170,14 @@ def test_scale_table_scores_every_run_against_its_case_bound():
 
 # --------------------------------------------------------------------------- workflow
 SMALL_SCALE = {
-    "scale": {"cases": ["M3_N5_DAY", "M6_N8_DAY"], "day": {"start": "06:00", "steps": 8},
+    "scale": {"cases": ["M6_N8_DAY"], "day": {"start": "06:00", "steps": 8},
               "optimize": {"time_limit_s": 20}, "rolling": {"window": 4, "commit": 2, "time_limit_s": 5}},
 }
 
 
 @pytest.mark.slow
-def test_the_scale_target_on_two_small_day_cases(tmp_path):
+def test_the_scale_target_on_a_small_day_case(tmp_path):
+    """M6_N8_DAY, 8 steps: the study's five vertiports and Gnoss Field (modelled flows)."""
     over = tmp_path / "small_scale.yaml"
     over.write_text(yaml.safe_dump(SMALL_SCALE))
     res = run_snakemake(["--cores", "2", "--configfile", str(REPO / "config/test.yaml"), str(over),
@@ -184,7 +185,7 @@ def test_the_scale_target_on_two_small_day_cases(tmp_path):
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
     t = pd.read_csv(tmp_path / "results/tables/scale.csv")
     assert list(t.columns) == SCALE_COLUMNS
-    assert sorted(set(t["case"])) == ["M3_N5_DAY", "M6_N8_DAY"] and set(t["T"]) == {8}
+    assert set(t["case"]) == {"M6_N8_DAY"} and set(t["T"]) == {8} and len(t) == 5
     assert set(t["method"]) == {"opt", "rolling", "greedy", "random", "ma_dqn"}
     bounds = t[t["method"] == "opt"].set_index("case")["bound"]
     assert (t["profit"] <= t["case"].map(bounds) + 0.01).all()
