@@ -222,7 +222,7 @@ def pct_of_bound_figure(table: pd.DataFrame) -> plt.Figure:
     cases, pos = _size_axis(t)
     methods = _methods(t)
     with figure_style():
-        fig, ax = plt.subplots(figsize=(max(5.5, 0.9 * len(cases) + 2), 3.4))
+        fig, ax = plt.subplots(figsize=(max(6.5, 0.9 * len(cases) + 3), 3.4))
         width = 0.6 / max(len(methods), 1)
         for i, m in enumerate(methods):
             g = t[t["method"] == m]
@@ -232,7 +232,7 @@ def pct_of_bound_figure(table: pd.DataFrame) -> plt.Figure:
         ax.set_xticks(range(len(cases)), cases, rotation=30, ha="right")
         ax.set_ylabel("profit, % of certified bound")
         ax.set_xlabel(f"scale case (full day, T = {', '.join(map(str, sorted(set(t['T']))))})")
-        ax.legend(fontsize=7, ncols=min(len(methods), 3), loc="lower left")
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)  # off the data
         fig.tight_layout()
     return fig
 
@@ -242,7 +242,7 @@ def compute_figure(table: pd.DataFrame) -> plt.Figure:
     t = table.assign(size=table["M"] * table["N"])
     methods = _methods(t)
     with figure_style():
-        fig, ax = plt.subplots(figsize=(5.5, 3.4))
+        fig, ax = plt.subplots(figsize=(6.5, 3.4))
         for m in methods:
             g = t[t["method"] == m].groupby("size", sort=True)["compute_seconds"].mean()
             ax.plot(g.index, np.maximum(g.to_numpy(), 1e-3), label=_label(m), **_style(m))
@@ -251,6 +251,6 @@ def compute_figure(table: pd.DataFrame) -> plt.Figure:
         ax.set_yscale("log")
         ax.set_xlabel(f"size M x N (vertiports x aircraft), T = {', '.join(map(str, sorted(set(t['T']))))}")
         ax.set_ylabel("compute per case (s, one core)")
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)  # off the data
         fig.tight_layout()
     return fig
