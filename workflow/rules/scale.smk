@@ -9,6 +9,8 @@
 # scripts: workflow/scripts/scale_rolling.py, scale_table.py, scale_figures.py
 # Target: `snakemake --cores 2 scale` (not in the default run).
 
+import math
+
 
 include: "helpers/scale.smk"
 
