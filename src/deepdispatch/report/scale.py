@@ -21,7 +21,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from deepdispatch.style import figure_style, method_style
+from deepdispatch.style import OKABE_ITO, figure_style, method_style
 
 __all__ = ["SCALE_COLUMNS", "SUMMARY_COLUMNS", "METHOD_LIMIT_S", "scale_table", "scale_summary",
            "largest_within", "scale_markdown", "scale_readme_block", "pct_of_bound_figure",
@@ -45,10 +45,9 @@ def _label(method: str) -> str:
 
 
 def _style(method: str) -> dict:
-    st = {k: v for k, v in method_style(method).items() if k != "label"}
     if method == "rolling":
-        st = {"color": "#CC79A7", "marker": "P"}
-    return st
+        return {"color": OKABE_ITO["reddish_purple"], "marker": "P"}
+    return {k: v for k, v in method_style(method).items() if k != "label"}
 
 
 def _compute_seconds(row: pd.Series) -> float:
@@ -82,7 +81,7 @@ def scale_table(rows: pd.DataFrame, steps: Mapping[str, int], methods: list[str]
             raise ValueError(f"scale case {case}: no optimiser row with a finite bound")
     df["T"] = df["case"].map(steps).astype(int)
     df["compute_seconds"] = [round(_compute_seconds(r), 3) for _, r in df.iterrows()]
-    df["bound"] = np.where(df["method"] == "opt", df["bound"] if "bound" in df else np.nan, np.nan)
+    df["bound"] = df["bound"].where(df["method"] == "opt")  # the case's bound, on its optimiser's row
     df["seed"] = df["seed"].astype("Int64")
     order = {m: i for i, m in enumerate(methods or _methods(df))}
     case_order = {c: i for i, c in enumerate(dict.fromkeys(df["case"]))}
