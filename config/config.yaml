@@ -203,6 +203,7 @@ stochastic:
     eval_days: 10           # held-out training days keep-best scores a network on
     overrides:              # ma_dqn hyperparameters that differ for ma_dqn_stoch
       eval_every_episodes: 10      # the profile's is for one day
+      max_timesteps: 75000         # half the profile's cap: the stage's 20-minute budget
   # Dispersion sweep: every method again on these cases under each demand model below
   # (Poisson is the main run's), for the regret-vs-dispersion figure.
   sweep:

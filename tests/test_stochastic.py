@@ -739,6 +739,7 @@ def test_rule_paths_and_run_settings():
     assert re.fullmatch(RUN_PATTERN, "ma_dqn_stoch/seed2") and not re.fullmatch(RUN_PATTERN, "ma_dqn")
     hyper = stoch_train_hyper(stoch, {"profile": "improved", "profiles": {}})
     assert hyper["eval_every_episodes"] == 10 and hyper["obs_extra"] is True
+    assert hyper["max_timesteps"] == 75000 < resolve_hyper(None, "ma_dqn").max_timesteps
     assert hyper["episodes"] == resolve_hyper(None, "ma_dqn").episodes
     bad = deep_merge(copy.deepcopy(stoch), {"ma_dqn_stoch": {"overrides": {"demo_kick": 1, "colour": 2}}})
     with pytest.raises(ValueError, match=r"stochastic.ma_dqn_stoch.overrides: unknown ma_dqn .*colour"):

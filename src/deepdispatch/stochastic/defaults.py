@@ -26,7 +26,8 @@ DEFAULTS: dict[str, Any] = {
     "methods": ["hindsight", "opt_plan", "mpc", "greedy", "mpc_saa", "ma_dqn", "ma_dqn_stoch"],
     "time_limit_s": 60,
     "mpc_saa": {"futures": 10, "cases": ["M4_N10_HDB", "M4_N10_MDB", "M4_N10_LDB"]},
-    "ma_dqn_stoch": {"cases": None, "eval_days": 10, "overrides": {"eval_every_episodes": 10}},
+    "ma_dqn_stoch": {"cases": None, "eval_days": 10,
+                     "overrides": {"eval_every_episodes": 10, "max_timesteps": 75000}},
     "sweep": {
         "cases": ["M4_N10_HDB", "M4_N10_MDB", "M4_N10_LDB"],
         "test_days": 30,
