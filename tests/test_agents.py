@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import tempfile
 
 import numpy as np
 import pandas as pd
@@ -59,11 +60,16 @@ def test_ma_dqn_plan_replays_to_its_profit(tiny, ma_run):
     assert np.array_equal(report.trajectory.location[0], PLACEMENT)
 
 
-def test_same_seed_same_plan(tiny, ma_run, tmp_path):
+def test_same_seed_same_plan(tiny, ma_run, tmp_path, monkeypatch):
     res, out = ma_run
-    again = train(tiny, "ma_dqn", 0, tmp_path, _short("ma_dqn"), PLACEMENT)
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))
+    monkeypatch.delenv("SB3_LOGDIR", raising=False)
+    again = train(tiny, "ma_dqn", 0, tmp_path / "run", _short("ma_dqn"), PLACEMENT)
     assert np.array_equal(again.trajectory.actions, res.trajectory.actions)
-    assert (tmp_path / "plan.csv").read_text() == (out / "plan.csv").read_text()
+    assert (tmp_path / "run" / "plan.csv").read_text() == (out / "plan.csv").read_text()
+    assert list(scratch.iterdir()) == []  # no SB3-<time> log folder left in the temp folder
 
 
 def test_paper_profile_trains_with_the_paper_reward(tiny):

@@ -48,6 +48,7 @@ import stable_baselines3
 import torch as th
 import yaml
 from stable_baselines3.common.callbacks import CallbackList
+from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.utils import set_random_seed
 from stable_baselines3.common.vec_env import DummyVecEnv
 
@@ -212,6 +213,9 @@ def train(
         policy_kwargs=policy_kwargs, double_q=hyper.double_q, aircraft_transitions=per_aircraft,
         aircraft_n_steps=hyper.n_steps, seed=seed, device="cpu", verbose=0, **team,
     )
+    # Training is logged by the callbacks; SB3's default logger would leave an empty
+    # SB3-<time> directory in the system's temporary folder on every run.
+    model.set_logger(Logger(folder=None, output_formats=[]))
     curve = CurveCallback()
     evaluator = (GreedyEvalCallback(inst, placement, hyper) if score is None
                  else ScoredEvalCallback(inst, placement, hyper, score))
