@@ -188,7 +188,10 @@ stochastic:
     distribution: poisson   # poisson | negative_binomial (around the instance's demand)
     dispersion: null        # negative_binomial: k, variance = mean + mean^2 / k
     sigma: 0.0              # sd of ln S, S = a day's lognormal shock (mean 1); 0 = none
-  test_days: 100            # per case; the 95% CI of mean % of hindsight within +-1 point
+  test_days: 100            # the pilot's days per case: Stein's two-stage rule adds days
+  precision:                # ... until every 95% CI of mean % of hindsight is +-halfwidth
+    halfwidth: 1.0          # points; null = the pilot's days only
+    max_days: 1000          # most test days of a case
   seed: 0                   # seed of the test and training day streams
   seeds: [0]                # run seeds of mpc_saa and ma_dqn_stoch (ma_dqn: every run.seeds)
   cases: null               # null = every case of the grid

@@ -25,6 +25,7 @@ train:
 # sweep under one more demand model; the plumbing, not the statistics.
 stochastic:
   test_days: 3
+  precision: {halfwidth: 1.0, max_days: 5}   # the pilot's 3 days, then up to 2 more
   mpc_saa: {futures: 2, cases: [M3_N5_HDB]}
   ma_dqn_stoch: {eval_days: 2}
   sweep:

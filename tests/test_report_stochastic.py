@@ -394,9 +394,11 @@ def test_readme_block_rows(summary):
         "0.1)" in other
     )
     assert (
-        "The configuration asks for 100 test days per case: this summary is of another run."
+        "The configuration asks for at least 100 test days per case: this summary is of another run."
         in other
     )
+    # Stein's rule only adds days: a summary with more days than the pilot's is this run's
+    assert "another run" not in S.stochastic_readme_markdown(summary, days=2)
 
 
 def test_readme_block_ranges_differ_between_cases():

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import copy
 import itertools
+import json
 import re
 
 import numpy as np
@@ -755,13 +756,22 @@ def test_rule_paths_and_run_settings():
 @pytest.mark.slow
 def test_stochastic_stage_of_the_reference_run(reference_run):
     """The default target on config/test.yaml (the suite's reference run) includes the
-    stage: 3 days, every method (mpc_saa on the case), the tables, the sweep, the figures,
+    stage: a pilot of 3 days, up to 5 by Stein's rule, every method (mpc_saa on the case)
+    on the pilot's days and then on the days added, the tables, the sweep, the figures,
     and every day's plan replays on that day to its row's profit."""
     work = reference_run
     table = pd.read_csv(work / "results/tables/stochastic.csv")
     assert sorted(set(table["method"])) == ["greedy", "hindsight", "ma_dqn", "ma_dqn_stoch", "mpc", "mpc_saa",
                                             "opt_plan"]
-    assert len(table) == 7 * 3 and list(table.columns[:10]) == [
+    days = json.loads((work / "results/stochastic/days/M3_N5_HDB.json").read_text())
+    n = days["days"]
+    assert days["pilot_days"] == 3 and 3 <= n <= 5 and days["max_days"] == 5
+    assert n == min(5, max(3, *(m["days_needed"] for m in days["methods"].values())))
+    pilot = pd.read_csv(work / "results/stochastic/pilot/rows/mpc/M3_N5_HDB.csv")
+    mpc = table[table["method"] == "mpc"].reset_index(drop=True)
+    assert pilot["scenario"].tolist() == [0, 1, 2] and mpc["scenario"].tolist() == list(range(n))
+    assert np.allclose(mpc["profit"].iloc[:3], pilot["profit"])  # the pilot's days are kept as they ran
+    assert len(table) == 7 * n and list(table.columns[:10]) == [
         "case", "M", "N", "block", "method", "seed", "scenario", "profit", "online_seconds", "status"]
     from deepdispatch.instance import load_instance
 

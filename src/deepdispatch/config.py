@@ -118,6 +118,10 @@ def validate_config(config: dict[str, Any], source: str = "config") -> dict[str,
                 raise ConfigError(f"{source}: key 'train.profiles': {exc}") from None
     _validate_study_regime(config, source)
     _validate_scale(config, source)
+    stoch = config["stochastic"]
+    if stoch["precision"]["max_days"] < stoch["test_days"]:
+        raise ConfigError(f"{source}: key 'stochastic.precision.max_days': {stoch['precision']['max_days']} "
+                          f"days are fewer than the pilot's stochastic.test_days = {stoch['test_days']}")
     all_cases = {c.id for c in cases(config)}
     for i, c in enumerate(config["train"].get("sa_dqn_cases", [])):
         if c not in all_cases:

@@ -1,7 +1,9 @@
 # rules: stochastic stage (issue 16, SPEC section 9) - online dispatch on sampled days.
-# Test days per case -> every method on the same days (hindsight, opt_plan, mpc, greedy;
-# mpc_saa, seeded, on its cases; ma_dqn with the pipeline's networks of every seed;
-# ma_dqn_stoch, trained here on sampled training days) -> per-day rows ->
+# A pilot of test days per case -> every method on the same days (hindsight, opt_plan,
+# mpc, greedy; mpc_saa, seeded, on its cases; ma_dqn with the pipeline's networks of every
+# seed; ma_dqn_stoch, trained here on sampled training days) -> the case's test days by
+# Stein's two-stage rule (every method's interval within stochastic.precision.halfwidth)
+# -> every method on the days after the pilot's -> per-day rows ->
 # results/tables/stochastic.csv, the hindsight-bound check, the summary table and the
 # figures; the dispersion sweep redoes the methods on the sweep's cases under each of its
 # demand models (the trained methods with the same networks); report_stochastic states
@@ -18,6 +20,7 @@
 
 from deepdispatch.config import parse_case
 from deepdispatch.stochastic.paths import (
+    PILOT_PREFIX,
     RUN_PATTERN,
     STOCH_TRAIN_DIR,
     run_files,
@@ -42,7 +45,7 @@ rule stochastic_scenarios:
     input:
         instance="results/instances/{case}.json",
     output:
-        "results/scenarios/test/{case}.csv",
+        "results/scenarios/pilot/{case}.csv",
     log:
         "results/logs/stochastic_scenarios/{case}.log",
     benchmark:
@@ -69,7 +72,6 @@ rule stochastic_train:
     input:
         instance="results/instances/{case}.json",
         placement="results/plans/opt/{case}.csv",
-        scenarios="results/scenarios/test/{case}.csv",
     output:
         model=f"{STOCH_TRAIN_DIR}/model.zip",
         qnet=f"{STOCH_TRAIN_DIR}/q_network.npz",
@@ -88,6 +90,7 @@ rule stochastic_train:
         demand=STOCH["demand"],
         scenario_seed=STOCH["seed"],
         eval_days=STOCH["ma_dqn_stoch"]["eval_days"],
+        max_days=STOCH["precision"]["max_days"],
     priority: lambda wc: parse_case(wc.case).N
     threads: config["train"]["threads"]
     resources:
@@ -99,15 +102,16 @@ rule stochastic_train:
         "../scripts/stochastic_train.py"
 
 
+# Every method on the pilot's days.
 rule stochastic_method:
     input:
         instance="results/instances/{case}.json",
-        scenarios="results/scenarios/test/{case}.csv",
+        scenarios="results/scenarios/pilot/{case}.csv",
         opt_plan="results/plans/opt/{case}.csv",
         run=lambda wc: trained_run_files(wc.run, wc.case),
     output:
-        plan="results/stochastic/plans/{run}/{case}.csv",
-        rows="results/stochastic/rows/{run}/{case}.csv",
+        plan=f"{PILOT_PREFIX}/plans/{{run}}/{{case}}.csv",
+        rows=f"{PILOT_PREFIX}/rows/{{run}}/{{case}}.csv",
     wildcard_constraints:
         run=RUN_PATTERN,
     log:
@@ -124,6 +128,67 @@ rule stochastic_method:
         "../envs/deepdispatch.yaml"
     script:
         "../scripts/stochastic_method.py"
+
+
+# The case's test days from the pilot (deepdispatch.stochastic.precision.stein_days).
+rule stochastic_test_days:
+    input:
+        instance="results/instances/{case}.json",
+        pilot="results/scenarios/pilot/{case}.csv",
+        rows=lambda wc: run_files(STOCH, "rows", [wc.case], SEEDS, PILOT_PREFIX),
+    output:
+        days="results/stochastic/days/{case}.json",
+        scenarios="results/scenarios/test/{case}.csv",
+    log:
+        "results/logs/stochastic_test_days/{case}.log",
+    benchmark:
+        "results/benchmarks/stochastic_test_days/{case}.tsv"
+    params:
+        case="{case}",
+        demand=STOCH["demand"],
+        seed=STOCH["seed"],
+        halfwidth=STOCH["precision"]["halfwidth"],
+        max_days=STOCH["precision"]["max_days"],
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=5,
+    conda:
+        "../envs/deepdispatch.yaml"
+    script:
+        "../scripts/stochastic_test_days.py"
+
+
+# Every method on all the case's test days: the pilot's, then the days after them.
+rule stochastic_extend:
+    input:
+        instance="results/instances/{case}.json",
+        days="results/stochastic/days/{case}.json",
+        scenarios="results/scenarios/test/{case}.csv",
+        pilot="results/scenarios/pilot/{case}.csv",
+        pilot_plan=f"{PILOT_PREFIX}/plans/{{run}}/{{case}}.csv",
+        pilot_rows=f"{PILOT_PREFIX}/rows/{{run}}/{{case}}.csv",
+        opt_plan="results/plans/opt/{case}.csv",
+        run=lambda wc: trained_run_files(wc.run, wc.case),
+    output:
+        plan="results/stochastic/plans/{run}/{case}.csv",
+        rows="results/stochastic/rows/{run}/{case}.csv",
+    wildcard_constraints:
+        run=RUN_PATTERN,
+    log:
+        "results/logs/stochastic_extend/{run}/{case}.log",
+    benchmark:
+        "results/benchmarks/stochastic_extend/{run}/{case}.tsv"
+    params:
+        run=lambda wc: run_params(STOCH, wc.run, wc.case),
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=lambda wc: run_minutes(STOCH, wc.run, extend=True),
+    conda:
+        "../envs/deepdispatch.yaml"
+    script:
+        "../scripts/stochastic_extend.py"
 
 
 rule stochastic_tables:

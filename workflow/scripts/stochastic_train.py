@@ -3,9 +3,10 @@
 params: case (grid id), seed (int), profile (train.profile), hyper (ma_dqn's resolved
 hyperparameters with the stage's eval_every_episodes, as a dict), demand ({distribution,
 dispersion, sigma}: the training days' model), scenario_seed (seed of the day streams),
-eval_days (training days held out for keep-best). threads: torch threads.
-input: instance (JSON: the mean), placement (the optimiser's plan; its t=0 locations),
-scenarios (the test days: never a training day). output: model, curve, hyper, plan (the
+eval_days (training days held out for keep-best), max_days (the test stream's first
+max_days days, every day that can be a test day, are never training days). threads: torch
+threads. input: instance (JSON: the mean), placement (the optimiser's plan; its t=0
+locations). output: model, curve, hyper, plan (the
 run directory; plan.csv: the greedy plan on the mean day, replay-checked).
 """
 
@@ -15,19 +16,20 @@ from deepdispatch.agents.profiles import hyper_from_dict
 from deepdispatch.instance import load_instance
 from deepdispatch.logs import script_logging
 from deepdispatch.plans import read_placement, read_plan, replay_plan
-from deepdispatch.stochastic.scenarios import DemandModel, read_scenarios
+from deepdispatch.stochastic.scenarios import DemandModel, possible_test_days
 from deepdispatch.stochastic.trained import train_stochastic
 
 with script_logging(snakemake) as log:
     p = snakemake.params
     inst = load_instance(snakemake.input.instance)
     placement = read_placement(snakemake.input.placement, inst)
-    test = read_scenarios(snakemake.input.scenarios, inst)
+    demand = DemandModel.from_dict(dict(p.demand))
+    test = possible_test_days(inst, demand, int(p.scenario_seed), int(p.max_days))
     hyper = hyper_from_dict("ma_dqn", dict(p.hyper), source="params of rule stochastic_train")
     out_dir = Path(snakemake.output.model).parent
     res = train_stochastic(inst, int(p.seed), out_dir, hyper, placement, profile=p.profile,
-                           demand=DemandModel.from_dict(dict(p.demand)), scenario_seed=int(p.scenario_seed),
-                           eval_days=int(p.eval_days), exclude=test.demand, threads=int(snakemake.threads))
+                           demand=demand, scenario_seed=int(p.scenario_seed),
+                           eval_days=int(p.eval_days), exclude=test, threads=int(snakemake.threads))
     report = replay_plan(inst, read_plan(snakemake.output.plan, inst))
     if not report.ok:
         raise RuntimeError(f"ma_dqn_stoch plan on the mean day does not replay:\n{report.summary()}")

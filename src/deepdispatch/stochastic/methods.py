@@ -62,6 +62,7 @@ from deepdispatch.stochastic.online import GreedyPolicy, OnlinePolicy, OptPlanPo
 from deepdispatch.stochastic.scenarios import (
     DemandModel,
     Scenarios,
+    possible_test_days,
     scenario_instance,
     training_days,
 )
@@ -86,6 +87,7 @@ __all__ = [
     "read_day_plans",
     "replay_day_plans",
     "day_rows",
+    "score_settings",
     "score_method",
 ]
 
@@ -226,21 +228,24 @@ def run_method(method: str, mean: Instance, scenarios: Scenarios, placement: np.
 
 
 # --------------------------------------------------------------------------- plan files
-def day_plan_frame(days: Sequence[Instance], results: Sequence[DayResult]) -> pd.DataFrame:
-    """All days' plans: ``scenario`` then the plan columns of SPEC section 8."""
+def day_plan_frame(days: Sequence[Instance], results: Sequence[DayResult], first: int = 0) -> pd.DataFrame:
+    """All days' plans: ``scenario`` (``first`` + the day's position) then the plan
+    columns of SPEC section 8."""
     frames = []
     for r in results:
         f = plan_frame(days[r.scenario], r.trajectory)
-        f.insert(0, "scenario", r.scenario)
+        f.insert(0, "scenario", int(first) + r.scenario)
         frames.append(f)
     if not frames:
         return pd.DataFrame(columns=["scenario", *PLAN_COLUMNS])
     return pd.concat(frames, ignore_index=True)
 
 
-def write_day_plans(path: str | Path, days: Sequence[Instance], results: Sequence[DayResult]) -> None:
-    """Write the days' plans (money rounded to 1e-6 $ as :func:`deepdispatch.plans.write_plan`)."""
-    df = day_plan_frame(days, results)
+def write_day_plans(path: str | Path, days: Sequence[Instance], results: Sequence[DayResult],
+                    first: int = 0) -> None:
+    """Write the days' plans (money rounded to 1e-6 $ as :func:`deepdispatch.plans.write_plan`);
+    scenario numbers from ``first``."""
+    df = day_plan_frame(days, results, first)
     for c in MONEY_COLUMNS:
         df[c] = df[c].round(MONEY_DECIMALS) + 0.0
     path = Path(path)
@@ -256,23 +261,26 @@ def read_day_plans(path: str | Path) -> dict[int, pd.DataFrame]:
     return {int(s): g.drop(columns="scenario").reset_index(drop=True) for s, g in df.groupby("scenario")}
 
 
-def replay_day_plans(path: str | Path, days: Sequence[Instance]) -> dict[int, ReplayReport]:
+def replay_day_plans(path: str | Path, days: Sequence[Instance], first: int = 0) -> dict[int, ReplayReport]:
     """Replay every day's rows of a stochastic plan file on that day's instance (the file
-    checked once, :func:`deepdispatch.plans.replay_plans`)."""
+    checked once, :func:`deepdispatch.plans.replay_plans`): scenario ``first + i`` on
+    ``days[i]``; the reports are keyed by scenario number."""
     df = pd.read_csv(path)
     if "scenario" not in df.columns:
         raise ValueError(f"{path}: column 'scenario' missing (SPEC section 9 stochastic plan)")
-    return replay_plans(days, df, "scenario", str(path))
+    if first:
+        df["scenario"] = pd.to_numeric(df["scenario"], errors="coerce") - int(first)
+    return {int(first) + s: r for s, r in replay_plans(days, df, "scenario", str(path)).items()}
 
 
 def day_rows(mean: Instance, method: str, seed: int | None, results: Sequence[DayResult],
-             demand: str = "poisson") -> pd.DataFrame:
+             demand: str = "poisson", first: int = 0) -> pd.DataFrame:
     """Rows of results/tables/stochastic.csv (SPEC section 9) plus ``max_step_seconds``
     (the longest decision of the day), ``steps`` (T) and ``demand`` (the label of the
-    days' demand model, :meth:`DemandModel.label`)."""
+    days' demand model, :meth:`DemandModel.label`); scenario numbers from ``first``."""
     rows = [{
         "case": mean.case, "M": mean.M, "N": mean.N, "block": mean.block, "method": method, "seed": seed,
-        "scenario": r.scenario, "profit": round(r.profit, 6), "online_seconds": round(r.online_seconds, 6),
+        "scenario": int(first) + r.scenario, "profit": round(r.profit, 6), "online_seconds": round(r.online_seconds, 6),
         "status": r.status, "max_step_seconds": round(float(np.max(r.step_seconds)), 6),
         "steps": int(r.step_seconds.size), "demand": demand,
     } for r in results]
@@ -281,16 +289,32 @@ def day_rows(mean: Instance, method: str, seed: int | None, results: Sequence[Da
     return df
 
 
+def score_settings(run: dict, mean: Instance) -> dict:
+    """:func:`score_method`'s settings from a run's rule params
+    (:func:`deepdispatch.stochastic.paths.run_params`): seed, demand, the solvers'
+    time_limit_s, mpc_saa's scenario_seed and futures, and its ``exclude`` (the test
+    stream's first ``exclude_test_days`` days) where the params ask for it."""
+    out = {k: run[k] for k in ("time_limit_s", "scenario_seed", "futures") if k in run}
+    out["seed"] = run.get("seed")
+    out["demand"] = DemandModel.from_dict(dict(run["demand"]))
+    if "exclude_test_days" in run:
+        out["exclude"] = possible_test_days(mean, out["demand"], run["scenario_seed"], run["exclude_test_days"])
+    return out
+
+
 def score_method(method: str, mean: Instance, scenarios: Scenarios, placement: np.ndarray, out_plan: str | Path,
                  *, opt_actions: np.ndarray | None = None, seed: int | None = None,
                  demand: DemandModel | None = None, scenario_seed: int = DEFAULTS["seed"],
                  futures: int = DEFAULTS["mpc_saa"]["futures"], time_limit_s: float = DEFAULTS["time_limit_s"],
-                 threads: int = 1, run_dir: str | Path | None = None, log=None) -> pd.DataFrame:
+                 threads: int = 1, run_dir: str | Path | None = None, first: int = 0,
+                 exclude: np.ndarray | None = None, log=None) -> pd.DataFrame:
     """Run ``method`` on every day, write its plan file, replay it, return its rows.
 
-    mpc_saa draws its ``futures`` lookahead days from the training stream of
-    ``scenario_seed`` with ``demand``'s model (:func:`saa_futures`, run seed ``seed``),
-    none equal to a test day. ma_dqn / ma_dqn_stoch act with the network of ``run_dir``
+    The days are numbered from ``first`` in the plan file and the rows (days ``first``..
+    of a stream, e.g. the test days added after a pilot). mpc_saa draws its ``futures``
+    lookahead days from the training stream of ``scenario_seed`` with ``demand``'s model
+    (:func:`saa_futures`, run seed ``seed``), none equal to a day of ``exclude`` (None:
+    the days of ``scenarios``). ma_dqn / ma_dqn_stoch act with the network of ``run_dir``
     (its seed is the rows' seed; ``seed``, if given, must agree; an ma_dqn_stoch run must
     have been trained on sampled days, an ma_dqn run on the mean day). Raises
     RuntimeError when a day's written plan does not replay to its profit.
@@ -310,15 +334,15 @@ def score_method(method: str, mean: Instance, scenarios: Scenarios, placement: n
         if seed is None:
             raise ValueError("mpc_saa is seeded: give its seed")
         fut = saa_futures(mean, demand or DemandModel(), scenario_seed, futures, run_seed=int(seed),
-                          exclude=scenarios.demand)
+                          exclude=scenarios.demand if exclude is None else exclude)
     days = [scenario_instance(mean, scenarios.demand[s], s) for s in range(len(scenarios))]
     results = run_method(method, mean, scenarios, placement, opt_actions=opt_actions, futures=fut,
                          time_limit_s=time_limit_s, threads=threads, days=days, run=run, log=log)
-    write_day_plans(out_plan, days, results)
-    reports = replay_day_plans(out_plan, days)
-    bad = [s for s, r in reports.items() if not r.ok or abs(r.profit - results[s].profit) >= 0.005]
+    write_day_plans(out_plan, days, results, first)
+    reports = replay_day_plans(out_plan, days, first)
+    bad = [s for s, r in reports.items() if not r.ok or abs(r.profit - results[s - int(first)].profit) >= 0.005]
     if bad or len(reports) != len(results):
         s = bad[0] if bad else None
         detail = reports[s].summary() if s is not None else f"{len(reports)} of {len(results)} days written"
         raise RuntimeError(f"{out_plan}: {method} plan of scenario {s} does not replay:\n{detail}")
-    return day_rows(mean, method, seed, results, demand=(demand or DemandModel()).label())
+    return day_rows(mean, method, seed, results, demand=(demand or DemandModel()).label(), first=first)

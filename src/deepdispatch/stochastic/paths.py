@@ -18,12 +18,13 @@ from typing import Any
 from deepdispatch.stochastic.defaults import SEEDED_METHODS, TRAINED_METHODS
 from deepdispatch.stochastic.scenarios import DemandModel
 
-__all__ = ["RUN_PATTERN", "STOCH_TRAIN_DIR", "stage_cases", "saa_cases", "stoch_train_cases", "method_cases",
+__all__ = ["RUN_PATTERN", "STOCH_TRAIN_DIR", "PILOT_PREFIX", "stage_cases", "saa_cases", "stoch_train_cases", "method_cases",
            "sweep_cases", "sweep_demands", "run_seeds", "run_files", "trained_run_files", "stoch_train_hyper",
            "run_params", "run_minutes"]
 
 RUN_PATTERN = r"(hindsight|opt_plan|mpc|greedy|(mpc_saa|ma_dqn|ma_dqn_stoch)/seed\d+)"  # the {run} wildcard
 STOCH_TRAIN_DIR = "results/stochastic/train/ma_dqn_stoch/seed{seed}/{case}"  # ma_dqn_stoch's runs
+PILOT_PREFIX = "results/stochastic/pilot"  # every run on the pilot's days (deepdispatch.stochastic.precision)
 
 
 def stage_cases(stoch: dict[str, Any], case_ids: Sequence[str]) -> list[str]:
@@ -128,12 +129,16 @@ def run_params(stoch: dict[str, Any], run: str, case: str, demand: str | None = 
     if method == "mpc_saa":
         out["scenario_seed"] = stoch["seed"]
         out["futures"] = stoch["mpc_saa"]["futures"]
+        if demand is None:  # its futures avoid every day that can be a test day, pilot or not
+            out["exclude_test_days"] = stoch["precision"]["max_days"]
     return out
 
 
-def run_minutes(stoch: dict[str, Any], run: str, sweep: bool = False) -> int:
+def run_minutes(stoch: dict[str, Any], run: str, sweep: bool = False, extend: bool = False) -> int:
     """Runtime request (minutes): about K / 6 s per day for mpc_saa, 0.5 s for the others
-    (the trained methods take a few milliseconds per day)."""
-    days = stoch["sweep"]["test_days"] if sweep else stoch["test_days"]
+    (the trained methods take a few milliseconds per day); ``extend``: on up to
+    ``precision.max_days`` days."""
+    days = (stoch["sweep"]["test_days"] if sweep else
+            stoch["precision"]["max_days"] if extend else stoch["test_days"])
     per_day = stoch["mpc_saa"]["futures"] / 6 if run.startswith("mpc_saa") else 0.5
     return 5 + math.ceil(days * per_day / 60)

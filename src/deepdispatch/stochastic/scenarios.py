@@ -64,6 +64,7 @@ __all__ = [
     "sample_day",
     "sample_days",
     "training_days",
+    "possible_test_days",
     "scenario_frame",
     "write_scenarios",
     "read_scenarios",
@@ -160,6 +161,12 @@ def sample_days(inst: Instance, model: DemandModel, seed: int, n: int, stream: s
         rng = np.random.default_rng(day_seed(seed, stream, inst.case, first + i))
         out[i] = sample_day(mean, model, rng)
     return out
+
+
+def possible_test_days(inst: Instance, model: DemandModel, seed: int, max_days: int) -> np.ndarray:
+    """Days ``0..max_days-1`` of the test stream: every day that can be a test day of a
+    stage whose cases have at most ``max_days`` (stochastic.precision.max_days)."""
+    return sample_days(inst, model, int(seed), int(max_days), stream="test")
 
 
 def training_days(inst: Instance, model: DemandModel, seed: int,

@@ -3,7 +3,7 @@ description: >-
   Online dispatch on sampled days (issue 16, SPEC section 9); documented in
   config/README.md, defaults in config/config.yaml (= deepdispatch.stochastic.defaults).
 additionalProperties: false
-required: [demand, test_days, seed, seeds, cases, methods, time_limit_s, mpc_saa, ma_dqn_stoch, sweep]
+required: [demand, test_days, precision, seed, seeds, cases, methods, time_limit_s, mpc_saa, ma_dqn_stoch, sweep]
 properties:
   demand: &demand_model
     type: object
@@ -28,8 +28,21 @@ properties:
       properties: {dispersion: {type: number}}
   test_days:
     type: integer
-    minimum: 1
-    description: test days per case (results/scenarios/test/{case}.csv)
+    minimum: 2
+    description: the pilot's test days per case (results/scenarios/pilot/{case}.csv); the first of the case's test days
+  precision:
+    type: object
+    additionalProperties: false
+    required: [halfwidth, max_days]
+    properties:
+      halfwidth:
+        type: [number, "null"]
+        exclusiveMinimum: 0
+        description: target half-width (points) of every method's 95% interval of its mean % of hindsight on every case, by Stein's two-stage rule from the pilot; null = the pilot's days
+      max_days:
+        type: integer
+        minimum: 2
+        description: most test days of a case (days 0..max_days-1 of the test stream are never training days)
   seed:
     type: integer
     minimum: 0
