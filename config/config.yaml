@@ -191,6 +191,7 @@ stochastic:
   test_days: 100            # the pilot's days per case: Stein's two-stage rule adds days
   precision:                # ... until every 95% CI of mean % of hindsight is +-halfwidth
     halfwidth: 1.0          # points; null = the pilot's days only
+    assurance: 0.9          # ... with this probability: the pilot's s at its 90% upper limit
     max_days: 1000          # most test days of a case
   seed: 0                   # seed of the test and training day streams
   seeds: [0]                # run seeds of mpc_saa and ma_dqn_stoch (ma_dqn: every run.seeds)

@@ -14,7 +14,7 @@ from deepdispatch.optimize import solve
 from deepdispatch.stochastic.defaults import DEFAULTS
 from deepdispatch.stochastic.methods import replay_day_plans, score_method, score_settings
 from deepdispatch.stochastic.paths import run_params
-from deepdispatch.stochastic.precision import extend_run, stein_days
+from deepdispatch.stochastic.precision import extend_run, sd_inflation, stein_days
 from deepdispatch.stochastic.scenarios import (
     DemandModel,
     Scenarios,
@@ -65,6 +65,24 @@ def test_stein_days_exact_values():
     assert capped["days"] == 50 and capped["capped"]
     assert stein_days(rows, None, 1000)["days"] == 4  # no target: the pilot's days
     assert stein_days(rows, 10.0, 1000)["days"] == 4  # the pilot is enough: never fewer days
+    assert d["assurance"] is None
+
+
+def test_stein_days_with_the_upper_confidence_limit_of_s():
+    rows = _rows({"hindsight": [100.0] * 4, "greedy": [90.0, 92.0, 94.0, 96.0], "mpc": [99.0] * 4})
+    # chi2(0.1, 3) = 0.584374: 67.52 x 3 / 0.584374 = 346.6 -> 347 days
+    assert sd_inflation(4, 0.9) == pytest.approx(3 / 0.5843744, rel=1e-6)
+    d = stein_days(rows, 1.0, 1000, assurance=0.9)
+    assert d["days"] == 347 and d["assurance"] == 0.9
+    assert d["methods"]["mpc"]["days_needed"] == 0
+    assert sd_inflation(100, 0.9) == pytest.approx(1.2155, abs=1e-4)  # the default's factor at 100 days
+    assert sd_inflation(4, None) == 1.0
+    # the higher the assurance, the more days; never fewer than Stein's rule with s as is
+    n = [stein_days(rows, 1.0, 10_000, assurance=a)["days"] for a in (None, 0.5, 0.8, 0.9, 0.99)]
+    assert n == sorted(n) and n[0] == 68
+    for bad in (0.0, 1.0, 1.5):
+        with pytest.raises(ValueError, match="assurance must be in"):
+            stein_days(rows, 1.0, 1000, assurance=bad)
 
 
 def test_stein_days_scales_for_days_with_no_hindsight_profit():
@@ -150,9 +168,14 @@ def test_mpc_saa_futures_avoid_every_possible_test_day(tiny):
 
 def test_config_precision_defaults_and_validation():
     cfg = yaml.safe_load((REPO / "config/config.yaml").read_text())
-    assert cfg["stochastic"]["precision"] == DEFAULTS["precision"] == {"halfwidth": 1.0, "max_days": 1000}
+    assert cfg["stochastic"]["precision"] == DEFAULTS["precision"] == {"halfwidth": 1.0, "assurance": 0.9,
+                                                                      "max_days": 1000}
     bad = deep_merge(copy.deepcopy(cfg), {"stochastic": {"test_days": 50, "precision": {"max_days": 20}}})
     with pytest.raises(ConfigError, match=r"stochastic.precision.max_days': 20 days are fewer than .* 50"):
         validate_config(bad)
     with pytest.raises(ConfigError, match="halfwidth"):
         validate_config(deep_merge(copy.deepcopy(cfg), {"stochastic": {"precision": {"halfwidth": -1}}}))
+    for bad in (0, 1, 1.2):
+        with pytest.raises(ConfigError, match="assurance"):
+            validate_config(deep_merge(copy.deepcopy(cfg), {"stochastic": {"precision": {"assurance": bad}}}))
+    validate_config(deep_merge(copy.deepcopy(cfg), {"stochastic": {"precision": {"assurance": None}}}))

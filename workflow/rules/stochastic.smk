@@ -148,6 +148,7 @@ rule stochastic_test_days:
         demand=STOCH["demand"],
         seed=STOCH["seed"],
         halfwidth=STOCH["precision"]["halfwidth"],
+        assurance=STOCH["precision"]["assurance"],
         max_days=STOCH["precision"]["max_days"],
     threads: 1
     resources:

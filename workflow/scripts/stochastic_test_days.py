@@ -1,7 +1,7 @@
 """A case's test days by Stein's two-stage rule (deepdispatch.stochastic.precision).
 
 params: case, demand ({distribution, dispersion, sigma}), seed (of the day streams),
-halfwidth (target points, or None), max_days. input: instance (the mean), pilot (the
+halfwidth (target points, or None), assurance (or None), max_days. input: instance (the mean), pilot (the
 pilot's days), rows (every run's rows on the pilot's days). output: days (JSON: the
 pilot's days, the case's days, each method's pilot half-width and days needed), scenarios
 (results/scenarios/test/{case}.csv: days 0..n-1 of the test stream, the pilot's first).
@@ -26,7 +26,7 @@ with script_logging(snakemake) as log:
     pilot = read_scenarios(i.pilot, inst)
     rows = collect_rows(list(i.rows))
     check_rows(rows)
-    days = stein_days(rows, p.halfwidth, int(p.max_days))
+    days = stein_days(rows, p.halfwidth, int(p.max_days), p.assurance)
     if days["pilot_days"] != len(pilot):
         raise RuntimeError(f"{p.case}: the pilot rows cover {days['pilot_days']} days, {i.pilot} has {len(pilot)}")
     model = DemandModel.from_dict(dict(p.demand))

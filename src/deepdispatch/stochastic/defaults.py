@@ -20,7 +20,7 @@ SEEDED_METHODS = frozenset({"mpc_saa", *TRAINED_METHODS})
 DEFAULTS: dict[str, Any] = {
     "demand": {"distribution": "poisson", "dispersion": None, "sigma": 0.0},
     "test_days": 100,
-    "precision": {"halfwidth": 1.0, "max_days": 1000},
+    "precision": {"halfwidth": 1.0, "assurance": 0.9, "max_days": 1000},
     "seed": 0,
     "seeds": [0],
     "cases": None,

@@ -19,8 +19,14 @@ methods have run, so each case is sampled in two stages (Stein, 1945):
 
 Stein's rule fixes ``n`` from the pilot's ``s``: the interval over all ``n`` days that
 the summary reports has a half-width near ``halfwidth``, a little above or below it as
-the spread of the later days differs from the pilot's. The reports say how many
-(case, method) pairs meet the target.
+the spread of the later days differs from the pilot's (at 100 pilot days and Stein's
+``s`` as is, 5 of 183 (case, method) pairs ended up to 0.07 points over +-1). With
+``assurance`` (stochastic.precision.assurance) ``s`` is replaced by its one-sided
+upper confidence limit at that level, ``s sqrt((n0 - 1) / chi2(1 - assurance, n0 - 1))``
+(Browne, 1995, Statistics in Medicine 14:1933-1940: the pilot's ``s`` underestimates
+the spread about half the time, and then the final interval is wider than planned), so
+that each method's final interval is within the target with about that probability
+when ``n`` is large. The reports say how many (case, method) pairs meet the target.
 
 Training days (ma_dqn_stoch's episodes, mpc_saa's futures) are checked against the first
 ``max_days`` days of the test stream
@@ -37,22 +43,36 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from scipy import stats
 
 from deepdispatch.instance import Instance
 from deepdispatch.stochastic.methods import replay_day_plans, score_method
 from deepdispatch.stochastic.scenarios import Scenarios, scenario_instance
 from deepdispatch.stochastic.summary import summary_frame
 
-__all__ = ["stein_days", "extend_run"]
+__all__ = ["stein_days", "sd_inflation", "extend_run"]
 
 
-def stein_days(pilot: pd.DataFrame, halfwidth: float | None, max_days: int) -> dict[str, Any]:
+def sd_inflation(days: int, assurance: float | None) -> float:
+    """The factor on the days Stein's rule asks for when the pilot's standard deviation
+    over ``days`` days is replaced by its one-sided ``assurance`` upper confidence limit:
+    ``(days - 1) / chi2.ppf(1 - assurance, days - 1)`` (1 for ``assurance`` None)."""
+    if assurance is None:
+        return 1.0
+    if not 0 < assurance < 1:
+        raise ValueError(f"stein_days: assurance must be in (0, 1) or None, got {assurance}")
+    return float((days - 1) / stats.chi2.ppf(1.0 - assurance, days - 1))
+
+
+def stein_days(pilot: pd.DataFrame, halfwidth: float | None, max_days: int,
+               assurance: float | None = None) -> dict[str, Any]:
     """A case's test days from its pilot rows (the per-day rows of every method on the
-    pilot's days, one case): module docstring. ``halfwidth`` None: the pilot's days.
+    pilot's days, one case): module docstring. ``halfwidth`` None: the pilot's days;
+    ``assurance`` None: Stein's rule with the pilot's ``s`` as is.
 
-    Returns ``{case, pilot_days, days, halfwidth, max_days, capped, methods}``; ``methods``
-    maps each method but hindsight to ``{pilot_halfwidth, days_needed}`` (NaN half-width,
-    fewer than two days with a positive hindsight profit: ``max_days`` needed).
+    Returns ``{case, pilot_days, days, halfwidth, assurance, max_days, capped, methods}``;
+    ``methods`` maps each method but hindsight to ``{pilot_halfwidth, days_needed}`` (NaN
+    half-width, fewer than two days with a positive hindsight profit: ``max_days`` needed).
     """
     if pilot.empty:
         raise ValueError("stein_days: no pilot rows")
@@ -69,6 +89,7 @@ def stein_days(pilot: pd.DataFrame, halfwidth: float | None, max_days: int) -> d
         raise ValueError(f"stein_days: halfwidth must be > 0 points or None, got {halfwidth}")
     if int(max_days) < n0:
         raise ValueError(f"stein_days: max_days {max_days} is below the pilot's {n0} days")
+    sd_inflation(max(n0, 2), assurance)  # refuses an assurance outside (0, 1)
     methods: dict[str, dict[str, float | int]] = {}
     for _, r in frame[frame["method"] != "hindsight"].iterrows():
         h0 = float(r["pct_hindsight_ci95"])
@@ -78,12 +99,12 @@ def stein_days(pilot: pd.DataFrame, halfwidth: float | None, max_days: int) -> d
         elif not math.isfinite(h0):
             need = int(max_days)
         else:  # Stein: (t s / d)^2 days with a positive hindsight, scaled to all days
-            need_valid = math.ceil(valid * (h0 / halfwidth) ** 2 - 1e-9)
+            need_valid = math.ceil(valid * (h0 / halfwidth) ** 2 * sd_inflation(valid, assurance) - 1e-9)
             need = math.ceil(need_valid * n0 / valid - 1e-9)
         methods[str(r["method"])] = {"pilot_halfwidth": h0, "days_needed": int(need)}
     wanted = max([n0, *(m["days_needed"] for m in methods.values())])
     return {"case": str(cases[0]), "pilot_days": n0, "days": int(min(wanted, int(max_days))),
-            "halfwidth": halfwidth, "max_days": int(max_days), "capped": bool(wanted > int(max_days)),
+            "halfwidth": halfwidth, "assurance": assurance, "max_days": int(max_days), "capped": bool(wanted > int(max_days)),
             "methods": methods}
 
 

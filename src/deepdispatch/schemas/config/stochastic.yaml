@@ -33,12 +33,17 @@ properties:
   precision:
     type: object
     additionalProperties: false
-    required: [halfwidth, max_days]
+    required: [halfwidth, assurance, max_days]
     properties:
       halfwidth:
         type: [number, "null"]
         exclusiveMinimum: 0
         description: target half-width (points) of every method's 95% interval of its mean % of hindsight on every case, by Stein's two-stage rule from the pilot; null = the pilot's days
+      assurance:
+        type: [number, "null"]
+        exclusiveMinimum: 0
+        exclusiveMaximum: 1
+        description: Stein's rule with the pilot's standard deviation at its one-sided upper confidence limit of this level (Browne 1995), so each final interval is within halfwidth with about this probability; null = the pilot's s as is
       max_days:
         type: integer
         minimum: 2
