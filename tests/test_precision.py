@@ -54,17 +54,17 @@ def _rows(profits: dict[str, list[float]], case: str = "M3_N3_HDB") -> pd.DataFr
 def test_stein_days_exact_values():
     # ratios 90, 92, 94, 96 %: s = 2.582, t(0.975, 3) = 3.1824; (t s / 1)^2 = 67.52 -> 68 days
     rows = _rows({"hindsight": [100.0] * 4, "greedy": [90.0, 92.0, 94.0, 96.0], "mpc": [99.0] * 4})
-    d = stein_days(rows, 1.0, 1000)
+    d = stein_days(rows, 1.0, 1000, None)
     assert d["pilot_days"] == 4 and d["days"] == 68 and not d["capped"]
     assert d["methods"]["greedy"]["days_needed"] == 68
     assert d["methods"]["greedy"]["pilot_halfwidth"] == pytest.approx(4.1085205, abs=1e-6)
     assert d["methods"]["mpc"] == {"pilot_halfwidth": 0.0, "days_needed": 0}  # no spread
     assert "hindsight" not in d["methods"]
-    assert stein_days(rows, 2.0, 1000)["days"] == 17  # (4.1085 / 2)^2 x 4 = 16.9
-    capped = stein_days(rows, 1.0, 50)
+    assert stein_days(rows, 2.0, 1000, None)["days"] == 17  # (4.1085 / 2)^2 x 4 = 16.9
+    capped = stein_days(rows, 1.0, 50, None)
     assert capped["days"] == 50 and capped["capped"]
-    assert stein_days(rows, None, 1000)["days"] == 4  # no target: the pilot's days
-    assert stein_days(rows, 10.0, 1000)["days"] == 4  # the pilot is enough: never fewer days
+    assert stein_days(rows, None, 1000, None)["days"] == 4  # no target: the pilot's days
+    assert stein_days(rows, 10.0, 1000, None)["days"] == 4  # the pilot is enough: never fewer days
     assert d["assurance"] is None
 
 
@@ -88,22 +88,22 @@ def test_stein_days_with_the_upper_confidence_limit_of_s():
 def test_stein_days_scales_for_days_with_no_hindsight_profit():
     # 3 of 4 days have a positive hindsight: ratios 95, 99, 97 -> 75 such days, 100 in all
     rows = _rows({"hindsight": [100.0, 100.0, 0.0, 100.0], "greedy": [95.0, 99.0, 0.0, 97.0]})
-    d = stein_days(rows, 1.0, 1000)
+    d = stein_days(rows, 1.0, 1000, None)
     assert d["methods"]["greedy"]["days_needed"] == 100 and d["days"] == 100
     one = _rows({"hindsight": [100.0, 0.0], "greedy": [90.0, 0.0]})  # one ratio: no interval
-    assert stein_days(one, 1.0, 40)["days"] == 40
+    assert stein_days(one, 1.0, 40, None)["days"] == 40
 
 
 def test_stein_days_refuses_bad_input():
     rows = _rows({"hindsight": [100.0] * 4, "greedy": [90.0, 92.0, 94.0, 96.0]})
     with pytest.raises(ValueError, match="max_days 3 is below the pilot's 4 days"):
-        stein_days(rows, 1.0, 3)
+        stein_days(rows, 1.0, 3, None)
     with pytest.raises(ValueError, match="halfwidth must be > 0"):
-        stein_days(rows, 0.0, 100)
+        stein_days(rows, 0.0, 100, None)
     with pytest.raises(ValueError, match="rows of one case"):
-        stein_days(pd.concat([rows, rows.assign(case="M4_N5_HDB")]), 1.0, 100)
+        stein_days(pd.concat([rows, rows.assign(case="M4_N5_HDB")]), 1.0, 100, None)
     with pytest.raises(ValueError, match="no hindsight rows"):
-        stein_days(rows[rows["method"] != "hindsight"], 1.0, 100)
+        stein_days(rows[rows["method"] != "hindsight"], 1.0, 100, None)
 
 
 def test_score_method_numbers_days_from_first(tiny, opt, tmp_path):

@@ -20,7 +20,7 @@ methods have run, so each case is sampled in two stages (Stein, 1945):
 Stein's rule fixes ``n`` from the pilot's ``s``: the interval over all ``n`` days that
 the summary reports has a half-width near ``halfwidth``, a little above or below it as
 the spread of the later days differs from the pilot's (at 100 pilot days and Stein's
-``s`` as is, 5 of 183 (case, method) pairs ended up to 0.07 points over +-1). With
+``s`` as is, 5 of 183 (case, method) pairs ended up to 0.07 points over +-1, measured at a4d0cc2). With
 ``assurance`` (stochastic.precision.assurance) ``s`` is replaced by its one-sided
 upper confidence limit at that level, ``s sqrt((n0 - 1) / chi2(1 - assurance, n0 - 1))``
 (Browne, 1995, Statistics in Medicine 14:1933-1940: the pilot's ``s`` underestimates
@@ -57,15 +57,19 @@ def sd_inflation(days: int, assurance: float | None) -> float:
     """The factor on the days Stein's rule asks for when the pilot's standard deviation
     over ``days`` days is replaced by its one-sided ``assurance`` upper confidence limit:
     ``(days - 1) / chi2.ppf(1 - assurance, days - 1)`` (1 for ``assurance`` None)."""
-    if assurance is None:
+    if _check_assurance(assurance) is None:
         return 1.0
-    if not 0 < assurance < 1:
-        raise ValueError(f"stein_days: assurance must be in (0, 1) or None, got {assurance}")
     return float((days - 1) / stats.chi2.ppf(1.0 - assurance, days - 1))
 
 
+def _check_assurance(assurance: float | None) -> float | None:
+    if assurance is not None and not 0 < assurance < 1:
+        raise ValueError(f"stein_days: assurance must be in (0, 1) or None, got {assurance}")
+    return assurance
+
+
 def stein_days(pilot: pd.DataFrame, halfwidth: float | None, max_days: int,
-               assurance: float | None = None) -> dict[str, Any]:
+               assurance: float | None) -> dict[str, Any]:
     """A case's test days from its pilot rows (the per-day rows of every method on the
     pilot's days, one case): module docstring. ``halfwidth`` None: the pilot's days;
     ``assurance`` None: Stein's rule with the pilot's ``s`` as is.
@@ -89,7 +93,7 @@ def stein_days(pilot: pd.DataFrame, halfwidth: float | None, max_days: int,
         raise ValueError(f"stein_days: halfwidth must be > 0 points or None, got {halfwidth}")
     if int(max_days) < n0:
         raise ValueError(f"stein_days: max_days {max_days} is below the pilot's {n0} days")
-    sd_inflation(max(n0, 2), assurance)  # refuses an assurance outside (0, 1)
+    _check_assurance(assurance)
     methods: dict[str, dict[str, float | int]] = {}
     for _, r in frame[frame["method"] != "hindsight"].iterrows():
         h0 = float(r["pct_hindsight_ci95"])
