@@ -43,7 +43,7 @@ rule train:
         all_paths("rows", methods=set(config["train"]["methods"]) | {f"{m}_rollout" for m in ROLLOUT_METHODS}),
 
 
-# Online dispatch on sampled days of uncertain demand (issue 16, SPEC section 9), part of `all`.
+# Online dispatch on sampled days of uncertain demand (SPEC section 9), part of `all`.
 rule stochastic:
     input:
         rules.stochastic_tables.output,
@@ -61,14 +61,14 @@ rule all:
         rules.stochastic.input,
 
 
-# The scale grid's instances (issue 17): a full day on the study's network and on the larger
+# The scale grid's instances: a full day on the study's network and on the larger
 # scale network (config scale:); not in `all`.
 rule scale_instances:
     input:
         expand("results/instances/{case}.json", case=SCALE_CASE_IDS),
 
 
-# The scale stage (issue 17): every method of scale.methods on every scale case, as % of the
+# The scale stage: every method of scale.methods on every scale case, as % of the
 # optimiser's certified bound: results/tables/scale.{csv,md}, results/figures/scale_*; not in
 # `all`.
 rule scale:
@@ -77,7 +77,7 @@ rule scale:
         rules.scale_figures.output,
 
 
-# The study regime (issue 18): the inputs implied by the study's published OPT profits, the
+# The study regime: the inputs implied by the study's published OPT profits, the
 # study's methods on them, and the two-regime gap table; not in `all` (it retrains every
 # case on the implied instances).
 rule study_regime:

@@ -1,4 +1,4 @@
-"""Environment throughput on one core (issue 4 performance target: >= 20,000 decisions/s).
+"""Environment throughput on one core (target: >= 20,000 decisions/s).
 
 Reports agent decisions per second of :class:`SequentialDispatchEnv` (random valid
 actions, with and without the mask features), joint steps per second of

@@ -7,7 +7,7 @@ Usage::
 
 Times are wall-clock seconds in this one process, run one case after another:
 ``build`` = energy-state graph + linopy model, ``solve`` = HiGHS, ``total`` = load +
-build + solve + flow decomposition + replay through the dynamics. The target of issue 5
+build + solve + flow decomposition + replay through the dynamics. The target
 is the 36 study cases to proven optimality in <= 30 s in total on the 2-core machine.
 """
 

@@ -18,7 +18,8 @@ network:
     - {icao: KOAK, county_fips: "06001"}
     - {icao: KTCY, county_fips: "06077"}
     - {icao: KC83, county_fips: "06013"}
-  # null: every vertiport gets ceil(N / 2) pads (the study); an integer overrides.
+  # Pads of each vertiport without its own `pads:` (e.g. {icao: KOAK, county_fips: "06001",
+  # pads: 2}): null gives ceil(N / 2) (the study); an integer overrides.
   pads: null
   # A directed route is feasible when its length <= range and its daily demand >= this.
   min_daily_demand: 1
@@ -89,7 +90,7 @@ train:
   # also needs `base: paper|improved`. Empty: the package profiles as defined.
   profiles: {}
 
-# --- inputs stage (issue 3): data sources, commute demand, electricity prices ---------
+# --- inputs stage: data sources, commute demand, electricity prices ---------
 # Every value below is documented, with its source or rationale, in config/README.md.
 data:
   # A primary-source download (auto mode) gives up after this many seconds, so an offline
@@ -168,7 +169,7 @@ prices:
       status: missing (no periods or prices found)
       periods: []
 
-# --- report stage (issue 7): tables, figures, snakemake --report ------------------------
+# --- report stage: tables, figures, snakemake --report ------------------------
 report:
   # Worked case of the study's Figures 8-11 (training curve, dispatch decisions, passengers
   # per route, financial profile); the first configured case when it is not in the grid.
@@ -180,7 +181,7 @@ report:
   # PNG resolution (dots per inch); every figure is also written as PDF.
   dpi: 300
 
-# --- stochastic stage (issue 16): online dispatch on sampled days (SPEC section 9) -------
+# --- stochastic stage: online dispatch on sampled days (SPEC section 9) -------
 # Part of the default run; alone: `snakemake --cores 2 stochastic`. Every key is documented in config/README.md; the same values are the package's
 # defaults (deepdispatch.stochastic.defaults, tested).
 stochastic:
@@ -217,7 +218,7 @@ stochastic:
       - {distribution: negative_binomial, dispersion: 10.0, sigma: 0.0}
       - {distribution: negative_binomial, dispersion: 2.0, sigma: 0.0}
 
-# --- scale (issue 17): a full operating day and a larger Bay Area network ---------------
+# --- scale: a full operating day and a larger Bay Area network ---------------
 # Not in the default run. Case ids M{M}_N{N}_DAY; a case uses the first M vertiports of the
 # scale network (network.vertiports, then these), one public-use airport per county;
 # counties beyond the study's five get modelled flows (gravity model) and rescaled incomes,
@@ -240,7 +241,7 @@ scale:
   rolling: {window: 10, commit: 5, time_limit_s: 20}   # method `rolling`; also opt's MIP start
   optimize: {time_limit_s: 120}                        # the whole-day model, from that start
 
-# --- study regime (issue 18): the demand, lengths and prices implied by the study's OPT ---
+# --- study regime: the demand, lengths and prices implied by the study's OPT ---
 # `snakemake --cores 2 study_regime` (not in the default run). Parameters fitted so that our
 # exact optima match the study's published OPT profits (Table 3): labelled as implied by the
 # study's results, never observed. Every key is documented in config/README.md.
@@ -255,5 +256,5 @@ study_regime:
     passes: 3                         # cycles of the coordinate search
     grid: 7                           # grid points of each 1-D search
     refine: 5                         # golden-section steps after the grid
-    tolerance: 0.05                   # "within 5%" of the study's OPT (issue 18's target)
+    tolerance: 0.05                   # "within 5%" of the study's OPT (the regime's target)
   methods: [opt, greedy, ma_dqn, ma_dqn_rollout, sa_dqn, sa_dqn_rollout]

@@ -40,14 +40,14 @@ county_population_2020:
   name: "2020 Census (P.L. 94-171), table P1: resident population of 14 California counties"
   version: 2020 Census
   url: https://data.census.gov/table?q=P1&g=040XX00US06$0500000
-  file: county_population_2020.csv   # transcribed; the gravity model of counties beyond the five (issue 17)
+  file: county_population_2020.csv   # transcribed; the gravity model of counties beyond the five
   checksum: null
   licence: U.S. Census Bureau public data (public domain, 17 U.S.C. 105)
 county_income_acs_2014_2018:
   name: "ACS 2014-2018 5-year median household income of 12 California counties (Census QuickFacts)"
   version: ACS 2014-2018
   url: https://www.census.gov/quickfacts/
-  file: county_income_acs_2014_2018.csv   # transcribed from a QuickFacts mirror; the income class of counties beyond the five (issue 17)
+  file: county_income_acs_2014_2018.csv   # transcribed from a QuickFacts mirror; the income class of counties beyond the five
   checksum: null
   licence: U.S. Census Bureau public data (public domain, 17 U.S.C. 105)
 airportsdata:

@@ -340,6 +340,29 @@ def test_numpy_q_equals_the_torch_network_and_follows_its_updates(tiny, masked, 
     assert all(np.array_equal(back(o), fast(o)) for o in batch)
 
 
+@pytest.mark.parametrize("method", ["ma_dqn", "sa_dqn"])
+def test_greedy_episode_profit_is_the_replayed_plan_s(tiny, ma_run, method):
+    """The greedy evaluation's profit, summed from the episode's own transitions, is the
+    replay's (:func:`simulate`) to the last bit, for the env of either method."""
+    from deepdispatch.agents.common import greedy_episode
+    from deepdispatch.agents.numpy_q import NumpyQ
+    from deepdispatch.dynamics import simulate
+
+    hyper = _short(method)
+    env = make_env(tiny, PLACEMENT, hyper)
+    rng = np.random.default_rng(5)
+    n_in, n_out = env.observation_space.shape[0], env.action_space.n
+    for _ in range(5):
+        q = NumpyQ([rng.normal(size=(16, n_in)).astype(np.float32), rng.normal(size=(n_out, 16)).astype(np.float32)],
+                   [rng.normal(size=16).astype(np.float32), rng.normal(size=n_out).astype(np.float32)],
+                   n=n_out, masked=hyper.masking, dueling=False)
+        actions, profit = greedy_episode(q, env)
+        assert profit == simulate(tiny, PLACEMENT, actions).total_profit
+    trained = NumpyQ.load(ma_run[1] / "q_network.npz")
+    actions, profit = greedy_episode(trained, make_env(tiny, PLACEMENT, _short("ma_dqn")))
+    assert np.array_equal(actions, ma_run[0].trajectory.actions) and profit == ma_run[0].profit
+
+
 def test_greedy_evaluation_does_not_change_training(tiny, tmp_path):
     """Evaluating more often only lets keep_best choose among more networks: the
     training curve is the same and the kept plan is at least as good."""
@@ -347,6 +370,42 @@ def test_greedy_evaluation_does_not_change_training(tiny, tmp_path):
     often = train(tiny, "ma_dqn", 0, tmp_path / "often", _short("ma_dqn", eval_every_episodes=1), PLACEMENT)
     assert pd.read_csv(tmp_path / "rare/curve.csv").equals(pd.read_csv(tmp_path / "often/curve.csv"))
     assert often.profit >= rare.profit - 1e-9
+
+
+def test_early_stop_is_the_full_run_cut_short(tiny, tmp_path):
+    """A stopped run is the full run's first episodes, step for step, and keeps the best
+    plan the full run had evaluated by the stop; it stops where the rule says, read off
+    the full run's evaluations (what benchmarks/bench_early_stop.py relies on)."""
+    start, patience = 0.3, 8
+    full = train(tiny, "ma_dqn", 0, tmp_path / "full", _short("ma_dqn", eval_every_episodes=1), PLACEMENT)
+    cut = train(tiny, "ma_dqn", 0, tmp_path / "cut",
+                _short("ma_dqn", eval_every_episodes=1, early_stop_patience=patience,
+                       early_stop_start=start), PLACEMENT)
+    stopped = cut.hyper["early_stopped_at"]
+    assert stopped is not None and stopped < full.timesteps == cut.timesteps
+    assert cut.hyper["timesteps_trained"] == stopped
+    # (SB3 collects in blocks of train_freq, so a full run can end a few steps past its total)
+    assert full.hyper["early_stopped_at"] is None and full.hyper["timesteps_trained"] >= full.timesteps
+    full_curve, cut_curve = pd.read_csv(tmp_path / "full/curve.csv"), pd.read_csv(tmp_path / "cut/curve.csv")
+    assert cut_curve.equals(full_curve.iloc[: len(cut_curve)])
+    assert cut_curve["timesteps"].iloc[-1] == stopped
+    # the rule on the full run's evaluations: the first one past start after `patience`
+    # evaluations without a better plan
+    best, since, expected = -np.inf, 0, None
+    for _, steps, value, _ in full.evaluations:
+        best, since = (value, 0) if value > best + 1e-9 else (best, since + 1)
+        if steps >= start * full.timesteps and since >= patience:
+            expected = (steps, best)
+            break
+    assert expected is not None and stopped == expected[0]
+    assert cut.profit == pytest.approx(expected[1], abs=1e-6)
+    assert cut.profit <= full.profit + 1e-9
+    assert replay_plan(tiny, read_plan(tmp_path / "cut/plan.csv", tiny)).profit == pytest.approx(cut.profit, abs=0.01)
+
+
+def test_early_stop_needs_keep_best():
+    with pytest.raises(ValueError, match="early_stop_patience = 5 needs keep_best"):
+        _short("ma_dqn", keep_best=False, early_stop_patience=5)
 
 
 def test_demo_episode_replays_a_plan_as_env_decisions(tiny):

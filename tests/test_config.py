@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import re
+from pathlib import Path
 
 import pytest
 import yaml
@@ -76,8 +77,8 @@ def test_config_readme_documents_every_key():
         ({"scale": {"cases": ["M13_N50_DAY"]}},
          r"key 'scale.cases\[0\]': 'M13_N50_DAY': M = 13, but the scale network has 12 vertiports"),
         ({"scale": {"cases": ["M5_N50_HDB"]}}, r"key 'scale.cases\[0\]'.*does not match"),
-        ({"scale": {"cases": ["M2_N50_DAY"], "day": {"start": "06:00", "steps": 36}}, "network": {"pads": 20}},
-         r"key 'scale.cases\[0\]': 'M2_N50_DAY': 20 pads x 2 vertiports cannot hold N = 50"),
+        ({"network": {"pads": 1}}, r"key 'network.pads': case 'M3_N5_HDB': pads \[1, 1, 1\] of its 3 "
+         r"vertiports cannot hold N = 5"),
         ({"scale": {"vertiports": [{"icao": "KOAK", "county_fips": "06001"}]}},
          r"key 'scale.vertiports': \['KOAK'\] already in the network"),
         ({"episode": {"blocks": {"DAY": "06:00"}}}, r"key 'episode.blocks': 'DAY' is the scale grid's block"),
@@ -87,6 +88,49 @@ def test_bad_config_names_the_key(default, override, pattern):
     bad = deep_merge(copy.deepcopy(default), override)
     with pytest.raises(ConfigError, match=pattern):
         validate_config(bad, source="bad.yaml")
+
+
+def test_a_vertiport_s_own_pads_override_the_rule(default):
+    from deepdispatch.config import Case, case_pads, check_pads
+
+    cfg = copy.deepcopy(default)
+    cfg["network"]["vertiports"][1]["pads"] = 1
+    assert case_pads(cfg, Case(3, 10, "HDB")) == [5, 1, 5]  # ceil(10 / 2) where not set
+    validate_config(cfg)  # [ceil(N / 2), 1, ceil(N / 2)] holds every N of the grid
+    cfg["network"]["pads"] = 10
+    assert case_pads(cfg, Case(4, 20, "MDB")) == [10, 1, 10, 10]
+    validate_config(cfg)
+    cfg["network"]["vertiports"][1]["pads"] = 0
+    with pytest.raises(ConfigError, match=r"key 'network.vertiports\[1\].pads': 0 is less than the minimum of 1"):
+        validate_config(cfg)
+    cfg["network"]["vertiports"][1]["pads"] = 1
+    cfg["network"]["pads"] = 2
+    with pytest.raises(ConfigError, match=r"case 'M3_N10_HDB': pads \[2, 1, 2\].*own: \{'KHAF': 1\}.*N = 10"):
+        check_pads(cfg, Case(3, 10, "HDB"))
+
+
+def test_a_conflict_only_the_scale_stage_has_is_its_own_error(default):
+    """network.pads = 10 holds every case of the default grid; the scale grid's M8_N100
+    cannot hold its fleet: the config is valid, and the scale case's pads say why."""
+    from deepdispatch.config import check_pads, scale_cases
+
+    cfg = deep_merge(copy.deepcopy(default), {"network": {"pads": 10}})
+    assert "M8_N100_DAY" in {c.id for c in scale_cases(cfg)}
+    validate_config(cfg)
+    big = next(c for c in scale_cases(cfg) if c.id == "M8_N100_DAY")
+    with pytest.raises(ConfigError, match=r"key 'scale.cases': case 'M8_N100_DAY': pads \[10(, 10){7}\] "
+                                          r"of its 8 vertiports cannot hold N = 100"):
+        check_pads(cfg, big)
+
+
+def test_workflow_plans_the_default_run_and_refuses_the_scale_stage_with_too_few_pads(tmp_path):
+    (tmp_path / "pads.yaml").write_text(yaml.safe_dump({"network": {"pads": 10}}))
+    extra = ["--configfile", str(tmp_path / "pads.yaml")]
+    ok = run_snakemake(["-n", *extra], tmp_path, timeout=300)
+    assert ok.returncode == 0, (ok.stdout + ok.stderr)[-2000:]
+    bad = run_snakemake(["-n", "scale", *extra], tmp_path, timeout=300)
+    assert bad.returncode != 0
+    assert "key 'scale.cases': case 'M8_N100_DAY'" in bad.stdout + bad.stderr, (bad.stdout + bad.stderr)[-2000:]
 
 
 def test_M_beyond_listed_vertiports(default):
@@ -104,3 +148,40 @@ def test_workflow_refuses_bad_config_before_any_rule(tmp_path, default):
     out = res.stdout + res.stderr
     assert re.search(r"grid\.N\[0\]", out), out[-2000:]
     assert not (tmp_path / "results").exists()
+
+
+def test_workflow_paths_are_relative_only_from_the_checkout(tmp_path):
+    from deepdispatch.provenance import workflow_path
+
+    checkout, elsewhere = tmp_path / "checkout", tmp_path / "work"
+    checkout.mkdir()
+    elsewhere.mkdir()
+    assert workflow_path(checkout, "resources", "x.csv", cwd=checkout) == Path("resources/x.csv")
+    assert workflow_path(checkout, "resources", cwd=elsewhere) == checkout.resolve() / "resources"
+    assert workflow_path(checkout, "resources", cwd=checkout / ".") == Path("resources")
+
+
+def test_code_fingerprint_follows_the_imported_library_code_only(tmp_path):
+    """The digest covers the modules a script imports, transitively (relative imports and
+    imports inside functions included, with their packages), and their code only."""
+    from deepdispatch.provenance import code_fingerprint, imported_modules
+
+    pkg = tmp_path / "deepdispatch"
+    (pkg / "sub").mkdir(parents=True)
+    (pkg / "__init__.py").write_text('"""top."""\n')
+    (pkg / "sub" / "__init__.py").write_text("")
+    (pkg / "sub" / "a.py").write_text("from . import b\n\ndef f():\n    from deepdispatch import c\n    return c.X\n")
+    (pkg / "sub" / "b.py").write_text("Y = 2\n")
+    (pkg / "c.py").write_text("X = 1\n")
+    (pkg / "unused.py").write_text("Z = 3\n")
+    script = tmp_path / "script.py"
+    script.write_text("import json\nfrom deepdispatch.sub.a import f\n")
+    mods = imported_modules(script, pkg)
+    assert list(mods) == ["deepdispatch", "deepdispatch.c", "deepdispatch.sub", "deepdispatch.sub.a",
+                          "deepdispatch.sub.b"]
+    before = code_fingerprint(script, pkg)
+    (pkg / "unused.py").write_text("Z = 4\n")
+    (pkg / "c.py").write_text('"""Docstring."""\n\n# a comment\nX = (\n    1\n)\n')
+    assert code_fingerprint(script, pkg) == before
+    (pkg / "c.py").write_text("X = 2\n")
+    assert code_fingerprint(script, pkg) != before

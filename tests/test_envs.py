@@ -161,6 +161,61 @@ def test_observation_shows_provisional_state(inst):
     assert obs1.shape == (core.n_obs,) and N == 5
 
 
+def _reference_observation(core, i, mask):
+    """Aircraft i's observation, entry by entry from the table of the envs' module
+    docstring, in plain Python arithmetic."""
+    inst, fa = core.inst, core.fa
+    M, N, T, t = inst.M, inst.N, inst.T, core.t
+    d_max, e_max, b_max = fa.d_scale, inst.e_max, inst.battery_kwh
+    loc, bat = int(core.ploc[i]), float(core.pbat[i])
+    one_hot = lambda k, n: [1.0 if j == k else 0.0 for j in range(n)]  # noqa: E731
+    o = [t / T]
+    o += [float(b) / b_max for b in core.pbat]
+    for n in range(N):
+        o += one_hot(int(core.ploc[n]) - 1, M)
+    o.append(max(-1.0, inst.price_per_kwh[t] / e_max))
+    js, ks = np.nonzero(inst.feasible)
+    o += [core.rem[j, k] / d_max for j, k in zip(js, ks, strict=True)]
+    o += one_hot(i, N)
+    o += one_hot(loc - 1, M) + [bat / b_max]
+    committed = core.committed(i)
+    o += [max(0.0, (inst.pads[k] - committed[k]) / inst.pads[k]) for k in range(1, M + 1)]
+    o += [min(core.rem[loc, k], inst.capacity) / inst.capacity for k in range(1, M + 1)]
+    o += [core.rem[loc, k] / d_max for k in range(1, M + 1)]
+    o += [inst.miles[loc, k] / inst.l_max for k in range(1, M + 1)]
+    o += [(bat - inst.energy_kwh[loc, k]) / b_max
+          if inst.feasible[loc, k] and bat >= inst.energy_kwh[loc, k] - 1e-9 else 0.0
+          for k in range(1, M + 1)]
+    nxt = t + 1 < T
+    o += [inst.demand[t + 1, k].sum() / ((M - 1) * d_max) if nxt else 0.0 for k in range(1, M + 1)]
+    o.append(max(-1.0, inst.price_per_kwh[t + 1] / e_max) if nxt else 0.0)
+    o += [float(m) for m in mask]
+    return np.array(o)
+
+
+@pytest.mark.parametrize("M,N,seed", [(3, 5, 1), (4, 7, 3), (5, 9, 4)])
+def test_observations_follow_the_documented_table(M, N, seed):
+    """Every entry of every observation of random episodes (on the instance's requests
+    and on other requests, where the next-step features stay the forecast's) is the
+    documented one."""
+    inst = synthetic_instance(M, N, seed=seed)
+    rng = np.random.default_rng(seed)
+    placement = rng.integers(1, M + 1, N)
+    while np.bincount(placement, minlength=M + 1)[1:].max() > inst.pads.max():
+        placement = rng.integers(1, M + 1, N)
+    env = SequentialDispatchEnv(inst, placement, "dollar", obs_mask=True, obs_extra=True)
+    for episode in range(6):
+        options = {"demand": rng.poisson(inst.demand * 1.5)} if episode % 2 else None
+        obs, info = env.reset(options=options)
+        done = False
+        while not done:
+            ref = _reference_observation(env.core, env.agent, info["action_mask"])
+            assert obs.dtype == np.float32 and obs.shape == ref.shape
+            np.testing.assert_allclose(obs, ref, rtol=0, atol=1e-6)
+            valid = np.flatnonzero(info["action_mask"])
+            obs, _, done, _, info = env.step(int(rng.choice(valid)))
+
+
 def test_masks_never_change_dynamics_and_mark_invalid_flights():
     """A drained aircraft has no valid flight: its mask allows only recharge and wait,
     and requesting a masked flight is applied by the dynamics as a wait."""

@@ -1,4 +1,4 @@
-"""The workflow on real infrastructure (issue 19; docs/infrastructure.md).
+"""The workflow on real infrastructure (docs/infrastructure.md).
 
 - a real one-node SLURM cluster on this machine (``scripts/slurm_local.sh``): the
   ``profiles/slurm`` profile runs ``config/test.yaml`` through sbatch to the same

@@ -1,4 +1,4 @@
-"""The gravity model of county commute flows (deepdispatch.inputs.gravity, issue 17):
+"""The gravity model of county commute flows (deepdispatch.inputs.gravity):
 exact recovery on synthetic flows, published flows kept and missing ones modelled, named
 errors, and the fit on the embedded ACS table with the embedded 2020 populations."""
 

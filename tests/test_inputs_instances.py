@@ -5,7 +5,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from deepdispatch.inputs.common import bin_labels
+from deepdispatch.inputs.common import InputError, bin_labels
 from deepdispatch.inputs.instances import build_instance
 from deepdispatch.instance import Instance, instance_schema
 
@@ -61,3 +61,15 @@ def test_subnetwork_uses_first_M_vertiports():
     data = _build(M=2)
     assert [v["id"] for v in data["vertiports"]] == [1, 2]
     assert [(r["origin"], r["destination"]) for r in data["routes"]] == [(1, 2), (2, 1)]
+
+
+def test_pads_of_each_vertiport():
+    vps, routes, daily, demand, prices = _tables()
+    data = build_instance("M3_N5_LDB", 3, 5, "LDB", "23:00", 4, 30, [2, 1, 4], vps, routes, daily, demand, prices,
+                          AIRCRAFT, ECON, 1)
+    assert [v["pads"] for v in data["vertiports"]] == [2, 1, 4]
+    assert list(Instance.from_dict(data).pads[1:]) == [2, 1, 4]
+    assert {v["pads"] for v in _build()["vertiports"]} == {3}  # one number: every vertiport's
+    with pytest.raises(InputError, match=r"pads \[2, 1\] name 2 vertiports, the case has M = 3"):
+        build_instance("M3_N5_LDB", 3, 5, "LDB", "23:00", 4, 30, [2, 1], vps, routes, daily, demand, prices,
+                       AIRCRAFT, ECON, 1)

@@ -1,4 +1,4 @@
-"""The study regime (issue 18): parameters applied to the inputs tables, their checks, and
+"""The study regime: parameters applied to the inputs tables, their checks, and
 the fit recovering known parameters on a synthetic instance set."""
 
 import json

@@ -127,7 +127,7 @@ def test_a_network_beyond_the_study_counties_gets_modelled_flows(built, tmp_path
 
 
 def test_a_scale_day_instance_from_the_scale_network(built):
-    """M8_N50_DAY (issue 17): the full day (06:00, 36 steps) on the first 8 vertiports of
+    """M8_N50_DAY: the full day (06:00, 36 steps) on the first 8 vertiports of
     the scale network, whose routes among the study's five carry the study's demand."""
     import pandas as pd
 

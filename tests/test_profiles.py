@@ -46,7 +46,7 @@ def test_methods_have_their_own_keys():
     sa = {f.name for f in dataclasses.fields(SAHyper)}
     assert sa < ma
     assert ma - sa == {"obs_extra", "transitions", "team_spirit", "team_spirit_start", "team_spirit_fraction"}
-    assert "difference_rewards" not in ma  # removed: no profile used it (docs/dqn.md session 3)
+    assert "difference_rewards" not in ma  # removed: no profile used it (docs/dqn.md)
 
 
 def test_config_schema_of_profiles_is_generated(default):

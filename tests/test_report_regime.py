@@ -1,4 +1,4 @@
-"""Report pieces of the study regime (issue 18): gaps on both instance sets, the fit's
+"""Report pieces of the study regime: gaps on both instance sets, the fit's
 tables, figures and notes, and the report script, on small synthetic frames."""
 
 from __future__ import annotations

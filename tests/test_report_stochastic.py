@@ -1,4 +1,4 @@
-"""The stochastic stage's report page and README block (issue 16): the statements of
+"""The stochastic stage's report page and README block: the statements of
 deepdispatch.report.stochastic on small synthetic per-day rows with exact numbers, the
 rule's script, its captions and the README writer's ``stochastic`` block."""
 

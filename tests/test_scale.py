@@ -1,4 +1,4 @@
-"""The scale stage (issue 17): the rolling horizon, the optimiser's MIP start and bound, the
+"""The scale stage: the rolling horizon, the optimiser's MIP start and bound, the
 scale table, and the `scale` target end to end on a small full-day case."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Stochastic stage (issue 16, SPEC section 9): sampler, scenario files, online methods,
+"""Stochastic stage (SPEC section 9): sampler, scenario files, online methods,
 the hindsight bound, the fixed-placement optimum, tables, config and workflow."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The study-regime target (issue 18) on config/test.yaml, in a copy of the reference run.
+"""The study-regime target on config/test.yaml, in a copy of the reference run.
 
 The copy keeps the reference run's files and Snakemake metadata, so the target has to
 add the study regime (fit, instances, methods, tables) without rerunning any job of the

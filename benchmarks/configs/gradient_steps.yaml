@@ -6,7 +6,7 @@
 #       --methods ma_dqn --seeds 0 1
 train:
   profiles:
-    f4:       # one gradient step every 4 decisions (improved before session 9)
+    f4:       # one gradient step every 4 decisions (the improved profile's earlier setting)
       base: improved
       ma_dqn: {train_freq: 4}
     f8:

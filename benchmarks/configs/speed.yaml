@@ -1,4 +1,4 @@
-# Profiles of the speed study in docs/dqn.md (session 7; merged on top of
+# Profiles of the speed study in docs/dqn.md (merged on top of
 # config/config.yaml by benchmarks/bench_train.py --config): `improved` with fewer,
 # larger gradient steps at the same number of sampled transitions per env decision.
 train:

@@ -101,13 +101,8 @@ def validate_config(config: dict[str, Any], source: str = "config") -> dict[str,
     icaos = [v["icao"] for v in config["network"]["vertiports"]]
     if len(set(icaos)) != len(icaos):
         raise ConfigError(f"{source}: key 'network.vertiports': duplicate ICAO codes in {icaos}")
-    for n in config["grid"]["N"]:
-        for m in config["grid"]["M"]:
-            p = pads_per_vertiport(config, n)
-            if p * m < n:
-                raise ConfigError(
-                    f"{source}: key 'network.pads': {p} pads x {m} vertiports cannot hold N = {n} aircraft"
-                )
+    for c in cases(config):
+        check_pads(config, c, source)
     train = config["train"]
     algorithms = sorted({trained_method(m, train)[0] for m in train["methods"]})
     for profile in sorted({train["profile"], *train["profiles"]}):
@@ -143,12 +138,9 @@ def _validate_scale(config: dict[str, Any], source: str) -> None:
         raise ConfigError(f"{source}: key 'scale.rolling.commit': {roll['commit']} steps exceed the "
                           f"window of {roll['window']}")
     for i, c in enumerate(scale_cases(config)):
-        where = f"{source}: key 'scale.cases[{i}]': '{c.id}'"
         if c.M > len(vps):
-            raise ConfigError(f"{where}: M = {c.M}, but the scale network has {len(vps)} vertiports")
-        p = pads_per_vertiport(config, c.N)
-        if p * c.M < c.N:
-            raise ConfigError(f"{where}: {p} pads x {c.M} vertiports cannot hold N = {c.N} aircraft")
+            raise ConfigError(f"{source}: key 'scale.cases[{i}]': '{c.id}': M = {c.M}, but the scale "
+                              f"network has {len(vps)} vertiports")
 
 
 def _validate_study_regime(config: dict[str, Any], source: str) -> None:
@@ -211,14 +203,35 @@ def cases(config: dict[str, Any]) -> list[Case]:
     return [Case(m, n, b) for m in g["M"] for n in g["N"] for b in g["blocks"]]
 
 
-def pads_per_vertiport(config: dict[str, Any], n: int) -> int:
-    """Pads per vertiport for a fleet of n: ceil(n / 2) (SPEC section 1) unless
-    ``network.pads`` sets them."""
-    p = config["network"]["pads"]
-    return math.ceil(n / 2) if p is None else int(p)
+def case_vertiports(config: dict[str, Any], case: Case) -> list[dict]:
+    """The vertiports of ``case``, ids 1..M: the first M of the network, or of the scale
+    network (:func:`scale_vertiports`) for a case of the scale grid."""
+    network = scale_vertiports(config) if case.block == DAY_BLOCK else config["network"]["vertiports"]
+    return list(network[:case.M])
 
 
-# The scale grid's block (issue 17): a full operating day, case ids M{M}_N{N}_DAY, on the
+def case_pads(config: dict[str, Any], case: Case) -> list[int]:
+    """Pads of each vertiport of ``case`` (ids 1..M): the vertiport's own ``pads`` where its
+    entry sets it, else ``network.pads``, or ceil(N / 2) when that is null (SPEC section 1)."""
+    default = config["network"]["pads"]
+    rule = math.ceil(case.N / 2) if default is None else int(default)
+    return [int(v.get("pads", rule)) for v in case_vertiports(config, case)]
+
+
+def check_pads(config: dict[str, Any], case: Case, source: str = "config") -> list[int]:
+    """:func:`case_pads` of ``case``, or ConfigError when they cannot hold its fleet (the
+    initial placement needs N <= the pads of its M vertiports)."""
+    pads = case_pads(config, case)
+    if sum(pads) < case.N:
+        where = "scale.cases" if case.block == DAY_BLOCK else "network.pads"
+        own = {v["icao"]: v["pads"] for v in case_vertiports(config, case) if "pads" in v}
+        detail = f" (vertiports' own: {own})" if own else ""
+        raise ConfigError(f"{source}: key '{where}': case '{case.id}': pads {pads} of its {case.M} "
+                          f"vertiports{detail} cannot hold N = {case.N} aircraft")
+    return pads
+
+
+# The scale grid's block: a full operating day, case ids M{M}_N{N}_DAY, on the
 # scale network (network.vertiports, then scale.vertiports), from scale.day's start and steps.
 DAY_BLOCK = "DAY"
 

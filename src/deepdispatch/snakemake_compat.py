@@ -10,9 +10,10 @@ ready jobs, and keeps k timer threads alive. Reported upstream as
 snakemake/snakemake#3804 (thread exhaustion with 10,000 jobs) and #3744 (the loop runs
 more often than the rate limit asks).
 
-In this pipeline (253 jobs, about 100 of them ready while the long training jobs run)
-the Snakemake process itself used about 20% of one of the two cores in a full run (12 min
-22 s of CPU 55 minutes in, session 5), time the training jobs lost.
+Measured when the default run had 253 jobs (about 100 of them ready while the long
+training jobs ran): the Snakemake process itself used about 20% of one of the two cores
+(12 min 22 s of CPU 55 minutes into a full run), time the training jobs lost. The run has
+1,276 jobs now, so more of them wait at a time.
 
 :func:`single_reevaluation_timer` replaces that method so that a scheduler has at most
 one pending wake-up timer, due no later than any that was asked for: every rate-limited

@@ -19,6 +19,7 @@ rule baseline_greedy:
         method="greedy",
         case=bare_case,
         seed=None,
+        code=code_param(SCRIPTS / "baseline.py"),
     threads: 1
     resources:
         mem_mb=1000,
@@ -44,6 +45,7 @@ rule baseline_random:
         method="random",
         case=bare_case,
         seed=lambda wc: int(wc.seed),
+        code=code_param(SCRIPTS / "baseline.py"),
     threads: 1
     resources:
         mem_mb=1000,

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from deepdispatch.agents.profiles import trained_method
 from deepdispatch.config import cases, scale_cases, validate_config
+from deepdispatch.provenance import code_param, workflow_path
 from deepdispatch.snakemake_compat import single_reevaluation_timer
 
 validate_config(config, source="workflow config")
@@ -17,16 +18,23 @@ validate_config(config, source="workflow config")
 # from the training jobs. Keep one pending wake-up per scheduler (see the module).
 single_reevaluation_timer()
 
-# Shipped inputs (curated tables with their sources) live beside the Snakefile, so the
-# workflow can run with --directory elsewhere.
-RESOURCES = Path(workflow.basedir) / "resources"
+# Shipped inputs (curated tables with their sources) live beside the Snakefile. Run from
+# the checkout (the usual way), they are named relative to it, so that a finished run copied
+# or moved to another folder has the same inputs and params and plans nothing; run with
+# --directory elsewhere, they are named absolutely (the working directory can then move
+# while the checkout stays).
+RESOURCES = workflow_path(workflow.basedir, "resources")
+# Each script's jobs get the param code=code_param(SCRIPTS / "<script>"), a digest of the
+# library modules the script imports: a change to one of them reruns the jobs that run it
+# and what depends on them, and nothing else (deepdispatch.provenance).
+SCRIPTS = Path(workflow.current_basedir).parent / "scripts"  # beside workflow/rules, as script: names them
 # The study's published figures (resources/study), read by the evaluate and report stages.
 STUDY_DIR = RESOURCES / "study"
 STUDY_FILES = [STUDY_DIR / "profits.csv", STUDY_DIR / "gaps.csv", STUDY_DIR / "study.yaml"]
 
 CASES = cases(config)
 CASE_IDS = [c.id for c in CASES]
-# The scale grid (issue 17; target scale_instances, not in the default run): M{M}_N{N}_DAY.
+# The scale grid (target scale_instances, not in the default run): M{M}_N{N}_DAY.
 SCALE_CASE_IDS = [c.id for c in scale_cases(config)]
 SEEDS = list(config["run"]["seeds"])
 
@@ -44,7 +52,7 @@ def method_seeds(method):
     return PAPER_SEEDS if method.endswith("_paper") else SEEDS
 
 
-# The study regime's cases (issue 18: instances implied by the study's published OPT
+# The study regime's cases (instances implied by the study's published OPT
 # profits) are the grid's cases under this folder: results/instances/study_regime/{case}.json,
 # results/plans/{method}/[seed{seed}/]study_regime/{case}.csv, ... : the same rules make them.
 REGIME = "study_regime"

@@ -1,4 +1,4 @@
-# rules: evaluate stage (issue 7) - profit rows -> profit table, gaps, plan replay check.
+# rules: evaluate stage - profit rows -> profit table, gaps, plan replay check.
 # Library: src/deepdispatch/evaluate.py. Inputs come from common.smk's all_paths, so only
 # the configured methods and cases are read (sa_dqn only where configured).
 
@@ -16,6 +16,8 @@ rule profit_table:
         "results/logs/profit_table/profit_table.log",
     benchmark:
         "results/benchmarks/profit_table/profit_table.tsv"
+    params:
+        code=code_param(SCRIPTS / "report_profit_table.py"),
     threads: 1
     resources:
         mem_mb=500,
@@ -38,6 +40,8 @@ rule gaps:
         "results/logs/gaps/gaps.log",
     benchmark:
         "results/benchmarks/gaps/gaps.tsv"
+    params:
+        code=code_param(SCRIPTS / "report_gaps.py"),
     threads: 1
     resources:
         mem_mb=500,
@@ -61,6 +65,7 @@ rule replay_check:
         "results/benchmarks/replay_check/replay_check.tsv"
     params:
         runs=replay_runs(),
+        code=code_param(SCRIPTS / "report_replay_check.py"),
     threads: 1
     resources:
         mem_mb=1000,

@@ -1,4 +1,4 @@
-# rules: inputs stage (issue 3) - public data -> network, demand, prices -> instances.
+# rules: inputs stage - public data -> network, demand, prices -> instances.
 # Library: src/deepdispatch/inputs/. Scripts get everything through params: (never the
 # global config), so a rule reruns only when its own inputs or params change: a tariff
 # edit replans build_prices and the instances, not the demand rules.
@@ -59,7 +59,7 @@ rule retrieve_nhts:
 
 
 # The network's own inputs, for each network (NETWORKS: the study's, and the scale grid's of
-# issue 17 under results/inputs/scale/): vertiports and routes, county flows (pairs beyond
+# under results/inputs/scale/): vertiports and routes, county flows (pairs beyond
 # the published table modelled by the gravity model), mode-choice shares, demand. The
 # departure curves and the prices are the same for both.
 for _net, (_dir, _vertiports) in NETWORKS.items():
@@ -78,6 +78,7 @@ for _net, (_dir, _vertiports) in NETWORKS.items():
         params:
             vertiports=_vertiports,
             range_miles=config["aircraft"]["range_miles"],
+            code=code_param(SCRIPTS / "inputs_network.py"),
         threads: 1
         resources:
             mem_mb=500,
@@ -106,6 +107,7 @@ for _net, (_dir, _vertiports) in NETWORKS.items():
             lodes_url=SOURCES["lodes2019"]["url"],
             download_dest=str(DOWNLOADS / "ca_od_main_JT00_2019.csv.gz"),
             timeout_s=config["data"]["download_timeout_s"],
+            code=code_param(SCRIPTS / "inputs_flows.py"),
         threads: 1
         resources:
             mem_mb=2000,
@@ -136,6 +138,7 @@ for _net, (_dir, _vertiports) in NETWORKS.items():
             modechoice=config["demand"]["modechoice"],
             fare_per_mile=config["economics"]["fare_per_passenger_mile"],
             cruise_mph=config["aircraft"]["cruise_mph"],
+            code=code_param(SCRIPTS / "inputs_modechoice.py"),
         threads: 1
         resources:
             mem_mb=1000,
@@ -160,6 +163,8 @@ for _net, (_dir, _vertiports) in NETWORKS.items():
             f"results/logs/build_demand{_sfx}/build_demand{_sfx}.log",
         benchmark:
             f"results/benchmarks/build_demand{_sfx}/build_demand{_sfx}.tsv"
+        params:
+            code=code_param(SCRIPTS / "inputs_demand.py"),
         threads: 1
         resources:
             mem_mb=500,
@@ -188,6 +193,7 @@ rule build_departures:
         nhts_url=SOURCES["nhts2017"]["url"],
         download_dest=str(DOWNLOADS / "nhts2017_csv.zip"),
         timeout_s=config["data"]["download_timeout_s"],
+        code=code_param(SCRIPTS / "inputs_departures.py"),
     threads: 1
     resources:
         mem_mb=4000,
@@ -210,6 +216,7 @@ rule build_prices:
     params:
         date=config["prices"]["date"],
         suppliers=config["prices"]["suppliers"],
+        code=code_param(SCRIPTS / "inputs_prices.py"),
     threads: 1
     resources:
         mem_mb=500,
@@ -237,6 +244,7 @@ rule build_instance:
         aircraft=config["aircraft"],
         economics=config["economics"],
         min_daily_demand=config["network"]["min_daily_demand"],
+        code=code_param(SCRIPTS / "inputs_instance.py"),
     threads: 1
     resources:
         mem_mb=500,
@@ -261,6 +269,7 @@ rule plot_network_map:
         "results/benchmarks/plot_network_map/plot_network_map.tsv"
     params:
         min_daily_demand=config["network"]["min_daily_demand"],
+        code=code_param(SCRIPTS / "inputs_figures.py"),
     threads: 1
     resources:
         mem_mb=1000,
@@ -286,6 +295,7 @@ rule plot_demand_by_route:
     params:
         blocks=config["episode"]["blocks"],
         steps=config["episode"]["steps"],
+        code=code_param(SCRIPTS / "inputs_figures.py"),
     threads: 1
     resources:
         mem_mb=1000,
@@ -310,6 +320,7 @@ rule plot_electricity_price:
         blocks=config["episode"]["blocks"],
         steps=config["episode"]["steps"],
         suppliers=list(config["prices"]["suppliers"]),
+        code=code_param(SCRIPTS / "inputs_figures.py"),
     threads: 1
     resources:
         mem_mb=1000,
@@ -344,6 +355,7 @@ for _net, (_dir, _vertiports) in NETWORKS.items():
         params:
             suppliers=config["prices"]["suppliers"],
             network=_net,
+            code=code_param(SCRIPTS / "inputs_metadata.py"),
         threads: 1
         resources:
             mem_mb=500,

@@ -25,6 +25,7 @@ rule solve_opt:
         # the study's options; a scale case (DAY) gets scale.optimize's limit and the rolling
         # horizon of scale.rolling as its MIP start (deepdispatch.config.optimizer_options)
         options=lambda wc: optimizer_options(config, bare_case(wc)),
+        code=code_param(SCRIPTS / "solve_opt.py"),
     # before any training (a case's agents start from its optimal placement): see train.smk
     priority: 100
     threads: config["optimize"]["threads"]

@@ -1,4 +1,4 @@
-# rules: report stage (issue 7) - the study's tables and figures, side by side with its
+# rules: report stage - the study's tables and figures, side by side with its
 # published numbers, tagged for `snakemake --report report.html`.
 # Library: src/deepdispatch/report/. Captions: workflow/report/*.rst (Jinja: they quote the
 # config that produced each result). Methods and cases come from the configuration via
@@ -56,6 +56,7 @@ rule report_tables:
     params:
         methods=METHODS_RUN,
         recipe_methods=RECIPE_METHODS,
+        code=code_param(SCRIPTS / "report_tables.py"),
     threads: 1
     resources:
         mem_mb=500,
@@ -78,6 +79,7 @@ rule report_action_space:
     params:
         M=2,
         N=2,
+        code=code_param(SCRIPTS / "report_action_space.py"),
     threads: 1
     resources:
         mem_mb=500,
@@ -100,6 +102,7 @@ rule report_hyperparameters:
         "results/benchmarks/report_hyperparameters/report_hyperparameters.tsv"
     params:
         methods=[m for m, _ in train_runs(TRAINED)],
+        code=code_param(SCRIPTS / "report_hyperparameters.py"),
     threads: 1
     resources:
         mem_mb=500,
@@ -130,6 +133,7 @@ rule report_training_curve:
         seeds=SEEDS,
         window=REPORT["curve_window"],
         dpi=REPORT_DPI,
+        code=code_param(SCRIPTS / "report_training_curve.py"),
     threads: 1
     resources:
         mem_mb=1000,
@@ -176,6 +180,7 @@ rule report_worked_case:
         method=REPORT_METHOD,
         seed=SEEDS[0],
         dpi=REPORT_DPI,
+        code=code_param(SCRIPTS / "report_worked_case.py"),
     threads: 1
     resources:
         mem_mb=1000,
@@ -204,6 +209,7 @@ rule report_gap_heatmap:
         "results/benchmarks/report_gap_heatmap/{method}.tsv"
     params:
         dpi=REPORT_DPI,
+        code=code_param(SCRIPTS / "report_gap_heatmap.py"),
     threads: 1
     resources:
         mem_mb=1000,
@@ -239,6 +245,7 @@ rule report_overview_figures:
         "results/benchmarks/report_overview_figures/report_overview_figures.tsv"
     params:
         dpi=REPORT_DPI,
+        code=code_param(SCRIPTS / "report_overview_figures.py"),
     threads: 1
     resources:
         mem_mb=1000,
@@ -294,6 +301,7 @@ rule report_notes:
     params:
         config=config,
         hyper_methods=[m for m, _ in train_runs(TRAINED)],
+        code=code_param(SCRIPTS / "report_notes.py"),
     threads: 1
     resources:
         mem_mb=500,
@@ -315,6 +323,7 @@ rule readme_status:
         "results/logs/readme_status/readme_status.log",
     params:
         run_name=config["run"]["name"],
+        code=code_param(SCRIPTS / "report_readme_status.py"),
     threads: 1
     resources:
         mem_mb=500,

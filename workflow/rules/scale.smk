@@ -1,4 +1,4 @@
-# rules: scale stage (issue 17) - a full operating day and a larger Bay Area network
+# rules: scale stage - a full operating day and a larger Bay Area network
 # The scale grid's cases (scale.cases, M{M}_N{N}_DAY; instances from inputs.smk) run through
 # the study's own rules where a method has one: the optimiser (optimize.smk: time-limited,
 # from the rolling horizon's plan, with HiGHS' certified bound), greedy and random
@@ -29,6 +29,7 @@ rule scale_rolling:
         case=bare_case,
         rolling=config["scale"]["rolling"],
         seed=config["optimize"]["seed"],
+        code=code_param(SCRIPTS / "scale_rolling.py"),
     threads: 1
     resources:
         mem_mb=2000,
@@ -54,6 +55,7 @@ rule scale_table:
         "results/logs/scale_table/scale_table.log",
     params:
         methods=config["scale"]["methods"],
+        code=code_param(SCRIPTS / "scale_table.py"),
     threads: 1
     resources:
         mem_mb=2000,
@@ -74,6 +76,7 @@ rule scale_figures:
         "results/logs/scale_figures/scale_figures.log",
     params:
         dpi=config["report"]["dpi"],
+        code=code_param(SCRIPTS / "scale_figures.py"),
     threads: 1
     resources:
         mem_mb=2000,

@@ -1,4 +1,4 @@
-# rules: stochastic stage (issue 16, SPEC section 9) - online dispatch on sampled days.
+# rules: stochastic stage (SPEC section 9) - online dispatch on sampled days.
 # A pilot of test days per case -> every method on the same days (hindsight, opt_plan,
 # mpc, greedy; mpc_saa, seeded, on its cases; ma_dqn with the pipeline's networks of every
 # seed; ma_dqn_stoch, trained here on sampled training days) -> the case's test days by
@@ -55,6 +55,7 @@ rule stochastic_scenarios:
         demand=STOCH["demand"],
         days=STOCH["test_days"],
         seed=STOCH["seed"],
+        code=code_param(SCRIPTS / "stochastic_scenarios.py"),
     threads: 1
     resources:
         mem_mb=1000,
@@ -91,6 +92,7 @@ rule stochastic_train:
         scenario_seed=STOCH["seed"],
         eval_days=STOCH["ma_dqn_stoch"]["eval_days"],
         max_days=STOCH["precision"]["max_days"],
+        code=code_param(SCRIPTS / "stochastic_train.py"),
     priority: lambda wc: parse_case(wc.case).N
     threads: config["train"]["threads"]
     resources:
@@ -120,6 +122,7 @@ rule stochastic_method:
         "results/benchmarks/stochastic_method/{run}/{case}.tsv"
     params:
         run=lambda wc: run_params(STOCH, wc.run, wc.case),
+        code=code_param(SCRIPTS / "stochastic_method.py"),
     threads: 1
     resources:
         mem_mb=2000,
@@ -150,6 +153,7 @@ rule stochastic_test_days:
         halfwidth=STOCH["precision"]["halfwidth"],
         assurance=STOCH["precision"]["assurance"],
         max_days=STOCH["precision"]["max_days"],
+        code=code_param(SCRIPTS / "stochastic_test_days.py"),
     threads: 1
     resources:
         mem_mb=1000,
@@ -182,6 +186,7 @@ rule stochastic_extend:
         "results/benchmarks/stochastic_extend/{run}/{case}.tsv"
     params:
         run=lambda wc: run_params(STOCH, wc.run, wc.case),
+        code=code_param(SCRIPTS / "stochastic_extend.py"),
     threads: 1
     resources:
         mem_mb=2000,
@@ -206,6 +211,7 @@ rule stochastic_tables:
         "results/benchmarks/stochastic_tables/stochastic_tables.tsv"
     params:
         reference="mpc",
+        code=code_param(SCRIPTS / "stochastic_tables.py"),
     threads: 1
     resources:
         mem_mb=1000,
@@ -233,6 +239,7 @@ rule stochastic_sweep_scenarios:
         demand=lambda wc: SWEEP_DEMANDS[wc.demand],
         days=STOCH["sweep"]["test_days"],
         seed=STOCH["seed"],
+        code=code_param(SCRIPTS / "stochastic_scenarios.py"),
     threads: 1
     resources:
         mem_mb=1000,
@@ -261,6 +268,7 @@ rule stochastic_sweep_method:
         "results/benchmarks/stochastic_sweep_method/{demand}/{run}/{case}.tsv"
     params:
         run=lambda wc: run_params(STOCH, wc.run, wc.case, wc.demand),
+        code=code_param(SCRIPTS / "stochastic_method.py"),
     threads: 1
     resources:
         mem_mb=2000,
@@ -289,6 +297,7 @@ rule stochastic_sweep_table:
         cases=STOCH_SWEEP_CASES,
         demands=list(SWEEP_DEMANDS),
         reference="mpc",
+        code=code_param(SCRIPTS / "stochastic_sweep_table.py"),
     threads: 1
     resources:
         mem_mb=1000,
@@ -316,6 +325,7 @@ rule stochastic_figures:
     params:
         names=STOCH_FIGURES,
         dpi=config["report"]["dpi"],
+        code=code_param(SCRIPTS / "stochastic_figures.py"),
     threads: 1
     resources:
         mem_mb=1000,
@@ -348,6 +358,7 @@ rule report_stochastic:
     params:
         days=STOCH["test_days"],
         demand=STOCH["demand"],
+        code=code_param(SCRIPTS / "report_stochastic.py"),
     threads: 1
     resources:
         mem_mb=500,

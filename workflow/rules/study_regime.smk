@@ -1,4 +1,4 @@
-# rules: study regime (issue 18) - the demand, route lengths and prices implied by the
+# rules: study regime - the demand, route lengths and prices implied by the
 # study's published OPT profits, and the study's methods run there too.
 # 1. calibrate_study_regime fits the parameters (deepdispatch.inputs.calibrate: the exact
 #    optimiser inside a least-squares fit to the study's Table 3) or scores the ones given in
@@ -29,6 +29,7 @@ rule calibrate_study_regime:
         **REGIME_BUILD_PARAMS,
         study_regime=config["study_regime"],
         time_limit_s=config["optimize"]["time_limit_s"],
+        code=code_param(SCRIPTS / "inputs_calibrate.py"),
     # before the regime's training jobs wait on it
     priority: 100
     threads: 2
@@ -102,6 +103,7 @@ rule report_study_regime:
         **REGIME_BUILD_PARAMS,
         methods=REGIME_GAP_METHODS,
         dpi=REPORT_DPI,
+        code=code_param(SCRIPTS / "report_study_regime.py"),
     threads: 1
     resources:
         mem_mb=1000,

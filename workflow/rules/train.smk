@@ -63,6 +63,7 @@ for _method in TRAINED_METHODS:
             seed=lambda wc: int(wc.seed),
             hyper=_train_hyper(_method),
             sa_max_actions=config["train"]["sa_max_actions"],
+            code=code_param(SCRIPTS / "train_agent.py"),
         priority: _train_priority(_method)
         threads: 1  # numpy only (the network from q_network.npz)
         resources:
@@ -101,6 +102,7 @@ for _method in ("ma_dqn", "sa_dqn"):
             beam=config["train"]["rollout"]["beam"],
             local_search_evals=config["train"]["rollout"]["local_search_evals"],
             local_search_kick=config["train"]["rollout"]["local_search_kick"],
+            code=code_param(SCRIPTS / "rollout_agent.py"),
         threads: config["train"]["threads"]
         resources:
             mem_mb=2000,

@@ -1,4 +1,4 @@
-"""Fit the study regime (issue 18): parameters implied by the study's published OPT profits.
+"""Fit the study regime: parameters implied by the study's published OPT profits.
 
 input: vertiports, routes, daily, by_step, prices (the default inputs tables), study (the
 study's published profits, resources/study/profits.csv). params: cases (build_instance

@@ -1,6 +1,6 @@
 """One SPEC section 8 instance file (deepdispatch.inputs.instances).
 
-A study-regime case (issue 18) also has input ``regime``, the fitted parameters
+A study-regime case also has input ``regime``, the fitted parameters
 (deepdispatch.inputs.regime): its tables are the default ones under those parameters.
 """
 

@@ -1,4 +1,4 @@
-"""The stochastic stage's page of the report and the README's block (issue 16).
+"""The stochastic stage's page of the report and the README's block.
 
 input: summary (results/tables/stochastic_summary.csv), sweep (results/tables/
 stochastic_sweep.csv; an empty list when no sweep case is configured). params: days

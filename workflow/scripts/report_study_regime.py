@@ -1,4 +1,4 @@
-"""The two instance sets side by side (issue 18): gaps of every method on our instances and
+"""The two instance sets side by side: gaps of every method on our instances and
 on the study regime's, the fit's residuals and parameters, two figures and a notes page.
 
 input: default_rows (the default run's profit rows of the compared methods), regime_profit

@@ -1,4 +1,4 @@
-"""Train ma_dqn_stoch on one case and seed: MA-DQN on sampled training days (issue 16).
+"""Train ma_dqn_stoch on one case and seed: MA-DQN on sampled training days.
 
 params: case (grid id), seed (int), profile (train.profile), hyper (ma_dqn's resolved
 hyperparameters with the stage's eval_every_episodes, as a dict), demand ({distribution,

@@ -35,4 +35,4 @@ with script_logging(snakemake) as log:
     write_row(snakemake.output.row, profit_row(
         p.case, p.method, report.profit, seed=int(p.seed), train_seconds=round(res.train_seconds, 3),
         status="ok", reward=res.hyper["reward"], profile=res.hyper["profile"],
-        timesteps=res.timesteps))
+        timesteps=res.hyper["timesteps_trained"]))

@@ -8,7 +8,9 @@
 3. :class:`DemoSearchCallback`: search-guided demonstrations (``demo_search_evals`` > 0):
    local searches from the best plan so far, whose best plan is replayed into the replay
    buffer (:meth:`~deepdispatch.agents.dqn.DispatchDQN.set_demo`).
-4. :class:`ProgressLogCallback`: a log line every 10% of training.
+4. :class:`EarlyStopCallback`: ends training once the greedy evaluations have stopped
+   improving (``early_stop_patience`` > 0).
+5. :class:`ProgressLogCallback`: a log line every 10% of training.
 
 Each callback counts episodes on its own from the ``dones`` of the single training env.
 """
@@ -23,19 +25,19 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
-from deepdispatch.agents.common import demo_episode, greedy_actions, make_env
+from deepdispatch.agents.common import demo_episode, greedy_actions, greedy_episode, make_env
 from deepdispatch.agents.profiles import DQNHyper
 from deepdispatch.agents.rollout import rollout_plan
-from deepdispatch.dynamics import simulate
 from deepdispatch.instance import Instance
 from deepdispatch.localsearch import improve_plan
 
-__all__ = ["CURVE_COLUMNS", "CurveCallback", "GreedyEvalCallback", "ScoredEvalCallback",
-           "DemoSearchCallback", "ProgressLogCallback"]
+__all__ = ["CURVE_COLUMNS", "EVAL_COLUMNS", "CurveCallback", "GreedyEvalCallback", "ScoredEvalCallback",
+           "DemoSearchCallback", "EarlyStopCallback", "ProgressLogCallback"]
 
 log = logging.getLogger(__name__)
 
 CURVE_COLUMNS = ["episode", "timesteps", "episode_reward", "episode_profit", "exploration_rate"]
+EVAL_COLUMNS = ["episode", "timesteps", "value", "cpu_seconds"]
 
 
 class CurveCallback(BaseCallback):
@@ -61,7 +63,13 @@ class CurveCallback(BaseCallback):
 class GreedyEvalCallback(BaseCallback):
     """The greedy plan of the online network after every ``every``-th episode (and on
     :meth:`evaluate`): ``best_profit``, ``best_actions``, ``best_episode`` of the best so
-    far and, with ``keep_best``, a copy of that network's parameters (:meth:`restore_best`)."""
+    far and, with ``keep_best``, a copy of that network's parameters (:meth:`restore_best`).
+
+    ``history`` holds one row per evaluation (:data:`EVAL_COLUMNS`): the episode, the
+    timesteps, the value (greedy profit in dollars, or the score) and the process's CPU
+    seconds since the callback was made, so that a run's evaluations can be read back
+    (e.g. what a shorter training would have kept: ``benchmarks/bench_early_stop.py``);
+    ``since_best``: evaluations since the best one (0 right after a better one)."""
 
     def __init__(self, inst: Instance, placement: np.ndarray, hyper: DQNHyper) -> None:
         super().__init__()
@@ -74,6 +82,9 @@ class GreedyEvalCallback(BaseCallback):
         self.best_actions: np.ndarray | None = None
         self.best_episode: int | None = None
         self.best_state: dict | None = None
+        self.history: list[tuple[int, int, float, float]] = []
+        self.since_best = 0
+        self._cpu0 = time.process_time()
 
     def _on_step(self) -> bool:
         if self.locals["dones"][0]:
@@ -82,11 +93,18 @@ class GreedyEvalCallback(BaseCallback):
                 self.evaluate()
         return True
 
+    def _record(self, value: float) -> bool:
+        """Append an evaluation to ``history``; True when it beats the best so far."""
+        self.history.append((self.episodes, self.num_timesteps, float(value),
+                             time.process_time() - self._cpu0))
+        better = value > self.best_profit + 1e-9
+        self.since_best = 0 if better else self.since_best + 1
+        return better
+
     def evaluate(self) -> float:
         """Profit of the current network's greedy plan; remembers it when it is the best."""
-        acts = greedy_actions(self.model.q_net, self.env)
-        profit = simulate(self.inst, self.placement, acts).total_profit
-        if profit > self.best_profit + 1e-9:
+        acts, profit = greedy_episode(self.model.q_net, self.env)
+        if self._record(profit):
             self.best_profit, self.best_episode, self.best_actions = profit, self.episodes, acts
             if self.keep_best:
                 self.best_state = {k: v.clone() for k, v in self.model.q_net.state_dict().items()}
@@ -111,7 +129,7 @@ class ScoredEvalCallback(GreedyEvalCallback):
 
     def evaluate(self) -> float:
         value = float(self.score(self.model.q_net))
-        if value > self.best_profit + 1e-9:
+        if self._record(value):
             self.best_profit, self.best_episode = value, self.episodes
             self.best_actions = greedy_actions(self.model.q_net, self.env)
             if self.keep_best:
@@ -176,6 +194,39 @@ class DemoSearchCallback(BaseCallback):
                  "%.1f s); demonstration $%.2f", self.hyper.method, self.inst.case, self.searches,
                  self.episodes, res.profit, res.start_profit, res.evals, res.kicks,
                  time.perf_counter() - t0, self.demo_profit)
+
+
+class EarlyStopCallback(BaseCallback):
+    """Ends training at the first evaluation of ``evaluator`` at or past ``start`` x
+    ``total`` timesteps after which ``patience`` evaluations in a row have not beaten the
+    best (``early_stop_start``, ``early_stop_patience`` of the hyperparameters).
+
+    Keep-best already keeps the best network, so a stop only skips training that has not
+    produced a better one for a while. The exploration and team-spirit schedules stay
+    fractions of the planned ``total``: a stopped run is the full run cut short, step for
+    step (tested), which is what lets ``benchmarks/bench_early_stop.py`` read every rule's
+    outcome off full runs. ``stopped_at``: the timesteps at the stop (None: ran to the end).
+    """
+
+    def __init__(self, evaluator: GreedyEvalCallback, total: int, start: float, patience: int) -> None:
+        super().__init__()
+        if patience < 1:
+            raise ValueError(f"EarlyStopCallback needs patience >= 1, got {patience}")
+        self.evaluator, self.total, self.start, self.patience = evaluator, total, start, patience
+        self.stopped_at: int | None = None
+        self._seen = 0  # evaluations of the evaluator already considered
+
+    def _on_step(self) -> bool:
+        seen, self._seen = self._seen, len(self.evaluator.history)
+        if self._seen == seen:  # no evaluation since the last check
+            return True
+        since = self.evaluator.since_best
+        if self.num_timesteps >= self.start * self.total and since >= self.patience:
+            self.stopped_at = self.num_timesteps
+            log.info("early stop at %d of %d steps: no better greedy evaluation in the last %d",
+                     self.num_timesteps, self.total, since)
+            return False
+        return True
 
 
 class ProgressLogCallback(BaseCallback):

@@ -22,7 +22,7 @@ from deepdispatch.envs import JointDispatchEnv, SequentialDispatchEnv, encode_jo
 from deepdispatch.instance import Instance
 
 __all__ = ["METHODS", "check_method", "check_sa_size", "decisions_per_episode", "make_env",
-           "greedy_actions", "demo_episode", "RUN_FILES", "load_trained_run", "load_trained_policy",
+           "greedy_actions", "greedy_episode", "demo_episode", "RUN_FILES", "load_trained_run", "load_trained_policy",
            "load_q_network"]
 
 if TYPE_CHECKING:  # torch and stable-baselines3 are imported only where a torch network is used
@@ -158,14 +158,33 @@ def greedy_actions(q_net, env) -> np.ndarray:
     computed by :class:`~deepdispatch.agents.numpy_q.NumpyQ` like every greedy action
     (``q_net``: a torch Q-network or a NumpyQ).
     """
+    return greedy_episode(q_net, env)[0]
+
+
+def greedy_episode(q_net, env) -> tuple[np.ndarray, float]:
+    """:func:`greedy_actions` and the plan's profit on ``env``'s instance: (actions (T, N),
+    dollars), the profit summed as :attr:`deepdispatch.dynamics.Trajectory.total_profit`
+    sums the replay of the plan (the same StepOutcomes, so the same float), without
+    replaying it. A :class:`SequentialDispatchEnv` is driven through its core (the same
+    observations, masks and transitions as its ``step``, without the info dicts)."""
     fast = q_net if isinstance(q_net, NumpyQ) else NumpyQ.from_network(q_net)
-    obs, _ = env.reset()
-    done = False
-    while not done:
-        obs, _, done, _, _ = env.step(fast.act(obs))
-    if isinstance(env, JointDispatchEnv):
-        return env.actions.copy()
-    return env.joint_actions()
+    profits = []
+    if isinstance(env, SequentialDispatchEnv):
+        env.reset()
+        core = env.core
+        while not core.done:
+            i = core.i
+            if core.decide(fast.act(core.observe(i, core.mask(i))))[3]:
+                profits.append(core.last_outcome.profit)
+        actions = core.actions.copy()
+    else:
+        obs, _ = env.reset()
+        done = False
+        while not done:
+            obs, _, done, _, _ = env.step(fast.act(obs))
+            profits.append(env.last_outcome.profit)
+        actions = env.actions.copy()
+    return actions, float(np.stack(profits).sum())
 
 
 def demo_episode(inst: Instance, placement: np.ndarray, actions: np.ndarray, hyper: DQNHyper,

@@ -56,6 +56,8 @@ class NumpyQ:
     def from_network(cls, q_net) -> NumpyQ:
         """Over views of the parameters of SB3's QNetwork or
         :class:`~deepdispatch.agents.dqn.MaskedQNetwork` (masked, dueling, mask_features)."""
+        # torch (and dqn, which imports it) only here: a NumpyQ loaded from q_network.npz
+        # acts with numpy alone (deepdispatch.agents.common.load_trained_policy)
         from torch import nn
 
         from deepdispatch.agents.dqn import DuelingHead

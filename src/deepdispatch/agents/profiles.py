@@ -111,6 +111,12 @@ class DQNHyper:
                          "evaluations (else the final network)", type="boolean")
     eval_every_episodes: int = _h("greedy evaluation period in episodes (keep_best and the log; "
                                   "evaluation never changes training)", type="integer", minimum=1)
+    early_stop_patience: int = _h("greedy evaluations in a row without a better plan after which "
+                                  "training ends (0 = never; keep-best keeps the best network either "
+                                  "way; `docs/benchmarks/early_stop.md`)", type="integer", minimum=0)
+    early_stop_start: float = _h("fraction of the planned timesteps before which training never ends "
+                                 "early (the schedules of exploration and team spirit stay fractions "
+                                 "of the planned timesteps)", **_UNIT)
     episodes: int = _h("training episodes (timesteps = episodes x decisions per episode)",
                        type="integer", minimum=1)
     max_timesteps: int = _h("cap on the timesteps (0 = none): bounds the large cases' time",
@@ -143,6 +149,9 @@ class DQNHyper:
         if err is not None:
             key = ".".join(str(p) for p in err.absolute_path) or "<hyperparameters>"
             raise ValueError(f"{self.method} hyperparameter {key!r}: {err.message}")
+        if self.early_stop_patience > 0 and not self.keep_best:
+            raise ValueError(f"{self.method}: early_stop_patience = {self.early_stop_patience} needs "
+                             "keep_best (a stopped run reports the best network it evaluated)")
         if self.demo_search_evals > 0 and self.demo_searches < 1:
             raise ValueError(f"{self.method}: demo_search_evals = {self.demo_search_evals} needs "
                              "demo_searches >= 1")
@@ -209,6 +218,7 @@ _PAPER_COMMON = dict(
     exploration_fraction=0.5, buffer_size=50000, batch_size=32, target_update_interval=500,
     learning_starts=1000, train_freq=4, gradient_steps=1, n_steps=1, masking=False,
     mask_features=True, double_q=False, dueling=False, keep_best=False, eval_every_episodes=100,
+    early_stop_patience=0, early_stop_start=0.0,
     max_timesteps=150000, demo_search_evals=0, demo_searches=0, demo_start=0.0, demo_every=1,
     demo_kick=0, demo_rollout=0,
 )
@@ -222,14 +232,18 @@ _IMPROVED_COMMON = dict(reward="dollar", learning_rate=1e-3, gamma=1.0, batch_si
 PROFILES: dict[str, dict[str, DQNHyper]] = {
     "paper": {"ma_dqn": _PAPER_MA, "sa_dqn": _PAPER_SA},
     "improved": {
-        # train_freq 16: a quarter of the gradient steps at the same gaps (docs/dqn.md, session 9)
+        # train_freq 16: a quarter of the gradient steps at the same gaps (docs/dqn.md)
         "ma_dqn": dataclasses.replace(
             _PAPER_MA, **_IMPROVED_COMMON, obs_extra=True, transitions="aircraft", team_spirit=1.0,
             team_spirit_start=0.3, team_spirit_fraction=0.3, train_freq=16),
         "sa_dqn": dataclasses.replace(
             _PAPER_SA, **_IMPROVED_COMMON, n_steps=3, mask_features=False, dueling=True,
             episodes=15000, demo_search_evals=30000, demo_searches=3, demo_start=0.5, demo_every=5,
-            demo_kick=2, demo_rollout=1),
+            demo_kick=2, demo_rollout=1,
+            # stop once 70% is done and 1,000 evaluations have not improved: the same gaps at
+            # about 70% of the CPU (docs/benchmarks/early_stop.md; not for MA-DQN, whose best
+            # networks keep coming late)
+            early_stop_start=0.7, early_stop_patience=1000),
     },
 }
 

@@ -37,7 +37,7 @@ import json
 import logging
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -56,6 +56,7 @@ from deepdispatch.agents.callbacks import (
     CURVE_COLUMNS,
     CurveCallback,
     DemoSearchCallback,
+    EarlyStopCallback,
     GreedyEvalCallback,
     ProgressLogCallback,
     ScoredEvalCallback,
@@ -83,7 +84,8 @@ log = logging.getLogger(__name__)
 @dataclass
 class TrainResult:
     """One training run: greedy profit ($), its trajectory, time, what was used
-    (``hyper``: the hyperparameters.json record), files written."""
+    (``hyper``: the hyperparameters.json record), files written; ``evaluations``: one row
+    per greedy evaluation (:data:`~deepdispatch.agents.callbacks.EVAL_COLUMNS`)."""
 
     method: str
     profit: float
@@ -93,6 +95,7 @@ class TrainResult:
     hyper: dict[str, Any]
     out_dir: Path | None
     best_episode: int | None = None
+    evaluations: list[tuple[int, int, float, float]] = field(default_factory=list)
 
 
 def total_timesteps(inst: Instance, hyper: DQNHyper) -> int:
@@ -220,7 +223,9 @@ def train(
     evaluator = (GreedyEvalCallback(inst, placement, hyper) if score is None
                  else ScoredEvalCallback(inst, placement, hyper, score))
     demos = DemoSearchCallback(inst, placement, hyper, total, evaluator) if hyper.demo_search_evals > 0 else None
-    callbacks = [curve, evaluator, *([demos] if demos else []),
+    stopper = (EarlyStopCallback(evaluator, total, hyper.early_stop_start, hyper.early_stop_patience)
+               if hyper.early_stop_patience > 0 else None)
+    callbacks = [curve, evaluator, *([demos] if demos else []), *([stopper] if stopper else []),
                  ProgressLogCallback(inst, method, total, curve, evaluator)]
     log.info("%s %s: training %d steps (%d episodes of %d decisions), profile %s, reward %s, "
              "seed %d, %d thread(s)", method, inst.case, total, total // per_ep, per_ep,
@@ -239,6 +244,8 @@ def train(
     used = {"profile": profile, "method": method, **asdict(hyper), "seed": int(seed), "timesteps": total,
             "library": f"stable-baselines3 {stable_baselines3.__version__}, torch {th.__version__}",
             "episodes_trained": len(curve.rows), "decisions_per_episode": per_ep,
+            "timesteps_trained": int(model.num_timesteps),
+            "early_stopped_at": None if stopper is None else stopper.stopped_at,
             "threads": int(threads), "train_seconds": round(train_seconds, 3),
             "best_episode": evaluator.best_episode,
             "demo_searches_run": demos.searches if demos else 0,
@@ -259,7 +266,7 @@ def train(
     return TrainResult(method=method, profit=traj.total_profit, trajectory=traj,
                        train_seconds=train_seconds, timesteps=total, hyper=used,
                        out_dir=Path(out_dir) if out_dir is not None else None,
-                       best_episode=evaluator.best_episode)
+                       best_episode=evaluator.best_episode, evaluations=list(evaluator.history))
 
 
 def train_cli(args) -> int:

@@ -107,13 +107,13 @@ class SequentialCore:
         low[self.o_price] = -1.0  # a negative price is clipped at -E_max
         if obs_extra:
             low[self.o_mask - 1] = -1.0
-        # extra-feature constants: next-step outbound demand per vertiport, next price
+        # extra-feature constants: row t holds step t+1's outbound demand per vertiport and price
         d = np.asarray(inst.demand, dtype=np.float64)
         out = d.sum(axis=2)[:, 1:] / (max(M - 1, 1) * fa.d_scale)  # (T, M)
-        self._next_out = np.vstack([out[1:], np.zeros((2, M))]).astype(np.float32)  # row t: step t+1
+        next_out = np.vstack([out[1:], np.zeros((2, M))]).astype(np.float32)
         nxt = np.r_[np.asarray(inst.price_per_kwh, dtype=np.float64)[1:], 0.0, 0.0] / fa.e_max
-        self._next_price = np.maximum(nxt, -1.0).astype(np.float32)
-        self._l_inv = 1.0 / inst.l_max
+        self._next_feat = np.hstack([next_out, np.maximum(nxt, -1.0).astype(np.float32)[:, None]])
+        self._miles_feat = (fa.miles[:, 1:] * (1.0 / inst.l_max)).astype(np.float32)  # row l: from l
         self.observation_space = gym.spaces.Box(low, high, dtype=np.float32)
         # constants of the hot path
         self._cap = inst.capacity
@@ -121,8 +121,15 @@ class SequentialCore:
         self._seat_cost = inst.cost_per_seat_mile * inst.seats
         self._prices = np.asarray(inst.price_per_kwh, dtype=np.float64)
         self._pads = fa.pads
-        self._inv_pads = np.where(fa.pads > 0, 1.0 / np.maximum(fa.pads, 1), 0.0)
+        self._pads1 = fa.pads[1:]  # observe's free pads: (pads_k - committed_k) / pads_k, 0 pads -> 0
+        self._inv_pads1 = np.where(fa.pads > 0, 1.0 / np.maximum(fa.pads, 1), 0.0)[1:]
         self._loc_cols = np.arange(N) * M - 1  # one-hot column of aircraft n at id k: base + k
+        self._dem_col = np.zeros((M + 1, M + 1), dtype=np.int64)  # demand feature of route (j, k)
+        self._dem_col[fa.routes_j, fa.routes_k] = self.o_dem + np.arange(R)
+        # observe's remaining-demand features, one operation for both
+        self._rem_cols = np.r_[1:M + 1, 1:M + 1]  # row l of rem twice: capped, then raw
+        self._rem_cap = np.r_[np.full(M, float(self._cap)), np.full(M, np.inf)]
+        self._rem_div = np.r_[np.full(M, float(self._cap)), np.full(M, float(fa.d_scale))]
         self.demand = inst.demand
         self.reset()
 
@@ -179,9 +186,9 @@ class SequentialCore:
         self.ahead = np.zeros(fa.M + 1, dtype=np.int64)
         self.prov_reward = 0.0
         self.prov_dollars = [0.0, 0.0, 0.0]  # revenue, operating, charging
-        base = np.zeros(self.o_id, dtype=np.float32)
+        base = np.zeros(self.n_obs, dtype=np.float32)  # zeros after o_id: observe fills them
         base[self.o_bat:self.o_bat + N] = self.battery / fa.b_max
-        base[self.o_loc + self._loc_cols + 1 + self.location] = 1.0
+        base[self.o_loc + self._loc_cols + self.location] = 1.0
         if self.t < fa.T:
             t = self.t
             self.step_demand = self.demand[t] if demand_t is None else demand_t
@@ -212,15 +219,12 @@ class SequentialCore:
 
     def mask(self, i: int) -> np.ndarray:
         """int8 (M+1,) action mask of aircraft i in the current provisional state."""
-        m = np.zeros(self.fa.M + 1, dtype=np.int8)
         if self.done:
-            m[:] = 1
-            return m
+            return np.ones(self.fa.M + 1, dtype=np.int8)
         loc = int(self.ploc[i])
-        bat = self.pbat[i]
         c = self.committed(i)
-        fly = (bat >= self.fa.need[loc]) & (c < self._pads)
-        m[fly] = 1
+        fly = (self.pbat[i] >= self.fa.need[loc]) & (c < self._pads)
+        m = fly.astype(np.int8)
         if not (c[loc] >= self._pads[loc] and fly.any()):
             m[0] = 1
             m[loc] = 1
@@ -229,26 +233,21 @@ class SequentialCore:
     def observe(self, i: int, mask: np.ndarray | None = None) -> np.ndarray:
         """Observation (n_obs,) float32 of aircraft i (see the module docstring)."""
         fa = self.fa
-        o = np.empty(self.n_obs, dtype=np.float32)
-        o[:self.o_id] = self._base
-        o[self.o_id:self.o_mask].fill(0.0)
+        o = self._base.copy()
         o[self.o_id + i] = 1.0
         loc = int(self.ploc[i])
+        bat = self.pbat[i]
         o[self.o_own + loc - 1] = 1.0
-        o[self.o_own + fa.M] = self.pbat[i] / fa.b_max
+        o[self.o_own + fa.M] = bat / fa.b_max
         if self.obs_extra:
-            M, f, t = fa.M, self.o_free, self.t
+            M, f = fa.M, self.o_free
             c = self.committed(i) if not self.done else self.ahead
-            free = (self._pads[1:] - c[1:]) * self._inv_pads[1:]
-            o[f:f + M] = np.maximum(free, 0.0)
-            rem = self.rem[loc, 1:]
-            o[f + M:f + 2 * M] = np.minimum(rem, self._cap) / self._cap
-            o[f + 2 * M:f + 3 * M] = rem / fa.d_scale
-            o[f + 3 * M:f + 4 * M] = fa.miles[loc, 1:] * self._l_inv
-            left = self.pbat[i] - fa.energy[loc, 1:]
-            o[f + 4 * M:f + 5 * M] = np.where(self.pbat[i] >= fa.need[loc, 1:], left / fa.b_max, 0.0)
-            o[f + 5 * M:f + 6 * M] = self._next_out[min(t, fa.T)]
-            o[f + 6 * M] = self._next_price[min(t, fa.T)]
+            o[f:f + M] = np.maximum((self._pads1 - c[1:]) * self._inv_pads1, 0.0)
+            # min(d_lk, C) / C, then d_lk / d_max
+            o[f + M:f + 3 * M] = np.minimum(self.rem[loc, self._rem_cols], self._rem_cap) / self._rem_div
+            o[f + 3 * M:f + 4 * M] = self._miles_feat[loc]
+            o[f + 4 * M:f + 5 * M] = np.where(bat >= fa.need[loc, 1:], (bat - fa.energy[loc, 1:]) / fa.b_max, 0.0)
+            o[f + 5 * M:f + 6 * M + 1] = self._next_feat[min(self.t, fa.T)]
         if self.obs_mask:
             o[self.o_mask:] = self.mask(i) if mask is None else mask
         return o
@@ -281,8 +280,7 @@ class SequentialCore:
             w = min(self._cap, int(self.rem[loc, a]))
             if w:
                 self.rem[loc, a] -= w
-                r = int(np.searchsorted(self._route_keys, loc * (fa.M + 1) + a))
-                self._base[self.o_dem + r] = self.rem[loc, a] / fa.d_scale
+                self._base[self._dem_col[loc, a]] = self.rem[loc, a] / fa.d_scale
             miles = fa.miles[loc, a]
             rev = self._fare * w * miles
             op = self._seat_cost * miles
@@ -323,13 +321,6 @@ class SequentialCore:
         self.i = 0
         self._begin_step()
         return i, reward, dollars, True
-
-    @property
-    def _route_keys(self) -> np.ndarray:
-        keys = getattr(self, "_rk", None)
-        if keys is None:
-            keys = self._rk = self.fa.routes_j * (self.fa.M + 1) + self.fa.routes_k
-        return keys
 
 
 class SequentialDispatchEnv(gym.Env):

@@ -10,7 +10,7 @@ Modules (data flows one way, top to bottom):
 - :mod:`.demand`      daily eVTOL demand per route and integer passengers per 30-min step
 - :mod:`.prices`      time-of-use tariffs -> electricity price per 30-min step
 - :mod:`.instances`   one instance dict per case (SPEC sections 7-8)
-- :mod:`.regime`      the study regime's parameters applied to the tables (issue 18)
+- :mod:`.regime`      the study regime's parameters applied to the tables
 - :mod:`.calibrate`   their fit to the study's published OPT profits (the optimiser inside)
 - :mod:`.figures`     network map, demand-by-route bars, electricity price (matplotlib, Agg)
 

@@ -1,4 +1,4 @@
-"""Fit the study's implied regime (issue 18): parameters of :mod:`.regime` whose exact
+"""Fit the study's implied regime: parameters of :mod:`.regime` whose exact
 optima match the study's published OPT profits.
 
 Objective: the sum over the cases of the squared relative error

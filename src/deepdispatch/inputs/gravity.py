@@ -1,7 +1,7 @@
 """A gravity model of county-to-county commute flows, for counties the published table lacks.
 
 The embedded flows (:mod:`.flows`, ACS 2009-2013) cover the five study counties only. A
-network with vertiports in other counties (the scale grid of issue 17) needs flows for
+network with vertiports in other counties (the scale grid) needs flows for
 every pair it touches; they are modelled, and recorded as an extrapolation:
 
     F_ij ~ Poisson,  log E[F_ij] = b0 + b_res log P_i + b_work log P_j + b_dist log d_ij

@@ -1,7 +1,7 @@
 """Build one SPEC section 8 instance (dict) per case from the inputs tables.
 
 - Vertiports: ids 1..M (the first M of the network), with airportsdata names and
-  coordinates and ``pads`` pads each (``pads_for(N)`` of the workflow).
+  coordinates and their pads (:func:`deepdispatch.config.case_pads` in the workflow).
 - Routes R_f: directed pairs among 1..M with length <= range and integer daily demand
   (:mod:`.demand`) >= ``min_daily_demand`` (SPEC section 1), sorted by (origin, destination).
 - Steps t = 0..steps-1 start at the block's start time and follow each other every 30 min,
@@ -11,6 +11,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
+import numpy as np
 import pandas as pd
 
 from ..instance import Instance
@@ -36,7 +39,7 @@ def build_instance(
     block_start: str,
     steps: int,
     step_minutes: int,
-    pads: int,
+    pads: int | Sequence[int],
     vertiports: pd.DataFrame,
     routes: pd.DataFrame,
     daily: pd.DataFrame,
@@ -46,7 +49,12 @@ def build_instance(
     economics: dict,
     min_daily_demand: float,
 ) -> dict:
-    """The instance dict; validated with :meth:`deepdispatch.instance.Instance.from_dict`."""
+    """The instance dict; validated with :meth:`deepdispatch.instance.Instance.from_dict`.
+
+    pads: of every vertiport (an int) or of each, ids 1..M in order (M ints)."""
+    per_id = [int(pads)] * M if np.ndim(pads) == 0 else [int(p) for p in pads]
+    if len(per_id) != M:
+        raise InputError(f"{case}: pads {list(pads)} name {len(per_id)} vertiports, the case has M = {M}")
     if step_minutes != BIN_MINUTES:
         raise InputError(f"episode.step_minutes: {step_minutes}, the inputs are built on {BIN_MINUTES}-min bins")
     rf = feasible_routes(routes, daily, M, min_daily_demand)
@@ -76,7 +84,8 @@ def build_instance(
         "block": block,
         "step_minutes": int(step_minutes),
         "vertiports": [
-            {"id": int(v.id), "icao": v.icao, "name": v.name, "lat": float(v.lat), "lon": float(v.lon), "pads": int(pads)}
+            {"id": int(v.id), "icao": v.icao, "name": v.name, "lat": float(v.lat), "lon": float(v.lon),
+             "pads": per_id[int(v.id) - 1]}
             for v in vps.itertuples()
         ],
         "routes": [

@@ -1,4 +1,4 @@
-"""The study's regime (issue 18): a small, stated set of parameters that moves our inputs
+"""The study's regime: a small, stated set of parameters that moves our inputs
 towards the demand, route lengths and prices implied by the study's published OPT profits.
 
 The study publishes its 36 OPT profits but not its demand tables, route lengths or the

@@ -1,6 +1,6 @@
 """Deterministic rolling horizon: the day optimised in windows of H steps, C committed each.
 
-For the scale grid (issue 17), where the whole day's model is too large to solve to
+For the scale grid, where the whole day's model is too large to solve to
 optimality within the time limit. From step t = 0, 0 + C, 2C, ...: solve steps
 t..t+H-1 exactly from the committed state (the aircraft only wait after the window, so
 the window ends without foresight of what follows), commit the first C steps' flow, move

@@ -2,7 +2,7 @@
 
 A block sits between ``<!-- {name}:start -->`` and ``<!-- {name}:end -->`` in README.md;
 :func:`replace_block` rewrites only what is between the markers (``status``: the default
-run, :func:`status_markdown`; ``study_regime``: issue 18's target,
+run, :func:`status_markdown`; ``study_regime``: the regime's target,
 :func:`deepdispatch.report.regime.regime_readme_markdown`).
 """
 

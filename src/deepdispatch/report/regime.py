@@ -1,5 +1,5 @@
 """The two instance sets side by side: our inputs ("default") and the study regime
-("implied", issue 18).
+("implied").
 
 The study regime's instances have demand multipliers, a route-length factor and
 electricity prices fitted so that our exact optimum (OPT) matches the study's published

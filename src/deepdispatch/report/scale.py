@@ -1,4 +1,4 @@
-"""The scale stage's table, summary and figures (issue 17): every method on every scale case,
+"""The scale stage's table, summary and figures: every method on every scale case,
 scored as % of the case's certified upper bound.
 
 The bound of a case is the optimiser's (``opt`` row's ``bound``: HiGHS' dual bound on the

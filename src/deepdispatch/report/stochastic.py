@@ -1,4 +1,4 @@
-"""Where each method stands under uncertain demand (issue 16): the stochastic stage's page
+"""Where each method stands under uncertain demand: the stochastic stage's page
 of the report and its README block, stated from the stage's tables only.
 
 - :func:`read_summary` / :func:`read_sweep`: ``results/tables/stochastic_summary.csv`` and
@@ -9,7 +9,7 @@ of the report and its README block, stated from the stage's tables only.
   range over cases, its mean paired difference to MPC and on how many cases that
   difference's 95% interval lies above zero, below zero or contains zero, its decision
   time per step;
-- :func:`target_verdicts`: issue 16's two targets (``ma_dqn_stoch`` ahead of ``opt_plan``
+- :func:`target_verdicts`: the stage's two targets (``ma_dqn_stoch`` ahead of ``opt_plan``
   on every case, ahead of ``mpc`` on average), each ``holds`` / ``does not hold`` /
   ``cannot be judged`` with the numbers behind it;
 - :func:`precision_stats`: per method, how many cases have their mean % of hindsight within
@@ -55,7 +55,7 @@ __all__ = [
 ]
 
 REFERENCE = "mpc"  # the summary's paired differences are to this method (diff_mpc_*)
-TARGET = "ma_dqn_stoch"  # issue 16's method under test
+TARGET = "ma_dqn_stoch"  # the stage's method under test
 PLAN = "opt_plan"  # the deterministic optimum's plan, followed blindly
 HINDSIGHT = "hindsight"
 BLOCKS = ("HDB", "MDB", "LDB")
@@ -82,7 +82,7 @@ SWEEP_COLUMNS = [
 ]  # an empty sweep (none configured) has only these and a few more
 HOLDS, FAILS, UNKNOWN = "holds", "does not hold", "cannot be judged"
 PLUS_MINUS = PM.strip()
-# issue 16: enough test days that every method's 95% interval of its mean % of hindsight on
+# enough test days that every method's 95% interval of its mean % of hindsight on
 # a case is within this many percentage points (the stage's stochastic.precision.halfwidth,
 # which sets the days by Stein's two-stage rule)
 CI_TARGET_POINTS = float(DEFAULTS["precision"]["halfwidth"])
@@ -295,7 +295,7 @@ def _missing_rows(head: str, absent: list[str]) -> dict[str, Any]:
 
 
 def target_verdicts(summary: pd.DataFrame) -> dict[str, dict[str, Any]]:
-    """Issue 16's targets, each ``{"verdict": holds | does not hold | cannot be judged,
+    """The stage's targets, each ``{"verdict": holds | does not hold | cannot be judged,
     "text": the sentence that says why, with the numbers}``.
 
     ``plan``: ``ma_dqn_stoch``'s mean profit above ``opt_plan``'s on every case on which
@@ -605,7 +605,7 @@ def _sweep_section(sweep: pd.DataFrame) -> list[str]:
 def stochastic_notes(summary: pd.DataFrame, sweep: pd.DataFrame | None = None) -> str:
     """The stage's page (reStructuredText): cases and days; each method's mean % of
     hindsight, its range over cases and its paired difference to MPC; the online method
-    closest to hindsight; issue 16's targets (:func:`target_verdicts`); the precision of
+    closest to hindsight; the stage's targets (:func:`target_verdicts`); the precision of
     the estimates (:func:`precision_stats`); decision times; %
     of hindsight by block and by N; with ``sweep``, the regret per method and demand model.
 
@@ -681,7 +681,7 @@ def stochastic_notes(summary: pd.DataFrame, sweep: pd.DataFrame | None = None) -
     L += _section("Closest to hindsight")
     L += _closest(stats, f)
 
-    L += _section("Targets of issue 16")
+    L += _section("Targets of the uncertain-demand stage")
     verdicts = target_verdicts(summary)
     L += [f"- {_cell(verdicts[k]['text'])}" for k in ("plan", "mpc")] + [""]
 

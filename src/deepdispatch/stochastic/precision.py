@@ -1,4 +1,4 @@
-"""Test days for a target precision: Stein's two-stage procedure per case (issue 16).
+"""Test days for a target precision: Stein's two-stage procedure per case.
 
 The stage's intervals must be narrow enough to rank the methods: every method's 95%
 interval of its mean % of hindsight within +-``halfwidth`` points on every case. How many

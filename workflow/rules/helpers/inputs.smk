@@ -3,10 +3,10 @@
 
 import yaml
 
-from deepdispatch.config import DAY_BLOCK, pads_per_vertiport, parse_case, scale_vertiports
+from deepdispatch.config import DAY_BLOCK, check_pads, parse_case, scale_vertiports
 
 SOURCES = yaml.safe_load((RESOURCES / "sources.yaml").read_text())
-# network -> (folder of its inputs, its vertiports): the study's; the scale grid's (issue 17),
+# network -> (folder of its inputs, its vertiports): the study's; the scale grid's,
 # the study's vertiports first
 NETWORKS = {
     "study": ("results/inputs", config["network"]["vertiports"]),
@@ -49,12 +49,12 @@ def _case_params(wildcards):
         "block_start": config["scale"]["day"]["start"] if day else config["episode"]["blocks"][c.block],
         "steps": config["scale"]["day"]["steps"] if day else config["episode"]["steps"],
         "step_minutes": config["episode"]["step_minutes"],
-        "pads": pads_per_vertiport(config, c.N),
+        "pads": check_pads(config, c, source="workflow config"),
     }
 
 
 def _regime_inputs(wildcards):
-    """A study-regime case's instance also reads the fitted parameters (issue 18)."""
+    """A study-regime case's instance also reads the fitted parameters."""
     if wildcards.case.startswith(f"{REGIME}/"):
         return {"regime": f"results/inputs/{REGIME}/parameters.json"}
     return {}

@@ -12,6 +12,7 @@ properties:
       properties:
         icao: {type: string, pattern: "^[A-Z0-9]{3,4}$"}
         county_fips: {type: string, pattern: "^[0-9]{5}$"}
+        pads: {type: integer, minimum: 1}
   pads:
     oneOf:
       - {type: "null"}

@@ -11,6 +11,7 @@ properties:
       properties:
         icao: {type: string, pattern: "^[A-Z0-9]{3,4}$"}
         county_fips: {type: string, pattern: "^[0-9]{5}$"}
+        pads: {type: integer, minimum: 1}
   day:
     type: object
     additionalProperties: false

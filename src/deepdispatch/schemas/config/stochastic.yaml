@@ -1,6 +1,6 @@
 type: object
 description: >-
-  Online dispatch on sampled days (issue 16, SPEC section 9); documented in
+  Online dispatch on sampled days (SPEC section 9); documented in
   config/README.md, defaults in config/config.yaml (= deepdispatch.stochastic.defaults).
 additionalProperties: false
 required: [demand, test_days, precision, seed, seeds, cases, methods, time_limit_s, mpc_saa, ma_dqn_stoch, sweep]

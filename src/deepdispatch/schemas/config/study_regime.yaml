@@ -1,6 +1,6 @@
 type: object
 description: >-
-  The study regime (issue 18): instances built with parameters fitted so that our OPT
+  The study regime: instances built with parameters fitted so that our OPT
   profits match the study's published ones (deepdispatch.inputs.regime, .calibrate);
   target `snakemake --cores 2 study_regime`. Documented in config/README.md.
 additionalProperties: false

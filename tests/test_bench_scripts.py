@@ -1,0 +1,81 @@
+"""The run-benchmark scripts: the per-family summary of benchmark files, the README's main
+command, and the early-stopping rule read off a run's evaluations."""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _load(name: str):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "benchmarks" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
+summarise_run = _load("summarise_run")
+bench_default_run = _load("bench_default_run")
+bench_early_stop = _load("bench_early_stop")
+
+HEADER = "s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load\tcpu_time\n"
+
+
+def _bench(root: Path, rel: str, wall: float, cpu: float, rss: str = "100.0") -> None:
+    f = root / rel
+    f.parent.mkdir(parents=True, exist_ok=True)
+    f.write_text(HEADER + f"{wall}\t0:00:01\t{rss}\t1\t1\t1\t0\t0\t50\t{cpu}\n")
+
+
+def test_families_sum_their_jobs(tmp_path):
+    _bench(tmp_path, "train_ma_dqn/seed0/M3_N5_HDB.tsv", 10.0, 8.0, "300.5")
+    _bench(tmp_path, "train_ma_dqn/seed1/M3_N5_HDB.tsv", 12.0, 9.0)
+    _bench(tmp_path, "stochastic_method/mpc/M3_N5_HDB.tsv", 3.0, 2.0)
+    _bench(tmp_path, "stochastic_method/ma_dqn/seed0/M3_N5_HDB.tsv", 1.0, 1.0, "-")
+    _bench(tmp_path, "stochastic_sweep_method/nb_k2/mpc/M3_N5_HDB.tsv", 2.0, 1.0)
+    _bench(tmp_path, "solve_opt/M3_N5_HDB.tsv", 4.0, 4.0)
+    table = summarise_run.summarise(summarise_run.read_benchmarks(tmp_path)).set_index("family")
+    assert table.loc["train_ma_dqn", "jobs"] == 2
+    assert table.loc["train_ma_dqn", "wall_s"] == 22.0 and table.loc["train_ma_dqn", "cpu_s"] == 17.0
+    assert table.loc["train_ma_dqn", "max_rss_mb"] == 300.5
+    assert table.loc["stochastic_method mpc", "cpu_s"] == 2.0
+    assert table.loc["stochastic_method ma_dqn", "jobs"] == 1
+    assert table.loc["stochastic_sweep_method mpc", "jobs"] == 1
+    assert table.loc["all", "jobs"] == 6 and table.loc["all", "cpu_s"] == 25.0
+    assert table.loc["all", "cpu_share_pct"] == 100.0
+    assert table.loc["train_ma_dqn", "wall_share_pct"] == pytest.approx(100 * 22 / 32)
+    assert list(table.index[:2]) == ["train_ma_dqn", "solve_opt"]  # largest wall time first
+    assert "| train_ma_dqn | 2 | 22.0 | 17.0 |" in summarise_run.markdown(table.reset_index())
+
+
+def test_a_file_that_is_not_a_benchmark_is_named(tmp_path):
+    (tmp_path / "x").mkdir()
+    (tmp_path / "x" / "bad.tsv").write_text("a\tb\n1\t2\n")
+    with pytest.raises(ValueError, match=r"bad\.tsv: not a Snakemake benchmark file"):
+        summarise_run.read_benchmarks(tmp_path)
+    with pytest.raises(ValueError, match="no benchmark files"):
+        summarise_run.read_benchmarks(tmp_path / "x" / "empty")
+
+
+def test_the_benchmark_runs_the_readme_s_main_command():
+    command = bench_default_run.main_command(ROOT / "README.md")
+    assert command.startswith("python3 -m venv .venv") and command.endswith("snakemake --cores 2")
+
+
+def test_stop_outcome_is_the_best_before_the_rule_stops():
+    evals = pd.DataFrame({"episode": range(1, 9), "timesteps": [10, 20, 30, 40, 50, 60, 70, 80],
+                          "value": [1.0, 3.0, 2.0, 2.0, 2.0, 5.0, 1.0, 1.0],
+                          "cpu_seconds": [1, 2, 3, 4, 5, 6, 7, 8]})
+    # patience 3 from the start: stops at timesteps 50 (three evaluations after the 3.0)
+    assert bench_early_stop.stop_outcome(evals, 80, 0.0, 3) == (3.0, 5.0)
+    # not before half of the 80 timesteps: the first chance past 40 with 3 in a row is 50
+    assert bench_early_stop.stop_outcome(evals, 80, 0.5, 3) == (3.0, 5.0)
+    # not before 60: the 5.0 at 60 resets the count, and two evaluations follow: no stop
+    assert bench_early_stop.stop_outcome(evals, 80, 0.75, 3) == (5.0, 8.0)
