@@ -503,6 +503,47 @@ def test_mode_free_policy_only_flips_flags(tiny):
     assert not any(m.training for m in model.q_net.modules())
 
 
+@pytest.mark.parametrize("masking", [False, True])
+def test_predict_acts_as_sb3_s_dqn(tiny, masking):
+    """DispatchDQN.predict of an unmasked policy (the study's recipe) and the greedy
+    actions of a masked one are SB3's DQN.predict: the same random draws, the same actions,
+    on single and batched observations, while the network changes; the recipe's policy
+    (MlpDQNPolicy) only flips its mode flags."""
+    from stable_baselines3 import DQN
+
+    from deepdispatch.agents.dqn import DispatchDQN, MaskedDQNPolicy, MlpDQNPolicy
+
+    env = make_env(tiny, PLACEMENT, with_overrides(resolve_hyper(None, "ma_dqn", "paper"),
+                                                   {"masking": masking}))
+    policy = MaskedDQNPolicy if masking else MlpDQNPolicy
+    model = DispatchDQN(policy, env, learning_starts=50, seed=0, device="cpu",
+                        policy_kwargs={"net_arch": [32]})
+    rng = np.random.default_rng(0)
+    obs = [env.reset(seed=0)[0]]
+    while len(obs) < 40:
+        o, _, done, _, _ = env.step(int(rng.choice(np.flatnonzero(env.core.mask(env.core.i)))))
+        obs.append(env.reset()[0] if done else o)
+    batch = np.stack(obs)
+    for timesteps in (0, 300):
+        model.learn(total_timesteps=timesteps) if timesteps else None
+        for eps in (0.0, 0.5):
+            model.exploration_rate = eps
+            for o in (batch, batch[3], batch[:1]):
+                for deterministic in ((True,) if masking else (False, True)):
+                    np.random.seed(11)
+                    model.action_space.seed(5)
+                    got, _ = model.predict(o, deterministic=deterministic)
+                    np.random.seed(11)
+                    model.action_space.seed(5)
+                    want, _ = DQN.predict(model, o, deterministic=deterministic)
+                    assert got.shape == want.shape and got.dtype == want.dtype
+                    assert np.array_equal(got, want)
+    model.policy.set_training_mode(True)
+    assert model.policy.training and model.q_net.training and model.q_net_target.training
+    model.policy.set_training_mode(False)
+    assert not model.policy.training and not model.q_net.training and not model.q_net_target.training
+
+
 def test_lean_sampler_draws_the_replay_buffer_s_minibatches(tiny):
     """DispatchDQN's sampler for a plain ReplayBuffer gives SB3's own minibatches: the same
     rows under the same numpy seed, the same values and dtypes."""

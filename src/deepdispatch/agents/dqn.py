@@ -25,6 +25,7 @@ from __future__ import annotations
 import numpy as np
 import torch as th
 import torch.nn.functional as F
+from gymnasium import spaces
 from stable_baselines3 import DQN
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.torch_layers import FlattenExtractor, create_mlp
@@ -34,7 +35,8 @@ from torch import nn
 
 from deepdispatch.agents.numpy_q import MASKED_Q, NumpyQ
 
-__all__ = ["DuelingHead", "MaskedQNetwork", "MaskedDQNPolicy", "DispatchDQN", "TorchQ"]
+__all__ = ["DuelingHead", "MaskedQNetwork", "MaskedDQNPolicy", "MlpDQNPolicy", "DispatchDQN", "TorchQ",
+           "set_training_mode"]
 
 
 
@@ -140,6 +142,30 @@ class TorchQ:
         return q
 
 
+def set_training_mode(policy, mode: bool) -> None:
+    """``policy.set_training_mode(mode)`` of an SB3 DQN policy, cheaper where it can be.
+
+    SB3 switches the policy between training and evaluation mode around every rollout,
+    every greedy action and every gradient step (``nn.Module.train`` over every submodule:
+    about 3% of MA training, more of the study's recipe, which acts through the policy).
+    When no module behaves differently in the two modes (no dropout, no batch norm: our
+    MLPs) only the flags of the policy and its networks change; every output is the same."""
+    free = getattr(policy, "_mode_free", None)
+    if free is None:
+        free = policy._mode_free = not any(isinstance(m, _MODE_DEPENDENT) for m in policy.modules())
+    if not free:
+        return DQNPolicy.set_training_mode(policy, mode)
+    policy.training = policy.q_net.training = policy.q_net_target.training = bool(mode)
+
+
+class MlpDQNPolicy(DQNPolicy):
+    """SB3's ``MlpPolicy`` for DQN (the same networks, built from the same random draws),
+    with the cheap mode switch of :func:`set_training_mode`."""
+
+    def set_training_mode(self, mode: bool) -> None:
+        set_training_mode(self, mode)
+
+
 class MaskedDQNPolicy(DQNPolicy):
     """DQNPolicy with :class:`MaskedQNetwork` online and target networks (MLP features).
 
@@ -163,16 +189,7 @@ class MaskedDQNPolicy(DQNPolicy):
         return data
 
     def set_training_mode(self, mode: bool) -> None:
-        """SB3 switches the policy between training and evaluation mode around every
-        rollout and every gradient step (``nn.Module.train`` over every submodule: about
-        3% of MA training). When no module behaves differently in the two modes (no
-        dropout, no batch norm: our MLPs) only the flags of the policy and its networks
-        change; every output is the same."""
-        if not hasattr(self, "_mode_free"):
-            self._mode_free = not any(isinstance(m, _MODE_DEPENDENT) for m in self.modules())
-        if not self._mode_free:
-            return super().set_training_mode(mode)
-        self.training = self.q_net.training = self.q_net_target.training = bool(mode)
+        set_training_mode(self, mode)
 
 
 @th.no_grad()
@@ -331,7 +348,7 @@ class DispatchDQN(DQN):
 
     def predict(self, observation, state=None, episode_start=None, deterministic: bool = False):
         if deterministic or not self.masked:
-            return super().predict(observation, state, episode_start, deterministic)
+            return self._predict_as_sb3(observation, state, episode_start, deterministic)
         if np.random.rand() < self.exploration_rate:
             n = int(self.action_space.n)
             obs = np.asarray(observation)
@@ -344,6 +361,31 @@ class DispatchDQN(DQN):
         fast = self.numpy_q
         acts = np.array([fast.act(o) for o in obs.reshape(-1, obs.shape[-1])])
         return (acts if obs.ndim > 1 else acts[0]), state
+
+    def _predict_as_sb3(self, observation, state, episode_start, deterministic: bool):
+        """SB3's ``DQN.predict`` (epsilon-greedy with uniform random actions, then the
+        policy's argmax), the same random draws and actions, with the greedy action from
+        the network's :class:`TorchQ` forward on the observation array: without the
+        policy's per-call mode switch, checks and tensor conversion (about 100 us a call,
+        a third of a training run of the study's recipe, which acts through it)."""
+        if not deterministic and np.random.rand() < self.exploration_rate:
+            obs = np.asarray(observation)
+            if self.policy.is_vectorized_observation(obs):
+                return np.array([self.action_space.sample() for _ in range(obs.shape[0])]), state
+            return np.array(self.action_space.sample()), state
+        cached = getattr(self, "_torch_q_act", None)
+        if cached is None or cached[0] is not self.q_net:
+            cached = self._torch_q_act = (self.q_net, TorchQ.of(self.q_net))
+        forward = cached[1]
+        space = self.observation_space
+        if (not isinstance(forward, TorchQ) or not isinstance(observation, np.ndarray)
+                or observation.dtype != np.float32 or not isinstance(space, spaces.Box)):
+            return self.policy.predict(observation, state, episode_start, deterministic)
+        vectorized = self.policy.is_vectorized_observation(observation)
+        with th.no_grad():
+            acts = forward(th.as_tensor(observation.reshape(-1, *space.shape))).argmax(dim=1)
+        acts = acts.numpy().reshape(-1)
+        return (acts if vectorized else acts.squeeze(axis=0)), state
 
     @property
     def numpy_q(self) -> NumpyQ:
@@ -389,7 +431,7 @@ class DispatchDQN(DQN):
             # the buffer when it ends, and a full day's episode (3,600 decisions at N = 100,
             # T = 36) can outlast learning_starts; no update until then
             return
-        self.policy.set_training_mode(True)
+        set_training_mode(self.policy, True)
         self._update_learning_rate(self.policy.optimizer)
         fast = getattr(self, "_torch_q", None)
         if fast is None or fast[0] is not self.q_net or fast[1] is not self.q_net_target:

@@ -69,7 +69,7 @@ from deepdispatch.agents.common import (
     greedy_actions,
     make_env,
 )
-from deepdispatch.agents.dqn import DispatchDQN, MaskedDQNPolicy
+from deepdispatch.agents.dqn import DispatchDQN, MaskedDQNPolicy, MlpDQNPolicy
 from deepdispatch.agents.numpy_q import Q_FILE, NumpyQ
 from deepdispatch.agents.profiles import DEFAULT_TRAIN, DQNHyper, MAHyper, resolve_hyper
 from deepdispatch.dynamics import Trajectory, simulate
@@ -193,7 +193,7 @@ def train(
     if demand_sampler is not None:
         env = SampledDemand(env, demand_sampler)
     env.reset(seed=seed)
-    policy = MaskedDQNPolicy if hyper.masking or hyper.dueling else "MlpPolicy"
+    policy = MaskedDQNPolicy if hyper.masking or hyper.dueling else MlpDQNPolicy
     # fused Adam: one kernel per step instead of ~10 foreach ops (78 vs 184 us a step on the MA
     # network); the same update up to float rounding
     policy_kwargs: dict[str, Any] = {"net_arch": list(hyper.net_arch), "optimizer_kwargs": {"fused": True}}
