@@ -4,9 +4,10 @@ The reference run (:func:`reference_run`) is session-scoped: the end-to-end chec
 (``test_pipeline_e2e.py``), the report in a browser, the SLURM run, the interrupted run
 and the determinism check (``test_infra.py``) all compare against, or look into, the same
 run directory, so the suite runs the workflow on ``config/test.yaml`` from scratch once
-for all of them. Under pytest-xdist a session fixture runs once per worker; the suite
-runs without ``-n`` (``.ci/run``), and the tests that use the run are in two modules, so
-``-n 2 --dist loadfile`` would run it twice, no more.
+for all of them. The suite runs on two pytest-xdist workers (``-n 2 --dist loadgroup``,
+pyproject.toml), and a session fixture runs once per worker that asks for it: every test
+that uses the run is in the xdist group ``reference_run``, so one worker runs it, once,
+and the other worker takes the unit tests meanwhile.
 """
 
 from __future__ import annotations

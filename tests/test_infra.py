@@ -50,8 +50,9 @@ from tests.conftest import (
 )
 
 # Under pytest-xdist the module must stay on one worker (its SLURM cluster is one per
-# machine): run it with --dist loadfile (or loadgroup: the group below) or without -n.
-pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("infra")]
+# machine), the worker of the reference run: the suite's --dist loadgroup and the group
+# below (tests/conftest.py), or --dist loadfile, or no -n.
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("reference_run")]
 SLURM_TEST = "test_slurm_profile_runs_the_test_config_through_sbatch"
 
 

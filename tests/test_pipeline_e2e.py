@@ -16,7 +16,7 @@ from deepdispatch.instance import load_instance
 from deepdispatch.plans import read_plan, replay_plan
 from tests.conftest import REPO, run_snakemake
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("reference_run")]  # tests/conftest.py
 
 TEST_CONFIG = str(REPO / "config/test.yaml")
 

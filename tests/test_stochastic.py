@@ -754,6 +754,7 @@ def test_rule_paths_and_run_settings():
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("reference_run")  # tests/conftest.py
 def test_stochastic_stage_of_the_reference_run(reference_run):
     """The default target on config/test.yaml (the suite's reference run) includes the
     stage: a pilot of 3 days, up to 5 by Stein's rule, every method (mpc_saa on the case)

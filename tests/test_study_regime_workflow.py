@@ -18,7 +18,7 @@ from deepdispatch.instance import load_instance
 from deepdispatch.plans import read_plan, replay_plan
 from tests.conftest import TEST_CONFIG, run_snakemake
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("reference_run")]  # tests/conftest.py
 
 CASE = "M3_N5_HDB"
 # a quick fit of the one test case: one pass, 3-point grids, no refinement
