@@ -150,10 +150,14 @@ class Cluster:
 def slurm_cluster(request):
     """The cluster of scripts/slurm_local.sh, stopped afterwards if this fixture started it."""
     _missing_prerequisite("SLURM", "sbatch")
-    if os.environ.get("PYTEST_XDIST_WORKER") and request.config.getoption("dist", "no") not in (
-            "loadfile", "loadscope", "loadgroup"):
-        pytest.skip("SLURM: under pytest-xdist run tests/test_infra.py with --dist loadfile: "
-                    "two workers would share (and stop) one cluster")
+    # On a pytest-xdist worker the option `dist` reads "no"; xdist sets `loadgroup` when the
+    # suite runs with --dist loadgroup (pyproject.toml), which keeps this module on one worker.
+    if os.environ.get("PYTEST_XDIST_WORKER") and not getattr(request.config.option, "loadgroup", False):
+        reason = ("under pytest-xdist run with --dist loadgroup (the suite's default): on any other "
+                  "distribution two workers could share (and stop) one cluster")
+        if os.environ.get("CI") == "true":
+            pytest.fail(f"SLURM: {reason}; CI must run this check")
+        pytest.skip(f"SLURM: {reason}")
     script = REPO / "scripts/slurm_local.sh"
     was_up = subprocess.run(["bash", str(script), "status"], capture_output=True).returncode == 0
     try:

@@ -195,7 +195,7 @@ def test_config_schema_refuses_negative_and_missing_groups(repo, tmp_path):
 
 def test_fit_recovers_known_parameters_on_a_synthetic_set():
     b = _builder()
-    settings = _settings(passes=3)
+    settings = _settings(passes=2)  # the second pass reaches the truth; a third repeats it
     truth = (b.start(settings).with_value(("prices", "day"), 0.3).with_value(("demand", "EVE", "base"), 2.0).with_value(("demand", "EVE", "v4"), 2.0)
              .with_value(("route_length_factor",), 1.05))  # fmt: skip
     targets = score_regime(b, {c: 1.0 for c in b.cases}, truth, settings).implied
