@@ -78,7 +78,7 @@ def file_hash(entry: dict) -> str:
 
 
 def lock_text(entries: list[dict]) -> str:
-    rows = sorted(((e["metadata"]["name"].lower(), e["metadata"]["version"], file_hash(e)) for e in entries))
+    rows = sorted((e["metadata"]["name"].lower(), e["metadata"]["version"], file_hash(e)) for e in entries)
     torch = next((v for n, v, _ in rows if n == "torch"), "not locked")
     lines = [HEADER.format(torch=f"torch {torch}")]
     lines += [f"{name}=={version} \\\n    --hash=sha256:{digest}\n" for name, version, digest in rows]
