@@ -1,7 +1,7 @@
 # deepdispatch: public data -> instances -> optimum, agents, baselines -> tables, figures.
 # Usage: `snakemake --cores 2` (full study) or a named target:
 #   snakemake --cores 2 instances | opt | baselines | train | evaluate | report | stochastic
-#   (not in the default run: scale_instances | scale | study_regime)
+#   (not in the default run: scale_instances | scale | study_regime | release)
 import os
 
 
@@ -84,3 +84,7 @@ rule study_regime:
     input:
         rules.report_study_regime.output,
         rules.replay_check_study_regime.output,
+
+
+# The publication bundle of the finished default run (results/release/); not in `all`.
+include: "workflow/rules/release.smk"
