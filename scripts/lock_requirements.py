@@ -17,7 +17,6 @@ in the lock: the README installs it afterwards with ``pip install --no-deps -e .
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import platform
 import subprocess
@@ -26,6 +25,8 @@ import tempfile
 import urllib.parse
 import urllib.request
 from pathlib import Path
+
+from deepdispatch.release import sha256_of_file
 
 REPO = Path(__file__).resolve().parents[1]
 LOCK = REPO / "requirements" / "lock.txt"
@@ -37,14 +38,6 @@ HEADER = """\
 # serve it, add --extra-index-url https://download.pytorch.org/whl/cpu).
 # Written by scripts/lock_requirements.py from pyproject.toml; do not edit by hand.
 """
-
-
-def _sha256_of_file(path: Path) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            digest.update(chunk)
-    return digest.hexdigest()
 
 
 def resolve(extras: str = "test") -> list[dict]:
@@ -68,13 +61,13 @@ def file_hash(entry: dict) -> str:
     url = info["url"]
     parsed = urllib.parse.urlparse(url)
     if parsed.scheme == "file":
-        return _sha256_of_file(Path(urllib.request.url2pathname(parsed.path)))
+        return sha256_of_file(Path(urllib.request.url2pathname(parsed.path)))
     name, version = entry["metadata"]["name"], entry["metadata"]["version"]
     with tempfile.TemporaryDirectory() as tmp:
         subprocess.run([sys.executable, "-m", "pip", "download", "--quiet", "--no-deps", "-d", tmp,
                         f"{name}=={version}"], check=True)
         (path,) = Path(tmp).iterdir()
-        return _sha256_of_file(path)
+        return sha256_of_file(path)
 
 
 def lock_text(entries: list[dict]) -> str:

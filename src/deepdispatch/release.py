@@ -35,7 +35,7 @@ from pathlib import Path
 import yaml
 
 __all__ = ["EPOCH", "NOT_SOURCE", "source_files", "write_source_tarball", "zenodo_metadata",
-           "copy_outputs", "write_checksums", "write_release"]
+           "copy_outputs", "write_checksums", "write_release", "sha256_of_file"]
 
 # 2000-01-01T00:00:00Z: the one modification time of every archive member (a fixed time,
 # so that the archive's bytes depend on the files' contents only)
@@ -138,7 +138,8 @@ def copy_outputs(results: str | os.PathLike, dest: str | os.PathLike, suffixes: 
     return copied
 
 
-def _sha256(path: Path) -> str:
+def sha256_of_file(path: str | os.PathLike) -> str:
+    """Hex SHA-256 of the file at ``path``, read in 1 MiB chunks."""
     digest = hashlib.sha256()
     with open(path, "rb") as f:
         for chunk in iter(lambda: f.read(1 << 20), b""):
@@ -152,7 +153,7 @@ def write_checksums(folder: str | os.PathLike) -> Path:
     folder = Path(folder)
     out = folder / CHECKSUMS
     files = sorted(p for p in folder.rglob("*") if p.is_file() and p != out)
-    out.write_text("".join(f"{_sha256(p)}  {p.relative_to(folder).as_posix()}\n" for p in files))
+    out.write_text("".join(f"{sha256_of_file(p)}  {p.relative_to(folder).as_posix()}\n" for p in files))
     return out
 
 
