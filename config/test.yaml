@@ -12,11 +12,13 @@ grid:
 train:
   methods: [ma_dqn, sa_dqn, ma_dqn_paper, sa_dqn_paper]
   sa_dqn_cases: [M3_N5_HDB]
+  # Short searches: a tenth of the default run's (every kind of search still runs).
+  rollout: {local_search_evals: 6000}
   # Short training (a few seconds per run): the test run checks the plumbing, not gaps.
   profiles:
     improved:
       ma_dqn: {episodes: 150, learning_starts: 300, eval_every_episodes: 10}
-      sa_dqn: {episodes: 300, learning_starts: 300, eval_every_episodes: 20}
+      sa_dqn: {episodes: 300, learning_starts: 300, eval_every_episodes: 20, demo_search_evals: 3000}
     paper:
       ma_dqn: {episodes: 150, learning_starts: 300}
       sa_dqn: {episodes: 300, learning_starts: 300}

@@ -37,8 +37,20 @@ def snakemake_argv(args: list[str], workdir: Path) -> list[str]:
     return snakemake_cmd() + ["--snakefile", str(REPO / "Snakefile"), "--directory", str(workdir), *args]
 
 
-def snakemake_env() -> dict[str, str]:
-    return dict(os.environ, MPLBACKEND="Agg")
+# snakemake-executor-plugin-slurm (2.8.0) runs `scontrol show config` when it is imported,
+# that is at every Snakemake start, wherever SLURM's client tools are installed (on a CI
+# machine, for the SLURM test): with no controller running, scontrol retries for about 9 s.
+# The runs that use no cluster point SLURM_CONF at a file that scontrol refuses at once.
+NO_CLUSTER_CONF = REPO / "tests/fixtures/slurm/no_cluster.conf"
+
+
+def snakemake_env(cluster: bool = False) -> dict[str, str]:
+    """The environment of a Snakemake run in a test; ``cluster``: it submits to SLURM
+    (then SLURM's client tools keep the machine's configuration)."""
+    env = dict(os.environ, MPLBACKEND="Agg")
+    if not cluster:
+        env["SLURM_CONF"] = str(NO_CLUSTER_CONF)
+    return env
 
 
 def run_snakemake(args: list[str], workdir: Path, timeout: int = 600) -> subprocess.CompletedProcess:
@@ -165,8 +177,16 @@ def tables_without_timings(run_dir: Path) -> dict[str, object]:
     return out
 
 
-def assert_same_tables(run_a: Path, run_b: Path) -> None:
+def assert_same_tables(run_a: Path, run_b: Path, *, part: bool = False) -> None:
+    """Every table of two runs agrees, timings aside.
+
+    ``part``: ``run_a`` made a part of ``run_b``'s targets (e.g. ``evaluate`` of ``all``),
+    so its tables are some of ``run_b``'s: each of them must be there and agree.
+    """
     a, b = tables_without_timings(run_a), tables_without_timings(run_b)
+    if part:
+        assert a and a.keys() <= b.keys(), sorted(set(a) - set(b))
+        b = {name: b[name] for name in a}
     assert a.keys() == b.keys(), sorted(set(a) ^ set(b))
     differ = sorted(name for name in a if a[name] != b[name])
     assert not differ, f"tables differ (timings aside) between {run_a} and {run_b}: {differ}"

@@ -1,19 +1,21 @@
 """The workflow on real infrastructure (docs/infrastructure.md).
 
 - a real one-node SLURM cluster on this machine (``scripts/slurm_local.sh``): the
-  ``profiles/slurm`` profile runs ``config/test.yaml`` through sbatch to the same
-  profit table as a local run;
+  ``profiles/slurm`` profile runs the ``evaluate`` target of ``config/test.yaml``
+  through sbatch to the same tables as a local run;
 - the ``snakemake --report`` page in headless Chromium (``scripts/report_browser_check.py``):
   it renders, requests nothing from the network, logs no console error, and shows every
   figure and table the report rules declare;
-- a run killed with SIGKILL in the middle of a training job resumes after
+- a run (``evaluate`` of ``config/test.yaml``) killed with SIGKILL in the middle of a
+  training job resumes after
   ``--unlock`` with ``--rerun-incomplete`` (README "After an interruption"), reruns only
   the jobs that had not finished, and ends with the same tables as an uninterrupted run;
 - determinism: two runs from an empty directory give the same profit table byte for
   byte, timing columns aside.
 
 Every comparison is against the session's reference run (``tests/conftest.py``), so the
-module adds two runs of the workflow: the interrupted one, and one through SLURM, which
+module adds two part runs of the workflow (:data:`PART_TARGET`): the interrupted one,
+and one through SLURM, which
 goes on in the background beside the interrupted run and the browser checks (it mostly
 waits on the scheduler) and whose test, last in the module, waits for it (CI time:
 docs/infrastructure.md). The SLURM and Chromium checks need Linux, root and apt-get (they
@@ -54,6 +56,14 @@ from tests.conftest import (
 # below (tests/conftest.py), or --dist loadfile, or no -n.
 pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("reference_run")]
 SLURM_TEST = "test_slurm_profile_runs_the_test_config_through_sbatch"
+# The target of the interrupted run and of the SLURM run. Both check how jobs are
+# scheduled, killed, resumed and submitted, which is the same for every rule (all rules
+# are script rules with one thread and the same kinds of resources), so they make the
+# study grid's part of config/test.yaml: inputs, the instance, the optimum, the
+# baselines, the four trainings, the rollouts and the evaluation (about half of `all`'s
+# job time). The stochastic and report stages run in the reference run they are
+# compared with.
+PART_TARGET = "evaluate"
 
 
 def _prerequisite_missing(binary: str) -> str | None:
@@ -224,12 +234,12 @@ def slurm_run(slurm_cluster, tmp_path_factory):
     base = tmp_path_factory.mktemp("slurm")
     work = base / "run"
     work.mkdir()
-    args = ["--profile", str(REPO / "profiles/slurm"), "--configfile", str(TEST_CONFIG),
+    args = [PART_TARGET, "--profile", str(REPO / "profiles/slurm"), "--configfile", str(TEST_CONFIG),
             *slurm_override(slurm_cluster.partition)]
     log = base / "snakemake.log"
     with open(log, "w") as out:
         proc = subprocess.Popen(snakemake_argv(args, work), stdout=out, stderr=subprocess.STDOUT,
-                                stdin=subprocess.DEVNULL, env=snakemake_env(), cwd=work,
+                                stdin=subprocess.DEVNULL, env=snakemake_env(cluster=True), cwd=work,
                                 start_new_session=True)
     run = SlurmRun(work, log, proc, time.monotonic())
     try:
@@ -277,7 +287,7 @@ def _kill_during_training(work: Path, log: Path, timeout: float = 900) -> tuple[
     other job is half-way through writing its outputs, so the jobs Snakemake reported as
     finished are exactly those that finished.
     """
-    args = ["--cores", "2", "--configfile", str(TEST_CONFIG)]
+    args = [PART_TARGET, "--cores", "2", "--configfile", str(TEST_CONFIG)]
     with open(log, "w") as out:
         proc = subprocess.Popen(snakemake_argv(args, work), stdout=out, stderr=subprocess.STDOUT,
                                 stdin=subprocess.DEVNULL, env=snakemake_env(), cwd=work,
@@ -313,16 +323,16 @@ def _kill_during_training(work: Path, log: Path, timeout: float = 900) -> tuple[
 
 @pytest.fixture(scope="module")
 def interrupted_run(tmp_path_factory, request) -> Interrupted:
-    """config/test.yaml from an empty directory, killed mid-training, then resumed as
-    README "After an interruption" says: --unlock, then the same command with
-    --rerun-incomplete."""
+    """:data:`PART_TARGET` of config/test.yaml from an empty directory, killed
+    mid-training, then resumed as README "After an interruption" says: --unlock, then
+    the same command with --rerun-incomplete."""
     _start_slurm_run_beside(request)
     base = tmp_path_factory.mktemp("interrupted")
     work = base / "run"
     work.mkdir()
     first, killed = _kill_during_training(work, base / "first.log")
     rec = Interrupted(work, first, "", "", killed, mtimes(work))
-    args = ["--cores", "2", "--configfile", str(TEST_CONFIG)]
+    args = [PART_TARGET, "--cores", "2", "--configfile", str(TEST_CONFIG)]
     # A SIGKILLed Snakemake cannot release its lock: the plain rerun is refused.
     res = run_snakemake(args, work, timeout=300)
     rec.locked = res.stdout + res.stderr
@@ -359,17 +369,18 @@ def test_interrupted_run_resumes_and_reruns_only_what_was_unfinished(interrupted
         assert f in run.after, f"{f} of a killed job was not made again"
 
     # The same tables as an uninterrupted run (timings aside).
-    assert_same_tables(run.work, reference_run)
+    assert {"profit.csv", "gap_summary.csv", "replay_check.csv"} <= {p.name for p in (run.work / "results/tables").iterdir()}
+    assert_same_tables(run.work, reference_run, part=True)
 
 
 def test_two_runs_give_the_same_profit_table(interrupted_run, reference_run):
     """Determinism: profit.csv of two runs from an empty directory agrees byte for byte
-    apart from the timing columns (and so do all tables: see the test above).
+    apart from the timing columns (and so do the other tables it has: see the test above).
 
     The second run is the interrupted one: it also started in an empty directory and
-    shares nothing with the reference run, and half of its jobs (training, rollout, the
-    evaluation and report) ran in a second Snakemake process; using it saves CI a fourth
-    run of the workflow. The SLURM test compares a third such run.
+    shares nothing with the reference run, and its later jobs (training, rollout, the
+    evaluation) ran in a second Snakemake process; using it saves CI a fourth run of the
+    workflow. The SLURM test compares a third such run.
     """
     a = profit_without_timings(reference_run)
     b = profit_without_timings(interrupted_run.work)
@@ -472,7 +483,7 @@ def test_slurm_profile_runs_the_test_config_through_sbatch(slurm_run, reference_
 
     # ... to the same results as the local run.
     assert profit_without_timings(work) == profit_without_timings(reference_run)
-    assert_same_tables(work, reference_run)
+    assert_same_tables(work, reference_run, part=True)
     print(f"SLURM run of config/test.yaml: {len(remote)} sbatch jobs, {seconds:.0f} s")
 
 

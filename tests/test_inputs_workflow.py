@@ -16,6 +16,7 @@ import pytest
 import yaml
 
 from deepdispatch.instance import load_instance
+from tests.conftest import snakemake_env
 
 ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = Path(sys.executable).with_name("snakemake")
@@ -38,7 +39,7 @@ def _smk(snakefile: Path, workdir: Path, *args: str, extra_config: Path | None =
     # --configfile takes several values, so it comes last, after the targets
     cmd = [str(SNAKEMAKE), *args, "--snakefile", str(snakefile), "--directory", str(workdir), "--cores", "1",
            "--configfile", *configs]  # fmt: skip
-    env = {**os.environ, "PATH": f"{SNAKEMAKE.parent}:{os.environ['PATH']}"}
+    env = {**snakemake_env(), "PATH": f"{SNAKEMAKE.parent}:{os.environ['PATH']}"}
     res = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
     assert res.returncode == 0, res.stdout + res.stderr
     return res.stdout + res.stderr

@@ -349,3 +349,36 @@ def test_unknown_start_policy_is_rejected():
 
     with pytest.raises(OptimizeError, match="unknown start policy"):
         solve_flow(synthetic_instance(3, 4, 6, 0), start="lp")
+
+
+@pytest.mark.parametrize("sign", ["==", "<="])
+def test_rows_constraint_adds_exactly_the_rows_of_its_matrix(sign):
+    """Rows of very different lengths land in different blocks; together the blocks are
+    the matrix's rows, each once, with its coefficients, sign and right-hand side."""
+    import linopy
+    import xarray as xr
+    from scipy import sparse
+
+    from deepdispatch.optimize.flow import _rows_constraint
+
+    rng = np.random.default_rng(5)
+    n_rows, n_cols = 40, 300
+    lengths = rng.choice([1, 2, 3, 7, 20, 150], size=n_rows)
+    rows = np.repeat(np.arange(n_rows), lengths)
+    cols = np.concatenate([rng.choice(n_cols, size=k, replace=False) for k in lengths])
+    vals = rng.integers(1, 9, size=rows.size) * rng.choice([-1.0, 1.0], size=rows.size)
+    mat = sparse.csr_matrix((vals, (rows, cols)), shape=(n_rows, n_cols))
+    rhs = rng.integers(0, 5, size=n_rows).astype(float)
+    m = linopy.Model()
+    x = m.add_variables(lower=xr.DataArray(np.zeros(n_cols), dims=["c"]), name="x")
+    _rows_constraint(m, mat, x.labels.values.reshape(-1), sign, rhs, "r")
+    assert len(m.constraints) == len(np.unique(np.ceil(np.log2(lengths))))
+    got_rows = np.concatenate([m.constraints[n].data.coords[f"{n}_row"].values for n in m.constraints])
+    assert sorted(got_rows.tolist()) == list(range(n_rows))
+    A = m.matrices.A.toarray()
+    assert A.shape == (n_rows, n_cols)
+    np.testing.assert_array_equal(A, mat.toarray()[got_rows][:, m.matrices.vlabels])
+    np.testing.assert_array_equal(m.matrices.b, rhs[got_rows])
+    assert set(m.matrices.sense) == {"=" if sign == "==" else "<"}
+    with pytest.raises(ValueError):
+        _rows_constraint(m, mat, x.labels.values.reshape(-1), ">=", rhs, "bad")

@@ -24,7 +24,6 @@ from typing import Any
 import numpy as np
 import pandas as pd
 import yaml
-from scipy.stats import bootstrap
 
 from deepdispatch.results import method_rank, study_method
 
@@ -209,6 +208,10 @@ def mean_ci(values, confidence: float = 0.95) -> tuple[float, float]:
         return float("nan"), float("nan")
     if x.size == 1 or np.all(x == x[0]):
         return float(x[0]), float(x[0])
+    # Imported here: scipy.stats takes about 2 s to import, and most of the report jobs
+    # that import this module (for load_study, the tables' order) never bootstrap.
+    from scipy.stats import bootstrap
+
     res = bootstrap((x,), np.mean, confidence_level=confidence, n_resamples=BOOTSTRAP_RESAMPLES,
                     method="percentile", rng=np.random.default_rng(BOOTSTRAP_SEED))
     return float(res.confidence_interval.low), float(res.confidence_interval.high)

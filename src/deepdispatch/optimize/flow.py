@@ -141,7 +141,14 @@ def _rows_constraint(
     constraint block as a dense (rows, terms) array, so rows are grouped by their number
     of terms (buckets of powers of two, one block each) to keep memory within twice the
     non-zeros even when a few rows (recharge nodes) have thousands of terms.
+
+    Each block's data (coefficients, variables, sign, right-hand side) is handed to
+    linopy as a ready :class:`linopy.Constraint`: the operator path (``expr <= rhs``)
+    aligns and merges xarray objects once more per block, which was about half of the
+    build time of a small model; the rows, and the model HiGHS receives, are the same.
     """
+    if sign not in ("==", "<="):
+        raise ValueError(sign)
     mat = sparse.csr_matrix(mat)
     mat.eliminate_zeros()
     n_rows = mat.shape[0]
@@ -162,23 +169,16 @@ def _rows_constraint(
         vars_[row, pos] = labels[sub.indices]
         coeffs[row, pos] = sub.data
         dim = f"{name}_{b}_row"
-        coords = {dim: rows_b}
-        ds = xr.Dataset(
+        data = xr.Dataset(
             {
-                "vars": ((dim, TERM_DIM), vars_),
                 "coeffs": ((dim, TERM_DIM), coeffs),
-                "const": ((dim,), np.zeros(rows_b.size)),
+                "vars": ((dim, TERM_DIM), vars_),
+                "sign": ((dim,), np.full(rows_b.size, "=" if sign == "==" else sign)),
+                "rhs": ((dim,), rhs[rows_b]),
             },
-            coords=coords,
+            coords={dim: rows_b},
         )
-        expr = linopy.LinearExpression(ds, m)
-        rhs_da = xr.DataArray(rhs[rows_b], coords=coords, dims=[dim])
-        if sign == "==":
-            m.add_constraints(expr == rhs_da, name=f"{name}_{b}")
-        elif sign == "<=":
-            m.add_constraints(expr <= rhs_da, name=f"{name}_{b}")
-        else:
-            raise ValueError(sign)
+        m.add_constraints(linopy.Constraint(data, m, skip_broadcast=True), name=f"{name}_{b}")
 
 
 @dataclass(frozen=True)
