@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import warnings
 
 import numpy as np
@@ -19,7 +20,8 @@ from deepdispatch.envs import (
 )
 from deepdispatch.envs.common import outcome_reward, reward_scales
 from deepdispatch.envs.joint import joint_action_table
-from deepdispatch.synthetic import synthetic_instance
+from deepdispatch.plans import default_placement
+from deepdispatch.synthetic import synthetic_instance, synthetic_instance_dict
 
 PLACEMENT = np.array([1, 1, 2, 2, 3])
 
@@ -48,6 +50,55 @@ def test_check_env_joint(inst, obs_mask):
 @pytest.mark.parametrize("flags", [{}, {"obs_mask": True, "obs_extra": True}])
 def test_pettingzoo_api(inst, flags):
     _quiet(api_test, MultiDispatchEnv(inst, PLACEMENT, **flags), num_cycles=200)
+
+
+@pytest.fixture
+def instance_file(tmp_path):
+    path = tmp_path / "M3_N5_TEST.json"
+    path.write_text(json.dumps(synthetic_instance_dict(3, 5, seed=1)))
+    return path
+
+
+@pytest.mark.parametrize("env_id, kwargs", [
+    ("deepdispatch/JointDispatch-v0", {}),
+    ("deepdispatch/JointDispatch-v0", {"reward": "dollar", "obs_mask": True}),
+    ("deepdispatch/SequentialDispatch-v0", {}),
+    ("deepdispatch/SequentialDispatch-v0", {"reward": "dollar", "obs_mask": True, "obs_extra": True}),
+])  # fmt: skip
+def test_registered_ids_make_checked_environments_from_an_instance_file(instance_file, env_id, kwargs):
+    import gymnasium as gym
+
+    import deepdispatch.envs as E
+
+    assert env_id in (E.JOINT_ENV_ID, E.SEQUENTIAL_ENV_ID)
+    env = gym.make(env_id, instance=str(instance_file), **kwargs)
+    _quiet(check_env, env.unwrapped, skip_render_check=True)
+    inst = env.unwrapped.inst
+    assert inst.source == str(instance_file)
+    # no placement given: the deterministic fill, which the pipeline's CLI commands also use
+    expected = default_placement(inst)
+    assert expected.tolist() == [1, 1, 2, 2, 3]
+    placement = env.unwrapped.placement if env_id == E.JOINT_ENV_ID else env.unwrapped.core.placement
+    assert np.array_equal(placement, expected)
+    # an episode ends by itself: T steps (T * N decisions), no time limit wrapper needed
+    _, info = env.reset(seed=0)
+    n, done = 0, False
+    while not done:
+        _, _, terminated, truncated, info = env.step(int(np.flatnonzero(info["action_mask"])[0]))
+        n, done = n + 1, terminated or truncated
+    assert not truncated and n == inst.T * (1 if env_id == E.JOINT_ENV_ID else inst.N)
+
+
+def test_environments_take_an_instance_a_path_or_its_dict_and_check_the_placement(inst, instance_file):
+    data = json.loads(instance_file.read_text())
+    envs = [SequentialDispatchEnv(x) for x in (inst, instance_file, str(instance_file), data)]
+    obs = [e.reset(seed=0)[0] for e in envs]
+    assert all(np.array_equal(o, obs[0]) for o in obs)
+    assert np.array_equal(MultiDispatchEnv(instance_file).core.placement, default_placement(inst))
+    with pytest.raises(TypeError, match="instance must be an Instance, a path or a dict"):
+        JointDispatchEnv(5)
+    with pytest.raises(Exception, match="placement"):
+        JointDispatchEnv(inst, [1, 1, 1, 1])  # four aircraft for N = 5
 
 
 def test_table1_decoder_order():

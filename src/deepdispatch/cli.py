@@ -1,4 +1,4 @@
-"""Command line: ``deepdispatch <command> ...`` on any SPEC section 8 instance file.
+"""Command line: ``deepdispatch <command> ...`` on any instance file (docs/spec.md, section 8).
 
 The pipeline's workflow scripts call the same library functions as these commands.
 Each command's body lives in one small function here; the work is in the library.
@@ -10,6 +10,7 @@ import argparse
 import logging
 import sys
 
+from deepdispatch import __version__
 from deepdispatch.agents.profiles import DEFAULT_TRAIN
 from deepdispatch.stochastic.cli import add_online_parser
 
@@ -91,35 +92,38 @@ def _cmd_online(args: argparse.Namespace) -> int:
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="deepdispatch", description=__doc__.splitlines()[0])
     p.add_argument("-v", "--verbose", action="store_true", help="log at DEBUG level")
+    p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
 
     r = sub.add_parser("replay", help="replay PLAN.csv on INSTANCE.json and print its profit")
-    r.add_argument("instance")
-    r.add_argument("plan")
+    r.add_argument("instance", help="instance JSON (results/instances/CASE.json)")
+    r.add_argument("plan", help="plan CSV (results/plans/METHOD/.../CASE.csv)")
     r.set_defaults(func=_cmd_replay)
 
     b = sub.add_parser("baseline", help="run a baseline policy (greedy or random)")
-    b.add_argument("policy", choices=["greedy", "random"])
-    b.add_argument("instance")
+    b.add_argument("policy", choices=["greedy", "random"], help="the baseline")
+    b.add_argument("instance", help="instance JSON")
     b.add_argument("--out", required=True, help="plan CSV to write")
-    b.add_argument("--placement", help="plan CSV whose t=0 locations give the initial placement "
-                   "(default: the optimiser's plan if given, else a deterministic fill)")
-    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--placement", help="plan CSV whose t=0 locations give the initial placement, e.g. "
+                   "the optimiser's plan, from which the pipeline starts every method (default: a "
+                   "deterministic fill of the pads, deepdispatch.plans.default_placement)")
+    b.add_argument("--seed", type=int, default=0, help="random: the draws' seed")
     b.set_defaults(func=_cmd_baseline)
 
     s = sub.add_parser("solve", help="solve INSTANCE.json exactly (linopy + HiGHS)")
-    s.add_argument("instance")
+    s.add_argument("instance", help="instance JSON")
     s.add_argument("--out", help="plan CSV to write")
-    s.add_argument("--time-limit", type=float, default=600.0, help="seconds")
-    s.add_argument("--gap", type=float, default=0.0, help="relative MIP gap")
-    s.add_argument("--threads", type=int, default=1)
-    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--time-limit", type=float, default=600.0, help="HiGHS time limit, seconds")
+    s.add_argument("--gap", type=float, default=0.0, help="relative MIP gap at which HiGHS stops")
+    s.add_argument("--threads", type=int, default=1, help="HiGHS threads")
+    s.add_argument("--seed", type=int, default=0, help="HiGHS random seed")
     s.set_defaults(func=_cmd_solve)
 
     t = sub.add_parser("train", help="train ma_dqn or sa_dqn on INSTANCE.json")
-    t.add_argument("instance")
-    t.add_argument("--method", choices=["ma_dqn", "sa_dqn"], default="ma_dqn")
-    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("instance", help="instance JSON")
+    t.add_argument("--method", choices=["ma_dqn", "sa_dqn"], default="ma_dqn",
+                   help="multi-agent (one shared network, aircraft in turn) or joint-action DQN")
+    t.add_argument("--seed", type=int, default=0, help="training seed")
     t.add_argument("--out", required=True, help="output directory")
     t.add_argument("--placement", help="plan CSV whose t=0 locations give the initial placement")
     t.add_argument("--timesteps", type=int, help="override the configured training steps")
@@ -129,7 +133,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     o = sub.add_parser("rollout", help="improve a trained run's greedy plan by rollout")
     o.add_argument("run", help="training output directory (q_network.npz, hyperparameters.json)")
-    o.add_argument("instance")
+    o.add_argument("instance", help="instance JSON")
     o.add_argument("--out", required=True, help="plan CSV to write")
     o.add_argument("--placement", help="plan CSV whose t=0 locations give the initial placement "
                    "(default: the run's own)")

@@ -9,18 +9,44 @@
 
 Every real transition goes through :func:`deepdispatch.dynamics.step`; action masks are
 offered to agents but never change the dynamics.
+
+Importing this package registers the two Gymnasium environments (docs/rl.md)::
+
+    import gymnasium as gym
+    import deepdispatch.envs
+
+    env = gym.make("deepdispatch/JointDispatch-v0", instance="results/instances/M3_N5_HDB.json")
+    env = gym.make("deepdispatch/SequentialDispatch-v0", instance=..., reward="dollar")
+
+The keyword arguments are those of the classes (``placement`` defaults to a deterministic
+fill). The PettingZoo environment is the class itself: ``MultiDispatchEnv(instance)``.
 """
 
-from deepdispatch.envs.common import REWARD_TYPES, reward_scales
+import gymnasium as gym
+
+from deepdispatch.envs.common import REWARD_TYPES, env_instance, env_placement, reward_scales
 from deepdispatch.envs.joint import JointDispatchEnv, decode_joint_action, encode_joint_action
 from deepdispatch.envs.multi import MultiDispatchEnv, SequentialDispatchEnv
 
 __all__ = [
     "REWARD_TYPES",
     "reward_scales",
+    "env_instance",
+    "env_placement",
     "JointDispatchEnv",
     "decode_joint_action",
     "encode_joint_action",
     "MultiDispatchEnv",
     "SequentialDispatchEnv",
+    "JOINT_ENV_ID",
+    "SEQUENTIAL_ENV_ID",
 ]
+
+JOINT_ENV_ID = "deepdispatch/JointDispatch-v0"
+SEQUENTIAL_ENV_ID = "deepdispatch/SequentialDispatch-v0"
+
+# An episode ends by itself after T steps (T * N decisions): no time limit on top.
+for _id, _entry in ((JOINT_ENV_ID, "deepdispatch.envs.joint:JointDispatchEnv"),
+                    (SEQUENTIAL_ENV_ID, "deepdispatch.envs.multi:SequentialDispatchEnv")):
+    if _id not in gym.registry:
+        gym.register(id=_id, entry_point=_entry)

@@ -24,13 +24,21 @@ change the dynamics: every action is applied by :func:`deepdispatch.dynamics.ste
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
 from deepdispatch.dynamics import step as dynamics_step
-from deepdispatch.envs.common import FastArrays, dollar_info, outcome_reward, reward_scales
+from deepdispatch.envs.common import (
+    FastArrays,
+    dollar_info,
+    env_instance,
+    env_placement,
+    outcome_reward,
+    reward_scales,
+)
 from deepdispatch.instance import Instance
 
 __all__ = ["decode_joint_action", "encode_joint_action", "joint_action_table", "JointDispatchEnv"]
@@ -71,7 +79,9 @@ def joint_action_table(M: int, N: int) -> np.ndarray:
 class JointDispatchEnv(gym.Env):
     """Gymnasium env: one joint action per step, T steps per episode.
 
-    inst: the instance; placement: (N,) initial vertiport ids (batteries start full);
+    instance: the instance, or the path of its file (:func:`~deepdispatch.envs.common.env_instance`);
+    placement: (N,) initial vertiport ids (batteries start full), None for the
+    deterministic fill (:func:`~deepdispatch.envs.common.env_placement`);
     reward: "paper" or "dollar" (see :mod:`deepdispatch.envs.common`);
     obs_mask: append the action mask to the observation; max_actions: refuse
     instances whose (M+1)**N is larger (the decoded action table needs A x N ints).
@@ -79,15 +89,14 @@ class JointDispatchEnv(gym.Env):
 
     metadata = {"render_modes": []}
 
-    def __init__(self, inst: Instance, placement, reward: str = "paper", *,
+    def __init__(self, instance: Instance | str | os.PathLike, placement=None, reward: str = "paper", *,
                  obs_mask: bool = False, max_actions: int = 100_000):
         super().__init__()
-        self.inst = inst
+        self.inst = inst = env_instance(instance)
         self.fa = FastArrays.of(inst)
         self.reward_type = reward
         self.scales = reward_scales(inst, reward)
-        self.placement = np.asarray(placement, dtype=np.int64)
-        inst.check_placement(self.placement)
+        self.placement = env_placement(inst, placement)
         M, N = inst.M, inst.N
         self.n_actions = (M + 1) ** N
         if self.n_actions > max_actions:

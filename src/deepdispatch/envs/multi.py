@@ -61,6 +61,7 @@ above the instance's d_max gives demand features above 1.
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import gymnasium as gym
@@ -68,7 +69,14 @@ import numpy as np
 from pettingzoo import AECEnv
 
 from deepdispatch.dynamics import step as dynamics_step
-from deepdispatch.envs.common import FastArrays, dollar_info, outcome_reward, reward_scales
+from deepdispatch.envs.common import (
+    FastArrays,
+    dollar_info,
+    env_instance,
+    env_placement,
+    outcome_reward,
+    reward_scales,
+)
 from deepdispatch.instance import Instance
 
 __all__ = ["SequentialCore", "MultiDispatchEnv", "SequentialDispatchEnv"]
@@ -89,8 +97,7 @@ class SequentialCore:
         self.fa = fa = FastArrays.of(inst)
         self.reward_type = reward
         self.scales = reward_scales(inst, reward)
-        self.placement = np.asarray(placement, dtype=np.int64)
-        inst.check_placement(self.placement)
+        self.placement = env_placement(inst, placement)
         self.obs_mask, self.obs_extra = obs_mask, obs_extra
         N, M, R = fa.N, fa.M, fa.routes_j.size
         self.o_bat = 1
@@ -330,16 +337,18 @@ class SequentialDispatchEnv(gym.Env):
     components of the decision (see module docstring), ``step_closed`` (when it is,
     ``aircraft_rewards``: (N,) every aircraft's real reward of the closed step) and
     ``action_mask`` (int8 (M+1,)) of the next aircraft to decide. The StepOutcome of the last closed step is
-    ``env.core.last_outcome``.
+    ``env.core.last_outcome``. ``instance``, ``placement``, ``reward``: as
+    :class:`~deepdispatch.envs.joint.JointDispatchEnv`; ``obs_mask``, ``obs_extra``: the
+    optional observation blocks of the module docstring.
     """
 
     metadata = {"render_modes": []}
 
-    def __init__(self, inst: Instance, placement, reward: str = "paper", *,
+    def __init__(self, instance: Instance | str | os.PathLike, placement=None, reward: str = "paper", *,
                  obs_mask: bool = False, obs_extra: bool = False):
         super().__init__()
+        self.inst = inst = env_instance(instance)
         self.core = SequentialCore(inst, placement, reward, obs_mask=obs_mask, obs_extra=obs_extra)
-        self.inst = inst
         self.reward_type = reward
         self.observation_space = self.core.observation_space
         self.action_space = gym.spaces.Discrete(inst.M + 1)
@@ -388,15 +397,16 @@ class MultiDispatchEnv(AECEnv):
     Rewards: when a step closes, every aircraft gets its real reward of that step
     (zero at other decisions). ``infos[agent]``: ``action_mask`` (int8 (M+1,)) and, at
     a step's close, the step's dollar components. All agents terminate after step T-1.
+    Arguments as :class:`SequentialDispatchEnv`.
     """
 
     metadata = {"render_modes": [], "name": "deepdispatch_multi_v0", "is_parallelizable": False}
 
-    def __init__(self, inst: Instance, placement, reward: str = "paper", *,
+    def __init__(self, instance: Instance | str | os.PathLike, placement=None, reward: str = "paper", *,
                  obs_mask: bool = False, obs_extra: bool = False):
         super().__init__()
+        self.inst = inst = env_instance(instance)
         self.core = SequentialCore(inst, placement, reward, obs_mask=obs_mask, obs_extra=obs_extra)
-        self.inst = inst
         self.possible_agents = [f"aircraft_{i}" for i in range(inst.N)]
         self._index = {a: i for i, a in enumerate(self.possible_agents)}
         self._act_space = gym.spaces.Discrete(inst.M + 1)

@@ -26,9 +26,10 @@ def add_online_parser(sub, func) -> None:
     from deepdispatch.stochastic.defaults import DEFAULTS, METHODS
 
     o = sub.add_parser("online", help="run one online method (or hindsight) on sampled days")
-    o.add_argument("method", choices=[*METHODS, *TRAINED_METHODS])
-    o.add_argument("instance", help="instance JSON (SPEC section 8): its demand is the mean")
-    o.add_argument("scenarios", help="scenario CSV (SPEC section 9): the days")
+    o.add_argument("method", choices=list(dict.fromkeys([*METHODS, *TRAINED_METHODS])),
+                   help="the online method, or hindsight (each day solved knowing it)")
+    o.add_argument("instance", help="instance JSON: its demand is the mean day")
+    o.add_argument("scenarios", help="scenario CSV of the days (results/stochastic/scenarios/CASE.csv)")
     o.add_argument("--out", required=True, help="plans CSV to write (plan columns plus scenario)")
     o.add_argument("--placement", help="plan CSV whose t=0 locations give the initial placement and whose "
                    "actions opt_plan executes (default: the instance's optimum, solved here; for a "

@@ -1,0 +1,61 @@
+"""docs/rl.md as a user runs it: its Python snippets, then its shell commands, on an
+instance file where the page expects one (a synthetic M = 3, N = 5 case; a shorter
+training than the page's, which is the only change)."""
+
+from __future__ import annotations
+
+import json
+import re
+import shlex
+
+import pytest
+
+from deepdispatch.cli import main
+from deepdispatch.synthetic import synthetic_instance_dict
+from tests.conftest import REPO
+
+PAGE = REPO / "docs/rl.md"
+PAGE_STEPS = "total_timesteps=20_000"
+
+
+def _blocks(lang: str) -> list[str]:
+    return re.findall(rf"^```{lang}\n(.*?)^```", PAGE.read_text(), flags=re.M | re.S)
+
+
+def test_the_page_trains_scores_and_plays_as_it_says(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    case = tmp_path / "results/instances/M3_N5_HDB.json"
+    case.parent.mkdir(parents=True)
+    case.write_text(json.dumps(synthetic_instance_dict(3, 5, seed=1)))
+    python, shell = _blocks("python"), _blocks("bash")
+    assert len(python) == 2 and len(shell) == 1
+    train, multi = python
+    assert PAGE_STEPS in train and len(train.strip().splitlines()) <= 22
+    namespace: dict = {}
+    exec(compile(train.replace(PAGE_STEPS, "total_timesteps=1_500"), str(PAGE), "exec"), namespace)
+    plan = tmp_path / "my_dqn.csv"
+    assert plan.exists()
+    game = namespace["game"]
+    assert game.t == game.inst.T  # the greedy episode ran to its end
+    exec(compile(multi, str(PAGE), "exec"), {})
+
+    profits = []
+    for line in shell[0].strip().splitlines():
+        argv = shlex.split(line)
+        assert argv[0] == "deepdispatch"
+        capsys.readouterr()
+        assert main(argv[1:]) == 0, line
+        out = capsys.readouterr().out
+        profits.append(float(re.search(r"\$(-?[\d,]+\.\d+)", out).group(1).replace(",", "")))
+    dqn, opt = profits
+    assert dqn <= opt + 0.01  # the optimum is an upper bound on the trained plan
+    assert (tmp_path / "opt.csv").exists()
+
+
+@pytest.mark.parametrize("env_id", ["deepdispatch/JointDispatch-v0", "deepdispatch/SequentialDispatch-v0"])
+def test_the_page_names_the_registered_ids(env_id):
+    import gymnasium as gym
+
+    import deepdispatch.envs  # noqa: F401
+
+    assert env_id in PAGE.read_text() and env_id in gym.registry
