@@ -118,7 +118,7 @@ class Instance:
             e = errors[0]
             raise InstanceError(
                 f"{source}: key '{_json_path(e.absolute_path)}': {e.message} "
-                f"(SPEC section 8 instance format)"
+                f"(docs/spec.md section 8 instance format)"
             )
 
         def fail(key: str, msg: str) -> None:
@@ -162,7 +162,7 @@ class Instance:
                 fail(
                     key,
                     f"route ({j}, {k}) is {mi:.3f} mi, longer than the range "
-                    f"{range_miles} mi (SPEC section 1 feasibility)",
+                    f"{range_miles} mi (docs/spec.md section 1 feasibility)",
                 )
             miles[j, k] = mi
             feasible[j, k] = True

@@ -132,7 +132,7 @@ def write_plan(path: str | Path, inst: Instance, traj: Trajectory) -> None:
 # --------------------------------------------------------------------------- import
 def _fail(source: str, column: str | None, msg: str) -> None:
     where = f"column '{column}'" if column else "plan"
-    raise PlanError(f"{source}: {where}: {msg} (SPEC section 8 plan format)")
+    raise PlanError(f"{source}: {where}: {msg} (docs/spec.md section 8 plan format)")
 
 
 def _validate_frame(df: pd.DataFrame, source: str, inst: Instance | None,
@@ -218,7 +218,7 @@ def read_plan(path: str | Path, inst: Instance | None = None) -> pd.DataFrame:
     except FileNotFoundError:
         raise PlanError(f"{path}: plan file not found") from None
     except pd.errors.EmptyDataError:
-        raise PlanError(f"{path}: plan file is empty (SPEC section 8 plan format)") from None
+        raise PlanError(f"{path}: plan file is empty (docs/spec.md section 8 plan format)") from None
     except (pd.errors.ParserError, UnicodeDecodeError) as exc:
         raise PlanError(f"{path}: not a readable CSV ({exc})") from None
     out = _validate_frame(df, str(path), inst)

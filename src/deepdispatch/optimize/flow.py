@@ -123,7 +123,7 @@ def validate_for_optimizer(inst: Instance) -> None:
         j, k = (int(v) for v in np.argwhere(too_long)[0])
         raise OptimizeError(
             f"{src}: route ({j}, {k}) is {inst.miles[j, k]:.3f} mi, longer than the aircraft "
-            f"range {inst.range_miles} mi: it could never be flown (SPEC section 1)"
+            f"range {inst.range_miles} mi: it could never be flown (docs/spec.md section 1)"
         )
     if (inst.demand < 0).any():
         t, j, k = (int(v) for v in np.argwhere(inst.demand < 0)[0])

@@ -50,7 +50,7 @@ class PlanArrays:
     def __init__(self, df: pd.DataFrame):
         missing = [c for c in PLAN_COLUMNS if c not in df.columns]
         if missing:
-            raise ValueError(f"plan lacks columns {missing} (SPEC section 8)")
+            raise ValueError(f"plan lacks columns {missing} (docs/spec.md section 8)")
         df = df.sort_values(["t", "aircraft"])
         self.T = int(df["t"].max()) + 1
         self.N = int(df["aircraft"].max()) + 1

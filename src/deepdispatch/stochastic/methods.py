@@ -257,7 +257,7 @@ def read_day_plans(path: str | Path) -> dict[int, pd.DataFrame]:
     """A stochastic plan file split by scenario (each frame checked on replay)."""
     df = pd.read_csv(path)
     if "scenario" not in df.columns:
-        raise ValueError(f"{path}: column 'scenario' missing (SPEC section 9 stochastic plan)")
+        raise ValueError(f"{path}: column 'scenario' missing (docs/spec.md section 9 stochastic plan)")
     return {int(s): g.drop(columns="scenario").reset_index(drop=True) for s, g in df.groupby("scenario")}
 
 
@@ -267,7 +267,7 @@ def replay_day_plans(path: str | Path, days: Sequence[Instance], first: int = 0)
     ``days[i]``; the reports are keyed by scenario number."""
     df = pd.read_csv(path)
     if "scenario" not in df.columns:
-        raise ValueError(f"{path}: column 'scenario' missing (SPEC section 9 stochastic plan)")
+        raise ValueError(f"{path}: column 'scenario' missing (docs/spec.md section 9 stochastic plan)")
     if first:
         df["scenario"] = pd.to_numeric(df["scenario"], errors="coerce") - int(first)
     return {int(first) + s: r for s, r in replay_plans(days, df, "scenario", str(path)).items()}

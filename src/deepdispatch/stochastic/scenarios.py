@@ -265,14 +265,14 @@ def read_scenarios(path: str | Path, inst: Instance) -> Scenarios:
 
     def fail(column: str | None, msg: str) -> None:
         where = f"column '{column}': " if column else ""
-        raise ScenarioError(f"{src}: {where}{msg} (SPEC section 9 scenario format)")
+        raise ScenarioError(f"{src}: {where}{msg} (docs/spec.md section 9 scenario format)")
 
     try:
         df = pd.read_csv(path)
     except FileNotFoundError:
         raise ScenarioError(f"{src}: scenario file not found") from None
     except pd.errors.EmptyDataError:
-        raise ScenarioError(f"{src}: scenario file is empty (SPEC section 9 scenario format)") from None
+        raise ScenarioError(f"{src}: scenario file is empty (docs/spec.md section 9 scenario format)") from None
     except (pd.errors.ParserError, UnicodeDecodeError) as exc:
         raise ScenarioError(f"{src}: not a readable CSV ({exc})") from None
     missing = [c for c in SCENARIO_COLUMNS if c not in df.columns]

@@ -1,6 +1,7 @@
-"""docs/rl.md as a user runs it: its Python snippets, then its shell commands, on an
-instance file where the page expects one (a synthetic M = 3, N = 5 case; a shorter
-training than the page's, which is the only change)."""
+"""The user-facing pages: docs/rl.md as a user runs it (its Python snippets, then its
+shell commands, on an instance file where the page expects one: a synthetic M = 3, N = 5
+case, and a shorter training than the page's, the only change), and docs/spec.md as the
+reference the code cites."""
 
 from __future__ import annotations
 
@@ -59,3 +60,23 @@ def test_the_page_names_the_registered_ids(env_id):
     import deepdispatch.envs  # noqa: F401
 
     assert env_id in PAGE.read_text() and env_id in gym.registry
+
+
+def test_every_spec_section_the_code_cites_exists():
+    spec = (REPO / "docs/spec.md").read_text()
+    headings = set(re.findall(r"^## (\d+a?)\. ", spec, flags=re.M))
+    assert {str(n) for n in range(1, 11)} <= headings
+    cited: dict[str, str] = {}
+    for path in [*(REPO / "src").rglob("*.py"), *(REPO / "workflow").rglob("*.py"), *(REPO / "workflow").rglob("*.smk")]:
+        for m in re.finditer(r"(?:SPEC|docs/spec\.md)[ -](?:section |sections )?(\d+a?)", path.read_text()):
+            cited.setdefault(m.group(1), str(path.relative_to(REPO)))
+    assert {"4", "8", "9"} <= set(cited)
+    missing = {n: where for n, where in cited.items() if n not in headings}
+    assert not missing, missing
+
+
+def test_the_spec_points_at_nothing_outside_the_repository():
+    spec = (REPO / "docs/spec.md").read_text()
+    assert "shared/" not in spec and "../" not in spec
+    for path in re.findall(r"`((?:resources|docs|config)/[\w./-]+)`", spec):
+        assert (REPO / path).exists(), path
