@@ -83,7 +83,7 @@ def test_paper_profile_trains_with_the_paper_reward(tiny):
 def test_sa_dqn_short_run_beats_random(tmp_path):
     inst = synthetic_instance(2, 3, seed=3)
     placement = np.array([1, 1, 2])
-    res = train(inst, "sa_dqn", 0, tmp_path, _short("sa_dqn"), placement)
+    res = train(inst, "sa_dqn", 0, tmp_path, _short("sa_dqn", demo_search_evals=3000), placement)
     rand = np.mean([run_baseline(inst, "random", placement, seed=s).total_profit for s in range(5)])
     assert res.profit > rand
     assert replay_plan(inst, read_plan(tmp_path / "plan.csv", inst)).ok
@@ -267,8 +267,9 @@ def test_rollout_of_sa_dqn_run(tmp_path):
     from deepdispatch.agents.rollout import rollout_run
 
     inst = synthetic_instance(2, 2, seed=1)
-    res = train(inst, "sa_dqn", 0, tmp_path, _short("sa_dqn", episodes=100), np.array([1, 2]))
-    ro = rollout_run(tmp_path, inst)
+    # short searches: the test is that a joint-action run can be rolled out, not how well
+    res = train(inst, "sa_dqn", 0, tmp_path, _short("sa_dqn", episodes=100, demo_search_evals=2000), np.array([1, 2]))
+    ro = rollout_run(tmp_path, inst, local_search_evals=2000)
     assert ro.profit >= res.profit - 1e-9 and ro.actions.shape == (inst.T, inst.N)
 
 
@@ -711,7 +712,7 @@ def test_loaded_q_network_is_the_saved_model_s_online_network(tiny, ma_run, tmp_
     from deepdispatch.agents.dqn import DispatchDQN
 
     sa = tmp_path / "sa"
-    train(tiny, "sa_dqn", 0, sa, _short("sa_dqn", episodes=30), PLACEMENT)
+    train(tiny, "sa_dqn", 0, sa, _short("sa_dqn", episodes=30, demo_search_evals=1000), PLACEMENT)
     for run in (ma_run[1], sa):
         full = DispatchDQN.load(run / "model.zip", device="cpu").q_net
         q = load_q_network(run / "model.zip")

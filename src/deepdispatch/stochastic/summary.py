@@ -144,7 +144,11 @@ def summary_frame(df: pd.DataFrame, reference: str = "mpc") -> pd.DataFrame:
     allrows["decision_seconds_max"] = frame.groupby("method", sort=False)["decision_seconds_max"].max().to_numpy()
     allrows = allrows.iloc[np.argsort(allrows["method"].map(_method_rank).to_numpy(), kind="stable")]
     frame["cases"] = 1
-    return pd.concat([frame, allrows], ignore_index=True)
+    out = pd.concat([frame, allrows], ignore_index=True)
+    # counts stay integers (empty where an `all` row has none), not floats like 3.0
+    counts = [c for c in ("M", "N", "seeds", "days_hindsight_zero", "not_ok", "cases") if c in out]
+    out[counts] = out[counts].astype("Int64")
+    return out
 
 
 def _pm(mean: float, half: float, digits: int) -> str:
