@@ -12,7 +12,7 @@ import sys
 
 from deepdispatch import __version__
 from deepdispatch.agents.profiles import DEFAULT_TRAIN
-from deepdispatch.stochastic.cli import add_online_parser
+from deepdispatch.stochastic.cli import add_online_parser, add_scenarios_parser
 
 __all__ = ["main", "build_parser"]
 
@@ -89,6 +89,13 @@ def _cmd_online(args: argparse.Namespace) -> int:
     return online_cli(args)
 
 
+def _cmd_scenarios(args: argparse.Namespace) -> int:
+    """Draw sampled days around an instance's demand and write a scenario file."""
+    from deepdispatch.stochastic.cli import scenarios_cli
+
+    return scenarios_cli(args)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="deepdispatch", description=__doc__.splitlines()[0])
     p.add_argument("-v", "--verbose", action="store_true", help="log at DEBUG level")
@@ -147,6 +154,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="> 0: iterated local search, kicks of this many random cells until the "
                    "budget is spent (0: stop at the first local optimum)")
     o.set_defaults(func=_cmd_rollout)
+    add_scenarios_parser(sub, _cmd_scenarios)
     add_online_parser(sub, _cmd_online)
     return p
 

@@ -1,4 +1,8 @@
-"""``deepdispatch online METHOD INSTANCE.json SCENARIOS.csv --out PLANS.csv``.
+"""``deepdispatch online METHOD INSTANCE.json SCENARIOS.csv --out PLANS.csv`` and
+``deepdispatch scenarios INSTANCE.json --days K --out SCENARIOS.csv``.
+
+``scenarios`` draws days with the stage's own sampler (:mod:`deepdispatch.stochastic.scenarios`):
+with the pipeline's seed and demand model, day s is the pipeline's day s of the same stream.
 
 Runs one method of the stochastic stage (:mod:`deepdispatch.stochastic.methods`) on every
 day of a scenario file (SPEC section 9 format), writes the days' plans (plan columns plus
@@ -18,7 +22,7 @@ import argparse
 
 from deepdispatch.stochastic.defaults import TRAINED_METHODS
 
-__all__ = ["add_online_parser", "online_cli"]
+__all__ = ["add_online_parser", "online_cli", "add_scenarios_parser", "scenarios_cli"]
 
 
 def add_online_parser(sub, func) -> None:
@@ -42,17 +46,57 @@ def add_online_parser(sub, func) -> None:
                    help="mpc_saa: sampled futures K")
     o.add_argument("--scenario-seed", type=int, default=DEFAULTS["seed"],
                    help="mpc_saa: seed of the training stream its futures come from")
-    o.add_argument("--distribution", choices=["poisson", "negative_binomial"],
-                   default=DEFAULTS["demand"]["distribution"],
-                   help="demand model of the days (labels the rows; mpc_saa draws its futures from it)")
-    o.add_argument("--dispersion", type=float, default=DEFAULTS["demand"]["dispersion"],
-                   help="negative binomial k of that model")
-    o.add_argument("--sigma", type=float, default=DEFAULTS["demand"]["sigma"],
-                   help="sd of the log of that model's day-level shock")
+    _add_demand_arguments(o, "demand model of the days (labels the rows; mpc_saa draws its futures from it)")
     o.add_argument("--run", help="training run directory of a trained method (ma_dqn: trained on the mean "
                    "day, e.g. results/train/ma_dqn/seed0/CASE; ma_dqn_stoch: on sampled days, "
                    "results/stochastic/train/ma_dqn_stoch/seed0/CASE)")
     o.set_defaults(func=func)
+
+
+def _add_demand_arguments(parser, what: str) -> None:
+    from deepdispatch.stochastic.defaults import DEFAULTS
+    from deepdispatch.stochastic.scenarios import DISTRIBUTIONS
+
+    parser.add_argument("--distribution", choices=list(DISTRIBUTIONS), default=DEFAULTS["demand"]["distribution"],
+                        help=what)
+    parser.add_argument("--dispersion", type=float, default=DEFAULTS["demand"]["dispersion"],
+                        help="negative binomial k of that model")
+    parser.add_argument("--sigma", type=float, default=DEFAULTS["demand"]["sigma"],
+                        help="sd of the log of that model's day-level shock (0: none)")
+
+
+def add_scenarios_parser(sub, func) -> None:
+    """Add the ``scenarios`` subcommand to the subparsers ``sub`` (handler ``func``)."""
+    from deepdispatch.stochastic.defaults import DEFAULTS
+    from deepdispatch.stochastic.scenarios import STREAMS
+
+    s = sub.add_parser("scenarios", help="draw sampled days of uncertain demand around INSTANCE.json")
+    s.add_argument("instance", help="instance JSON: its demand is the mean day")
+    s.add_argument("--days", type=int, required=True, help="how many days (scenarios 0..K-1)")
+    s.add_argument("--out", required=True, help="scenario CSV to write (docs/spec.md section 9)")
+    s.add_argument("--seed", type=int, default=DEFAULTS["seed"], help="seed of the streams (the pipeline's: "
+                   "stochastic.seed)")
+    s.add_argument("--stream", choices=list(STREAMS), default="test",
+                   help="test days, or the separate stream training days come from")
+    s.add_argument("--first", type=int, default=0, help="number of the first day of the stream")
+    _add_demand_arguments(s, "demand model of the days")
+    s.set_defaults(func=func)
+
+
+def scenarios_cli(args: argparse.Namespace) -> int:
+    from deepdispatch.instance import load_instance
+    from deepdispatch.stochastic.scenarios import DemandModel, sample_days, write_scenarios
+
+    if args.days < 1 or args.first < 0:
+        raise ValueError(f"--days must be >= 1 and --first >= 0, got {args.days} and {args.first}")
+    inst = load_instance(args.instance)
+    model = DemandModel(args.distribution, args.dispersion, args.sigma)
+    days = sample_days(inst, model, args.seed, args.days, stream=args.stream, first=args.first)
+    write_scenarios(args.out, inst, days)
+    totals = days.sum(axis=(1, 2, 3))
+    print(f"{args.days} {args.stream} day(s) of {inst.case} ({args.distribution}), passengers per day "
+          f"{totals.min()}..{totals.max()} (mean day {int(inst.demand.sum())}) -> {args.out}")
+    return 0
 
 
 def online_cli(args: argparse.Namespace) -> int:
