@@ -59,6 +59,7 @@ __all__ = [
     "replay_plan",
     "replay_plans",
     "default_placement",
+    "initial_placement",
 ]
 
 log = logging.getLogger(__name__)
@@ -280,6 +281,15 @@ def default_placement(inst: Instance) -> np.ndarray:
     placement = np.repeat(np.arange(inst.M + 1), counts)
     inst.check_placement(placement)
     return placement
+
+
+def initial_placement(inst: Instance, placement=None) -> np.ndarray:
+    """``placement`` (N vertiport ids) as an int64 array checked against the pads, or, for
+    None, the deterministic fill of :func:`default_placement`. (The pipeline starts every
+    method from the optimiser's placement: its plan's t = 0 locations.)"""
+    out = default_placement(inst) if placement is None else np.asarray(placement, dtype=np.int64)
+    inst.check_placement(out)
+    return out
 
 
 # --------------------------------------------------------------------------- replay

@@ -74,7 +74,7 @@ from deepdispatch.agents.numpy_q import Q_FILE, NumpyQ
 from deepdispatch.agents.profiles import DEFAULT_TRAIN, DQNHyper, MAHyper, resolve_hyper
 from deepdispatch.dynamics import Trajectory, simulate
 from deepdispatch.instance import Instance, load_instance
-from deepdispatch.plans import default_placement, read_placement, write_plan
+from deepdispatch.plans import initial_placement, read_placement, write_plan
 
 __all__ = ["TrainResult", "SampledDemand", "train", "train_cli", "total_timesteps"]
 
@@ -182,8 +182,7 @@ def train(
     profile = profile or "custom"
     if method == "sa_dqn":
         check_sa_size(inst, sa_max_actions)
-    placement = default_placement(inst) if placement is None else np.asarray(placement, dtype=np.int64)
-    inst.check_placement(placement)
+    placement = initial_placement(inst, placement)
     per_ep = decisions_per_episode(inst, method)
     total = int(timesteps) if timesteps else total_timesteps(inst, hyper)
     th.set_num_threads(int(threads))

@@ -24,7 +24,7 @@ fill). The PettingZoo environment is the class itself: ``MultiDispatchEnv(instan
 
 import gymnasium as gym
 
-from deepdispatch.envs.common import REWARD_TYPES, env_instance, env_placement, reward_scales
+from deepdispatch.envs.common import REWARD_TYPES, env_instance, reward_scales
 from deepdispatch.envs.joint import JointDispatchEnv, decode_joint_action, encode_joint_action
 from deepdispatch.envs.multi import MultiDispatchEnv, SequentialDispatchEnv
 
@@ -32,7 +32,6 @@ __all__ = [
     "REWARD_TYPES",
     "reward_scales",
     "env_instance",
-    "env_placement",
     "JointDispatchEnv",
     "decode_joint_action",
     "encode_joint_action",

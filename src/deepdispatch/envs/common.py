@@ -20,10 +20,8 @@ import numpy as np
 
 from deepdispatch.dynamics import BATTERY_TOL_KWH, StepOutcome
 from deepdispatch.instance import Instance, load_instance
-from deepdispatch.plans import default_placement
 
-__all__ = ["REWARD_TYPES", "reward_scales", "outcome_reward", "FastArrays", "dollar_info", "env_instance",
-           "env_placement"]
+__all__ = ["REWARD_TYPES", "reward_scales", "outcome_reward", "FastArrays", "dollar_info", "env_instance"]
 
 REWARD_TYPES = ("paper", "dollar")
 
@@ -39,15 +37,6 @@ def env_instance(instance: Instance | str | os.PathLike | dict[str, Any]) -> Ins
     if isinstance(instance, (str, os.PathLike)):
         return load_instance(instance)
     raise TypeError(f"instance must be an Instance, a path or a dict, got {type(instance).__name__}")
-
-
-def env_placement(inst: Instance, placement) -> np.ndarray:
-    """The initial placement (N,) of vertiport ids, checked against the pads; None: the
-    deterministic fill of :func:`deepdispatch.plans.default_placement`. (The pipeline
-    starts every method from the optimiser's placement: its plan's t = 0 locations.)"""
-    out = default_placement(inst) if placement is None else np.asarray(placement, dtype=np.int64)
-    inst.check_placement(out)
-    return out
 
 
 def reward_scales(inst: Instance, reward: str) -> tuple[float, float]:

@@ -35,11 +35,11 @@ from deepdispatch.envs.common import (
     FastArrays,
     dollar_info,
     env_instance,
-    env_placement,
     outcome_reward,
     reward_scales,
 )
 from deepdispatch.instance import Instance
+from deepdispatch.plans import initial_placement
 
 __all__ = ["decode_joint_action", "encode_joint_action", "joint_action_table", "JointDispatchEnv"]
 
@@ -81,7 +81,7 @@ class JointDispatchEnv(gym.Env):
 
     instance: the instance, or the path of its file (:func:`~deepdispatch.envs.common.env_instance`);
     placement: (N,) initial vertiport ids (batteries start full), None for the
-    deterministic fill (:func:`~deepdispatch.envs.common.env_placement`);
+    deterministic fill (:func:`~deepdispatch.plans.initial_placement`);
     reward: "paper" or "dollar" (see :mod:`deepdispatch.envs.common`);
     obs_mask: append the action mask to the observation; max_actions: refuse
     instances whose (M+1)**N is larger (the decoded action table needs A x N ints).
@@ -96,7 +96,7 @@ class JointDispatchEnv(gym.Env):
         self.fa = FastArrays.of(inst)
         self.reward_type = reward
         self.scales = reward_scales(inst, reward)
-        self.placement = env_placement(inst, placement)
+        self.placement = initial_placement(inst, placement)
         M, N = inst.M, inst.N
         self.n_actions = (M + 1) ** N
         if self.n_actions > max_actions:

@@ -73,11 +73,11 @@ from deepdispatch.envs.common import (
     FastArrays,
     dollar_info,
     env_instance,
-    env_placement,
     outcome_reward,
     reward_scales,
 )
 from deepdispatch.instance import Instance
+from deepdispatch.plans import initial_placement
 
 __all__ = ["SequentialCore", "MultiDispatchEnv", "SequentialDispatchEnv"]
 
@@ -97,7 +97,7 @@ class SequentialCore:
         self.fa = fa = FastArrays.of(inst)
         self.reward_type = reward
         self.scales = reward_scales(inst, reward)
-        self.placement = env_placement(inst, placement)
+        self.placement = initial_placement(inst, placement)
         self.obs_mask, self.obs_extra = obs_mask, obs_extra
         N, M, R = fa.N, fa.M, fa.routes_j.size
         self.o_bat = 1

@@ -59,13 +59,12 @@ def start_flow(
     """
     from deepdispatch.baselines import greedy_actions
     from deepdispatch.dynamics import resolve_pads
-    from deepdispatch.plans import default_placement
+    from deepdispatch.plans import initial_placement
 
     if policy not in START_POLICIES:
         raise OptimizeError(f"unknown start policy {policy!r}; expected one of {list(START_POLICIES)}")
     g = graph
-    loc = np.asarray(default_placement(inst) if placement is None else placement, dtype=np.int64)
-    inst.check_placement(loc)
+    loc = initial_placement(inst, placement)
     energy = route_energy_kwh(inst, g.energy_step_kwh, g.rounding or "up")
     size = inst.M + 1
     flow = np.zeros(g.n_arcs, dtype=np.int64)
