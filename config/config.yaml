@@ -64,7 +64,7 @@ train:
   # Methods trained by the pipeline; sa_dqn* only on sa_dqn_cases. ma_dqn / sa_dqn train
   # with train.profile; ma_dqn_paper / sa_dqn_paper are the study's own recipe (profile
   # paper), reported beside them.
-  methods: [ma_dqn, sa_dqn, ma_dqn_paper, sa_dqn_paper]
+  methods: [ma_dqn, ma_dqn_paper, sa_dqn, sa_dqn_paper]
   # Seeds of the *_paper methods (the other seeded methods train run.seeds).
   paper_seeds: [0]
   sa_dqn_cases: [M3_N5_HDB, M3_N5_MDB, M3_N5_LDB]
@@ -197,7 +197,7 @@ stochastic:
   seed: 0                   # seed of the test and training day streams
   seeds: [0]                # run seeds of mpc_saa and ma_dqn_stoch (ma_dqn: every run.seeds)
   cases: null               # null = every case of the grid
-  methods: [hindsight, opt_plan, mpc, greedy, mpc_saa, ma_dqn, ma_dqn_stoch]
+  methods: [hindsight, opt_plan, mpc, mpc_saa, ma_dqn, ma_dqn_stoch, greedy]
   time_limit_s: 60          # HiGHS limit of each (re-)solve, seconds
   mpc_saa:
     futures: 10             # sampled futures K of the lookahead (training-stream days)

@@ -11,7 +11,6 @@ import pandas as pd
 import pytest
 
 from deepdispatch.evaluate import (
-    block_rank,
     failed_replays,
     gap_summary,
     gap_table,
@@ -24,6 +23,7 @@ from deepdispatch.evaluate import (
     study_layout,
     study_values,
 )
+from deepdispatch.registry import block_rank
 from tests.conftest import REPO
 
 FIXTURES = Path(__file__).parent / "fixtures" / "report"

@@ -71,7 +71,7 @@ def test_config_readme_holds_the_generated_table():
     start, end = "<!-- hyperparameters:start -->\n", "<!-- hyperparameters:end -->"
     assert start in text and end in text
     block = text[text.index(start) + len(start):text.index(end)]
-    assert block == hyperparameter_markdown(), "run: python scripts/update_config_readme.py"
+    assert block == hyperparameter_markdown(), "run: python scripts/update_docs.py"
 
 
 def test_markdown_table_shows_each_profile_s_values():

@@ -134,7 +134,7 @@ def sweep():
 # --- the numbers ---------------------------------------------------------------------------------
 def test_method_stats_exact_values(summary):
     st = S.method_stats(summary).set_index("method")
-    assert list(st.index) == ["hindsight", "opt_plan", "mpc", "greedy", "ma_dqn_stoch"]
+    assert list(st.index) == ["hindsight", "opt_plan", "mpc", "ma_dqn_stoch", "greedy"]  # the registry's order
     assert (st["cases"] == 3).all() and (st["days"] == 4).all()
     assert st.loc["ma_dqn_stoch", "seeds"] == 2 and st.loc["mpc", "seeds"] == 0
     assert st.loc["greedy", "pct_mean"] == pytest.approx(93.1)
@@ -167,7 +167,7 @@ def test_precision_stats_and_the_days_a_case_needs():
     df.loc[g, "profit"] *= np.tile([1.0, 0.9, 1.0, 0.9], int(g.sum()) // 4)
     summary = summary_frame(df)
     p = S.precision_stats(summary).set_index("method")
-    assert list(p.index) == ["opt_plan", "mpc", "greedy", "ma_dqn_stoch"]  # hindsight has no interval
+    assert list(p.index) == ["opt_plan", "mpc", "ma_dqn_stoch", "greedy"]  # hindsight has no interval
     pct = 100 * 0.95 * 0.98 * np.array([1.0, 0.9, 1.0, 0.9])
     half = stats.t.ppf(0.975, 3) * pct.std(ddof=1) / 2
     assert p.loc["greedy", "half_max"] == pytest.approx(half, rel=1e-9)
@@ -178,7 +178,7 @@ def test_precision_stats_and_the_days_a_case_needs():
     strict_rst(notes)
     assert "1 method (Greedy) is not within it on every case; the largest number of days needed is 293." in notes
     table = list_table(notes, "Precision: test days for \u00b11.0 point")
-    assert table[3] == ["Greedy", "0 of 3", f"{half:.2f}", p.loc["greedy", "case_max"], "4", "293"]
+    assert table[4] == ["Greedy", "0 of 3", f"{half:.2f}", p.loc["greedy", "case_max"], "4", "293"]
     assert "Every method is within it on every case." in S.stochastic_notes(summary_of())
 
 
@@ -252,8 +252,8 @@ def test_notes_render_and_state_the_numbers(summary, sweep):
     assert rst.startswith("Uncertain demand: online dispatch on sampled days\n")
     text = unescape(rst)
     assert (
-        "3 cases, 4 sampled test days per case; 5 methods (Hindsight, OPT plan, MPC, Greedy, "
-        "MA-DQN (stochastic))" in text
+        "3 cases, 4 sampled test days per case; 5 methods (Hindsight, OPT plan, MPC, MA-DQN (stochastic), "
+        "Greedy)" in text
     )
     assert "mean over cases of these per-case means of ratios" in text
     assert (
@@ -291,11 +291,11 @@ def test_notes_render_and_state_the_numbers(summary, sweep):
         "Hindsight",
         "OPT plan",
         "MPC",
-        "Greedy",
         "MA-DQN (stochastic)",
+        "Greedy",
     ]
     assert [r[0] for r in blocks[1:]] == ["HDB", "MDB", "LDB"]
-    assert blocks[1][2:] == ["100.00", "90.00", "95.00", "93.10", "97.00"]
+    assert blocks[1][2:] == ["100.00", "90.00", "95.00", "97.00", "93.10"]
     by_n = list_table(rst, "% of hindsight by fleet size N")
     assert [r[:2] for r in by_n[1:]] == [["5", "2"], ["10", "1"]]
     # the sweep: regret doubles under NB k = 2

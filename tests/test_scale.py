@@ -163,7 +163,8 @@ def test_scale_table_scores_every_run_against_its_case_bound():
     assert "| M8_N50_DAY | 8 | 50 | 36 | 200.0 | 190.0 | rolling | 5.0 |" in md
     assert "- EXTRAPOLATION commute flows of 06041, 06055: gravity model" in md
     block = scale_readme_block(t)
-    assert "| M8_N50_DAY | 200.00 | 5.0000 | 90.00 (122.0) | 95.00 (30.0) | – | 75.00 (700.0) |" in block
+    # columns in the registry's order: opt, rolling, ma_dqn, greedy
+    assert "| M8_N50_DAY | 200.00 | 5.0000 | 90.00 (122.0) | 95.00 (30.0) | 75.00 (700.0) | – |" in block
     with pytest.raises(ValueError, match="no optimiser row with a finite bound"):
         scale_table(_rows().iloc[1:], {"M5_N20_DAY": 36, "M8_N50_DAY": 36})
 

@@ -40,13 +40,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from deepdispatch import registry
 from deepdispatch.dynamics import BATTERY_TOL_KWH, RECHARGE, Trajectory, step
 from deepdispatch.instance import Instance
 
-__all__ = ["BASELINES", "run_baseline", "random_policy", "random_actions", "greedy_actions", "rollout"]
-
-BASELINES = ("random", "greedy")
-
+__all__ = ["run_baseline", "random_policy", "random_actions", "greedy_actions", "rollout"]
 
 def rollout(inst: Instance, placement: np.ndarray, policy) -> Trajectory:
     """Run ``policy(t, location, battery_kwh) -> actions (N,)`` through :func:`step`.
@@ -181,5 +179,5 @@ def run_baseline(inst: Instance, name: str, placement: np.ndarray, seed: int = 0
     elif name == "greedy":
         policy = _Greedy(inst)
     else:
-        raise ValueError(f"unknown baseline {name!r}; expected one of {list(BASELINES)}")
+        raise ValueError(f"unknown baseline {name!r}; expected one of {list(registry.names(family='baseline'))}")
     return rollout(inst, placement, policy)

@@ -10,8 +10,8 @@ import argparse
 import logging
 import sys
 
-from deepdispatch import __version__
-from deepdispatch.agents.profiles import DEFAULT_TRAIN
+from deepdispatch import __version__, registry
+from deepdispatch.agents.profiles import DEFAULT_TRAIN, HYPER_CLASSES
 from deepdispatch.stochastic.cli import add_online_parser, add_scenarios_parser
 
 __all__ = ["main", "build_parser"]
@@ -108,7 +108,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=_cmd_replay)
 
     b = sub.add_parser("baseline", help="run a baseline policy (greedy or random)")
-    b.add_argument("policy", choices=["greedy", "random"], help="the baseline")
+    b.add_argument("policy", choices=registry.names(family="baseline"), help="the baseline")
     b.add_argument("instance", help="instance JSON")
     b.add_argument("--out", required=True, help="plan CSV to write")
     b.add_argument("--placement", help="plan CSV whose t=0 locations give the initial placement, e.g. "
@@ -128,7 +128,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     t = sub.add_parser("train", help="train ma_dqn or sa_dqn on INSTANCE.json")
     t.add_argument("instance", help="instance JSON")
-    t.add_argument("--method", choices=["ma_dqn", "sa_dqn"], default="ma_dqn",
+    t.add_argument("--method", choices=list(HYPER_CLASSES), default="ma_dqn",
                    help="multi-agent (one shared network, aircraft in turn) or joint-action DQN")
     t.add_argument("--seed", type=int, default=0, help="training seed")
     t.add_argument("--out", required=True, help="output directory")

@@ -3,7 +3,8 @@
 The schema is assembled from one JSON-Schema-in-YAML file per top-level section,
 ``schemas/config/<section>.yaml``; unknown sections and unknown keys are errors. The
 schema of ``train.profiles`` is generated from the hyperparameter definitions
-(:func:`deepdispatch.agents.profiles.profiles_schema`).
+(:func:`deepdispatch.agents.profiles.profiles_schema`), and the methods each method list
+accepts from the registry (:data:`METHOD_ENUMS`, :mod:`deepdispatch.registry`).
 Cross-field rules that JSON Schema cannot express (grid blocks must be defined, M must
 fit the network, ...) are checked in :func:`validate_config`.
 """
@@ -19,17 +20,31 @@ from typing import Any
 
 import yaml
 
+from deepdispatch import registry
 from deepdispatch.agents.profiles import key_hint, profiles_schema, resolve_hyper, trained_method
 from deepdispatch.inputs.common import InputError
 from deepdispatch.inputs.regime import RegimeParameters, demand_groups, implied_periods
 
-__all__ = ["ConfigError", "config_schema", "validate_config", "load_config", "cases", "Case", "parse_case"]
+__all__ = ["ConfigError", "METHOD_ENUMS", "config_schema", "validate_config", "load_config", "cases", "Case", "parse_case"]
 
 CASE_RE = re.compile(r"^M(?P<M>\d+)_N(?P<N>\d+)_(?P<block>[A-Z]+)$")
 
 
 class ConfigError(ValueError):
     """The configuration breaks its schema or a cross-field rule."""
+
+
+# The methods each method list of the config accepts, from the registry: (section, path to
+# the list inside the section) -> names.
+METHOD_ENUMS: dict[tuple[str, tuple[str, ...]], tuple[str, ...]] = {
+    ("baselines", ("methods",)): registry.config_methods("baselines.methods"),
+    ("train", ("methods",)): registry.config_methods("train.methods"),
+    ("train", ("rollout", "methods")): registry.config_methods("train.rollout.methods"),
+    ("stochastic", ("methods",)): registry.names("stochastic"),
+    ("scale", ("methods",)): registry.names("scale"),
+    ("study_regime", ("methods",)): registry.names("grid"),
+    ("report", ("method",)): registry.names("grid"),
+}
 
 
 @cache
@@ -41,6 +56,11 @@ def config_schema() -> dict[str, Any]:
         if entry.name.endswith(".yaml"):
             props[entry.name[: -len(".yaml")]] = yaml.safe_load(entry.read_text())
     props["train"]["properties"]["profiles"] = profiles_schema()
+    for (section, path), allowed in METHOD_ENUMS.items():
+        node = props[section]
+        for key in path:
+            node = node["properties"][key]
+        (node["items"] if "items" in node else node)["enum"] = list(allowed)
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "type": "object",

@@ -25,14 +25,14 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from deepdispatch.results import method_rank, study_method
+from deepdispatch.registry import block_rank
+from deepdispatch.registry import rank as method_rank
+from deepdispatch.results import study_method
 
 __all__ = [
-    "BLOCK_ORDER",
     "CENT",
     "StudyFigures",
     "load_study",
-    "block_rank",
     "sort_cases",
     "run_stats",
     "gap_table",
@@ -44,14 +44,8 @@ __all__ = [
     "ReplayCheckError",
 ]
 
-BLOCK_ORDER = ("HDB", "MDB", "LDB")  # the study's order of demand blocks
 CENT = 0.01  # replay tolerance: a plan disagreeing by a cent or more fails
 CASE_KEYS = ["case", "M", "N", "block"]
-
-
-def block_rank(block: str) -> tuple[int, str]:
-    """Sort key of a demand block: the study's order, then any other block by name."""
-    return (BLOCK_ORDER.index(block), "") if block in BLOCK_ORDER else (len(BLOCK_ORDER), block)
 
 
 def sort_cases(df: pd.DataFrame, extra: Iterable[str] = ()) -> pd.DataFrame:

@@ -14,12 +14,9 @@ import pandas as pd
 from deepdispatch.agents.profiles import PAPER_SUFFIX
 from deepdispatch.config import parse_case
 
-__all__ = ["PROFIT_COLUMNS", "METHOD_ORDER", "method_rank", "study_method", "profit_row", "write_row",
+__all__ = ["PROFIT_COLUMNS", "study_method", "profit_row", "write_row",
            "collect_rows"]
 
-# Display order of the methods in tables, figures and the README status; others follow.
-METHOD_ORDER = ("opt", "ma_dqn", "ma_dqn_rollout", "ma_dqn_paper", "sa_dqn", "sa_dqn_rollout",
-                "sa_dqn_paper", "greedy", "random")
 
 
 def study_method(method: str) -> str:
@@ -28,9 +25,6 @@ def study_method(method: str) -> str:
     return method[: -len(PAPER_SUFFIX)] if method.endswith(PAPER_SUFFIX) else method
 
 
-def method_rank(method: str) -> tuple[int, str]:
-    """Sort key: position in :data:`METHOD_ORDER`, unknown methods after, by name."""
-    return (METHOD_ORDER.index(method) if method in METHOD_ORDER else len(METHOD_ORDER), method)
 
 PROFIT_COLUMNS = [
     "case", "M", "N", "block", "method", "seed", "profit",

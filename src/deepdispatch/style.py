@@ -1,9 +1,9 @@
-"""The one figure style of the report: Okabe-Ito colours, fixed per method.
+"""The one figure style of the report: fonts, grid, the study's series, vertiport colours.
 
-Okabe and Ito's palette (Color Universal Design, 2008) stays distinguishable under the
-common colour-vision deficiencies; every method keeps one colour and one marker in every
-figure, so a reader can also tell them apart in greyscale. Sequential data (gap heat
-maps, passenger counts) use ``cividis``, designed to be perceptually uniform for
+Colours come from Okabe and Ito's palette (:mod:`deepdispatch.palette`); every method
+keeps the one colour and marker the registry gives it (:func:`deepdispatch.registry.style`)
+in every figure, so a reader can also tell methods apart in greyscale. Sequential data
+(gap heat maps, passenger counts) use ``cividis``, designed to be perceptually uniform for
 colour-blind readers.
 """
 
@@ -18,39 +18,17 @@ matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402
 
+from deepdispatch.palette import OKABE_ITO  # noqa: E402
+
 __all__ = [
-    "OKABE_ITO",
-    "METHOD_STYLE",
     "STUDY_STYLE",
     "SEQUENTIAL_CMAP",
     "RECHARGE_SYMBOL",
-    "method_style",
     "vertiport_colour",
     "figure_style",
     "save_figure",
 ]
 
-OKABE_ITO = {
-    "black": "#000000",
-    "orange": "#E69F00",
-    "sky_blue": "#56B4E9",
-    "bluish_green": "#009E73",
-    "yellow": "#F0E442",
-    "blue": "#0072B2",
-    "vermillion": "#D55E00",
-    "reddish_purple": "#CC79A7",
-}
-
-METHOD_STYLE = {
-    "opt": {"color": OKABE_ITO["black"], "marker": "o", "label": "OPT (MILP)"},
-    "ma_dqn": {"color": OKABE_ITO["blue"], "marker": "s", "label": "MA-DQN"},
-    "sa_dqn": {"color": OKABE_ITO["vermillion"], "marker": "^", "label": "SA-DQN"},
-    "ma_dqn_rollout": {"color": OKABE_ITO["sky_blue"], "marker": "P", "label": "MA-DQN + rollout"},
-    "sa_dqn_rollout": {"color": OKABE_ITO["reddish_purple"], "marker": "X", "label": "SA-DQN + rollout"},
-    "greedy": {"color": OKABE_ITO["bluish_green"], "marker": "D", "label": "Greedy"},
-    "random": {"color": OKABE_ITO["orange"], "marker": "v", "label": "Random"},
-}
-_EXTRA = [OKABE_ITO["reddish_purple"], OKABE_ITO["sky_blue"], OKABE_ITO["yellow"]]
 
 # The study's published values: grey, dashed, hollow markers.
 STUDY_STYLE = {"color": "#7F7F7F", "linestyle": "--", "markerfacecolor": "none"}
@@ -80,14 +58,6 @@ RC = {
     "savefig.bbox": "tight",
     "pdf.fonttype": 42,  # embed TrueType: editable text in the PDFs
 }
-
-
-def method_style(method: str) -> dict:
-    """colour, marker and label of a method (unknown methods get a spare colour)."""
-    if method in METHOD_STYLE:
-        return dict(METHOD_STYLE[method])
-    i = sum(map(ord, method)) % len(_EXTRA)  # stable across processes
-    return {"color": _EXTRA[i], "marker": "x", "label": method}
 
 
 def vertiport_colour(vertiport_id: int) -> str:

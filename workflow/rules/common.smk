@@ -6,6 +6,7 @@
 
 from pathlib import Path
 
+from deepdispatch import registry
 from deepdispatch.agents.profiles import trained_method
 from deepdispatch.config import cases, scale_cases, validate_config
 from deepdispatch.provenance import code_param, workflow_path
@@ -38,9 +39,8 @@ CASE_IDS = [c.id for c in CASES]
 SCALE_CASE_IDS = [c.id for c in scale_cases(config)]
 SEEDS = list(config["run"]["seeds"])
 
-# Methods whose runs depend on a seed get a seed{seed}/ level in their paths.
-SEEDED_METHODS = {"random", "ma_dqn", "sa_dqn", "ma_dqn_rollout", "sa_dqn_rollout", "ma_dqn_paper",
-                  "sa_dqn_paper"}
+# Methods whose runs depend on a seed (deepdispatch.registry) get a seed{seed}/ level in their paths.
+SEEDED_METHODS = set(registry.names(seeded=True))
 # Seeds of the study's recipe (*_paper methods); every other seeded method runs SEEDS.
 PAPER_SEEDS = list(config["train"]["paper_seeds"])
 # Trained methods whose plans are also improved by rollout (method {m}_rollout).

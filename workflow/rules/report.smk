@@ -5,6 +5,9 @@
 # common.smk, so a grid without sa_dqn (or with one case) simply has fewer tables.
 
 
+from deepdispatch.agents.profiles import HYPER_CLASSES
+
+
 report: "../report/workflow.rst"
 
 
@@ -21,7 +24,7 @@ for _m in GAP_METHODS:
         tagged_table(f"gap_{_m}", "gap_table", "2 Tables of the study", "Optimality gap")
     )
 # The study's gap | its recipe run here | our profile, for each trained method run both ways.
-RECIPE_METHODS = [m for m in ("ma_dqn", "sa_dqn") if m in GAP_METHODS and f"{m}_paper" in GAP_METHODS]
+RECIPE_METHODS = [m for m in HYPER_CLASSES if m in GAP_METHODS and f"{m}_paper" in GAP_METHODS]
 for _m in RECIPE_METHODS:
     RESULT_TABLE_OUTPUTS.update(
         tagged_table(f"gap_recipes_{_m}", "gap_recipes_table", "2 Tables of the study", "Optimality gap")

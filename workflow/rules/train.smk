@@ -9,7 +9,7 @@
 
 from dataclasses import asdict
 
-from deepdispatch.agents.profiles import TRAINED_METHODS, resolve_hyper, trained_method
+from deepdispatch.agents.profiles import HYPER_CLASSES, TRAINED_METHODS, resolve_hyper, trained_method
 from deepdispatch.config import parse_case
 
 
@@ -78,7 +78,7 @@ for _method in TRAINED_METHODS:
 # Rollout plans (train.rollout): the greedy policy of each trained network is the base
 # policy of a fortified rollout from the same placement; reported as {method}_rollout.
 # Library: deepdispatch.agents.rollout; script: workflow/scripts/rollout_agent.py
-for _method in ("ma_dqn", "sa_dqn"):
+for _method in HYPER_CLASSES:
 
     rule:
         name:

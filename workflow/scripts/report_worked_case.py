@@ -4,8 +4,8 @@ import pandas as pd
 
 from deepdispatch.instance import load_instance
 from deepdispatch.logs import script_logging
+from deepdispatch.registry import label as method_label
 from deepdispatch.report.figures import dispatch_figure, financial_figure, passengers_figure
-from deepdispatch.report.tables import method_label
 from deepdispatch.style import save_figure
 
 with script_logging(snakemake):

@@ -17,7 +17,7 @@ Derived from these definitions, never written by hand elsewhere:
 - the config schema of ``train.profiles`` (:func:`profiles_schema`, inserted into the
   schema of the ``train`` section by :func:`deepdispatch.config.config_schema`);
 - the key list of ``config/README.md`` (:func:`hyperparameter_markdown`; a test checks
-  that the file holds exactly it, ``scripts/update_config_readme.py`` rewrites it);
+  that the file holds exactly it, ``scripts/update_docs.py`` rewrites it);
 - each training run's ``hyperparameters.json`` (:func:`dataclasses.asdict` of the
   hyperparameters used, plus what describes the run).
 
@@ -30,6 +30,8 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field, fields
 from typing import Any
+
+from deepdispatch import registry
 
 __all__ = [
     "DQNHyper",
@@ -250,12 +252,12 @@ PROFILES: dict[str, dict[str, DQNHyper]] = {
 # The train section's other keys as the package uses them outside the pipeline
 # (`deepdispatch train` without --config); config/config.yaml holds the same (tested).
 DEFAULT_TRAIN: dict[str, Any] = {
-    "methods": ["ma_dqn", "sa_dqn", "ma_dqn_paper", "sa_dqn_paper"],
+    "methods": list(registry.config_methods("train.methods")),
     "paper_seeds": [0],
     "sa_dqn_cases": ["M3_N5_HDB", "M3_N5_MDB", "M3_N5_LDB"],
     "sa_max_actions": 5000,
     "threads": 1,
-    "rollout": {"methods": ["ma_dqn", "sa_dqn"], "passes": 3, "beam": 1, "local_search_evals": 60000,
+    "rollout": {"methods": list(registry.config_methods("train.rollout.methods")), "passes": 3, "beam": 1, "local_search_evals": 60000,
                 "local_search_kick": 0},
     "profile": "improved",
     "profiles": {},

@@ -15,11 +15,12 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
-from deepdispatch.style import OKABE_ITO, figure_style, save_figure  # noqa: E402
+from deepdispatch.palette import OKABE_ITO  # noqa: E402
+from deepdispatch.style import figure_style, save_figure  # noqa: E402
 
 __all__ = ["PALETTE", "NAD83", "county_polygons", "state_county_polygons", "plot_network_map", "plot_demand_by_route", "plot_electricity_price", "save"]
 
-# The project's one palette (deepdispatch.style), as a list: the seven colours, then black.
+# The project's one palette (deepdispatch.palette), as a list: the seven colours, then black.
 PALETTE = [c for k, c in OKABE_ITO.items() if k != "black"] + [OKABE_ITO["black"]]
 
 

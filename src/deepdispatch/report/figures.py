@@ -16,15 +16,16 @@ import pandas as pd
 from matplotlib.colors import ListedColormap
 from matplotlib.patches import Patch
 
-from deepdispatch.evaluate import StudyFigures, block_rank, study_values
+from deepdispatch.evaluate import StudyFigures, study_values
 from deepdispatch.plans import PLAN_COLUMNS
-from deepdispatch.results import method_rank
+from deepdispatch.registry import block_rank
+from deepdispatch.registry import rank as method_rank
+from deepdispatch.registry import style as method_style
 from deepdispatch.style import (
     RECHARGE_SYMBOL,
     SEQUENTIAL_CMAP,
     STUDY_STYLE,
     figure_style,
-    method_style,
     vertiport_colour,
 )
 
@@ -150,7 +151,7 @@ def training_curve_figure(
     return fig
 
 
-def dispatch_figure(inst, plan: pd.DataFrame, *, case: str, method_label: str = "MA-DQN") -> plt.Figure:
+def dispatch_figure(inst, plan: pd.DataFrame, *, case: str, method_label: str) -> plt.Figure:
     """Each aircraft's vertiport per time step (cells), recharges marked with a bolt.
 
     Columns t = 0..T-1 give the location at the start of step t, and the last column the
@@ -186,7 +187,7 @@ def dispatch_figure(inst, plan: pd.DataFrame, *, case: str, method_label: str = 
     return fig
 
 
-def passengers_figure(inst, plan: pd.DataFrame, *, case: str, method_label: str = "MA-DQN") -> plt.Figure:
+def passengers_figure(inst, plan: pd.DataFrame, *, case: str, method_label: str) -> plt.Figure:
     """Passengers carried per route (rows, longest first) per time step (columns)."""
     p = PlanArrays(plan)
     routes = sorted(inst.routes, key=lambda r: (-inst.miles[r], r))

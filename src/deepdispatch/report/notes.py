@@ -26,6 +26,7 @@ from typing import Any
 
 import pandas as pd
 
+from deepdispatch import registry
 from deepdispatch.agents.profiles import HYPER_CLASSES, PROFILES
 from deepdispatch.evaluate import StudyFigures
 from deepdispatch.report.tables import HYPERPARAMETER_ROWS
@@ -283,8 +284,8 @@ def reproduction_notes(
     else:
         L += ["None: every configured value and hyperparameter matches the study's.", ""]
     methods = ["opt", *config.get("baselines", {}).get("methods", []), *config.get("train", {}).get("methods", [])]
-    extra = [m for m in methods if m in ("greedy", "random")]
-    missing = [m for m in ("ma_dqn", "sa_dqn") if m not in methods]
+    extra = [m for m in methods if m in registry.names(family="baseline")]
+    missing = [m for m in registry.names("grid", in_study=True) if m not in methods]
     notes = []
     if extra:
         notes.append(f"Baselines beyond the study: {', '.join(extra)}.")

@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import pandas as pd
 
+from deepdispatch.registry import label as method_label
+from deepdispatch.registry import rank as method_rank
 from deepdispatch.report.render import fmt_number
-from deepdispatch.report.tables import method_label
-from deepdispatch.results import method_rank
 
 __all__ = ["START", "END", "status_markdown", "replace_block", "replace_status_block"]
 

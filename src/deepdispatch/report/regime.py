@@ -34,7 +34,6 @@ import pandas as pd
 
 from deepdispatch.evaluate import (
     StudyFigures,
-    block_rank,
     gap_summary,
     gap_table,
     mean_ci,
@@ -43,11 +42,14 @@ from deepdispatch.evaluate import (
     sort_cases,
     study_values,
 )
+from deepdispatch.palette import OKABE_ITO
+from deepdispatch.registry import block_rank
+from deepdispatch.registry import label as method_label
+from deepdispatch.registry import style as method_style
 from deepdispatch.report.notes import _cell, _list_table, _section
 from deepdispatch.report.render import DASH, PM, Table, fmt_number
-from deepdispatch.report.tables import method_label
 from deepdispatch.results import study_method
-from deepdispatch.style import OKABE_ITO, STUDY_STYLE, figure_style, method_style
+from deepdispatch.style import STUDY_STYLE, figure_style
 
 __all__ = [
     "REGIMES",

@@ -34,11 +34,11 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from deepdispatch import registry
 from deepdispatch.report.notes import _cell, _list_table, _section
 from deepdispatch.report.render import DASH, PM, fmt_number
-from deepdispatch.stochastic.defaults import DEFAULTS, METHODS
+from deepdispatch.stochastic.defaults import DEFAULTS
 from deepdispatch.stochastic.scenarios import DemandModel
-from deepdispatch.stochastic.summary import METHOD_LABELS
 
 __all__ = [
     "SUMMARY_COLUMNS",
@@ -58,7 +58,6 @@ REFERENCE = "mpc"  # the summary's paired differences are to this method (diff_m
 TARGET = "ma_dqn_stoch"  # the stage's method under test
 PLAN = "opt_plan"  # the deterministic optimum's plan, followed blindly
 HINDSIGHT = "hindsight"
-BLOCKS = ("HDB", "MDB", "LDB")
 # Columns the page cannot do without; the others are NaN where the summary lacks them
 # (summary_frame writes no pct_hindsight_* without hindsight rows, no diff_mpc_* without mpc).
 SUMMARY_COLUMNS = ["case", "M", "N", "block", "method", "days"]
@@ -115,15 +114,9 @@ def read_sweep(path: str | Path) -> pd.DataFrame:
     return frame
 
 
-def _label(method: str) -> str:
-    return METHOD_LABELS.get(method, method)
-
-
 def _ordered(methods: Iterable[str]) -> list[str]:
-    """Distinct methods in the stage's order (deepdispatch.stochastic.defaults.METHODS),
-    unknown ones after, in order of appearance."""
-    present = list(dict.fromkeys(methods))
-    return [m for m in METHODS if m in present] + [m for m in present if m not in METHODS]
+    """Distinct methods in the registry's order (unregistered ones after, by name)."""
+    return sorted(dict.fromkeys(methods), key=registry.rank)
 
 
 def _per_case(summary: pd.DataFrame) -> pd.DataFrame:
@@ -291,7 +284,7 @@ def _case_means(
 def _missing_rows(head: str, absent: list[str]) -> dict[str, Any]:
     """The verdict of a target whose methods ``absent`` the summary lacks."""
     return {"verdict": UNKNOWN, "text": f"{head}: {UNKNOWN}; the summary has no rows of "
-            + " and ".join(_label(m) for m in absent) + "."}
+            + " and ".join(registry.label(m) for m in absent) + "."}
 
 
 def target_verdicts(summary: pd.DataFrame) -> dict[str, dict[str, Any]]:
@@ -307,11 +300,11 @@ def target_verdicts(summary: pd.DataFrame) -> dict[str, dict[str, Any]]:
     stats = method_stats(summary).set_index("method")
     methods = set(f["method"])
     n_stage = int(f["case"].nunique())
-    target = _label(TARGET)
+    target = registry.label(TARGET)
     out: dict[str, dict[str, Any]] = {}
 
     # ahead of opt_plan on every case
-    head = f"{target} ahead of {_label(PLAN)} on every case"
+    head = f"{target} ahead of {registry.label(PLAN)} on every case"
     absent = [m for m in (TARGET, PLAN) if m not in methods]
     if absent:
         out["plan"] = _missing_rows(head, absent)
@@ -336,7 +329,7 @@ def target_verdicts(summary: pd.DataFrame) -> dict[str, dict[str, Any]]:
             worst = margin.idxmin()
             if behind.empty:
                 text = (
-                    f"{head}: {HOLDS}. Its mean profit is above {_label(PLAN)}'s on {scope}; mean "
+                    f"{head}: {HOLDS}. Its mean profit is above {registry.label(PLAN)}'s on {scope}; mean "
                     "margin "
                     f"{_money(margin.mean())} $/day, smallest {_money(margin[worst])} $/day "
                     f"({worst})."
@@ -346,7 +339,7 @@ def target_verdicts(summary: pd.DataFrame) -> dict[str, dict[str, Any]]:
                     f"{c} ({_money(v)} $/day)" for c, v in behind.sort_values().items()
                 )
                 text = (
-                    f"{head}: {FAILS}. Its mean profit is above {_label(PLAN)}'s on "
+                    f"{head}: {FAILS}. Its mean profit is above {registry.label(PLAN)}'s on "
                     f"{k - len(behind)} of "
                     f"{k} cases and not on {len(behind)}: {listed}; mean margin over the {k} cases "
                     f"{_money(margin.mean())} $/day."
@@ -360,7 +353,7 @@ def target_verdicts(summary: pd.DataFrame) -> dict[str, dict[str, Any]]:
             }
 
     # ahead of mpc on average
-    head = f"{target} ahead of {_label(REFERENCE)} on average"
+    head = f"{target} ahead of {registry.label(REFERENCE)} on average"
     absent = [m for m in (TARGET, REFERENCE) if m not in methods]
     if absent:
         out["mpc"] = _missing_rows(head, absent)
@@ -368,7 +361,7 @@ def target_verdicts(summary: pd.DataFrame) -> dict[str, dict[str, Any]]:
         out["mpc"] = {
             "verdict": UNKNOWN,
             "text": f"{head}: {UNKNOWN}; the summary has no paired difference "
-            f"to {_label(REFERENCE)} (column diff_{REFERENCE}_mean).",
+            f"to {registry.label(REFERENCE)} (column diff_{REFERENCE}_mean).",
         }
     else:
         s = stats.loc[TARGET]
@@ -376,13 +369,13 @@ def target_verdicts(summary: pd.DataFrame) -> dict[str, dict[str, Any]]:
         d = float(s["diff_mean"])
         verdict = HOLDS if d > 0 else FAILS
         text = (
-            f"{head}: {verdict}. Mean paired difference to {_label(REFERENCE)} over its "
+            f"{head}: {verdict}. Mean paired difference to {registry.label(REFERENCE)} over its "
             f"{_plural(len(cases), 'case')}: {_money(d)} $/day; its 95% interval lies above zero "
             "on "
             f"{int(s['above'])}, below zero on {int(s['below'])} and contains zero on "
             f"{int(s['contains'])}. "
             f"% of hindsight on the same cases: {_pct(_case_means(f, TARGET, cases))}% against "
-            f"{_label(REFERENCE)}'s {_pct(_case_means(f, REFERENCE, cases))}%."
+            f"{registry.label(REFERENCE)}'s {_pct(_case_means(f, REFERENCE, cases))}%."
         )
         out["mpc"] = {"verdict": verdict, "text": text, "diff_mean": d}
     return out
@@ -432,7 +425,7 @@ def _precision_section(summary: pd.DataFrame) -> list[str]:
             f"{fmt_number(CI_TARGET_POINTS, 1)})^2). "
             + ("Every method is within it on every case."
                if short.empty else
-               f"{_plural(len(short), 'method')} ({', '.join(_label(m) for m in short['method'])}) "
+               f"{_plural(len(short), 'method')} ({', '.join(registry.label(m) for m in short['method'])}) "
                f"{'is' if len(short) == 1 else 'are'} not within it on every case; the largest "
                f"number of days needed is {int(p['days_needed'].max()):,}.")
         ),
@@ -440,7 +433,7 @@ def _precision_section(summary: pd.DataFrame) -> list[str]:
     ]
     L += _list_table(
         ["method", "cases within", "widest (points)", "on", "days", "days needed"],
-        [[_cell(_label(r.method)), f"{r.within} of {r.cases}", fmt_number(r.half_max), r.case_max,
+        [[_cell(registry.label(r.method)), f"{r.within} of {r.cases}", fmt_number(r.half_max), r.case_max,
           str(r.days), f"{r.days_needed:,}"] for r in p.itertuples()],
     )
     return L
@@ -449,7 +442,7 @@ def _precision_section(summary: pd.DataFrame) -> list[str]:
 # --- the page --------------------------------------------------------------------------------
 def _method_sentence(r: Any, has_reference: bool) -> str:
     """One method's standing, in words (a row of :func:`method_stats`)."""
-    label = _label(r.method)
+    label = registry.label(r.method)
     head = label + (
         " (the exact optimum of each day, known in advance: an upper bound)"
         if r.method == HINDSIGHT
@@ -472,7 +465,7 @@ def _method_sentence(r: Any, has_reference: bool) -> str:
         text += "; the reference of the paired differences"
     elif has_reference and _finite(r.diff_mean):
         text += (
-            f"; mean paired difference to {_label(REFERENCE)} {_money(r.diff_mean)} $/day, its 95% "
+            f"; mean paired difference to {registry.label(REFERENCE)} {_money(r.diff_mean)} $/day, its 95% "
             "interval "
             f"above zero on {r.above} case(s), below zero on {r.below} and containing zero on "
             f"{r.contains}"
@@ -480,7 +473,7 @@ def _method_sentence(r: Any, has_reference: bool) -> str:
         if r.no_interval:
             text += f" (no interval, a single day, on {r.no_interval})"
     elif has_reference:
-        text += f"; no paired difference to {_label(REFERENCE)} (they share no case)"
+        text += f"; no paired difference to {registry.label(REFERENCE)} (they share no case)"
     return _cell(text + ".")
 
 
@@ -495,14 +488,14 @@ def _closest(stats: pd.DataFrame, f: pd.DataFrame) -> list[str]:
     best = full.iloc[0]
     text = (
         f"Among the online methods (all but hindsight) that ran on all {_plural(n, 'case')}, "
-        f"{_label(best.method)} comes closest to hindsight: {_pct(best.pct_mean)}% on average (a "
+        f"{registry.label(best.method)} comes closest to hindsight: {_pct(best.pct_mean)}% on average (a "
         "regret of "
         f"{fmt_number(100 - best.pct_mean)} points)."
     )
     if len(full) > 1:
         second = full.iloc[1]
         text += (
-            f" Next: {_label(second.method)}, {_pct(second.pct_mean)}% "
+            f" Next: {registry.label(second.method)}, {_pct(second.pct_mean)}% "
             f"({fmt_number(best.pct_mean - second.pct_mean)} points behind)."
         )
     L = [_cell(text), ""]
@@ -515,9 +508,9 @@ def _closest(stats: pd.DataFrame, f: pd.DataFrame) -> list[str]:
         where = "ahead of" if ours > theirs else ("level with" if ours == theirs else "behind")
         L += [
             _cell(
-                f"{_label(r.method)} ran on {r.cases} of the {n} cases only; on them it reaches "
+                f"{registry.label(r.method)} ran on {r.cases} of the {n} cases only; on them it reaches "
                 f"{_pct(ours)}% "
-                f"of hindsight against {_pct(theirs)}% for {_label(best.method)}, {where} it."
+                f"of hindsight against {_pct(theirs)}% for {registry.label(best.method)}, {where} it."
             ),
             "",
         ]
@@ -541,7 +534,7 @@ def _group_table(
             cell = _pct(v.mean()) if v.notna().any() else DASH
             cells.append(_cell(cell + (f" ({k} of {n})" if 0 < k < n else "")))
         rows.append(cells)
-    return _list_table([name, "cases", *[_cell(_label(m)) for m in methods]], rows)
+    return _list_table([name, "cases", *[_cell(registry.label(m)) for m in methods]], rows)
 
 
 def _sweep_section(sweep: pd.DataFrame) -> list[str]:
@@ -586,12 +579,12 @@ def _sweep_section(sweep: pd.DataFrame) -> list[str]:
             fmt_number(v) + (f" ({k} of {len(cases)})" if 0 < k < len(cases) else "")
             for v, k in zip(means, counts, strict=True)
         ]
-        rows.append([_cell(_label(m)), *[_cell(c) for c in cells]])
+        rows.append([_cell(registry.label(m)), *[_cell(c) for c in cells]])
         ok = [(d, v) for d, v in zip(order, means, strict=True) if _finite(v)]
         if len(ok) >= 2:
             (d0, v0), (d1, v1) = ok[0], ok[-1]
             text = (
-                f"{_label(m)}: {fmt_number(v0)} points under {_demand_name(d0)}, {fmt_number(v1)} "
+                f"{registry.label(m)}: {fmt_number(v0)} points under {_demand_name(d0)}, {fmt_number(v1)} "
                 "under "
                 f"{_demand_name(d1)} ({v1 - v0:+.2f})."
             )
@@ -629,7 +622,7 @@ def stochastic_notes(summary: pd.DataFrame, sweep: pd.DataFrame | None = None) -
     L += [
         _cell(
             f"{_plural(n, 'case')}, {_range_text(days_case)} sampled test days per case; "
-            f"{_plural(len(methods), 'method')} ({', '.join(_label(m) for m in methods)}), every "
+            f"{_plural(len(methods), 'method')} ({', '.join(registry.label(m) for m in methods)}), every "
             "one on the "
             "same days of a case (common random numbers), from the deterministic optimum's initial "
             "placement."
@@ -667,7 +660,7 @@ def stochastic_notes(summary: pd.DataFrame, sweep: pd.DataFrame | None = None) -
         L += [
             _cell(
                 "Runs whose status is neither ok nor optimal: "
-                + ", ".join(f"{_label(r.method)} {r.not_ok}" for r in bad.itertuples())
+                + ", ".join(f"{registry.label(r.method)} {r.not_ok}" for r in bad.itertuples())
                 + "."
             ),
             "",
@@ -701,7 +694,7 @@ def stochastic_notes(summary: pd.DataFrame, sweep: pd.DataFrame | None = None) -
     L += _list_table(
         ["method", "cases", "mean (ms)", "max (ms)"],
         [
-            [_cell(_label(r.method)), str(r.cases), _ms(r.seconds_mean), _ms(r.seconds_max)]
+            [_cell(registry.label(r.method)), str(r.cases), _ms(r.seconds_mean), _ms(r.seconds_max)]
             for r in stats.itertuples()
         ],
     )
@@ -715,8 +708,8 @@ def stochastic_notes(summary: pd.DataFrame, sweep: pd.DataFrame | None = None) -
         ),
         "",
     ]
-    blocks = [b for b in BLOCKS if b in set(f["block"])] + sorted(
-        set(f["block"].astype(str)) - set(BLOCKS)
+    blocks = [b for b in registry.BLOCK_ORDER if b in set(f["block"])] + sorted(
+        set(f["block"].astype(str)) - set(registry.BLOCK_ORDER)
     )
     L += _group_table(f, methods, "block", blocks, "block")
 
@@ -789,6 +782,6 @@ def stochastic_readme_markdown(
         else:
             diff = count = DASH
         L.append(
-            f"| {_label(r.method)} | {r.cases} | {pct} | {diff} | {count} | {_ms(r.seconds_mean)} |"
+            f"| {registry.label(r.method)} | {r.cases} | {pct} | {diff} | {count} | {_ms(r.seconds_mean)} |"
         )
     return "\n".join(L) + "\n"

@@ -3,8 +3,7 @@
 Builders (``*_table``) turn the evaluation frames of :mod:`deepdispatch.evaluate` into
 :class:`deepdispatch.report.render.Table` objects (rendered there to CSV, Markdown, LaTeX
 and HTML); every number in them comes from results or from the study's transcribed
-figures. ``METHOD_LABELS`` / :func:`method_label` name the methods in every table and
-figure.
+figures. Methods are named by their registry labels (:func:`deepdispatch.registry.label`).
 """
 
 from __future__ import annotations
@@ -15,19 +14,19 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from deepdispatch.agents.profiles import PAPER_SUFFIX
+from deepdispatch import registry
+from deepdispatch.agents.profiles import HYPER_CLASSES, PAPER_SUFFIX
 from deepdispatch.evaluate import (
     StudyFigures,
-    block_rank,
     study_layout,
     study_values,
 )
+from deepdispatch.registry import block_rank
+from deepdispatch.registry import label as method_label
 from deepdispatch.report.render import DASH, Table, fmt_number
 from deepdispatch.results import study_method
 
 __all__ = [
-    "METHOD_LABELS",
-    "method_label",
     "action_space_table",
     "hyperparameter_table",
     "profit_layout_table",
@@ -38,23 +37,6 @@ __all__ = [
     "gap_summary_table",
     "replay_table",
 ]
-
-METHOD_LABELS = {
-    "opt": "OPT",
-    "ma_dqn": "MA-DQN",
-    "sa_dqn": "SA-DQN",
-    "ma_dqn_rollout": "MA-DQN + rollout",
-    "sa_dqn_rollout": "SA-DQN + rollout",
-    "ma_dqn_paper": "MA-DQN, study's recipe",
-    "sa_dqn_paper": "SA-DQN, study's recipe",
-    "greedy": "Greedy",
-    "random": "Random",
-}
-
-
-def method_label(method: str) -> str:
-    return METHOD_LABELS.get(method, method)
-
 
 # --- builders ------------------------------------------------------------------------------
 def action_space_table(
@@ -160,7 +142,7 @@ def hyperparameter_table(used: dict[str, list[dict[str, Any]]], study: StudyFigu
     differs between runs is shown as ``varies: a; b``. Keys the study's table lacks are
     listed after its rows with a dash in the study's column.
     """
-    methods = [m for m in ("sa_dqn", "ma_dqn") if m in used] + [m for m in used if m not in ("sa_dqn", "ma_dqn")]
+    methods = sorted(used, key=registry.rank)
     flat = {m: [flatten(r) for r in used[m]] for m in methods}
     pub = (study.meta.get("hyperparameters", {}) if study else {}) or {}
     known = {k for _, _, keys in HYPERPARAMETER_ROWS for k in keys}
@@ -326,7 +308,7 @@ def recipe_gap_table(gaps: pd.DataFrame, method: str, study: StudyFigures | None
 def m3n5_table(stats: pd.DataFrame, gaps: pd.DataFrame, study: StudyFigures | None = None,
                M: int = 3, N: int = 5) -> Table:
     """Single-agent vs multi-agent vs optimiser at one (M, N): profits and gaps, study beside."""
-    methods = [m for m in ("sa_dqn", "ma_dqn", "opt") if m in set(stats["method"])]
+    methods = [m for m in registry.names("grid", in_study=True) if m in set(stats["method"])]
     s = stats[(stats["M"] == M) & (stats["N"] == N)]
     g = gaps[(gaps["M"] == M) & (gaps["N"] == N)]
     blocks = sorted(set(s["block"]), key=block_rank)
@@ -385,7 +367,7 @@ def cost_table(stats: pd.DataFrame, study: StudyFigures | None = None) -> Table:
     """
     cols = [("opt", "solve_seconds_mean", "OPT solve (s)")]
     present = set(stats["method"])
-    for m in ("ma_dqn", "sa_dqn"):
+    for m in HYPER_CLASSES:  # the trained algorithms, then their rollouts
         if m in present:
             cols.append((m, "train_seconds_mean", f"{method_label(m)} train (s)"))
         # a rollout row's solve_seconds are its rollout and local search, after training

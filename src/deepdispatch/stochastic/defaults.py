@@ -9,13 +9,16 @@ from __future__ import annotations
 
 from typing import Any
 
+from deepdispatch import registry
+
 __all__ = ["ONLINE_METHODS", "METHODS", "SEEDED_METHODS", "TRAINED_METHODS", "DEFAULTS"]
 
-TRAINED_METHODS = ("ma_dqn", "ma_dqn_stoch")  # act with a trained network (a run directory)
-ONLINE_METHODS = ("opt_plan", "mpc", "mpc_saa", "greedy", *TRAINED_METHODS)
-METHODS = ("hindsight", *ONLINE_METHODS)
+# The stage's methods (deepdispatch.registry, stage "stochastic"), in display order.
+METHODS = registry.names("stochastic")
+ONLINE_METHODS = registry.names("stochastic", online=True)  # all but the hindsight bound
+TRAINED_METHODS = registry.names("stochastic", family="learned")  # act with a trained network (a run directory)
 # mpc_saa: its K futures are drawn with the run's seed; the trained methods: one network per seed
-SEEDED_METHODS = frozenset({"mpc_saa", *TRAINED_METHODS})
+SEEDED_METHODS = frozenset(registry.names("stochastic", seeded=True))
 
 DEFAULTS: dict[str, Any] = {
     "demand": {"distribution": "poisson", "dispersion": None, "sigma": 0.0},
@@ -24,7 +27,7 @@ DEFAULTS: dict[str, Any] = {
     "seed": 0,
     "seeds": [0],
     "cases": None,
-    "methods": ["hindsight", "opt_plan", "mpc", "greedy", "mpc_saa", "ma_dqn", "ma_dqn_stoch"],
+    "methods": list(METHODS),
     "time_limit_s": 60,
     "mpc_saa": {"futures": 10, "cases": ["M4_N10_HDB", "M4_N10_MDB", "M4_N10_LDB"]},
     "ma_dqn_stoch": {"cases": None, "eval_days": 10,

@@ -15,36 +15,19 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from deepdispatch.stochastic.defaults import METHODS
-from deepdispatch.stochastic.summary import METHOD_LABELS
-from deepdispatch.style import OKABE_ITO, figure_style, method_style
+from deepdispatch import registry
+from deepdispatch.palette import OKABE_ITO
+from deepdispatch.style import figure_style
 
-__all__ = ["stochastic_style", "pct_hindsight_figure", "compute_figure", "sweep_figure"]
+__all__ = ["pct_hindsight_figure", "compute_figure", "sweep_figure"]
 
-_STYLE = {
-    "hindsight": {"color": OKABE_ITO["black"], "marker": "o"},
-    "opt_plan": {"color": OKABE_ITO["vermillion"], "marker": "^"},
-    "mpc": {"color": OKABE_ITO["blue"], "marker": "s"},
-    "mpc_saa": {"color": OKABE_ITO["sky_blue"], "marker": "P"},
-    "greedy": {k: v for k, v in method_style("greedy").items() if k != "label"},
-    # the report's MA-DQN blue is mpc's here
-    "ma_dqn": {"color": OKABE_ITO["reddish_purple"], "marker": "X"},
-    "ma_dqn_stoch": {"color": OKABE_ITO["orange"], "marker": "*"},
-}
 MIN_SECONDS = 1e-6  # a decision faster than this (a fixed plan) is drawn at 1 microsecond
 
 
-def stochastic_style(method: str) -> dict:
-    """colour, marker and label of a stochastic-stage method (others: deepdispatch.style)."""
-    style = dict(_STYLE.get(method) or {k: v for k, v in method_style(method).items() if k != "label"})
-    style["label"] = METHOD_LABELS.get(method, method)
-    return style
-
-
-def _methods(frame: pd.DataFrame, skip=("hindsight",)) -> list[str]:
-    present = list(dict.fromkeys(frame["method"]))
-    ordered = [m for m in METHODS if m in present] + [m for m in present if m not in METHODS]
-    return [m for m in ordered if m not in skip]
+def _methods(frame: pd.DataFrame) -> list[str]:
+    """The frame's online methods (hindsight, the reference, left out) in the registry's order."""
+    bounds = set(registry.names(online=False))
+    return [m for m in sorted(dict.fromkeys(frame["method"]), key=registry.rank) if m not in bounds]
 
 
 def pct_hindsight_figure(summary: pd.DataFrame) -> plt.Figure:
@@ -58,7 +41,7 @@ def pct_hindsight_figure(summary: pd.DataFrame) -> plt.Figure:
         width = 0.6 / max(len(methods), 1)
         for i, m in enumerate(methods):
             g = f[f["method"] == m].set_index("case").reindex(cases)
-            st = stochastic_style(m)
+            st = registry.style(m)
             ax.errorbar(x + (i - (len(methods) - 1) / 2) * width, g["pct_hindsight_mean"],
                         yerr=g["pct_hindsight_ci95"], fmt=st["marker"], color=st["color"], label=st["label"],
                         markersize=4, capsize=1.5, linewidth=0.8)
@@ -79,7 +62,7 @@ def compute_figure(summary: pd.DataFrame) -> plt.Figure:
         fig, ax = plt.subplots(figsize=(5.2, 3.6))
         for m in _methods(f):
             g = f[f["method"] == m]
-            st = stochastic_style(m)
+            st = registry.style(m)
             sec = np.maximum(g["decision_seconds_mean"].to_numpy(dtype=float), MIN_SECONDS)
             ax.scatter(sec, g["pct_hindsight_mean"], color=st["color"], marker=st["marker"], s=10, alpha=0.45)
             ax.scatter([np.exp(np.log(sec).mean())], [g["pct_hindsight_mean"].mean()], color=st["color"],
@@ -110,7 +93,7 @@ def sweep_figure(sweep: pd.DataFrame) -> plt.Figure:
             f = sweep[sweep["case"] == case]
             for m in _methods(f):
                 g = f[f["method"] == m].set_index("demand").reindex(labels)
-                st = stochastic_style(m)
+                st = registry.style(m)
                 ax.errorbar(np.arange(len(labels)), 100 - g["pct_hindsight_mean"], yerr=g["pct_hindsight_ci95"],
                             color=st["color"], marker=st["marker"], label=st["label"], capsize=2, markersize=4)
             ax.set_xticks(np.arange(len(labels)), names)

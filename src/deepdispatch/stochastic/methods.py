@@ -40,6 +40,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pandas as pd
 
+from deepdispatch import registry
 from deepdispatch.dynamics import Trajectory, simulate
 from deepdispatch.instance import Instance
 from deepdispatch.optimize import ABS_GAP_TOL
@@ -146,7 +147,7 @@ def make_policy(method: str, mean: Instance, *, opt_actions: np.ndarray | None =
         return OptPlanPolicy(opt_actions)
     if method == "greedy":
         return GreedyPolicy(mean)
-    if method in ("mpc", "mpc_saa"):
+    if registry.method(method).family == "online_optimiser":
         from deepdispatch.stochastic.mpc import MPCPolicy, SAAPolicy
     if method == "mpc":
         return MPCPolicy(mean, time_limit_s=time_limit_s, threads=threads, seed=solver_seed)

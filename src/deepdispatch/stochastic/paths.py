@@ -15,6 +15,7 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
+from deepdispatch import registry
 from deepdispatch.stochastic.defaults import SEEDED_METHODS, TRAINED_METHODS
 from deepdispatch.stochastic.scenarios import DemandModel
 
@@ -22,7 +23,13 @@ __all__ = ["RUN_PATTERN", "STOCH_TRAIN_DIR", "PILOT_PREFIX", "stage_cases", "saa
            "sweep_cases", "sweep_demands", "run_seeds", "run_files", "trained_run_files", "stoch_train_hyper",
            "run_params", "run_minutes"]
 
-RUN_PATTERN = r"(hindsight|opt_plan|mpc|greedy|(mpc_saa|ma_dqn|ma_dqn_stoch)/seed\d+)"  # the {run} wildcard
+# Methods that solve the flow model on each day (and so run under the stage's time limit):
+# the re-optimising methods and the hindsight bound.
+_SOLVING = (*registry.names("stochastic", family="online_optimiser"), *registry.names("stochastic", online=False))
+
+# the {run} wildcard: an unseeded method, or a seeded one and its seed
+RUN_PATTERN = (f"({'|'.join(registry.names('stochastic', seeded=False))}"
+               f"|({'|'.join(registry.names('stochastic', seeded=True))})/seed\\d+)")
 STOCH_TRAIN_DIR = "results/stochastic/train/ma_dqn_stoch/seed{seed}/{case}"  # ma_dqn_stoch's runs
 PILOT_PREFIX = "results/stochastic/pilot"  # every run on the pilot's days (deepdispatch.stochastic.precision)
 
@@ -124,7 +131,7 @@ def run_params(stoch: dict[str, Any], run: str, case: str, demand: str | None = 
         "seed": seed,
         "demand": stoch["demand"] if demand is None else sweep_demands(stoch)[demand],
     }
-    if method in ("hindsight", "mpc", "mpc_saa"):
+    if method in _SOLVING:
         out["time_limit_s"] = stoch["time_limit_s"]
     if method == "mpc_saa":
         out["scenario_seed"] = stoch["seed"]

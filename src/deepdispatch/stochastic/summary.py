@@ -25,16 +25,14 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from deepdispatch import registry
 from deepdispatch.optimize import ABS_GAP_TOL
 from deepdispatch.report.render import PM, Table, fmt_number
-from deepdispatch.stochastic.methods import METHODS, STOCHASTIC_COLUMNS
+from deepdispatch.stochastic.methods import STOCHASTIC_COLUMNS
 
-__all__ = ["StochasticCheckError", "METHOD_LABELS", "collect_rows", "check_rows", "ci95",
+__all__ = ["StochasticCheckError", "collect_rows", "check_rows", "ci95",
            "summary_frame", "summary_table", "sweep_frame"]
 
-METHOD_LABELS = {"hindsight": "Hindsight", "opt_plan": "OPT plan", "mpc": "MPC", "mpc_saa": "MPC-SAA",
-                 "greedy": "Greedy", "ma_dqn": "MA-DQN", "ma_dqn_stoch": "MA-DQN (stochastic)"}
-_BLOCK_RANK = {"HDB": 0, "MDB": 1, "LDB": 2}
 
 
 class StochasticCheckError(RuntimeError):
@@ -42,7 +40,11 @@ class StochasticCheckError(RuntimeError):
 
 
 def _method_rank(m: str) -> int:
-    return METHODS.index(m) if m in METHODS else len(METHODS)
+    return registry.rank(m)[0]  # ties (unregistered methods) broken by name by the callers
+
+
+def _block_rank(b: str) -> int:
+    return registry.block_rank(b)[0]  # ties (blocks of no study) broken by name by the callers
 
 
 def collect_rows(paths: Sequence[str | Path]) -> pd.DataFrame:
@@ -56,7 +58,7 @@ def collect_rows(paths: Sequence[str | Path]) -> pd.DataFrame:
         raise ValueError(f"stochastic rows lack columns {missing}")
     df = df[STOCHASTIC_COLUMNS + [c for c in df.columns if c not in STOCHASTIC_COLUMNS]]
     df["seed"] = df["seed"].astype("Int64")
-    key = pd.DataFrame({"b": df["block"].map(lambda b: _BLOCK_RANK.get(b, 3)),
+    key = pd.DataFrame({"b": df["block"].map(_block_rank),
                         "m": df["method"].map(_method_rank)})
     order = np.lexsort((df["scenario"], df["seed"].fillna(-1), df["method"], key["m"], df["block"],
                         key["b"], df["N"], df["M"]))
@@ -135,7 +137,7 @@ def summary_frame(df: pd.DataFrame, reference: str = "mpc") -> pd.DataFrame:
     frame = pd.DataFrame(out)
     if frame.empty:
         return frame
-    frame = frame.iloc[np.lexsort((frame["method"].map(_method_rank), frame["block"].map(lambda b: _BLOCK_RANK.get(b, 3)),
+    frame = frame.iloc[np.lexsort((frame["method"].map(_method_rank), frame["block"].map(_block_rank),
                                    frame["N"], frame["M"]))].reset_index(drop=True)
     means = [c for c in frame.columns if c.endswith("_mean") or c == "days"]
     allrows = frame.groupby("method", sort=False)[means].mean().reset_index()
@@ -158,12 +160,12 @@ def _pm(mean: float, half: float, digits: int) -> str:
 
 def summary_table(frame: pd.DataFrame, reference: str = "mpc"):
     """The summary as a :class:`deepdispatch.report.render.Table` (CSV, Markdown, LaTeX)."""
-    ref_label = METHOD_LABELS.get(reference, reference)
+    ref_label = registry.label(reference)
     rows, index = [], []
     for _, r in frame.iterrows():
         n = int(r["cases"])
         case = r["case"] if r["case"] != "all" else f"all ({n} case{'s' if n != 1 else ''})"
-        index.append((case, METHOD_LABELS.get(r["method"], r["method"])))
+        index.append((case, registry.label(r["method"])))
         rows.append({
             "days": fmt_number(r.get("days"), 0),
             "profit ($)": _pm(r.get("profit_mean"), r.get("profit_ci95", np.nan), 0),
@@ -202,7 +204,7 @@ def sweep_frame(rows: pd.DataFrame, cases: Sequence[str], reference: str = "mpc"
     df = pd.concat(out, ignore_index=True)
     df["dispersion"] = df["demand"].map(_dispersion_of_label)
     order = np.lexsort((df["method"].map(_method_rank), -df["dispersion"],
-                        df["block"].map(lambda b: _BLOCK_RANK.get(b, 3)), df["N"], df["M"]))
+                        df["block"].map(_block_rank), df["N"], df["M"]))
     return df.iloc[order].reset_index(drop=True)
 
 

@@ -5,4 +5,4 @@ properties:
   methods:
     type: array
     uniqueItems: true
-    items: {type: string, enum: [greedy, random]}
+    items: {type: string}  # enum: the registry's (deepdispatch.config.METHOD_ENUMS)

@@ -14,7 +14,7 @@ properties:
       Method whose plan the worked-case figures show; opt is used when this method does
       not run on the worked case.
     type: string
-    enum: [opt, greedy, random, ma_dqn, sa_dqn]
+    # enum: the registry's (deepdispatch.config.METHOD_ENUMS)
   curve_window:
     description: Rolling-mean window (episodes) of the training curve; 0 = about 1/50 of the run.
     type: integer

@@ -26,7 +26,7 @@ properties:
     type: array
     minItems: 1
     uniqueItems: true
-    items: {type: string, enum: [opt, rolling, greedy, random, ma_dqn]}
+    items: {type: string}  # enum: the registry's (deepdispatch.config.METHOD_ENUMS)
     contains: {const: opt}
   seeds:
     type: array

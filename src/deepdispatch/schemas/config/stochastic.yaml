@@ -67,7 +67,7 @@ properties:
     type: array
     uniqueItems: true
     minItems: 1
-    items: {type: string, enum: [hindsight, opt_plan, mpc, mpc_saa, greedy, ma_dqn, ma_dqn_stoch]}
+    items: {type: string}  # enum: the registry's (deepdispatch.config.METHOD_ENUMS)
     contains: {const: hindsight}
     description: methods run on every day (hindsight is required, the bound of the others)
   time_limit_s:

@@ -64,5 +64,5 @@ properties:
     type: array
     minItems: 1
     uniqueItems: true
-    items: {type: string, enum: [opt, greedy, random, ma_dqn, ma_dqn_rollout, sa_dqn, sa_dqn_rollout, ma_dqn_paper, sa_dqn_paper]}
+    items: {type: string}  # enum: the registry's (deepdispatch.config.METHOD_ENUMS)
     description: methods run on the study regime's instances (opt always; each only where the default run has it)

@@ -5,7 +5,7 @@ properties:
   methods:
     type: array
     uniqueItems: true
-    items: {type: string, enum: [ma_dqn, sa_dqn, ma_dqn_paper, sa_dqn_paper]}
+    items: {type: string}  # enum: the registry's (deepdispatch.config.METHOD_ENUMS)
   paper_seeds:
     type: array
     minItems: 1
@@ -25,7 +25,7 @@ properties:
       methods:
         type: array
         uniqueItems: true
-        items: {type: string, enum: [ma_dqn, sa_dqn]}
+        items: {type: string}  # enum: the registry's (deepdispatch.config.METHOD_ENUMS)
       passes: {type: integer, minimum: 1}
       beam: {type: integer, minimum: 1}
       local_search_evals: {type: integer, minimum: 0}
