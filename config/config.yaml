@@ -90,6 +90,12 @@ train:
   # also needs `base: paper|improved`. Empty: the package profiles as defined.
   profiles: {}
 
+# Dispatchers of your own (docs/extending.md), each run as a method beside the pipeline's:
+# NAME: {policy: MODULE:FACTORY, seeded: false, stages: [grid, stochastic]} (seeded and
+# stages optional, with these defaults); MODULE importable from PYTHONPATH or the working
+# directory. Empty: the pipeline's methods only.
+custom_methods: {}
+
 # --- inputs stage: data sources, commute demand, electricity prices ---------
 # Every value below is documented, with its source or rationale, in config/README.md.
 data:

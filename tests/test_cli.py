@@ -25,7 +25,7 @@ def test_version(capsys):
 
 def test_every_argument_has_help_and_no_choice_is_repeated():
     subs = _subcommands(build_parser())
-    assert set(subs) == {"replay", "baseline", "solve", "train", "rollout", "scenarios", "online"}
+    assert set(subs) == {"replay", "baseline", "solve", "train", "rollout", "scenarios", "online", "evaluate"}
     for name, parser in subs.items():
         for action in parser._actions:
             if isinstance(action, argparse._HelpAction):

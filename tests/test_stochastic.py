@@ -23,6 +23,7 @@ from deepdispatch.envs.multi import SequentialCore
 from deepdispatch.instance import Instance
 from deepdispatch.optimize import solve
 from deepdispatch.plans import PlanError, plan_actions, read_plan, write_plan
+from deepdispatch.policy import run_online
 from deepdispatch.stochastic.defaults import DEFAULTS, ONLINE_METHODS
 from deepdispatch.stochastic.methods import (
     hindsight_day,
@@ -33,7 +34,7 @@ from deepdispatch.stochastic.methods import (
     score_method,
 )
 from deepdispatch.stochastic.mpc import FlowResolver
-from deepdispatch.stochastic.online import GreedyPolicy, run_online
+from deepdispatch.stochastic.online import GreedyPolicy
 from deepdispatch.stochastic.scenarios import (
     DemandModel,
     ScenarioError,

@@ -12,6 +12,7 @@ import sys
 
 from deepdispatch import __version__, registry
 from deepdispatch.agents.profiles import DEFAULT_TRAIN, HYPER_CLASSES
+from deepdispatch.evaluate_cli import add_evaluate_parser, evaluate_cli
 from deepdispatch.stochastic.cli import add_online_parser, add_scenarios_parser
 
 __all__ = ["main", "build_parser"]
@@ -156,6 +157,7 @@ def build_parser() -> argparse.ArgumentParser:
     o.set_defaults(func=_cmd_rollout)
     add_scenarios_parser(sub, _cmd_scenarios)
     add_online_parser(sub, _cmd_online)
+    add_evaluate_parser(sub, evaluate_cli)
     return p
 
 

@@ -24,6 +24,7 @@ from deepdispatch import registry
 from deepdispatch.agents.profiles import key_hint, profiles_schema, resolve_hyper, trained_method
 from deepdispatch.inputs.common import InputError
 from deepdispatch.inputs.regime import RegimeParameters, demand_groups, implied_periods
+from deepdispatch.policy import POLICY_PATTERN
 
 __all__ = ["ConfigError", "METHOD_ENUMS", "config_schema", "validate_config", "load_config", "cases", "Case", "parse_case"]
 
@@ -61,6 +62,9 @@ def config_schema() -> dict[str, Any]:
         for key in path:
             node = node["properties"][key]
         (node["items"] if "items" in node else node)["enum"] = list(allowed)
+    user = props["custom_methods"]["additionalProperties"]["properties"]
+    user["policy"]["pattern"] = POLICY_PATTERN
+    user["stages"]["items"]["enum"] = list(registry.USER_STAGES)
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "type": "object",
@@ -131,6 +135,11 @@ def validate_config(config: dict[str, Any], source: str = "config") -> dict[str,
                 resolve_hyper(train, method, profile)
             except ValueError as exc:
                 raise ConfigError(f"{source}: key 'train.profiles': {exc}") from None
+    for name, entry in config["custom_methods"].items():
+        try:
+            registry.user_method(name, entry)
+        except ValueError as exc:
+            raise ConfigError(f"{source}: key 'custom_methods.{name}': {exc}") from None
     _validate_study_regime(config, source)
     _validate_scale(config, source)
     stoch = config["stochastic"]

@@ -47,6 +47,8 @@ __all__ = [
     "BLOCK_ORDER",
     "block_rank",
     "methods_markdown",
+    "USER_STAGES",
+    "user_method",
 ]
 
 FAMILIES = {
@@ -84,6 +86,7 @@ class Method:
     base: str | None = None  # the method it is derived from (its rollout, recipe or training)
     online: bool = True  # decides with only what an operator knows at the time (hindsight: no)
     in_study: bool = False  # the study reports it (its published profits and gaps)
+    policy: str | None = None  # MODULE:FACTORY of a user's method (deepdispatch.policy)
 
     def __post_init__(self) -> None:
         if self.family not in FAMILIES:
@@ -171,6 +174,21 @@ def config_methods(config_list: str) -> tuple[str, ...]:
     if config_list == "train.rollout.methods":
         return tuple(method(m).base for m in found)
     return found
+
+
+# The stages a user's method joins unless its entry says otherwise (the scale stage runs
+# only the methods that handle a full day's size: none of a user's by default).
+USER_STAGES = ("grid", "stochastic")
+
+
+def user_method(name: str, entry: dict) -> Method:
+    """The method of a ``custom_methods`` entry of the config: ``{policy: MODULE:FACTORY,
+    seeded: false, stages: [grid, stochastic]}`` (``seeded`` and ``stages`` optional, with
+    these defaults), labelled by its name; ValueError if ``name`` is a registered method."""
+    if name in _BY_NAME:
+        raise ValueError(f"{name!r} is a method of the pipeline; choose another name")
+    return Method(name, name, "user", tuple(entry.get("stages", USER_STAGES)), bool(entry.get("seeded", False)),
+                  style(name)["color"], "x", f"the user's policy {entry['policy']}", policy=entry["policy"])
 
 
 def label(name: str) -> str:

@@ -39,8 +39,11 @@ CASE_IDS = [c.id for c in CASES]
 SCALE_CASE_IDS = [c.id for c in scale_cases(config)]
 SEEDS = list(config["run"]["seeds"])
 
-# Methods whose runs depend on a seed (deepdispatch.registry) get a seed{seed}/ level in their paths.
-SEEDED_METHODS = set(registry.names(seeded=True))
+# The user's methods (config custom_methods, docs/extending.md): name -> registry.Method.
+CUSTOM = {name: registry.user_method(name, entry) for name, entry in config["custom_methods"].items()}
+# Methods whose runs depend on a seed (deepdispatch.registry, and the user's seeded ones) get a
+# seed{seed}/ level in their paths.
+SEEDED_METHODS = set(registry.names(seeded=True)) | {n for n, m in CUSTOM.items() if m.seeded}
 # Seeds of the study's recipe (*_paper methods); every other seeded method runs SEEDS.
 PAPER_SEEDS = list(config["train"]["paper_seeds"])
 # Trained methods whose plans are also improved by rollout (method {m}_rollout).
@@ -78,7 +81,7 @@ def case_methods(case_id):
         methods.append(m)
         if m in ROLLOUT_METHODS:
             methods.append(f"{m}_rollout")
-    return methods
+    return methods + [n for n, m in CUSTOM.items() if "grid" in m.stages]
 
 
 def run_paths(kind, method, case_id):

@@ -21,8 +21,8 @@
 from deepdispatch.config import parse_case
 from deepdispatch.stochastic.paths import (
     PILOT_PREFIX,
-    RUN_PATTERN,
     STOCH_TRAIN_DIR,
+    policy_files,
     run_files,
     run_minutes,
     run_params,
@@ -31,9 +31,12 @@ from deepdispatch.stochastic.paths import (
     sweep_cases,
     sweep_demands,
     trained_run_files,
+    with_user_methods,
+    run_pattern,
 )
 
-STOCH = config["stochastic"]
+STOCH = with_user_methods(config["stochastic"], CUSTOM)  # the stage's methods and the user's
+RUN_PATTERN = run_pattern(STOCH)
 STOCH_CASES = stage_cases(STOCH, CASE_IDS)
 STOCH_SWEEP_CASES = sweep_cases(STOCH, STOCH_CASES)
 SWEEP_DEMANDS = sweep_demands(STOCH)  # label -> model; Poisson is the main run's
@@ -111,6 +114,7 @@ rule stochastic_method:
         scenarios="results/scenarios/pilot/{case}.csv",
         opt_plan="results/plans/opt/{case}.csv",
         run=lambda wc: trained_run_files(wc.run, wc.case),
+        policy=lambda wc: policy_files(STOCH, wc.run),
     output:
         plan=f"{PILOT_PREFIX}/plans/{{run}}/{{case}}.csv",
         rows=f"{PILOT_PREFIX}/rows/{{run}}/{{case}}.csv",
@@ -175,6 +179,7 @@ rule stochastic_extend:
         pilot_rows=f"{PILOT_PREFIX}/rows/{{run}}/{{case}}.csv",
         opt_plan="results/plans/opt/{case}.csv",
         run=lambda wc: trained_run_files(wc.run, wc.case),
+        policy=lambda wc: policy_files(STOCH, wc.run),
     output:
         plan="results/stochastic/plans/{run}/{case}.csv",
         rows="results/stochastic/rows/{run}/{case}.csv",
@@ -256,6 +261,7 @@ rule stochastic_sweep_method:
         scenarios="results/scenarios/sweep/{demand}/{case}.csv",
         opt_plan="results/plans/opt/{case}.csv",
         run=lambda wc: trained_run_files(wc.run, wc.case),
+        policy=lambda wc: policy_files(STOCH, wc.run),
     output:
         plan="results/stochastic/sweep/{demand}/plans/{run}/{case}.csv",
         rows="results/stochastic/sweep/{demand}/rows/{run}/{case}.csv",

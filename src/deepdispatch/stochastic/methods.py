@@ -52,6 +52,8 @@ from deepdispatch.plans import (
     plan_frame,
     replay_plans,
 )
+from deepdispatch.policy import Policy, run_online
+from deepdispatch.policy import make_policy as make_user_policy
 from deepdispatch.stochastic.defaults import (
     DEFAULTS,
     METHODS,
@@ -59,7 +61,7 @@ from deepdispatch.stochastic.defaults import (
     SEEDED_METHODS,
     TRAINED_METHODS,
 )
-from deepdispatch.stochastic.online import GreedyPolicy, OnlinePolicy, OptPlanPolicy, run_online
+from deepdispatch.stochastic.online import GreedyPolicy, OptPlanPolicy
 from deepdispatch.stochastic.scenarios import (
     DemandModel,
     Scenarios,
@@ -79,6 +81,7 @@ __all__ = [
     "STOCHASTIC_COLUMNS",
     "DEFAULTS",
     "DayResult",
+    "hindsight_rows",
     "make_policy",
     "saa_futures",
     "hindsight_day",
@@ -130,13 +133,18 @@ def saa_futures(mean: Instance, model: DemandModel, scenario_seed: int, k: int, 
 
 def make_policy(method: str, mean: Instance, *, opt_actions: np.ndarray | None = None,
                 futures: np.ndarray | None = None, time_limit_s: float = DEFAULTS["time_limit_s"],
-                threads: int = 1, solver_seed: int = 0, run: TrainedRun | None = None) -> OnlinePolicy:
+                threads: int = 1, solver_seed: int = 0, run: TrainedRun | None = None,
+                policy: str | None = None, seed: int | None = None) -> Policy:
     """The online policy of ``method`` for the case whose mean instance is ``mean``.
 
     opt_plan needs ``opt_actions`` ((T, N), the deterministic optimum's plan); mpc_saa
     needs ``futures`` ((K, T, M+1, M+1) training days, :func:`saa_futures`); ma_dqn and
     ma_dqn_stoch need their training ``run`` (:func:`deepdispatch.stochastic.trained.load_run`).
+    A user's method (config custom_methods) is its ``policy`` (MODULE:FACTORY, built from
+    ``mean`` and its run ``seed``, :func:`deepdispatch.policy.make_policy`).
     """
+    if policy is not None:
+        return make_user_policy(policy, mean, seed)
     if method in TRAINED_METHODS:
         if run is None:
             raise ValueError(f"{method} needs a trained run (--run DIR)")
@@ -188,13 +196,14 @@ def run_method(method: str, mean: Instance, scenarios: Scenarios, placement: np.
                opt_actions: np.ndarray | None = None, futures: np.ndarray | None = None,
                time_limit_s: float = DEFAULTS["time_limit_s"], threads: int = 1,
                days: Sequence[Instance] | None = None, run: TrainedRun | None = None,
-               log=None) -> list[DayResult]:
+               policy: str | None = None, seed: int | None = None, log=None) -> list[DayResult]:
     """Run ``method`` on every day of ``scenarios`` from ``placement`` ((N,) ids).
 
     ``days``: the scenario instances if already built (else built here); ``run``: the
-    trained run of ma_dqn / ma_dqn_stoch.
+    trained run of ma_dqn / ma_dqn_stoch; ``policy``, ``seed``: a user's method
+    (:func:`make_policy`).
     """
-    if method not in METHODS:
+    if method not in METHODS and policy is None:
         raise ValueError(f"unknown method {method!r}; expected one of {list(METHODS)}")
     placement = np.asarray(placement, dtype=np.int64)
     mean.check_placement(placement)
@@ -208,11 +217,11 @@ def run_method(method: str, mean: Instance, scenarios: Scenarios, placement: np.
         for s, day in enumerate(days):
             out.append(hindsight_day(resolver, day, placement, s))
     else:
-        policy = make_policy(method, mean, opt_actions=opt_actions, futures=futures,
-                             time_limit_s=time_limit_s, threads=threads, run=run)
-        resolver = getattr(policy, "resolver", None)  # the rolling-horizon model, if any
+        dispatcher = make_policy(method, mean, opt_actions=opt_actions, futures=futures,
+                                 time_limit_s=time_limit_s, threads=threads, run=run, policy=policy, seed=seed)
+        resolver = getattr(dispatcher, "resolver", None)  # the rolling-horizon model, if any
         for s, day in enumerate(days):
-            r = run_online(day, policy, placement)
+            r = run_online(day, dispatcher, placement)
             out.append(DayResult(s, r.trajectory, r.step_seconds, r.status))
     if log is not None:
         prof = np.array([r.profit for r in out])
@@ -226,6 +235,15 @@ def run_method(method: str, mean: Instance, scenarios: Scenarios, placement: np.
                      "(median %.4f, max %.4f)", method, mean.case, sec.size, resolver.build_seconds,
                      sec.mean(), np.median(sec), sec.max())
     return out
+
+
+def hindsight_rows(mean: Instance, scenarios: Scenarios, placement: np.ndarray, *,
+                   demand: DemandModel | None = None, time_limit_s: float = DEFAULTS["time_limit_s"],
+                   threads: int = 1) -> pd.DataFrame:
+    """The hindsight bound's rows on every day of ``scenarios`` (each day solved exactly
+    from ``placement``): the reference of a method's % of hindsight."""
+    results = run_method("hindsight", mean, scenarios, placement, time_limit_s=time_limit_s, threads=threads)
+    return day_rows(mean, "hindsight", None, results, demand=(demand or DemandModel()).label())
 
 
 # --------------------------------------------------------------------------- plan files
@@ -295,7 +313,7 @@ def score_settings(run: dict, mean: Instance) -> dict:
     (:func:`deepdispatch.stochastic.paths.run_params`): seed, demand, the solvers'
     time_limit_s, mpc_saa's scenario_seed and futures, and its ``exclude`` (the test
     stream's first ``exclude_test_days`` days) where the params ask for it."""
-    out = {k: run[k] for k in ("time_limit_s", "scenario_seed", "futures") if k in run}
+    out = {k: run[k] for k in ("time_limit_s", "scenario_seed", "futures", "policy") if k in run}
     out["seed"] = run.get("seed")
     out["demand"] = DemandModel.from_dict(dict(run["demand"]))
     if "exclude_test_days" in run:
@@ -308,7 +326,7 @@ def score_method(method: str, mean: Instance, scenarios: Scenarios, placement: n
                  demand: DemandModel | None = None, scenario_seed: int = DEFAULTS["seed"],
                  futures: int = DEFAULTS["mpc_saa"]["futures"], time_limit_s: float = DEFAULTS["time_limit_s"],
                  threads: int = 1, run_dir: str | Path | None = None, first: int = 0,
-                 exclude: np.ndarray | None = None, log=None) -> pd.DataFrame:
+                 exclude: np.ndarray | None = None, policy: str | None = None, log=None) -> pd.DataFrame:
     """Run ``method`` on every day, write its plan file, replay it, return its rows.
 
     The days are numbered from ``first`` in the plan file and the rows (days ``first``..
@@ -317,8 +335,9 @@ def score_method(method: str, mean: Instance, scenarios: Scenarios, placement: n
     (:func:`saa_futures`, run seed ``seed``), none equal to a day of ``exclude`` (None:
     the days of ``scenarios``). ma_dqn / ma_dqn_stoch act with the network of ``run_dir``
     (its seed is the rows' seed; ``seed``, if given, must agree; an ma_dqn_stoch run must
-    have been trained on sampled days, an ma_dqn run on the mean day). Raises
-    RuntimeError when a day's written plan does not replay to its profit.
+    have been trained on sampled days, an ma_dqn run on the mean day). A user's method runs
+    its ``policy`` (MODULE:FACTORY) built with ``seed``. Raises RuntimeError when a day's
+    written plan does not replay to its profit.
     """
     fut, run = None, None
     if method in TRAINED_METHODS:
@@ -338,7 +357,8 @@ def score_method(method: str, mean: Instance, scenarios: Scenarios, placement: n
                           exclude=scenarios.demand if exclude is None else exclude)
     days = [scenario_instance(mean, scenarios.demand[s], s) for s in range(len(scenarios))]
     results = run_method(method, mean, scenarios, placement, opt_actions=opt_actions, futures=fut,
-                         time_limit_s=time_limit_s, threads=threads, days=days, run=run, log=log)
+                         time_limit_s=time_limit_s, threads=threads, days=days, run=run, policy=policy,
+                         seed=seed, log=log)
     write_day_plans(out_plan, days, results, first)
     reports = replay_day_plans(out_plan, days, first)
     bad = [s for s, r in reports.items() if not r.ok or abs(r.profit - results[s - int(first)].profit) >= 0.005]

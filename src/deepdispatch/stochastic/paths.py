@@ -16,10 +16,11 @@ from collections.abc import Sequence
 from typing import Any
 
 from deepdispatch import registry
+from deepdispatch.policy import policy_source
 from deepdispatch.stochastic.defaults import SEEDED_METHODS, TRAINED_METHODS
 from deepdispatch.stochastic.scenarios import DemandModel
 
-__all__ = ["RUN_PATTERN", "STOCH_TRAIN_DIR", "PILOT_PREFIX", "stage_cases", "saa_cases", "stoch_train_cases", "method_cases",
+__all__ = ["RUN_PATTERN", "run_pattern", "with_user_methods", "policy_files", "STOCH_TRAIN_DIR", "PILOT_PREFIX", "stage_cases", "saa_cases", "stoch_train_cases", "method_cases",
            "sweep_cases", "sweep_demands", "run_seeds", "run_files", "trained_run_files", "stoch_train_hyper",
            "run_params", "run_minutes"]
 
@@ -32,6 +33,37 @@ RUN_PATTERN = (f"({'|'.join(registry.names('stochastic', seeded=False))}"
                f"|({'|'.join(registry.names('stochastic', seeded=True))})/seed\\d+)")
 STOCH_TRAIN_DIR = "results/stochastic/train/ma_dqn_stoch/seed{seed}/{case}"  # ma_dqn_stoch's runs
 PILOT_PREFIX = "results/stochastic/pilot"  # every run on the pilot's days (deepdispatch.stochastic.precision)
+
+
+def with_user_methods(stoch: dict[str, Any], custom: dict[str, Any]) -> dict[str, Any]:
+    """The stage's settings with the user's methods that join it (``custom``: name ->
+    :class:`deepdispatch.registry.Method`, from config ``custom_methods``) added to its
+    ``methods`` and described under ``custom`` (name -> {policy, seeded})."""
+    users = {n: m for n, m in custom.items() if "stochastic" in m.stages}
+    return {**stoch, "methods": [*stoch["methods"], *users],
+            "custom": {n: {"policy": m.policy, "seeded": m.seeded} for n, m in users.items()}}
+
+
+def run_pattern(stoch: dict[str, Any]) -> str:
+    """The ``{run}`` wildcard's pattern: :data:`RUN_PATTERN` and the stage's user methods
+    (:func:`with_user_methods`), each as its name or, seeded, ``name/seed{s}``."""
+    users = stoch.get("custom") or {}
+    plain = [n for n, u in users.items() if not u["seeded"]]
+    seeded = [n for n, u in users.items() if u["seeded"]]
+    extra = "".join(f"|{n}" for n in plain) + (f"|({'|'.join(seeded)})/seed\\d+" if seeded else "")
+    return RUN_PATTERN[:-1] + extra + ")"
+
+
+def policy_files(stoch: dict[str, Any], run: str) -> list[str]:
+    """The module file of a user method's policy (an input of its runs, so that a change to
+    it reruns them; :func:`deepdispatch.policy.policy_source`); [] for the pipeline's methods."""
+    user = (stoch.get("custom") or {}).get(_split_run(run)[0])
+    return [] if user is None else [policy_source(user["policy"])]
+
+
+def _seeded(stoch: dict[str, Any], method: str) -> bool:
+    user = (stoch.get("custom") or {}).get(method)
+    return bool(user["seeded"]) if user is not None else method in SEEDED_METHODS
 
 
 def stage_cases(stoch: dict[str, Any], case_ids: Sequence[str]) -> list[str]:
@@ -88,7 +120,7 @@ def run_files(stoch: dict[str, Any], kind: str, cases: Sequence[str], trained_se
     out = []
     for m in stoch["methods"]:
         for c in method_cases(stoch, m, cases):
-            runs = [f"{m}/seed{s}" for s in run_seeds(stoch, m, trained_seeds)] if m in SEEDED_METHODS else [m]
+            runs = [f"{m}/seed{s}" for s in run_seeds(stoch, m, trained_seeds)] if _seeded(stoch, m) else [m]
             out += [f"{prefix}/{kind}/{r}/{c}.csv" for r in runs]
     return out
 
@@ -131,6 +163,9 @@ def run_params(stoch: dict[str, Any], run: str, case: str, demand: str | None = 
         "seed": seed,
         "demand": stoch["demand"] if demand is None else sweep_demands(stoch)[demand],
     }
+    user = (stoch.get("custom") or {}).get(method)
+    if user is not None:
+        out["policy"] = user["policy"]
     if method in _SOLVING:
         out["time_limit_s"] = stoch["time_limit_s"]
     if method == "mpc_saa":

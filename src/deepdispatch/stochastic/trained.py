@@ -3,7 +3,7 @@
 Acting online
 -------------
 :class:`QNetworkPolicy` is the greedy policy of a trained MA-DQN network behind the
-:class:`~deepdispatch.stochastic.online.OnlinePolicy` interface. It holds a
+:class:`~deepdispatch.policy.Policy` interface. It holds a
 :class:`~deepdispatch.envs.multi.SequentialCore` of the case's *mean* instance, and at
 step t it begins that core's step t from the real state and step t's realized requests
 (:meth:`~deepdispatch.envs.multi.SequentialCore.start_step`); the aircraft then decide in
@@ -45,7 +45,7 @@ import numpy as np
 from deepdispatch.agents.profiles import MAHyper
 from deepdispatch.envs.multi import SequentialCore
 from deepdispatch.instance import Instance
-from deepdispatch.stochastic.online import run_online
+from deepdispatch.policy import run_online
 from deepdispatch.stochastic.scenarios import DemandModel, scenario_instance, training_days
 
 __all__ = ["SEED_BLOCK", "STOCH_KEY", "TrainedRun", "load_run", "QNetworkPolicy", "online_profit",
