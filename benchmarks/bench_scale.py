@@ -105,7 +105,8 @@ def run_case(M: int, N: int, T: int, step_kwh: float | None, rounding: str, time
              max_arcs: int, lp_solver: str = "ipm", start: str | None = "greedy") -> dict:
     """One solve in this (fresh) process; returns a table row."""
     from deepdispatch.instance import Instance
-    from deepdispatch.optimize.flow import build_graph, solve_flow
+    from deepdispatch.optimize.flow import solve_flow
+    from deepdispatch.optimize.graph import build_graph
     from deepdispatch.optimize.result import OptimizeError
 
     inst = Instance.from_dict(scale_instance_dict(M, N, T), source=f"scale M{M} N{N} T{T}")

@@ -2,9 +2,9 @@
 docs/examples/custom_methods.yaml on a copy of the session's reference run, for the tables
 (not the report), so that the new method's jobs and the tables run, no solve or training.
 Its rows reach profit.csv, the gaps and stochastic.csv, its plans replay, its heat map is
-drawn, and ``deepdispatch evaluate`` gives the same numbers. (The uncertain-demand stage
-reruns every method's test-day runs: the test days of a case depend on every method's
-pilot, and every method plays the same days.)"""
+drawn, and ``deepdispatch evaluate`` gives the same numbers. On the sampled days it runs
+beside the hindsight bound only: the test days of a case depend on every method's pilot, so
+a new method would rerun every other method's test days."""
 
 from __future__ import annotations
 
@@ -36,10 +36,14 @@ def _env():
 def custom_run(reference_run, tmp_path_factory):
     work = tmp_path_factory.mktemp("custom_run") / "run"
     shutil.copytree(reference_run, work, symlinks=True)
+    # on the sampled days beside hindsight only: a new method changes every case's test days
+    # (they depend on every method's pilot), which would rerun every other method's days
+    only_bound = work / "only_hindsight.yaml"
+    only_bound.write_text("stochastic:\n  methods: [hindsight]\n")
     targets = ["results/tables/profit.csv", "results/tables/gaps.csv", "results/tables/replay_check.csv",
                "results/tables/stochastic.csv", "results/tables/stochastic_summary.csv",
                f"results/figures/gap_heatmap_{NAME}.png"]
-    args = [*targets, "--cores", "2", "--configfile", str(TEST_CONFIG), str(CUSTOM_CONFIG)]
+    args = [*targets, "--cores", "2", "--configfile", str(TEST_CONFIG), str(CUSTOM_CONFIG), str(only_bound)]
     res = subprocess.run(snakemake_argv(args, work), capture_output=True, text=True, timeout=900,
                          env=_env(), cwd=work)
     assert res.returncode == 0, (res.stdout + res.stderr)[-5000:]
@@ -51,6 +55,7 @@ def test_only_the_new_method_and_the_tables_run(custom_run):
     ran = set(re.findall(r"^(?:localrule|rule) (\w+):", log, flags=re.M))
     assert f"custom_{NAME}" in ran and "profit_table" in ran
     assert not ran & {"solve_opt", "train_ma_dqn", "train_sa_dqn", "stochastic_train", "build_instance"}
+    assert "stochastic_method" in ran  # the new method's pilot (hindsight's is done)
 
 
 def test_its_rows_reach_the_tables_and_its_plans_replay(custom_run):

@@ -269,7 +269,8 @@ def test_solve_opt_rule_writes_plan_and_proven_row(tmp_path):
 @pytest.mark.parametrize("seed", [0, 1])
 def test_greedy_start_is_the_greedy_plan_on_the_exact_graph(seed):
     from deepdispatch.baselines import run_baseline
-    from deepdispatch.optimize.flow import build_graph, decompose, flow_objective
+    from deepdispatch.optimize.flow import decompose, flow_objective
+    from deepdispatch.optimize.graph import build_graph
     from deepdispatch.optimize.start import start_flow
     from deepdispatch.plans import default_placement
 
@@ -289,7 +290,8 @@ def test_greedy_start_is_the_greedy_plan_on_the_exact_graph(seed):
 
 @pytest.mark.parametrize("rounding", ["up", "down"])
 def test_greedy_start_is_feasible_for_the_discretised_model(rounding):
-    from deepdispatch.optimize.flow import build_graph, build_model
+    from deepdispatch.optimize.flow import build_model
+    from deepdispatch.optimize.graph import build_graph
     from deepdispatch.optimize.start import start_flow, start_values
 
     inst = synthetic_instance(4, 8, 8, 9, range_miles=40.0)

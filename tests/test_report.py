@@ -20,8 +20,9 @@ from deepdispatch.evaluate import gap_summary, gap_table, load_study, run_stats
 from deepdispatch.report import figures as F
 from deepdispatch.report import render as R
 from deepdispatch.report import tables as T
-from deepdispatch.report.notes import find_missing, reproduction_notes, rst_to_html
+from deepdispatch.report.notes import find_missing, reproduction_notes
 from deepdispatch.report.readme import END, START, replace_status_block, status_markdown
+from deepdispatch.report.rst import rst_to_html
 from deepdispatch.style import save_figure
 from tests.conftest import REPO, run_snakemake
 

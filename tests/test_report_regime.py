@@ -14,8 +14,8 @@ import pytest
 
 from deepdispatch.evaluate import StudyFigures
 from deepdispatch.report import regime as G
-from deepdispatch.report.notes import rst_to_html
 from deepdispatch.report.render import DASH, PM
+from deepdispatch.report.rst import rst_to_html
 from tests.conftest import Named
 from tests.test_inputs_regime import AIRCRAFT, ECON, SUPPLIERS
 from tests.test_inputs_regime import _tables as regime_tables

@@ -15,8 +15,8 @@ import pandas as pd
 import pytest
 
 from deepdispatch.report import stochastic as S
-from deepdispatch.report.notes import rst_to_html
 from deepdispatch.report.render import DASH
+from deepdispatch.report.rst import rst_to_html
 from deepdispatch.stochastic.summary import check_rows, summary_frame, sweep_frame
 from tests.conftest import Named
 from tests.test_report import check_rst

@@ -20,7 +20,8 @@ from deepdispatch.config import (
 )
 from deepdispatch.dynamics import simulate
 from deepdispatch.optimize import solve
-from deepdispatch.optimize.flow import WAIT_ARC, solve_flow
+from deepdispatch.optimize.flow import solve_flow
+from deepdispatch.optimize.graph import WAIT_ARC
 from deepdispatch.optimize.resolve import FlowResolver
 from deepdispatch.optimize.result import OptimizeError
 from deepdispatch.optimize.rolling import rolling_horizon

@@ -22,6 +22,7 @@ from deepdispatch.envs import SequentialDispatchEnv
 from deepdispatch.envs.multi import SequentialCore
 from deepdispatch.instance import Instance
 from deepdispatch.optimize import solve
+from deepdispatch.optimize.resolve import FlowResolver
 from deepdispatch.plans import PlanError, plan_actions, read_plan, write_plan
 from deepdispatch.policy import run_online
 from deepdispatch.stochastic.defaults import DEFAULTS, ONLINE_METHODS
@@ -33,7 +34,6 @@ from deepdispatch.stochastic.methods import (
     saa_futures,
     score_method,
 )
-from deepdispatch.stochastic.mpc import FlowResolver
 from deepdispatch.stochastic.online import GreedyPolicy
 from deepdispatch.stochastic.scenarios import (
     DemandModel,

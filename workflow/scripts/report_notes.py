@@ -7,7 +7,8 @@ import pandas as pd
 
 from deepdispatch.evaluate import load_study
 from deepdispatch.logs import script_logging
-from deepdispatch.report.notes import reproduction_notes, rst_to_html
+from deepdispatch.report.notes import reproduction_notes
+from deepdispatch.report.rst import rst_to_html
 
 with script_logging(snakemake):
     p = snakemake.params

@@ -11,7 +11,7 @@ into README.md).
 from pathlib import Path
 
 from deepdispatch.logs import script_logging
-from deepdispatch.report.notes import rst_to_html
+from deepdispatch.report.rst import rst_to_html
 from deepdispatch.report.stochastic import (
     method_stats,
     read_summary,

@@ -22,7 +22,6 @@ from deepdispatch.evaluate import load_study
 from deepdispatch.inputs.calibrate import RegimeBuilder, aircraft_bounds
 from deepdispatch.inputs.regime import load_fit
 from deepdispatch.logs import script_logging
-from deepdispatch.report.notes import rst_to_html
 from deepdispatch.report.regime import (
     regime_fit_figure,
     regime_fit_table,
@@ -36,6 +35,7 @@ from deepdispatch.report.regime import (
     regime_readme_markdown,
 )
 from deepdispatch.report.render import write_table
+from deepdispatch.report.rst import rst_to_html
 from deepdispatch.results import collect_rows
 from deepdispatch.style import save_figure
 

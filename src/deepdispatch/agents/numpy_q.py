@@ -55,17 +55,17 @@ class NumpyQ:
     @classmethod
     def from_network(cls, q_net) -> NumpyQ:
         """Over views of the parameters of SB3's QNetwork or
-        :class:`~deepdispatch.agents.dqn.MaskedQNetwork` (masked, dueling, mask_features)."""
-        # torch (and dqn, which imports it) only here: a NumpyQ loaded from q_network.npz
-        # acts with numpy alone (deepdispatch.agents.common.load_trained_policy)
+        :class:`~deepdispatch.agents.dqn.MaskedQNetwork` (masked, dueling, mask_features).
+        A dueling head (:class:`~deepdispatch.agents.dqn.DuelingHead`) is told by its parts:
+        a ``trunk`` and the ``value`` and ``advantage`` layers."""
+        # torch only here: a NumpyQ loaded from q_network.npz acts with numpy alone
+        # (deepdispatch.agents.common.load_trained_policy)
         from torch import nn
-
-        from deepdispatch.agents.dqn import DuelingHead
 
         head = q_net.q_net
         if getattr(q_net, "activation_fn", nn.ReLU) is not nn.ReLU:
             raise ValueError("NumpyQ supports ReLU networks only")
-        dueling = isinstance(head, DuelingHead)
+        dueling = all(isinstance(getattr(head, part, None), nn.Module) for part in ("trunk", "value", "advantage"))
         trunk = head.trunk if dueling else head
         layers = [m for m in trunk if isinstance(m, nn.Linear)]
         if dueling:

@@ -24,7 +24,7 @@ step 6, so those sizes are discretised.
 
 What lives here is the one discretisation-specific computation, the modelled flight
 energies (:func:`route_energy_kwh`). The options themselves (``energy_step_kwh``,
-``rounding``) stay on :func:`deepdispatch.optimize.flow.build_graph` and
+``rounding``) stay on :func:`deepdispatch.optimize.graph.build_graph` and
 :func:`deepdispatch.optimize.flow.solve_flow`: the graph records them (the MIP start of
 :mod:`deepdispatch.optimize.start` rebuilds the modelled batteries from them) and the
 solve's meaning depends on them (status ``optimal_discretised``, the replay check's

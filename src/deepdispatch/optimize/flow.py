@@ -80,7 +80,6 @@ from deepdispatch.optimize.graph import (
     FLIGHT_ARC,
     RECHARGE_ARC,
     SOURCE_ARC,
-    WAIT_ARC,
     Graph,
     build_graph,
 )
@@ -89,18 +88,11 @@ from deepdispatch.optimize.result import ABS_GAP_TOL, OptimizeError, OptResult
 from deepdispatch.optimize.start import start_flow, start_values
 
 __all__ = [
-    "Graph",  # with build_graph and the arc kinds: deepdispatch.optimize.graph's
-    "build_graph",
-    "WAIT_ARC",
-    "RECHARGE_ARC",
-    "FLIGHT_ARC",
-    "SOURCE_ARC",
     "build_model",
     "decompose",
     "flow_objective",
     "solve_flow",
     "validate_for_optimizer",
-    "DEFAULT_MAX_ARCS",
 ]
 
 
@@ -286,12 +278,28 @@ def build_model(inst: Instance, graph: Graph, placement: np.ndarray | None = Non
     return FlowModel(model=m, graph=g, x=x, w=w, trip_keys=wkeys if w is not None else wkeys[:0])
 
 
-def decompose(inst: Instance, graph: Graph, flow: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def decompose(inst: Instance, graph: Graph, flow: np.ndarray,
+              placement: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Split an integer arc flow into per-aircraft (placement (N,), actions (T, N)).
 
-    Aircraft are numbered in increasing vertiport order at t = 0 (SPEC 4); at each step
-    the aircraft at a node take its out-arcs in arc order.
+    Aircraft are numbered in increasing vertiport order at t = 0 (docs/spec.md section 4);
+    at each step the aircraft at a node take its out-arcs in arc order. With ``placement``
+    ((N,) ids the flow starts from, in any order) each column goes to that placement's
+    aircraft at the same vertiport instead (the aircraft are identical: the plan and its
+    profit are the same); OptimizeError when the flow does not start from it.
     """
+    sorted_placement, actions = _decompose(inst, graph, flow)
+    if placement is None:
+        return sorted_placement, actions
+    placement = np.asarray(placement, dtype=np.int64)
+    order = np.argsort(placement, kind="stable")
+    if not np.array_equal(sorted_placement, placement[order]):
+        raise OptimizeError(f"{inst.source}: the flow does not start from the placement {placement.tolist()}")
+    actions[:, order] = actions.copy()
+    return placement.copy(), actions
+
+
+def _decompose(inst: Instance, graph: Graph, flow: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     g = graph
     raw = np.asarray(flow, dtype=float)
     flow = np.rint(raw).astype(np.int64)
@@ -426,14 +434,7 @@ def solve_flow(
     if sflow is not None and (flow is None or objective < start_obj - 1e-9):
         flow, objective, returned_start = sflow, start_obj, True
     if flow is not None:
-        placement, actions = decompose(inst, graph, flow)
-        if fixed is not None:
-            # decompose numbers aircraft in increasing vertiport order; give each column to
-            # the fixed placement's aircraft at that vertiport (identical aircraft, and the
-            # plan alters nothing on replay, so the profit is the same)
-            order = np.argsort(fixed, kind="stable")
-            actions[:, order] = actions.copy()
-            placement = fixed.copy()
+        placement, actions = decompose(inst, graph, flow, placement=fixed)
         if info.termination == "optimal" and abs(objective - info.objective) >= ABS_GAP_TOL:
             raise OptimizeError(
                 f"{inst.source}: flow objective {objective:.6f} differs from the solver's "

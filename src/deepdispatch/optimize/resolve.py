@@ -25,7 +25,7 @@ bounds (and of the MIP start, when one is given) alone: no warm start is carried
 from another day or step unless the caller hands one over.
 
 The graph is exact by default; ``energy_step_kwh`` discretises it as
-:func:`deepdispatch.optimize.flow.build_graph` does (the scale grid's larger networks).
+:func:`deepdispatch.optimize.graph.build_graph` does (the scale grid's larger networks).
 """
 
 from __future__ import annotations
@@ -40,14 +40,14 @@ from scipy import sparse
 
 from deepdispatch.dynamics import RECHARGE
 from deepdispatch.instance import Instance
-from deepdispatch.optimize.flow import (
+from deepdispatch.optimize.flow import build_model
+from deepdispatch.optimize.graph import (
     DEFAULT_MAX_ARCS,
     FLIGHT_ARC,
     RECHARGE_ARC,
     SOURCE_ARC,
     WAIT_ARC,
     build_graph,
-    build_model,
 )
 from deepdispatch.optimize.highs import check_solver_options
 

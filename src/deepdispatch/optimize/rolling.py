@@ -30,8 +30,8 @@ import numpy as np
 
 from deepdispatch.dynamics import Trajectory, simulate
 from deepdispatch.instance import Instance
-from deepdispatch.optimize.flow import SOURCE_ARC, decompose, flow_objective
-from deepdispatch.optimize.graph import DEFAULT_MAX_ARCS
+from deepdispatch.optimize.flow import decompose, flow_objective
+from deepdispatch.optimize.graph import DEFAULT_MAX_ARCS, SOURCE_ARC
 from deepdispatch.optimize.result import ABS_GAP_TOL, OptimizeError
 
 __all__ = ["RollingResult", "rolling_horizon"]
@@ -44,7 +44,7 @@ class RollingResult:
     every window was solved to optimality, else the first window's shortfall
     (``time_limit_at_step_{t}``); seconds: wall time of the whole run (build included),
     window_seconds: HiGHS time of each window; flow: the committed arc counts on the graph
-    of :func:`deepdispatch.optimize.flow.build_graph` with the same options."""
+    of :func:`deepdispatch.optimize.graph.build_graph` with the same options."""
 
     placement: np.ndarray
     actions: np.ndarray

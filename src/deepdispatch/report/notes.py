@@ -15,13 +15,13 @@ Sources, all produced by the pipeline (never typed here):
 
 The page is reStructuredText: the settings that differ from the study, the data sources
 and the tariffs are ``list-table`` tables with one row per setting, input or tariff;
-it is converted to a self-contained HTML page with docutils (:func:`rst_to_html`).
+it is converted to a self-contained HTML page with docutils
+(:func:`deepdispatch.report.rst.rst_to_html`).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import re
 from typing import Any
 
 import pandas as pd
@@ -29,10 +29,11 @@ import pandas as pd
 from deepdispatch import registry
 from deepdispatch.agents.profiles import HYPER_CLASSES, PROFILES
 from deepdispatch.evaluate import StudyFigures
+from deepdispatch.report import rst
 from deepdispatch.report.tables import HYPERPARAMETER_ROWS
 from deepdispatch.results import study_method
 
-__all__ = ["reproduction_notes", "rst_to_html", "find_missing"]
+__all__ = ["reproduction_notes", "find_missing"]
 
 OK_STATUSES = {"ok", "optimal"}
 
@@ -74,28 +75,6 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
-def _rst(text: Any) -> str:
-    """Escape the characters rst would read as markup inside running text."""
-    s = str(text)
-    for ch in ("\\", "*", "`", "|", "_"):
-        s = s.replace(ch, "\\" + ch)
-    return s
-
-
-# text that rst would read as the start of a list, field list, directive or doctest
-_BLOCK_START = re.compile(r"^([-+*:.>#]|\(?[0-9A-Za-z#]{1,4}[.)](\s|$))")
-
-
-def _cell(text: Any) -> str:
-    """One table cell or list item of running text, escaped (one line)."""
-    s = _rst(" ".join(str(text).split()))
-    return "\\" + s if _BLOCK_START.match(s) else s
-
-
-def _literal(key: Any) -> str:
-    return f"``{key}``"
-
-
 def _diff(study: Any, ours: Any, key: str, out: list[tuple[str, Any, Any]]) -> None:
     if isinstance(study, dict) and isinstance(ours, dict):
         for k, v in study.items():
@@ -135,27 +114,6 @@ def find_missing(obj: Any, path: str = "") -> list[str]:
     elif obj is None:
         out.append(f"{path}: no value")
     return out
-
-
-def _bullets(items: list[str]) -> list[str]:
-    return [f"- {x}" for x in items] if items else ["- (none)"]
-
-
-def _list_table(header: list[str], rows: list[list[str]], widths: list[int] | None = None) -> list[str]:
-    """A ``list-table`` directive; cells are rst already (see :func:`_cell`)."""
-    lines = [".. list-table::", "   :header-rows: 1"]
-    if widths:
-        lines.append("   :widths: " + " ".join(map(str, widths)))
-    lines.append("")
-    for row in [header, *rows]:
-        for i, c in enumerate(row):
-            mark = "   * -" if i == 0 else "     -"
-            lines.append(f"{mark} {c}" if c else mark)
-    return lines + [""]
-
-
-def _section(title: str, char: str = "-") -> list[str]:
-    return ["", title, char * len(title), ""]
 
 
 def _hyperparameter_deviations(
@@ -218,10 +176,10 @@ def _source_rows(study_sources: dict[str, Any], meta: dict[str, Any]) -> list[li
                 note.insert(0, f"requested {rec['requested']}")
         else:
             here = "not recorded" if rec is None else _fmt(rec)
-        rows.append([_cell(name), _cell(study_of.get(name, "not listed by the study")), _cell(here),
-                     _cell("; ".join(note))])
+        rows.append([rst.cell(name), rst.cell(study_of.get(name, "not listed by the study")), rst.cell(here),
+                     rst.cell("; ".join(note))])
     for d in notes.get("", []):
-        rows.append([_cell("(other)"), "", "", _cell(d)])
+        rows.append([rst.cell("(other)"), "", "", rst.cell(d)])
     return rows
 
 
@@ -250,17 +208,17 @@ def reproduction_notes(
     L = ["Reproduction notes", "==================", ""]
     L.append(
         f"Generated from the configuration ``run.name = {name}`` and the run's own metadata. "
-        f"It lists where this reproduction departs from {_rst(study.citation)}."
+        f"It lists where this reproduction departs from {rst.escape(study.citation)}."
     )
     grid = config.get("grid", {})
     L.append("")
     L.append(
-        f"Grid: M = {_rst(_fmt(grid.get('M')))}, N = {_rst(_fmt(grid.get('N')))}, "
-        f"blocks = {_rst(_fmt(grid.get('blocks')))}; seeds = {_rst(_fmt(config.get('run', {}).get('seeds')))}."
+        f"Grid: M = {rst.escape(_fmt(grid.get('M')))}, N = {rst.escape(_fmt(grid.get('N')))}, "
+        f"blocks = {rst.escape(_fmt(grid.get('blocks')))}; seeds = {rst.escape(_fmt(config.get('run', {}).get('seeds')))}."
     )
 
     # 1. configuration and hyperparameters vs the study's setup
-    L += _section("Settings that differ from the study")
+    L += rst.section("Settings that differ from the study")
     diffs: list[tuple[str, Any, Any]] = []
     for section in ("aircraft", "economics", "episode", "grid", "network"):
         if section in setup:
@@ -269,7 +227,7 @@ def reproduction_notes(
     if "sa_dqn" in config.get("train", {}).get("methods", []) and "sa_dqn_cases" in setup and sa_cases != setup["sa_dqn_cases"]:
         diffs.append(("train.sa_dqn_cases", setup["sa_dqn_cases"], sa_cases))
     rows = [(k, _fmt(s), _fmt(o)) for k, s, o in diffs] + _hyperparameter_deviations(hyperparameters, study)
-    n_runs = ", ".join(f"{_rst(m)} {len(r)}" for m, r in hyperparameters.items())
+    n_runs = ", ".join(f"{rst.escape(m)} {len(r)}" for m, r in hyperparameters.items())
     L.append(
         "One row per configured value that differs from the study's setup, then per hyperparameter "
         "of a trained method (``method.key``) whose value as used, read from each run's "
@@ -279,7 +237,7 @@ def reproduction_notes(
     )
     L.append("")
     if rows:
-        L += _list_table(["setting", "study", "here"], [[_literal(k), _cell(s), _cell(o)] for k, s, o in rows],
+        L += rst.list_table(["setting", "study", "here"], [[rst.literal(k), rst.cell(s), rst.cell(o)] for k, s, o in rows],
                          widths=[30, 35, 35])
     else:
         L += ["None: every configured value and hyperparameter matches the study's.", ""]
@@ -292,10 +250,10 @@ def reproduction_notes(
     if missing:
         notes.append(f"Methods of the study not configured: {', '.join(missing)}.")
     if notes:
-        L += _bullets(notes)
+        L += rst.bullets(notes)
 
     # 2. data sources
-    L += _section("Data sources")
+    L += rst.section("Data sources")
     src = setup.get("data_sources", {})
     body: dict[str, Any] = {}
     if inputs_metadata:
@@ -303,16 +261,16 @@ def reproduction_notes(
         L.append("One row per input: the study's source, the one this run used (from the inputs "
                  "stage's metadata, ``results/inputs/metadata.json``) and the stage's note on it.")
         L.append("")
-        L += _list_table(["input", "the study's source", "this run's source", "note"],
+        L += rst.list_table(["input", "the study's source", "this run's source", "note"],
                          _source_rows(src, inputs_metadata), widths=[15, 25, 25, 35])
         tariffs = inputs_metadata.get("tariffs") or {}
         if tariffs:
             L.append("Tariffs (one row per supplier):")
             L.append("")
-            L += _list_table(
+            L += rst.list_table(
                 ["tariff", "supplier", "status", "effective date", "prices present"],
-                [[_literal(k), _cell(t.get("supplier", "")), _cell(_fmt(t.get("status"))),
-                  _cell(_fmt(t.get("effective_date")) if t.get("effective_date") else "not recorded"),
+                [[rst.literal(k), rst.cell(t.get("supplier", "")), rst.cell(_fmt(t.get("status"))),
+                  rst.cell(_fmt(t.get("effective_date")) if t.get("effective_date") else "not recorded"),
                   "yes" if t.get("prices_present") else "no"]
                  for k, t in tariffs.items() if isinstance(t, dict)],
                 widths=[15, 25, 30, 15, 15],
@@ -321,33 +279,33 @@ def reproduction_notes(
         if other:
             L.append("Other metadata of the inputs stage:")
             L.append("")
-            L += [f"- {_literal(k)}: {_cell(_fmt(v))}" for k, v in other]
+            L += [f"- {rst.literal(k)}: {rst.cell(_fmt(v))}" for k, v in other]
             L.append("")
     else:
         if src:
-            L += _list_table(["input", "the study's source"],
-                             [[_cell(STUDY_INPUTS.get(k, k)), _cell(v)] for k, v in src.items()])
+            L += rst.list_table(["input", "the study's source"],
+                             [[rst.cell(STUDY_INPUTS.get(k, k)), rst.cell(v)] for k, v in src.items()])
         L.append("- The inputs stage wrote no metadata: data sources used are not recorded.")
 
-    L += _section("Missing input values (e.g. tariff values)")
+    L += rst.section("Missing input values (e.g. tariff values)")
     # the metadata's tariffs and missing restate config prices.suppliers: count them once
     found = [f"prices.{m}" for m in find_missing(config.get("prices", {}))]
     found += find_missing({k: v for k, v in body.items() if k not in ("tariffs", "missing")})
     rows_missing = [m.split(": ", 1) if ": " in m else [m, ""] for m in dict.fromkeys(found)]
     if rows_missing:
-        L += _list_table(["value", "state"], [[_literal(k), _cell(v)] for k, v in rows_missing], widths=[55, 45])
+        L += rst.list_table(["value", "state"], [[rst.literal(k), rst.cell(v)] for k, v in rows_missing], widths=[55, 45])
     else:
         L += ["None.", ""]
 
     # 3. solver
-    L += _section("Optimiser")
-    L.append(f"- Study: {_rst(setup.get('solver', '?'))}.")
+    L += rst.section("Optimiser")
+    L.append(f"- Study: {rst.escape(setup.get('solver', '?'))}.")
     opt = profit[profit["method"] == "opt"] if len(profit) else profit
     if len(opt):
         solvers = sorted(set(map(str, opt["solver"].dropna()))) if "solver" in opt.columns else []
-        L.append(f"- Here: {_rst(', '.join(solvers) or 'solver not recorded')} on {len(opt)} case(s).")
+        L.append(f"- Here: {rst.escape(', '.join(solvers) or 'solver not recorded')} on {len(opt)} case(s).")
         status = opt["status"].astype(str).value_counts().to_dict()
-        L.append("- Status: " + ", ".join(f"{_rst(k)} {v}" for k, v in status.items()) + ".")
+        L.append("- Status: " + ", ".join(f"{rst.escape(k)} {v}" for k, v in status.items()) + ".")
         if "gap" in opt.columns:
             g = pd.to_numeric(opt["gap"], errors="coerce")
             if g.notna().any():
@@ -356,7 +314,7 @@ def reproduction_notes(
         L.append("- No optimiser rows.")
 
     # 4. reinforcement learning
-    L += _section("Reinforcement learning")
+    L += rst.section("Reinforcement learning")
     libs = setup.get("rl_library", {})
     for m, runs in hyperparameters.items():
         def vals(keys, runs=runs):
@@ -368,18 +326,18 @@ def reproduction_notes(
             return ", ".join(seen) if seen else "not recorded"
 
         L.append(
-            f"- **{_rst(m)}** ({len(runs)} run(s)): library {_rst(vals(('library', 'rl_library')))} "
-            f"(study: {_rst(libs.get(study_method(m), '?'))}); reward {_rst(vals(('reward',)))} "
-            f"(study: {_rst(setup.get('reward', '?'))}); training steps {_rst(vals(('total_timesteps', 'timesteps')))}."
+            f"- **{rst.escape(m)}** ({len(runs)} run(s)): library {rst.escape(vals(('library', 'rl_library')))} "
+            f"(study: {rst.escape(libs.get(study_method(m), '?'))}); reward {rst.escape(vals(('reward',)))} "
+            f"(study: {rst.escape(setup.get('reward', '?'))}); training steps {rst.escape(vals(('total_timesteps', 'timesteps')))}."
         )
     if not hyperparameters:
         L.append("- No agents trained in this configuration.")
 
     # 5. runs that did not finish normally
-    L += _section("Runs with a status other than ok")
+    L += rst.section("Runs with a status other than ok")
     if len(profit):
         bad = profit[~profit["status"].astype(str).str.lower().isin(OK_STATUSES)]
-        L += _bullets([f"{r.case} {r.method} seed {_fmt(r.seed)}: {_rst(r.status)}" for r in bad.itertuples()])
+        L += rst.bullets([f"{r.case} {r.method} seed {_fmt(r.seed)}: {rst.escape(r.status)}" for r in bad.itertuples()])
     else:
         L.append("- (no runs)")
     L.append("")
@@ -387,23 +345,3 @@ def reproduction_notes(
              "optimality gaps and run times are the comparable figures.")
     return "\n".join(L) + "\n"
 
-
-# Added to docutils' stylesheet: the tables take the page's width and their columns the
-# list-table's widths, and long cells (URLs in the inputs' notes) wrap instead of running
-# off the page.
-TABLE_CSS = ("<style>table { width: 100%; table-layout: fixed; } "
-             "td { overflow-wrap: anywhere; }</style>")
-
-
-def rst_to_html(rst: str) -> str:
-    """A standalone HTML page from reStructuredText (docutils, embedded stylesheet)."""
-    from docutils.core import publish_string
-
-    out = publish_string(
-        rst,
-        writer="html5",
-        settings_overrides={"embed_stylesheet": True, "report_level": 3, "halt_level": 4,
-                            "output_encoding": "unicode"},
-    )
-    page = out if isinstance(out, str) else out.decode("utf-8")
-    return page.replace("</head>", TABLE_CSS + "\n</head>", 1)

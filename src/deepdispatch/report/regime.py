@@ -46,7 +46,7 @@ from deepdispatch.palette import OKABE_ITO
 from deepdispatch.registry import block_rank
 from deepdispatch.registry import label as method_label
 from deepdispatch.registry import style as method_style
-from deepdispatch.report.notes import _cell, _list_table, _section
+from deepdispatch.report import rst
 from deepdispatch.report.render import DASH, PM, Table, fmt_number
 from deepdispatch.results import study_method
 from deepdispatch.style import STUDY_STYLE, figure_style
@@ -816,9 +816,9 @@ def regime_notes(fit: dict[str, Any], residuals: pd.DataFrame, bounds: pd.DataFr
     if fit.get("label"):
         L += [f"Parameter set: ``{fit['label']}``.", ""]
 
-    L += _section("How they were obtained")
+    L += rst.section("How they were obtained")
     method = fit.get("method")
-    L += [_cell(method) if method else "The fit recorded no description of its method.", ""]
+    L += [rst.cell(method) if method else "The fit recorded no description of its method.", ""]
     facts = []
     if fit.get("objective") is not None:
         start = fit.get("start_objective")
@@ -832,15 +832,15 @@ def regime_notes(fit: dict[str, Any], residuals: pd.DataFrame, bounds: pd.DataFr
     if fit.get("seconds") is not None:
         facts.append(f"{float(fit['seconds']):.0f} s")
     if facts:
-        L += [_cell("Fit: " + "; ".join(facts) + "."), ""]
+        L += [rst.cell("Fit: " + "; ".join(facts) + "."), ""]
 
-    L += _section("Parameters")
+    L += rst.section("Parameters")
     params = regime_parameters(fit)
     if len(params):
-        L += _list_table(
+        L += rst.list_table(
             ["kind", "parameter", "value", "unit"],
             [
-                [_cell(r.kind), _cell(r.parameter), _value_text(r), _cell(r.unit)]
+                [rst.cell(r.kind), rst.cell(r.parameter), _value_text(r), rst.cell(r.unit)]
                 for r in params.itertuples()
             ],
             widths=[20, 45, 15, 20],
@@ -848,7 +848,7 @@ def regime_notes(fit: dict[str, Any], residuals: pd.DataFrame, bounds: pd.DataFr
     else:
         L += ["The parameter file lists no parameters.", ""]
 
-    L += _section("Fit to the study's OPT profits")
+    L += rst.section("Fit to the study's OPT profits")
     res = _study_order(residuals.copy()) if len(residuals) else residuals
     within = res["within_tolerance"].map(_as_bool) if len(res) else pd.Series(dtype=bool)
     tol = fit.get("tolerance")
@@ -867,9 +867,9 @@ def regime_notes(fit: dict[str, Any], residuals: pd.DataFrame, bounds: pd.DataFr
         L += ["The fit wrote no residuals.", ""]
 
     if bounds is not None and len(bounds):
-        L += _section("What demand and route lengths cannot explain")
+        L += rst.section("What demand and route lengths cannot explain")
         L += [
-            _cell(
+            rst.cell(
                 "One aircraft flies at most one charge per flight and one flight per charge, so in "
                 "an episode it earns at most what it earns on a network whose every route is at the "
                 "range, fully loaded on every step (the exact optimum of that one-aircraft instance at "
@@ -884,19 +884,19 @@ def regime_notes(fit: dict[str, Any], residuals: pd.DataFrame, bounds: pd.DataFr
         rows = []
         for r in bounds.itertuples():
             over = "yes" if r.study_per_aircraft > r.bound_default + 0.005 else "no"
-            rows.append([_cell(r.block), _cell(r.study_case), fmt_number(r.study_per_aircraft),
+            rows.append([rst.cell(r.block), rst.cell(r.study_case), fmt_number(r.study_per_aircraft),
                          fmt_number(r.bound_default), over, fmt_number(r.bound_implied)])  # fmt: skip
-        L += _list_table(
+        L += rst.list_table(
             ["block", "study's best case per aircraft", "study OPT per aircraft ($)",
              "bound, configured aircraft ($)", "above it", "bound, implied parameters ($)"],
             rows,
             widths=[10, 20, 18, 18, 10, 18],
         )  # fmt: skip
 
-    L += _section("Cases outside the tolerance")
+    L += rst.section("Cases outside the tolerance")
     out = res[~within.to_numpy()] if n else res
     if n and len(out):
-        L += _list_table(
+        L += rst.list_table(
             [
                 "case",
                 "study OPT ($)",
@@ -906,7 +906,7 @@ def regime_notes(fit: dict[str, Any], residuals: pd.DataFrame, bounds: pd.DataFr
             ],
             [
                 [
-                    _cell(r.case),
+                    rst.cell(r.case),
                     fmt_number(r.study_opt),
                     fmt_number(r.implied_opt),
                     _signed(r.implied_rel_error, scale=100),

@@ -35,7 +35,7 @@ import numpy as np
 import pandas as pd
 
 from deepdispatch import registry
-from deepdispatch.report.notes import _cell, _list_table, _section
+from deepdispatch.report import rst
 from deepdispatch.report.render import DASH, PM, fmt_number
 from deepdispatch.stochastic.defaults import DEFAULTS
 from deepdispatch.stochastic.scenarios import DemandModel
@@ -410,12 +410,12 @@ def precision_stats(summary: pd.DataFrame, target: float = CI_TARGET_POINTS) -> 
 
 def _precision_section(summary: pd.DataFrame) -> list[str]:
     p = precision_stats(summary)
-    L = _section(f"Precision: test days for {PLUS_MINUS}{fmt_number(CI_TARGET_POINTS, 1)} point")
+    L = rst.section(f"Precision: test days for {PLUS_MINUS}{fmt_number(CI_TARGET_POINTS, 1)} point")
     if p.empty:
         return L + ["No method has an interval of its % of hindsight (a single test day).", ""]
     short = p[p["within"] < p["cases"]]
     L += [
-        _cell(
+        rst.cell(
             f"The 95% interval of a case's mean % of hindsight should lie within {PLUS_MINUS}"
             f"{fmt_number(CI_TARGET_POINTS, 1)} percentage point; each case's test days are set "
             "for it from a pilot by Stein's two-stage rule (stochastic.precision), so a case "
@@ -431,9 +431,9 @@ def _precision_section(summary: pd.DataFrame) -> list[str]:
         ),
         "",
     ]
-    L += _list_table(
+    L += rst.list_table(
         ["method", "cases within", "widest (points)", "on", "days", "days needed"],
-        [[_cell(registry.label(r.method)), f"{r.within} of {r.cases}", fmt_number(r.half_max), r.case_max,
+        [[rst.cell(registry.label(r.method)), f"{r.within} of {r.cases}", fmt_number(r.half_max), r.case_max,
           str(r.days), f"{r.days_needed:,}"] for r in p.itertuples()],
     )
     return L
@@ -474,7 +474,7 @@ def _method_sentence(r: Any, has_reference: bool) -> str:
             text += f" (no interval, a single day, on {r.no_interval})"
     elif has_reference:
         text += f"; no paired difference to {registry.label(REFERENCE)} (they share no case)"
-    return _cell(text + ".")
+    return rst.cell(text + ".")
 
 
 def _closest(stats: pd.DataFrame, f: pd.DataFrame) -> list[str]:
@@ -498,7 +498,7 @@ def _closest(stats: pd.DataFrame, f: pd.DataFrame) -> list[str]:
             f" Next: {registry.label(second.method)}, {_pct(second.pct_mean)}% "
             f"({fmt_number(best.pct_mean - second.pct_mean)} points behind)."
         )
-    L = [_cell(text), ""]
+    L = [rst.cell(text), ""]
     best_cases = set(f.loc[f["method"] == best.method, "case"])
     for r in online[online["cases"] < n].itertuples():
         cases = [c for c in f.loc[f["method"] == r.method, "case"].unique() if c in best_cases]
@@ -507,7 +507,7 @@ def _closest(stats: pd.DataFrame, f: pd.DataFrame) -> list[str]:
             continue
         where = "ahead of" if ours > theirs else ("level with" if ours == theirs else "behind")
         L += [
-            _cell(
+            rst.cell(
                 f"{registry.label(r.method)} ran on {r.cases} of the {n} cases only; on them it reaches "
                 f"{_pct(ours)}% "
                 f"of hindsight against {_pct(theirs)}% for {registry.label(best.method)}, {where} it."
@@ -526,19 +526,19 @@ def _group_table(
     for level in levels:
         g = f[f[key] == level]
         n = int(g["case"].nunique())
-        cells = [_cell(str(level)), str(n)]
+        cells = [rst.cell(str(level)), str(n)]
         for m in methods:
             h = g[g["method"] == m]
             v = pd.to_numeric(h["pct_hindsight_mean"], errors="coerce")
             k = int(h["case"].nunique())
             cell = _pct(v.mean()) if v.notna().any() else DASH
-            cells.append(_cell(cell + (f" ({k} of {n})" if 0 < k < n else "")))
+            cells.append(rst.cell(cell + (f" ({k} of {n})" if 0 < k < n else "")))
         rows.append(cells)
-    return _list_table([name, "cases", *[_cell(registry.label(m)) for m in methods]], rows)
+    return rst.list_table([name, "cases", *[rst.cell(registry.label(m)) for m in methods]], rows)
 
 
 def _sweep_section(sweep: pd.DataFrame) -> list[str]:
-    L = _section("Regret under more dispersed demand (the sweep)")
+    L = rst.section("Regret under more dispersed demand (the sweep)")
     if sweep is None or sweep.empty:
         return L + ["No dispersion sweep was configured: the sweep table has no rows.", ""]
     s = sweep.copy()
@@ -556,7 +556,7 @@ def _sweep_section(sweep: pd.DataFrame) -> list[str]:
     cases = list(dict.fromkeys(s["case"]))
     days = _range_text(s["days"]) if "days" in s.columns else DASH
     L += [
-        _cell(
+        rst.cell(
             "Regret = 100 - % of hindsight, in points: for each method and demand model, the mean "
             "over the "
             f"sweep's {_plural(len(cases), 'case')} ({', '.join(cases)}) of the per-case mean of "
@@ -579,7 +579,7 @@ def _sweep_section(sweep: pd.DataFrame) -> list[str]:
             fmt_number(v) + (f" ({k} of {len(cases)})" if 0 < k < len(cases) else "")
             for v, k in zip(means, counts, strict=True)
         ]
-        rows.append([_cell(registry.label(m)), *[_cell(c) for c in cells]])
+        rows.append([rst.cell(registry.label(m)), *[rst.cell(c) for c in cells]])
         ok = [(d, v) for d, v in zip(order, means, strict=True) if _finite(v)]
         if len(ok) >= 2:
             (d0, v0), (d1, v1) = ok[0], ok[-1]
@@ -588,8 +588,8 @@ def _sweep_section(sweep: pd.DataFrame) -> list[str]:
                 "under "
                 f"{_demand_name(d1)} ({v1 - v0:+.2f})."
             )
-            bullets.append(f"- {_cell(text)}")
-    L += _list_table(["method", *[_cell(_demand_name(d)) for d in order]], rows)
+            bullets.append(f"- {rst.cell(text)}")
+    L += rst.list_table(["method", *[rst.cell(_demand_name(d)) for d in order]], rows)
     if bullets:
         L += bullets + [""]
     return L
@@ -620,7 +620,7 @@ def stochastic_notes(summary: pd.DataFrame, sweep: pd.DataFrame | None = None) -
     days_case = f.groupby("case")["days"].max()
     has_reference = REFERENCE in methods
     L += [
-        _cell(
+        rst.cell(
             f"{_plural(n, 'case')}, {_range_text(days_case)} sampled test days per case; "
             f"{_plural(len(methods), 'method')} ({', '.join(registry.label(m) for m in methods)}), every "
             "one on the "
@@ -628,7 +628,7 @@ def stochastic_notes(summary: pd.DataFrame, sweep: pd.DataFrame | None = None) -
             "placement."
         ),
         "",
-        _cell(
+        rst.cell(
             "% of hindsight of a method on a case: the mean over the case's test days of 100 x its "
             "profit / the "
             "day's hindsight profit (a mean of ratios). Its mean below is the mean over cases of "
@@ -648,7 +648,7 @@ def stochastic_notes(summary: pd.DataFrame, sweep: pd.DataFrame | None = None) -
     )
     if zero.sum() > 0:
         L += [
-            _cell(
+            rst.cell(
                 f"{int(zero.sum())} day(s) with a hindsight profit of 0 (on "
                 f"{int((zero > 0).sum())} case(s)) "
                 "are left out of the ratios."
@@ -658,7 +658,7 @@ def stochastic_notes(summary: pd.DataFrame, sweep: pd.DataFrame | None = None) -
     bad = stats[stats["not_ok"] > 0]
     if len(bad):
         L += [
-            _cell(
+            rst.cell(
                 "Runs whose status is neither ok nor optimal: "
                 + ", ".join(f"{registry.label(r.method)} {r.not_ok}" for r in bad.itertuples())
                 + "."
@@ -666,23 +666,23 @@ def stochastic_notes(summary: pd.DataFrame, sweep: pd.DataFrame | None = None) -
             "",
         ]
 
-    L += _section("Where each method stands")
+    L += rst.section("Where each method stands")
     L += [f"- {_method_sentence(r, has_reference)}" for r in stats.itertuples()] + [""]
     if not has_reference:
         L += ["The summary has no MPC rows: no paired differences to MPC.", ""]
 
-    L += _section("Closest to hindsight")
+    L += rst.section("Closest to hindsight")
     L += _closest(stats, f)
 
-    L += _section("Targets of the uncertain-demand stage")
+    L += rst.section("Targets of the uncertain-demand stage")
     verdicts = target_verdicts(summary)
-    L += [f"- {_cell(verdicts[k]['text'])}" for k in ("plan", "mpc")] + [""]
+    L += [f"- {rst.cell(verdicts[k]['text'])}" for k in ("plan", "mpc")] + [""]
 
     L += _precision_section(summary)
 
-    L += _section("Decision time per step")
+    L += rst.section("Decision time per step")
     L += [
-        _cell(
+        rst.cell(
             "Wall time of one step's decision in milliseconds: the mean over cases of each case's "
             "mean per "
             "step, and the longest single step on any case and day. Hindsight: its solve of the "
@@ -691,17 +691,17 @@ def stochastic_notes(summary: pd.DataFrame, sweep: pd.DataFrame | None = None) -
         ),
         "",
     ]
-    L += _list_table(
+    L += rst.list_table(
         ["method", "cases", "mean (ms)", "max (ms)"],
         [
-            [_cell(registry.label(r.method)), str(r.cases), _ms(r.seconds_mean), _ms(r.seconds_max)]
+            [rst.cell(registry.label(r.method)), str(r.cases), _ms(r.seconds_mean), _ms(r.seconds_max)]
             for r in stats.itertuples()
         ],
     )
 
-    L += _section("% of hindsight by demand block")
+    L += rst.section("% of hindsight by demand block")
     L += [
-        _cell(
+        rst.cell(
             "Mean over the cases of each block of the per-case mean % of hindsight; (k of n): the "
             "method ran "
             "on k of the block's n cases."
@@ -713,9 +713,9 @@ def stochastic_notes(summary: pd.DataFrame, sweep: pd.DataFrame | None = None) -
     )
     L += _group_table(f, methods, "block", blocks, "block")
 
-    L += _section("% of hindsight by fleet size N")
+    L += rst.section("% of hindsight by fleet size N")
     L += [
-        _cell("Mean over the cases of each fleet size N of the per-case mean % of hindsight."),
+        rst.cell("Mean over the cases of each fleet size N of the per-case mean % of hindsight."),
         "",
     ]
     L += _group_table(f, methods, "N", sorted({int(x) for x in f["N"] if _finite(x)}), "N")

@@ -41,7 +41,7 @@ import numpy as np
 import pandas as pd
 
 from deepdispatch import registry
-from deepdispatch.dynamics import Trajectory, simulate
+from deepdispatch.dynamics import simulate
 from deepdispatch.instance import Instance
 from deepdispatch.optimize import ABS_GAP_TOL
 from deepdispatch.plans import (
@@ -52,13 +52,12 @@ from deepdispatch.plans import (
     plan_frame,
     replay_plans,
 )
-from deepdispatch.policy import Policy, run_online
+from deepdispatch.policy import OnlineRun, Policy, run_online
 from deepdispatch.policy import make_policy as make_user_policy
 from deepdispatch.stochastic.defaults import (
     DEFAULTS,
     METHODS,
     ONLINE_METHODS,
-    SEEDED_METHODS,
     TRAINED_METHODS,
 )
 from deepdispatch.stochastic.online import GreedyPolicy, OptPlanPolicy
@@ -72,14 +71,10 @@ from deepdispatch.stochastic.scenarios import (
 from deepdispatch.stochastic.trained import QNetworkPolicy, TrainedRun, load_run
 
 if TYPE_CHECKING:  # the optimisers (linopy, highspy) are imported by the methods that solve
-    from deepdispatch.stochastic.mpc import FlowResolver
+    from deepdispatch.optimize.resolve import FlowResolver
 
 __all__ = [
-    "METHODS",
-    "ONLINE_METHODS",
-    "SEEDED_METHODS",
     "STOCHASTIC_COLUMNS",
-    "DEFAULTS",
     "DayResult",
     "hindsight_rows",
     "make_policy",
@@ -100,22 +95,12 @@ STOCHASTIC_COLUMNS = ["case", "M", "N", "block", "method", "seed", "scenario", "
 
 
 @dataclass(frozen=True)
-class DayResult:
-    """One method on one day: trajectory on the day, decision seconds per step (T,)
-    (hindsight: its solve time at t = 0), status (``ok``/``optimal`` or what failed)."""
+class DayResult(OnlineRun):
+    """One method on day ``scenario``: an :class:`~deepdispatch.policy.OnlineRun` (the
+    trajectory on the day, decision seconds per step (T,), status ``ok``/``optimal`` or what
+    failed); hindsight's step seconds are its solve time, at t = 0."""
 
-    scenario: int
-    trajectory: Trajectory
-    step_seconds: np.ndarray
-    status: str
-
-    @property
-    def profit(self) -> float:
-        return self.trajectory.total_profit
-
-    @property
-    def online_seconds(self) -> float:
-        return float(np.sum(self.step_seconds))
+    scenario: int = 0
 
 
 def saa_futures(mean: Instance, model: DemandModel, scenario_seed: int, k: int, run_seed: int = 0,
@@ -178,18 +163,14 @@ def hindsight_day(resolver: FlowResolver, day: Instance, placement: np.ndarray, 
     sol = resolver.solve(0, past, day.demand[0], np.asarray(day.demand)[None])
     if sol.flow is None:
         raise RuntimeError(f"{day.source}: hindsight found no plan ({sol.status})")
-    sorted_place, actions = decompose(day, g, sol.flow)
-    order = np.argsort(placement, kind="stable")
-    if not np.array_equal(sorted_place, np.asarray(placement)[order]):
-        raise RuntimeError(f"{day.source}: hindsight flow does not start from the placement")
-    actions[:, order] = actions.copy()  # to the placement's own aircraft numbers
+    _, actions = decompose(day, g, sol.flow, placement=placement)  # the placement's own aircraft numbers
     traj = simulate(day, placement, actions)
     if abs(traj.total_profit - sol.objective) >= ABS_GAP_TOL:
         raise RuntimeError(f"{day.source}: hindsight plan replays to {traj.total_profit:.6f}, "
                            f"objective {sol.objective:.6f}")
     seconds = np.zeros(day.T)
     seconds[0] = time.perf_counter() - t0
-    return DayResult(scenario, traj, seconds, sol.status)
+    return DayResult(traj, seconds, sol.status, scenario=scenario)
 
 
 def run_method(method: str, mean: Instance, scenarios: Scenarios, placement: np.ndarray, *,
@@ -211,7 +192,7 @@ def run_method(method: str, mean: Instance, scenarios: Scenarios, placement: np.
         days = [scenario_instance(mean, scenarios.demand[s], s) for s in range(len(scenarios))]
     out = []
     if method == "hindsight":
-        from deepdispatch.stochastic.mpc import FlowResolver
+        from deepdispatch.optimize.resolve import FlowResolver
 
         resolver = FlowResolver(mean, 1, time_limit_s=time_limit_s, threads=threads)
         for s, day in enumerate(days):
@@ -222,7 +203,7 @@ def run_method(method: str, mean: Instance, scenarios: Scenarios, placement: np.
         resolver = getattr(dispatcher, "resolver", None)  # the rolling-horizon model, if any
         for s, day in enumerate(days):
             r = run_online(day, dispatcher, placement)
-            out.append(DayResult(s, r.trajectory, r.step_seconds, r.status))
+            out.append(DayResult(r.trajectory, r.step_seconds, r.status, scenario=s))
     if log is not None:
         prof = np.array([r.profit for r in out])
         log.info("%s on %s: %d days, mean profit $%.2f, decision %.4f s per step (max %.4f)",

@@ -30,9 +30,9 @@ from __future__ import annotations
 import numpy as np
 
 from deepdispatch.instance import Instance
-from deepdispatch.optimize.resolve import FlowResolver, StepSolution
+from deepdispatch.optimize.resolve import FlowResolver
 
-__all__ = ["FlowResolver", "StepSolution", "MPCPolicy", "SAAPolicy"]
+__all__ = ["MPCPolicy", "SAAPolicy"]
 
 
 class _RollingPolicy:

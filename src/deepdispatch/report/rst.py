@@ -1,0 +1,80 @@
+"""The reStructuredText pieces of the report's pages: escaped text, list tables, sections,
+and the standalone HTML page docutils makes of a page.
+
+Every page of the report (the reproduction notes, the uncertain-demand stage, the study
+regime) is built from these, so that text from results and configs (method names with
+underscores, URLs, numbers that start a line) is escaped one way.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Any
+
+__all__ = ["escape", "cell", "literal", "bullets", "list_table", "section", "TABLE_CSS", "rst_to_html"]
+
+# text that rst would read as the start of a list, field list, directive or doctest
+_BLOCK_START = re.compile(r"^([-+*:.>#]|\(?[0-9A-Za-z#]{1,4}[.)](\s|$))")
+
+
+def escape(text: Any) -> str:
+    """Escape the characters rst would read as markup inside running text."""
+    s = str(text)
+    for ch in ("\\", "*", "`", "|", "_"):
+        s = s.replace(ch, "\\" + ch)
+    return s
+
+
+def cell(text: Any) -> str:
+    """One table cell or list item of running text, escaped (one line)."""
+    s = escape(" ".join(str(text).split()))
+    return "\\" + s if _BLOCK_START.match(s) else s
+
+
+def literal(key: Any) -> str:
+    """``key`` as inline literal text."""
+    return f"``{key}``"
+
+
+def bullets(items: list[str]) -> list[str]:
+    """A bullet list of rst items (``- (none)`` when empty)."""
+    return [f"- {x}" for x in items] if items else ["- (none)"]
+
+
+def list_table(header: list[str], rows: list[list[str]], widths: list[int] | None = None) -> list[str]:
+    """A ``list-table`` directive; cells are rst already (see :func:`cell`)."""
+    lines = [".. list-table::", "   :header-rows: 1"]
+    if widths:
+        lines.append("   :widths: " + " ".join(map(str, widths)))
+    lines.append("")
+    for row in [header, *rows]:
+        for i, c in enumerate(row):
+            mark = "   * -" if i == 0 else "     -"
+            lines.append(f"{mark} {c}" if c else mark)
+    return lines + [""]
+
+
+def section(title: str, char: str = "-") -> list[str]:
+    """A section title underlined with ``char``, blank lines around."""
+    return ["", title, char * len(title), ""]
+
+
+# Added to docutils' stylesheet: the tables take the page's width and their columns the
+# list-table's widths, and long cells (URLs in the inputs' notes) wrap instead of running
+# off the page.
+TABLE_CSS = ("<style>table { width: 100%; table-layout: fixed; } "
+             "td { overflow-wrap: anywhere; }</style>")
+
+
+def rst_to_html(text: str) -> str:
+    """A standalone HTML page from reStructuredText (docutils, embedded stylesheet)."""
+    from docutils.core import publish_string
+
+    out = publish_string(
+        text,
+        writer="html5",
+        settings_overrides={"embed_stylesheet": True, "report_level": 3, "halt_level": 4,
+                            "output_encoding": "unicode"},
+    )
+    page = out if isinstance(out, str) else out.decode("utf-8")
+    return page.replace("</head>", TABLE_CSS + "\n</head>", 1)
