@@ -157,3 +157,10 @@ def test_spec_holds_the_generated_method_table():
     assert start in text and end in text
     assert text[text.index(start) + len(start):text.index(end)] == registry.methods_markdown(), \
         "run: python scripts/update_docs.py"
+
+
+def test_each_method_names_the_module_that_builds_it():
+    import importlib.util
+
+    for m in registry.METHODS:
+        assert m.built_by.startswith("deepdispatch.") and importlib.util.find_spec(m.built_by), m.name

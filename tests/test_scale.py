@@ -174,12 +174,16 @@ def test_scale_table_scores_every_run_against_its_case_bound():
 SMALL_SCALE = {
     "scale": {"cases": ["M6_N8_DAY"], "day": {"start": "06:00", "steps": 8},
               "optimize": {"time_limit_s": 20}, "rolling": {"window": 4, "commit": 2, "time_limit_s": 5}},
+    # the dispatcher of docs/extending.md, on the scale cases only
+    "custom_methods": {"busiest_route": {"policy": "busiest_route:make", "stages": ["scale"]}},
 }
 
 
 @pytest.mark.slow
-def test_the_scale_target_on_a_small_day_case(tmp_path):
-    """M6_N8_DAY, 8 steps: the study's five vertiports and Gnoss Field (modelled flows)."""
+def test_the_scale_target_on_a_small_day_case(tmp_path, monkeypatch):
+    """M6_N8_DAY, 8 steps: the study's five vertiports and Gnoss Field (modelled flows), with
+    the pipeline's scale methods and a user's (docs/examples/busiest_route.py)."""
+    monkeypatch.setenv("PYTHONPATH", str(REPO / "docs" / "examples"))
     over = tmp_path / "small_scale.yaml"
     over.write_text(yaml.safe_dump(SMALL_SCALE))
     res = run_snakemake(["--cores", "2", "--configfile", str(REPO / "config/test.yaml"), str(over),
@@ -187,8 +191,9 @@ def test_the_scale_target_on_a_small_day_case(tmp_path):
     assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
     t = pd.read_csv(tmp_path / "results/tables/scale.csv")
     assert list(t.columns) == SCALE_COLUMNS
-    assert set(t["case"]) == {"M6_N8_DAY"} and set(t["T"]) == {8} and len(t) == 5
-    assert set(t["method"]) == {"opt", "rolling", "greedy", "random", "ma_dqn"}
+    assert set(t["case"]) == {"M6_N8_DAY"} and set(t["T"]) == {8} and len(t) == 6
+    assert set(t["method"]) == {"opt", "rolling", "greedy", "random", "ma_dqn", "busiest_route"}
+    assert not (tmp_path / "results/plans/busiest_route/M3_N5_HDB.csv").exists()  # not on the grid
     bounds = t[t["method"] == "opt"].set_index("case")["bound"]
     assert (t["profit"] <= t["case"].map(bounds) + 0.01).all()
     s = pd.read_csv(tmp_path / "results/tables/scale_summary.csv")

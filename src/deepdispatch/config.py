@@ -64,7 +64,7 @@ def config_schema() -> dict[str, Any]:
         (node["items"] if "items" in node else node)["enum"] = list(allowed)
     user = props["custom_methods"]["additionalProperties"]["properties"]
     user["policy"]["pattern"] = POLICY_PATTERN
-    user["stages"]["items"]["enum"] = list(registry.USER_STAGES)
+    user["stages"]["items"]["enum"] = list(registry.STAGES)
     return {
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "type": "object",

@@ -87,6 +87,7 @@ class Method:
     online: bool = True  # decides with only what an operator knows at the time (hindsight: no)
     in_study: bool = False  # the study reports it (its published profits and gaps)
     policy: str | None = None  # MODULE:FACTORY of a user's method (deepdispatch.policy)
+    built_by: str = ""  # the module that builds it (a user's method: its policy's module)
 
     def __post_init__(self) -> None:
         if self.family not in FAMILIES:
@@ -100,41 +101,41 @@ class Method:
 METHODS: tuple[Method, ...] = (
     Method("opt", "OPT", "exact", ("grid", "scale"), False, _BLACK, "o",
            "the exact optimum of the mixed-integer flow model (HiGHS); at scale, the best plan "
-           "within the time limit and its certified bound", in_study=True),
+           "within the time limit and its certified bound", in_study=True, built_by="deepdispatch.optimize"),
     Method("hindsight", "Hindsight", "exact", ("stochastic",), False, _BLACK, "o",
            "the exact optimum of each sampled day with its demand known in advance: the bound of "
-           "every online method", online=False),
+           "every online method", online=False, built_by="deepdispatch.stochastic.methods"),
     Method("opt_plan", "OPT plan", "exact", ("stochastic",), False, _VERMILLION, "<",
-           "the deterministic optimum's plan, followed as it is on each sampled day"),
+           "the deterministic optimum's plan, followed as it is on each sampled day", built_by="deepdispatch.stochastic.online"),
     Method("mpc", "MPC", "online_optimiser", ("stochastic",), False, _PURPLE, "h",
-           "rolling horizon: at each step, re-solve the rest of the day on the mean forecast"),
+           "rolling horizon: at each step, re-solve the rest of the day on the mean forecast", built_by="deepdispatch.stochastic.mpc"),
     Method("mpc_saa", "MPC-SAA", "online_optimiser", ("stochastic",), True, _SKY_BLUE, "d",
-           "rolling horizon over a sample of K training days (sample-average approximation)"),
+           "rolling horizon over a sample of K training days (sample-average approximation)", built_by="deepdispatch.stochastic.mpc"),
     Method("rolling", "Rolling horizon", "online_optimiser", ("scale",), False, _PURPLE, "P",
-           "the full day optimised a window of steps at a time, committing the first steps of each"),
+           "the full day optimised a window of steps at a time, committing the first steps of each", built_by="deepdispatch.optimize.rolling"),
     Method("ma_dqn", "MA-DQN", "learned", ("grid", "stochastic", "scale"), True, _BLUE, "s",
            "multi-agent DQN: one shared Q-network, the aircraft deciding in turn",
-           config="train.methods", in_study=True),
+           config="train.methods", in_study=True, built_by="deepdispatch.agents.train"),
     Method("ma_dqn_rollout", "MA-DQN + rollout", "learned", ("grid",), True, _SKY_BLUE, "P",
            "MA-DQN's plan improved by a fortified rollout and a local search", config="train.rollout.methods",
-           base="ma_dqn"),
+           base="ma_dqn", built_by="deepdispatch.agents.rollout"),
     Method("ma_dqn_paper", "MA-DQN, study's recipe", "learned", ("grid",), True, _BLUE, "p",
-           "MA-DQN trained with the study's own hyperparameters", config="train.methods", base="ma_dqn"),
+           "MA-DQN trained with the study's own hyperparameters", config="train.methods", base="ma_dqn", built_by="deepdispatch.agents.train"),
     Method("ma_dqn_stoch", "MA-DQN (stochastic)", "learned", ("stochastic",), True, _ORANGE, "*",
-           "MA-DQN trained on sampled training days instead of the mean day", base="ma_dqn"),
+           "MA-DQN trained on sampled training days instead of the mean day", base="ma_dqn", built_by="deepdispatch.stochastic.trained"),
     Method("sa_dqn", "SA-DQN", "learned", ("grid",), True, _VERMILLION, "^",
-           "single-agent DQN over the fleet's joint action", config="train.methods", in_study=True),
+           "single-agent DQN over the fleet's joint action", config="train.methods", in_study=True, built_by="deepdispatch.agents.train"),
     Method("sa_dqn_rollout", "SA-DQN + rollout", "learned", ("grid",), True, _PURPLE, "X",
            "SA-DQN's plan improved by a fortified rollout and a local search", config="train.rollout.methods",
-           base="sa_dqn"),
+           base="sa_dqn", built_by="deepdispatch.agents.rollout"),
     Method("sa_dqn_paper", "SA-DQN, study's recipe", "learned", ("grid",), True, _VERMILLION, ">",
-           "SA-DQN trained with the study's own hyperparameters", config="train.methods", base="sa_dqn"),
+           "SA-DQN trained with the study's own hyperparameters", config="train.methods", base="sa_dqn", built_by="deepdispatch.agents.train"),
     Method("greedy", "Greedy", "baseline", ("grid", "stochastic", "scale"), False, _GREEN, "D",
            "each aircraft in turn takes its best-scoring action: this step's profit plus a one-step "
            "lookahead, into a free pad",
-           config="baselines.methods"),
+           config="baselines.methods", built_by="deepdispatch.baselines"),
     Method("random", "Random", "baseline", ("grid", "scale"), True, _ORANGE, "v",
-           "each aircraft draws among its valid actions (recharge, wait, a flight its battery covers)", config="baselines.methods"),
+           "each aircraft draws among its valid actions (recharge, wait, a flight its battery covers)", config="baselines.methods", built_by="deepdispatch.baselines"),
 )
 _BY_NAME = {m.name: m for m in METHODS}
 
@@ -176,8 +177,9 @@ def config_methods(config_list: str) -> tuple[str, ...]:
     return found
 
 
-# The stages a user's method joins unless its entry says otherwise (the scale stage runs
-# only the methods that handle a full day's size: none of a user's by default).
+# The stages a user's method joins unless its entry says otherwise (the scale stage's full
+# days only when its entry names it: a policy written for the study's cases may not handle
+# a day of 36 steps and 100 aircraft).
 USER_STAGES = ("grid", "stochastic")
 
 
@@ -188,7 +190,8 @@ def user_method(name: str, entry: dict) -> Method:
     if name in _BY_NAME:
         raise ValueError(f"{name!r} is a method of the pipeline; choose another name")
     return Method(name, name, "user", tuple(entry.get("stages", USER_STAGES)), bool(entry.get("seeded", False)),
-                  style(name)["color"], "x", f"the user's policy {entry['policy']}", policy=entry["policy"])
+                  style(name)["color"], "x", f"the user's policy {entry['policy']}", policy=entry["policy"],
+                  built_by=entry["policy"].split(":")[0])
 
 
 def label(name: str) -> str:
@@ -243,8 +246,9 @@ def block_rank(block: str) -> tuple[int, str]:
 
 def methods_markdown() -> str:
     """The Markdown table of every registered method (``docs/spec.md`` section 6 holds it)."""
-    lines = ["| method | label | family | stages | seeded | what it does |", "|---|---|---|---|---|---|"]
+    lines = ["| method | label | family | stages | seeded | what it does | built by |",
+             "|---|---|---|---|---|---|---|"]
     for m in METHODS:
         lines.append(f"| `{m.name}` | {m.label} | {m.family} | {', '.join(m.stages)} | "
-                     f"{'yes' if m.seeded else 'no'} | {m.description} |")
+                     f"{'yes' if m.seeded else 'no'} | {m.description} | `{m.built_by}` |")
     return "\n".join(lines) + "\n"

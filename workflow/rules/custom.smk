@@ -1,4 +1,5 @@
-# rules: the user's methods (config custom_methods, docs/extending.md) on the grid.
+# rules: the user's methods (config custom_methods, docs/extending.md) on the grid and, for
+# those whose stages name it, the scale target's cases (M{M}_N{N}_DAY, the same rule).
 # Each runs its policy (MODULE:FACTORY, deepdispatch.policy) from the optimiser's initial
 # placement (the t=0 `location` of results/plans/opt/{case}.csv), as the baselines do, with
 # the case's own requests; its plan is replayed and its row joins profit.csv, the gap tables
@@ -9,7 +10,7 @@
 from deepdispatch.policy import policy_source
 
 for _name, _method in CUSTOM.items():
-    if "grid" not in _method.stages:
+    if "grid" not in _method.stages and "scale" not in _method.stages:
         continue
     _run = f"{_name}/seed{{seed}}" if _method.seeded else _name
 

@@ -54,7 +54,7 @@ rule scale_table:
     log:
         "results/logs/scale_table/scale_table.log",
     params:
-        methods=config["scale"]["methods"],
+        methods=SCALE_METHODS,
         code=code_param(SCRIPTS / "scale_table.py"),
     threads: 1
     resources:

@@ -1,7 +1,8 @@
 description: >-
   Dispatchers a user adds (docs/extending.md), each run as a method of its own on the
   stages it names: NAME -> {policy: MODULE:FACTORY, seeded (default false), stages (default
-  [grid, stochastic])}. A name must not be one of the pipeline's methods.
+  [grid, stochastic]; scale too if it should run on the scale target's cases)}. A name must
+  not be one of the pipeline's methods.
 type: object
 propertyNames: {pattern: "^[a-z][a-z0-9_]*$"}
 additionalProperties:
@@ -20,5 +21,5 @@ additionalProperties:
       type: array
       minItems: 1
       uniqueItems: true
-      items: {type: string}  # enum: deepdispatch.registry.USER_STAGES (inserted by deepdispatch.config)
-      description: "the stages it joins (grid: the deterministic cases; stochastic: the sampled days)"
+      items: {type: string}  # enum: deepdispatch.registry.STAGES (inserted by deepdispatch.config)
+      description: "the stages it joins (grid: the deterministic cases; stochastic: the sampled days; scale: the full days of the scale target)"
