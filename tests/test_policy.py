@@ -3,7 +3,6 @@ loading it, running it, its config entry, and a method added to the registry alo
 
 from __future__ import annotations
 
-import dataclasses
 import sys
 
 import numpy as np
@@ -141,7 +140,6 @@ def test_a_method_added_to_the_registry_alone_reaches_the_tables(monkeypatch):
     table = gap_summary_table(summary)
     assert "Temporary" in table.body.index.get_level_values(0)[:1]
     assert registry.style("tmp_method") == {"color": "#F0E442", "marker": "*", "label": "Temporary"}
-    assert dataclasses.replace(extra).name == "tmp_method"
     assert np.isclose(summary.set_index("method").loc["tmp_method", "gap_percent_mean"], 10.0)
 
 

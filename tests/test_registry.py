@@ -60,7 +60,8 @@ def test_order_label_style_and_seeding_of_unregistered_methods():
     assert sorted(["random", "mine", "opt", "ma_dqn", "aaa"], key=registry.rank) == [
         "opt", "ma_dqn", "random", "aaa", "mine"]
     assert registry.label("mine") == "mine"
-    assert registry.style("mine") == registry.style("mine") and registry.style("mine")["marker"] == "x"
+    assert registry.style("mine")["marker"] == "x" and registry.style("mine")["color"] not in {
+        registry.style(m)["color"] for m in ("opt", "ma_dqn", "greedy")}
     assert not registry.seeded("mine") and registry.seeded("random") and not registry.seeded("greedy")
     assert sorted(["LDB", "XDB", "HDB", "MDB"], key=registry.block_rank) == ["HDB", "MDB", "LDB", "XDB"]
 

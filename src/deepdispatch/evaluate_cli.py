@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import argparse
 
+from deepdispatch.stochastic.defaults import DEFAULTS
+
 __all__ = ["add_evaluate_parser", "evaluate_cli"]
 
 
@@ -31,8 +33,9 @@ def add_evaluate_parser(sub, func) -> None:
     e.add_argument("--name", default="policy", help="method name in the plan and rows written")
     e.add_argument("--out", required=True, help="plan CSV to write (with --days: every day's plan)")
     e.add_argument("--rows", help="with --days: per-day rows CSV to write (docs/spec.md section 9)")
-    e.add_argument("--time-limit", type=float, default=60.0, help="HiGHS seconds per solve (the optimum, "
-                   "each day's hindsight)")
+    e.add_argument("--time-limit", type=float, default=DEFAULTS["time_limit_s"],
+                   help="HiGHS seconds per solve (the optimum, each day's hindsight; default: the "
+                   "uncertain-demand stage's)")
     e.set_defaults(func=func)
 
 
@@ -55,21 +58,15 @@ def _optimum(args: argparse.Namespace, inst):
 
 def evaluate_cli(args: argparse.Namespace) -> int:
     from deepdispatch.instance import load_instance
-    from deepdispatch.policy import make_policy, run_online
+    from deepdispatch.policy import play_case
 
     inst = load_instance(args.instance)
     placement, optimum = _optimum(args, inst)
     if args.days:
         return _on_days(args, inst, placement)
-    from deepdispatch.plans import read_plan, replay_plan, write_plan
-
-    run = run_online(inst, make_policy(args.policy, inst, args.seed), placement)
-    write_plan(args.out, inst, run.trajectory)
-    report = replay_plan(inst, read_plan(args.out, inst))
-    if not report.ok:
-        raise ValueError(f"{args.out}: the plan does not replay:\n{report.summary()}")
-    gap = 100.0 * (optimum - report.profit) / optimum if optimum else float("nan")
-    print(f"{args.name} on {inst.case}: profit ${report.profit:,.2f}; optimum ${optimum:,.2f}; gap {gap:.4f}% "
+    run, profit = play_case(inst, args.policy, placement, args.out, seed=args.seed)
+    gap = 100.0 * (optimum - profit) / optimum if optimum else float("nan")
+    print(f"{args.name} on {inst.case}: profit ${profit:,.2f}; optimum ${optimum:,.2f}; gap {gap:.4f}% "
           f"({run.online_seconds:.3f} s deciding, status {run.status}) -> {args.out}")
     return 0
 

@@ -43,8 +43,8 @@ from deepdispatch.baselines import rollout
 from deepdispatch.dynamics import Trajectory
 from deepdispatch.instance import Instance
 
-__all__ = ["Policy", "PolicyFactory", "POLICY_PATTERN", "OnlineRun", "run_online", "load_factory",
-           "make_policy", "policy_source"]
+__all__ = ["Policy", "PolicyFactory", "POLICY_PATTERN", "OnlineRun", "run_online", "play_case",
+           "load_factory", "make_policy", "policy_source"]
 
 
 @runtime_checkable
@@ -162,3 +162,20 @@ def run_online(day: Instance, policy: Policy, placement: np.ndarray) -> OnlineRu
 
     traj = rollout(day, loc, act)
     return OnlineRun(trajectory=traj, step_seconds=np.array(secs), status=str(getattr(policy, "status", "ok")))
+
+
+def play_case(inst: Instance, spec: str, placement: np.ndarray, out_plan: str | Path,
+              seed: int | None = None) -> tuple[OnlineRun, float]:
+    """Run the policy ``spec`` on the case ``inst`` (its own requests) from ``placement``,
+    write its plan to ``out_plan`` and replay it: the run and the replayed profit, as the
+    pipeline scores a user's method (config ``custom_methods``). ValueError when the written
+    plan does not replay to the run's profit."""
+    from deepdispatch.plans import read_plan, replay_plan, write_plan  # noqa: PLC0415 (plans imports pandas)
+
+    run = run_online(inst, make_policy(spec, inst, seed), placement)
+    write_plan(out_plan, inst, run.trajectory)
+    report = replay_plan(inst, read_plan(out_plan, inst))
+    if not report.ok or abs(report.profit - run.profit) >= 0.005:
+        raise ValueError(f"{out_plan}: the plan of {spec} does not replay to its profit "
+                         f"${run.profit:.2f}:\n{report.summary()}")
+    return run, report.profit

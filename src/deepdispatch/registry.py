@@ -154,10 +154,10 @@ def names(stage: str | None = None, *, family: str | None = None, seeded: bool |
     """Names of the registered methods, in display order, that join ``stage``, are of
     ``family``, are (not) ``seeded``, are switched on by the config list ``config``, are
     (not) ``online`` and are (not) the study's (each filter only when given)."""
-    for key, allowed in (("stage", STAGES), ("family", FAMILIES)):
-        value = stage if key == "stage" else family
-        if value is not None and value not in allowed:
-            raise ValueError(f"unknown {key} {value!r}; expected one of {sorted(allowed)}")
+    if stage is not None and stage not in STAGES:
+        raise ValueError(f"unknown stage {stage!r}; expected one of {sorted(STAGES)}")
+    if family is not None and family not in FAMILIES:
+        raise ValueError(f"unknown family {family!r}; expected one of {sorted(FAMILIES)}")
     return tuple(m.name for m in METHODS
                  if (stage is None or stage in m.stages) and (family is None or m.family == family)
                  and (seeded is None or m.seeded == seeded) and (config is None or m.config == config)

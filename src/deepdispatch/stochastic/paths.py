@@ -28,9 +28,15 @@ __all__ = ["RUN_PATTERN", "run_pattern", "with_user_methods", "policy_files", "S
 # the re-optimising methods and the hindsight bound.
 _SOLVING = (*registry.names("stochastic", family="online_optimiser"), *registry.names("stochastic", online=False))
 
-# the {run} wildcard: an unseeded method, or a seeded one and its seed
-RUN_PATTERN = (f"({'|'.join(registry.names('stochastic', seeded=False))}"
-               f"|({'|'.join(registry.names('stochastic', seeded=True))})/seed\\d+)")
+
+
+def _pattern(plain: Sequence[str], seeded: Sequence[str]) -> str:
+    """A ``{run}`` pattern: one of the ``plain`` methods, or a ``seeded`` one and its seed."""
+    return f"({'|'.join(plain)}|({'|'.join(seeded)})/seed\\d+)"
+
+
+# the {run} wildcard of the stage's own methods
+RUN_PATTERN = _pattern(registry.names("stochastic", seeded=False), registry.names("stochastic", seeded=True))
 STOCH_TRAIN_DIR = "results/stochastic/train/ma_dqn_stoch/seed{seed}/{case}"  # ma_dqn_stoch's runs
 PILOT_PREFIX = "results/stochastic/pilot"  # every run on the pilot's days (deepdispatch.stochastic.precision)
 
@@ -48,21 +54,25 @@ def run_pattern(stoch: dict[str, Any]) -> str:
     """The ``{run}`` wildcard's pattern: :data:`RUN_PATTERN` and the stage's user methods
     (:func:`with_user_methods`), each as its name or, seeded, ``name/seed{s}``."""
     users = stoch.get("custom") or {}
-    plain = [n for n, u in users.items() if not u["seeded"]]
-    seeded = [n for n, u in users.items() if u["seeded"]]
-    extra = "".join(f"|{n}" for n in plain) + (f"|({'|'.join(seeded)})/seed\\d+" if seeded else "")
-    return RUN_PATTERN[:-1] + extra + ")"
+    plain = [*registry.names("stochastic", seeded=False), *(n for n, u in users.items() if not u["seeded"])]
+    seeded = [*registry.names("stochastic", seeded=True), *(n for n, u in users.items() if u["seeded"])]
+    return _pattern(plain, seeded)
+
+
+def _user(stoch: dict[str, Any], method: str) -> dict[str, Any] | None:
+    """The user's method ``method`` of the stage ({policy, seeded}), or None."""
+    return (stoch.get("custom") or {}).get(method)
 
 
 def policy_files(stoch: dict[str, Any], run: str) -> list[str]:
     """The module file of a user method's policy (an input of its runs, so that a change to
     it reruns them; :func:`deepdispatch.policy.policy_source`); [] for the pipeline's methods."""
-    user = (stoch.get("custom") or {}).get(_split_run(run)[0])
+    user = _user(stoch, _split_run(run)[0])
     return [] if user is None else [policy_source(user["policy"])]
 
 
 def _seeded(stoch: dict[str, Any], method: str) -> bool:
-    user = (stoch.get("custom") or {}).get(method)
+    user = _user(stoch, method)
     return bool(user["seeded"]) if user is not None else method in SEEDED_METHODS
 
 
@@ -163,7 +173,7 @@ def run_params(stoch: dict[str, Any], run: str, case: str, demand: str | None = 
         "seed": seed,
         "demand": stoch["demand"] if demand is None else sweep_demands(stoch)[demand],
     }
-    user = (stoch.get("custom") or {}).get(method)
+    user = _user(stoch, method)
     if user is not None:
         out["policy"] = user["policy"]
     if method in _SOLVING:
