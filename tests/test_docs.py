@@ -23,34 +23,61 @@ def _blocks(lang: str) -> list[str]:
     return re.findall(rf"^```{lang}\n(.*?)^```", PAGE.read_text(), flags=re.M | re.S)
 
 
+def _money(text: str, label: str) -> float:
+    """The dollar figure after ``label`` in ``text`` (``profit $1,234.56``)."""
+    return float(re.search(rf"{label}:?\s*\$(-?[\d,]+\.\d+)", text).group(1).replace(",", ""))
+
+
 def test_the_page_trains_scores_and_plays_as_it_says(tmp_path, monkeypatch, capsys):
+    import gymnasium as gym
+    from stable_baselines3 import DQN
+
+    from deepdispatch.instance import load_instance
+    from deepdispatch.plans import read_placement
+
     monkeypatch.chdir(tmp_path)
+    monkeypatch.syspath_prepend(str(tmp_path))
     case = tmp_path / "results/instances/M3_N5_HDB.json"
     case.parent.mkdir(parents=True)
     case.write_text(json.dumps(synthetic_instance_dict(3, 5, seed=1)))
     python, shell = _blocks("python"), _blocks("bash")
-    assert len(python) == 2 and len(shell) == 1
-    train, multi = python
-    assert PAGE_STEPS in train and len(train.strip().splitlines()) <= 22
-    namespace: dict = {}
-    exec(compile(train.replace(PAGE_STEPS, "total_timesteps=1_500"), str(PAGE), "exec"), namespace)
-    plan = tmp_path / "my_dqn.csv"
-    assert plan.exists()
-    game = namespace["game"]
-    assert game.t == game.inst.T  # the greedy episode ran to its end
+    assert len(python) == 3 and len(shell) == 1
+    train, factory, multi = python
+    assert PAGE_STEPS in train and len(train.strip().splitlines()) <= 12
+    exec(compile(train.replace(PAGE_STEPS, "total_timesteps=1_500"), str(PAGE), "exec"), {})
+    assert (tmp_path / "my_dqn.zip").exists()
+    (tmp_path / "my_dqn_policy.py").write_text(factory)
     exec(compile(multi, str(PAGE), "exec"), {})
 
-    profits = []
+    out = {}
     for line in shell[0].strip().splitlines():
         argv = shlex.split(line)
         assert argv[0] == "deepdispatch"
         capsys.readouterr()
         assert main(argv[1:]) == 0, line
-        out = capsys.readouterr().out
-        profits.append(float(re.search(r"\$(-?[\d,]+\.\d+)", out).group(1).replace(",", "")))
-    dqn, opt = profits
-    assert dqn <= opt + 0.01  # the optimum is an upper bound on the trained plan
-    assert (tmp_path / "opt.csv").exists()
+        out.setdefault(argv[1], []).append(capsys.readouterr().out)
+    optimum = _money(out["solve"][0], "profit")
+    on_case, on_days = out["evaluate"]
+    profit = _money(on_case, "profit")
+    assert _money(on_case, "optimum") == pytest.approx(optimum, abs=0.005)
+    assert profit <= optimum + 0.005  # the optimum bounds every plan
+    assert _money(out["replay"][0], "profit") == pytest.approx(profit, abs=0.005)
+
+    # what evaluate scored is the agent's own greedy episode from the optimiser's placement
+    inst = load_instance(case)
+    env = gym.make("deepdispatch/JointDispatch-v0", instance=inst, reward="dollar",
+                   placement=read_placement(tmp_path / "opt.csv", inst))
+    model = DQN.load(tmp_path / "my_dqn.zip")
+    obs, _ = env.reset(seed=0)
+    total, done = 0.0, False
+    while not done:
+        obs, _, done, _, info = env.step(int(model.predict(obs, deterministic=True)[0]))
+        total += info["profit"]
+    assert total == pytest.approx(profit, abs=0.005)
+
+    pct = float(re.search(r"([\d.]+)% of hindsight", on_days).group(1))
+    assert 0.0 < pct <= 100.0 + 1e-9  # each day's hindsight optimum bounds the agent's day
+    assert (tmp_path / "days.csv").exists() and (tmp_path / "my_dqn_days.csv").exists()
 
 
 @pytest.mark.parametrize("env_id", ["deepdispatch/JointDispatch-v0", "deepdispatch/SequentialDispatch-v0"])

@@ -20,10 +20,13 @@ Importing this package registers the two Gymnasium environments (docs/rl.md)::
 
 The keyword arguments are those of the classes (``placement`` defaults to a deterministic
 fill). The PettingZoo environment is the class itself: ``MultiDispatchEnv(instance)``.
+:class:`AgentPolicy` turns an agent trained on either Gymnasium view into a dispatcher that
+``deepdispatch evaluate`` scores.
 """
 
 import gymnasium as gym
 
+from deepdispatch.envs.agent import AgentPolicy
 from deepdispatch.envs.common import REWARD_TYPES, env_instance, reward_scales
 from deepdispatch.envs.joint import JointDispatchEnv, decode_joint_action, encode_joint_action
 from deepdispatch.envs.multi import MultiDispatchEnv, SequentialDispatchEnv
@@ -37,6 +40,7 @@ __all__ = [
     "encode_joint_action",
     "MultiDispatchEnv",
     "SequentialDispatchEnv",
+    "AgentPolicy",
     "JOINT_ENV_ID",
     "SEQUENTIAL_ENV_ID",
 ]

@@ -19,7 +19,9 @@ profit) and ``action_mask`` (int8, (A,)) of the new state: an
 action is masked when it requests an invalid flight (rule 1) or its end-of-step
 occupancy would exceed some vertiport's pads (rule 2 would alter it). Masks never
 change the dynamics: every action is applied by :func:`deepdispatch.dynamics.step`
-(its StepOutcome is kept in ``env.last_outcome``).
+(its StepOutcome is kept in ``env.last_outcome``). :meth:`JointDispatchEnv.start_step`
+begins a step from any state and requests (a trained agent acting online,
+:class:`deepdispatch.envs.AgentPolicy`).
 """
 
 from __future__ import annotations
@@ -124,6 +126,29 @@ class JointDispatchEnv(gym.Env):
         self.battery = np.full(self.inst.N, self.inst.battery_kwh)
         self.actions = np.zeros((self.inst.T, self.inst.N), dtype=np.int64)
         self.last_outcome = None
+        self.step_demand: np.ndarray | None = None  # step t's requests when not the instance's
+
+    def start_step(self, t: int, location: np.ndarray, battery_kwh: np.ndarray,
+                   demand_t: np.ndarray | None = None):
+        """Begin step ``t`` (0 <= t < T) from the state ``location`` (N,) ids and
+        ``battery_kwh`` (N,) with step t's requests ``demand_t`` (M+1, M+1) (None: the
+        instance's), as if the episode had reached it; returns ``(observation, info)`` as
+        :meth:`reset` does. The observation's demand features and the next :meth:`step`'s
+        transition use ``demand_t``; the actions of other steps are left as they are."""
+        inst = self.inst
+        if not 0 <= int(t) < inst.T:
+            raise ValueError(f"step {t} outside 0..{inst.T - 1}")
+        loc = np.asarray(location, dtype=np.int64)
+        bat = np.asarray(battery_kwh, dtype=np.float64)
+        if loc.shape != (inst.N,) or bat.shape != (inst.N,):
+            raise ValueError(f"location and battery_kwh must have shape ({inst.N},)")
+        if demand_t is not None and np.shape(demand_t) != (inst.M + 1, inst.M + 1):
+            raise ValueError(f"demand_t must have shape ({inst.M + 1}, {inst.M + 1})")
+        self.t = int(t)
+        self.location, self.battery = loc.copy(), bat.copy()
+        self.step_demand = None if demand_t is None else np.array(demand_t, dtype=np.int64)
+        mask = self.action_mask()
+        return self._obs(mask), {"t": self.t, "action_mask": mask}
 
     def action_mask(self) -> np.ndarray:
         """int8 (A,): 1 where the joint action is applied unaltered by rules 1 and 2.
@@ -162,7 +187,8 @@ class JointDispatchEnv(gym.Env):
         p = 1 + N + N * M
         if self.t < inst.T:
             o[p] = max(-1.0, inst.price_per_kwh[self.t] / fa.e_max)
-            o[p + 1:self._n_core] = inst.demand[self.t, fa.routes_j, fa.routes_k] / fa.d_scale
+            d_t = inst.demand[self.t] if self.step_demand is None else self.step_demand
+            o[p + 1:self._n_core] = d_t[fa.routes_j, fa.routes_k] / fa.d_scale
         if self.obs_mask:
             o[self._n_core:] = mask
         return o
@@ -179,7 +205,8 @@ class JointDispatchEnv(gym.Env):
             raise RuntimeError("episode is over; call reset()")
         a = self.table[int(action)]
         t = self.t
-        out = dynamics_step(self.inst, t, self.location, self.battery, a)
+        out = dynamics_step(self.inst, t, self.location, self.battery, a, demand=self.step_demand)
+        self.step_demand = None
         self.actions[t] = a
         reward = float(outcome_reward(out, self.scales).sum())
         self.location, self.battery = out.next_location, out.next_battery_kwh

@@ -370,6 +370,16 @@ class SequentialDispatchEnv(gym.Env):
         mask = self.core.mask(0)
         return self.core.observe(0, mask), {"t": 0, "agent": 0, "action_mask": mask}
 
+    def start_step(self, t: int, location: np.ndarray, battery_kwh: np.ndarray,
+                   demand_t: np.ndarray | None = None):
+        """Begin step ``t`` from the state ``location`` (N,), ``battery_kwh`` (N,) with
+        step t's requests ``demand_t`` (None: the episode's), as if the episode had reached
+        it (:meth:`SequentialCore.start_step`); returns ``(observation, info)`` of aircraft
+        0, who decides next, as :meth:`reset` does."""
+        self.core.start_step(t, location, battery_kwh, demand_t)
+        mask = self.core.mask(0)
+        return self.core.observe(0, mask), {"t": self.core.t, "agent": 0, "action_mask": mask}
+
     def step(self, action):
         core = self.core
         t = core.t

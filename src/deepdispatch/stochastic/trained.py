@@ -3,13 +3,13 @@
 Acting online
 -------------
 :class:`QNetworkPolicy` is the greedy policy of a trained MA-DQN network behind the
-:class:`~deepdispatch.policy.Policy` interface. It holds a
-:class:`~deepdispatch.envs.multi.SequentialCore` of the case's *mean* instance, and at
-step t it begins that core's step t from the real state and step t's realized requests
+:class:`~deepdispatch.policy.Policy` interface: a :class:`deepdispatch.envs.AgentPolicy`
+of the network on the sequential view of the case's *mean* instance. At step t it begins
+that view's step t from the real state and step t's realized requests
 (:meth:`~deepdispatch.envs.multi.SequentialCore.start_step`); the aircraft then decide in
 aircraft order exactly as in training (the same observations, provisional state and
 masks), and the joint action is returned to the runner, which applies it to the day
-through the dynamics. The core's observation reads step t's remaining demand from the
+through the dynamics. The view's observation reads step t's remaining demand from the
 realized requests and its next-step features (outbound demand of step t+1, E(t+1)) from
 the mean instance, so the policy is non-anticipative by construction. On the mean day it
 is the run's own greedy plan (tested).
@@ -43,7 +43,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from deepdispatch.agents.profiles import MAHyper
-from deepdispatch.envs.multi import SequentialCore
+from deepdispatch.envs.agent import AgentPolicy
+from deepdispatch.envs.multi import SequentialDispatchEnv
 from deepdispatch.instance import Instance
 from deepdispatch.policy import run_online
 from deepdispatch.stochastic.scenarios import DemandModel, scenario_instance, training_days
@@ -92,33 +93,24 @@ def load_run(run_dir: str | Path, inst: Instance) -> TrainedRun:
     return TrainedRun(path=Path(run_dir), q=q, hyper=hyper, record=record, placement=placement)
 
 
-class QNetworkPolicy:
-    """The greedy policy of an MA-DQN network acting online (module docstring).
+class QNetworkPolicy(AgentPolicy):
+    """The greedy policy of an MA-DQN network acting online (module docstring): an
+    :class:`~deepdispatch.envs.AgentPolicy` of the network on the sequential view of the
+    case's mean instance, with the run's observation options.
 
     mean: the case's mean instance (the one the network's observations are built on);
     q: :class:`~deepdispatch.agents.numpy_q.NumpyQ` (or anything with ``act(obs) -> code``);
     hyper: the run's hyperparameters (reward, observation options); placement: any valid
-    placement (N,) (the core needs one to exist; each step begins from the given state).
+    placement (N,) (the view needs one to exist; each step begins from the given state).
     """
 
     def __init__(self, mean: Instance, q, hyper: MAHyper, placement: np.ndarray):
         if not isinstance(hyper, MAHyper):
             raise ValueError(f"QNetworkPolicy needs MA-DQN hyperparameters, got {type(hyper).__name__}")
         self.q = q
-        self.core = SequentialCore(mean, placement, hyper.reward, obs_mask=hyper.masking,
-                                   obs_extra=hyper.obs_extra)
-        self.status = "ok"
-
-    def reset(self, placement: np.ndarray) -> None:
-        self.status = "ok"
-
-    def act(self, t, location, battery_kwh, demand_t):
-        core = self.core
-        core.start_step(t, location, battery_kwh, demand_t)
-        for i in range(core.fa.N):
-            mask = core.mask(i)
-            core.decide(self.q.act(core.observe(i, mask)))  # the last one closes the core's step
-        return core.actions[t].copy()
+        env = SequentialDispatchEnv(mean, placement, hyper.reward, obs_mask=hyper.masking,
+                                    obs_extra=hyper.obs_extra)
+        super().__init__(q.act, env)
 
 
 def online_profit(q, hyper: MAHyper, mean: Instance, placement: np.ndarray, days: Sequence[Instance]) -> float:
