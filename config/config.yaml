@@ -203,11 +203,21 @@ stochastic:
   seed: 0                   # seed of the test and training day streams
   seeds: [0]                # run seeds of mpc_saa and ma_dqn_stoch (ma_dqn: every run.seeds)
   cases: null               # null = every case of the grid
-  methods: [hindsight, opt_plan, mpc, mpc_saa, ma_dqn, ma_dqn_stoch, greedy]
+  methods: [hindsight, opt_plan, mpc, mpc_saa, mpc_tuned, ma_dqn, ma_dqn_stoch, ma_dagger, greedy]
   time_limit_s: 60          # HiGHS limit of each (re-)solve, seconds
   mpc_saa:
     futures: 10             # sampled futures K of the lookahead (training-stream days)
     cases: [M4_N10_HDB, M4_N10_MDB, M4_N10_LDB]
+  # MPC with a learned forecast: the scale of the mean forecast that earns most on training days
+  mpc_tuned:
+    days: 30                # training days each scale is played on
+    scales: [0.9, 1.0, 1.1, 1.2, 1.3, 1.4]
+  # A network imitating the hindsight optimum from the states it reaches (DAgger)
+  ma_dagger:
+    days: 30                # training days labelled per round
+    rounds: 4               # DAgger rounds after the first (behaviour cloning)
+    eval_days: 10           # held-out training days ranking the rounds' networks
+    cases: [M4_N10_HDB, M4_N10_MDB, M4_N10_LDB]   # behind mpc on all 12 cases measured
   # MA-DQN trained on sampled training days (train.profile's ma_dqn otherwise)
   ma_dqn_stoch:
     cases: null             # null = every case of the stage

@@ -29,7 +29,9 @@ stochastic:
   test_days: 3
   precision: {halfwidth: 1.0, max_days: 5}   # the pilot's 3 days, then up to 2 more
   mpc_saa: {futures: 2, cases: [M3_N5_HDB]}
+  mpc_tuned: {days: 2, scales: [1.0, 1.2]}
   ma_dqn_stoch: {eval_days: 2}
+  ma_dagger: {days: 2, rounds: 1, eval_days: 2, cases: [M3_N5_HDB]}
   sweep:
     cases: [M3_N5_HDB]
     test_days: 2

@@ -13,6 +13,7 @@ import pandas as pd
 import pytest
 import yaml
 
+from deepdispatch import registry
 from deepdispatch.agents.profiles import resolve_hyper, with_overrides
 from deepdispatch.agents.train import train
 from deepdispatch.baselines import run_baseline
@@ -25,9 +26,11 @@ from deepdispatch.optimize import solve
 from deepdispatch.optimize.resolve import FlowResolver
 from deepdispatch.plans import PlanError, plan_actions, read_plan, write_plan
 from deepdispatch.policy import run_online
-from deepdispatch.stochastic.defaults import DEFAULTS, ONLINE_METHODS
+from deepdispatch.stochastic.defaults import DEFAULTS, ONLINE_METHODS, TRAINED_METHODS
+from deepdispatch.stochastic.imitation import ImitationSettings, train_imitation
 from deepdispatch.stochastic.methods import (
     hindsight_day,
+    load_training,
     make_policy,
     replay_day_plans,
     run_method,
@@ -61,6 +64,7 @@ from deepdispatch.stochastic.trained import (
     stochastic_days,
     train_stochastic,
 )
+from deepdispatch.stochastic.tuned import train_forecast
 from deepdispatch.synthetic import synthetic_instance
 from tests.conftest import REPO, run_snakemake
 
@@ -109,10 +113,27 @@ def stoch_run(tiny, opt, days, tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def policies(tiny, opt, ma_run, stoch_run):
+def tuned_run(tiny, opt, days, tmp_path_factory):
+    """A short mpc_tuned run (three training days, two scales; the test days ``days`` excluded)."""
+    out = tmp_path_factory.mktemp("mpc_tuned")
+    return train_forecast(tiny, 0, opt.placement, out, days=3, scales=[1.0, 1.3], exclude=days), out
+
+
+@pytest.fixture(scope="module")
+def dagger_run(tiny, opt, days, tmp_path_factory):
+    """A short ma_dagger run (two rounds of three training days; ``days`` excluded)."""
+    out = tmp_path_factory.mktemp("ma_dagger")
+    settings = ImitationSettings(days=3, rounds=1, eval_days=2, epochs=10)
+    return train_imitation(tiny, 0, opt.placement, out, settings=settings, exclude=days), out
+
+
+@pytest.fixture(scope="module")
+def policies(tiny, opt, ma_run, stoch_run, tuned_run, dagger_run):
     """One policy per online method (their models are built once)."""
     fut = saa_futures(tiny, DemandModel(), 0, 4)
-    runs = {"ma_dqn": load_run(ma_run[1], tiny), "ma_dqn_stoch": load_run(stoch_run[1], tiny)}
+    runs = {m: load_training(m, d, tiny) for m, d in (("ma_dqn", ma_run[1]), ("ma_dqn_stoch", stoch_run[1]),
+                                                      ("mpc_tuned", tuned_run[1]), ("ma_dagger", dagger_run[1]))}
+    assert set(runs) == set(TRAINED_METHODS)
     return {m: make_policy(m, tiny, opt_actions=opt.actions, futures=fut, run=runs.get(m)) for m in ONLINE_METHODS}
 
 
@@ -375,8 +396,8 @@ def test_online_methods_are_non_anticipative(tiny, opt, days, policies, method):
     policy is only ever shown one step's demand, read-only."""
     base = days[0]
     differs_later = False
-    # after step t: nobody travels, or the day's steps in reverse order
-    for t, later in itertools.product(range(tiny.T - 1), (np.zeros_like(base), base[::-1])):
+    # after step t: nobody travels, or the day's steps in reverse order (t = -1: from the start)
+    for t, later in itertools.product(range(-1, tiny.T - 1), (np.zeros_like(base), base[::-1])):
         other = base.copy()
         other[t + 1:] = later[t + 1:]
         spy = _Spy(policies[method])
@@ -386,7 +407,7 @@ def test_online_methods_are_non_anticipative(tiny, opt, days, policies, method):
         differs_later |= not np.array_equal(a, b)
         shape = (tiny.M + 1, tiny.M + 1)
         assert spy.seen == [(s, shape, False) for s in range(tiny.T)] * 2
-    assert differs_later or method == "opt_plan", f"{method} never reacted to later demand: no power"
+    assert differs_later or method == "opt_plan", f"{method} never reacted to the requests: no power"
 
 
 def test_mpc_resolves_one_model_and_reports_its_solve_times(tiny, opt, days, policies):
@@ -672,12 +693,14 @@ def test_workflow_plans_the_stochastic_target_in_all(tmp_path):
     cfg = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
     seeds, own = len(cfg["run"]["seeds"]), len(cfg["stochastic"]["seeds"])
     # hindsight, opt_plan, mpc, greedy on every case; ma_dqn on every case per trained
-    # seed, ma_dqn_stoch per stage seed; mpc_saa (seeded by the stage) on its 3 cases
-    assert jobs["stochastic_method"] == 36 * 4 + 36 * seeds + 36 * own + 3 * own
-    # ma_dqn_stoch's training per stage seed; the mean-day training per trained seed
-    assert jobs["stochastic_train"] == 36 * own and jobs["train_ma_dqn"] == 36 * seeds
-    # 3 cases, 2 more demand models: the 4 unseeded methods and the 3 seeded ones
-    assert jobs["stochastic_sweep_method"] == 3 * 2 * (4 + seeds + 2 * own)
+    # seed, ma_dqn_stoch and mpc_tuned per stage seed; mpc_saa and ma_dagger (seeded by the
+    # stage) on their 3 cases
+    assert jobs["stochastic_method"] == 36 * 4 + 36 * seeds + 2 * 36 * own + 2 * 3 * own
+    # the stage's trainings per stage seed; the mean-day training per trained seed
+    assert jobs["stochastic_train"] == jobs["stochastic_tune"] == 36 * own
+    assert jobs["stochastic_imitate"] == 3 * own and jobs["train_ma_dqn"] == 36 * seeds
+    # 3 cases, 2 more demand models: the 4 unseeded methods and the seeded ones
+    assert jobs["stochastic_sweep_method"] == 3 * 2 * (4 + seeds + 4 * own)
     assert jobs["stochastic_tables"] == jobs["stochastic_figures"] == 1
     assert jobs["report_stochastic"] == 1  # the report's page and the README block
     snakefile = (REPO / "Snakefile").read_text()
@@ -729,15 +752,23 @@ def test_rule_paths_and_run_settings():
     assert not any("mpc_saa" in f and "M3_N5_HDB" in f for f in files)
     assert "results/stochastic/rows/ma_dqn/seed1/M4_N10_MDB.csv" in files
     assert not any("ma_dqn_stoch" in f and "M4_N10_MDB" in f for f in files)
-    assert len(files) == 4 * 2 + 1 + 2 * 2 + 1
+    # 4 unseeded methods on 2 cases, mpc_saa on 1, ma_dqn 2 seeds x 2 cases, ma_dqn_stoch on
+    # 1, mpc_tuned on 2, ma_dagger on 1 (M4_N10_MDB)
+    assert len(files) == 4 * 2 + 1 + 2 * 2 + 1 + 2 + 1
+    assert "results/stochastic/rows/ma_dagger/seed0/M4_N10_MDB.csv" in files
     stoch["seeds"] = [0, 1]
-    assert len(run_files(stoch, "rows", ["M3_N5_HDB", "M4_N10_MDB"], [0, 1])) == 4 * 2 + 2 + 2 * 2 + 2
+    assert len(run_files(stoch, "rows", ["M3_N5_HDB", "M4_N10_MDB"], [0, 1])) == 4 * 2 + 2 + 2 * 2 + 2 + 2 * 2 + 2
     assert trained_run_files("ma_dqn/seed1", "M3_N5_HDB") == [
         "results/train/ma_dqn/seed1/M3_N5_HDB/q_network.npz",
         "results/train/ma_dqn/seed1/M3_N5_HDB/hyperparameters.json"]
     assert trained_run_files("ma_dqn_stoch/seed0", "M3_N5_HDB")[0] == \
         "results/stochastic/train/ma_dqn_stoch/seed0/M3_N5_HDB/q_network.npz"
     assert trained_run_files("mpc", "M3_N5_HDB") == []
+    assert trained_run_files("mpc_tuned/seed3", "M3_N5_HDB") == [
+        "results/stochastic/train/mpc_tuned/seed3/M3_N5_HDB/hyperparameters.json"]
+    assert trained_run_files("ma_dagger/seed0", "M3_N5_HDB") == [
+        "results/stochastic/train/ma_dagger/seed0/M3_N5_HDB/q_network.npz",
+        "results/stochastic/train/ma_dagger/seed0/M3_N5_HDB/hyperparameters.json"]
     assert re.fullmatch(RUN_PATTERN, "ma_dqn_stoch/seed2") and not re.fullmatch(RUN_PATTERN, "ma_dqn")
     hyper = stoch_train_hyper(stoch, {"profile": "improved", "profiles": {}})
     assert hyper["eval_every_episodes"] == 10 and hyper["obs_extra"] is True
@@ -763,8 +794,7 @@ def test_stochastic_stage_of_the_reference_run(reference_run):
     and every day's plan replays on that day to its row's profit."""
     work = reference_run
     table = pd.read_csv(work / "results/tables/stochastic.csv")
-    assert sorted(set(table["method"])) == ["greedy", "hindsight", "ma_dqn", "ma_dqn_stoch", "mpc", "mpc_saa",
-                                            "opt_plan"]
+    assert tuple(sorted(set(table["method"]), key=registry.rank)) == registry.names("stochastic")
     days = json.loads((work / "results/stochastic/days/M3_N5_HDB.json").read_text())
     n = days["days"]
     assert days["pilot_days"] == 3 and 3 <= n <= 5 and days["max_days"] == 5
@@ -773,14 +803,15 @@ def test_stochastic_stage_of_the_reference_run(reference_run):
     mpc = table[table["method"] == "mpc"].reset_index(drop=True)
     assert pilot["scenario"].tolist() == [0, 1, 2] and mpc["scenario"].tolist() == list(range(n))
     assert np.allclose(mpc["profit"].iloc[:3], pilot["profit"])  # the pilot's days are kept as they ran
-    assert len(table) == 7 * n and list(table.columns[:10]) == [
+    assert len(table) == len(registry.names("stochastic")) * n and list(table.columns[:10]) == [
         "case", "M", "N", "block", "method", "seed", "scenario", "profit", "online_seconds", "status"]
     from deepdispatch.instance import load_instance
 
     inst = load_instance(work / "results/instances/M3_N5_HDB.json")
     sc = read_scenarios(work / "results/scenarios/test/M3_N5_HDB.csv", inst)
     day_insts = [scenario_instance(inst, sc.demand[s], s) for s in range(len(sc))]
-    for m in ("hindsight", "opt_plan", "mpc", "greedy", "mpc_saa/seed0", "ma_dqn/seed0", "ma_dqn_stoch/seed0"):
+    for m in (*registry.names("stochastic", seeded=False), *(f"{m}/seed0" for m in registry.names(
+            "stochastic", seeded=True))):
         reps = replay_day_plans(work / f"results/stochastic/plans/{m}/M3_N5_HDB.csv", day_insts)
         rows = table[table["method"] == m.split("/")[0]].set_index("scenario")["profit"]
         assert all(r.ok and abs(r.profit - rows[s]) < 0.005 for s, r in reps.items()), m

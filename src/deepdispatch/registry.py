@@ -88,6 +88,7 @@ class Method:
     in_study: bool = False  # the study reports it (its published profits and gaps)
     policy: str | None = None  # MODULE:FACTORY of a user's method (deepdispatch.policy)
     built_by: str = ""  # the module that builds it (a user's method: its policy's module)
+    trained: bool = False  # acts with what a training run of its own learned (a network, a forecast)
 
     def __post_init__(self) -> None:
         if self.family not in FAMILIES:
@@ -111,25 +112,31 @@ METHODS: tuple[Method, ...] = (
            "rolling horizon: at each step, re-solve the rest of the day on the mean forecast", built_by="deepdispatch.stochastic.mpc"),
     Method("mpc_saa", "MPC-SAA", "online_optimiser", ("stochastic",), True, _SKY_BLUE, "d",
            "rolling horizon over a sample of K training days (sample-average approximation)", built_by="deepdispatch.stochastic.mpc"),
+    Method("mpc_tuned", "MPC, learned forecast", "online_optimiser", ("stochastic",), True, OKABE_ITO["yellow"], "v",
+           "MPC planning against a scaled mean forecast, the scale learned per case from the profit it "
+           "realises on training days", base="mpc", built_by="deepdispatch.stochastic.tuned", trained=True),
     Method("rolling", "Rolling horizon", "online_optimiser", ("scale",), False, _PURPLE, "P",
            "the full day optimised a window of steps at a time, committing the first steps of each", built_by="deepdispatch.optimize.rolling"),
     Method("ma_dqn", "MA-DQN", "learned", ("grid", "stochastic", "scale"), True, _BLUE, "s",
            "multi-agent DQN: one shared Q-network, the aircraft deciding in turn",
-           config="train.methods", in_study=True, built_by="deepdispatch.agents.train"),
+           config="train.methods", in_study=True, built_by="deepdispatch.agents.train", trained=True),
     Method("ma_dqn_rollout", "MA-DQN + rollout", "learned", ("grid",), True, _SKY_BLUE, "P",
            "MA-DQN's plan improved by a fortified rollout and a local search", config="train.rollout.methods",
-           base="ma_dqn", built_by="deepdispatch.agents.rollout"),
+           base="ma_dqn", built_by="deepdispatch.agents.rollout", trained=True),
     Method("ma_dqn_paper", "MA-DQN, study's recipe", "learned", ("grid",), True, _BLUE, "p",
-           "MA-DQN trained with the study's own hyperparameters", config="train.methods", base="ma_dqn", built_by="deepdispatch.agents.train"),
+           "MA-DQN trained with the study's own hyperparameters", config="train.methods", base="ma_dqn", built_by="deepdispatch.agents.train", trained=True),
     Method("ma_dqn_stoch", "MA-DQN (stochastic)", "learned", ("stochastic",), True, _ORANGE, "*",
-           "MA-DQN trained on sampled training days instead of the mean day", base="ma_dqn", built_by="deepdispatch.stochastic.trained"),
+           "MA-DQN trained on sampled training days instead of the mean day", base="ma_dqn", built_by="deepdispatch.stochastic.trained", trained=True),
+    Method("ma_dagger", "DAgger (hindsight)", "learned", ("stochastic",), True, _VERMILLION, "X",
+           "a shared network imitating the hindsight optimum's continuation from the states it reaches "
+           "on training days (DAgger)", built_by="deepdispatch.stochastic.imitation", trained=True),
     Method("sa_dqn", "SA-DQN", "learned", ("grid",), True, _VERMILLION, "^",
-           "single-agent DQN over the fleet's joint action", config="train.methods", in_study=True, built_by="deepdispatch.agents.train"),
+           "single-agent DQN over the fleet's joint action", config="train.methods", in_study=True, built_by="deepdispatch.agents.train", trained=True),
     Method("sa_dqn_rollout", "SA-DQN + rollout", "learned", ("grid",), True, _PURPLE, "X",
            "SA-DQN's plan improved by a fortified rollout and a local search", config="train.rollout.methods",
-           base="sa_dqn", built_by="deepdispatch.agents.rollout"),
+           base="sa_dqn", built_by="deepdispatch.agents.rollout", trained=True),
     Method("sa_dqn_paper", "SA-DQN, study's recipe", "learned", ("grid",), True, _VERMILLION, ">",
-           "SA-DQN trained with the study's own hyperparameters", config="train.methods", base="sa_dqn", built_by="deepdispatch.agents.train"),
+           "SA-DQN trained with the study's own hyperparameters", config="train.methods", base="sa_dqn", built_by="deepdispatch.agents.train", trained=True),
     Method("greedy", "Greedy", "baseline", ("grid", "stochastic", "scale"), False, _GREEN, "D",
            "each aircraft in turn takes its best-scoring action: this step's profit plus a one-step "
            "lookahead, into a free pad",
@@ -150,10 +157,11 @@ def method(name: str) -> Method:
 
 def names(stage: str | None = None, *, family: str | None = None, seeded: bool | None = None,
           config: str | None = None, online: bool | None = None,
-          in_study: bool | None = None) -> tuple[str, ...]:
+          in_study: bool | None = None, trained: bool | None = None) -> tuple[str, ...]:
     """Names of the registered methods, in display order, that join ``stage``, are of
     ``family``, are (not) ``seeded``, are switched on by the config list ``config``, are
-    (not) ``online`` and are (not) the study's (each filter only when given)."""
+    (not) ``online``, are (not) the study's and are (not) ``trained`` (each filter only
+    when given)."""
     if stage is not None and stage not in STAGES:
         raise ValueError(f"unknown stage {stage!r}; expected one of {sorted(STAGES)}")
     if family is not None and family not in FAMILIES:
@@ -162,7 +170,8 @@ def names(stage: str | None = None, *, family: str | None = None, seeded: bool |
                  if (stage is None or stage in m.stages) and (family is None or m.family == family)
                  and (seeded is None or m.seeded == seeded) and (config is None or m.config == config)
                  and (online is None or m.online == online)
-                 and (in_study is None or m.in_study == in_study))
+                 and (in_study is None or m.in_study == in_study)
+                 and (trained is None or m.trained == trained))
 
 
 def config_methods(config_list: str) -> tuple[str, ...]:

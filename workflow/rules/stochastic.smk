@@ -1,7 +1,8 @@
 # rules: stochastic stage (SPEC section 9) - online dispatch on sampled days.
 # A pilot of test days per case -> every method on the same days (hindsight, opt_plan,
 # mpc, greedy; mpc_saa, seeded, on its cases; ma_dqn with the pipeline's networks of every
-# seed; ma_dqn_stoch, trained here on sampled training days) -> the case's test days by
+# seed; ma_dqn_stoch, mpc_tuned and ma_dagger, trained here on sampled training days) ->
+# the case's test days by
 # Stein's two-stage rule (every method's interval within stochastic.precision.halfwidth)
 # -> every method on the days after the pilot's -> per-day rows ->
 # results/tables/stochastic.csv, the hindsight-bound check, the summary table and the
@@ -16,7 +17,7 @@
 # helpers/report.smk (included by report.smk, before this file).
 #
 # A run of a method is `{run}` in the paths: the method, or `{method}/seed{seed}` for a
-# seeded one (mpc_saa, ma_dqn, ma_dqn_stoch), as in results/plans/.
+# seeded one, as in results/plans/.
 
 from deepdispatch.config import parse_case
 from deepdispatch.stochastic.paths import (
@@ -30,6 +31,7 @@ from deepdispatch.stochastic.paths import (
     stoch_train_hyper,
     sweep_cases,
     sweep_demands,
+    train_dir,
     trained_run_files,
     with_user_methods,
     run_pattern,
@@ -105,6 +107,71 @@ rule stochastic_train:
         "../envs/deepdispatch.yaml"
     script:
         "../scripts/stochastic_train.py"
+
+
+# mpc_tuned's training: the scale of the mean forecast that earns most on the seed's training
+# days, never a test day (deepdispatch.stochastic.tuned).
+rule stochastic_tune:
+    input:
+        instance="results/instances/{case}.json",
+        placement="results/plans/opt/{case}.csv",
+    output:
+        hyper=f"{train_dir('mpc_tuned')}/hyperparameters.json",
+    log:
+        "results/logs/stochastic_tune/seed{seed}/{case}.log",
+    benchmark:
+        "results/benchmarks/stochastic_tune/seed{seed}/{case}.tsv"
+    params:
+        case="{case}",
+        seed=lambda wc: int(wc.seed),
+        days=STOCH["mpc_tuned"]["days"],
+        scales=STOCH["mpc_tuned"]["scales"],
+        demand=STOCH["demand"],
+        scenario_seed=STOCH["seed"],
+        max_days=STOCH["precision"]["max_days"],
+        time_limit_s=STOCH["time_limit_s"],
+        code=code_param(SCRIPTS / "stochastic_tune.py"),
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    conda:
+        "../envs/deepdispatch.yaml"
+    script:
+        "../scripts/stochastic_tune.py"
+
+
+# ma_dagger's training: imitation of the hindsight optimum's continuation on the seed's
+# training days, DAgger rounds on the states the network reaches (deepdispatch.stochastic.imitation).
+rule stochastic_imitate:
+    input:
+        instance="results/instances/{case}.json",
+        placement="results/plans/opt/{case}.csv",
+    output:
+        qnet=f"{train_dir('ma_dagger')}/q_network.npz",
+        hyper=f"{train_dir('ma_dagger')}/hyperparameters.json",
+    log:
+        "results/logs/stochastic_imitate/seed{seed}/{case}.log",
+    benchmark:
+        "results/benchmarks/stochastic_imitate/seed{seed}/{case}.tsv"
+    params:
+        case="{case}",
+        seed=lambda wc: int(wc.seed),
+        settings={k: v for k, v in STOCH["ma_dagger"].items() if k != "cases"},  # cases: which jobs run
+        demand=STOCH["demand"],
+        scenario_seed=STOCH["seed"],
+        max_days=STOCH["precision"]["max_days"],
+        time_limit_s=STOCH["time_limit_s"],
+        code=code_param(SCRIPTS / "stochastic_imitate.py"),
+    priority: lambda wc: parse_case(wc.case).N
+    threads: config["train"]["threads"]
+    resources:
+        mem_mb=2000,
+        runtime=20,
+    conda:
+        "../envs/deepdispatch.yaml"
+    script:
+        "../scripts/stochastic_imitate.py"
 
 
 # Every method on the pilot's days.

@@ -13,7 +13,14 @@ ma_dqn      the pipeline's MA-DQN network (trained on the mean day), greedy   ye
             on realized demand (:mod:`.trained`), one run per seed
 ma_dqn_stoch  MA-DQN trained on sampled training days (:mod:`.trained`),      yes
             acting as ma_dqn
+mpc_tuned   mpc planning against a scaled mean, the scale learned on training yes
+            days (:mod:`.tuned`), one run per seed
+ma_dagger   a network imitating the hindsight optimum's continuation (DAgger, yes
+            :mod:`.imitation`), one run per seed
 =========== ================================================================= ========
+
+The trained methods (ma_dqn, ma_dqn_stoch, mpc_tuned, ma_dagger) act with a training run,
+loaded by :func:`load_training`.
 
 Every method starts from the same placement (the t = 0 ``location`` of the deterministic
 optimum's plan) with full batteries, and every plan is stepped through the dynamics on
@@ -72,12 +79,17 @@ from deepdispatch.stochastic.trained import QNetworkPolicy, TrainedRun, load_run
 
 if TYPE_CHECKING:  # the optimisers (linopy, highspy) are imported by the methods that solve
     from deepdispatch.optimize.resolve import FlowResolver
+    from deepdispatch.stochastic.imitation import ImitationRun
+    from deepdispatch.stochastic.tuned import TunedRun
+
+    TrainingRun = TrainedRun | TunedRun | ImitationRun
 
 __all__ = [
     "STOCHASTIC_COLUMNS",
     "DayResult",
     "hindsight_rows",
     "make_policy",
+    "load_training",
     "saa_futures",
     "hindsight_day",
     "run_method",
@@ -116,15 +128,36 @@ def saa_futures(mean: Instance, model: DemandModel, scenario_seed: int, k: int, 
     return np.stack([next(it) for _ in range(int(k))])
 
 
+def load_training(method: str, run_dir: str | Path, mean: Instance) -> TrainingRun:
+    """The training run of the trained ``method`` in ``run_dir`` for the case of ``mean``
+    (it has ``seed`` and ``placement``); ValueError when the directory holds another
+    method's run (an ma_dqn network trained on sampled days is ma_dqn_stoch's)."""
+    if method == "mpc_tuned":
+        from deepdispatch.stochastic.tuned import load_tuned
+
+        return load_tuned(run_dir, mean)
+    if method == "ma_dagger":
+        from deepdispatch.stochastic.imitation import load_imitation
+
+        return load_imitation(run_dir, mean)
+    if method not in TRAINED_METHODS:
+        raise ValueError(f"{method} is not a trained method; expected one of {list(TRAINED_METHODS)}")
+    run = load_run(run_dir, mean)
+    if run.stochastic != (method == "ma_dqn_stoch"):
+        kind = "sampled days" if run.stochastic else "the mean day"
+        raise ValueError(f"{run_dir}: a network trained on {kind} is not method {method}")
+    return run
+
+
 def make_policy(method: str, mean: Instance, *, opt_actions: np.ndarray | None = None,
                 futures: np.ndarray | None = None, time_limit_s: float = DEFAULTS["time_limit_s"],
-                threads: int = 1, solver_seed: int = 0, run: TrainedRun | None = None,
+                threads: int = 1, solver_seed: int = 0, run: TrainingRun | None = None,
                 policy: str | None = None, seed: int | None = None) -> Policy:
     """The online policy of ``method`` for the case whose mean instance is ``mean``.
 
     opt_plan needs ``opt_actions`` ((T, N), the deterministic optimum's plan); mpc_saa
-    needs ``futures`` ((K, T, M+1, M+1) training days, :func:`saa_futures`); ma_dqn and
-    ma_dqn_stoch need their training ``run`` (:func:`deepdispatch.stochastic.trained.load_run`).
+    needs ``futures`` ((K, T, M+1, M+1) training days, :func:`saa_futures`); the trained
+    methods need their training ``run`` (:func:`load_training`).
     A user's method (config custom_methods) is its ``policy`` (MODULE:FACTORY, built from
     ``mean`` and its run ``seed``, :func:`deepdispatch.policy.make_policy`).
     """
@@ -133,6 +166,14 @@ def make_policy(method: str, mean: Instance, *, opt_actions: np.ndarray | None =
     if method in TRAINED_METHODS:
         if run is None:
             raise ValueError(f"{method} needs a trained run (--run DIR)")
+        if method == "mpc_tuned":
+            from deepdispatch.stochastic.mpc import TunedMPCPolicy
+
+            return TunedMPCPolicy(mean, run.scale, time_limit_s=time_limit_s, threads=threads, seed=solver_seed)
+        if method == "ma_dagger":
+            from deepdispatch.stochastic.imitation import imitation_policy
+
+            return imitation_policy(mean, run.q, run.placement)
         return QNetworkPolicy(mean, run.q, run.hyper, run.placement)
     if method == "opt_plan":
         if opt_actions is None:
@@ -176,12 +217,12 @@ def hindsight_day(resolver: FlowResolver, day: Instance, placement: np.ndarray, 
 def run_method(method: str, mean: Instance, scenarios: Scenarios, placement: np.ndarray, *,
                opt_actions: np.ndarray | None = None, futures: np.ndarray | None = None,
                time_limit_s: float = DEFAULTS["time_limit_s"], threads: int = 1,
-               days: Sequence[Instance] | None = None, run: TrainedRun | None = None,
+               days: Sequence[Instance] | None = None, run: TrainingRun | None = None,
                policy: str | None = None, seed: int | None = None, log=None) -> list[DayResult]:
     """Run ``method`` on every day of ``scenarios`` from ``placement`` ((N,) ids).
 
     ``days``: the scenario instances if already built (else built here); ``run``: the
-    trained run of ma_dqn / ma_dqn_stoch; ``policy``, ``seed``: a user's method
+    training run of a trained method (:func:`load_training`); ``policy``, ``seed``: a user's method
     (:func:`make_policy`).
     """
     if method not in METHODS and policy is None:
@@ -316,7 +357,8 @@ def score_method(method: str, mean: Instance, scenarios: Scenarios, placement: n
     (:func:`saa_futures`, run seed ``seed``), none equal to a day of ``exclude`` (None:
     the days of ``scenarios``). ma_dqn / ma_dqn_stoch act with the network of ``run_dir``
     (its seed is the rows' seed; ``seed``, if given, must agree; an ma_dqn_stoch run must
-    have been trained on sampled days, an ma_dqn run on the mean day). A user's method runs
+    have been trained on sampled days, an ma_dqn run on the mean day); mpc_tuned and
+    ma_dagger with their runs in ``run_dir`` likewise. A user's method runs
     its ``policy`` (MODULE:FACTORY) built with ``seed``. Raises RuntimeError when a day's
     written plan does not replay to its profit.
     """
@@ -324,10 +366,7 @@ def score_method(method: str, mean: Instance, scenarios: Scenarios, placement: n
     if method in TRAINED_METHODS:
         if run_dir is None:
             raise ValueError(f"{method} needs a trained run directory")
-        run = load_run(run_dir, mean)
-        if run.stochastic != (method == "ma_dqn_stoch"):
-            kind = "sampled days" if run.stochastic else "the mean day"
-            raise ValueError(f"{run_dir}: a network trained on {kind} is not method {method}")
+        run = load_training(method, run_dir, mean)
         if seed is not None and int(seed) != run.seed:
             raise ValueError(f"{run_dir}: the run has seed {run.seed}, not {seed}")
         seed = run.seed

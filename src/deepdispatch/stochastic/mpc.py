@@ -1,4 +1,5 @@
-"""Rolling-horizon optimisers: ``mpc`` (mean lookahead) and ``mpc_saa`` (sampled lookahead).
+"""Rolling-horizon optimisers: ``mpc`` (mean lookahead), ``mpc_tuned`` (a learned forecast)
+and ``mpc_saa`` (sampled lookahead).
 
 At every step t, from the real state (locations, batteries), ``mpc`` solves exactly the
 remaining steps t..T-1 with step t's realized demand and the mean demand after it, and
@@ -8,6 +9,10 @@ lookahead: K copies of the remaining problem, copy k facing step t's realized de
 and then the k-th of K sampled futures (training-stream days, the same at every step and
 on every test day), the copies' step-t actions forced equal (the first stage), the
 objective the mean of the copies' profits.
+
+``mpc_tuned`` is ``mpc`` planning against ``scale`` x the mean demand after step t, the
+scale learned per case from the profit it realises on training days
+(:mod:`deepdispatch.stochastic.tuned`).
 
 Re-solved, not rebuilt
 ----------------------
@@ -32,7 +37,7 @@ import numpy as np
 from deepdispatch.instance import Instance
 from deepdispatch.optimize.resolve import FlowResolver
 
-__all__ = ["MPCPolicy", "SAAPolicy"]
+__all__ = ["MPCPolicy", "TunedMPCPolicy", "SAAPolicy"]
 
 
 class _RollingPolicy:
@@ -73,6 +78,19 @@ class MPCPolicy(_RollingPolicy):
         super().__init__(FlowResolver(mean, 1, time_limit_s=time_limit_s, threads=threads, seed=seed), None)
 
 
+class TunedMPCPolicy(_RollingPolicy):
+    """``mpc_tuned``: :class:`MPCPolicy` planning against ``scale`` x the mean demand after
+    step t (step t's realized demand as it is)."""
+
+    def __init__(self, mean: Instance, scale: float, *, time_limit_s: float = 60.0, threads: int = 1,
+                 seed: int = 0, resolver: FlowResolver | None = None):
+        if not float(scale) > 0:
+            raise ValueError(f"mpc_tuned: the forecast scale must be > 0, got {scale}")
+        self.scale = float(scale)
+        resolver = resolver or FlowResolver(mean, 1, time_limit_s=time_limit_s, threads=threads, seed=seed)
+        super().__init__(resolver, (self.scale * np.asarray(mean.demand, dtype=float))[None])
+
+
 class SAAPolicy(_RollingPolicy):
     """``mpc_saa``: sample-average lookahead over the K days ``futures`` (K, T, M+1, M+1)
     (training-stream days; copy k sees future k's demand after step t)."""
@@ -82,3 +100,4 @@ class SAAPolicy(_RollingPolicy):
         futures = np.asarray(futures, dtype=np.int64)
         super().__init__(FlowResolver(mean, futures.shape[0], time_limit_s=time_limit_s, threads=threads,
                                       seed=seed), futures)
+

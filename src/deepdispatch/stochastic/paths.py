@@ -2,10 +2,9 @@
 
 Pure functions of the config's ``stochastic`` section, so the rule file holds rules only
 (``snakemake --lint``) and the logic is tested here. A *run* of a method is its name, or
-``{method}/seed{seed}`` for a seeded method (mpc_saa, ma_dqn, ma_dqn_stoch), as in
-``results/plans/``. The trained methods read a training run: ``ma_dqn`` the pipeline's
-(``results/train/ma_dqn/seed{seed}/{case}/``), ``ma_dqn_stoch`` the stage's own
-(:data:`STOCH_TRAIN_DIR`).
+``{method}/seed{seed}`` for a seeded method, as in ``results/plans/``. The trained methods
+read a training run: ``ma_dqn`` the pipeline's (``results/train/ma_dqn/seed{seed}/{case}/``),
+the others the stage's own (:data:`STAGE_TRAIN_DIR`).
 """
 
 from __future__ import annotations
@@ -20,7 +19,7 @@ from deepdispatch.policy import policy_source
 from deepdispatch.stochastic.defaults import SEEDED_METHODS, TRAINED_METHODS
 from deepdispatch.stochastic.scenarios import DemandModel
 
-__all__ = ["RUN_PATTERN", "run_pattern", "with_user_methods", "policy_files", "STOCH_TRAIN_DIR", "PILOT_PREFIX", "stage_cases", "saa_cases", "stoch_train_cases", "method_cases",
+__all__ = ["RUN_PATTERN", "run_pattern", "with_user_methods", "policy_files", "STAGE_TRAIN_DIR", "STOCH_TRAIN_DIR", "train_dir", "PILOT_PREFIX", "stage_cases", "saa_cases", "stoch_train_cases", "method_cases",
            "sweep_cases", "sweep_demands", "run_seeds", "run_files", "trained_run_files", "stoch_train_hyper",
            "run_params", "run_minutes"]
 
@@ -37,7 +36,8 @@ def _pattern(plain: Sequence[str], seeded: Sequence[str]) -> str:
 
 # the {run} wildcard of the stage's own methods
 RUN_PATTERN = _pattern(registry.names("stochastic", seeded=False), registry.names("stochastic", seeded=True))
-STOCH_TRAIN_DIR = "results/stochastic/train/ma_dqn_stoch/seed{seed}/{case}"  # ma_dqn_stoch's runs
+STAGE_TRAIN_DIR = "results/stochastic/train/{method}/seed{seed}/{case}"  # the stage's own training runs
+STOCH_TRAIN_DIR = STAGE_TRAIN_DIR.replace("{method}", "ma_dqn_stoch")  # ma_dqn_stoch's runs
 PILOT_PREFIX = "results/stochastic/pilot"  # every run on the pilot's days (deepdispatch.stochastic.precision)
 
 
@@ -104,6 +104,8 @@ def method_cases(stoch: dict[str, Any], method: str, cases: Sequence[str]) -> li
         return saa_cases(stoch, cases)
     if method == "ma_dqn_stoch":
         return stoch_train_cases(stoch, cases)
+    if method == "ma_dagger":
+        return [c for c in stoch["ma_dagger"]["cases"] if c in cases]
     return list(cases)
 
 
@@ -135,15 +137,25 @@ def run_files(stoch: dict[str, Any], kind: str, cases: Sequence[str], trained_se
     return out
 
 
+def train_dir(method: str) -> str:
+    """The ``{seed}``, ``{case}`` pattern of the training runs of a trained method the stage
+    trains itself (every one but ``ma_dqn``, whose networks are the pipeline's)."""
+    if method not in TRAINED_METHODS or method == "ma_dqn":
+        raise ValueError(f"{method} is not trained by the stochastic stage")
+    return STAGE_TRAIN_DIR.replace("{method}", method)
+
+
 def trained_run_files(run: str, case: str) -> list[str]:
-    """The training run files (q_network.npz, hyperparameters.json) a run of a trained
-    method acts with; [] for the other methods."""
+    """The training run files a run of a trained method acts with (its network,
+    ``q_network.npz``, where it has one, and ``hyperparameters.json``, the run's record);
+    [] for the other methods."""
     method, seed = _split_run(run)
     if method not in TRAINED_METHODS:
         return []
     d = (f"results/train/ma_dqn/seed{seed}/{case}" if method == "ma_dqn"
-         else STOCH_TRAIN_DIR.format(seed=seed, case=case))
-    return [f"{d}/q_network.npz", f"{d}/hyperparameters.json"]
+         else train_dir(method).format(seed=seed, case=case))
+    files = [f"{d}/hyperparameters.json"]
+    return files if method == "mpc_tuned" else [f"{d}/q_network.npz", *files]
 
 
 def stoch_train_hyper(stoch: dict[str, Any], train_cfg: dict[str, Any]) -> dict[str, Any]:

@@ -3,7 +3,7 @@ description: >-
   Online dispatch on sampled days (SPEC section 9); documented in
   config/README.md, defaults in config/config.yaml (= deepdispatch.stochastic.defaults).
 additionalProperties: false
-required: [demand, test_days, precision, seed, seeds, cases, methods, time_limit_s, mpc_saa, ma_dqn_stoch, sweep]
+required: [demand, test_days, precision, seed, seeds, cases, methods, time_limit_s, mpc_saa, mpc_tuned, ma_dqn_stoch, ma_dagger, sweep]
 properties:
   demand: &demand_model
     type: object
@@ -88,6 +88,45 @@ properties:
         uniqueItems: true
         items: {type: string, pattern: "^M[0-9]+_N[0-9]+_[A-Z]+$"}
         description: cases mpc_saa runs on (those of the stage's cases; others are skipped)
+  mpc_tuned:
+    type: object
+    additionalProperties: false
+    required: [days, scales]
+    description: MPC planning against a scaled mean forecast, the scale chosen per case and seed on training days
+    properties:
+      days:
+        type: integer
+        minimum: 1
+        description: training days every scale is played on (the seed's training-stream days, never a test day)
+      scales:
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items: {type: number, exclusiveMinimum: 0}
+        description: the grid of forecast scales tried (1.0 is mpc itself); the one that earns most on average is kept
+  ma_dagger:
+    type: object
+    additionalProperties: false
+    required: [days, rounds, eval_days, cases]
+    description: a shared network imitating the hindsight optimum's continuation (DAgger), per case and seed
+    properties:
+      cases:
+        type: array
+        uniqueItems: true
+        items: {type: string, pattern: "^M[0-9]+_N[0-9]+_[A-Z]+$"}
+        description: the cases ma_dagger trains and runs on (those not among the stage's cases are skipped)
+      days:
+        type: integer
+        minimum: 1
+        description: training days played and labelled per round
+      rounds:
+        type: integer
+        minimum: 0
+        description: DAgger rounds after the first (behaviour cloning on the expert's own days)
+      eval_days:
+        type: integer
+        minimum: 1
+        description: held-out training days that rank the rounds' networks (the best is kept)
   ma_dqn_stoch:
     type: object
     additionalProperties: false

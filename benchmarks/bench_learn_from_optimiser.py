@@ -1,0 +1,121 @@
+"""Do dispatchers that learn from the optimiser beat re-optimisation on uncertain days?
+
+For each case: the optimum's placement, the stage's pilot test days (the first
+``--days`` days of the test stream, Poisson around the mean day), and on them the hindsight
+bound, ``mpc``, ``mpc_tuned`` (:func:`deepdispatch.stochastic.tuned.tune_forecast` on
+``--tune-days`` training days of seed 0) and ``ma_dagger``
+(:func:`deepdispatch.stochastic.imitation.train_imitation`, seed 0). Training never sees a
+possible test day. ``--jobs`` cases at a time, one thread each.
+
+Writes ``OUT/days.csv`` (one row per case, method, day: profit, hindsight, decision seconds
+per step) and ``OUT/cases.csv`` (per case and method: mean % of hindsight, the mean paired
+difference to mpc in dollars with its 95% interval, decision milliseconds per step,
+training CPU seconds, the learned scale), and prints the summary table.
+
+Usage::
+
+    python benchmarks/bench_learn_from_optimiser.py results/instances/M3_N5_HDB.json ... \\
+        --jobs 2 --out /tmp/lfo
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+
+def run_case(path: str, n_days: int, tune_days: int, settings: dict) -> pd.DataFrame:
+    from deepdispatch.instance import load_instance
+    from deepdispatch.optimize import solve
+    from deepdispatch.policy import run_online
+    from deepdispatch.stochastic.imitation import ImitationSettings, imitation_policy, train_imitation
+    from deepdispatch.stochastic.methods import run_method
+    from deepdispatch.stochastic.mpc import MPCPolicy, TunedMPCPolicy
+    from deepdispatch.stochastic.scenarios import DemandModel, Scenarios, possible_test_days, scenario_instance
+    from deepdispatch.stochastic.trained import stochastic_days
+    from deepdispatch.stochastic.tuned import tune_forecast
+
+    mean = load_instance(path)
+    placement = solve(mean).trajectory.location[0].copy()
+    model = DemandModel()
+    exclude = possible_test_days(mean, model, 0, 1000)
+    test = exclude[:n_days]
+    days = [scenario_instance(mean, d, s) for s, d in enumerate(test)]
+    bound = np.array([r.profit for r in run_method("hindsight", mean, Scenarios(test), placement)])
+
+    tuning_days, _ = stochastic_days(mean, model, 0, 0, tune_days, exclude)
+    tuning = tune_forecast(mean, placement, [scenario_instance(mean, d, k) for k, d in enumerate(tuning_days)])
+    t0 = time.process_time()
+    dagger = train_imitation(mean, 0, placement, settings=ImitationSettings(**settings), exclude=exclude)
+    dagger_cpu = time.process_time() - t0
+    policies = {
+        "mpc": (MPCPolicy(mean), 0.0, None),
+        "mpc_tuned": (TunedMPCPolicy(mean, tuning.scale), tuning.seconds, tuning.scale),
+        "ma_dagger": (imitation_policy(mean, dagger.q, placement), dagger_cpu, None),
+    }
+    rows = []
+    for name, (policy, train_cpu, scale) in policies.items():
+        for s, day in enumerate(days):
+            r = run_online(day, policy, placement)
+            rows.append({"case": mean.case, "N": mean.N, "method": name, "scenario": s, "profit": r.profit,
+                         "hindsight": bound[s], "step_ms": 1000 * r.online_seconds / mean.T,
+                         "train_cpu_s": train_cpu, "scale": scale})
+    print(f"{mean.case}: scale {tuning.scale} (profits {[round(p, 1) for p in tuning.profits]}), "
+          f"dagger best round {dagger.best_round}, {dagger_cpu:.1f} s", flush=True)
+    return pd.DataFrame(rows)
+
+
+def summarise(days: pd.DataFrame) -> pd.DataFrame:
+    out = []
+    base = days[days.method == "mpc"].set_index(["case", "scenario"])["profit"]
+    for (case, method), g in days.groupby(["case", "method"], sort=False):
+        d = g.set_index(["case", "scenario"])["profit"] - base.loc[g.set_index(["case", "scenario"]).index]
+        half = 1.96 * d.std(ddof=1) / np.sqrt(len(d)) if len(d) > 1 else float("nan")
+        out.append({"case": case, "method": method, "days": len(g),
+                    "pct_hindsight": 100 * (g.profit / g.hindsight).mean(),
+                    "vs_mpc": d.mean(), "vs_mpc_ci95": half,
+                    "ahead_of_mpc": bool(d.mean() - half > 0), "behind_mpc": bool(d.mean() + half < 0),
+                    "step_ms": g.step_ms.mean(), "train_cpu_s": g.train_cpu_s.iloc[0], "scale": g.scale.iloc[0]})
+    return pd.DataFrame(out)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("instances", nargs="+")
+    ap.add_argument("--days", type=int, default=100, help="test days per case (the stage's pilot)")
+    ap.add_argument("--tune-days", type=int, default=30, help="mpc_tuned's training days")
+    ap.add_argument("--dagger-days", type=int, default=30, help="ma_dagger's training days per round")
+    ap.add_argument("--dagger-rounds", type=int, default=4, help="ma_dagger's DAgger rounds after round 0")
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--out", required=True)
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    settings = {"days": args.dagger_days, "rounds": args.dagger_rounds}
+    with ProcessPoolExecutor(args.jobs) as pool:
+        frames = list(pool.map(run_case, args.instances, [args.days] * len(args.instances),
+                               [args.tune_days] * len(args.instances), [settings] * len(args.instances)))
+    days = pd.concat(frames, ignore_index=True)
+    days.to_csv(out / "days.csv", index=False)
+    cases = summarise(days)
+    cases.to_csv(out / "cases.csv", index=False)
+    overall = cases.groupby("method", sort=False).agg(
+        cases=("case", "size"), pct_hindsight=("pct_hindsight", "mean"), vs_mpc=("vs_mpc", "mean"),
+        ahead=("ahead_of_mpc", "sum"), behind=("behind_mpc", "sum"), step_ms=("step_ms", "mean"),
+        train_cpu_s=("train_cpu_s", "mean"))
+    pd.set_option("display.width", 200)
+    print(cases.round(3).to_string(index=False))
+    print(overall.round(3).to_string())
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,133 @@
+"""``mpc_tuned``: the rolling horizon of ``mpc`` with a forecast learned from realised profit.
+
+``mpc`` plans the rest of the day against the mean demand. The mean is what a forecaster
+would say, but not what a planner should plan against when passengers are whole, seats
+are capped and requests are uncertain: flying an aircraft to a vertiport is worth the
+passengers it will find there, and the plan's value of a route is a poor guide to that
+under the mean. ``mpc_tuned`` plans against ``scale`` x the mean demand after step t
+(:class:`~deepdispatch.stochastic.mpc.TunedMPCPolicy`; step t's realised requests as they
+are) and learns the scale per case from the profit it realises: :func:`tune_forecast` plays
+it on training days with every scale of a grid (the same days for every scale, one built
+model) and keeps the scale that earned most on average, ties going to the scale nearest 1
+(``mpc`` itself). A learned forecast layer inside the re-solve, in the way of
+learning-based online optimisation (Jungel et al., INFORMS J. Computing 2024), with one
+parameter.
+
+The training days are the run seed's training-stream days, as ``ma_dqn_stoch``'s
+(:func:`~deepdispatch.stochastic.trained.stochastic_days`), never a possible test day. A
+run's record (``results/stochastic/train/mpc_tuned/seed{seed}/{case}/hyperparameters.json``)
+holds the kept scale, the grid and every scale's mean profit on the training days, the
+seed, the placement and the CPU seconds.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from deepdispatch.instance import Instance
+from deepdispatch.policy import run_online
+from deepdispatch.stochastic.defaults import DEFAULTS
+from deepdispatch.stochastic.mpc import TunedMPCPolicy
+from deepdispatch.stochastic.scenarios import DemandModel, scenario_instance
+from deepdispatch.stochastic.trained import stochastic_days
+
+__all__ = ["METHOD", "FORECAST_SCALES", "RECORD_FILE", "ForecastTuning", "TunedRun", "tune_forecast",
+           "train_forecast", "load_tuned"]
+
+METHOD = "mpc_tuned"
+FORECAST_SCALES = tuple(DEFAULTS[METHOD]["scales"])  # the grid (1.0 is mpc itself)
+RECORD_FILE = "hyperparameters.json"
+
+
+@dataclass(frozen=True)
+class ForecastTuning:
+    """What :func:`tune_forecast` found: the kept ``scale``, the grid ``scales`` and the
+    mean profit of each on the training days (``profits``), their number, CPU seconds."""
+
+    scale: float
+    scales: tuple[float, ...]
+    profits: tuple[float, ...]
+    days: int
+    seconds: float
+
+
+@dataclass(frozen=True)
+class TunedRun:
+    """A trained ``mpc_tuned`` of one case: its scale, seed, placement and record."""
+
+    scale: float
+    seed: int
+    placement: np.ndarray
+    record: dict[str, Any]
+
+
+def tune_forecast(mean: Instance, placement: np.ndarray, days: Sequence[Instance],
+                  scales: Sequence[float] = FORECAST_SCALES, *, time_limit_s: float = DEFAULTS["time_limit_s"],
+                  threads: int = 1, seed: int = 0) -> ForecastTuning:
+    """The scale of ``scales`` whose :class:`~deepdispatch.stochastic.mpc.TunedMPCPolicy`
+    earns most on average over ``days`` (training-day instances) from ``placement``; ties
+    go to the scale nearest 1. ValueError for an empty grid, a scale <= 0 or no days."""
+    from deepdispatch.optimize.resolve import FlowResolver
+
+    scales = tuple(float(s) for s in scales)
+    if not scales or not days:
+        raise ValueError(f"{METHOD} needs at least one scale and one training day")
+    t0 = time.process_time()
+    resolver = FlowResolver(mean, 1, time_limit_s=time_limit_s, threads=threads, seed=seed)
+    profits = []
+    for scale in scales:
+        policy = TunedMPCPolicy(mean, scale, resolver=resolver)
+        runs = [run_online(day, policy, placement) for day in days]
+        bad = [r.status for r in runs if r.status != "ok"]
+        if bad:
+            raise RuntimeError(f"{METHOD} on {mean.case}: a training day's solve ended {bad[0]}")
+        profits.append(float(np.mean([r.profit for r in runs])))
+    best = max(range(len(scales)), key=lambda i: (round(profits[i], 6), -abs(scales[i] - 1.0)))
+    return ForecastTuning(scales[best], scales, tuple(profits), len(days), time.process_time() - t0)
+
+
+def train_forecast(mean: Instance, seed: int, placement: np.ndarray, out_dir: str | Path | None = None, *,
+                   days: int = DEFAULTS[METHOD]["days"], scales: Sequence[float] = FORECAST_SCALES,
+                   demand: DemandModel | None = None, scenario_seed: int = 0, exclude: np.ndarray | None = None,
+                   time_limit_s: float = DEFAULTS["time_limit_s"]) -> TunedRun:
+    """Learn ``mpc_tuned``'s scale for the case of ``mean`` and run seed ``seed`` on
+    ``days`` of the seed's training days (none equal to a day of ``exclude``, the possible
+    test days) from ``placement``; writes the record into ``out_dir`` when given."""
+    demand = demand or DemandModel()
+    placement = np.asarray(placement, dtype=np.int64)
+    mean.check_placement(placement)
+    train, _ = stochastic_days(mean, demand, scenario_seed, seed, days, exclude)
+    tuning = tune_forecast(mean, placement, [scenario_instance(mean, d, k) for k, d in enumerate(train)],
+                           scales, time_limit_s=time_limit_s)
+    record = {"method": METHOD, "case": mean.case, "seed": int(seed), "scale": tuning.scale,
+              "tuning": asdict(tuning), "demand": asdict(demand), "scenario_seed": int(scenario_seed),
+              "placement": placement.tolist(), "train_seconds": round(tuning.seconds, 3)}
+    if out_dir is not None:
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / RECORD_FILE).write_text(json.dumps(record, indent=1) + "\n")
+    return TunedRun(tuning.scale, int(seed), placement.copy(), record)
+
+
+def load_tuned(run_dir: str | Path, mean: Instance) -> TunedRun:
+    """The ``mpc_tuned`` run in ``run_dir`` for the case of ``mean``; ValueError naming the
+    file and the key when it is another method's or case's, or lacks a key."""
+    path = Path(run_dir) / RECORD_FILE
+    record = json.loads(path.read_text())
+    for key in ("method", "case", "seed", "scale", "placement"):
+        if key not in record:
+            raise ValueError(f"{path}: key {key!r} missing (expected an {METHOD} run)")
+    if record["method"] != METHOD or record["case"] != mean.case:
+        raise ValueError(f"{path}: a run of {record['method']} on {record['case']}, expected {METHOD} on {mean.case}")
+    if not float(record["scale"]) > 0:
+        raise ValueError(f"{path}: key 'scale' must be > 0, got {record['scale']}")
+    placement = np.asarray(record["placement"], dtype=np.int64)
+    mean.check_placement(placement)
+    return TunedRun(float(record["scale"]), int(record["seed"]), placement, record)
