@@ -36,10 +36,19 @@ def run_case(path: str, n_days: int, tune_days: int, settings: dict) -> pd.DataF
     from deepdispatch.instance import load_instance
     from deepdispatch.optimize import solve
     from deepdispatch.policy import run_online
-    from deepdispatch.stochastic.imitation import ImitationSettings, imitation_policy, train_imitation
+    from deepdispatch.stochastic.imitation import (
+        ImitationSettings,
+        imitation_policy,
+        train_imitation,
+    )
     from deepdispatch.stochastic.methods import run_method
     from deepdispatch.stochastic.mpc import MPCPolicy, TunedMPCPolicy
-    from deepdispatch.stochastic.scenarios import DemandModel, Scenarios, possible_test_days, scenario_instance
+    from deepdispatch.stochastic.scenarios import (
+        DemandModel,
+        Scenarios,
+        possible_test_days,
+        scenario_instance,
+    )
     from deepdispatch.stochastic.trained import stochastic_days
     from deepdispatch.stochastic.tuned import tune_forecast
 

@@ -10,9 +10,9 @@ day of a scenario file (SPEC section 9 format), writes the days' plans (plan col
 per-day rows (``results/tables/stochastic.csv`` columns) go to ``--rows`` if given.
 The initial placement (and opt_plan's plan) is the t = 0 ``location`` (and the actions)
 of ``--placement``, by default the deterministic optimum of the instance, solved here;
-the trained methods (``ma_dqn``, ``ma_dqn_stoch``) act with the network of ``--run DIR``
-(a training run directory: ``q_network.npz``, ``hyperparameters.json``) and start by default
-from the placement it was trained from. Only argparse is imported at module level:
+the trained methods act with their training run, ``--run DIR`` (``hyperparameters.json``
+and, for a network, ``q_network.npz``), and start by default from the placement it was
+trained from. Only argparse is imported at module level:
 ``deepdispatch --help`` stays fast.
 """
 
@@ -48,8 +48,8 @@ def add_online_parser(sub, func) -> None:
                    help="mpc_saa: seed of the training stream its futures come from")
     _add_demand_arguments(o, "demand model of the days (labels the rows; mpc_saa draws its futures from it)")
     o.add_argument("--run", help="training run directory of a trained method (ma_dqn: trained on the mean "
-                   "day, e.g. results/train/ma_dqn/seed0/CASE; ma_dqn_stoch: on sampled days, "
-                   "results/stochastic/train/ma_dqn_stoch/seed0/CASE)")
+                   "day, e.g. results/train/ma_dqn/seed0/CASE; the stage's own, trained on sampled days: "
+                   "results/stochastic/train/METHOD/seed0/CASE)")
     o.set_defaults(func=func)
 
 
