@@ -1,5 +1,6 @@
 """The run-benchmark scripts: the per-family summary of benchmark files, the README's main
-command, and the early-stopping rule read off a run's evaluations."""
+command, the early-stopping rule read off a run's evaluations, and the paired comparison
+of the learning methods with mpc."""
 
 from __future__ import annotations
 
@@ -24,6 +25,7 @@ def _load(name: str):
 summarise_run = _load("summarise_run")
 bench_default_run = _load("bench_default_run")
 bench_early_stop = _load("bench_early_stop")
+bench_learn = _load("bench_learn_from_optimiser")
 
 HEADER = "s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load\tcpu_time\n"
 
@@ -79,3 +81,18 @@ def test_stop_outcome_is_the_best_before_the_rule_stops():
     assert bench_early_stop.stop_outcome(evals, 80, 0.5, 3) == (3.0, 5.0)
     # not before 60: the 5.0 at 60 resets the count, and two evaluations follow: no stop
     assert bench_early_stop.stop_outcome(evals, 80, 0.75, 3) == (5.0, 8.0)
+
+
+def test_learning_methods_are_compared_with_mpc_day_by_day():
+    rows = []
+    for s, (mpc, tuned, h) in enumerate([(90.0, 95.0, 100.0), (80.0, 86.0, 100.0), (70.0, 73.0, 80.0)]):
+        rows += [{"case": "C", "N": 5, "method": "mpc", "scenario": s, "profit": mpc, "hindsight": h,
+                  "step_ms": 10.0, "train_cpu_s": 0.0, "scale": None},
+                 {"case": "C", "N": 5, "method": "mpc_tuned", "scenario": s, "profit": tuned, "hindsight": h,
+                  "step_ms": 12.0, "train_cpu_s": 3.0, "scale": 1.1}]
+    out = bench_learn.summarise(pd.DataFrame(rows)).set_index("method")
+    d = pd.Series([5.0, 6.0, 3.0])
+    assert out.loc["mpc_tuned", "vs_mpc"] == pytest.approx(d.mean())
+    assert out.loc["mpc_tuned", "vs_mpc_ci95"] == pytest.approx(1.96 * d.std(ddof=1) / 3 ** 0.5)
+    assert bool(out.loc["mpc_tuned", "ahead_of_mpc"]) and not bool(out.loc["mpc", "ahead_of_mpc"])
+    assert out.loc["mpc_tuned", "pct_hindsight"] == pytest.approx(100 * (0.95 + 0.86 + 73 / 80) / 3)
