@@ -736,6 +736,7 @@ def test_rule_paths_and_run_settings():
         stoch_train_hyper,
         sweep_cases,
         trained_run_files,
+        training_records,
     )
 
     stoch = copy.deepcopy(DEFAULTS)
@@ -764,6 +765,11 @@ def test_rule_paths_and_run_settings():
     assert trained_run_files("ma_dqn_stoch/seed0", "M3_N5_HDB")[0] == \
         "results/stochastic/train/ma_dqn_stoch/seed0/M3_N5_HDB/q_network.npz"
     assert trained_run_files("mpc", "M3_N5_HDB") == []
+    records = training_records(stoch, ["M3_N5_HDB", "M4_N10_MDB"], [0, 1])
+    assert ("mpc_tuned", 1, "M4_N10_MDB", "results/stochastic/train/mpc_tuned/seed1/M4_N10_MDB/hyperparameters.json") \
+        in records
+    # ma_dqn 2 x 2, ma_dqn_stoch 2 seeds x 1 case, mpc_tuned 2 x 2, ma_dagger 2 x 1
+    assert len(records) == 4 + 2 + 4 + 2 and all(r[3].endswith("hyperparameters.json") for r in records)
     assert trained_run_files("mpc_tuned/seed3", "M3_N5_HDB") == [
         "results/stochastic/train/mpc_tuned/seed3/M3_N5_HDB/hyperparameters.json"]
     assert trained_run_files("ma_dagger/seed0", "M3_N5_HDB") == [
@@ -818,5 +824,8 @@ def test_stochastic_stage_of_the_reference_run(reference_run):
     for name in ("stochastic_summary.md", "stochastic_summary.tex", "stochastic_summary.csv", "stochastic_sweep.csv"):
         assert (work / "results/tables" / name).exists()
     assert (work / "results/figures/stochastic_pct_hindsight.png").stat().st_size > 0
+    notes = (work / "results/tables/stochastic_notes.rst").read_text()
+    section = notes[notes.index("Does learning beat re-optimisation?"):]
+    assert all(registry.label(m) in section for m in registry.names("stochastic", trained=True))
     sweep = pd.read_csv(work / "results/tables/stochastic_sweep.csv")
     assert set(sweep["case"]) == {"M3_N5_HDB"} and len(set(sweep["demand"])) == 2  # Poisson and k = 2

@@ -33,6 +33,7 @@ from deepdispatch.stochastic.paths import (
     sweep_demands,
     train_dir,
     trained_run_files,
+    training_records,
     with_user_methods,
     run_pattern,
 )
@@ -412,10 +413,15 @@ rule stochastic_figures:
 # The stage's page of the report and the README's block (scripts/update_readme_status.py):
 # where each method stands, stated from the summary (and the sweep's regret per demand
 # model) by deepdispatch.report.stochastic.
+STOCH_TRAINING = training_records(STOCH, STOCH_CASES, SEEDS)  # (method, seed, case, record)
+
+
 rule report_stochastic:
     input:
         summary="results/tables/stochastic_summary.csv",
+        table="results/tables/stochastic.csv",
         sweep=["results/tables/stochastic_sweep.csv"] if STOCH_SWEEP_CASES else [],
+        training=[r[3] for r in STOCH_TRAINING],
     output:
         notes="results/tables/stochastic_notes.rst",
         notes_html=report(
@@ -431,6 +437,7 @@ rule report_stochastic:
     params:
         days=STOCH["test_days"],
         demand=STOCH["demand"],
+        training=[list(r[:3]) for r in STOCH_TRAINING],  # (method, seed, case) of each training input
         code=code_param(SCRIPTS / "report_stochastic.py"),
     threads: 1
     resources:

@@ -1,16 +1,20 @@
 """The stochastic stage's page of the report and the README's block.
 
-input: summary (results/tables/stochastic_summary.csv), sweep (results/tables/
-stochastic_sweep.csv; an empty list when no sweep case is configured). params: days
-(configured test days per case), demand (the main run's demand model, config
-``stochastic.demand``). output: notes (reST, deepdispatch.report.stochastic.stochastic_notes),
+input: summary (results/tables/stochastic_summary.csv), table (results/tables/stochastic.csv,
+the per-day rows), sweep (results/tables/stochastic_sweep.csv; an empty list when no sweep
+case is configured), training (the records of the trained methods' training runs). params:
+days (configured test days per case), demand (the main run's demand model, config
+``stochastic.demand``), training ((method, seed, case) of each training input, in order). output: notes (reST, deepdispatch.report.stochastic.stochastic_notes),
 notes_html (the same page as HTML, the report's item), readme (Markdown, stochastic_readme_markdown; scripts/update_readme_status.py copies it
 into README.md).
 """
 
 from pathlib import Path
 
+import pandas as pd
+
 from deepdispatch.logs import script_logging
+from deepdispatch.report.learning import learning_frame, training_frame
 from deepdispatch.report.rst import rst_to_html
 from deepdispatch.report.stochastic import (
     method_stats,
@@ -27,7 +31,11 @@ with script_logging(snakemake) as log:
     sweep_in = getattr(i, "sweep", None) or []
     sweep_files = [sweep_in] if isinstance(sweep_in, str) else list(sweep_in)
     sweep = read_sweep(sweep_files[0]) if sweep_files else None
-    rst = stochastic_notes(summary, sweep)
+    training_in = getattr(i, "training", None) or []
+    training_files = [training_in] if isinstance(training_in, str) else list(training_in)
+    records = [(*key, path) for key, path in zip(p.training, training_files, strict=True)]
+    learning = learning_frame(pd.read_csv(i.table), training_frame(records))
+    rst = stochastic_notes(summary, sweep, learning)
     Path(o.notes).write_text(rst)
     Path(o.notes_html).write_text(rst_to_html(rst))
     Path(o.readme).write_text(stochastic_readme_markdown(summary, days=p.days, demand=p.demand))

@@ -36,6 +36,7 @@ import pandas as pd
 
 from deepdispatch import registry
 from deepdispatch.report import rst
+from deepdispatch.report.learning import learning_section
 from deepdispatch.report.render import DASH, PM, fmt_number
 from deepdispatch.stochastic.defaults import DEFAULTS
 from deepdispatch.stochastic.scenarios import DemandModel
@@ -595,7 +596,8 @@ def _sweep_section(sweep: pd.DataFrame) -> list[str]:
     return L
 
 
-def stochastic_notes(summary: pd.DataFrame, sweep: pd.DataFrame | None = None) -> str:
+def stochastic_notes(summary: pd.DataFrame, sweep: pd.DataFrame | None = None,
+                     learning: pd.DataFrame | None = None) -> str:
     """The stage's page (reStructuredText): cases and days; each method's mean % of
     hindsight, its range over cases and its paired difference to MPC; the online method
     closest to hindsight; the stage's targets (:func:`target_verdicts`); the precision of
@@ -604,7 +606,8 @@ def stochastic_notes(summary: pd.DataFrame, sweep: pd.DataFrame | None = None) -
 
     ``summary``: :func:`deepdispatch.stochastic.summary.summary_frame` (or
     :func:`read_summary`); ``sweep``: :func:`~deepdispatch.stochastic.summary.sweep_frame`
-    (or :func:`read_sweep`). Every number is read from them.
+    (or :func:`read_sweep`); ``learning``: :func:`deepdispatch.report.learning.learning_frame`,
+    the section on whether learning beats re-optimisation. Every number is read from them.
     """
     title = "Uncertain demand: online dispatch on sampled days"
     L = [title, "=" * len(title), ""]
@@ -677,6 +680,9 @@ def stochastic_notes(summary: pd.DataFrame, sweep: pd.DataFrame | None = None) -
     L += rst.section("Targets of the uncertain-demand stage")
     verdicts = target_verdicts(summary)
     L += [f"- {rst.cell(verdicts[k]['text'])}" for k in ("plan", "mpc")] + [""]
+
+    if learning is not None:
+        L += learning_section(learning)
 
     L += _precision_section(summary)
 

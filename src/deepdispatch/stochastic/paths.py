@@ -20,7 +20,7 @@ from deepdispatch.stochastic.defaults import SEEDED_METHODS, TRAINED_METHODS
 from deepdispatch.stochastic.scenarios import DemandModel
 
 __all__ = ["RUN_PATTERN", "run_pattern", "with_user_methods", "policy_files", "STAGE_TRAIN_DIR", "STOCH_TRAIN_DIR", "train_dir", "PILOT_PREFIX", "stage_cases", "saa_cases", "stoch_train_cases", "method_cases",
-           "sweep_cases", "sweep_demands", "run_seeds", "run_files", "trained_run_files", "stoch_train_hyper",
+           "sweep_cases", "sweep_demands", "run_seeds", "run_files", "trained_run_files", "training_records", "stoch_train_hyper",
            "run_params", "run_minutes"]
 
 # Methods that solve the flow model on each day (and so run under the stage's time limit):
@@ -156,6 +156,19 @@ def trained_run_files(run: str, case: str) -> list[str]:
          else train_dir(method).format(seed=seed, case=case))
     files = [f"{d}/hyperparameters.json"]
     return files if method == "mpc_tuned" else [f"{d}/q_network.npz", *files]
+
+
+def training_records(stoch: dict[str, Any], cases: Sequence[str], trained_seeds: Sequence[int]
+                     ) -> list[tuple[str, int, str, str]]:
+    """``(method, seed, case, record file)`` of every training run the stage's trained
+    methods act with on their cases among ``cases`` (the record: ``hyperparameters.json``)."""
+    out = []
+    for m in stoch["methods"]:
+        if m not in TRAINED_METHODS:
+            continue
+        for c in method_cases(stoch, m, cases):
+            out += [(m, s, c, trained_run_files(f"{m}/seed{s}", c)[-1]) for s in run_seeds(stoch, m, trained_seeds)]
+    return out
 
 
 def stoch_train_hyper(stoch: dict[str, Any], train_cfg: dict[str, Any]) -> dict[str, Any]:
