@@ -15,6 +15,7 @@ import pandas as pd
 import pytest
 
 from deepdispatch.report import stochastic as S
+from deepdispatch.report.learning import learning_frame, training_frame
 from deepdispatch.report.render import DASH
 from deepdispatch.report.rst import rst_to_html
 from deepdispatch.stochastic.summary import check_rows, summary_frame, sweep_frame
@@ -416,6 +417,10 @@ def test_readme_block_ranges_differ_between_cases():
 def test_report_stochastic_script_writes_both_outputs(tmp_path, summary, sweep, with_sweep):
     summary.to_csv(tmp_path / "stochastic_summary.csv", index=False)  # as Table.to_csv writes it
     sweep.to_csv(tmp_path / "stochastic_sweep.csv", index=False)
+    table = rows()
+    table.to_csv(tmp_path / "stochastic.csv", index=False)
+    record = tmp_path / "hyperparameters.json"
+    record.write_text('{"train_seconds": 12.5}')
     out = {
         "notes": tmp_path / "out" / "stochastic_notes.rst",
         "notes_html": tmp_path / "out" / "stochastic_notes.html",
@@ -425,10 +430,13 @@ def test_report_stochastic_script_writes_both_outputs(tmp_path, summary, sweep, 
     sm = Named(
         input=Named(
             summary=str(tmp_path / "stochastic_summary.csv"),
+            table=str(tmp_path / "stochastic.csv"),
             sweep=[str(tmp_path / "stochastic_sweep.csv")] if with_sweep else [],
+            training=[str(record)],
         ),
         output=Named({k: str(v) for k, v in out.items()}),
-        params=Named(days=4, demand={"distribution": "poisson", "dispersion": None, "sigma": 0.0}),
+        params=Named(days=4, demand={"distribution": "poisson", "dispersion": None, "sigma": 0.0},
+                     training=[["ma_dqn", 0, "M3_N5_HDB"]]),
         log=[str(tmp_path / "report_stochastic.log")],
     )
     runpy.run_path(
@@ -437,7 +445,9 @@ def test_report_stochastic_script_writes_both_outputs(tmp_path, summary, sweep, 
     rst = out["notes"].read_text()
     strict_rst(rst)
     # read back from CSV, the same statements as from the frame
-    assert rst == S.stochastic_notes(summary, sweep if with_sweep else None)
+    learning = learning_frame(table, training_frame([("ma_dqn", 0, "M3_N5_HDB", record)]))
+    assert rst == S.stochastic_notes(summary, sweep if with_sweep else None, learning)
+    assert "Does learning beat re-optimisation?" in rst
     assert ("Regret under more dispersed demand" in rst) == with_sweep
     html = out["notes_html"].read_text()
     assert html.lstrip().lower().startswith("<!doctype html") and "<table" in html
