@@ -28,12 +28,15 @@ from deepdispatch.report.stochastic import (
 with script_logging(snakemake) as log:
     i, o, p = snakemake.input, snakemake.output, snakemake.params
     summary = read_summary(i.summary)
-    sweep_in = getattr(i, "sweep", None) or []
-    sweep_files = [sweep_in] if isinstance(sweep_in, str) else list(sweep_in)
+
+    def files(name: str) -> list[str]:
+        """The input list ``name`` (one file comes as a string, none as an empty list)."""
+        got = getattr(i, name, None) or []
+        return [got] if isinstance(got, str) else list(got)
+
+    sweep_files = files("sweep")
     sweep = read_sweep(sweep_files[0]) if sweep_files else None
-    training_in = getattr(i, "training", None) or []
-    training_files = [training_in] if isinstance(training_in, str) else list(training_in)
-    records = [(*key, path) for key, path in zip(p.training, training_files, strict=True)]
+    records = [(*key, path) for key, path in zip(p.training, files("training"), strict=True)]
     learning = learning_frame(pd.read_csv(i.table), training_frame(records))
     rst = stochastic_notes(summary, sweep, learning)
     Path(o.notes).write_text(rst)

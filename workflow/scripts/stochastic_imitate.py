@@ -12,18 +12,14 @@ run's record, per round: states labelled, held-out profit, seconds).
 
 from pathlib import Path
 
-from deepdispatch.instance import load_instance
 from deepdispatch.logs import script_logging
-from deepdispatch.plans import read_placement
 from deepdispatch.stochastic.imitation import ImitationSettings, train_imitation
-from deepdispatch.stochastic.scenarios import DemandModel, possible_test_days
+from deepdispatch.stochastic.trained import training_case
 
 with script_logging(snakemake) as log:
     p = snakemake.params
-    inst = load_instance(snakemake.input.instance)
-    placement = read_placement(snakemake.input.placement, inst)
-    demand = DemandModel.from_dict(dict(p.demand))
-    test = possible_test_days(inst, demand, int(p.scenario_seed), int(p.max_days))
+    inst, placement, demand, test = training_case(snakemake.input.instance, snakemake.input.placement, p.demand,
+                                                  p.scenario_seed, p.max_days)
     settings = ImitationSettings.from_dict({**dict(p.settings), "time_limit_s": float(p.time_limit_s)})
     run = train_imitation(inst, int(p.seed), placement, Path(snakemake.output.qnet).parent, settings=settings,
                           demand=demand, scenario_seed=int(p.scenario_seed), exclude=test,

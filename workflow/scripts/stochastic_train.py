@@ -13,18 +13,14 @@ run directory; plan.csv: the greedy plan on the mean day, replay-checked).
 from pathlib import Path
 
 from deepdispatch.agents.profiles import hyper_from_dict
-from deepdispatch.instance import load_instance
 from deepdispatch.logs import script_logging
-from deepdispatch.plans import read_placement, read_plan, replay_plan
-from deepdispatch.stochastic.scenarios import DemandModel, possible_test_days
-from deepdispatch.stochastic.trained import train_stochastic
+from deepdispatch.plans import read_plan, replay_plan
+from deepdispatch.stochastic.trained import train_stochastic, training_case
 
 with script_logging(snakemake) as log:
     p = snakemake.params
-    inst = load_instance(snakemake.input.instance)
-    placement = read_placement(snakemake.input.placement, inst)
-    demand = DemandModel.from_dict(dict(p.demand))
-    test = possible_test_days(inst, demand, int(p.scenario_seed), int(p.max_days))
+    inst, placement, demand, test = training_case(snakemake.input.instance, snakemake.input.placement, p.demand,
+                                                  p.scenario_seed, p.max_days)
     hyper = hyper_from_dict("ma_dqn", dict(p.hyper), source="params of rule stochastic_train")
     out_dir = Path(snakemake.output.model).parent
     res = train_stochastic(inst, int(p.seed), out_dir, hyper, placement, profile=p.profile,

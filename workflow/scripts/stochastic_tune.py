@@ -11,18 +11,14 @@ mean profit on the training days).
 
 from pathlib import Path
 
-from deepdispatch.instance import load_instance
 from deepdispatch.logs import script_logging
-from deepdispatch.plans import read_placement
-from deepdispatch.stochastic.scenarios import DemandModel, possible_test_days
+from deepdispatch.stochastic.trained import training_case
 from deepdispatch.stochastic.tuned import train_forecast
 
 with script_logging(snakemake) as log:
     p = snakemake.params
-    inst = load_instance(snakemake.input.instance)
-    placement = read_placement(snakemake.input.placement, inst)
-    demand = DemandModel.from_dict(dict(p.demand))
-    test = possible_test_days(inst, demand, int(p.scenario_seed), int(p.max_days))
+    inst, placement, demand, test = training_case(snakemake.input.instance, snakemake.input.placement, p.demand,
+                                                  p.scenario_seed, p.max_days)
     run = train_forecast(inst, int(p.seed), placement, Path(snakemake.output.hyper).parent, days=int(p.days),
                          scales=list(p.scales), demand=demand, scenario_seed=int(p.scenario_seed), exclude=test,
                          time_limit_s=float(p.time_limit_s))

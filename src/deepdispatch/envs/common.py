@@ -21,9 +21,26 @@ import numpy as np
 from deepdispatch.dynamics import BATTERY_TOL_KWH, StepOutcome
 from deepdispatch.instance import Instance, load_instance
 
-__all__ = ["REWARD_TYPES", "reward_scales", "outcome_reward", "FastArrays", "dollar_info", "env_instance"]
+__all__ = ["REWARD_TYPES", "reward_scales", "outcome_reward", "FastArrays", "dollar_info", "env_instance",
+           "step_start"]
 
 REWARD_TYPES = ("paper", "dollar")
+
+
+def step_start(inst: Instance, t: int, location: np.ndarray, battery_kwh: np.ndarray,
+               demand_t: np.ndarray | None) -> tuple[int, np.ndarray, np.ndarray]:
+    """``(t, location, battery_kwh)`` checked and copied for beginning step ``t`` of
+    ``inst`` from any state (the views' ``start_step``): 0 <= t < T, (N,) locations and
+    batteries, ``demand_t`` None or (M+1, M+1); ValueError saying which is wrong."""
+    if not 0 <= int(t) < inst.T:
+        raise ValueError(f"step {t} outside 0..{inst.T - 1}")
+    loc = np.array(location, dtype=np.int64)
+    bat = np.array(battery_kwh, dtype=np.float64)
+    if loc.shape != (inst.N,) or bat.shape != (inst.N,):
+        raise ValueError(f"location and battery_kwh must have shape ({inst.N},)")
+    if demand_t is not None and np.shape(demand_t) != (inst.M + 1, inst.M + 1):
+        raise ValueError(f"demand_t must have shape ({inst.M + 1}, {inst.M + 1})")
+    return int(t), loc, bat
 
 
 def env_instance(instance: Instance | str | os.PathLike | dict[str, Any]) -> Instance:

@@ -39,6 +39,7 @@ from deepdispatch.envs.common import (
     env_instance,
     outcome_reward,
     reward_scales,
+    step_start,
 )
 from deepdispatch.instance import Instance
 from deepdispatch.plans import initial_placement
@@ -135,17 +136,7 @@ class JointDispatchEnv(gym.Env):
         instance's), as if the episode had reached it; returns ``(observation, info)`` as
         :meth:`reset` does. The observation's demand features and the next :meth:`step`'s
         transition use ``demand_t``; the actions of other steps are left as they are."""
-        inst = self.inst
-        if not 0 <= int(t) < inst.T:
-            raise ValueError(f"step {t} outside 0..{inst.T - 1}")
-        loc = np.asarray(location, dtype=np.int64)
-        bat = np.asarray(battery_kwh, dtype=np.float64)
-        if loc.shape != (inst.N,) or bat.shape != (inst.N,):
-            raise ValueError(f"location and battery_kwh must have shape ({inst.N},)")
-        if demand_t is not None and np.shape(demand_t) != (inst.M + 1, inst.M + 1):
-            raise ValueError(f"demand_t must have shape ({inst.M + 1}, {inst.M + 1})")
-        self.t = int(t)
-        self.location, self.battery = loc.copy(), bat.copy()
+        self.t, self.location, self.battery = step_start(self.inst, t, location, battery_kwh, demand_t)
         self.step_demand = None if demand_t is None else np.array(demand_t, dtype=np.int64)
         mask = self.action_mask()
         return self._obs(mask), {"t": self.t, "action_mask": mask}

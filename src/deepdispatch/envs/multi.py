@@ -75,6 +75,7 @@ from deepdispatch.envs.common import (
     env_instance,
     outcome_reward,
     reward_scales,
+    step_start,
 )
 from deepdispatch.instance import Instance
 from deepdispatch.plans import initial_placement
@@ -170,16 +171,8 @@ class SequentialCore:
         ``battery_kwh`` (N,) with step t's requests ``demand_t`` (M+1, M+1) (None: row t
         of :attr:`demand`), as if the episode had reached it: aircraft 0 decides next.
         The actions of other steps are left as they are."""
-        if not 0 <= int(t) < self.fa.T:
-            raise ValueError(f"step {t} outside 0..{self.fa.T - 1}")
-        loc = np.asarray(location, dtype=np.int64)
-        bat = np.asarray(battery_kwh, dtype=np.float64)
-        if loc.shape != (self.fa.N,) or bat.shape != (self.fa.N,):
-            raise ValueError(f"location and battery_kwh must have shape ({self.fa.N},)")
-        if demand_t is not None and np.shape(demand_t) != (self.fa.M + 1, self.fa.M + 1):
-            raise ValueError(f"demand_t must have shape ({self.fa.M + 1}, {self.fa.M + 1})")
-        self.t, self.i = int(t), 0
-        self.location, self.battery = loc.copy(), bat.copy()
+        self.t, self.location, self.battery = step_start(self.inst, t, location, battery_kwh, demand_t)
+        self.i = 0
         self._begin_step(demand_t)
 
     @property

@@ -49,6 +49,7 @@ from typing import Any
 
 import numpy as np
 
+from deepdispatch.agents.common import RECORD_FILE
 from deepdispatch.agents.numpy_q import Q_FILE, NumpyQ
 from deepdispatch.dynamics import step as dynamics_step
 from deepdispatch.envs.agent import AgentPolicy
@@ -57,7 +58,7 @@ from deepdispatch.instance import Instance
 from deepdispatch.policy import run_online
 from deepdispatch.stochastic.defaults import DEFAULTS
 from deepdispatch.stochastic.scenarios import DemandModel, scenario_instance
-from deepdispatch.stochastic.trained import stochastic_days
+from deepdispatch.stochastic.trained import read_run_record, stochastic_days
 
 __all__ = ["METHOD", "ImitationSettings", "ImitationRun", "train_imitation", "load_imitation",
            "imitation_policy"]
@@ -65,7 +66,6 @@ __all__ = ["METHOD", "ImitationSettings", "ImitationRun", "train_imitation", "lo
 log = logging.getLogger(__name__)
 
 METHOD = "ma_dagger"
-HYPER_FILE = "hyperparameters.json"
 
 
 @dataclass(frozen=True)
@@ -297,22 +297,14 @@ def _write(run: ImitationRun, mean: Instance, out_dir: str | Path, demand: Deman
     record = {"method": METHOD, "case": mean.case, "seed": run.seed, "settings": asdict(run.settings),
               "demand": asdict(demand), "scenario_seed": int(scenario_seed), "placement": run.placement.tolist(),
               "best_round": run.best_round, "train_seconds": round(run.train_seconds, 3), "rounds": run.rounds}
-    (out / HYPER_FILE).write_text(json.dumps(record, indent=1) + "\n")
+    (out / RECORD_FILE).write_text(json.dumps(record, indent=1) + "\n")
 
 
 def load_imitation(run_dir: str | Path, mean: Instance) -> ImitationRun:
     """The ``ma_dagger`` run in ``run_dir`` for the case of ``mean``; ValueError naming the
     file when it holds another method's or case's run, or a network that does not fit."""
     run_dir = Path(run_dir)
-    path = run_dir / HYPER_FILE
-    record = json.loads(path.read_text())
-    for key in ("method", "case", "seed", "settings", "placement"):
-        if key not in record:
-            raise ValueError(f"{path}: key {key!r} missing (expected an {METHOD} run)")
-    if record["method"] != METHOD or record["case"] != mean.case:
-        raise ValueError(f"{path}: a run of {record['method']} on {record['case']}, expected {METHOD} on {mean.case}")
-    placement = np.asarray(record["placement"], dtype=np.int64)
-    mean.check_placement(placement)
+    record, placement = read_run_record(run_dir, METHOD, mean, ("settings",))
     q = NumpyQ.load(run_dir / Q_FILE)
     n_obs = _view(mean, placement).observation_space.shape[0]
     if q.n_inputs != n_obs or q.n != mean.M + 1 or not q.masked:

@@ -45,12 +45,17 @@ import numpy as np
 from deepdispatch.agents.profiles import MAHyper
 from deepdispatch.envs.agent import AgentPolicy
 from deepdispatch.envs.multi import SequentialDispatchEnv
-from deepdispatch.instance import Instance
+from deepdispatch.instance import Instance, load_instance
 from deepdispatch.policy import run_online
-from deepdispatch.stochastic.scenarios import DemandModel, scenario_instance, training_days
+from deepdispatch.stochastic.scenarios import (
+    DemandModel,
+    possible_test_days,
+    scenario_instance,
+    training_days,
+)
 
-__all__ = ["SEED_BLOCK", "STOCH_KEY", "TrainedRun", "load_run", "QNetworkPolicy", "online_profit",
-           "stochastic_days", "train_stochastic"]
+__all__ = ["SEED_BLOCK", "STOCH_KEY", "TrainedRun", "load_run", "read_run_record", "training_case", "QNetworkPolicy",
+           "online_profit", "stochastic_days", "train_stochastic"]
 
 if TYPE_CHECKING:
     from deepdispatch.agents.numpy_q import NumpyQ
@@ -91,6 +96,40 @@ def load_run(run_dir: str | Path, inst: Instance) -> TrainedRun:
 
     q, hyper, record, placement = load_trained_policy(run_dir, inst, method="ma_dqn")
     return TrainedRun(path=Path(run_dir), q=q, hyper=hyper, record=record, placement=placement)
+
+
+def training_case(instance_file: str | Path, plan_file: str | Path, demand: dict[str, Any], scenario_seed: int,
+                  max_days: int) -> tuple[Instance, np.ndarray, DemandModel, np.ndarray]:
+    """What every training rule of the stage starts from: the case's instance (the mean),
+    the placement (the t = 0 locations of the optimiser's plan ``plan_file``), the days'
+    demand model (``demand``: {distribution, dispersion, sigma}) and the possible test days
+    of ``scenario_seed`` (the test stream's first ``max_days``: never trained on)."""
+    from deepdispatch.plans import read_placement  # plans imports pandas
+
+    inst = load_instance(instance_file)
+    model = DemandModel.from_dict(dict(demand))
+    return (inst, read_placement(plan_file, inst), model,
+            possible_test_days(inst, model, int(scenario_seed), int(max_days)))
+
+
+def read_run_record(run_dir: str | Path, method: str, mean: Instance, keys: tuple[str, ...] = ()
+                    ) -> tuple[dict[str, Any], np.ndarray]:
+    """(record, placement) of the stage's training run of ``method`` in ``run_dir`` for the
+    case of ``mean``: its ``hyperparameters.json`` with keys method, case, seed, placement
+    and ``keys``; ValueError naming the file when a key is missing or the run is another
+    method's or case's, or its placement does not fit the case."""
+    from deepdispatch.agents.common import RECORD_FILE
+
+    path = Path(run_dir) / RECORD_FILE
+    record = json.loads(path.read_text())
+    for key in ("method", "case", "seed", "placement", *keys):
+        if key not in record:
+            raise ValueError(f"{path}: key {key!r} missing (expected an {method} run)")
+    if record["method"] != method or record["case"] != mean.case:
+        raise ValueError(f"{path}: a run of {record['method']} on {record['case']}, expected {method} on {mean.case}")
+    placement = np.asarray(record["placement"], dtype=np.int64)
+    mean.check_placement(placement)
+    return record, placement
 
 
 class QNetworkPolicy(AgentPolicy):

@@ -31,19 +31,19 @@ from typing import Any
 
 import numpy as np
 
+from deepdispatch.agents.common import RECORD_FILE
 from deepdispatch.instance import Instance
 from deepdispatch.policy import run_online
 from deepdispatch.stochastic.defaults import DEFAULTS
 from deepdispatch.stochastic.mpc import TunedMPCPolicy
 from deepdispatch.stochastic.scenarios import DemandModel, scenario_instance
-from deepdispatch.stochastic.trained import stochastic_days
+from deepdispatch.stochastic.trained import read_run_record, stochastic_days
 
-__all__ = ["METHOD", "FORECAST_SCALES", "RECORD_FILE", "ForecastTuning", "TunedRun", "tune_forecast",
+__all__ = ["METHOD", "FORECAST_SCALES", "ForecastTuning", "TunedRun", "tune_forecast",
            "train_forecast", "load_tuned"]
 
 METHOD = "mpc_tuned"
 FORECAST_SCALES = tuple(DEFAULTS[METHOD]["scales"])  # the grid (1.0 is mpc itself)
-RECORD_FILE = "hyperparameters.json"
 
 
 @dataclass(frozen=True)
@@ -119,15 +119,7 @@ def train_forecast(mean: Instance, seed: int, placement: np.ndarray, out_dir: st
 def load_tuned(run_dir: str | Path, mean: Instance) -> TunedRun:
     """The ``mpc_tuned`` run in ``run_dir`` for the case of ``mean``; ValueError naming the
     file and the key when it is another method's or case's, or lacks a key."""
-    path = Path(run_dir) / RECORD_FILE
-    record = json.loads(path.read_text())
-    for key in ("method", "case", "seed", "scale", "placement"):
-        if key not in record:
-            raise ValueError(f"{path}: key {key!r} missing (expected an {METHOD} run)")
-    if record["method"] != METHOD or record["case"] != mean.case:
-        raise ValueError(f"{path}: a run of {record['method']} on {record['case']}, expected {METHOD} on {mean.case}")
+    record, placement = read_run_record(run_dir, METHOD, mean, ("scale",))
     if not float(record["scale"]) > 0:
-        raise ValueError(f"{path}: key 'scale' must be > 0, got {record['scale']}")
-    placement = np.asarray(record["placement"], dtype=np.int64)
-    mean.check_placement(placement)
+        raise ValueError(f"{Path(run_dir) / RECORD_FILE}: key 'scale' must be > 0, got {record['scale']}")
     return TunedRun(float(record["scale"]), int(record["seed"]), placement, record)
