@@ -12,6 +12,7 @@ clone, and the per-family table of ``benchmarks/summarise_run.py``.
 Usage (from the repository, with its virtual environment for psutil and pandas)::
 
     .venv/bin/python benchmarks/bench_default_run.py --dest /tmp/dd-run --out run.md
+    .venv/bin/python benchmarks/bench_default_run.py --dest /tmp/dd-st --target stochastic  # one stage
 """
 
 from __future__ import annotations
@@ -87,6 +88,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--dest", required=True, help="folder of the fresh clone (must not exist)")
     p.add_argument("--out", help="Markdown report (default: DEST/default_run.md)")
     p.add_argument("--source", default=str(REPO), help="repository to clone (default: this one)")
+    p.add_argument("--target", nargs="*", default=[],
+                   help="snakemake targets appended to the main command (default: none, the whole run), "
+                        "e.g. `stochastic` to time one stage as a new user would run it")
     args = p.parse_args(argv)
     dest = Path(args.dest)
     if dest.exists():
@@ -95,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
     subprocess.run(["git", "clone", "--quiet", args.source, str(dest)], check=True)
     commit = subprocess.run(["git", "-C", str(dest), "rev-parse", "--short", "HEAD"],
                             capture_output=True, text=True, check=True).stdout.strip()
-    command = main_command(dest / "README.md")
+    command = " ".join([main_command(dest / "README.md"), *args.target])
     log_path = dest.parent / f"{dest.name}.log"
     print(f"{commit}: {command}  (log: {log_path})", flush=True)
     started = dt.datetime.now(dt.UTC)
@@ -112,7 +116,8 @@ def main(argv: list[str] | None = None) -> int:
     install = None if mem.first_snakemake is None else mem.first_snakemake - t0
     gib = 2**30
     lines = [
-        f"# The README's main command on a fresh clone of {commit}",
+        f"# The README's main command on a fresh clone of {commit}"
+        + (f", target {' '.join(args.target)}" if args.target else ""),
         "",
         f"- Command: `{command}`",
         f"- Started {started:%Y-%m-%d %H:%M} UTC on {platform.node()}: {os.cpu_count()} cores, "
