@@ -1,17 +1,25 @@
 """The reStructuredText pieces of the report's pages: escaped text, list tables, sections,
-and the standalone HTML page docutils makes of a page.
+the pages' templates, and the standalone HTML page docutils makes of a page.
 
 Every page of the report (the reproduction notes, the uncertain-demand stage, the study
 regime) is built from these, so that text from results and configs (method names with
 underscores, URLs, numbers that start a line) is escaped one way.
+
+A page's wording lives in a Jinja2 template of ``deepdispatch/report/templates/``
+(:func:`render`); the module that fills it computes the numbers and the sentences that
+depend on them. Templates see :func:`cell`, :func:`literal`, :func:`section`,
+:func:`list_table` and :func:`bullets` (the last three return text, one line per line), and
+an undefined name in a template is an error, never an empty string.
 """
 
 from __future__ import annotations
 
+import functools
 import re
 from typing import Any
 
-__all__ = ["escape", "cell", "literal", "bullets", "list_table", "section", "TABLE_CSS", "rst_to_html"]
+__all__ = ["escape", "cell", "literal", "bullets", "list_table", "section", "render", "TABLE_CSS",
+           "rst_to_html"]
 
 # text that rst would read as the start of a list, field list, directive or doctest
 _BLOCK_START = re.compile(r"^([-+*:.>#]|\(?[0-9A-Za-z#]{1,4}[.)](\s|$))")
@@ -57,6 +65,32 @@ def list_table(header: list[str], rows: list[list[str]], widths: list[int] | Non
 def section(title: str, char: str = "-") -> list[str]:
     """A section title underlined with ``char``, blank lines around."""
     return ["", title, char * len(title), ""]
+
+
+@functools.cache
+def _templates():
+    import jinja2
+
+    env = jinja2.Environment(
+        loader=jinja2.PackageLoader("deepdispatch.report", "templates"),
+        undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True,
+        keep_trailing_newline=True, autoescape=False,
+    )
+    env.filters.update(cell=cell, literal=literal)
+    env.globals.update(
+        cell=cell, literal=literal,
+        section=lambda title, char="-": "\n".join(section(title, char)),
+        list_table=lambda header, rows, widths=None: "\n".join(list_table(header, rows, widths)),
+        bullets=lambda items: "\n".join(bullets(list(items))),
+    )
+    return env
+
+
+def render(template: str, **context: Any) -> str:
+    """The page ``template`` (a file of ``deepdispatch/report/templates/``) filled with
+    ``context``; runs of blank lines are closed up to one and the page ends with one newline."""
+    text = _templates().get_template(template).render(**context)
+    return re.sub(r"\n{3,}", "\n\n", text).strip("\n") + "\n"
 
 
 # Added to docutils' stylesheet: the tables take the page's width and their columns the
