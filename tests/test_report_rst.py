@@ -33,7 +33,7 @@ def test_undefined_name_in_a_template_is_an_error():
         rst._templates().from_string("{{ missing }}").render()
 
 
-@pytest.mark.parametrize("name", sorted(p.name for p in TEMPLATES.glob("*.rst.j2")))
+@pytest.mark.parametrize("name", sorted(p.name for p in TEMPLATES.glob("*.j2")))
 def test_every_template_parses(name):
     rst._templates().get_template(name)
 

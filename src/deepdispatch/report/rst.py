@@ -87,7 +87,8 @@ def _templates():
 
 
 def render(template: str, **context: Any) -> str:
-    """The page ``template`` (a file of ``deepdispatch/report/templates/``) filled with
+    """The page ``template`` (a file of ``deepdispatch/report/templates/``: ``*.rst.j2`` for
+    pages, ``*.md.j2`` for README blocks) filled with
     ``context``; runs of blank lines are closed up to one and the page ends with one newline."""
     text = _templates().get_template(template).render(**context)
     return re.sub(r"\n{3,}", "\n\n", text).strip("\n") + "\n"
