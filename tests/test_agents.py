@@ -393,7 +393,7 @@ def test_early_stop_is_the_full_run_cut_short(tiny, tmp_path):
     # the rule on the full run's evaluations: the first one past start after `patience`
     # evaluations without a better plan
     best, since, expected = -np.inf, 0, None
-    for _, steps, value, _ in full.evaluations:
+    for _, steps, value, *_ in full.evaluations:
         best, since = (value, 0) if value > best + 1e-9 else (best, since + 1)
         if steps >= start * full.timesteps and since >= patience:
             expected = (steps, best)

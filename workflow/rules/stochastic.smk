@@ -83,6 +83,7 @@ rule stochastic_train:
         model=f"{STOCH_TRAIN_DIR}/model.zip",
         qnet=f"{STOCH_TRAIN_DIR}/q_network.npz",
         curve=f"{STOCH_TRAIN_DIR}/curve.csv",
+        evals=f"{STOCH_TRAIN_DIR}/evaluations.csv",
         hyper=f"{STOCH_TRAIN_DIR}/hyperparameters.json",
         plan=f"{STOCH_TRAIN_DIR}/plan.csv",
     log:

@@ -48,6 +48,7 @@ for _method in TRAINED_METHODS:
             model=f"results/train/{_method}/seed{{seed}}/{{case}}/model.zip",
             qnet=f"results/train/{_method}/seed{{seed}}/{{case}}/q_network.npz",
             curve=f"results/train/{_method}/seed{{seed}}/{{case}}/curve.csv",
+            evals=f"results/train/{_method}/seed{{seed}}/{{case}}/evaluations.csv",
             hyper=f"results/train/{_method}/seed{{seed}}/{{case}}/hyperparameters.json",
             plan=f"results/plans/{_method}/seed{{seed}}/{{case}}.csv",
             row=f"results/rows/{_method}/seed{{seed}}/{{case}}.csv",

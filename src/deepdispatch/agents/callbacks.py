@@ -31,13 +31,14 @@ from deepdispatch.agents.rollout import rollout_plan
 from deepdispatch.instance import Instance
 from deepdispatch.localsearch import improve_plan
 
-__all__ = ["CURVE_COLUMNS", "EVAL_COLUMNS", "CurveCallback", "GreedyEvalCallback", "ScoredEvalCallback",
+__all__ = ["CURVE_COLUMNS", "EVAL_COLUMNS", "EVALS_FILE", "CurveCallback", "GreedyEvalCallback", "ScoredEvalCallback",
            "DemoSearchCallback", "EarlyStopCallback", "ProgressLogCallback"]
 
 log = logging.getLogger(__name__)
 
 CURVE_COLUMNS = ["episode", "timesteps", "episode_reward", "episode_profit", "exploration_rate"]
-EVAL_COLUMNS = ["episode", "timesteps", "value", "cpu_seconds"]
+EVAL_COLUMNS = ["episode", "timesteps", "value", "cpu_seconds", "eval_seconds"]
+EVALS_FILE = "evaluations.csv"  # a training run's greedy evaluations (EVAL_COLUMNS)
 
 
 class CurveCallback(BaseCallback):
@@ -66,9 +67,11 @@ class GreedyEvalCallback(BaseCallback):
     far and, with ``keep_best``, a copy of that network's parameters (:meth:`restore_best`).
 
     ``history`` holds one row per evaluation (:data:`EVAL_COLUMNS`): the episode, the
-    timesteps, the value (greedy profit in dollars, or the score) and the process's CPU
-    seconds since the callback was made, so that a run's evaluations can be read back
-    (e.g. what a shorter training would have kept: ``benchmarks/bench_early_stop.py``);
+    timesteps, the value (greedy profit in dollars, or the score), the process's CPU
+    seconds since the callback was made and the CPU seconds of the evaluation itself, so
+    that a run's evaluations can be read back (what a shorter training or rarer
+    evaluations would have kept: ``benchmarks/bench_early_stop.py``; the training writes
+    them to ``evaluations.csv``);
     ``since_best``: evaluations since the best one (0 right after a better one)."""
 
     def __init__(self, inst: Instance, placement: np.ndarray, hyper: DQNHyper) -> None:
@@ -93,18 +96,21 @@ class GreedyEvalCallback(BaseCallback):
                 self.evaluate()
         return True
 
-    def _record(self, value: float) -> bool:
-        """Append an evaluation to ``history``; True when it beats the best so far."""
-        self.history.append((self.episodes, self.num_timesteps, float(value),
-                             time.process_time() - self._cpu0))
+    def _record(self, value: float, started: float) -> bool:
+        """Append an evaluation (begun at process time ``started``) to ``history``; True
+        when it beats the best so far."""
+        now = time.process_time()
+        self.history.append((self.episodes, self.num_timesteps, float(value), now - self._cpu0,
+                             now - started))
         better = value > self.best_profit + 1e-9
         self.since_best = 0 if better else self.since_best + 1
         return better
 
     def evaluate(self) -> float:
         """Profit of the current network's greedy plan; remembers it when it is the best."""
+        started = time.process_time()
         acts, profit = greedy_episode(self.model.q_net, self.env)
-        if self._record(profit):
+        if self._record(profit, started):
             self.best_profit, self.best_episode, self.best_actions = profit, self.episodes, acts
             if self.keep_best:
                 self.best_state = {k: v.clone() for k, v in self.model.q_net.state_dict().items()}
@@ -128,8 +134,9 @@ class ScoredEvalCallback(GreedyEvalCallback):
         self.score = score
 
     def evaluate(self) -> float:
+        started = time.process_time()
         value = float(self.score(self.model.q_net))
-        if self._record(value):
+        if self._record(value, started):
             self.best_profit, self.best_episode = value, self.episodes
             self.best_actions = greedy_actions(self.model.q_net, self.env)
             if self.keep_best:

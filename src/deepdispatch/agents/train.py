@@ -13,6 +13,9 @@ Files written into ``out_dir`` by :func:`train`:
   (:func:`deepdispatch.agents.common.load_trained_policy`, without torch)
 - ``curve.csv``: one row per training episode: episode, timesteps, episode_reward,
   episode_profit (dollars, from the dynamics), exploration_rate
+- ``evaluations.csv``: one row per greedy evaluation (the last one after training):
+  episode, timesteps, value (the greedy plan's profit, or the score), cpu_seconds (of the
+  run so far), eval_seconds (of the evaluation)
 - ``hyperparameters.json``: everything used (profile, reward, timesteps, seed, threads,
   train_seconds, ...)
 - ``plan.csv``: the greedy policy's plan from the given placement
@@ -54,6 +57,8 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from deepdispatch.agents.callbacks import (
     CURVE_COLUMNS,
+    EVAL_COLUMNS,
+    EVALS_FILE,
     CurveCallback,
     DemoSearchCallback,
     EarlyStopCallback,
@@ -95,7 +100,7 @@ class TrainResult:
     hyper: dict[str, Any]
     out_dir: Path | None
     best_episode: int | None = None
-    evaluations: list[tuple[int, int, float, float]] = field(default_factory=list)
+    evaluations: list[tuple[int, int, float, float, float]] = field(default_factory=list)
 
 
 def total_timesteps(inst: Instance, hyper: DQNHyper) -> int:
@@ -260,6 +265,7 @@ def train(
         model.save(out / MODEL_FILE)
         NumpyQ.from_network(model.q_net).save(out / Q_FILE)
         pd.DataFrame(curve.rows, columns=CURVE_COLUMNS).to_csv(out / "curve.csv", index=False)
+        pd.DataFrame(evaluator.history, columns=EVAL_COLUMNS).to_csv(out / EVALS_FILE, index=False)
         (out / "hyperparameters.json").write_text(json.dumps(used, indent=1) + "\n")
         write_plan(out / "plan.csv", inst, traj)
     return TrainResult(method=method, profit=traj.total_profit, trajectory=traj,
