@@ -13,7 +13,9 @@ Sources, all produced by the pipeline (never typed here):
   the stage's own list of deviations);
 - the profit rows (solver name, status, bound and gap of the optimiser; run status).
 
-The page is reStructuredText: the settings that differ from the study, the data sources
+The page is reStructuredText, rendered from the template ``reproduction_notes.rst.j2``
+(:func:`deepdispatch.report.rst.render`), which holds its wording; the functions here
+compute each section's values. The settings that differ from the study, the data sources
 and the tariffs are ``list-table`` tables with one row per setting, input or tariff;
 it is converted to a self-contained HTML page with docutils
 (:func:`deepdispatch.report.rst.rst_to_html`).
@@ -34,6 +36,8 @@ from deepdispatch.report.tables import HYPERPARAMETER_ROWS
 from deepdispatch.results import study_method
 
 __all__ = ["reproduction_notes", "find_missing"]
+
+TEMPLATE = "reproduction_notes.rst.j2"  # of deepdispatch/report/templates: the page's wording
 
 OK_STATUSES = {"ok", "optimal"}
 
@@ -204,144 +208,152 @@ def reproduction_notes(
     hyperparameters: trained method -> the ``hyperparameters.json`` dicts of its runs.
     """
     setup = study.meta.get("setup", {})
-    name = config.get("run", {}).get("name", "?")
-    L = ["Reproduction notes", "==================", ""]
-    L.append(
-        f"Generated from the configuration ``run.name = {name}`` and the run's own metadata. "
-        f"It lists where this reproduction departs from {rst.escape(study.citation)}."
-    )
-    grid = config.get("grid", {})
-    L.append("")
-    L.append(
-        f"Grid: M = {rst.escape(_fmt(grid.get('M')))}, N = {rst.escape(_fmt(grid.get('N')))}, "
-        f"blocks = {rst.escape(_fmt(grid.get('blocks')))}; seeds = {rst.escape(_fmt(config.get('run', {}).get('seeds')))}."
+    return rst.render(
+        TEMPLATE,
+        heading=_heading(config, study),
+        settings=_settings(config, hyperparameters, study),
+        sources=_data_sources(setup.get("data_sources", {}), inputs_metadata),
+        missing=_missing_values(config, inputs_metadata or {}),
+        optimiser=_optimiser(setup, profit),
+        agents=_agents(setup, hyperparameters),
+        unfinished=_unfinished_runs(profit),
     )
 
-    # 1. configuration and hyperparameters vs the study's setup
-    L += rst.section("Settings that differ from the study")
+
+def _heading(config: dict[str, Any], study: StudyFigures) -> dict[str, str]:
+    """The run's name, the study's citation, the grid and the seeds."""
+    grid = config.get("grid", {})
+    run = config.get("run", {})
+    return {
+        "run_name": run.get("name", "?"),
+        "citation": rst.escape(study.citation),
+        **{k: rst.escape(_fmt(grid.get(k))) for k in ("M", "N", "blocks")},
+        "seeds": rst.escape(_fmt(run.get("seeds"))),
+    }
+
+
+def _settings(
+    config: dict[str, Any], hyperparameters: dict[str, list[dict[str, Any]]], study: StudyFigures
+) -> dict[str, list]:
+    """The settings section: the rows (setting | study | here) of the configured values and
+    hyperparameters that differ from the study's, the runs read, and the methods configured
+    beyond or short of the study's."""
+    setup = study.meta.get("setup", {})
+    rows = _config_deviations(config, setup) + _hyperparameter_deviations(hyperparameters, study)
+    methods = ["opt", *config.get("baselines", {}).get("methods", []),
+               *config.get("train", {}).get("methods", [])]
+    return {
+        "rows": [[rst.literal(k), rst.cell(s), rst.cell(o)] for k, s, o in rows],
+        "runs": [f"{rst.escape(m)} {len(r)}" for m, r in hyperparameters.items()],
+        "extra_baselines": [m for m in methods if m in registry.names(family="baseline")],
+        "unconfigured": [m for m in registry.names("grid", in_study=True) if m not in methods],
+    }
+
+
+def _config_deviations(config: dict[str, Any], setup: dict[str, Any]) -> list[tuple[str, str, str]]:
+    """(key, study, here) for every configured value that differs from the study's setup."""
     diffs: list[tuple[str, Any, Any]] = []
     for section in ("aircraft", "economics", "episode", "grid", "network"):
         if section in setup:
             _diff(setup[section], config.get(section, {}), section, diffs)
-    sa_cases = config.get("train", {}).get("sa_dqn_cases")
-    if "sa_dqn" in config.get("train", {}).get("methods", []) and "sa_dqn_cases" in setup and sa_cases != setup["sa_dqn_cases"]:
+    train = config.get("train", {})
+    sa_cases = train.get("sa_dqn_cases")
+    if ("sa_dqn" in train.get("methods", []) and "sa_dqn_cases" in setup
+            and sa_cases != setup["sa_dqn_cases"]):
         diffs.append(("train.sa_dqn_cases", setup["sa_dqn_cases"], sa_cases))
-    rows = [(k, _fmt(s), _fmt(o)) for k, s, o in diffs] + _hyperparameter_deviations(hyperparameters, study)
-    n_runs = ", ".join(f"{rst.escape(m)} {len(r)}" for m, r in hyperparameters.items())
-    L.append(
-        "One row per configured value that differs from the study's setup, then per hyperparameter "
-        "of a trained method (``method.key``) whose value as used, read from each run's "
-        f"``hyperparameters.json`` (runs: {n_runs or 'none'}), differs from the study's. Where the "
-        "study publishes no value, the study column gives the one this project chose for its recipe "
-        "(profile ``paper``, the methods ``*_paper``)."
-    )
-    L.append("")
-    if rows:
-        L += rst.list_table(["setting", "study", "here"], [[rst.literal(k), rst.cell(s), rst.cell(o)] for k, s, o in rows],
-                         widths=[30, 35, 35])
-    else:
-        L += ["None: every configured value and hyperparameter matches the study's.", ""]
-    methods = ["opt", *config.get("baselines", {}).get("methods", []), *config.get("train", {}).get("methods", [])]
-    extra = [m for m in methods if m in registry.names(family="baseline")]
-    missing = [m for m in registry.names("grid", in_study=True) if m not in methods]
-    notes = []
-    if extra:
-        notes.append(f"Baselines beyond the study: {', '.join(extra)}.")
-    if missing:
-        notes.append(f"Methods of the study not configured: {', '.join(missing)}.")
-    if notes:
-        L += rst.bullets(notes)
+    return [(k, _fmt(s), _fmt(o)) for k, s, o in diffs]
 
-    # 2. data sources
-    L += rst.section("Data sources")
-    src = setup.get("data_sources", {})
-    body: dict[str, Any] = {}
-    if inputs_metadata:
-        body = inputs_metadata
-        L.append("One row per input: the study's source, the one this run used (from the inputs "
-                 "stage's metadata, ``results/inputs/metadata.json``) and the stage's note on it.")
-        L.append("")
-        L += rst.list_table(["input", "the study's source", "this run's source", "note"],
-                         _source_rows(src, inputs_metadata), widths=[15, 25, 25, 35])
-        tariffs = inputs_metadata.get("tariffs") or {}
-        if tariffs:
-            L.append("Tariffs (one row per supplier):")
-            L.append("")
-            L += rst.list_table(
-                ["tariff", "supplier", "status", "effective date", "prices present"],
-                [[rst.literal(k), rst.cell(t.get("supplier", "")), rst.cell(_fmt(t.get("status"))),
-                  rst.cell(_fmt(t.get("effective_date")) if t.get("effective_date") else "not recorded"),
-                  "yes" if t.get("prices_present") else "no"]
-                 for k, t in tariffs.items() if isinstance(t, dict)],
-                widths=[15, 25, 30, 15, 15],
-            )
-        other = _flat({k: v for k, v in inputs_metadata.items() if k not in RENDERED_METADATA})
-        if other:
-            L.append("Other metadata of the inputs stage:")
-            L.append("")
-            L += [f"- {rst.literal(k)}: {rst.cell(_fmt(v))}" for k, v in other]
-            L.append("")
-    else:
-        if src:
-            L += rst.list_table(["input", "the study's source"],
-                             [[rst.cell(STUDY_INPUTS.get(k, k)), rst.cell(v)] for k, v in src.items()])
-        L.append("- The inputs stage wrote no metadata: data sources used are not recorded.")
 
-    L += rst.section("Missing input values (e.g. tariff values)")
+def _data_sources(study_sources: dict[str, Any], meta: dict[str, Any] | None) -> dict[str, Any]:
+    """The data-sources section: with the inputs stage's metadata, its rows (input | the
+    study's source | this run's source | note), the tariffs' rows (None without tariffs) and
+    the metadata's other values; without, the study's sources (input | the study's source)."""
+    if not meta:
+        return {"recorded": False, "study": [[rst.cell(STUDY_INPUTS.get(k, k)), rst.cell(v)]
+                                             for k, v in study_sources.items()]}
+    tariffs = meta.get("tariffs") or {}
+    other = _flat({k: v for k, v in meta.items() if k not in RENDERED_METADATA})
+    return {
+        "recorded": True,
+        "rows": _source_rows(study_sources, meta),
+        "tariffs": _tariff_rows(tariffs) if tariffs else None,
+        "other": [(rst.literal(k), rst.cell(_fmt(v))) for k, v in other],
+    }
+
+
+def _tariff_rows(tariffs: dict[str, Any]) -> list[list[str]]:
+    """One row per tariff: tariff | supplier | status | effective date | prices present."""
+    return [
+        [rst.literal(k), rst.cell(t.get("supplier", "")), rst.cell(_fmt(t.get("status"))),
+         rst.cell(_fmt(t.get("effective_date")) if t.get("effective_date") else "not recorded"),
+         "yes" if t.get("prices_present") else "no"]
+        for k, t in tariffs.items() if isinstance(t, dict)
+    ]
+
+
+def _missing_values(config: dict[str, Any], meta: dict[str, Any]) -> list[list[str]]:
+    """One row (value | state) per missing value of the configured prices and the inputs
+    stage's metadata."""
     # the metadata's tariffs and missing restate config prices.suppliers: count them once
     found = [f"prices.{m}" for m in find_missing(config.get("prices", {}))]
-    found += find_missing({k: v for k, v in body.items() if k not in ("tariffs", "missing")})
-    rows_missing = [m.split(": ", 1) if ": " in m else [m, ""] for m in dict.fromkeys(found)]
-    if rows_missing:
-        L += rst.list_table(["value", "state"], [[rst.literal(k), rst.cell(v)] for k, v in rows_missing], widths=[55, 45])
-    else:
-        L += ["None.", ""]
+    found += find_missing({k: v for k, v in meta.items() if k not in ("tariffs", "missing")})
+    rows = [m.split(": ", 1) if ": " in m else [m, ""] for m in dict.fromkeys(found)]
+    return [[rst.literal(k), rst.cell(v)] for k, v in rows]
 
-    # 3. solver
-    L += rst.section("Optimiser")
-    L.append(f"- Study: {rst.escape(setup.get('solver', '?'))}.")
+
+def _optimiser(setup: dict[str, Any], profit: pd.DataFrame) -> dict[str, Any]:
+    """The optimiser section: the study's solver and, over the profit rows of ``opt``, the
+    solvers, the number of cases, the count of each status and the largest MIP gap (None
+    where none is reported)."""
     opt = profit[profit["method"] == "opt"] if len(profit) else profit
-    if len(opt):
-        solvers = sorted(set(map(str, opt["solver"].dropna()))) if "solver" in opt.columns else []
-        L.append(f"- Here: {rst.escape(', '.join(solvers) or 'solver not recorded')} on {len(opt)} case(s).")
-        status = opt["status"].astype(str).value_counts().to_dict()
-        L.append("- Status: " + ", ".join(f"{rst.escape(k)} {v}" for k, v in status.items()) + ".")
-        if "gap" in opt.columns:
-            g = pd.to_numeric(opt["gap"], errors="coerce")
-            if g.notna().any():
-                L.append(f"- Largest relative MIP gap reported: {g.max():.3g}.")
-    else:
-        L.append("- No optimiser rows.")
+    out: dict[str, Any] = {"study": rst.escape(setup.get("solver", "?")), "cases": len(opt)}
+    if not len(opt):
+        return out
+    solvers = sorted(set(map(str, opt["solver"].dropna()))) if "solver" in opt.columns else []
+    status = opt["status"].astype(str).value_counts().to_dict()
+    gap = pd.to_numeric(opt["gap"], errors="coerce") if "gap" in opt.columns else None
+    return {
+        **out,
+        "solvers": [rst.escape(s) for s in solvers],
+        "statuses": [f"{rst.escape(k)} {v}" for k, v in status.items()],
+        "gap": f"{gap.max():.3g}" if gap is not None and gap.notna().any() else None,
+    }
 
-    # 4. reinforcement learning
-    L += rst.section("Reinforcement learning")
+
+def _run_values(runs: list[dict[str, Any]], keys: tuple[str, ...]) -> list[str]:
+    """The distinct values (escaped, in order of appearance) of ``keys`` over the runs."""
+    seen: list[str] = []
+    for r in runs:
+        for k in keys:
+            if k in r and _fmt(r[k]) not in seen:
+                seen.append(_fmt(r[k]))
+    return [rst.escape(v) for v in seen]
+
+
+def _agents(
+    setup: dict[str, Any], hyperparameters: dict[str, list[dict[str, Any]]]
+) -> list[dict[str, Any]]:
+    """Per trained method: its runs, and the library, reward and training steps of its runs
+    beside the study's library and reward."""
     libs = setup.get("rl_library", {})
-    for m, runs in hyperparameters.items():
-        def vals(keys, runs=runs):
-            seen = []
-            for r in runs:
-                for k in keys:
-                    if k in r and _fmt(r[k]) not in seen:
-                        seen.append(_fmt(r[k]))
-            return ", ".join(seen) if seen else "not recorded"
+    return [
+        {
+            "method": rst.escape(m),
+            "runs": len(runs),
+            "library": _run_values(runs, ("library", "rl_library")),
+            "study_library": rst.escape(libs.get(study_method(m), "?")),
+            "reward": _run_values(runs, ("reward",)),
+            "study_reward": rst.escape(setup.get("reward", "?")),
+            "steps": _run_values(runs, ("total_timesteps", "timesteps")),
+        }
+        for m, runs in hyperparameters.items()
+    ]
 
-        L.append(
-            f"- **{rst.escape(m)}** ({len(runs)} run(s)): library {rst.escape(vals(('library', 'rl_library')))} "
-            f"(study: {rst.escape(libs.get(study_method(m), '?'))}); reward {rst.escape(vals(('reward',)))} "
-            f"(study: {rst.escape(setup.get('reward', '?'))}); training steps {rst.escape(vals(('total_timesteps', 'timesteps')))}."
-        )
-    if not hyperparameters:
-        L.append("- No agents trained in this configuration.")
 
-    # 5. runs that did not finish normally
-    L += rst.section("Runs with a status other than ok")
-    if len(profit):
-        bad = profit[~profit["status"].astype(str).str.lower().isin(OK_STATUSES)]
-        L += rst.bullets([f"{r.case} {r.method} seed {_fmt(r.seed)}: {rst.escape(r.status)}" for r in bad.itertuples()])
-    else:
-        L.append("- (no runs)")
-    L.append("")
-    L.append("Our demand and price inputs differ from the study's, so absolute profits differ; "
-             "optimality gaps and run times are the comparable figures.")
-    return "\n".join(L) + "\n"
-
+def _unfinished_runs(profit: pd.DataFrame) -> list[str] | None:
+    """One item per profit row whose status is not ok (None without rows)."""
+    if not len(profit):
+        return None
+    bad = profit[~profit["status"].astype(str).str.lower().isin(OK_STATUSES)]
+    return [f"{r.case} {r.method} seed {_fmt(r.seed)}: {rst.escape(r.status)}"
+            for r in bad.itertuples()]
