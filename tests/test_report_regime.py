@@ -13,7 +13,10 @@ import pandas as pd
 import pytest
 
 from deepdispatch.evaluate import StudyFigures
-from deepdispatch.report import regime as G
+from deepdispatch.report import regime_figures as RF
+from deepdispatch.report import regime_frames as RD
+from deepdispatch.report import regime_page as RP
+from deepdispatch.report import regime_tables as RT
 from deepdispatch.report.render import DASH, PM
 from deepdispatch.report.rst import rst_to_html
 from tests.conftest import Named
@@ -163,7 +166,7 @@ def fit():
 
 # --- gaps -------------------------------------------------------------------------------------
 def test_regime_gaps_exact_values_and_study_order(default, implied, study):
-    g = G.regime_gaps(default, implied, study, "ma_dqn")
+    g = RD.regime_gaps(default, implied, study, "ma_dqn")
     assert list(g["case"]) == ["M3_N5_HDB", "M3_N10_HDB", "M3_N5_MDB"]  # M, block, then N
     assert g["default_gap"].tolist() == pytest.approx([15.0, 5.0, 15.0])
     assert g["default_gap_std"].tolist() == pytest.approx([np.sqrt(50), 0.0, np.sqrt(50)])
@@ -171,11 +174,11 @@ def test_regime_gaps_exact_values_and_study_order(default, implied, study):
     assert g["implied_gap_std"].iloc[:2].tolist() == pytest.approx([np.sqrt(0.5), np.sqrt(12.5)])
     assert np.isnan(g["implied_gap"].iloc[2])
     assert g["study_gap"].tolist() == [2.0, 4.0, 6.0]
-    assert list(g.columns) == G.REGIME_GAP_COLUMNS
+    assert list(g.columns) == RD.REGIME_GAP_COLUMNS
 
 
 def test_regime_gap_table_cells_dash_and_mean_row(default, implied, study):
-    t = G.regime_gap_table(default, implied, study, "ma_dqn")
+    t = RT.regime_gap_table(default, implied, study, "ma_dqn")
     b = t.body
     assert t.name == "regime_gap_ma_dqn" and "MA-DQN" in t.title
     assert list(b.index) == ["M3_N5_HDB", "M3_N10_HDB", "M3_N5_MDB", "mean"]
@@ -195,16 +198,16 @@ def test_regime_gap_table_cells_dash_and_mean_row(default, implied, study):
 
 
 def test_regime_gap_table_single_runs_and_unpublished_method(default, implied, study):
-    b = G.regime_gap_table(default, implied, study, "greedy").body
+    b = RT.regime_gap_table(default, implied, study, "greedy").body
     assert list(b.index) == ["M3_N5_HDB", "mean"]
     assert b.loc["M3_N5_HDB"].tolist() == [DASH, "5.00", "5.00"]  # no ± for one run
-    t = G.regime_gap_table(default, implied, study, "sa_dqn")  # ran nowhere
+    t = RT.regime_gap_table(default, implied, study, "sa_dqn")  # ran nowhere
     assert list(t.body.index) == ["mean"] and t.body.loc["mean"].tolist() == [DASH] * 3
     check_latex(t.to_latex())
 
 
 def test_regime_gap_summary_values_and_ci(default, implied, study):
-    s = G.regime_gap_summary(default, implied, study, ["ma_dqn", "greedy"])
+    s = RD.regime_gap_summary(default, implied, study, ["ma_dqn", "greedy"])
     assert list(zip(s["method"], s["regime"], strict=True)) == [
         (m, r) for m in ("ma_dqn", "greedy") for r in ("study", "default", "implied")
     ]
@@ -222,7 +225,7 @@ def test_regime_gap_summary_values_and_ci(default, implied, study):
     assert r.loc[("greedy", "study"), "cases"] == 0 and np.isnan(
         r.loc[("greedy", "study"), "gap_percent_mean"]
     )
-    t = G.regime_gap_summary_table(s)
+    t = RT.regime_gap_summary_table(s)
     assert t.body.shape == (6, 5)
     assert t.body.iloc[0, 3] == DASH or "\u2013" in t.body.iloc[0, 3]
     assert t.body.loc[("Greedy", "study (published)")].iloc[2] == DASH
@@ -232,7 +235,7 @@ def test_regime_gap_summary_values_and_ci(default, implied, study):
 
 # --- the fit ------------------------------------------------------------------------------------
 def test_regime_fit_table_counts_and_order(residuals):
-    t = G.regime_fit_table(residuals, tolerance=0.01)
+    t = RT.regime_fit_table(residuals, tolerance=0.01)
     b = t.body
     assert list(b.index)[:3] == ["M3_N5_HDB", "M3_N10_HDB", "M3_N5_MDB"]
     last = b.iloc[-1]
@@ -249,14 +252,14 @@ def test_regime_fit_table_counts_and_order(residuals):
     ]
     assert b.loc["M3_N5_MDB", b.columns[5]] == "no"
     # a CSV's bools come back as strings or bools: both count
-    t2 = G.regime_fit_table(residuals.assign(within_tolerance=["False", "True", "True"]))
+    t2 = RT.regime_fit_table(residuals.assign(within_tolerance=["False", "True", "True"]))
     assert t2.body.iloc[-1, 5] == "2 of 3"
     check_latex(t.to_latex())
     check_markdown(t.to_markdown())
 
 
 def test_regime_parameters_table(fit):
-    t = G.regime_parameters_table(fit)
+    t = RT.regime_parameters_table(fit)
     d = t.data
     assert (
         d["kind"].tolist() == ["demand multiplier"] * 4 + ["route length"] + ["implied price"] * 2
@@ -270,14 +273,14 @@ def test_regime_parameters_table(fit):
     check_html(t.to_html())
     # no price supplier: no price rows
     bare = dict(fit, parameters=dict(fit["parameters"], price_supplier=None, prices={}))
-    assert "implied price" not in set(G.regime_parameters(bare)["kind"])
+    assert "implied price" not in set(RD.regime_parameters(bare)["kind"])
 
 
 def test_regime_notes_are_valid_rst(fit, residuals):
     from docutils import nodes
     from docutils.core import publish_doctree
 
-    rst = G.regime_notes(fit, residuals)
+    rst = RP.regime_notes(fit, residuals)
     check_rst(rst)
     page = rst_to_html(rst)
     assert 'class="system-message"' not in page
@@ -297,7 +300,7 @@ def test_regime_notes_are_valid_rst(fit, residuals):
     assert "Coordinate descent" in rst
     # every case within: still valid, says so
     check_rst(
-        G.regime_notes(
+        RP.regime_notes(
             dict(fit, source="config", method=None), residuals.assign(within_tolerance=True)
         )
     )
@@ -307,7 +310,7 @@ def test_regime_notes_are_valid_rst(fit, residuals):
 def test_regime_profit_figure_panels_and_lines(default, implied, study):
     import matplotlib.pyplot as plt
 
-    fig = G.regime_profit_figure(default, implied, study)
+    fig = RF.regime_profit_figure(default, implied, study)
     assert len(fig.axes) == 2  # M = 3 x (HDB, MDB)
     for ax in fig.axes:
         assert len(ax.get_lines()) == 3
@@ -315,7 +318,7 @@ def test_regime_profit_figure_panels_and_lines(default, implied, study):
     assert "N" in fig.axes[0].get_xlabel()
     assert [a.get_title() for a in fig.axes] == ["M = 3, HDB", "M = 3, MDB"]
     plt.close(fig)
-    fig = G.regime_profit_figure(default, implied, None)  # no study: two series
+    fig = RF.regime_profit_figure(default, implied, None)  # no study: two series
     assert all(len(ax.get_lines()) == 2 for ax in fig.axes)
     plt.close(fig)
 
@@ -323,7 +326,7 @@ def test_regime_profit_figure_panels_and_lines(default, implied, study):
 def test_regime_fit_figure(residuals, fit):
     import matplotlib.pyplot as plt
 
-    fig = G.regime_fit_figure(residuals, fit)
+    fig = RF.regime_fit_figure(residuals, fit)
     left, right = fig.axes
     assert len(left.get_lines()) == 3  # zero line, before, after
     assert len(left.patches) == 1  # the tolerance band

@@ -22,17 +22,14 @@ from deepdispatch.evaluate import load_study
 from deepdispatch.inputs.calibrate import RegimeBuilder, aircraft_bounds
 from deepdispatch.inputs.regime import load_fit
 from deepdispatch.logs import script_logging
-from deepdispatch.report.regime import (
-    regime_fit_figure,
+from deepdispatch.report.regime_figures import regime_fit_figure, regime_profit_figure
+from deepdispatch.report.regime_frames import regime_gap_summary, regime_gaps
+from deepdispatch.report.regime_page import regime_notes, regime_readme_markdown
+from deepdispatch.report.regime_tables import (
     regime_fit_table,
-    regime_gap_summary,
     regime_gap_summary_table,
     regime_gap_table,
-    regime_gaps,
-    regime_notes,
     regime_parameters_table,
-    regime_profit_figure,
-    regime_readme_markdown,
 )
 from deepdispatch.report.render import write_table
 from deepdispatch.report.rst import rst_to_html

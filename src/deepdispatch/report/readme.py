@@ -3,7 +3,7 @@
 A block sits between ``<!-- {name}:start -->`` and ``<!-- {name}:end -->`` in README.md;
 :func:`replace_block` rewrites only what is between the markers (``status``: the default
 run, :func:`status_markdown`; ``study_regime``: the regime's target,
-:func:`deepdispatch.report.regime.regime_readme_markdown`).
+:func:`deepdispatch.report.regime_page.regime_readme_markdown`).
 """
 
 from __future__ import annotations
