@@ -10,8 +10,9 @@ import pandas as pd
 import pytest
 
 from deepdispatch import registry
-from deepdispatch.report.learning import TITLE, learning_frame, learning_section, training_frame
-from deepdispatch.report.stochastic import stochastic_notes
+from deepdispatch.report.learning import learning_frame, training_frame
+from deepdispatch.report.stochastic_page import LEARNING_TITLE as TITLE
+from deepdispatch.report.stochastic_page import learning_section, stochastic_notes
 from deepdispatch.stochastic.summary import summary_frame
 
 PROFITS = {  # case -> method -> profit per day (3 days)

@@ -11,7 +11,9 @@
 # from the summary and the sweep where each method stands (the report's page, category
 # "7 Uncertain demand", and the README's block).
 # Target: `snakemake --cores 2 stochastic`.
-# Library: src/deepdispatch/stochastic/, src/deepdispatch/report/stochastic.py; scripts:
+# Library: src/deepdispatch/stochastic/, src/deepdispatch/report/stochastic_stats.py (the
+# numbers), src/deepdispatch/report/stochastic_page.py (the page and the README block, from
+# src/deepdispatch/report/templates/stochastic_*.j2); scripts:
 # workflow/scripts/stochastic_*.py, workflow/scripts/report_stochastic.py.
 # Uses CASE_IDS and SEEDS of common.smk (included first by the Snakefile) and caption() of
 # helpers/report.smk (included by report.smk, before this file).
@@ -412,7 +414,7 @@ rule stochastic_figures:
 
 # The stage's page of the report and the README's block (scripts/update_readme_status.py):
 # where each method stands, stated from the summary (and the sweep's regret per demand
-# model) by deepdispatch.report.stochastic.
+# model) by deepdispatch.report.stochastic_page, from deepdispatch.report.stochastic_stats.
 STOCH_TRAINING = training_records(STOCH, STOCH_CASES, SEEDS)  # (method, seed, case, record)
 
 

@@ -4,9 +4,10 @@ input: summary (results/tables/stochastic_summary.csv), table (results/tables/st
 the per-day rows), sweep (results/tables/stochastic_sweep.csv; an empty list when no sweep
 case is configured), training (the records of the trained methods' training runs). params:
 days (configured test days per case), demand (the main run's demand model, config
-``stochastic.demand``), training ((method, seed, case) of each training input, in order). output: notes (reST, deepdispatch.report.stochastic.stochastic_notes),
-notes_html (the same page as HTML, the report's item), readme (Markdown, stochastic_readme_markdown; scripts/update_readme_status.py copies it
-into README.md).
+``stochastic.demand``), training ((method, seed, case) of each training input, in order).
+output: notes (reST, deepdispatch.report.stochastic_page.stochastic_notes), notes_html (the
+same page as HTML, the report's item), readme (Markdown, stochastic_readme_markdown;
+scripts/update_readme_status.py copies it into README.md).
 """
 
 from pathlib import Path
@@ -16,12 +17,11 @@ import pandas as pd
 from deepdispatch.logs import script_logging
 from deepdispatch.report.learning import learning_frame, training_frame
 from deepdispatch.report.rst import rst_to_html
-from deepdispatch.report.stochastic import (
+from deepdispatch.report.stochastic_page import stochastic_notes, stochastic_readme_markdown
+from deepdispatch.report.stochastic_stats import (
     method_stats,
     read_summary,
     read_sweep,
-    stochastic_notes,
-    stochastic_readme_markdown,
     target_verdicts,
 )
 

@@ -8,10 +8,10 @@ realised profit) against the re-optimisers (``mpc``, ``mpc_saa``), on the same t
 - :func:`learning_frame`: one row per method over the cases it ran on: the mean % of
   hindsight, the paired difference to MPC per case (its mean over cases, and the cases
   whose 95% interval lies above or below zero), the same to MPC-SAA on the cases both ran
-  on, the mean decision time per step and the mean training seconds per case;
-- :func:`learning_section`: the page's section, every number read from that frame.
+  on, the mean decision time per step and the mean training seconds per case.
 
-Every method that ran is kept in the table, those that lose included.
+Every method that ran is kept in the frame, those that lose included. The page's section
+stated from it: :func:`deepdispatch.report.stochastic_page.learning_section`.
 """
 
 from __future__ import annotations
@@ -24,12 +24,10 @@ import numpy as np
 import pandas as pd
 
 from deepdispatch import registry
-from deepdispatch.report import rst
 from deepdispatch.stochastic.summary import summary_frame
 
-__all__ = ["TITLE", "LEARNING_COLUMNS", "training_frame", "learning_frame", "learning_section"]
+__all__ = ["REOPTIMISERS", "LEARNERS", "LEARNING_COLUMNS", "training_frame", "learning_frame"]
 
-TITLE = "Does learning beat re-optimisation?"
 REOPTIMISERS = registry.names("stochastic", family="online_optimiser", trained=False)  # mpc, mpc_saa
 LEARNERS = registry.names("stochastic", trained=True)
 LEARNING_COLUMNS = ["method", "cases", "pct_mean", "vs_mpc", "above_mpc", "below_mpc", "saa_cases", "vs_saa",
@@ -90,49 +88,3 @@ def learning_frame(table: pd.DataFrame, training: pd.DataFrame | None = None) ->
                      "step_ms": 1000 * float(pd.to_numeric(g["decision_seconds_mean"], errors="coerce").mean()),
                      "train_seconds": secs})
     return pd.DataFrame(rows, columns=LEARNING_COLUMNS)
-
-
-def _num(x: float, fmt: str) -> str:
-    return format(x, fmt) if np.isfinite(x) else "-"
-
-
-def _verdict(r) -> str:
-    name = registry.label(r.method)
-    if not np.isfinite(r.vs_mpc):
-        return f"{name}: no MPC rows on its cases."
-    text = (f"{name}: {r.pct_mean:.2f}% of hindsight on {r.cases} case(s), {r.vs_mpc:+,.2f} $/day against MPC; "
-            f"ahead with its 95% interval on {r.above_mpc}, behind on {r.below_mpc}")
-    if r.saa_cases:
-        text += (f"; {r.vs_saa:+,.2f} $/day against MPC-SAA on its {r.saa_cases} case(s), ahead on "
-                 f"{r.above_saa}, behind on {r.below_saa}")
-    return text + "."
-
-
-def learning_section(frame: pd.DataFrame) -> list[str]:
-    """The page's section (reST lines) from :func:`learning_frame`; empty without rows."""
-    if frame.empty:
-        return []
-    lines = rst.section(TITLE)
-    lines += [rst.cell(
-        "The methods that learn (a trained network, or MPC's forecast learned from the profit it realises on "
-        "training days, never on a test day) against re-optimisation on the same days. Differences are paired "
-        "per day, in dollars per day: the mean over cases of each case's mean, and the cases whose 95% interval "
-        "lies above or below zero; against MPC-SAA on the cases MPC-SAA ran on. Decision: the mean wall time of "
-        "one step's decision. Training: the mean over cases of the seconds of each case's training run, from the "
-        "run's own record (a seeded method: the mean over its seeds)."), ""]
-    lines += rst.list_table(
-        ["method", "cases", "% of hindsight", "vs MPC ($/day)", "ahead / behind MPC", "vs MPC-SAA ($/day)",
-         "ahead / behind MPC-SAA", "decision (ms/step)", "training (s/case)"],
-        [[rst.cell(registry.label(r.method)), str(r.cases), _num(r.pct_mean, ".2f"),
-          "-" if r.method == "mpc" else _num(r.vs_mpc, "+,.2f"),
-          "-" if r.method == "mpc" else f"{r.above_mpc} / {r.below_mpc}",
-          _num(r.vs_saa, "+,.2f") if r.saa_cases else "-",
-          f"{r.above_saa} / {r.below_saa} of {r.saa_cases}" if r.saa_cases else "-",
-          _num(r.step_ms, ".1f"), _num(r.train_seconds, ".1f")] for r in frame.itertuples()])
-    learners = [r for r in frame.itertuples() if r.method in LEARNERS]
-    lines += [*rst.bullets([rst.cell(_verdict(r)) for r in learners]), ""]
-    ahead = [registry.label(r.method) for r in learners if np.isfinite(r.vs_mpc) and r.vs_mpc > 0
-             and r.above_mpc > r.below_mpc]
-    lines += [rst.cell("Ahead of MPC on average and on more cases than behind: "
-                       + (", ".join(ahead) if ahead else "none of them") + "."), ""]
-    return lines
