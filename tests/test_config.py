@@ -185,3 +185,28 @@ def test_code_fingerprint_follows_the_imported_library_code_only(tmp_path):
     assert code_fingerprint(script, pkg) == before
     (pkg / "c.py").write_text("X = 2\n")
     assert code_fingerprint(script, pkg) != before
+
+
+def test_code_fingerprint_covers_the_templates_a_module_renders(tmp_path):
+    """A page template is code of the module that names it (and the templates it includes):
+    changing one changes the digest of a script that imports that module, and of no other."""
+    from deepdispatch.provenance import code_fingerprint
+
+    pkg = tmp_path / "deepdispatch"
+    (pkg / "report" / "templates").mkdir(parents=True)
+    (pkg / "__init__.py").write_text("")
+    (pkg / "report" / "__init__.py").write_text("")
+    (pkg / "report" / "page.py").write_text('PAGE = "page.rst.j2"\n')
+    (pkg / "report" / "other.py").write_text('X = "not a template"\n')
+    (pkg / "report" / "templates" / "page.rst.j2").write_text('Title\n{% include "part.rst.j2" %}\n')
+    (pkg / "report" / "templates" / "part.rst.j2").write_text("Words.\n")
+    (pkg / "report" / "templates" / "unused.rst.j2").write_text("Unused.\n")
+    page, other = tmp_path / "page_script.py", tmp_path / "other_script.py"
+    page.write_text("from deepdispatch.report import page\n")
+    other.write_text("from deepdispatch.report import other\n")
+    before = code_fingerprint(page, pkg), code_fingerprint(other, pkg)
+    (pkg / "report" / "templates" / "unused.rst.j2").write_text("Changed.\n")
+    assert (code_fingerprint(page, pkg), code_fingerprint(other, pkg)) == before
+    (pkg / "report" / "templates" / "part.rst.j2").write_text("Other words.\n")
+    assert code_fingerprint(page, pkg) != before[0]
+    assert code_fingerprint(other, pkg) == before[1]

@@ -14,8 +14,12 @@ them, so a module imported inside a function counts too), and each rule passes i
 script as the param ``code``: a change to one of those modules changes the param, and
 Snakemake reruns the rule's jobs and what depends on them, and no other rule. What counts
 as a change is the code: each module's syntax tree without its docstrings, so a change to
-comments, docstrings or formatting alone reruns nothing. Data files of the package (the
-JSON Schemas under ``schemas/``) validate inputs and are not part of it.
+comments, docstrings or formatting alone reruns nothing. The report's page templates are
+code too: a module that names a template (a string constant ending in ``.j2``, a file of
+the ``templates/`` folder beside the module) adds the template's text to the digest, with
+the templates it includes, imports or extends, so that a change of a page's wording
+reruns the rule that writes the page. Data files of the package (the JSON Schemas under
+``schemas/``) validate inputs and are not part of it.
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ import ast
 import functools
 import hashlib
 import os
+import re
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -32,6 +37,8 @@ __all__ = ["workflow_path", "code_fingerprint", "code_param", "imported_modules"
 
 PACKAGE = "deepdispatch"
 PACKAGE_DIR = Path(__file__).resolve().parent
+TEMPLATE_SUFFIX = ".j2"
+_TEMPLATE_REFS = re.compile(r"""{%-?\s*(?:include|import|extends|from)\s+["']([^"']+)["']""")
 
 
 def workflow_path(basedir: str | os.PathLike, *parts: str, cwd: str | os.PathLike | None = None) -> Path:
@@ -108,26 +115,49 @@ def _strip_docstrings(tree: ast.AST) -> ast.AST:
     return tree
 
 
-def _module_facts(path: Path, name: str) -> tuple[frozenset[str], str]:
-    """(what module ``name`` at ``path`` imports, the digest of its code), parsed once per
-    text of the file in a process."""
+def _module_facts(path: Path, name: str) -> tuple[frozenset[str], str, frozenset[str]]:
+    """(what module ``name`` at ``path`` imports, the digest of its code, the templates it
+    names), parsed once per text of the file in a process."""
     return _parse_module(path.read_text(), name, path.name == "__init__.py")
 
 
 @functools.cache
-def _parse_module(text: str, name: str, is_package: bool) -> tuple[frozenset[str], str]:
+def _parse_module(text: str, name: str, is_package: bool) -> tuple[frozenset[str], str, frozenset[str]]:
     tree = ast.parse(text)
     imports = frozenset(_imports(tree, name, is_package))
+    templates = frozenset(
+        node.value for node in ast.walk(tree)
+        if isinstance(node, ast.Constant) and isinstance(node.value, str)
+        and node.value.endswith(TEMPLATE_SUFFIX) and "/" not in node.value and " " not in node.value)
     code = ast.dump(_strip_docstrings(tree), include_attributes=False)
-    return imports, hashlib.sha256(code.encode()).hexdigest()
+    return imports, hashlib.sha256(code.encode()).hexdigest(), templates
+
+
+def _template_texts(folder: Path, names: frozenset[str]) -> dict[str, str]:
+    """{name: text} of the templates ``names`` of ``folder`` and those they include, import
+    or extend; a name with no file is left out (a string that only looks like one)."""
+    out: dict[str, str] = {}
+    todo = sorted(names)
+    while todo:
+        name = todo.pop()
+        path = folder / name
+        if name in out or not path.is_file():
+            continue
+        out[name] = path.read_text()
+        todo.extend(_TEMPLATE_REFS.findall(out[name]))
+    return dict(sorted(out.items()))
 
 
 def code_fingerprint(script: str | os.PathLike, package_dir: str | os.PathLike = PACKAGE_DIR) -> str:
     """Digest (16 hex digits) of the code of every ``deepdispatch`` module ``script``
-    imports (:func:`imported_modules`), comments, docstrings and formatting left out."""
+    imports (:func:`imported_modules`), comments, docstrings and formatting left out, and
+    of the text of every template those modules render."""
     h = hashlib.sha256()
     for name, path in imported_modules(script, package_dir).items():
-        h.update(f"{name}:{_module_facts(path, name)[1]}\n".encode())
+        _, digest, templates = _module_facts(path, name)
+        h.update(f"{name}:{digest}\n".encode())
+        for template, text in _template_texts(path.parent / "templates", templates).items():
+            h.update(f"{name}:{template}:{hashlib.sha256(text.encode()).hexdigest()}\n".encode())
     return h.hexdigest()[:16]
 
 
