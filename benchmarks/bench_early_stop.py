@@ -1,26 +1,33 @@
-"""What stopping a DQN training early would keep: traces of full runs, and stopping rules on them.
+"""What stopping a DQN training early, or evaluating it less often, would keep: traces of full
+runs, and the rules on them.
 
 A greedy evaluation never changes training (no random numbers, its own environment) and a
 stopped run is the full run cut short: the exploration and team-spirit schedules are
 fractions of the planned timesteps, not of the timesteps run. So the network that keep-best
 keeps under an early-stopping rule is the best of the full run's evaluations up to the
 point where the rule stops, and one full run per (case, seed) answers every rule exactly:
-its gap and the CPU seconds it would have taken.
+its gap and the CPU seconds it would have taken. The same holds for evaluating every k-th
+episode instead of every one: the network kept is the best of those evaluations (and of
+the one after training), and the CPU saved is what the skipped evaluations cost.
 
-Two steps:
+Traces come from one of two steps:
 
 ``run``
     Full trainings of the profile (as the pipeline trains them, from the optimum's initial
     placement), ``--jobs`` at a time, one torch thread each. Writes ``OUT/runs.csv`` (one
     row per run: optimum, profit, CPU seconds, timesteps) and ``OUT/evals/{method}/seed{S}/
     {case}.csv`` (every evaluation: episode, timesteps, greedy profit, CPU seconds).
+``collect``
+    The same two files from a finished pipeline run (its ``results/``): every training run's
+    ``evaluations.csv`` and ``hyperparameters.json``; a run's CPU seconds are those of its
+    last evaluation (the training itself, without the job's start and the files written).
 ``rules``
     Reads those files and prints, per rule ``(start, patience)`` (stop at the first
     evaluation past ``start`` x the planned timesteps after which ``patience`` evaluations
     in a row have not beaten the best), the mean gap over runs, the worst case's mean gap
     over seeds, the worst run, the runs whose gap grew, and the CPU seconds kept, beside
-    the full runs (``rule = full``); ``--by-n`` splits the runs by fleet size. ``--out``
-    writes the table as CSV.
+    the full runs (``rule = full``); ``--every K ...`` adds the rules "evaluate every K-th
+    episode"; ``--by-n`` splits the runs by fleet size. ``--out`` writes the table as CSV.
 
 Usage::
 
@@ -28,11 +35,14 @@ Usage::
         --seeds 0 1 2 --jobs 2 --out /tmp/es
     python benchmarks/bench_early_stop.py rules /tmp/es --starts 0.5 0.6 0.7 \\
         --patience 50 100 200 400
+    python benchmarks/bench_early_stop.py collect results --methods ma_dqn --out /tmp/es_run
+    python benchmarks/bench_early_stop.py rules /tmp/es_run --starts --patience --every 2 3 4
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -110,6 +120,48 @@ def run(args: argparse.Namespace) -> None:
                            for k, v in row.items()), flush=True)
 
 
+def collect(args: argparse.Namespace) -> None:
+    from deepdispatch.instance import load_instance
+    from deepdispatch.plans import read_plan, replay_plan
+
+    src, out = Path(args.results), Path(args.out)
+    rows, optimum = [], {}
+    for method in args.methods:
+        for trace in sorted((src / "train" / method).glob("seed*/*/evaluations.csv")):
+            case, seed = trace.parent.name, int(trace.parent.parent.name.removeprefix("seed"))
+            record = json.loads((trace.parent / "hyperparameters.json").read_text())
+            if case not in optimum:
+                inst = load_instance(src / "instances" / f"{case}.json")
+                optimum[case] = replay_plan(inst, read_plan(src / "plans" / "opt" / f"{case}.csv",
+                                                            inst)).profit
+            evals = pd.read_csv(trace)
+            dest = out / "evals" / method / f"seed{seed}" / f"{case}.csv"
+            dest.parent.mkdir(parents=True, exist_ok=True)
+            evals.to_csv(dest, index=False)
+            opt = optimum[case]
+            rows.append({"method": method, "case": case, "seed": seed, "opt": opt,
+                         "profit": record["profit"], "gap": (opt - record["profit"]) / opt,
+                         "timesteps": record["timesteps"], "episodes": record["episodes_trained"],
+                         "best_episode": record["best_episode"],
+                         "cpu_seconds": float(evals["cpu_seconds"].iloc[-1]),
+                         "train_seconds": record["train_seconds"]})
+    if not rows:
+        raise SystemExit(f"{src}: no train/<method>/seed*/<case>/evaluations.csv for {args.methods}")
+    out.mkdir(parents=True, exist_ok=True)
+    pd.DataFrame(rows, columns=RUN_COLUMNS).to_csv(out / "runs.csv", index=False)
+    print(f"{len(rows)} runs -> {out / 'runs.csv'}")
+
+
+def every_outcome(evals: pd.DataFrame, every: int) -> tuple[float, float]:
+    """(kept value, CPU seconds saved) of evaluating every ``every``-th episode only: the best
+    of the evaluations at episodes divisible by ``every`` and of the last row (the evaluation
+    after training), and the CPU seconds of the evaluations skipped (``eval_seconds``)."""
+    kept = (evals["episode"] % every == 0).to_numpy().copy()
+    kept[-1] = True
+    skipped = float(evals.loc[~kept, "eval_seconds"].sum())
+    return float(evals.loc[kept, "value"].max()), skipped
+
+
 def stop_outcome(evals: pd.DataFrame, total: int, start: float, patience: int) -> tuple[float, float]:
     """(kept value, CPU seconds) of a run stopped by the rule: at the first evaluation at or
     past ``start`` x ``total`` timesteps after which the last ``patience`` evaluations have
@@ -135,12 +187,17 @@ def rules(args: argparse.Namespace) -> None:
     src = Path(args.dir)
     runs = pd.read_csv(src / "runs.csv")
     out_rows = []
-    for (start, patience) in [(None, None)] + [(s, p) for s in args.starts for p in args.patience]:
+    rule_list = ([(None, None)] + [(s, p) for s in args.starts for p in args.patience]
+                 + [("every", k) for k in args.every])
+    for (start, patience) in rule_list:
         rows = []
         for r in runs.itertuples():
             evals = pd.read_csv(src / "evals" / r.method / f"seed{r.seed}" / f"{r.case}.csv")
             if start is None:
                 kept, cpu = r.profit, r.cpu_seconds
+            elif start == "every":
+                kept, saved = every_outcome(evals, patience)
+                cpu = r.cpu_seconds - saved
             else:
                 kept, cpu = stop_outcome(evals, int(r.timesteps), start, patience)
                 # the run's CPU beyond its last evaluation (saving the files, the final plan)
@@ -154,7 +211,8 @@ def rules(args: argparse.Namespace) -> None:
             per_case = d.groupby("case")["gap"].mean()
             out_rows.append({
                 "method": method, "cases": group,
-                "rule": "full" if start is None else f"start {start:g}, patience {patience}",
+                "rule": ("full" if start is None else f"evaluate every {patience} episodes"
+                         if start == "every" else f"start {start:g}, patience {patience}"),
                 "runs": len(d), "mean_gap_pct": 100 * d["gap"].mean(),
                 "worst_case_mean_pct": 100 * per_case.max(), "worst_case": per_case.idxmax(),
                 "worst_run_pct": 100 * d["gap"].max(),
@@ -194,10 +252,17 @@ def main() -> None:
     r.add_argument("--jobs", type=int, default=2)
     r.add_argument("--out", required=True, help="folder of runs.csv and evals/ (runs there are kept)")
     r.set_defaults(func=run)
-    q = sub.add_parser("rules", help="stopping rules on the traces of `run`")
+    c = sub.add_parser("collect", help="the traces of a finished pipeline run's trainings")
+    c.add_argument("results", help="the run's results/ folder")
+    c.add_argument("--methods", nargs="+", default=["ma_dqn"])
+    c.add_argument("--out", required=True, help="folder of runs.csv and evals/")
+    c.set_defaults(func=collect)
+    q = sub.add_parser("rules", help="stopping and evaluation rules on the traces of `run` or `collect`")
     q.add_argument("dir")
-    q.add_argument("--starts", nargs="+", type=float, default=[0.5, 0.6, 0.7])
-    q.add_argument("--patience", nargs="+", type=int, default=[50, 100, 200, 400])
+    q.add_argument("--starts", nargs="*", type=float, default=[0.5, 0.6, 0.7])
+    q.add_argument("--patience", nargs="*", type=int, default=[50, 100, 200, 400])
+    q.add_argument("--every", nargs="*", type=int, default=[],
+                   help="rules 'evaluate every K-th episode' (needs eval_seconds in the traces)")
     q.add_argument("--by-n", action="store_true", help="one row per fleet size N as well as rule")
     q.add_argument("--out", help="CSV of the table")
     q.add_argument("--markdown", help="Markdown file of the table")

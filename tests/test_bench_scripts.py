@@ -83,6 +83,19 @@ def test_stop_outcome_is_the_best_before_the_rule_stops():
     assert bench_early_stop.stop_outcome(evals, 80, 0.75, 3) == (5.0, 8.0)
 
 
+def test_every_outcome_keeps_the_best_evaluated_episode_and_the_last():
+    evals = pd.DataFrame({"episode": [1, 2, 3, 4, 5, 5], "value": [1.0, 2.0, 9.0, 3.0, 1.0, 4.0],
+                          "eval_seconds": [0.1, 0.2, 0.3, 0.4, 0.5, 0.6]})
+    # every episode: the best of all rows
+    assert bench_early_stop.every_outcome(evals, 1) == (9.0, 0.0)
+    # every 2nd: episodes 2 and 4, and the evaluation after training (last row); 1, 3, 5 skipped
+    value, saved = bench_early_stop.every_outcome(evals, 2)
+    assert value == 4.0 and saved == pytest.approx(0.9)
+    # every 4th: episode 4 and the last row
+    value, saved = bench_early_stop.every_outcome(evals, 4)
+    assert value == 4.0 and saved == pytest.approx(1.1)
+
+
 def test_learning_methods_are_compared_with_mpc_day_by_day():
     rows = []
     for s, (mpc, tuned, h) in enumerate([(90.0, 95.0, 100.0), (80.0, 86.0, 100.0), (70.0, 73.0, 80.0)]):
