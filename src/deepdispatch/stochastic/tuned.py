@@ -16,8 +16,8 @@ parameter.
 The training days are the run seed's training-stream days, as ``ma_dqn_stoch``'s
 (:func:`~deepdispatch.stochastic.trained.stochastic_days`), never a possible test day. A
 run's record (``results/stochastic/train/mpc_tuned/seed{seed}/{case}/hyperparameters.json``)
-holds the kept scale, the grid and every scale's mean profit on the training days, the
-seed, the placement and the CPU seconds.
+holds the kept scale, the grid, every scale's mean profit on the training days and its
+profit on each of them, the seed, the placement and the CPU seconds.
 """
 
 from __future__ import annotations
@@ -49,13 +49,16 @@ FORECAST_SCALES = tuple(DEFAULTS[METHOD]["scales"])  # the grid (1.0 is mpc itse
 @dataclass(frozen=True)
 class ForecastTuning:
     """What :func:`tune_forecast` found: the kept ``scale``, the grid ``scales`` and the
-    mean profit of each on the training days (``profits``), their number, CPU seconds."""
+    mean profit of each on the training days (``profits``), their number, CPU seconds, and
+    each scale's profit on each day (``day_profits``, scales x days: what a smaller grid or
+    fewer days would have kept can be read from it)."""
 
     scale: float
     scales: tuple[float, ...]
     profits: tuple[float, ...]
     days: int
     seconds: float
+    day_profits: tuple[tuple[float, ...], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -81,16 +84,18 @@ def tune_forecast(mean: Instance, placement: np.ndarray, days: Sequence[Instance
         raise ValueError(f"{METHOD} needs at least one scale and one training day")
     t0 = time.process_time()
     resolver = FlowResolver(mean, 1, time_limit_s=time_limit_s, threads=threads, seed=seed)
-    profits = []
+    profits, day_profits = [], []
     for scale in scales:
         policy = TunedMPCPolicy(mean, scale, resolver=resolver)
         runs = [run_online(day, policy, placement) for day in days]
         bad = [r.status for r in runs if r.status != "ok"]
         if bad:
             raise RuntimeError(f"{METHOD} on {mean.case}: a training day's solve ended {bad[0]}")
+        day_profits.append(tuple(round(float(r.profit), 6) for r in runs))
         profits.append(float(np.mean([r.profit for r in runs])))
     best = max(range(len(scales)), key=lambda i: (round(profits[i], 6), -abs(scales[i] - 1.0)))
-    return ForecastTuning(scales[best], scales, tuple(profits), len(days), time.process_time() - t0)
+    return ForecastTuning(scales[best], scales, tuple(profits), len(days), time.process_time() - t0,
+                          tuple(day_profits))
 
 
 def train_forecast(mean: Instance, seed: int, placement: np.ndarray, out_dir: str | Path | None = None, *,
