@@ -79,3 +79,29 @@ def test_a_record_without_its_seconds_is_named(tmp_path):
     f.write_text("{}")
     with pytest.raises(ValueError, match="hyperparameters.json: key 'train_seconds' missing"):
         training_frame([("mpc_tuned", 0, "M3_N5_HDB", f)])
+
+
+def test_the_sweep_table_gives_each_learner_s_lead_per_demand_model():
+    from deepdispatch.report.learning import learning_sweep_frame
+    from deepdispatch.stochastic.summary import sweep_frame
+
+    table = _table()
+    nb = table.assign(demand="nb_k2_sigma0.0")
+    # under NB k = 2 MPC-SAA earns 99 a day on M3_N5_HDB: mpc_tuned (96, 97, 98) falls behind it
+    nb.loc[nb["method"].eq("mpc_saa"), "profit"] = 99.0
+    sweep = sweep_frame(pd.concat([table, nb], ignore_index=True), ["M3_N5_HDB", "M4_N10_MDB"])
+    frame = learning_sweep_frame(sweep)
+    assert list(frame["demand"].unique()) == ["poisson", "nb_k2_sigma0.0"]  # least dispersed first
+    tuned = frame[frame["method"] == "mpc_tuned"].set_index("demand")
+    # % of hindsight: M3_N5_HDB 97 (mpc 92, mpc_saa 95 / 99), M4_N10_MDB 95 (mpc 95)
+    assert tuned.loc["poisson", "vs_mpc_points"] == pytest.approx((5.0 + 0.0) / 2)
+    assert tuned.loc["poisson", "vs_saa_points"] == pytest.approx(2.0)
+    assert tuned.loc["nb_k2_sigma0.0", "vs_saa_points"] == pytest.approx(-2.0)
+    assert tuned.loc["poisson", "cases"] == 2 and tuned.loc["poisson", "pct_mean"] == pytest.approx(96.0)
+    text = "\n".join(learning_section(learning_frame(table), frame))
+    assert "Under more dispersed demand (the dispersion sweep, 2 case(s))" in text
+    assert "+2.50 / +2.00" in text and "+2.50 / -2.00" in text
+    assert "Ahead of MPC-SAA under every demand model of the sweep: none of them." in text
+    assert learning_sweep_frame(None).empty
+    notes = stochastic_notes(summary_frame(table), sweep, learning_frame(table))
+    assert "Under more dispersed demand" in notes

@@ -8,7 +8,11 @@ realised profit) against the re-optimisers (``mpc``, ``mpc_saa``), on the same t
 - :func:`learning_frame`: one row per method over the cases it ran on: the mean % of
   hindsight, the paired difference to MPC per case (its mean over cases, and the cases
   whose 95% interval lies above or below zero), the same to MPC-SAA on the cases both ran
-  on, the mean decision time per step and the mean training seconds per case.
+  on, the mean decision time per step and the mean training seconds per case;
+- :func:`learning_sweep_frame`: the same question under each demand model of the
+  dispersion sweep: per learning method and demand model, its mean % of hindsight over
+  the sweep's cases and its lead over MPC and MPC-SAA in points of % of hindsight (the
+  mean over the cases both ran on of the per-case difference).
 
 Every method that ran is kept in the frame, those that lose included. The page's section
 stated from it: :func:`deepdispatch.report.stochastic_page.learning_section`.
@@ -26,12 +30,15 @@ import pandas as pd
 from deepdispatch import registry
 from deepdispatch.stochastic.summary import summary_frame
 
-__all__ = ["REOPTIMISERS", "LEARNERS", "LEARNING_COLUMNS", "training_frame", "learning_frame"]
+__all__ = ["REOPTIMISERS", "LEARNERS", "LEARNING_COLUMNS", "SWEEP_LEARNING_COLUMNS", "training_frame",
+           "learning_frame", "learning_sweep_frame"]
 
 REOPTIMISERS = registry.names("stochastic", family="online_optimiser", trained=False)  # mpc, mpc_saa
 LEARNERS = registry.names("stochastic", trained=True)
 LEARNING_COLUMNS = ["method", "cases", "pct_mean", "vs_mpc", "above_mpc", "below_mpc", "saa_cases", "vs_saa",
                     "above_saa", "below_saa", "step_ms", "train_seconds"]
+SWEEP_LEARNING_COLUMNS = ["method", "demand", "dispersion", "cases", "pct_mean", "vs_mpc_points",
+                          "vs_saa_points"]
 
 
 def training_frame(records: Sequence[tuple[str, int, str, str | Path]]) -> pd.DataFrame:
@@ -88,3 +95,37 @@ def learning_frame(table: pd.DataFrame, training: pd.DataFrame | None = None) ->
                      "step_ms": 1000 * float(pd.to_numeric(g["decision_seconds_mean"], errors="coerce").mean()),
                      "train_seconds": secs})
     return pd.DataFrame(rows, columns=LEARNING_COLUMNS)
+
+
+def _lead(pct: pd.DataFrame, method: str, reference: str) -> float:
+    """Mean over the cases both ran on of ``method``'s % of hindsight minus ``reference``'s."""
+    if reference not in pct.columns or method not in pct.columns:
+        return float("nan")
+    both = pct[[method, reference]].dropna()
+    return float((both[method] - both[reference]).mean()) if len(both) else float("nan")
+
+
+def learning_sweep_frame(sweep: pd.DataFrame | None) -> pd.DataFrame:
+    """One row per learning method and demand model of ``sweep`` (the stage's sweep table,
+    :func:`deepdispatch.stochastic.summary.sweep_frame`), from the least to the most
+    dispersed demand (module docstring); empty without a sweep or a learning method in it."""
+    if sweep is None or sweep.empty or "pct_hindsight_mean" not in sweep.columns:
+        return pd.DataFrame(columns=SWEEP_LEARNING_COLUMNS)
+    s = sweep.assign(pct=pd.to_numeric(sweep["pct_hindsight_mean"], errors="coerce"),
+                     case=sweep["case"].astype(str))
+    dispersion = (pd.to_numeric(s["dispersion"], errors="coerce") if "dispersion" in s.columns
+                  else pd.Series(np.inf, index=s.index))
+    order = (s.assign(k=dispersion).drop_duplicates("demand")
+             .sort_values("k", ascending=False, kind="stable")[["demand", "k"]])
+    rows = []
+    for method in [m for m in LEARNERS if m in set(s["method"])]:
+        for demand, k in order.itertuples(index=False):
+            g = s[s["demand"] == demand]
+            pct = g.pivot_table(index="case", columns="method", values="pct", aggfunc="mean")
+            if method not in pct.columns or pct[method].notna().sum() == 0:
+                continue
+            rows.append({"method": method, "demand": demand, "dispersion": float(k),
+                         "cases": int(pct[method].notna().sum()), "pct_mean": float(pct[method].mean()),
+                         "vs_mpc_points": _lead(pct, method, "mpc"),
+                         "vs_saa_points": _lead(pct, method, "mpc_saa")})
+    return pd.DataFrame(rows, columns=SWEEP_LEARNING_COLUMNS)

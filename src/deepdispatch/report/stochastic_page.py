@@ -22,7 +22,7 @@ import pandas as pd
 
 from deepdispatch import registry
 from deepdispatch.report import rst
-from deepdispatch.report.learning import LEARNERS
+from deepdispatch.report.learning import LEARNERS, learning_sweep_frame
 from deepdispatch.report.render import DASH, fmt_number
 from deepdispatch.report.stochastic_format import (
     demand_name,
@@ -82,11 +82,33 @@ def _learning_row(r: Any) -> list[str]:
             _num(r.step_ms, ".1f"), _num(r.train_seconds, ".1f")]
 
 
-def learning_section(frame: pd.DataFrame) -> list[str]:
+def _sweep_context(sweep: pd.DataFrame) -> dict[str, Any] | None:
+    """The learning section's sweep table (a frame of
+    :func:`~deepdispatch.report.learning.learning_sweep_frame`): one row per learning
+    method, per demand model its lead over MPC / MPC-SAA in points; None without rows."""
+    if sweep.empty:
+        return None
+    demands = list(dict.fromkeys(sweep["demand"]))
+    rows, everywhere = [], []
+    for method, g in sweep.groupby("method", sort=False):
+        by = g.set_index("demand")
+        cells = [f"{_num(by.at[d, 'vs_mpc_points'], '+.2f')} / {_num(by.at[d, 'vs_saa_points'], '+.2f')}"
+                 if d in by.index else "-" for d in demands]
+        rows.append([rst.cell(registry.label(method)), *cells])
+        saa = by.reindex(demands)["vs_saa_points"].to_numpy(dtype=float)
+        if np.isfinite(saa).all() and (saa > 0).all():
+            everywhere.append(registry.label(method))
+    cases = int(sweep["cases"].max())
+    return {"header": ["method", *[rst.cell(demand_name(d)) for d in demands]], "rows": rows,
+            "cases": cases, "ahead_of_saa": everywhere}
+
+
+def learning_section(frame: pd.DataFrame, sweep: pd.DataFrame | None = None) -> list[str]:
     """The page's section (reST lines) from
     :func:`~deepdispatch.report.learning.learning_frame`; empty without rows. Every method
     of the frame is in its table; the learning ones, those that lose included, each get a
-    sentence."""
+    sentence. ``sweep``: :func:`~deepdispatch.report.learning.learning_sweep_frame`, the
+    same methods under each demand model of the dispersion sweep."""
     if frame.empty:
         return []
     learners = [r for r in frame.itertuples() if r.method in LEARNERS]
@@ -94,7 +116,8 @@ def learning_section(frame: pd.DataFrame) -> list[str]:
              if np.isfinite(r.vs_mpc) and r.vs_mpc > 0 and r.above_mpc > r.below_mpc]
     text = rst.render("stochastic_learning.rst.j2", title=LEARNING_TITLE,
                       rows=[_learning_row(r) for r in frame.itertuples()],
-                      verdicts=[_learning_verdict(r) for r in learners], ahead=ahead)
+                      verdicts=[_learning_verdict(r) for r in learners], ahead=ahead,
+                      sweep=None if sweep is None else _sweep_context(sweep))
     # the section's lines open and close with a blank line, as rst.section's title does
     return ["", *text.splitlines(), ""]
 
@@ -291,7 +314,8 @@ def stochastic_notes(summary: pd.DataFrame, sweep: pd.DataFrame | None = None,
         has_reference=has_reference,
         closest=_closest(stats, f),
         targets=[verdicts[k]["text"] for k in ("plan", "mpc")],
-        learning="\n".join(learning_section(learning)) if learning is not None else "",
+        learning=("\n".join(learning_section(learning, learning_sweep_frame(sweep)))
+                  if learning is not None else ""),
         precision=_precision_section(summary),
         times=[[rst.cell(registry.label(r.method)), str(r.cases), ms(r.seconds_mean),
                 ms(r.seconds_max)] for r in stats.itertuples()],
