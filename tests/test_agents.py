@@ -119,12 +119,13 @@ def test_aircraft_transitions_link_each_aircraft_to_its_own_next_decision(tiny):
     buf, core = model.replay_buffer, env.core
     assert buf.size() == 2 * per_ep
     obs, nxt = buf.observations[:buf.size(), 0], buf.next_observations[:buf.size(), 0]
-    ids = obs[:, core.o_id:core.o_id + tiny.N].argmax(axis=1)
+    identity = slice(core.layout.identity, core.layout.identity + tiny.N)
+    ids = obs[:, identity].argmax(axis=1)
     t = np.rint(obs[:, 0] * tiny.T)
     done = buf.dones[:buf.size(), 0] > 0.5
     assert done.sum() == 2 * tiny.N and np.all(t[done] == tiny.T - 1)
     live = ~done
-    assert np.array_equal(nxt[live, core.o_id:core.o_id + tiny.N].argmax(axis=1), ids[live])
+    assert np.array_equal(nxt[live, identity].argmax(axis=1), ids[live])
     assert np.all(np.rint(nxt[live, 0] * tiny.T) == t[live] + 1)
     # episode 1 replayed: each stored reward is that aircraft's real profit of the step
     from deepdispatch.dynamics import simulate
@@ -159,7 +160,7 @@ def test_team_transitions_carry_the_fleet_reward_between_an_aircraft_s_decisions
     model.learn(total_timesteps=per_ep)
     buf, core = model.replay_buffer, env.core
     obs = buf.observations[:per_ep, 0]
-    ids = obs[:, core.o_id:core.o_id + tiny.N].argmax(axis=1)
+    ids = obs[:, core.layout.identity:core.layout.identity + tiny.N].argmax(axis=1)
     t = np.rint(obs[:, 0] * tiny.T).astype(int)
     acts = np.zeros((tiny.T, tiny.N), dtype=np.int64)
     acts[t, ids] = buf.actions[:per_ep, 0, 0]

@@ -202,37 +202,40 @@ def test_observation_shows_provisional_state(inst):
     j, k = 1, next(k for k in range(2, inst.M + 1) if inst.feasible[1, k])
     obs1, *_ = env.step(k)  # aircraft 0 at vertiport 1 flies to k
     N, M = inst.N, inst.M
-    assert obs1[core.o_id + 1] == 1.0 and obs0[core.o_id] == 1.0  # identity
-    assert obs1[core.o_loc + 0 * M + (k - 1)] == 1.0 and obs1[core.o_loc + 0] == 0.0
-    assert obs1[core.o_bat] == pytest.approx(1 - inst.energy_kwh[j, k] / inst.battery_kwh, rel=1e-6)
-    r = list(zip(core.fa.routes_j, core.fa.routes_k, strict=True)).index((j, k))
+    layout = core.layout
+    assert obs1[layout.identity + 1] == 1.0 and obs0[layout.identity] == 1.0  # identity
+    assert obs1[layout.location + 0 * M + (k - 1)] == 1.0 and obs1[layout.location + 0] == 0.0
+    assert obs1[layout.battery] == pytest.approx(1 - inst.energy_kwh[j, k] / inst.battery_kwh,
+                                                 rel=1e-6)
+    r = list(zip(core.arrays.routes_j, core.arrays.routes_k, strict=True)).index((j, k))
     d = inst.demand[0, j, k]
-    assert obs1[core.o_dem + r] * core.fa.d_scale == pytest.approx(max(d - inst.capacity, 0))
-    assert obs0[core.o_dem + r] * core.fa.d_scale == pytest.approx(d)
+    assert obs1[layout.demand + r] * core.arrays.d_scale == pytest.approx(max(d - inst.capacity, 0))
+    assert obs0[layout.demand + r] * core.arrays.d_scale == pytest.approx(d)
     assert obs1.shape == (core.n_obs,) and N == 5
 
 
 def _reference_observation(core, i, mask):
     """Aircraft i's observation, entry by entry from the table of the envs' module
     docstring, in plain Python arithmetic."""
-    inst, fa = core.inst, core.fa
+    inst, arrays = core.inst, core.arrays
     M, N, T, t = inst.M, inst.N, inst.T, core.t
-    d_max, e_max, b_max = fa.d_scale, inst.e_max, inst.battery_kwh
-    loc, bat = int(core.ploc[i]), float(core.pbat[i])
+    d_max, e_max, b_max = arrays.d_scale, inst.e_max, inst.battery_kwh
+    loc, bat = int(core.provisional_location[i]), float(core.provisional_battery[i])
     one_hot = lambda k, n: [1.0 if j == k else 0.0 for j in range(n)]  # noqa: E731
     o = [t / T]
-    o += [float(b) / b_max for b in core.pbat]
+    o += [float(b) / b_max for b in core.provisional_battery]
     for n in range(N):
-        o += one_hot(int(core.ploc[n]) - 1, M)
+        o += one_hot(int(core.provisional_location[n]) - 1, M)
     o.append(max(-1.0, inst.price_per_kwh[t] / e_max))
     js, ks = np.nonzero(inst.feasible)
-    o += [core.rem[j, k] / d_max for j, k in zip(js, ks, strict=True)]
+    o += [core.remaining_demand[j, k] / d_max for j, k in zip(js, ks, strict=True)]
     o += one_hot(i, N)
     o += one_hot(loc - 1, M) + [bat / b_max]
     committed = core.committed(i)
     o += [max(0.0, (inst.pads[k] - committed[k]) / inst.pads[k]) for k in range(1, M + 1)]
-    o += [min(core.rem[loc, k], inst.capacity) / inst.capacity for k in range(1, M + 1)]
-    o += [core.rem[loc, k] / d_max for k in range(1, M + 1)]
+    o += [min(core.remaining_demand[loc, k], inst.capacity) / inst.capacity
+          for k in range(1, M + 1)]
+    o += [core.remaining_demand[loc, k] / d_max for k in range(1, M + 1)]
     o += [inst.miles[loc, k] / inst.l_max for k in range(1, M + 1)]
     o += [(bat - inst.energy_kwh[loc, k]) / b_max
           if inst.feasible[loc, k] and bat >= inst.energy_kwh[loc, k] - 1e-9 else 0.0
@@ -377,7 +380,7 @@ def test_mask_counts_a_decided_stuck_aircraft_once():
     core.battery = np.array([inst.battery_kwh, inst.battery_kwh, 0.0])  # aircraft 2 stuck at 2
     core.location = np.array([2, 1, 2])  # aircraft 0 at 2 too, aircraft 1 at 1
     core._begin_step()
-    assert core.stuck.tolist() == [False, False, True]
+    assert core.cannot_fly.tolist() == [False, False, True]
     assert core.committed(0)[2] == 1  # only the stuck aircraft 2 (undecided)
     env.step(2)  # aircraft 0 waits at 2: vertiport 2 now holds 0 and 2 -> full
     assert core.mask(1)[2] == 0

@@ -504,13 +504,15 @@ def test_env_plays_other_requests_and_keeps_the_forecast(tiny, opt, days):
         for i in range(tiny.N):
             obs.append(core.observe(i))
             if i == 0:
-                routes = core.fa.routes_j, core.fa.routes_k
-                assert np.allclose(obs[-1][core.o_dem:core.o_id], day[t][routes] / core.fa.d_scale)
+                routes = core.arrays.routes_j, core.arrays.routes_k
+                demand = slice(core.layout.demand, core.layout.identity)
+                assert np.allclose(obs[-1][demand], day[t][routes] / core.arrays.d_scale)
             profit += env.step(int(opt.actions[t, i]))[4]["profit"]
     ref = scenario_instance(tiny, day)
     assert profit == pytest.approx(simulate(ref, opt.placement, opt.actions).total_profit, abs=1e-9)
-    f, M = core.o_free, tiny.M
-    nxt = slice(f + 5 * M, f + 6 * M + 1)  # next step's outbound demand and price: the forecast's
+    extra, M = core.layout.extra, tiny.M
+    # next step's outbound demand and price: the forecast's
+    nxt = slice(extra + 5 * M, extra + 6 * M + 1)
     assert all(np.array_equal(a[nxt], b[nxt]) for a, b in zip(plain, obs, strict=True))
     assert any(not np.array_equal(a, b) for a, b in zip(plain, obs, strict=True))
     env.reset()

@@ -55,8 +55,10 @@ __all__ = [
 _UNIT = {"type": "number", "minimum": 0, "maximum": 1}
 
 
-def _h(doc: str, **schema: Any):
-    """A required field with its documentation and JSON-Schema constraint."""
+def _documented(doc: str, **schema: Any):
+    """A required dataclass field with its documentation (``doc``) and JSON-Schema
+    constraint (``schema``) as metadata, read by :func:`hyper_schema` and
+    :func:`hyperparameter_markdown`."""
     return field(metadata={"doc": doc, "schema": schema})
 
 
@@ -81,63 +83,81 @@ def hyper_schema(cls: type[DQNHyper], required: bool = True) -> dict[str, Any]:
 class DQNHyper:
     """Hyperparameters that both DQN dispatchers have (see the module docstring)."""
 
-    reward: str = _h("`paper` (study Eq. 7, 10) or `dollar` (profit / (C l_max): recharges "
-                     "weighted like any dollar)", type="string", enum=["paper", "dollar"])
-    learning_rate: float = _h("Adam step size", type="number", exclusiveMinimum=0)
-    gamma: float = _h("discount per env decision (MA: N decisions per step; 1 = the finite-horizon "
-                      "objective itself)", **_UNIT)
-    exploration_initial_eps: float = _h("epsilon-greedy: initial epsilon", **_UNIT)
-    exploration_final_eps: float = _h("epsilon-greedy: final epsilon", **_UNIT)
-    exploration_fraction: float = _h("fraction of training over which epsilon falls linearly",
-                                     type="number", exclusiveMinimum=0, maximum=1)
-    buffer_size: int = _h("replay memory (transitions)", type="integer", minimum=1)
-    batch_size: int = _h("minibatch of each gradient step", type="integer", minimum=1)
-    target_update_interval: int = _h("env decisions between target-network copies",
-                                     type="integer", minimum=1)
-    net_arch: tuple[int, ...] = _h("hidden layer sizes (ReLU MLP)", type="array", minItems=1,
-                                   items={"type": "integer", "minimum": 1})
-    learning_starts: int = _h("env decisions before the first gradient step", type="integer", minimum=0)
-    train_freq: int = _h("env decisions between gradient steps", type="integer", minimum=1)
-    gradient_steps: int = _h("gradient steps each time", type="integer", minimum=1)
-    n_steps: int = _h("n-step returns (1 = plain DQN); in decisions, or in the aircraft's own steps "
-                      "with `transitions: aircraft`", type="integer", minimum=1)
-    masking: bool = _h("action mask in the observation; masked Q-values in acting and in the "
-                       "bootstrap target; exploration among valid actions", type="boolean")
-    mask_features: bool = _h("(with masking) the mask entries are inputs of the network too; false: "
-                             "they only mask its output", type="boolean")
-    double_q: bool = _h("double-DQN target (online network picks, target network evaluates)",
-                        type="boolean")
-    dueling: bool = _h("dueling Q head (value and advantage streams over the same hidden layers)",
-                       type="boolean")
-    keep_best: bool = _h("keep the network whose greedy plan earned most in the greedy "
-                         "evaluations (else the final network)", type="boolean")
-    eval_every_episodes: int = _h("greedy evaluation period in episodes (keep_best and the log; "
-                                  "evaluation never changes training)", type="integer", minimum=1)
-    early_stop_patience: int = _h("greedy evaluations in a row without a better plan after which "
-                                  "training ends (0 = never; keep-best keeps the best network either "
-                                  "way; `docs/benchmarks/early_stop.md`)", type="integer", minimum=0)
-    early_stop_start: float = _h("fraction of the planned timesteps before which training never ends "
-                                 "early (the schedules of exploration and team spirit stay fractions "
-                                 "of the planned timesteps)", **_UNIT)
-    episodes: int = _h("training episodes (timesteps = episodes x decisions per episode)",
-                       type="integer", minimum=1)
-    max_timesteps: int = _h("cap on the timesteps (0 = none): bounds the large cases' time",
-                            type="integer", minimum=0)
-    demo_search_evals: int = _h("search-guided demonstrations: plans scored by each local search "
-                                "(`deepdispatch.localsearch`) of the best plan so far; 0 = none",
-                                type="integer", minimum=0)
-    demo_searches: int = _h("how many searches, at fractions demo_start + k (1 - demo_start) / K "
-                            "of training", type="integer", minimum=0)
-    demo_start: float = _h("fraction of training of the first search", **_UNIT)
-    demo_every: int = _h("the best plan found (the demonstration) is replayed into the buffer "
-                         "after every demo_every-th training episode", type="integer", minimum=1)
-    demo_kick: int = _h("cells changed at random per kick of an iterated local search that spends "
-                        "what is left of demo_search_evals after each search's first local optimum "
-                        "(0: one descent per search)", type="integer", minimum=0)
-    demo_rollout: int = _h("passes of a rollout of the current network (`deepdispatch.agents."
-                           "rollout`) that start each search (0: none); the search starts from the "
-                           "best of its plan, the best greedy plan and the demonstration",
-                           type="integer", minimum=0)
+    reward: str = _documented(
+        "`paper` (study Eq. 7, 10) or `dollar` (profit / (C l_max): recharges "
+        "weighted like any dollar)", type="string", enum=["paper", "dollar"])
+    learning_rate: float = _documented("Adam step size", type="number", exclusiveMinimum=0)
+    gamma: float = _documented(
+        "discount per env decision (MA: N decisions per step; 1 = the finite-horizon "
+        "objective itself)", **_UNIT)
+    exploration_initial_eps: float = _documented("epsilon-greedy: initial epsilon", **_UNIT)
+    exploration_final_eps: float = _documented("epsilon-greedy: final epsilon", **_UNIT)
+    exploration_fraction: float = _documented(
+        "fraction of training over which epsilon falls linearly",
+        type="number", exclusiveMinimum=0, maximum=1)
+    buffer_size: int = _documented("replay memory (transitions)", type="integer", minimum=1)
+    batch_size: int = _documented("minibatch of each gradient step", type="integer", minimum=1)
+    target_update_interval: int = _documented(
+        "env decisions between target-network copies", type="integer", minimum=1)
+    net_arch: tuple[int, ...] = _documented(
+        "hidden layer sizes (ReLU MLP)", type="array", minItems=1,
+        items={"type": "integer", "minimum": 1})
+    learning_starts: int = _documented(
+        "env decisions before the first gradient step", type="integer", minimum=0)
+    train_freq: int = _documented("env decisions between gradient steps", type="integer", minimum=1)
+    gradient_steps: int = _documented("gradient steps each time", type="integer", minimum=1)
+    n_steps: int = _documented(
+        "n-step returns (1 = plain DQN); in decisions, or in the aircraft's own steps "
+        "with `transitions: aircraft`", type="integer", minimum=1)
+    masking: bool = _documented(
+        "action mask in the observation; masked Q-values in acting and in the "
+        "bootstrap target; exploration among valid actions", type="boolean")
+    mask_features: bool = _documented(
+        "(with masking) the mask entries are inputs of the network too; false: "
+        "they only mask its output", type="boolean")
+    double_q: bool = _documented(
+        "double-DQN target (online network picks, target network evaluates)", type="boolean")
+    dueling: bool = _documented(
+        "dueling Q head (value and advantage streams over the same hidden layers)", type="boolean")
+    keep_best: bool = _documented(
+        "keep the network whose greedy plan earned most in the greedy "
+        "evaluations (else the final network)", type="boolean")
+    eval_every_episodes: int = _documented(
+        "greedy evaluation period in episodes (keep_best and the log; "
+        "evaluation never changes training)", type="integer", minimum=1)
+    early_stop_patience: int = _documented(
+        "greedy evaluations in a row without a better plan after which "
+        "training ends (0 = never; keep-best keeps the best network either "
+        "way; `docs/benchmarks/early_stop.md`)", type="integer", minimum=0)
+    early_stop_start: float = _documented(
+        "fraction of the planned timesteps before which training never ends "
+        "early (the schedules of exploration and team spirit stay fractions "
+        "of the planned timesteps)", **_UNIT)
+    episodes: int = _documented(
+        "training episodes (timesteps = episodes x decisions per episode)",
+        type="integer", minimum=1)
+    max_timesteps: int = _documented(
+        "cap on the timesteps (0 = none): bounds the large cases' time", type="integer", minimum=0)
+    demo_search_evals: int = _documented(
+        "search-guided demonstrations: plans scored by each local search "
+        "(`deepdispatch.localsearch`) of the best plan so far; 0 = none",
+        type="integer", minimum=0)
+    demo_searches: int = _documented(
+        "how many searches, at fractions demo_start + k (1 - demo_start) / K "
+        "of training", type="integer", minimum=0)
+    demo_start: float = _documented("fraction of training of the first search", **_UNIT)
+    demo_every: int = _documented(
+        "the best plan found (the demonstration) is replayed into the buffer "
+        "after every demo_every-th training episode", type="integer", minimum=1)
+    demo_kick: int = _documented(
+        "cells changed at random per kick of an iterated local search that spends "
+        "what is left of demo_search_evals after each search's first local optimum "
+        "(0: one descent per search)", type="integer", minimum=0)
+    demo_rollout: int = _documented(
+        "passes of a rollout of the current network (`deepdispatch.agents."
+        "rollout`) that start each search (0: none); the search starts from the "
+        "best of its plan, the best greedy plan and the demonstration",
+        type="integer", minimum=0)
 
     def __post_init__(self) -> None:
         if isinstance(self.net_arch, list):
@@ -166,18 +186,22 @@ class MAHyper(DQNHyper):
     """Hyperparameters of the multi-agent DQN (``ma_dqn``): one shared Q-network on
     :class:`~deepdispatch.envs.SequentialDispatchEnv`."""
 
-    obs_extra: bool = _h("extra observation features: free pads per vertiport, route demand, "
-                         "lengths and battery after each flight, next step's demand and price",
-                         type="boolean")
-    transitions: str = _h("`decision` (each decision -> the next one, whoever makes it; the team's "
-                          "rewards) or `aircraft` (each aircraft's decision -> its own next one, "
-                          "n steps later, with its own real rewards; `deepdispatch.agents.dqn`)",
-                          type="string", enum=["decision", "aircraft"])
-    team_spirit: float = _h("tau (`transitions: aircraft`): an aircraft's reward of a step is "
-                            "(1 - tau) x its own + tau x the fleet's over its window / N", **_UNIT)
-    team_spirit_start: float = _h("fraction of training before which tau = 0", **_UNIT)
-    team_spirit_fraction: float = _h("fraction of training (after team_spirit_start) over which tau "
-                                     "rises linearly to team_spirit (0 = a step)", **_UNIT)
+    obs_extra: bool = _documented(
+        "extra observation features: free pads per vertiport, route demand, "
+        "lengths and battery after each flight, next step's demand and price",
+        type="boolean")
+    transitions: str = _documented(
+        "`decision` (each decision -> the next one, whoever makes it; the team's "
+        "rewards) or `aircraft` (each aircraft's decision -> its own next one, "
+        "n steps later, with its own real rewards; `deepdispatch.agents.dqn`)",
+        type="string", enum=["decision", "aircraft"])
+    team_spirit: float = _documented(
+        "tau (`transitions: aircraft`): an aircraft's reward of a step is "
+        "(1 - tau) x its own + tau x the fleet's over its window / N", **_UNIT)
+    team_spirit_start: float = _documented("fraction of training before which tau = 0", **_UNIT)
+    team_spirit_fraction: float = _documented(
+        "fraction of training (after team_spirit_start) over which tau "
+        "rises linearly to team_spirit (0 = a step)", **_UNIT)
 
     method = "ma_dqn"
 
@@ -342,7 +366,9 @@ def profiles_schema() -> dict[str, Any]:
     }
 
 
-def _fmt(v: Any) -> str:
+def _yaml_cell(v: Any) -> str:
+    """A hyperparameter value as the Markdown table shows it, spelled as in YAML: true/false,
+    a tuple as ``[a, b]``, a float with ``%g``."""
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, tuple):
@@ -361,6 +387,6 @@ def hyperparameter_markdown() -> str:
     lines = [head, "|" + "---|" * (3 + len(cols))]
     for n in names:
         methods = [m for m, cls in HYPER_CLASSES.items() if n in _field_names(cls)]
-        vals = [_fmt(getattr(PROFILES[p][m], n)) if m in methods else "–" for p, m in cols]
+        vals = [_yaml_cell(getattr(PROFILES[p][m], n)) if m in methods else "–" for p, m in cols]
         lines.append(f"| `{n}` | {', '.join(methods)} | {docs[n]} | " + " | ".join(vals) + " |")
     return "\n".join(lines) + "\n"

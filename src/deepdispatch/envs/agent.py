@@ -76,7 +76,7 @@ class AgentPolicy:
             return env.table[self._action(obs)].copy()
         core = env.core
         core.start_step(t, location, battery_kwh, demand_t)
-        for i in range(core.fa.N):
+        for i in range(core.arrays.N):
             mask = core.mask(i)
             core.decide(self._action(core.observe(i, mask)))  # the last one closes the core's step
         return core.actions[t].copy()

@@ -74,10 +74,11 @@ def outcome_reward(outcome: StepOutcome, scales: tuple[float, float]) -> np.ndar
 
 def dollar_info(outcome: StepOutcome) -> dict[str, float]:
     """Dollar components of one step (sums over aircraft)."""
-    rev = float(outcome.revenue.sum())
-    op = float(outcome.operating_cost.sum())
-    ch = float(outcome.charging_cost.sum())
-    return {"revenue": rev, "operating_cost": op, "charging_cost": ch, "profit": rev - op - ch}
+    revenue = float(outcome.revenue.sum())
+    operating_cost = float(outcome.operating_cost.sum())
+    charging_cost = float(outcome.charging_cost.sum())
+    return {"revenue": revenue, "operating_cost": operating_cost, "charging_cost": charging_cost,
+            "profit": revenue - operating_cost - charging_cost}
 
 
 @dataclass(frozen=True)
@@ -105,7 +106,7 @@ class FastArrays:
 
     @classmethod
     def of(cls, inst: Instance) -> FastArrays:
-        js, ks = np.nonzero(inst.feasible)
+        origins, destinations = np.nonzero(inst.feasible)
         energy = np.asarray(inst.energy_kwh, dtype=np.float64)
         need = np.where(inst.feasible, energy - BATTERY_TOL_KWH, np.inf)
         return cls(
@@ -114,7 +115,7 @@ class FastArrays:
             feasible=np.asarray(inst.feasible),
             miles=np.asarray(inst.miles, dtype=np.float64),
             energy=energy, need=need,
-            routes_j=js.astype(np.int64), routes_k=ks.astype(np.int64),
+            routes_j=origins.astype(np.int64), routes_k=destinations.astype(np.int64),
             d_scale=float(max(1, int(inst.demand.max()) if inst.demand.size else 1)),
             e_max=float(inst.e_max), b_max=float(inst.battery_kwh),
         )

@@ -55,28 +55,28 @@ def decode_joint_action(index: int, M: int, N: int) -> np.ndarray:
     index = int(index)
     if not 0 <= index < base**N:
         raise ValueError(f"joint action {index} outside [0, {base**N})")
-    out = np.zeros(N, dtype=np.int64)
+    codes = np.zeros(N, dtype=np.int64)
     for i in range(N - 1, -1, -1):
-        index, out[i] = divmod(index, base)
-    return out
+        index, codes[i] = divmod(index, base)
+    return codes
 
 
 def encode_joint_action(actions, M: int) -> int:
     """Paper action codes (N,) -> joint index (inverse of :func:`decode_joint_action`)."""
-    idx = 0
+    index = 0
     for a in np.asarray(actions, dtype=np.int64):
         if not 0 <= a <= M:
             raise ValueError(f"action code {a} outside 0..{M}")
-        idx = idx * (M + 1) + int(a)
-    return idx
+        index = index * (M + 1) + int(a)
+    return index
 
 
 def joint_action_table(M: int, N: int) -> np.ndarray:
     """All joint actions decoded, shape ((M+1)**N, N), int64, row = joint index."""
     base = M + 1
-    idx = np.arange(base**N, dtype=np.int64)
+    indices = np.arange(base**N, dtype=np.int64)
     powers = base ** np.arange(N - 1, -1, -1, dtype=np.int64)
-    return (idx[:, None] // powers[None, :]) % base
+    return (indices[:, None] // powers[None, :]) % base
 
 
 class JointDispatchEnv(gym.Env):
@@ -96,7 +96,7 @@ class JointDispatchEnv(gym.Env):
                  obs_mask: bool = False, max_actions: int = 100_000):
         super().__init__()
         self.inst = inst = env_instance(instance)
-        self.fa = FastArrays.of(inst)
+        self.arrays = FastArrays.of(inst)  # the instance's arrays, cached
         self.reward_type = reward
         self.scales = reward_scales(inst, reward)
         self.placement = initial_placement(inst, placement)
@@ -110,9 +110,9 @@ class JointDispatchEnv(gym.Env):
         self.table = joint_action_table(M, N)
         self._masks: dict[bytes, np.ndarray] = {}  # action_mask's by (locations, valid codes)
         self.obs_mask = obs_mask
-        R = self.fa.routes_j.size
-        self._n_core = 1 + N + N * M + 1 + R
-        size = self._n_core + (self.n_actions if obs_mask else 0)
+        R = self.arrays.routes_j.size
+        self._n_state = 1 + N + N * M + 1 + R  # the observation without the mask block
+        size = self._n_state + (self.n_actions if obs_mask else 0)
         low = np.zeros(size, dtype=np.float32)
         high = np.ones(size, dtype=np.float32)
         low[1 + N + N * M] = -1.0  # price (a negative price is clipped at -E_max)
@@ -148,41 +148,42 @@ class JointDispatchEnv(gym.Env):
         masks already computed for those are looked up (an episode revisits few states)."""
         if self.t >= self.inst.T:
             return np.ones(self.n_actions, dtype=np.int8)
-        fa, loc, tab = self.fa, self.location, self.table
-        M, N = fa.M, fa.N
-        per = np.ones((N, M + 1), dtype=bool)  # per-aircraft valid codes
-        per[:, 1:] = self.battery[:, None] >= fa.need[loc, 1:]
-        per[np.arange(N), loc] = True  # wait
-        key = loc.tobytes() + per.tobytes()
-        hit = self._masks.get(key)
-        if hit is not None:
-            return hit.copy()
-        ok = per[np.arange(N)[None, :], tab].all(axis=1)
-        flying = (tab != 0) & (tab != loc[None, :])
-        end = np.where(flying, tab, loc[None, :])
+        arrays, loc, table = self.arrays, self.location, self.table
+        M, N = arrays.M, arrays.N
+        valid_codes = np.ones((N, M + 1), dtype=bool)  # (N, M+1): codes rule 1 leaves as they are
+        valid_codes[:, 1:] = self.battery[:, None] >= arrays.need[loc, 1:]
+        valid_codes[np.arange(N), loc] = True  # wait
+        key = loc.tobytes() + valid_codes.tobytes()
+        cached = self._masks.get(key)
+        if cached is not None:
+            return cached.copy()
+        unaltered = valid_codes[np.arange(N)[None, :], table].all(axis=1)  # (A,) by rule 1
+        flying = (table != 0) & (table != loc[None, :])
+        ends = np.where(flying, table, loc[None, :])  # (A, N) end-of-step vertiports
         for k in range(1, M + 1):
-            ok &= (end == k).sum(axis=1) <= fa.pads[k]
-        mask = ok.astype(np.int8)
+            unaltered &= (ends == k).sum(axis=1) <= arrays.pads[k]
+        mask = unaltered.astype(np.int8)
         if len(self._masks) >= _MASK_CACHE:
             self._masks.clear()
         self._masks[key] = mask
         return mask.copy()
 
     def _obs(self, mask: np.ndarray) -> np.ndarray:
-        fa, inst = self.fa, self.inst
-        N, M = fa.N, fa.M
-        o = np.zeros(self.observation_space.shape[0], dtype=np.float32)
-        o[0] = self.t / inst.T
-        o[1:1 + N] = self.battery / fa.b_max
-        o[1 + N + np.arange(N) * M + (self.location - 1)] = 1.0
-        p = 1 + N + N * M
+        arrays, inst = self.arrays, self.inst
+        N, M = arrays.N, arrays.M
+        obs = np.zeros(self.observation_space.shape[0], dtype=np.float32)
+        obs[0] = self.t / inst.T
+        obs[1:1 + N] = self.battery / arrays.b_max
+        obs[1 + N + np.arange(N) * M + (self.location - 1)] = 1.0
+        price = 1 + N + N * M  # index of the price entry; the demand block follows
         if self.t < inst.T:
-            o[p] = max(-1.0, inst.price_per_kwh[self.t] / fa.e_max)
-            d_t = inst.demand[self.t] if self.step_demand is None else self.step_demand
-            o[p + 1:self._n_core] = d_t[fa.routes_j, fa.routes_k] / fa.d_scale
+            obs[price] = max(-1.0, inst.price_per_kwh[self.t] / arrays.e_max)
+            demand_t = inst.demand[self.t] if self.step_demand is None else self.step_demand
+            obs[price + 1:self._n_state] = (demand_t[arrays.routes_j, arrays.routes_k]
+                                            / arrays.d_scale)
         if self.obs_mask:
-            o[self._n_core:] = mask
-        return o
+            obs[self._n_state:] = mask
+        return obs
 
     # --- gym API ------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -194,17 +195,18 @@ class JointDispatchEnv(gym.Env):
     def step(self, action):
         if self.t >= self.inst.T:
             raise RuntimeError("episode is over; call reset()")
-        a = self.table[int(action)]
+        codes = self.table[int(action)]
         t = self.t
-        out = dynamics_step(self.inst, t, self.location, self.battery, a, demand=self.step_demand)
+        outcome = dynamics_step(self.inst, t, self.location, self.battery, codes,
+                                demand=self.step_demand)
         self.step_demand = None
-        self.actions[t] = a
-        reward = float(outcome_reward(out, self.scales).sum())
-        self.location, self.battery = out.next_location, out.next_battery_kwh
+        self.actions[t] = codes
+        reward = float(outcome_reward(outcome, self.scales).sum())
+        self.location, self.battery = outcome.next_location, outcome.next_battery_kwh
         self.t = t + 1
         mask = self.action_mask()
-        info: dict[str, Any] = dollar_info(out)
+        info: dict[str, Any] = dollar_info(outcome)
         info.update(t=t, action_mask=mask)
-        self.last_outcome = out
+        self.last_outcome = outcome
         terminated = self.t >= self.inst.T
         return self._obs(mask), reward, terminated, False, info

@@ -62,6 +62,7 @@ above the instance's d_max gives demand features above 1.
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
@@ -80,64 +81,103 @@ from deepdispatch.envs.common import (
 from deepdispatch.instance import Instance
 from deepdispatch.plans import initial_placement
 
-__all__ = ["SequentialCore", "MultiDispatchEnv", "SequentialDispatchEnv"]
+__all__ = ["ObsLayout", "SequentialCore", "MultiDispatchEnv", "SequentialDispatchEnv"]
+
+
+@dataclass(frozen=True)
+class ObsLayout:
+    """Where each block of the observation starts (indices into the (size,) vector; the
+    table of the module docstring). Time is entry 0.
+
+    battery: N provisional batteries; location: N one-hot blocks of M; price: one entry;
+    demand: R remaining demands; identity: N entries; own: own location one-hot (M) and
+    own battery; extra: the obs_extra block (free pads first; empty without obs_extra);
+    mask: the obs_mask block (empty without obs_mask); size: the observation's length.
+    """
+
+    battery: int
+    location: int
+    price: int
+    demand: int
+    identity: int
+    own: int
+    extra: int
+    mask: int
+    size: int
+
+    @classmethod
+    def of(cls, N: int, M: int, R: int, obs_extra: bool, obs_mask: bool) -> ObsLayout:
+        price = 1 + N + N * M
+        demand = price + 1
+        identity = demand + R
+        own = identity + N
+        extra = own + M + 1
+        mask = extra + (6 * M + 1 if obs_extra else 0)
+        return cls(battery=1, location=1 + N, price=price, demand=demand, identity=identity,
+                   own=own, extra=extra, mask=mask, size=mask + (M + 1 if obs_mask else 0))
+
 
 class SequentialCore:
     """State machine of the turn-by-turn process shared by both views.
 
     Attributes: t (step), i (aircraft to decide), location/battery (N,) at the start of
-    the step, ploc/pbat (N,) provisional, demand (T, M+1, M+1) the episode's requests
-    (the instance's unless :meth:`set_demand`), step_demand (M+1, M+1) the requests of
-    step t, rem (M+1, M+1) remaining demand of step t, actions (T, N) chosen so far,
-    last_outcome (StepOutcome of the last closed step).
+    the step, provisional_location/provisional_battery (N,) the same with the choices of
+    aircraft 0..i-1 applied, demand (T, M+1, M+1) the episode's requests (the instance's
+    unless :meth:`set_demand`), step_demand (M+1, M+1) the requests of step t,
+    remaining_demand (M+1, M+1) the requests of step t not yet taken by a decision,
+    actions (T, N) chosen so far, last_outcome (StepOutcome of the last closed step),
+    arrays (the instance's :class:`~deepdispatch.envs.common.FastArrays`), layout (the
+    observation's :class:`ObsLayout`), n_obs (the observation's length).
     """
 
     def __init__(self, inst: Instance, placement, reward: str = "paper", *,
                  obs_mask: bool = False, obs_extra: bool = False):
         self.inst = inst
-        self.fa = fa = FastArrays.of(inst)
+        self.arrays = arrays = FastArrays.of(inst)
         self.reward_type = reward
         self.scales = reward_scales(inst, reward)
         self.placement = initial_placement(inst, placement)
         self.obs_mask, self.obs_extra = obs_mask, obs_extra
-        N, M, R = fa.N, fa.M, fa.routes_j.size
-        self.o_bat = 1
-        self.o_loc = 1 + N
-        self.o_price = 1 + N + N * M
-        self.o_dem = self.o_price + 1
-        self.o_id = self.o_dem + R
-        self.o_own = self.o_id + N
-        self.o_free = self.o_own + M + 1
-        self.o_mask = self.o_free + (6 * M + 1 if obs_extra else 0)
-        self.n_obs = self.o_mask + (M + 1 if obs_mask else 0)
+        N, M, R = arrays.N, arrays.M, arrays.routes_j.size
+        self.layout = layout = ObsLayout.of(N, M, R, obs_extra, obs_mask)
+        self.n_obs = layout.size
         low = np.zeros(self.n_obs, dtype=np.float32)
         high = np.ones(self.n_obs, dtype=np.float32)
-        low[self.o_price] = -1.0  # a negative price is clipped at -E_max
+        low[layout.price] = -1.0  # a negative price is clipped at -E_max
         if obs_extra:
-            low[self.o_mask - 1] = -1.0
+            low[layout.mask - 1] = -1.0  # the extra block's last entry, E(t+1) / E_max
         # extra-feature constants: row t holds step t+1's outbound demand per vertiport and price
-        d = np.asarray(inst.demand, dtype=np.float64)
-        out = d.sum(axis=2)[:, 1:] / (max(M - 1, 1) * fa.d_scale)  # (T, M)
-        next_out = np.vstack([out[1:], np.zeros((2, M))]).astype(np.float32)
-        nxt = np.r_[np.asarray(inst.price_per_kwh, dtype=np.float64)[1:], 0.0, 0.0] / fa.e_max
-        self._next_feat = np.hstack([next_out, np.maximum(nxt, -1.0).astype(np.float32)[:, None]])
-        self._miles_feat = (fa.miles[:, 1:] * (1.0 / inst.l_max)).astype(np.float32)  # row l: from l
+        demand = np.asarray(inst.demand, dtype=np.float64)
+        outbound = demand.sum(axis=2)[:, 1:] / (max(M - 1, 1) * arrays.d_scale)  # (T, M)
+        next_outbound = np.vstack([outbound[1:], np.zeros((2, M))]).astype(np.float32)
+        next_price = (np.r_[np.asarray(inst.price_per_kwh, dtype=np.float64)[1:], 0.0, 0.0]
+                      / arrays.e_max)
+        self._next_step_features = np.hstack(
+            [next_outbound, np.maximum(next_price, -1.0).astype(np.float32)[:, None]])
+        # row l: miles from l to each vertiport / l_max
+        self._miles_features = (arrays.miles[:, 1:] * (1.0 / inst.l_max)).astype(np.float32)
         self.observation_space = gym.spaces.Box(low, high, dtype=np.float32)
         # constants of the hot path
-        self._cap = inst.capacity
-        self._fare = inst.fare_per_passenger_mile
-        self._seat_cost = inst.cost_per_seat_mile * inst.seats
-        self._prices = np.asarray(inst.price_per_kwh, dtype=np.float64)
-        self._pads = fa.pads
-        self._pads1 = fa.pads[1:]  # observe's free pads: (pads_k - committed_k) / pads_k, 0 pads -> 0
-        self._inv_pads1 = np.where(fa.pads > 0, 1.0 / np.maximum(fa.pads, 1), 0.0)[1:]
-        self._loc_cols = np.arange(N) * M - 1  # one-hot column of aircraft n at id k: base + k
-        self._dem_col = np.zeros((M + 1, M + 1), dtype=np.int64)  # demand feature of route (j, k)
-        self._dem_col[fa.routes_j, fa.routes_k] = self.o_dem + np.arange(R)
-        # observe's remaining-demand features, one operation for both
-        self._rem_cols = np.r_[1:M + 1, 1:M + 1]  # row l of rem twice: capped, then raw
-        self._rem_cap = np.r_[np.full(M, float(self._cap)), np.full(M, np.inf)]
-        self._rem_div = np.r_[np.full(M, float(self._cap)), np.full(M, float(fa.d_scale))]
+        self._capacity = inst.capacity
+        self._fare_per_passenger_mile = inst.fare_per_passenger_mile
+        self._cost_per_aircraft_mile = inst.cost_per_seat_mile * inst.seats
+        self._price_per_kwh = np.asarray(inst.price_per_kwh, dtype=np.float64)
+        self._pads = arrays.pads
+        # observe's free pads of vertiports 1..M: (pads_k - committed_k) / pads_k, 0 pads -> 0
+        self._vertiport_pads = arrays.pads[1:]
+        self._inv_vertiport_pads = np.where(arrays.pads > 0, 1.0 / np.maximum(arrays.pads, 1),
+                                            0.0)[1:]
+        # one-hot column of aircraft n at id k: location block start + base[n] + k
+        self._location_column_base = np.arange(N) * M - 1
+        # observation index of the remaining-demand feature of route (j, k)
+        self._demand_column = np.zeros((M + 1, M + 1), dtype=np.int64)
+        self._demand_column[arrays.routes_j, arrays.routes_k] = layout.demand + np.arange(R)
+        # observe's route-demand features from the own location l, one operation for both:
+        # row l of remaining_demand twice, capped at C then divided by C, then divided by d_max
+        self._route_demand_ids = np.r_[1:M + 1, 1:M + 1]
+        self._route_demand_cap = np.r_[np.full(M, float(self._capacity)), np.full(M, np.inf)]
+        self._route_demand_divisor = np.r_[np.full(M, float(self._capacity)),
+                                           np.full(M, float(arrays.d_scale))]
         self.demand = inst.demand
         self.reset()
 
@@ -146,8 +186,8 @@ class SequentialCore:
         self.t = 0
         self.i = 0
         self.location = self.placement.copy()
-        self.battery = np.full(self.fa.N, self.fa.b_max)
-        self.actions = np.zeros((self.fa.T, self.fa.N), dtype=np.int64)
+        self.battery = np.full(self.arrays.N, self.arrays.b_max)
+        self.actions = np.zeros((self.arrays.T, self.arrays.N), dtype=np.int64)
         self.last_outcome = None
         self._begin_step()
 
@@ -159,11 +199,13 @@ class SequentialCore:
         if demand is None:
             self.demand = self.inst.demand
             return
-        d = np.asarray(demand)
-        shape = (self.fa.T, self.fa.M + 1, self.fa.M + 1)
-        if d.shape != shape or not np.issubdtype(d.dtype, np.integer) or (d < 0).any():
-            raise ValueError(f"demand must be integers >= 0 of shape {shape}, got {d.dtype} {d.shape}")
-        self.demand = d.astype(np.int64)
+        requests = np.asarray(demand)
+        shape = (self.arrays.T, self.arrays.M + 1, self.arrays.M + 1)
+        if (requests.shape != shape or not np.issubdtype(requests.dtype, np.integer)
+                or (requests < 0).any()):
+            raise ValueError(f"demand must be integers >= 0 of shape {shape}, "
+                             f"got {requests.dtype} {requests.shape}")
+        self.demand = requests.astype(np.int64)
 
     def start_step(self, t: int, location: np.ndarray, battery_kwh: np.ndarray,
                    demand_t: np.ndarray | None = None) -> None:
@@ -171,86 +213,105 @@ class SequentialCore:
         ``battery_kwh`` (N,) with step t's requests ``demand_t`` (M+1, M+1) (None: row t
         of :attr:`demand`), as if the episode had reached it: aircraft 0 decides next.
         The actions of other steps are left as they are."""
-        self.t, self.location, self.battery = step_start(self.inst, t, location, battery_kwh, demand_t)
+        self.t, self.location, self.battery = step_start(self.inst, t, location, battery_kwh,
+                                                         demand_t)
         self.i = 0
         self._begin_step(demand_t)
 
     @property
     def done(self) -> bool:
-        return self.t >= self.fa.T
+        return self.t >= self.arrays.T
 
     def _begin_step(self, demand_t: np.ndarray | None = None) -> None:
-        fa, N = self.fa, self.fa.N
-        self.ploc = self.location.copy()
-        self.pbat = self.battery.copy()
-        self.ahead = np.zeros(fa.M + 1, dtype=np.int64)
-        self.prov_reward = 0.0
-        self.prov_dollars = [0.0, 0.0, 0.0]  # revenue, operating, charging
-        base = np.zeros(self.n_obs, dtype=np.float32)  # zeros after o_id: observe fills them
-        base[self.o_bat:self.o_bat + N] = self.battery / fa.b_max
-        base[self.o_loc + self._loc_cols + self.location] = 1.0
-        if self.t < fa.T:
+        """Reset the provisional state to the step's start and build the observation
+        entries every aircraft of the step shares (time, batteries, locations, price,
+        remaining demand), updated by :meth:`decide` as the aircraft choose.
+
+        decided_ends (M+1,): aircraft that have decided in this step, by provisional end
+        vertiport; cannot_fly (N,): aircraft without any valid flight from the step's
+        start state (they end the step where they are); undecided_cannot_fly (M+1,): those
+        of them yet to decide, by vertiport."""
+        arrays, N = self.arrays, self.arrays.N
+        layout = self.layout
+        self.provisional_location = self.location.copy()
+        self.provisional_battery = self.battery.copy()
+        self.decided_ends = np.zeros(arrays.M + 1, dtype=np.int64)
+        self.provisional_reward = 0.0
+        self.provisional_dollars = [0.0, 0.0, 0.0]  # revenue, operating, charging
+        # zeros from the identity block on: observe fills them
+        shared = np.zeros(self.n_obs, dtype=np.float32)
+        shared[layout.battery:layout.battery + N] = self.battery / arrays.b_max
+        shared[layout.location + self._location_column_base + self.location] = 1.0
+        if self.t < arrays.T:
             t = self.t
             self.step_demand = self.demand[t] if demand_t is None else demand_t
-            self.rem = np.array(self.step_demand, dtype=np.int64)
-            base[0] = t / fa.T
-            base[self.o_price] = max(-1.0, self._prices[t] / fa.e_max)
-            base[self.o_dem:self.o_id] = self.rem[fa.routes_j, fa.routes_k] / fa.d_scale
-            stuck = ~(self.battery[:, None] >= fa.need[self.location]).any(axis=1)
-            self.stuck = stuck
-            self.fixed = np.bincount(self.location[stuck], minlength=fa.M + 1)
+            self.remaining_demand = np.array(self.step_demand, dtype=np.int64)
+            shared[0] = t / arrays.T
+            shared[layout.price] = max(-1.0, self._price_per_kwh[t] / arrays.e_max)
+            shared[layout.demand:layout.identity] = (
+                self.remaining_demand[arrays.routes_j, arrays.routes_k] / arrays.d_scale)
+            cannot_fly = ~(self.battery[:, None] >= arrays.need[self.location]).any(axis=1)
+            self.cannot_fly = cannot_fly
+            self.undecided_cannot_fly = np.bincount(self.location[cannot_fly],
+                                                    minlength=arrays.M + 1)
         else:
-            base[0] = 1.0
-            self.rem = np.zeros((fa.M + 1, fa.M + 1), dtype=np.int64)
-            self.stuck = np.zeros(N, dtype=bool)
-            self.fixed = np.zeros(fa.M + 1, dtype=np.int64)
-        self._base = base
+            shared[0] = 1.0
+            self.remaining_demand = np.zeros((arrays.M + 1, arrays.M + 1), dtype=np.int64)
+            self.cannot_fly = np.zeros(N, dtype=bool)
+            self.undecided_cannot_fly = np.zeros(arrays.M + 1, dtype=np.int64)
+        self._shared_obs = shared
 
     # --- observation and mask ---------------------------------------------------
     def committed(self, i: int) -> np.ndarray:
         """(M+1,) aircraft committed to end the step at each vertiport, seen by i: the
         provisional ends of aircraft 0..i-1 plus the aircraft after i (i excluded) that
-        have no valid flight (``fixed`` counts only the stuck aircraft yet to decide)."""
-        c = self.ahead + self.fixed
-        if self.stuck[i]:
-            c = c.copy()
-            c[self.location[i]] -= 1
-        return c
+        have no valid flight (``undecided_cannot_fly`` counts only those yet to decide)."""
+        committed = self.decided_ends + self.undecided_cannot_fly
+        if self.cannot_fly[i]:
+            committed = committed.copy()
+            committed[self.location[i]] -= 1
+        return committed
 
     def mask(self, i: int) -> np.ndarray:
         """int8 (M+1,) action mask of aircraft i in the current provisional state."""
         if self.done:
-            return np.ones(self.fa.M + 1, dtype=np.int8)
-        loc = int(self.ploc[i])
-        c = self.committed(i)
-        fly = (self.pbat[i] >= self.fa.need[loc]) & (c < self._pads)
-        m = fly.astype(np.int8)
-        if not (c[loc] >= self._pads[loc] and fly.any()):
-            m[0] = 1
-            m[loc] = 1
-        return m
+            return np.ones(self.arrays.M + 1, dtype=np.int8)
+        loc = int(self.provisional_location[i])
+        committed = self.committed(i)
+        can_fly = ((self.provisional_battery[i] >= self.arrays.need[loc])
+                   & (committed < self._pads))
+        mask = can_fly.astype(np.int8)
+        if not (committed[loc] >= self._pads[loc] and can_fly.any()):
+            mask[0] = 1
+            mask[loc] = 1
+        return mask
 
     def observe(self, i: int, mask: np.ndarray | None = None) -> np.ndarray:
         """Observation (n_obs,) float32 of aircraft i (see the module docstring)."""
-        fa = self.fa
-        o = self._base.copy()
-        o[self.o_id + i] = 1.0
-        loc = int(self.ploc[i])
-        bat = self.pbat[i]
-        o[self.o_own + loc - 1] = 1.0
-        o[self.o_own + fa.M] = bat / fa.b_max
+        arrays, layout = self.arrays, self.layout
+        obs = self._shared_obs.copy()
+        obs[layout.identity + i] = 1.0
+        loc = int(self.provisional_location[i])
+        bat = self.provisional_battery[i]
+        obs[layout.own + loc - 1] = 1.0
+        obs[layout.own + arrays.M] = bat / arrays.b_max
         if self.obs_extra:
-            M, f = fa.M, self.o_free
-            c = self.committed(i) if not self.done else self.ahead
-            o[f:f + M] = np.maximum((self._pads1 - c[1:]) * self._inv_pads1, 0.0)
+            M, extra = arrays.M, layout.extra
+            committed = self.committed(i) if not self.done else self.decided_ends
+            obs[extra:extra + M] = np.maximum(
+                (self._vertiport_pads - committed[1:]) * self._inv_vertiport_pads, 0.0)
             # min(d_lk, C) / C, then d_lk / d_max
-            o[f + M:f + 3 * M] = np.minimum(self.rem[loc, self._rem_cols], self._rem_cap) / self._rem_div
-            o[f + 3 * M:f + 4 * M] = self._miles_feat[loc]
-            o[f + 4 * M:f + 5 * M] = np.where(bat >= fa.need[loc, 1:], (bat - fa.energy[loc, 1:]) / fa.b_max, 0.0)
-            o[f + 5 * M:f + 6 * M + 1] = self._next_feat[min(self.t, fa.T)]
+            obs[extra + M:extra + 3 * M] = (
+                np.minimum(self.remaining_demand[loc, self._route_demand_ids],
+                           self._route_demand_cap)
+                / self._route_demand_divisor)
+            obs[extra + 3 * M:extra + 4 * M] = self._miles_features[loc]
+            obs[extra + 4 * M:extra + 5 * M] = np.where(
+                bat >= arrays.need[loc, 1:], (bat - arrays.energy[loc, 1:]) / arrays.b_max, 0.0)
+            obs[extra + 5 * M:extra + 6 * M + 1] = self._next_step_features[min(self.t, arrays.T)]
         if self.obs_mask:
-            o[self.o_mask:] = self.mask(i) if mask is None else mask
-        return o
+            obs[layout.mask:] = self.mask(i) if mask is None else mask
+        return obs
 
     # --- one decision -------------------------------------------------------------
     def decide(self, action: int) -> tuple[int, float, dict[str, float], bool]:
@@ -262,61 +323,64 @@ class SequentialCore:
         """
         if self.done:
             raise RuntimeError("episode is over; call reset()")
-        fa = self.fa
+        arrays, layout, shared = self.arrays, self.layout, self._shared_obs
         i, t = self.i, self.t
         a = int(action)
-        if not 0 <= a <= fa.M:
-            raise ValueError(f"action {a} outside 0..{fa.M}")
+        if not 0 <= a <= arrays.M:
+            raise ValueError(f"action {a} outside 0..{arrays.M}")
         self.actions[t, i] = a
         loc = int(self.location[i])
         bat = float(self.battery[i])
-        rev = op = ch = 0.0
+        revenue = operating_cost = charging_cost = 0.0
         end = loc
         if a == 0:  # recharge
-            ch = (fa.b_max - bat) * self._prices[t]
-            self.pbat[i] = fa.b_max
-            self._base[self.o_bat + i] = 1.0
-        elif bat >= fa.need[loc, a]:  # valid flight (need is inf off R_f and on the diagonal)
-            w = min(self._cap, int(self.rem[loc, a]))
-            if w:
-                self.rem[loc, a] -= w
-                self._base[self._dem_col[loc, a]] = self.rem[loc, a] / fa.d_scale
-            miles = fa.miles[loc, a]
-            rev = self._fare * w * miles
-            op = self._seat_cost * miles
+            charging_cost = (arrays.b_max - bat) * self._price_per_kwh[t]
+            self.provisional_battery[i] = arrays.b_max
+            shared[layout.battery + i] = 1.0
+        elif bat >= arrays.need[loc, a]:  # valid flight (need is inf off R_f and on the diagonal)
+            passengers = min(self._capacity, int(self.remaining_demand[loc, a]))
+            if passengers:
+                self.remaining_demand[loc, a] -= passengers
+                shared[self._demand_column[loc, a]] = self.remaining_demand[loc, a] / arrays.d_scale
+            miles = arrays.miles[loc, a]
+            revenue = self._fare_per_passenger_mile * passengers * miles
+            operating_cost = self._cost_per_aircraft_mile * miles
             end = a
-            self.ploc[i] = a
-            nb = bat - fa.energy[loc, a]
-            self.pbat[i] = nb
-            self._base[self.o_bat + i] = nb / fa.b_max
-            col = self.o_loc + self._loc_cols[i]
-            self._base[col + loc] = 0.0
-            self._base[col + a] = 1.0
-        self.ahead[end] += 1
-        if self.stuck[i]:  # now counted in ahead: fixed holds only the undecided stuck ones
-            self.fixed[loc] -= 1
-        reward = (rev - op) / self.scales[0] - ch / self.scales[1]
-        self.prov_reward += reward
-        pd = self.prov_dollars
-        pd[0] += rev
-        pd[1] += op
-        pd[2] += ch
-        dollars = {"revenue": rev, "operating_cost": op, "charging_cost": ch, "profit": rev - op - ch}
+            self.provisional_location[i] = a
+            new_battery = bat - arrays.energy[loc, a]
+            self.provisional_battery[i] = new_battery
+            shared[layout.battery + i] = new_battery / arrays.b_max
+            location_column = layout.location + self._location_column_base[i]
+            shared[location_column + loc] = 0.0
+            shared[location_column + a] = 1.0
+        self.decided_ends[end] += 1
+        if self.cannot_fly[i]:  # now in decided_ends: undecided_cannot_fly drops it
+            self.undecided_cannot_fly[loc] -= 1
+        reward = (revenue - operating_cost) / self.scales[0] - charging_cost / self.scales[1]
+        self.provisional_reward += reward
+        provisional = self.provisional_dollars
+        provisional[0] += revenue
+        provisional[1] += operating_cost
+        provisional[2] += charging_cost
+        dollars = {"revenue": revenue, "operating_cost": operating_cost,
+                   "charging_cost": charging_cost,
+                   "profit": revenue - operating_cost - charging_cost}
         self.i = i + 1
-        if self.i < fa.N:
+        if self.i < arrays.N:
             return i, reward, dollars, False
         # close the step: the real transition
-        out = dynamics_step(self.inst, t, self.location, self.battery, self.actions[t],
-                            demand=self.step_demand)
-        self.last_outcome = out
-        self.last_rewards = outcome_reward(out, self.scales)
-        real = dollar_info(out)
-        reward += float(self.last_rewards.sum()) - self.prov_reward
-        dollars["revenue"] += real["revenue"] - pd[0]
-        dollars["operating_cost"] += real["operating_cost"] - pd[1]
-        dollars["charging_cost"] += real["charging_cost"] - pd[2]
-        dollars["profit"] = dollars["revenue"] - dollars["operating_cost"] - dollars["charging_cost"]
-        self.location, self.battery = out.next_location, out.next_battery_kwh
+        outcome = dynamics_step(self.inst, t, self.location, self.battery, self.actions[t],
+                                demand=self.step_demand)
+        self.last_outcome = outcome
+        self.last_rewards = outcome_reward(outcome, self.scales)
+        real = dollar_info(outcome)
+        reward += float(self.last_rewards.sum()) - self.provisional_reward
+        dollars["revenue"] += real["revenue"] - provisional[0]
+        dollars["operating_cost"] += real["operating_cost"] - provisional[1]
+        dollars["charging_cost"] += real["charging_cost"] - provisional[2]
+        dollars["profit"] = (dollars["revenue"] - dollars["operating_cost"]
+                             - dollars["charging_cost"])
+        self.location, self.battery = outcome.next_location, outcome.next_battery_kwh
         self.t = t + 1
         self.i = 0
         self._begin_step()
@@ -378,8 +442,8 @@ class SequentialDispatchEnv(gym.Env):
         t = core.t
         i, reward, dollars, closed = core.decide(action)
         terminated = core.done
-        nxt = core.i
-        mask = core.mask(nxt)
+        next_agent = core.i
+        mask = core.mask(next_agent)
         info: dict[str, Any] = dollars
         info["agent"] = i
         info["t"] = t
@@ -387,7 +451,7 @@ class SequentialDispatchEnv(gym.Env):
         if closed:
             info["aircraft_rewards"] = core.last_rewards.copy()
         info["action_mask"] = mask
-        return core.observe(nxt, mask), reward, terminated, False, info
+        return core.observe(next_agent, mask), reward, terminated, False, info
 
     def joint_actions(self) -> np.ndarray:
         """(T, N) paper action codes chosen so far in this episode."""

@@ -67,13 +67,15 @@ PUBLISHED_HYPERPARAMETERS = {
 }
 
 
-def _fmt(v: Any) -> str:
+def _value_text(v: Any) -> str:
+    """A recorded value as the notes' text shows it: true/false, a float with ``%g``, a
+    list or tuple as its items joined by ``, ``, None as null."""
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, float):
         return f"{v:g}"
     if isinstance(v, list | tuple):
-        return ", ".join(_fmt(x) for x in v)
+        return ", ".join(_value_text(x) for x in v)
     if v is None:
         return "null"
     return str(v)
@@ -109,7 +111,7 @@ def find_missing(obj: Any, path: str = "") -> list[str]:
                 out.append(f"{p}: {v}")
             elif k == "missing" and v:
                 items = v if isinstance(v, list) else [v]
-                out += [f"{path or k}: {_fmt(x)}" for x in items]
+                out += [f"{path or k}: {_value_text(x)}" for x in items]
             else:
                 out += find_missing(v, p)
     elif isinstance(obj, list):
@@ -138,13 +140,13 @@ def _hyperparameter_deviations(
             values = [r[f.name] for r in runs if f.name in r]
             if not values or all(_same(v, recipe[f.name]) for v in values):
                 continue
-            here = list(dict.fromkeys(_fmt(v) for v in values))
+            here = list(dict.fromkeys(_value_text(v) for v in values))
             if f.name == "reward" and setup.get("reward"):
                 shown = setup["reward"]
             elif PUBLISHED_HYPERPARAMETERS.get(f.name) in pub:
-                shown = _fmt(pub[PUBLISHED_HYPERPARAMETERS[f.name]])
+                shown = _value_text(pub[PUBLISHED_HYPERPARAMETERS[f.name]])
             else:
-                shown = f"not published (recipe: {_fmt(recipe[f.name])})"
+                shown = f"not published (recipe: {_value_text(recipe[f.name])})"
             out.append((f"{method}.{f.name}", shown, here[0] if len(here) == 1 else "varies: " + "; ".join(here)))
     return out
 
@@ -172,14 +174,15 @@ def _source_rows(study_sources: dict[str, Any], meta: dict[str, Any]) -> list[li
         note = list(notes.get(name, []))
         if isinstance(rec, dict):
             used = rec.get("used")
-            here = "; ".join(map(str, used)) if isinstance(used, list) else _fmt(used) if used else "not recorded"
+            here = ("; ".join(map(str, used)) if isinstance(used, list)
+                    else _value_text(used) if used else "not recorded")
             if not note and rec.get("message"):
                 note.append(str(rec["message"]))
             note = [n for n in note if n != here]  # already in the source column
             if rec.get("requested"):
                 note.insert(0, f"requested {rec['requested']}")
         else:
-            here = "not recorded" if rec is None else _fmt(rec)
+            here = "not recorded" if rec is None else _value_text(rec)
         rows.append([rst.cell(name), rst.cell(study_of.get(name, "not listed by the study")), rst.cell(here),
                      rst.cell("; ".join(note))])
     for d in notes.get("", []):
@@ -227,8 +230,8 @@ def _heading(config: dict[str, Any], study: StudyFigures) -> dict[str, str]:
     return {
         "run_name": run.get("name", "?"),
         "citation": rst.escape(study.citation),
-        **{k: rst.escape(_fmt(grid.get(k))) for k in ("M", "N", "blocks")},
-        "seeds": rst.escape(_fmt(run.get("seeds"))),
+        **{k: rst.escape(_value_text(grid.get(k))) for k in ("M", "N", "blocks")},
+        "seeds": rst.escape(_value_text(run.get("seeds"))),
     }
 
 
@@ -261,7 +264,7 @@ def _config_deviations(config: dict[str, Any], setup: dict[str, Any]) -> list[tu
     if ("sa_dqn" in train.get("methods", []) and "sa_dqn_cases" in setup
             and sa_cases != setup["sa_dqn_cases"]):
         diffs.append(("train.sa_dqn_cases", setup["sa_dqn_cases"], sa_cases))
-    return [(k, _fmt(s), _fmt(o)) for k, s, o in diffs]
+    return [(k, _value_text(s), _value_text(o)) for k, s, o in diffs]
 
 
 def _data_sources(study_sources: dict[str, Any], meta: dict[str, Any] | None) -> dict[str, Any]:
@@ -277,15 +280,16 @@ def _data_sources(study_sources: dict[str, Any], meta: dict[str, Any] | None) ->
         "recorded": True,
         "rows": _source_rows(study_sources, meta),
         "tariffs": _tariff_rows(tariffs) if tariffs else None,
-        "other": [(rst.literal(k), rst.cell(_fmt(v))) for k, v in other],
+        "other": [(rst.literal(k), rst.cell(_value_text(v))) for k, v in other],
     }
 
 
 def _tariff_rows(tariffs: dict[str, Any]) -> list[list[str]]:
     """One row per tariff: tariff | supplier | status | effective date | prices present."""
     return [
-        [rst.literal(k), rst.cell(t.get("supplier", "")), rst.cell(_fmt(t.get("status"))),
-         rst.cell(_fmt(t.get("effective_date")) if t.get("effective_date") else "not recorded"),
+        [rst.literal(k), rst.cell(t.get("supplier", "")), rst.cell(_value_text(t.get("status"))),
+         rst.cell(_value_text(t.get("effective_date")) if t.get("effective_date")
+                  else "not recorded"),
          "yes" if t.get("prices_present") else "no"]
         for k, t in tariffs.items() if isinstance(t, dict)
     ]
@@ -325,8 +329,8 @@ def _run_values(runs: list[dict[str, Any]], keys: tuple[str, ...]) -> list[str]:
     seen: list[str] = []
     for r in runs:
         for k in keys:
-            if k in r and _fmt(r[k]) not in seen:
-                seen.append(_fmt(r[k]))
+            if k in r and _value_text(r[k]) not in seen:
+                seen.append(_value_text(r[k]))
     return [rst.escape(v) for v in seen]
 
 
@@ -355,5 +359,5 @@ def _unfinished_runs(profit: pd.DataFrame) -> list[str] | None:
     if not len(profit):
         return None
     bad = profit[~profit["status"].astype(str).str.lower().isin(OK_STATUSES)]
-    return [f"{r.case} {r.method} seed {_fmt(r.seed)}: {rst.escape(r.status)}"
+    return [f"{r.case} {r.method} seed {_value_text(r.seed)}: {rst.escape(r.status)}"
             for r in bad.itertuples()]
