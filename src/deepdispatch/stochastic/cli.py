@@ -33,7 +33,8 @@ def add_online_parser(sub, func) -> None:
     o.add_argument("method", choices=list(dict.fromkeys([*METHODS, *TRAINED_METHODS])),
                    help="the online method, or hindsight (each day solved knowing it)")
     o.add_argument("instance", help="instance JSON: its demand is the mean day")
-    o.add_argument("scenarios", help="scenario CSV of the days (the stage's: results/scenarios/pilot/CASE.csv, then results/scenarios/test/CASE.csv)")
+    o.add_argument("scenarios", help="scenario CSV of the days (the stage's: "
+                   "results/scenarios/pilot/CASE.csv, then results/scenarios/test/CASE.csv)")
     o.add_argument("--out", required=True, help="plans CSV to write (plan columns plus scenario)")
     o.add_argument("--placement", help="plan CSV whose t=0 locations give the initial placement and whose "
                    "actions opt_plan executes (default: the instance's optimum, solved here; for a "
