@@ -25,6 +25,7 @@ def _load(name: str):
 summarise_run = _load("summarise_run")
 bench_default_run = _load("bench_default_run")
 bench_early_stop = _load("bench_early_stop")
+bench_tuning_grid = _load("bench_tuning_grid")
 bench_learn = _load("bench_learn_from_optimiser")
 
 HEADER = "s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load\tcpu_time\n"
@@ -109,3 +110,17 @@ def test_learning_methods_are_compared_with_mpc_day_by_day():
     assert out.loc["mpc_tuned", "vs_mpc_ci95"] == pytest.approx(1.96 * d.std(ddof=1) / 3 ** 0.5)
     assert bool(out.loc["mpc_tuned", "ahead_of_mpc"]) and not bool(out.loc["mpc", "ahead_of_mpc"])
     assert out.loc["mpc_tuned", "pct_hindsight"] == pytest.approx(100 * (0.95 + 0.86 + 73 / 80) / 3)
+
+
+def test_a_cheaper_tuning_is_read_from_the_day_profits():
+    # three scales on four days: 1.2 is best over all of them, 1.1 over the first two
+    tuning = {"scales": [1.0, 1.1, 1.2], "day_profits": [[10, 10, 10, 10], [12, 14, 9, 9], [11, 12, 13, 14]]}
+    assert bench_tuning_grid.rule_outcome(tuning) == (1.2, 12)
+    assert bench_tuning_grid.rule_outcome(tuning, days=2) == (1.1, 6)
+    assert bench_tuning_grid.rule_outcome(tuning, grid=[1.0, 1.1]) == (1.1, 8)
+    # racing: all three on the first 2 days (1.1 13, 1.2 11.5, 1.0 10), the best 2 on the other 2
+    assert bench_tuning_grid.rule_outcome(tuning, race=(2, 2)) == (1.2, 3 * 2 + 2 * 2)
+    assert bench_tuning_grid.rule_outcome(tuning, race=(2, 1)) == (1.1, 3 * 2 + 1 * 2)
+    # ties go to the scale nearest 1, as the tuning's own rule
+    assert bench_tuning_grid.kept_scale([0.9, 1.0, 1.1], [5.0, 5.0, 5.0]) == 1.0
+    assert bench_tuning_grid.kept_scale([0.9, 1.2], [5.0, 5.0]) == 0.9
