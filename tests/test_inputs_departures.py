@@ -69,7 +69,8 @@ def test_curve_not_summing_to_one_is_rejected():
 
 
 def test_auto_falls_back_to_census(tmp_path):
-    c, msg = build_departures("auto", CENSUS, 9, ["CA"], None, nhts_url="http://127.0.0.1:9/csv.zip",
-                              download_dest=tmp_path / "n.zip", timeout_s=2)  # fmt: skip
+    c, msg = build_departures("auto", CENSUS, return_shift_hours=9, states=["CA"], cbsas=None,
+                              nhts_url="http://127.0.0.1:9/csv.zip",
+                              download_dest=tmp_path / "n.zip", timeout_s=2)
     assert "auto -> offline embedded Census 2000" in msg
     assert c["home_to_work"].sum() == pytest.approx(1)

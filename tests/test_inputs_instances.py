@@ -28,10 +28,12 @@ def _tables():
     return vps, routes, daily, demand, prices
 
 
-def _build(M=3, start="23:00", min_daily=1):
+def _build(M=3, start="23:00", min_daily=1, pads=3):
     vps, routes, daily, demand, prices = _tables()
-    return build_instance("M3_N5_LDB", M, 5, "LDB", start, 4, 30, 3, vps, routes, daily, demand, prices, AIRCRAFT,
-                          ECON, min_daily)  # fmt: skip
+    return build_instance("M3_N5_LDB", M, 5, block="LDB", block_start=start, steps=4,
+                          step_minutes=30, pads=pads, vertiports=vps, routes=routes, daily=daily,
+                          demand=demand, prices=prices, aircraft=AIRCRAFT, economics=ECON,
+                          min_daily_demand=min_daily)
 
 
 def test_instance_matches_schema_and_loads():
@@ -64,12 +66,9 @@ def test_subnetwork_uses_first_M_vertiports():
 
 
 def test_pads_of_each_vertiport():
-    vps, routes, daily, demand, prices = _tables()
-    data = build_instance("M3_N5_LDB", 3, 5, "LDB", "23:00", 4, 30, [2, 1, 4], vps, routes, daily, demand, prices,
-                          AIRCRAFT, ECON, 1)
+    data = _build(pads=[2, 1, 4])
     assert [v["pads"] for v in data["vertiports"]] == [2, 1, 4]
     assert list(Instance.from_dict(data).pads[1:]) == [2, 1, 4]
     assert {v["pads"] for v in _build()["vertiports"]} == {3}  # one number: every vertiport's
     with pytest.raises(InputError, match=r"pads \[2, 1\] name 2 vertiports, the case has M = 3"):
-        build_instance("M3_N5_LDB", 3, 5, "LDB", "23:00", 4, 30, [2, 1], vps, routes, daily, demand, prices,
-                       AIRCRAFT, ECON, 1)
+        _build(pads=[2, 1])

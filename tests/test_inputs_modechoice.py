@@ -54,9 +54,15 @@ def test_trip_attributes_of_a_20_mile_pair():
     assert a["evtol"]["cost_usd"] == 80.0 and a["evtol"]["ivt_min"] == pytest.approx(8.0)
 
 
+def _trips(fare_per_mile):
+    """mode_shares' trip settings: ATT, no ASCs, no transfer penalty, 150 mph."""
+    return {"att": ATT, "applied_asc": {}, "transfer_penalty_ovt_minutes": 0.0,
+            "fare_per_mile": fare_per_mile, "cruise_mph": 150.0}
+
+
 def test_shares_match_a_hand_computed_logit():
     pairs = pd.DataFrame({"residence_fips": ["06085"], "workplace_fips": ["06001"], "miles": [20.0]})
-    s = mode_shares(pairs, config_coefficients(CFG), {"06085": "high"}, ATT, {}, 0.0, 4.0, 150.0).iloc[0]
+    s = mode_shares(pairs, config_coefficients(CFG), {"06085": "high"}, **_trips(4.0)).iloc[0]
     v_car = -0.02 * 12 - 0.01 * 48 - 0.05 * 5
     v_tr = -0.02 * 6 - 0.01 * 72 - 0.05 * 40
     v_ev = -0.02 * 80 - 0.01 * 8 - 0.05 * 40
@@ -68,8 +74,8 @@ def test_shares_match_a_hand_computed_logit():
 def test_share_falls_with_fare_and_income_class_matters():
     pairs = pd.DataFrame({"residence_fips": ["a", "b"], "workplace_fips": ["b", "a"], "miles": [30.0, 30.0]})
     coef = config_coefficients(CFG)
-    cheap = mode_shares(pairs, coef, {"a": "low", "b": "high"}, ATT, {}, 0.0, 2.0, 150.0)
-    dear = mode_shares(pairs, coef, {"a": "low", "b": "high"}, ATT, {}, 0.0, 4.0, 150.0)
+    cheap = mode_shares(pairs, coef, {"a": "low", "b": "high"}, **_trips(2.0))
+    dear = mode_shares(pairs, coef, {"a": "low", "b": "high"}, **_trips(4.0))
     assert (dear["share_evtol"] < cheap["share_evtol"]).all()
     assert dear["share_evtol"].iloc[1] > dear["share_evtol"].iloc[0]  # high income less cost-sensitive
 

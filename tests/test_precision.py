@@ -123,8 +123,9 @@ def test_extend_run_equals_a_run_on_every_day(tiny, opt, tmp_path, method):
     pilot = Scenarios(test.demand[:2])
     kw = {"opt_actions": opt.actions}
     pilot_rows = score_method(method, tiny, pilot, opt.placement, tmp_path / "pilot.csv", **kw)
-    rows = extend_run(method, tiny, test, pilot, tmp_path / "pilot.csv", pilot_rows, opt.placement,
-                      tmp_path / "all.csv", **kw)
+    rows = extend_run(method, tiny, test, pilot, pilot_plan=tmp_path / "pilot.csv",
+                      pilot_rows=pilot_rows, placement=opt.placement, out_plan=tmp_path / "all.csv",
+                      **kw)
     whole = score_method(method, tiny, test, opt.placement, tmp_path / "whole.csv", **kw)
     assert rows["scenario"].tolist() == list(range(5))
     assert rows["profit"].to_numpy() == pytest.approx(whole["profit"].to_numpy(), abs=1e-6)
@@ -135,8 +136,9 @@ def test_extend_run_equals_a_run_on_every_day(tiny, opt, tmp_path, method):
         assert (a["action"] == b["action"]).all()
     assert not (tmp_path / "all.more.csv").exists()
     # no days to add: the pilot's plan and rows as they are
-    same = extend_run(method, tiny, pilot, pilot, tmp_path / "pilot.csv", pilot_rows, opt.placement,
-                      tmp_path / "same.csv", **kw)
+    same = extend_run(method, tiny, pilot, pilot, pilot_plan=tmp_path / "pilot.csv",
+                      pilot_rows=pilot_rows, placement=opt.placement,
+                      out_plan=tmp_path / "same.csv", **kw)
     assert (tmp_path / "same.csv").read_text() == (tmp_path / "pilot.csv").read_text()
     assert same["profit"].tolist() == pilot_rows["profit"].tolist()
 
@@ -146,12 +148,13 @@ def test_extend_run_checks_the_pilot_is_the_start_of_the_test_days(tiny, opt, tm
     other = Scenarios(sample_days(tiny, DemandModel(), seed=8, n=2))
     rows = score_method("greedy", tiny, other, opt.placement, tmp_path / "p.csv")
     with pytest.raises(ValueError, match="first 2 days are not the pilot's"):
-        extend_run("greedy", tiny, test, other, tmp_path / "p.csv", rows, opt.placement, tmp_path / "o.csv")
+        extend_run("greedy", tiny, test, other, pilot_plan=tmp_path / "p.csv", pilot_rows=rows,
+                   placement=opt.placement, out_plan=tmp_path / "o.csv")
     pilot = Scenarios(test.demand[:2])
     rows = score_method("greedy", tiny, pilot, opt.placement, tmp_path / "p.csv")
     with pytest.raises(ValueError, match=r"pilot rows cover scenarios \[0\]"):
-        extend_run("greedy", tiny, test, pilot, tmp_path / "p.csv", rows.iloc[:1], opt.placement,
-                   tmp_path / "o.csv")
+        extend_run("greedy", tiny, test, pilot, pilot_plan=tmp_path / "p.csv",
+                   pilot_rows=rows.iloc[:1], placement=opt.placement, out_plan=tmp_path / "o.csv")
 
 
 def test_mpc_saa_futures_avoid_every_possible_test_day(tiny):

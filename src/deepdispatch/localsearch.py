@@ -133,14 +133,189 @@ class _Plan:
         return self.cum[t0] + total
 
 
+class _PlanSearch:
+    """One search of :func:`improve_plan`: the incumbent plan, the budget of plans scored
+    and the counters (plans scored, improving moves, kicks, whether the budget ran out)."""
+
+    def __init__(self, plan: _Plan, max_evals: int, tol: float):
+        self.plan, self.max_evals, self.tol = plan, max_evals, tol
+        self.T, self.N, self.A = plan.inst.T, plan.inst.N, plan.inst.M + 1
+        self.evals = self.moves = self.kicks = 0
+        self.exhausted = False
+        # the 1-moves of a step, in order: aircraft pairs_i[j] gets code pairs_a[j]
+        self.pairs_i, self.pairs_a = np.divmod(np.arange(self.N * self.A), self.A)
+        self.cells = [(t, i) for t in range(self.T) for i in range(self.N)]
+
+    def budget_left(self) -> bool:
+        if self.evals >= self.max_evals:
+            self.exhausted = True
+        return not self.exhausted
+
+    def first_better(self, cands: np.ndarray, t0: int) -> int | None:
+        """Score ``cands`` (B, T, N; each equal to the incumbent before step t0) in order
+        until one earns more than the incumbent: apply it and return its index. None when
+        none does, or when the budget ends first (then ``exhausted``). Counts the plans
+        scored up to the applied one, as scoring them one at a time would."""
+        plan = self.plan
+        left = self.max_evals - self.evals
+        for lo in range(0, min(len(cands), left), CHUNK):
+            part = cands[lo:min(lo + CHUNK, left)]
+            hit = np.flatnonzero(plan.score_many(part, t0) > plan.total + self.tol)
+            if hit.size:
+                self.evals += int(hit[0]) + 1
+                plan.set(cands[lo + int(hit[0])].copy())
+                self.moves += 1
+                return lo + int(hit[0])
+            self.evals += len(part)
+        if len(cands) > left:
+            self.exhausted = True
+        return None
+
+    def with_cells(self, t: np.ndarray, i: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """Copies of the incumbent, copy b with code a[b] in cell (t[b], i[b])."""
+        cands = np.repeat(self.plan.actions[None], len(a), axis=0)
+        cands[np.arange(len(a)), t, i] = a
+        return cands
+
+    def one_moves(self) -> bool:
+        """One pass of 1-moves over the steps; whether any improved the plan."""
+        plan, pairs_i, pairs_a = self.plan, self.pairs_i, self.pairs_a
+        improved = False
+        for t in range(self.T):
+            start = 0
+            while True:
+                eff = plan.effects(t)
+                cur = eff[np.arange(self.N), plan.actions[t]]
+                pos = np.flatnonzero(eff[pairs_i, pairs_a] != cur[pairs_i])
+                pos = pos[pos >= start]
+                if pos.size == 0:
+                    break
+                cands = self.with_cells(np.full(pos.size, t), pairs_i[pos], pairs_a[pos])
+                j = self.first_better(cands, t)
+                if j is None:
+                    if self.exhausted:
+                        return improved
+                    break
+                improved = True
+                start = pos[j] + 1
+        return improved
+
+    def two_move(self) -> bool:
+        """Apply the first improving 2-move; whether there was one."""
+        effs = np.stack([self.plan.effects(t) for t in range(self.T)])  # (T, N, A)
+        for x in range(len(self.cells)):
+            cands = self._two_moves_from(effs, x)
+            if cands is None:
+                continue
+            if self.first_better(cands, self.cells[x][0]) is not None:
+                return True
+            if self.exhausted:
+                return False
+        return False
+
+    def _two_moves_from(self, effs: np.ndarray, x: int) -> np.ndarray | None:
+        """The 2-moves whose first cell is ``cells[x]``, in order (second cell, its code
+        a1, the second's code a2), as plans; None when there are none. effs: (T, N, A)
+        effects of the incumbent."""
+        plan, cells = self.plan, self.cells
+        t1, i1 = cells[x]
+        e1 = effs[t1, i1]
+        a1_ok = e1 != e1[plan.actions[t1, i1]]
+        if not a1_ok.any():
+            return None
+        # second cells after (t1, i1): the same aircraft in any step, another in the
+        # same or the next step
+        later = np.array([c for c in cells[x + 1:] if c[1] == i1 or c[0] - t1 <= 1],
+                         dtype=np.int64)
+        if later.size == 0:
+            return None
+        t2, i2 = later[:, 0], later[:, 1]
+        cur2 = plan.actions[t2, i2]
+        e2 = effs[t2, i2]  # (C, A)
+        # in step t1 the state is the incumbent's: a code of the same effect is the same plan
+        same_effect = (t2 == t1)[:, None] & (e2 == e2[np.arange(len(later)), cur2][:, None])
+        a2_ok = (np.arange(self.A)[None, :] != cur2[:, None]) & ~same_effect
+        # order: cell, a1, a2
+        c, a1, a2 = np.nonzero(a1_ok[None, :, None] & a2_ok[:, None, :])
+        if c.size == 0:
+            return None
+        cands = self.with_cells(np.full(c.size, t1), np.full(c.size, i1), a1)
+        cands[np.arange(c.size), t2[c], i2[c]] = a2
+        return cands
+
+    def shifts(self) -> bool:
+        """One pass of shifts over the aircraft and steps; whether any improved the plan."""
+        plan = self.plan
+        improved = False
+        for i in range(self.N):
+            for t in range(self.T - 1):
+                row = plan.actions[:, i]
+                tails = np.array([np.r_[row[t + 1:], row[-1]]]  # one step earlier
+                                 + [np.r_[a, row[t:-1]] for a in range(self.A)])  # later, a at t
+                start = 0
+                while True:
+                    pos = np.flatnonzero((tails != plan.actions[t:, i]).any(axis=1))
+                    pos = pos[pos >= start]
+                    if pos.size == 0:
+                        break
+                    cands = np.repeat(plan.actions[None], pos.size, axis=0)
+                    cands[:, t:, i] = tails[pos]
+                    j = self.first_better(cands, t)
+                    if j is None:
+                        if self.exhausted:
+                            return improved
+                        break
+                    improved = True
+                    start = pos[j] + 1
+        return improved
+
+    def descend(self) -> None:
+        """1-moves until none improves, then shifts, then the first improving 2-move, and
+        again, to a local optimum or the end of the budget."""
+        while self.budget_left():
+            while self.one_moves():
+                pass
+            if self.budget_left() and self.shifts():
+                continue
+            if not self.budget_left() or not self.two_move():
+                break
+
+    def iterate(self, kick: int, seed: int | Sequence[int]) -> None:
+        """Kicks of ``kick`` cells from the best plan, each followed by a descent, until the
+        budget is spent; the incumbent ends as the best plan."""
+        plan = self.plan
+        best_actions, best = plan.actions.copy(), plan.total
+        rng = np.random.default_rng(seed)
+        n_cells = min(int(kick), self.T * self.N)
+        while self.budget_left():
+            plan.set(self._kicked(best_actions, rng, n_cells))
+            self.evals += 1
+            self.kicks += 1
+            self.descend()
+            if plan.total >= best - self.tol:
+                best_actions, best = plan.actions.copy(), max(best, plan.total)
+            # the best plan is never lost: a worse descent goes back to it
+        plan.set(best_actions)
+
+    def _kicked(self, actions: np.ndarray, rng: np.random.Generator, n_cells: int) -> np.ndarray:
+        """A copy of ``actions`` with ``n_cells`` random cells given random other codes."""
+        cand = actions.copy()
+        for c in rng.choice(self.T * self.N, size=n_cells, replace=False):
+            t, i = divmod(int(c), self.N)
+            cand[t, i] = (cand[t, i] + rng.integers(1, self.A)) % self.A  # another code, uniform
+        return cand
+
+
 def improve_plan(inst: Instance, placement, actions, *, max_evals: int = 200_000,
-                 kick: int = 0, seed: int | Sequence[int] = 0, tol: float = 1e-6) -> LocalSearchResult:
+                 kick: int = 0, seed: int | Sequence[int] = 0,
+                 tol: float = 1e-6) -> LocalSearchResult:
     """Local search from ``actions`` (T, N paper codes) starting at ``placement`` (N,).
 
     max_evals: most plans scored (>= 0; 0 returns the plan as it is); kick: cells changed
     at random per kick of the iterated local search (0: one descent only); seed: its
-    random numbers (anything :func:`numpy.random.default_rng` takes, e.g. ``[seed, k]``). The returned plan never earns less than the given one. See the
-    module docstring for the moves.
+    random numbers (anything :func:`numpy.random.default_rng` takes, e.g. ``[seed, k]``).
+    The returned plan never earns less than the given one. See the module docstring for
+    the moves.
     """
     if max_evals < 0:
         raise ValueError(f"local search max_evals must be >= 0, got {max_evals}")
@@ -153,148 +328,10 @@ def improve_plan(inst: Instance, placement, actions, *, max_evals: int = 200_000
     t_start = time.perf_counter()
     plan = _Plan(inst, placement, acts)
     start = plan.total
-    T, N, A = inst.T, inst.N, inst.M + 1
-    evals = moves = 0
-    exhausted = False
-
-    def budget_left() -> bool:
-        nonlocal exhausted
-        if evals >= max_evals:
-            exhausted = True
-        return not exhausted
-
-    def first_better(cands: np.ndarray, t0: int) -> int | None:
-        """Score ``cands`` (B, T, N; each equal to the incumbent before step t0) in order
-        until one earns more than the incumbent: apply it and return its index. None when
-        none does, or when the budget ends first (then ``exhausted``). Counts the plans
-        scored up to the applied one, as scoring them one at a time would."""
-        nonlocal evals, moves, exhausted
-        left = max_evals - evals
-        for lo in range(0, min(len(cands), left), CHUNK):
-            part = cands[lo:min(lo + CHUNK, left)]
-            hit = np.flatnonzero(plan.score_many(part, t0) > plan.total + tol)
-            if hit.size:
-                evals += int(hit[0]) + 1
-                plan.set(cands[lo + int(hit[0])].copy())
-                moves += 1
-                return lo + int(hit[0])
-            evals += len(part)
-        if len(cands) > left:
-            exhausted = True
-        return None
-
-    def with_cells(t: np.ndarray, i: np.ndarray, a: np.ndarray) -> np.ndarray:
-        """Copies of the incumbent, copy b with code a[b] in cell (t[b], i[b])."""
-        cands = np.repeat(plan.actions[None], len(a), axis=0)
-        cands[np.arange(len(a)), t, i] = a
-        return cands
-
-    pairs_i, pairs_a = np.divmod(np.arange(N * A), A)  # 1-moves of a step, in order
-
-    def one_moves() -> bool:
-        improved = False
-        for t in range(T):
-            start = 0
-            while True:
-                eff = plan.effects(t)
-                cur = eff[np.arange(N), plan.actions[t]]
-                pos = np.flatnonzero(eff[pairs_i, pairs_a] != cur[pairs_i])
-                pos = pos[pos >= start]
-                if pos.size == 0:
-                    break
-                j = first_better(with_cells(np.full(pos.size, t), pairs_i[pos], pairs_a[pos]), t)
-                if j is None:
-                    if exhausted:
-                        return improved
-                    break
-                improved = True
-                start = pos[j] + 1
-        return improved
-
-    cells = [(t, i) for t in range(T) for i in range(N)]
-
-    def two_move() -> bool:
-        effs = np.stack([plan.effects(t) for t in range(T)])  # (T, N, A)
-        codes = np.arange(A)
-        for x, (t1, i1) in enumerate(cells):
-            e1 = effs[t1, i1]
-            a1_ok = e1 != e1[plan.actions[t1, i1]]
-            if not a1_ok.any():
-                continue
-            # second cells after (t1, i1): the same aircraft in any step, another in the
-            # same or the next step
-            later = np.array([c for c in cells[x + 1:] if c[1] == i1 or c[0] - t1 <= 1], dtype=np.int64)
-            if later.size == 0:
-                continue
-            t2, i2 = later[:, 0], later[:, 1]
-            cur2 = plan.actions[t2, i2]
-            e2 = effs[t2, i2]  # (C, A)
-            # in step t1 the state is the incumbent's: a code of the same effect is the same plan
-            same_effect = (t2 == t1)[:, None] & (e2 == e2[np.arange(len(later)), cur2][:, None])
-            a2_ok = (codes[None, :] != cur2[:, None]) & ~same_effect
-            c, a1, a2 = np.nonzero(a1_ok[None, :, None] & a2_ok[:, None, :])  # order: cell, a1, a2
-            if c.size == 0:
-                continue
-            cands = with_cells(np.full(c.size, t1), np.full(c.size, i1), a1)
-            cands[np.arange(c.size), t2[c], i2[c]] = a2
-            if first_better(cands, t1) is not None:
-                return True
-            if exhausted:
-                return False
-        return False
-
-    def shifts() -> bool:
-        improved = False
-        for i in range(N):
-            for t in range(T - 1):
-                row = plan.actions[:, i]
-                tails = np.array([np.r_[row[t + 1:], row[-1]]]  # one step earlier
-                                 + [np.r_[a, row[t:-1]] for a in range(A)])  # later, a inserted at t
-                start = 0
-                while True:
-                    pos = np.flatnonzero((tails != plan.actions[t:, i]).any(axis=1))
-                    pos = pos[pos >= start]
-                    if pos.size == 0:
-                        break
-                    cands = np.repeat(plan.actions[None], pos.size, axis=0)
-                    cands[:, t:, i] = tails[pos]
-                    j = first_better(cands, t)
-                    if j is None:
-                        if exhausted:
-                            return improved
-                        break
-                    improved = True
-                    start = pos[j] + 1
-        return improved
-
-    def descend() -> None:
-        while budget_left():
-            while one_moves():
-                pass
-            if budget_left() and shifts():
-                continue
-            if not budget_left() or not two_move():
-                break
-
-    descend()
-    best_actions, best = plan.actions.copy(), plan.total
-    kicks = 0
+    search = _PlanSearch(plan, max_evals, tol)
+    search.descend()
     if kick > 0:
-        rng = np.random.default_rng(seed)
-        n_cells = min(int(kick), T * N)
-        while budget_left():
-            cand = best_actions.copy()
-            for c in rng.choice(T * N, size=n_cells, replace=False):
-                t, i = divmod(int(c), N)
-                cand[t, i] = (cand[t, i] + rng.integers(1, A)) % A  # another code, uniform
-            plan.set(cand)
-            evals += 1
-            kicks += 1
-            descend()
-            if plan.total >= best - tol:
-                best_actions, best = plan.actions.copy(), max(best, plan.total)
-            # the best plan is never lost: a worse descent goes back to it
-        plan.set(best_actions)
+        search.iterate(kick, seed)
     return LocalSearchResult(actions=plan.actions.copy(), profit=plan.total, start_profit=start,
-                             evals=evals, moves=moves, exhausted=exhausted,
-                             seconds=time.perf_counter() - t_start, kicks=kicks)
+                             evals=search.evals, moves=search.moves, exhausted=search.exhausted,
+                             seconds=time.perf_counter() - t_start, kicks=search.kicks)

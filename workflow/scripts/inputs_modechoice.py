@@ -44,8 +44,10 @@ with script_logging(snakemake) as log:
     fips = dict(zip(vps["id"], vps["county_fips"], strict=True))
     pairs = pd.DataFrame({"residence_fips": routes["origin"].map(fips), "workplace_fips": routes["destination"].map(fips),
                           "miles": routes["miles"]})  # fmt: skip
-    shares = mode_shares(pairs, coef, classes, mc["attributes"], mc["applied_asc"], float(mc["transfer_penalty_ovt_minutes"]),
-                         float(snakemake.params.fare_per_mile), float(snakemake.params.cruise_mph))  # fmt: skip
+    shares = mode_shares(pairs, coef, classes, att=mc["attributes"], applied_asc=mc["applied_asc"],
+                         transfer_penalty_ovt_minutes=float(mc["transfer_penalty_ovt_minutes"]),
+                         fare_per_mile=float(snakemake.params.fare_per_mile),
+                         cruise_mph=float(snakemake.params.cruise_mph))
     coef.to_csv(snakemake.output.coefficients, index=False)
     vot.to_csv(snakemake.output.values_of_time, index=False)
     shares.to_csv(snakemake.output.shares, index=False)

@@ -40,8 +40,9 @@ with script_logging(snakemake) as log:
         placement = read_placement(i.opt_plan, inst)
         _, actions = plan_actions(read_plan(i.opt_plan, inst), inst)
         run_dir = Path(i.run[0]).parent if len(i.run) else None
-        rows = extend_run(r["method"], inst, test, pilot, i.pilot_plan, pd.read_csv(i.pilot_rows), placement,
-                          o.plan, opt_actions=actions, threads=int(snakemake.threads), run_dir=run_dir,
-                          log=log, **score_settings(r, inst))
+        rows = extend_run(r["method"], inst, test, pilot, pilot_plan=i.pilot_plan,
+                          pilot_rows=pd.read_csv(i.pilot_rows), placement=placement,
+                          out_plan=o.plan, opt_actions=actions, threads=int(snakemake.threads),
+                          run_dir=run_dir, log=log, **score_settings(r, inst))
         rows.to_csv(o.rows, index=False)
         log.info("%s on %s: %d test days (%d in the pilot)", r["method"], inst.case, len(test), len(pilot))

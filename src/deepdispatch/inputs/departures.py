@@ -32,7 +32,15 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .common import BIN_MINUTES, BINS_PER_DAY, InputError, bin_labels, hhmm_to_minutes, read_table
+from .common import (
+    BIN_MINUTES,
+    BINS_PER_DAY,
+    InputError,
+    bin_labels,
+    download,
+    hhmm_to_minutes,
+    read_table,
+)
 
 __all__ = [
     "NHTS_COLUMNS",
@@ -143,6 +151,7 @@ def curves_from_census2000(path: str | Path, return_shift_hours: float) -> pd.Da
 def build_departures(
     source: str,
     census_path: str | Path,
+    *,
     return_shift_hours: float,
     states: list[str],
     cbsas: list[str] | None,
@@ -152,8 +161,6 @@ def build_departures(
     timeout_s: float = 5.0,
 ) -> tuple[pd.DataFrame, str]:
     """Curves from the configured source; returns (table, sentence naming the source used)."""
-    from .common import download
-
     if source == "nhts2017":
         if nhts_path is None:
             raise InputError("demand.departures.source: nhts2017 needs the downloaded NHTS trip file")

@@ -35,6 +35,7 @@ def build_instance(
     case: str,
     M: int,
     N: int,
+    *,
     block: str,
     block_start: str,
     steps: int,

@@ -233,6 +233,7 @@ def mode_shares(
     pairs: pd.DataFrame,
     coefficients: pd.DataFrame,
     county_class: dict[str, str],
+    *,
     att: dict,
     applied_asc: dict[str, float],
     transfer_penalty_ovt_minutes: float,

@@ -112,9 +112,9 @@ def stein_days(pilot: pd.DataFrame, halfwidth: float | None, max_days: int,
             "methods": methods}
 
 
-def extend_run(method: str, mean: Instance, test: Scenarios, pilot: Scenarios, pilot_plan: str | Path,
-               pilot_rows: pd.DataFrame, placement: np.ndarray, out_plan: str | Path,
-               **score: Any) -> pd.DataFrame:
+def extend_run(method: str, mean: Instance, test: Scenarios, pilot: Scenarios, *,
+               pilot_plan: str | Path, pilot_rows: pd.DataFrame, placement: np.ndarray,
+               out_plan: str | Path, **score: Any) -> pd.DataFrame:
     """One method's plans and rows on all test days: the pilot's, then the method run on
     the days after the pilot's (:func:`~deepdispatch.stochastic.methods.score_method`
     with ``score``'s settings, numbered from the pilot's count). The pilot's days must
