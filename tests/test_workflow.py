@@ -44,6 +44,9 @@ def test_dry_run_plans_all_36_cases(tmp_path):
     jobs = _planned_jobs(out)
     for rule in ("build_instance", "solve_opt"):
         assert jobs.get(rule) == 36, (rule, jobs)
+    # the README's picture of the workflow (scripts/rule_graph.py) draws exactly these rules
+    drawn = set(re.findall(r'label = "(\w+)"', (REPO / "docs/workflow.dot").read_text()))
+    assert drawn == set(jobs), ("run scripts/rule_graph.py", sorted(drawn ^ set(jobs)))
 
 
 def test_slurm_profile_dry_run_parses(tmp_path):
