@@ -26,6 +26,15 @@ REPO = Path(__file__).resolve().parents[1]
 TEST_CONFIG = REPO / "config/test.yaml"
 
 
+@pytest.fixture(autouse=True, scope="session")
+def _sb3_logs_under_pytest_tmp(tmp_path_factory):
+    """stable-baselines3 makes a log folder (``SB3-<time>`` in the system's temp folder) for
+    every ``model.learn`` of a model without a logger of its own, as the tests' short
+    trainings are; ``SB3_LOGDIR`` puts them under pytest's temporary folders, which pytest
+    removes in turn, instead of leaving hundreds behind."""
+    os.environ.setdefault("SB3_LOGDIR", str(tmp_path_factory.mktemp("sb3_logs")))
+
+
 def snakemake_cmd() -> list[str]:
     """The snakemake of this interpreter's environment."""
     exe = Path(sys.executable).with_name("snakemake")
