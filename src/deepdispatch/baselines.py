@@ -98,7 +98,8 @@ class _Greedy:
             for t in range(T)
         ])
 
-    def _best_next(self, t: int, k: int, b: float, rem_next: np.ndarray | None) -> tuple[float, int]:
+    def _best_next(self, t: int, k: int, b: float,
+                   rem_next: np.ndarray | None) -> tuple[float, int]:
         """(V(k, b), best destination or 0): lookahead value of being at k with b kWh."""
         if rem_next is None:
             return 0.0, 0
@@ -163,9 +164,11 @@ def random_policy(inst: Instance, seed: int = 0):
     return lambda t, loc, bat: random_actions(inst, rng, loc, bat)
 
 
-def greedy_actions(inst: Instance, t: int, location: np.ndarray, battery_kwh: np.ndarray) -> np.ndarray:
+def greedy_actions(inst: Instance, t: int, location: np.ndarray,
+                   battery_kwh: np.ndarray) -> np.ndarray:
     """The greedy joint action (N,) of step t from the given state (see module doc)."""
-    return _Greedy(inst)(t, np.asarray(location, dtype=np.int64), np.asarray(battery_kwh, dtype=float))
+    return _Greedy(inst)(t, np.asarray(location, dtype=np.int64),
+                         np.asarray(battery_kwh, dtype=float))
 
 
 def run_baseline(inst: Instance, name: str, placement: np.ndarray, seed: int = 0) -> Trajectory:
@@ -179,5 +182,6 @@ def run_baseline(inst: Instance, name: str, placement: np.ndarray, seed: int = 0
     elif name == "greedy":
         policy = _Greedy(inst)
     else:
-        raise ValueError(f"unknown baseline {name!r}; expected one of {list(registry.names(family='baseline'))}")
+        raise ValueError(f"unknown baseline {name!r}; expected one of "
+                         f"{list(registry.names(family='baseline'))}")
     return rollout(inst, placement, policy)

@@ -50,7 +50,8 @@ def _cmd_solve(args: argparse.Namespace) -> int:
     from deepdispatch.plans import write_plan
 
     inst = load_instance(args.instance)
-    result = solve(inst, time_limit_s=args.time_limit, mip_rel_gap=args.gap, threads=args.threads, seed=args.seed)
+    result = solve(inst, time_limit_s=args.time_limit, mip_rel_gap=args.gap, threads=args.threads,
+                   seed=args.seed)
     print(result.summary())
     if result.trajectory is not None and args.out:
         write_plan(args.out, inst, result.trajectory)
@@ -73,13 +74,15 @@ def _cmd_rollout(args: argparse.Namespace) -> int:
     inst = load_instance(args.instance)
     placement = read_placement(args.placement, inst) if args.placement else None
     res = rollout_run(args.run, inst, placement, passes=args.passes, beam=args.beam,
-                      local_search_evals=args.local_search_evals, local_search_kick=args.local_search_kick)
+                      local_search_evals=args.local_search_evals,
+                      local_search_kick=args.local_search_kick)
     traj = res.trajectory
     write_plan(args.out, inst, traj)
     searched = (f", local search from ${res.rollout_profit:,.2f} ({res.search_evals} plans scored)"
                 if res.rollout_profit is not None else "")
     print(f"rollout: profit ${traj.total_profit:,.2f} (greedy ${res.base_profit:,.2f}{searched}), "
-          f"{res.passes} pass(es), {res.completions} completions, {res.seconds:.1f} s -> {args.out}")
+          f"{res.passes} pass(es), {res.completions} completions, {res.seconds:.1f} s "
+          f"-> {args.out}")
     return 0
 
 
@@ -112,7 +115,8 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("policy", choices=registry.names(family="baseline"), help="the baseline")
     b.add_argument("instance", help="instance JSON")
     b.add_argument("--out", required=True, help="plan CSV to write")
-    b.add_argument("--placement", help="plan CSV whose t=0 locations give the initial placement, e.g. "
+    b.add_argument("--placement",
+                   help="plan CSV whose t=0 locations give the initial placement, e.g. "
                    "the optimiser's plan, from which the pipeline starts every method (default: a "
                    "deterministic fill of the pads, deepdispatch.plans.default_placement)")
     b.add_argument("--seed", type=int, default=0, help="random: the draws' seed")

@@ -26,7 +26,8 @@ from deepdispatch.inputs.common import InputError
 from deepdispatch.inputs.regime import RegimeParameters, demand_groups, implied_periods
 from deepdispatch.policy import POLICY_PATTERN
 
-__all__ = ["ConfigError", "METHOD_ENUMS", "config_schema", "validate_config", "load_config", "cases", "Case", "parse_case"]
+__all__ = ["ConfigError", "METHOD_ENUMS", "config_schema", "validate_config", "load_config",
+           "cases", "Case", "parse_case"]
 
 CASE_RE = re.compile(r"^M(?P<M>\d+)_N(?P<N>\d+)_(?P<block>[A-Z]+)$")
 
@@ -92,7 +93,8 @@ def _describe(err) -> str:
         return f"unknown key(s) {extra}{hints}; expected one of {allowed}"
     if err.validator == "required":
         return err.message
-    expected = {k: err.schema[k] for k in ("type", "minimum", "maximum", "enum", "pattern") if k in err.schema}
+    expected = {k: err.schema[k] for k in ("type", "minimum", "maximum", "enum", "pattern")
+                if k in err.schema}
     return f"{err.message}" + (f" (expected {expected})" if expected else "")
 
 
@@ -101,7 +103,8 @@ def validate_config(config: dict[str, Any], source: str = "config") -> dict[str,
     import jsonschema
 
     validator = jsonschema.Draft202012Validator(config_schema())
-    errors = sorted(validator.iter_errors(config), key=lambda e: (len(e.absolute_path), list(map(str, e.absolute_path))))
+    errors = sorted(validator.iter_errors(config),
+                    key=lambda e: (len(e.absolute_path), list(map(str, e.absolute_path))))
     if errors:
         e = errors[0]
         # report the deepest error on the first failing path: the most specific one
@@ -144,19 +147,22 @@ def validate_config(config: dict[str, Any], source: str = "config") -> dict[str,
     _validate_scale(config, source)
     stoch = config["stochastic"]
     if stoch["precision"]["max_days"] < stoch["test_days"]:
-        raise ConfigError(f"{source}: key 'stochastic.precision.max_days': {stoch['precision']['max_days']} "
-                          f"days are fewer than the pilot's stochastic.test_days = {stoch['test_days']}")
+        raise ConfigError(f"{source}: key 'stochastic.precision.max_days': "
+                          f"{stoch['precision']['max_days']} days are fewer than the pilot's "
+                          f"stochastic.test_days = {stoch['test_days']}")
     all_cases = {c.id for c in cases(config)}
     for i, c in enumerate(config["train"].get("sa_dqn_cases", [])):
         if c not in all_cases:
-            raise ConfigError(f"{source}: key 'train.sa_dqn_cases[{i}]': '{c}' is not a case of the grid")
+            raise ConfigError(f"{source}: key 'train.sa_dqn_cases[{i}]': '{c}' is not a "
+                              "case of the grid")
     return config
 
 
 def _validate_scale(config: dict[str, Any], source: str) -> None:
     """Scale cases fit the scale network and its pads; no block of the grid is the scale's."""
     if DAY_BLOCK in config["episode"]["blocks"] or DAY_BLOCK in config["grid"]["blocks"]:
-        raise ConfigError(f"{source}: key 'episode.blocks': '{DAY_BLOCK}' is the scale grid's block (scale.day)")
+        raise ConfigError(f"{source}: key 'episode.blocks': '{DAY_BLOCK}' is the scale grid's "
+                          "block (scale.day)")
     vps = scale_vertiports(config)
     icaos = [v["icao"] for v in vps]
     dup = sorted({i for i in icaos if icaos.count(i) > 1})
@@ -164,12 +170,12 @@ def _validate_scale(config: dict[str, Any], source: str) -> None:
         raise ConfigError(f"{source}: key 'scale.vertiports': {dup} already in the network")
     roll = config["scale"]["rolling"]
     if roll["commit"] > roll["window"]:
-        raise ConfigError(f"{source}: key 'scale.rolling.commit': {roll['commit']} steps exceed the "
-                          f"window of {roll['window']}")
+        raise ConfigError(f"{source}: key 'scale.rolling.commit': {roll['commit']} steps exceed "
+                          f"the window of {roll['window']}")
     for i, c in enumerate(scale_cases(config)):
         if c.M > len(vps):
-            raise ConfigError(f"{source}: key 'scale.cases[{i}]': '{c.id}': M = {c.M}, but the scale "
-                              f"network has {len(vps)} vertiports")
+            raise ConfigError(f"{source}: key 'scale.cases[{i}]': '{c.id}': M = {c.M}, but the "
+                              f"scale network has {len(vps)} vertiports")
 
 
 def _validate_study_regime(config: dict[str, Any], source: str) -> None:
@@ -181,7 +187,8 @@ def _validate_study_regime(config: dict[str, Any], source: str) -> None:
         if sr["parameters"] is not None:
             base = min(config["grid"]["M"])
             groups = demand_groups(max(config["grid"]["M"]), base)
-            RegimeParameters.from_dict(sr["parameters"], list(config["grid"]["blocks"]), groups, suppliers)
+            RegimeParameters.from_dict(sr["parameters"], list(config["grid"]["blocks"]), groups,
+                                       suppliers)
     except InputError as exc:
         raise ConfigError(f"{source}: key {exc}") from None
 
@@ -198,7 +205,8 @@ def deep_merge(base: dict, override: dict) -> dict:
     """Recursive dict merge (lists and scalars are replaced), as Snakemake merges configs."""
     out = dict(base)
     for k, v in override.items():
-        out[k] = deep_merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+        out[k] = (deep_merge(out[k], v)
+                  if isinstance(v, dict) and isinstance(out.get(k), dict) else v)
     return out
 
 
@@ -235,7 +243,8 @@ def cases(config: dict[str, Any]) -> list[Case]:
 def case_vertiports(config: dict[str, Any], case: Case) -> list[dict]:
     """The vertiports of ``case``, ids 1..M: the first M of the network, or of the scale
     network (:func:`scale_vertiports`) for a case of the scale grid."""
-    network = scale_vertiports(config) if case.block == DAY_BLOCK else config["network"]["vertiports"]
+    network = (scale_vertiports(config)
+               if case.block == DAY_BLOCK else config["network"]["vertiports"])
     return list(network[:case.M])
 
 
@@ -293,4 +302,5 @@ def optimizer_seconds(options: dict[str, Any], T: int = 48) -> float:
     model's limit plus, with a rolling start, every window's (at most ``T`` steps a day)."""
     roll = options["rolling_start"]
     windows = 0 if roll is None else -(-T // int(roll["commit"]))
-    return float(options["time_limit_s"]) + windows * (0.0 if roll is None else float(roll["time_limit_s"]))
+    return float(options["time_limit_s"]) + windows * (0.0 if roll is None
+                                                       else float(roll["time_limit_s"]))

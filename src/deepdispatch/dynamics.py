@@ -105,7 +105,8 @@ def check_actions(inst: Instance, actions: np.ndarray) -> np.ndarray:
             raise ValueError(f"actions must be integers, got {a}")
     a = a.astype(np.int64)
     if a.min() < 0 or a.max() > inst.M:
-        raise ValueError(f"actions must be in 0..{inst.M} (0 = recharge, k = vertiport id), got {a}")
+        raise ValueError(f"actions must be in 0..{inst.M} "
+                         f"(0 = recharge, k = vertiport id), got {a}")
     return a
 
 
@@ -149,7 +150,8 @@ def resolve_pads(
 
 
 def assign_passengers(
-    inst: Instance, remaining: np.ndarray, location: np.ndarray, dest: np.ndarray, flying: np.ndarray
+    inst: Instance, remaining: np.ndarray, location: np.ndarray, dest: np.ndarray,
+    flying: np.ndarray
 ) -> np.ndarray:
     """Rule 3. Passengers per aircraft (shape (N,)); ``remaining`` is not modified.
 
@@ -207,7 +209,8 @@ def step(
                        **_moves(inst, t, location, battery_kwh, recharge, flying, dest, w))
 
 
-def _moves(inst: Instance, t: int, location: np.ndarray, battery_kwh: np.ndarray, recharge: np.ndarray,
+def _moves(inst: Instance, t: int, location: np.ndarray, battery_kwh: np.ndarray,
+           recharge: np.ndarray,
            flying: np.ndarray, dest: np.ndarray, w: np.ndarray) -> dict[str, np.ndarray]:
     """Rule 4 and the dollars, elementwise over arrays of any shape ((N,) for :func:`step`,
     (B, N) for :func:`step_batch`): the outcome fields but ``refused`` and
@@ -295,12 +298,14 @@ def step_batch(
     d = inst.demand[t] if demand is None else np.asarray(demand)
     d = np.broadcast_to(d, (B, size, size)) if d.ndim == 2 else d
     if d.shape != (B, size, size):
-        raise ValueError(f"demand must have shape ({size}, {size}) or ({B}, {size}, {size}), got {d.shape}")
+        raise ValueError(f"demand must have shape ({size}, {size}) or ({B}, {size}, {size}), "
+                         f"got {d.shape}")
 
     # rule 1
     requested = (a != RECHARGE) & (a != loc)
     dest = np.where(requested, a, loc)
-    valid = requested & inst.feasible[loc, dest] & (bat >= inst.energy_kwh[loc, dest] - BATTERY_TOL_KWH)
+    valid = (requested & inst.feasible[loc, dest]
+             & (bat >= inst.energy_kwh[loc, dest] - BATTERY_TOL_KWH))
 
     # rule 2: in each state over some pads, drop the highest-numbered flight into the
     # lowest-numbered such vertiport, until no state is over
@@ -320,8 +325,9 @@ def step_batch(
         if not has.all():
             b = int(rows[~has][0])
             raise ValueError(
-                f"state {b}: vertiport {int(k[~has][0])} is over its {int(inst.pads[k[~has][0]])} pads "
-                "with no incoming flight: the state before the step already broke the pad limit")
+                f"state {b}: vertiport {int(k[~has][0])} is over its "
+                f"{int(inst.pads[k[~has][0]])} pads with no incoming flight: the state before the "
+                "step already broke the pad limit")
         last = N - 1 - incoming[:, ::-1].argmax(axis=1)  # highest-numbered incoming flight
         flying[rows, last] = False
     recharge = a == RECHARGE
@@ -359,7 +365,8 @@ def paper_reward(inst: Instance, outcome: StepOutcome, t: int) -> np.ndarray:
     )
     recharge = -outcome.charging_cost / (inst.battery_kwh * inst.e_max)
     del t  # the price is already in the outcome's charging cost
-    return np.where(outcome.kind == FLIGHT, flight, np.where(outcome.kind == RECHARGE_KIND, recharge, 0.0))
+    return np.where(outcome.kind == FLIGHT, flight,
+                    np.where(outcome.kind == RECHARGE_KIND, recharge, 0.0))
 
 
 @dataclass(frozen=True)

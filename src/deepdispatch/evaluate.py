@@ -149,14 +149,16 @@ def run_gaps(profit: pd.DataFrame, reference: str = "opt") -> pd.DataFrame:
     cols = [*CASE_KEYS, "method", "seed", "profit", "opt_profit", "gap_percent"]
     ref = profit[profit["method"] == reference]
     if ref["case"].duplicated().any():
-        raise ValueError(f"more than one '{reference}' row for a case: {sorted(ref['case'][ref['case'].duplicated()])}")
+        raise ValueError(f"more than one '{reference}' row for a case: "
+                         f"{sorted(ref['case'][ref['case'].duplicated()])}")
     ref = ref.set_index("case")
     runs = profit[(profit["method"] != reference) & profit["case"].isin(ref.index)].copy()
     if runs.empty:
         return pd.DataFrame(columns=cols)
     opt = runs["case"].map(ref["profit"]).astype(float)
     runs["opt_profit"] = opt
-    runs["gap_percent"] = np.where(opt > 0, (opt - runs["profit"]) / opt.where(opt > 0) * 100.0, np.nan)
+    runs["gap_percent"] = np.where(opt > 0, (opt - runs["profit"]) / opt.where(opt > 0) * 100.0,
+                                   np.nan)
     return runs[cols].reset_index(drop=True)
 
 
@@ -248,9 +250,11 @@ def gap_summary(gaps: pd.DataFrame, study: StudyFigures | None = None,
             n = per_case.size()
             low, high = mean_ci(r["gap_percent"])
             row.update(runs=int(len(r)),
-                       seeds=(str(n.min()) if n.min() == n.max() else f"{n.min()}-{n.max()}") if len(n) else "0",
+                       seeds=((str(n.min()) if n.min() == n.max() else f"{n.min()}-{n.max()}")
+                              if len(n) else "0"),
                        gap_percent_ci_low=low, gap_percent_ci_high=high,
-                       gap_percent_seed_std=float(per_case.std().mean()) if (n > 1).any() else np.nan)
+                       gap_percent_seed_std=(float(per_case.std().mean()) if (n > 1).any()
+                                             else np.nan))
             if len(r):
                 w = r.loc[r["gap_percent"].idxmax()]
                 row.update(gap_percent_run_max=float(w["gap_percent"]), case_run_max=w["case"],
@@ -304,7 +308,8 @@ def study_layout(
     wide = wide.swaplevel(0, 1, axis=1)
     quantities = list(parts)
     Ns = sorted({n for n, _ in wide.columns})
-    wide = wide.reindex(columns=pd.MultiIndex.from_product([Ns, quantities], names=["N", "quantity"]))
+    wide = wide.reindex(columns=pd.MultiIndex.from_product([Ns, quantities],
+                                                           names=["N", "quantity"]))
     order = sorted(wide.index, key=lambda mb: (mb[0], block_rank(mb[1])))
     wide = wide.reindex(pd.MultiIndex.from_tuples(order, names=["M", "block"])) if order else wide
     return wide
@@ -353,7 +358,8 @@ def replay_check(
         plan = read_plan(r["plan"], inst)
         rep = replay_plan(inst, plan)
         replayed = float(rep.profit)
-        plan_profit = float(pd.to_numeric(plan["profit"]).sum()) if "profit" in plan.columns else np.nan
+        plan_profit = (float(pd.to_numeric(plan["profit"]).sum())
+                       if "profit" in plan.columns else np.nan)
         row_profit = float(pd.read_csv(r["row"])["profit"].iloc[0]) if r.get("row") else np.nan
         vals = [v for v in (replayed, plan_profit, row_profit) if np.isfinite(v)]
         diff = float(max(vals) - min(vals)) if vals else np.nan
@@ -364,8 +370,9 @@ def replay_check(
             "plan_profit": round(plan_profit, 6), "row_profit": round(row_profit, 6),
             "max_abs_diff": diff, "ok": ok, "summary": str(rep.summary()).replace("\n", " | "),
         })
-    out = pd.DataFrame(rows, columns=["case", "method", "seed", "plan", "replay_ok", "replayed_profit",
-                                      "plan_profit", "row_profit", "max_abs_diff", "ok", "summary"])
+    out = pd.DataFrame(rows, columns=["case", "method", "seed", "plan", "replay_ok",
+                                      "replayed_profit", "plan_profit", "row_profit",
+                                      "max_abs_diff", "ok", "summary"])
     out["seed"] = out["seed"].astype("Int64")
     return out
 

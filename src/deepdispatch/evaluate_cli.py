@@ -7,7 +7,7 @@ and the gap ``(optimum - profit) / optimum``, the numbers of its ``profit.csv`` 
 policy and the hindsight bound on every day, printed as the mean % of hindsight with its 95%
 interval, the numbers of the uncertain-demand stage's summary; ``--rows`` writes the
 per-day rows, those of ``results/tables/stochastic.csv``.
-"""
+"""  # noqa: E501 (the first line is the command's --help description, kept whole)
 
 from __future__ import annotations
 
@@ -19,16 +19,20 @@ __all__ = ["add_evaluate_parser", "evaluate_cli"]
 
 
 def add_evaluate_parser(sub, func) -> None:
-    e = sub.add_parser("evaluate", help="score a policy (MODULE:FACTORY) on a case or on sampled days",
+    e = sub.add_parser("evaluate",
+                       help="score a policy (MODULE:FACTORY) on a case or on sampled days",
                        description=__doc__.splitlines()[0])
     e.add_argument("instance", help="instance JSON (results/instances/CASE.json)")
     e.add_argument("--policy", required=True,
-                   help="MODULE:FACTORY, FACTORY(instance, seed) -> policy (docs/extending.md); MODULE "
-                   "importable from PYTHONPATH or the working directory")
-    e.add_argument("--seed", type=int, default=None, help="seed handed to the factory (default: none)")
-    e.add_argument("--opt", help="the optimiser's plan CSV (results/plans/opt/CASE.csv): the placement every "
-                   "method starts from and the optimum (default: solve the instance exactly)")
-    e.add_argument("--days", help="sampled days CSV (deepdispatch scenarios): score on these days against "
+                   help="MODULE:FACTORY, FACTORY(instance, seed) -> policy (docs/extending.md); "
+                   "MODULE importable from PYTHONPATH or the working directory")
+    e.add_argument("--seed", type=int, default=None,
+                   help="seed handed to the factory (default: none)")
+    e.add_argument("--opt",
+                   help="the optimiser's plan CSV (results/plans/opt/CASE.csv): the placement "
+                   "every method starts from and the optimum (default: solve the instance exactly)")
+    e.add_argument("--days",
+                   help="sampled days CSV (deepdispatch scenarios): score on these days against "
                    "hindsight instead of on the case itself")
     e.add_argument("--name", default="policy", help="method name in the plan and rows written")
     e.add_argument("--out", required=True, help="plan CSV to write (with --days: every day's plan)")
@@ -52,7 +56,8 @@ def _optimum(args: argparse.Namespace, inst):
 
     result = solve(inst, time_limit_s=args.time_limit)
     if result.trajectory is None or not result.optimal:
-        raise ValueError(f"{args.instance}: no proven optimum within {args.time_limit} s ({result.status})")
+        raise ValueError(f"{args.instance}: no proven optimum within {args.time_limit} s "
+                         f"({result.status})")
     return result.trajectory.location[0].copy(), result.trajectory.total_profit
 
 
@@ -66,8 +71,8 @@ def evaluate_cli(args: argparse.Namespace) -> int:
         return _on_days(args, inst, placement)
     run, profit = play_case(inst, args.policy, placement, args.out, seed=args.seed)
     gap = 100.0 * (optimum - profit) / optimum if optimum else float("nan")
-    print(f"{args.name} on {inst.case}: profit ${profit:,.2f}; optimum ${optimum:,.2f}; gap {gap:.4f}% "
-          f"({run.online_seconds:.3f} s deciding, status {run.status}) -> {args.out}")
+    print(f"{args.name} on {inst.case}: profit ${profit:,.2f}; optimum ${optimum:,.2f}; gap "
+          f"{gap:.4f}% ({run.online_seconds:.3f} s deciding, status {run.status}) -> {args.out}")
     return 0
 
 
@@ -79,12 +84,14 @@ def _on_days(args: argparse.Namespace, inst, placement) -> int:
     from deepdispatch.stochastic.summary import summary_frame
 
     days = read_scenarios(args.days, inst)
-    rows = score_method(args.name, inst, days, placement, args.out, seed=args.seed, policy=args.policy)
+    rows = score_method(args.name, inst, days, placement, args.out, seed=args.seed,
+                        policy=args.policy)
     bound = hindsight_rows(inst, days, placement, time_limit_s=args.time_limit)
     both = pd.concat([bound, rows], ignore_index=True)
     if args.rows:
         rows.to_csv(args.rows, index=False)
     s = summary_frame(both).set_index(["case", "method"]).loc[(inst.case, args.name)]
-    print(f"{args.name} on {inst.case}, {len(days)} days: {s['pct_hindsight_mean']:.2f}% of hindsight "
-          f"(95% interval +-{s['pct_hindsight_ci95']:.2f}), mean profit ${s['profit_mean']:,.2f} -> {args.out}")
+    print(f"{args.name} on {inst.case}, {len(days)} days: {s['pct_hindsight_mean']:.2f}% of "
+          f"hindsight (95% interval +-{s['pct_hindsight_ci95']:.2f}), mean profit "
+          f"${s['profit_mean']:,.2f} -> {args.out}")
     return 0

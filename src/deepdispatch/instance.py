@@ -223,7 +223,8 @@ class Instance:
         """Raise InstanceError unless ``location`` (ids, shape (N,)) fits the pads."""
         location = np.asarray(location)
         if location.shape != (self.N,):
-            raise InstanceError(f"{self.source}: {what}: expected {self.N} locations, got {location.shape}")
+            raise InstanceError(f"{self.source}: {what}: expected {self.N} locations, got "
+                                f"{location.shape}")
         if location.min() < 1 or location.max() > self.M:
             raise InstanceError(f"{self.source}: {what}: locations must be ids in 1..{self.M}")
         occ = np.bincount(location, minlength=self.M + 1)

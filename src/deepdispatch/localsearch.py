@@ -25,12 +25,12 @@ plan (an invalid flight is a wait, pad resolution applies), so the result is a v
 plan that replays to its profit exactly. Each scored plan re-simulates only the steps
 from its first changed step on.
 
-The candidates of a neighbourhood are scored many at a time (:func:`deepdispatch.dynamics.step_batch`,
-the same floats as one at a time) and taken in the order above: the first that earns more
-is applied, the ones after it are rescored against the new incumbent, and the budget
-counts every plan up to the applied one. The search is therefore the same as scoring
-the plans one by one, move for move and eval for eval (tested), about 20 times cheaper
-per plan on the study's cases.
+The candidates of a neighbourhood are scored many at a time
+(:func:`deepdispatch.dynamics.step_batch`, the same floats as one at a time) and taken in
+the order above: the first that earns more is applied, the ones after it are rescored
+against the new incumbent, and the budget counts every plan up to the applied one. The
+search is therefore the same as scoring the plans one by one, move for move and eval for
+eval (tested), about 20 times cheaper per plan on the study's cases.
 
 *Iterated local search* (Lourenco, Martin & Stuetzle 2003), with ``kick`` > 0: when the
 descent ends at a local optimum before the budget is spent, ``kick`` random cells of the

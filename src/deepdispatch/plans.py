@@ -69,7 +69,8 @@ PLAN_COLUMNS = [
     "next_battery_kwh", "passengers", "revenue", "operating_cost", "charging_cost", "profit",
 ]
 INT_COLUMNS = ["t", "aircraft", "action", "location", "next_location", "passengers"]
-FLOAT_COLUMNS = ["battery_kwh", "next_battery_kwh", "revenue", "operating_cost", "charging_cost", "profit"]
+FLOAT_COLUMNS = ["battery_kwh", "next_battery_kwh", "revenue", "operating_cost", "charging_cost",
+                 "profit"]
 MONEY_COLUMNS = ["revenue", "operating_cost", "charging_cost", "profit"]
 
 MONEY_DECIMALS = 6  # write_plan rounds dollars to 1e-6
@@ -99,7 +100,8 @@ def _plan_columns(inst: Instance, traj: Trajectory) -> dict[str, np.ndarray]:
     for :data:`INT_COLUMNS`, float64 otherwise)."""
     T, N = traj.actions.shape
     if (T, N) != (inst.T, inst.N):
-        raise PlanError(f"trajectory has shape {(T, N)}, instance {inst.case} needs {(inst.T, inst.N)}")
+        raise PlanError(f"trajectory has shape {(T, N)}, instance {inst.case} needs "
+                        f"{(inst.T, inst.N)}")
     rev = traj.stacked("revenue")
     op = traj.stacked("operating_cost")
     ch = traj.stacked("charging_cost")
@@ -144,7 +146,8 @@ def _validate_frame(df: pd.DataFrame, source: str, inst: Instance | None,
     ints = [group, *INT_COLUMNS] if group else INT_COLUMNS
     missing = [c for c in columns if c not in df.columns]
     if missing:
-        _fail(source, missing[0], f"missing; a plan needs the columns {columns} (missing {missing})")
+        _fail(source, missing[0],
+              f"missing; a plan needs the columns {columns} (missing {missing})")
     if len(df) == 0:
         _fail(source, None, "has no rows")
     out = df[columns].copy()
@@ -153,7 +156,8 @@ def _validate_frame(df: pd.DataFrame, source: str, inst: Instance | None,
         bad = values.isna() | ~np.isfinite(values.to_numpy(dtype=np.float64, na_value=np.nan))
         if bad.any():
             i = int(np.nonzero(bad.to_numpy())[0][0])
-            _fail(source, c, f"row {i + 2} of the file holds {df[c].iloc[i]!r}, not a finite number")
+            _fail(source, c,
+                  f"row {i + 2} of the file holds {df[c].iloc[i]!r}, not a finite number")
         if c in ints:
             fv = values.to_numpy(dtype=np.float64)
             frac = fv != np.round(fv)
@@ -169,7 +173,8 @@ def _validate_frame(df: pd.DataFrame, source: str, inst: Instance | None,
         bad = (v < lo) | (v > hi)
         if bad.any():
             i = int(np.nonzero(bad)[0][0])
-            _fail(source, c, f"row {i + 2} of the file holds {int(v[i])}; {what} must be in {lo}..{hi}")
+            _fail(source, c,
+                  f"row {i + 2} of the file holds {int(v[i])}; {what} must be in {lo}..{hi}")
 
     if inst is not None:
         check_range("t", 0, inst.T - 1, "steps")
@@ -193,7 +198,8 @@ def _validate_frame(df: pd.DataFrame, source: str, inst: Instance | None,
     if dup.any():
         i = int(np.nonzero(dup.to_numpy())[0][0])
         _fail(source, "t", f"row {i + 2} repeats ({', '.join(keys)}) = "
-              f"({', '.join(str(int(out[k].iloc[i])) for k in keys)}); one row per ({', '.join(keys)})")
+              f"({', '.join(str(int(out[k].iloc[i])) for k in keys)}); one row per "
+              f"({', '.join(keys)})")
     parts = out.groupby(group, sort=True) if group else [(None, out)]
     for g, part in parts:
         if len(part) != T * N:
@@ -219,7 +225,8 @@ def read_plan(path: str | Path, inst: Instance | None = None) -> pd.DataFrame:
     except FileNotFoundError:
         raise PlanError(f"{path}: plan file not found") from None
     except pd.errors.EmptyDataError:
-        raise PlanError(f"{path}: plan file is empty (docs/spec.md section 8 plan format)") from None
+        raise PlanError(f"{path}: plan file is empty "
+                        "(docs/spec.md section 8 plan format)") from None
     except (pd.errors.ParserError, UnicodeDecodeError) as exc:
         raise PlanError(f"{path}: not a readable CSV ({exc})") from None
     out = _validate_frame(df, str(path), inst)
@@ -357,7 +364,8 @@ def replay_plans(insts, df: pd.DataFrame, group: str, source: str) -> dict[int, 
     for lo in range(0, len(rec), cells):
         g = int(values[lo])
         if not 0 <= g < len(insts):
-            _fail(source, group, f"{group} {g} is not one of the {len(insts)} plans' numbers 0..{len(insts) - 1}")
+            _fail(source, group,
+                  f"{group} {g} is not one of the {len(insts)} plans' numbers 0..{len(insts) - 1}")
         out[g] = _replay_columns(insts[g], {c: v[lo:lo + cells] for c, v in cols.items()},
                                  f"{source} {group} {g}")
     return out

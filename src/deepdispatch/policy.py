@@ -83,8 +83,8 @@ def policy_source(spec: str) -> str:
     else:
         why = ""
     if found is None or not found.origin or not Path(found.origin).is_file():
-        raise ValueError(f"policy {spec!r}: module {module!r} not found{why}; it must be importable from "
-                         "PYTHONPATH or the working directory")
+        raise ValueError(f"policy {spec!r}: module {module!r} not found{why}; it must be "
+                         "importable from PYTHONPATH or the working directory")
     path = Path(found.origin).resolve()
     try:
         return str(path.relative_to(Path.cwd().resolve()))
@@ -99,8 +99,8 @@ def load_factory(spec: str) -> PolicyFactory:
     try:
         module = importlib.import_module(module_name)
     except ImportError as exc:
-        raise ValueError(f"policy {spec!r}: module {module_name!r} does not import ({exc}); it must be "
-                         "importable from PYTHONPATH or the working directory") from None
+        raise ValueError(f"policy {spec!r}: module {module_name!r} does not import ({exc}); it "
+                         "must be importable from PYTHONPATH or the working directory") from None
     factory = getattr(module, name, None)
     if factory is None or not callable(factory):
         raise ValueError(f"policy {spec!r}: {module_name} has no callable {name!r}")
@@ -116,8 +116,8 @@ def make_policy(spec: str, inst: Instance, seed: int | None = None) -> Policy:
         raise ValueError(f"policy {spec!r}: the factory must take (instance, seed)") from None
     policy = factory(inst, seed)
     if not isinstance(policy, Policy):
-        raise ValueError(f"policy {spec!r}: the factory returned {type(policy).__name__}, which lacks "
-                         "reset(placement) or act(t, location, battery_kwh, demand_t)")
+        raise ValueError(f"policy {spec!r}: the factory returned {type(policy).__name__}, which "
+                         "lacks reset(placement) or act(t, location, battery_kwh, demand_t)")
     return policy
 
 
@@ -161,7 +161,8 @@ def run_online(day: Instance, policy: Policy, placement: np.ndarray) -> OnlineRu
         return a
 
     traj = rollout(day, loc, act)
-    return OnlineRun(trajectory=traj, step_seconds=np.array(secs), status=str(getattr(policy, "status", "ok")))
+    return OnlineRun(trajectory=traj, step_seconds=np.array(secs),
+                     status=str(getattr(policy, "status", "ok")))
 
 
 def play_case(inst: Instance, spec: str, placement: np.ndarray, out_plan: str | Path,
@@ -170,7 +171,8 @@ def play_case(inst: Instance, spec: str, placement: np.ndarray, out_plan: str | 
     write its plan to ``out_plan`` and replay it: the run and the replayed profit, as the
     pipeline scores a user's method (config ``custom_methods``). ValueError when the written
     plan does not replay to the run's profit."""
-    from deepdispatch.plans import read_plan, replay_plan, write_plan  # noqa: PLC0415 (plans imports pandas)
+    # plans imports pandas
+    from deepdispatch.plans import read_plan, replay_plan, write_plan  # noqa: PLC0415
 
     run = run_online(inst, make_policy(spec, inst, seed), placement)
     write_plan(out_plan, inst, run.trajectory)

@@ -41,7 +41,8 @@ TEMPLATE_SUFFIX = ".j2"
 _TEMPLATE_REFS = re.compile(r"""{%-?\s*(?:include|import|extends|from)\s+["']([^"']+)["']""")
 
 
-def workflow_path(basedir: str | os.PathLike, *parts: str, cwd: str | os.PathLike | None = None) -> Path:
+def workflow_path(basedir: str | os.PathLike, *parts: str,
+                  cwd: str | os.PathLike | None = None) -> Path:
     """The path of ``basedir/parts...`` as a workflow should name it in inputs and params.
 
     Relative (``parts`` joined) when the working directory ``cwd`` (default: the
@@ -84,7 +85,8 @@ def _imports(tree: ast.AST, name: str, is_package: bool) -> set[str]:
     return found
 
 
-def imported_modules(script: str | os.PathLike, package_dir: str | os.PathLike = PACKAGE_DIR) -> dict[str, Path]:
+def imported_modules(script: str | os.PathLike,
+                     package_dir: str | os.PathLike = PACKAGE_DIR) -> dict[str, Path]:
     """The ``deepdispatch`` modules that ``script`` imports, directly or transitively, with
     their package ``__init__`` modules: {module name: source file}."""
     package_dir = Path(package_dir)
@@ -122,13 +124,15 @@ def _module_facts(path: Path, name: str) -> tuple[frozenset[str], str, frozenset
 
 
 @functools.cache
-def _parse_module(text: str, name: str, is_package: bool) -> tuple[frozenset[str], str, frozenset[str]]:
+def _parse_module(text: str, name: str,
+                  is_package: bool) -> tuple[frozenset[str], str, frozenset[str]]:
     tree = ast.parse(text)
     imports = frozenset(_imports(tree, name, is_package))
     templates = frozenset(
         node.value for node in ast.walk(tree)
         if isinstance(node, ast.Constant) and isinstance(node.value, str)
-        and node.value.endswith(TEMPLATE_SUFFIX) and "/" not in node.value and " " not in node.value)
+        and node.value.endswith(TEMPLATE_SUFFIX) and "/" not in node.value
+        and " " not in node.value)
     code = ast.dump(_strip_docstrings(tree), include_attributes=False)
     return imports, hashlib.sha256(code.encode()).hexdigest(), templates
 
@@ -148,7 +152,8 @@ def _template_texts(folder: Path, names: frozenset[str]) -> dict[str, str]:
     return dict(sorted(out.items()))
 
 
-def code_fingerprint(script: str | os.PathLike, package_dir: str | os.PathLike = PACKAGE_DIR) -> str:
+def code_fingerprint(script: str | os.PathLike,
+                     package_dir: str | os.PathLike = PACKAGE_DIR) -> str:
     """Digest (16 hex digits) of the code of every ``deepdispatch`` module ``script``
     imports (:func:`imported_modules`), comments, docstrings and formatting left out, and
     of the text of every template those modules render."""

@@ -65,7 +65,8 @@ STAGES = {
 }
 
 # Colours from the Okabe-Ito palette; a method's marker tells it apart in greyscale too.
-_BLACK, _ORANGE, _SKY_BLUE, _GREEN = (OKABE_ITO[k] for k in ("black", "orange", "sky_blue", "bluish_green"))
+_BLACK, _ORANGE, _SKY_BLUE, _GREEN = (OKABE_ITO[k]
+                                      for k in ("black", "orange", "sky_blue", "bluish_green"))
 _BLUE, _VERMILLION, _PURPLE = (OKABE_ITO[k] for k in ("blue", "vermillion", "reddish_purple"))
 _SPARE = (_PURPLE, _SKY_BLUE, OKABE_ITO["yellow"])  # colours of methods not registered here
 
@@ -88,61 +89,80 @@ class Method:
     in_study: bool = False  # the study reports it (its published profits and gaps)
     policy: str | None = None  # MODULE:FACTORY of a user's method (deepdispatch.policy)
     built_by: str = ""  # the module that builds it (a user's method: its policy's module)
-    trained: bool = False  # acts with what a training run of its own learned (a network, a forecast)
+    # acts with what a training run of its own learned (a network, a forecast)
+    trained: bool = False
 
     def __post_init__(self) -> None:
         if self.family not in FAMILIES:
-            raise ValueError(f"method {self.name!r}: family {self.family!r} is not one of {sorted(FAMILIES)}")
+            raise ValueError(f"method {self.name!r}: family {self.family!r} is not one of "
+                             f"{sorted(FAMILIES)}")
         unknown = [s for s in self.stages if s not in STAGES]
         if unknown or not self.stages:
-            raise ValueError(f"method {self.name!r}: stages {list(self.stages)} must be some of {sorted(STAGES)}")
+            raise ValueError(f"method {self.name!r}: stages {list(self.stages)} must be some of "
+                             f"{sorted(STAGES)}")
 
 
 # In display order: tables, figures and legends list methods in this order.
 METHODS: tuple[Method, ...] = (
     Method("opt", "OPT", "exact", ("grid", "scale"), False, _BLACK, "o",
            "the exact optimum of the mixed-integer flow model (HiGHS); at scale, the best plan "
-           "within the time limit and its certified bound", in_study=True, built_by="deepdispatch.optimize"),
+           "within the time limit and its certified bound", in_study=True,
+           built_by="deepdispatch.optimize"),
     Method("hindsight", "Hindsight", "exact", ("stochastic",), False, _BLACK, "o",
            "the exact optimum of each sampled day with its demand known in advance: the bound of "
            "every online method", online=False, built_by="deepdispatch.stochastic.methods"),
     Method("opt_plan", "OPT plan", "exact", ("stochastic",), False, _VERMILLION, "<",
-           "the deterministic optimum's plan, followed as it is on each sampled day", built_by="deepdispatch.stochastic.online"),
+           "the deterministic optimum's plan, followed as it is on each sampled day",
+           built_by="deepdispatch.stochastic.online"),
     Method("mpc", "MPC", "online_optimiser", ("stochastic",), False, _PURPLE, "h",
-           "rolling horizon: at each step, re-solve the rest of the day on the mean forecast", built_by="deepdispatch.stochastic.mpc"),
+           "rolling horizon: at each step, re-solve the rest of the day on the mean forecast",
+           built_by="deepdispatch.stochastic.mpc"),
     Method("mpc_saa", "MPC-SAA", "online_optimiser", ("stochastic",), True, _SKY_BLUE, "d",
-           "rolling horizon over a sample of K training days (sample-average approximation)", built_by="deepdispatch.stochastic.mpc"),
-    Method("mpc_tuned", "MPC, learned forecast", "online_optimiser", ("stochastic",), True, OKABE_ITO["yellow"], "v",
-           "MPC planning against a scaled mean forecast, the scale learned per case from the profit it "
-           "realises on training days", base="mpc", built_by="deepdispatch.stochastic.tuned", trained=True),
+           "rolling horizon over a sample of K training days (sample-average approximation)",
+           built_by="deepdispatch.stochastic.mpc"),
+    Method("mpc_tuned", "MPC, learned forecast", "online_optimiser", ("stochastic",), True,
+           OKABE_ITO["yellow"], "v",
+           "MPC planning against a scaled mean forecast, the scale learned per case from the "
+           "profit it realises on training days", base="mpc",
+           built_by="deepdispatch.stochastic.tuned", trained=True),
     Method("rolling", "Rolling horizon", "online_optimiser", ("scale",), False, _PURPLE, "P",
-           "the full day optimised a window of steps at a time, committing the first steps of each", built_by="deepdispatch.optimize.rolling"),
+           "the full day optimised a window of steps at a time, committing the first steps of each",
+           built_by="deepdispatch.optimize.rolling"),
     Method("ma_dqn", "MA-DQN", "learned", ("grid", "stochastic", "scale"), True, _BLUE, "s",
            "multi-agent DQN: one shared Q-network, the aircraft deciding in turn",
-           config="train.methods", in_study=True, built_by="deepdispatch.agents.train", trained=True),
+           config="train.methods", in_study=True, built_by="deepdispatch.agents.train",
+           trained=True),
     Method("ma_dqn_rollout", "MA-DQN + rollout", "learned", ("grid",), True, _SKY_BLUE, "P",
-           "MA-DQN's plan improved by a fortified rollout and a local search", config="train.rollout.methods",
-           base="ma_dqn", built_by="deepdispatch.agents.rollout", trained=True),
+           "MA-DQN's plan improved by a fortified rollout and a local search",
+           config="train.rollout.methods", base="ma_dqn", built_by="deepdispatch.agents.rollout",
+           trained=True),
     Method("ma_dqn_paper", "MA-DQN, study's recipe", "learned", ("grid",), True, _BLUE, "p",
-           "MA-DQN trained with the study's own hyperparameters", config="train.methods", base="ma_dqn", built_by="deepdispatch.agents.train", trained=True),
+           "MA-DQN trained with the study's own hyperparameters", config="train.methods",
+           base="ma_dqn", built_by="deepdispatch.agents.train", trained=True),
     Method("ma_dqn_stoch", "MA-DQN (stochastic)", "learned", ("stochastic",), True, _ORANGE, "*",
-           "MA-DQN trained on sampled training days instead of the mean day", base="ma_dqn", built_by="deepdispatch.stochastic.trained", trained=True),
+           "MA-DQN trained on sampled training days instead of the mean day", base="ma_dqn",
+           built_by="deepdispatch.stochastic.trained", trained=True),
     Method("ma_dagger", "DAgger (hindsight)", "learned", ("stochastic",), True, _VERMILLION, "X",
-           "a shared network imitating the hindsight optimum's continuation from the states it reaches "
-           "on training days (DAgger)", built_by="deepdispatch.stochastic.imitation", trained=True),
+           "a shared network imitating the hindsight optimum's continuation from the states it "
+           "reaches on training days (DAgger)", built_by="deepdispatch.stochastic.imitation",
+           trained=True),
     Method("sa_dqn", "SA-DQN", "learned", ("grid",), True, _VERMILLION, "^",
-           "single-agent DQN over the fleet's joint action", config="train.methods", in_study=True, built_by="deepdispatch.agents.train", trained=True),
+           "single-agent DQN over the fleet's joint action", config="train.methods", in_study=True,
+           built_by="deepdispatch.agents.train", trained=True),
     Method("sa_dqn_rollout", "SA-DQN + rollout", "learned", ("grid",), True, _PURPLE, "X",
-           "SA-DQN's plan improved by a fortified rollout and a local search", config="train.rollout.methods",
-           base="sa_dqn", built_by="deepdispatch.agents.rollout", trained=True),
+           "SA-DQN's plan improved by a fortified rollout and a local search",
+           config="train.rollout.methods", base="sa_dqn", built_by="deepdispatch.agents.rollout",
+           trained=True),
     Method("sa_dqn_paper", "SA-DQN, study's recipe", "learned", ("grid",), True, _VERMILLION, ">",
-           "SA-DQN trained with the study's own hyperparameters", config="train.methods", base="sa_dqn", built_by="deepdispatch.agents.train", trained=True),
+           "SA-DQN trained with the study's own hyperparameters", config="train.methods",
+           base="sa_dqn", built_by="deepdispatch.agents.train", trained=True),
     Method("greedy", "Greedy", "baseline", ("grid", "stochastic", "scale"), False, _GREEN, "D",
-           "each aircraft in turn takes its best-scoring action: this step's profit plus a one-step "
-           "lookahead, into a free pad",
+           "each aircraft in turn takes its best-scoring action: this step's profit plus a "
+           "one-step lookahead, into a free pad",
            config="baselines.methods", built_by="deepdispatch.baselines"),
     Method("random", "Random", "baseline", ("grid", "scale"), True, _ORANGE, "v",
-           "each aircraft draws among its valid actions (recharge, wait, a flight its battery covers)", config="baselines.methods", built_by="deepdispatch.baselines"),
+           "each aircraft draws among its valid actions (recharge, wait, a flight its "
+           "battery covers)", config="baselines.methods", built_by="deepdispatch.baselines"),
 )
 _BY_NAME = {m.name: m for m in METHODS}
 
@@ -167,8 +187,10 @@ def names(stage: str | None = None, *, family: str | None = None, seeded: bool |
     if family is not None and family not in FAMILIES:
         raise ValueError(f"unknown family {family!r}; expected one of {sorted(FAMILIES)}")
     return tuple(m.name for m in METHODS
-                 if (stage is None or stage in m.stages) and (family is None or m.family == family)
-                 and (seeded is None or m.seeded == seeded) and (config is None or m.config == config)
+                 if (stage is None or stage in m.stages)
+                 and (family is None or m.family == family)
+                 and (seeded is None or m.seeded == seeded)
+                 and (config is None or m.config == config)
                  and (online is None or m.online == online)
                  and (in_study is None or m.in_study == in_study)
                  and (trained is None or m.trained == trained))
@@ -198,8 +220,9 @@ def user_method(name: str, entry: dict) -> Method:
     these defaults), labelled by its name; ValueError if ``name`` is a registered method."""
     if name in _BY_NAME:
         raise ValueError(f"{name!r} is a method of the pipeline; choose another name")
-    return Method(name, name, "user", tuple(entry.get("stages", USER_STAGES)), bool(entry.get("seeded", False)),
-                  style(name)["color"], "x", f"the user's policy {entry['policy']}", policy=entry["policy"],
+    return Method(name, name, "user", tuple(entry.get("stages", USER_STAGES)),
+                  bool(entry.get("seeded", False)), style(name)["color"], "x",
+                  f"the user's policy {entry['policy']}", policy=entry["policy"],
                   built_by=entry["policy"].split(":")[0])
 
 

@@ -41,8 +41,8 @@ __all__ = ["EPOCH", "NOT_SOURCE", "source_files", "write_source_tarball", "zenod
 # so that the archive's bytes depend on the files' contents only)
 EPOCH = 946684800
 # what runs, installs and editors write into a checkout; never part of the source
-NOT_SOURCE = (".git", ".snakemake", ".venv", "results", "__pycache__", ".pytest_cache", ".ruff_cache",
-              ".hypothesis")
+NOT_SOURCE = (".git", ".snakemake", ".venv", "results", "__pycache__", ".pytest_cache",
+              ".ruff_cache", ".hypothesis")
 TABLE_SUFFIXES = (".csv", ".md", ".tex")
 FIGURE_SUFFIXES = (".pdf", ".png")
 CHECKSUMS = "SHA256SUMS"
@@ -62,7 +62,8 @@ def source_files(root: str | os.PathLike) -> list[str]:
             return sorted(n for n in names if (root / n).is_file())
     found = []
     for dirpath, dirnames, filenames in os.walk(root):
-        dirnames[:] = sorted(d for d in dirnames if d not in NOT_SOURCE and not d.endswith(".egg-info"))
+        dirnames[:] = sorted(d for d in dirnames
+                             if d not in NOT_SOURCE and not d.endswith(".egg-info"))
         rel = Path(dirpath).relative_to(root)
         found += [(rel / f).as_posix() for f in filenames]
     return sorted(found)
@@ -116,14 +117,16 @@ def zenodo_metadata(citation: str | os.PathLike) -> dict:
     for ref in cff.get("references", []):
         for ident in ref.get("identifiers", []):
             if ident.get("type") == "doi":
-                related.append({"identifier": f"https://doi.org/{ident['value']}", "relation": "isSupplementTo",
-                                "scheme": "doi", "resource_type": "publication-preprint"})
+                related.append({"identifier": f"https://doi.org/{ident['value']}",
+                                "relation": "isSupplementTo", "scheme": "doi",
+                                "resource_type": "publication-preprint"})
     if related:
         meta["related_identifiers"] = related
     return meta
 
 
-def copy_outputs(results: str | os.PathLike, dest: str | os.PathLike, suffixes: tuple[str, ...]) -> list[str]:
+def copy_outputs(results: str | os.PathLike, dest: str | os.PathLike,
+                 suffixes: tuple[str, ...]) -> list[str]:
     """Copy the files of the folder ``results`` whose names end in ``suffixes`` (subfolders
     kept) into ``dest``; their paths relative to ``dest``, sorted."""
     results, dest = Path(results), Path(dest)
@@ -153,7 +156,8 @@ def write_checksums(folder: str | os.PathLike) -> Path:
     folder = Path(folder)
     out = folder / CHECKSUMS
     files = sorted(p for p in folder.rglob("*") if p.is_file() and p != out)
-    out.write_text("".join(f"{sha256_of_file(p)}  {p.relative_to(folder).as_posix()}\n" for p in files))
+    out.write_text("".join(f"{sha256_of_file(p)}  {p.relative_to(folder).as_posix()}\n"
+                           for p in files))
     return out
 
 
@@ -167,13 +171,15 @@ def write_release(root: str | os.PathLike, results: str | os.PathLike, dest: str
     files = source_files(root)
     lock = "requirements/lock.txt"
     if lock not in files:
-        raise ValueError(f"{root}: {lock} is not among the source files; a release carries its lock")
+        raise ValueError(f"{root}: {lock} is not among the source files; a release "
+                         "carries its lock")
     tarball = dest / f"deepdispatch-{version}-source.tar.gz"
     write_source_tarball(root, files, tarball, prefix=f"deepdispatch-{version}")
     tables = copy_outputs(results / "tables", dest / "tables", TABLE_SUFFIXES)
     figures = copy_outputs(results / "figures", dest / "figures", FIGURE_SUFFIXES)
     meta = zenodo_metadata(root / "CITATION.cff")
     if meta["version"] != version:
-        raise ValueError(f"{root / 'CITATION.cff'}: version {meta['version']}, the package is {version}")
+        raise ValueError(f"{root / 'CITATION.cff'}: version {meta['version']}, the package "
+                         f"is {version}")
     (dest / ".zenodo.json").write_text(json.dumps(meta, indent=2) + "\n")
     return {"tarball": tarball, "members": len(files), "tables": tables, "figures": figures}

@@ -73,5 +73,6 @@ def collect_rows(paths: list[str | Path]) -> pd.DataFrame:
     # study order of blocks (HDB, MDB, LDB), then any other block alphabetically
     rank = {"HDB": "0", "MDB": "1", "LDB": "2"}
     key = df["block"].map(lambda b: rank.get(b, "3" + str(b)))
-    df = df.assign(_block=key).sort_values(["M", "N", "_block", "method", "seed"], ignore_index=True)
+    df = df.assign(_block=key).sort_values(["M", "N", "_block", "method", "seed"],
+                                           ignore_index=True)
     return df.drop(columns="_block")

@@ -67,4 +67,5 @@ def synthetic_instance_dict(
 
 def synthetic_instance(M: int, N: int, T: int = 6, seed: int = 0, **kw) -> Instance:
     """:func:`synthetic_instance_dict` validated into an :class:`Instance`."""
-    return Instance.from_dict(synthetic_instance_dict(M, N, T, seed, **kw), source=f"synthetic(seed={seed})")
+    return Instance.from_dict(synthetic_instance_dict(M, N, T, seed, **kw),
+                              source=f"synthetic(seed={seed})")

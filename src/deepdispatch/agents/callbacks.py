@@ -31,8 +31,8 @@ from deepdispatch.agents.rollout import rollout_plan
 from deepdispatch.instance import Instance
 from deepdispatch.localsearch import improve_plan
 
-__all__ = ["CURVE_COLUMNS", "EVAL_COLUMNS", "EVALS_FILE", "CurveCallback", "GreedyEvalCallback", "ScoredEvalCallback",
-           "DemoSearchCallback", "EarlyStopCallback", "ProgressLogCallback"]
+__all__ = ["CURVE_COLUMNS", "EVAL_COLUMNS", "EVALS_FILE", "CurveCallback", "GreedyEvalCallback",
+           "ScoredEvalCallback", "DemoSearchCallback", "EarlyStopCallback", "ProgressLogCallback"]
 
 log = logging.getLogger(__name__)
 
@@ -184,7 +184,8 @@ class DemoSearchCallback(BaseCallback):
         if self.demo_profit > base_profit:
             base, base_profit = self.demo_actions, self.demo_profit
         if self.hyper.demo_rollout > 0:
-            ro = rollout_plan(self.model.numpy_q, lambda: make_env(self.inst, self.placement, self.hyper),
+            ro = rollout_plan(self.model.numpy_q,
+                              lambda: make_env(self.inst, self.placement, self.hyper),
                               passes=self.hyper.demo_rollout)
             if ro.profit > base_profit + 1e-9:
                 base, base_profit = ro.actions, ro.profit
@@ -215,7 +216,8 @@ class EarlyStopCallback(BaseCallback):
     outcome off full runs. ``stopped_at``: the timesteps at the stop (None: ran to the end).
     """
 
-    def __init__(self, evaluator: GreedyEvalCallback, total: int, start: float, patience: int) -> None:
+    def __init__(self, evaluator: GreedyEvalCallback, total: int, start: float,
+                 patience: int) -> None:
         super().__init__()
         if patience < 1:
             raise ValueError(f"EarlyStopCallback needs patience >= 1, got {patience}")

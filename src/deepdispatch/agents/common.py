@@ -22,8 +22,8 @@ from deepdispatch.envs import JointDispatchEnv, SequentialDispatchEnv, encode_jo
 from deepdispatch.instance import Instance
 
 __all__ = ["METHODS", "check_method", "check_sa_size", "decisions_per_episode", "make_env",
-           "greedy_actions", "greedy_episode", "demo_episode", "RUN_FILES", "load_trained_run", "load_trained_policy",
-           "load_q_network"]
+           "greedy_actions", "greedy_episode", "demo_episode", "RUN_FILES", "load_trained_run",
+           "load_trained_policy", "load_q_network"]
 
 if TYPE_CHECKING:  # torch and stable-baselines3 are imported only where a torch network is used
     from stable_baselines3.dqn.policies import QNetwork
@@ -44,15 +44,18 @@ def _run_record(run: Path, inst: Instance, method: str | None, network: Path,
     record_file = run / RECORD_FILE
     missing = [str(p) for p in (network, record_file) if not p.exists()]
     if missing:
-        raise FileNotFoundError(f"a trained network needs its training run; missing {', '.join(missing)}")
+        raise FileNotFoundError("a trained network needs its training run; missing "
+                                f"{', '.join(missing)}")
     record = json.loads(record_file.read_text())
     for key in _RUN_KEYS:
         if key not in record:
-            raise ValueError(f"{record_file}: key {key!r} missing (expected the file written by train)")
+            raise ValueError(f"{record_file}: key {key!r} missing (expected the file "
+                             "written by train)")
     if method is not None and record["method"] != method:
         raise ValueError(f"{record_file}: a {record['method']} run; expected an {method} network")
     if record["case"] != inst.case:
-        raise ValueError(f"{record_file}: the run was trained on {record['case']}, not on {inst.case}")
+        raise ValueError(f"{record_file}: the run was trained on {record['case']}, not "
+                         f"on {inst.case}")
     hyper = hyper_from_dict(record["method"], record, source=str(record_file))
     placement = np.asarray(record["placement"], dtype=np.int64)
     inst.check_placement(placement, what=f"placement of {record_file}")
@@ -89,7 +92,8 @@ def load_trained_policy(run_dir: str | Path, inst: Instance, method: str | None 
     if q.n != n_act or q.n_inputs != expected_inputs or q.masked != bool(hyper.masking):
         raise ValueError(f"{run / Q_FILE}: a network of {q.n_inputs} inputs and {q.n} actions "
                          f"(masked {q.masked}); the run's environment on {inst.case} has "
-                         f"{expected_inputs} inputs and {n_act} actions (masked {bool(hyper.masking)})")
+                         f"{expected_inputs} inputs and {n_act} actions (masked "
+                         f"{bool(hyper.masking)})")
     return q, hyper, record, placement
 
 
@@ -111,7 +115,8 @@ def load_q_network(model_file: str | Path) -> QNetwork:
     data, params, _ = load_from_zip_file(model_file, device="cpu")
     kwargs = {**data["policy_kwargs"], "optimizer_class": _NoOptimizer}
     kwargs.pop("optimizer_kwargs", None)
-    policy = data["policy_class"](data["observation_space"], data["action_space"], lambda _: 0.0, **kwargs)
+    policy = data["policy_class"](data["observation_space"], data["action_space"], lambda _: 0.0,
+                                  **kwargs)
     policy.load_state_dict(params["policy"])
     policy.set_training_mode(False)
     return policy.q_net
@@ -136,9 +141,10 @@ def check_sa_size(inst: Instance, sa_max_actions: int) -> None:
     n = (inst.M + 1) ** inst.N
     if n > sa_max_actions:
         raise ValueError(
-            f"sa_dqn refuses {inst.case}: its joint action space has (M+1)^N = {inst.M + 1}^{inst.N} "
-            f"= {n:,} actions, above train.sa_max_actions = {sa_max_actions:,} "
-            "(the Q-network's output layer and the action table would not fit); use ma_dqn"
+            f"sa_dqn refuses {inst.case}: its joint action space has (M+1)^N = "
+            f"{inst.M + 1}^{inst.N} = {n:,} actions, above train.sa_max_actions = "
+            f"{sa_max_actions:,} (the Q-network's output layer and the action table would not "
+            "fit); use ma_dqn"
         )
 
 

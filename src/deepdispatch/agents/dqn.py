@@ -17,7 +17,8 @@ step t+n, with i's own real rewards of steps t..t+n-1 (``info["aircraft_rewards"
 reward (``team_spirit``, see :meth:`DispatchDQN.add_aircraft_episode`). The shared Q-network
 then values an aircraft's action by its future reward over T steps (its own: the study's
 per-agent rewards; or the fleet's, with team spirit) rather than by the fleet's over
-T*N decisions. The transitions of an episode are added when it ends. n-step sums need gamma = 1 (the plain buffer bootstraps with gamma).
+T*N decisions. The transitions of an episode are added when it ends. n-step sums need gamma = 1 (the
+plain buffer bootstraps with gamma).
 """
 
 from __future__ import annotations
@@ -35,15 +36,16 @@ from torch import nn
 
 from deepdispatch.agents.numpy_q import MASKED_Q, NumpyQ
 
-__all__ = ["DuelingHead", "MaskedQNetwork", "MaskedDQNPolicy", "MlpDQNPolicy", "DispatchDQN", "TorchQ",
-           "set_training_mode"]
+__all__ = ["DuelingHead", "MaskedQNetwork", "MaskedDQNPolicy", "MlpDQNPolicy", "DispatchDQN",
+           "TorchQ", "set_training_mode"]
 
 
 
 class DuelingHead(nn.Module):
     """Dueling Q head (Wang et al. 2016): Q = V + A - mean_a A over a shared ReLU MLP trunk."""
 
-    def __init__(self, features_dim: int, n_actions: int, net_arch: list[int], activation_fn) -> None:
+    def __init__(self, features_dim: int, n_actions: int, net_arch: list[int],
+                 activation_fn) -> None:
         super().__init__()
         self.trunk = nn.Sequential(*create_mlp(features_dim, -1, net_arch, activation_fn))
         last = net_arch[-1] if net_arch else features_dim
@@ -66,8 +68,8 @@ class MaskedQNetwork(QNetwork):
     otherwise make most of the input.
     """
 
-    def __init__(self, *args, masked: bool = True, dueling: bool = False, mask_features: bool = True,
-                 **kwargs) -> None:
+    def __init__(self, *args, masked: bool = True, dueling: bool = False,
+                 mask_features: bool = True, **kwargs) -> None:
         super().__init__(*args, **kwargs)
         self.masked, self.dueling = bool(masked), bool(dueling)
         self.mask_features = bool(mask_features) or not self.masked
@@ -76,7 +78,8 @@ class MaskedQNetwork(QNetwork):
         if self.dueling:
             self.q_net = DuelingHead(self.n_inputs, n, list(self.net_arch), self.activation_fn)
         elif not self.mask_features:
-            self.q_net = nn.Sequential(*create_mlp(self.n_inputs, n, list(self.net_arch), self.activation_fn))
+            self.q_net = nn.Sequential(*create_mlp(self.n_inputs, n, list(self.net_arch),
+                                                   self.activation_fn))
 
     def forward(self, obs: th.Tensor) -> th.Tensor:
         features = self.extract_features(obs, self.features_extractor)
@@ -108,7 +111,8 @@ class TorchQ:
         self.value, self.advantage = (head.value, head.advantage) if self.dueling else (None, None)
         self.n = int(q_net.action_space.n)
         self.masked = bool(getattr(q_net, "masked", False))
-        self.n_inputs = getattr(q_net, "n_inputs", None) if not getattr(q_net, "mask_features", True) else None
+        self.n_inputs = (getattr(q_net, "n_inputs", None)
+                         if not getattr(q_net, "mask_features", True) else None)
         self.source = q_net
 
     @staticmethod
@@ -173,9 +177,10 @@ class MaskedDQNPolicy(DQNPolicy):
     dueling: dueling head; mask_features: feed the mask entries to the MLP too.
     """
 
-    def __init__(self, *args, masked: bool = True, dueling: bool = False, mask_features: bool = True,
-                 **kwargs) -> None:
-        self.masked, self.dueling, self.mask_features = bool(masked), bool(dueling), bool(mask_features)
+    def __init__(self, *args, masked: bool = True, dueling: bool = False,
+                 mask_features: bool = True, **kwargs) -> None:
+        self.masked, self.dueling, self.mask_features = (bool(masked), bool(dueling),
+                                                         bool(mask_features))
         super().__init__(*args, **kwargs)
 
     def make_q_net(self) -> QNetwork:
@@ -210,7 +215,8 @@ def _clip_grad_norm(params: list, max_norm: float) -> None:
 
 
 # modules whose forward depends on training mode
-_MODE_DEPENDENT = (nn.modules.dropout._DropoutNd, nn.modules.batchnorm._NormBase, nn.MultiheadAttention)
+_MODE_DEPENDENT = (nn.modules.dropout._DropoutNd, nn.modules.batchnorm._NormBase,
+                   nn.MultiheadAttention)
 
 
 class DispatchDQN(DQN):
@@ -223,9 +229,10 @@ class DispatchDQN(DQN):
     """
 
     def __init__(self, *args, double_q: bool = False, aircraft_transitions: bool = False,
-                 aircraft_n_steps: int = 1, team_spirit: float = 0.0, team_spirit_fraction: float = 0.0,
-                 team_spirit_start: float = 0.0, **kwargs):
-        for name, v in (("team_spirit", team_spirit), ("team_spirit_fraction", team_spirit_fraction),
+                 aircraft_n_steps: int = 1, team_spirit: float = 0.0,
+                 team_spirit_fraction: float = 0.0, team_spirit_start: float = 0.0, **kwargs):
+        for name, v in (("team_spirit", team_spirit),
+                        ("team_spirit_fraction", team_spirit_fraction),
                         ("team_spirit_start", team_spirit_start)):
             if not 0.0 <= v <= 1.0:
                 raise ValueError(f"{name} must be in [0, 1], got {v}")
@@ -248,7 +255,8 @@ class DispatchDQN(DQN):
         if aircraft_transitions and self.aircraft_n_steps > 1 and self.gamma != 1.0:
             raise ValueError("aircraft n-step returns need gamma = 1")
 
-    def _store_transition(self, replay_buffer, buffer_action, new_obs, reward, dones, infos) -> None:
+    def _store_transition(self, replay_buffer, buffer_action, new_obs, reward, dones,
+                          infos) -> None:
         if not self.aircraft_transitions:
             super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
             if dones[0]:
@@ -257,7 +265,8 @@ class DispatchDQN(DQN):
         info = infos[0]
         i = int(info["agent"])
         ep = self._episode.setdefault(i, [])
-        ep.append([np.array(self._last_obs[0], copy=True), int(np.asarray(buffer_action).ravel()[0]), 0.0])
+        ep.append([np.array(self._last_obs[0], copy=True),
+                   int(np.asarray(buffer_action).ravel()[0]), 0.0])
         if info.get("step_closed"):
             for j, r in enumerate(info["aircraft_rewards"]):
                 self._episode[j][-1][2] = float(r)
@@ -306,7 +315,8 @@ class DispatchDQN(DQN):
         return self.team_spirit * min(1.0, done / self.team_spirit_fraction)
 
     def add_aircraft_episode(self, replay_buffer, episode: dict[int, list], terminal_obs) -> None:
-        """Add one episode's per-aircraft n-step transitions: episode[i] = [[obs, action, reward], ...].
+        """Add one episode's per-aircraft n-step transitions:
+        episode[i] = [[obs, action, reward], ...].
 
         Reward of aircraft i's step t: (1 - tau) r_i(t) + tau W_i(t) / N, tau =
         :attr:`current_team_spirit` (OpenAI Five's "team spirit"). W_i(t) is the fleet's
@@ -336,11 +346,12 @@ class DispatchDQN(DQN):
                 ret = float(rewards[row, t:end].sum())
                 done = end >= T
                 nxt_obs = term if done else seq[end][0][None, :]
-                replay_buffer.add(seq[t][0][None, :], nxt_obs, np.array([[seq[t][1]]]), np.array([ret]),
-                                  np.array([done]), [{}])
+                replay_buffer.add(seq[t][0][None, :], nxt_obs, np.array([[seq[t][1]]]),
+                                  np.array([ret]), np.array([done]), [{}])
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "_numpy_q", "_torch_q", "_episode", "demo_episode", "demo_terminal"]
+        return [*super()._excluded_save_params(), "_numpy_q", "_torch_q", "_episode",
+                "demo_episode", "demo_terminal"]
 
     @property
     def masked(self) -> bool:
@@ -353,7 +364,8 @@ class DispatchDQN(DQN):
             n = int(self.action_space.n)
             obs = np.asarray(observation)
             if obs.ndim == 1:
-                return np.array(self.action_space.sample(mask=(obs[-n:] > 0.5).astype(np.int8))), state
+                return (np.array(self.action_space.sample(mask=(obs[-n:] > 0.5).astype(np.int8))),
+                        state)
             acts = [self.action_space.sample(mask=(o[-n:] > 0.5).astype(np.int8)) for o in obs]
             return np.array(acts), state
         # greedy: the masked Q-network in numpy (SB3's policy.predict adds ~100 us per call)
@@ -402,7 +414,8 @@ class DispatchDQN(DQN):
         ``np.random.randint`` calls, so the same minibatches) as zero-copy tensors of the
         gathered rows instead of SB3's copies (about a third of its time)."""
         buf = self.replay_buffer
-        if type(buf) is not ReplayBuffer or buf.optimize_memory_usage or self._vec_normalize_env is not None:
+        if (type(buf) is not ReplayBuffer or buf.optimize_memory_usage
+                or self._vec_normalize_env is not None):
             return lambda n: buf.sample(n, env=self._vec_normalize_env)
 
         def sample(n: int) -> ReplayBufferSamples:
@@ -411,8 +424,10 @@ class DispatchDQN(DQN):
             envs = np.random.randint(0, high=buf.n_envs, size=(len(rows),))
             done = buf.dones[rows, envs] * (1 - buf.timeouts[rows, envs])
             return ReplayBufferSamples(
-                th.from_numpy(buf.observations[rows, envs, :]), th.from_numpy(buf.actions[rows, envs, :]),
-                th.from_numpy(buf.next_observations[rows, envs, :]), th.from_numpy(done.reshape(-1, 1)),
+                th.from_numpy(buf.observations[rows, envs, :]),
+                th.from_numpy(buf.actions[rows, envs, :]),
+                th.from_numpy(buf.next_observations[rows, envs, :]),
+                th.from_numpy(done.reshape(-1, 1)),
                 th.from_numpy(buf.rewards[rows, envs].reshape(-1, 1)))
 
         return sample

@@ -39,8 +39,8 @@ class NumpyQ:
     evaluation spend their forward passes.
     """
 
-    def __init__(self, W: list[np.ndarray], b: list[np.ndarray], *, n: int, masked: bool, dueling: bool,
-                 source=None) -> None:
+    def __init__(self, W: list[np.ndarray], b: list[np.ndarray], *, n: int, masked: bool,
+                 dueling: bool, source=None) -> None:
         if len(W) != len(b) or len(W) < (3 if dueling else 2):
             raise ValueError(f"NumpyQ needs matching weights and biases of at least "
                              f"{3 if dueling else 2} layers, got {len(W)} and {len(b)}")
@@ -50,7 +50,8 @@ class NumpyQ:
         self.n_inputs = int(self.W[0].shape[1])
         self.hidden = len(self.W) - (2 if self.dueling else 1)
         if int(self.W[-1].shape[0]) != self.n:
-            raise ValueError(f"NumpyQ: the output layer has {self.W[-1].shape[0]} rows for {self.n} actions")
+            raise ValueError(f"NumpyQ: the output layer has {self.W[-1].shape[0]} rows for "
+                             f"{self.n} actions")
 
     @classmethod
     def from_network(cls, q_net) -> NumpyQ:
@@ -65,20 +66,23 @@ class NumpyQ:
         head = q_net.q_net
         if getattr(q_net, "activation_fn", nn.ReLU) is not nn.ReLU:
             raise ValueError("NumpyQ supports ReLU networks only")
-        dueling = all(isinstance(getattr(head, part, None), nn.Module) for part in ("trunk", "value", "advantage"))
+        dueling = all(isinstance(getattr(head, part, None), nn.Module)
+                      for part in ("trunk", "value", "advantage"))
         trunk = head.trunk if dueling else head
         layers = [m for m in trunk if isinstance(m, nn.Linear)]
         if dueling:
             layers += [head.value, head.advantage]
         if any(p.device.type != "cpu" for p in q_net.parameters()):
             raise ValueError("NumpyQ needs a network on the CPU")
-        return cls([m.weight.detach().numpy() for m in layers], [m.bias.detach().numpy() for m in layers],
+        return cls([m.weight.detach().numpy() for m in layers],
+                   [m.bias.detach().numpy() for m in layers],
                    n=int(q_net.action_space.n), masked=bool(getattr(q_net, "masked", False)),
                    dueling=dueling, source=q_net)
 
     def save(self, path: str | Path) -> None:
         """Write the weights and the layout to ``path`` (npz)."""
-        arrays = {f"W{i}": w for i, w in enumerate(self.W)} | {f"b{i}": v for i, v in enumerate(self.b)}
+        arrays = ({f"W{i}": w for i, w in enumerate(self.W)}
+                  | {f"b{i}": v for i, v in enumerate(self.b)})
         with open(path, "wb") as fh:  # np.savez would append ".npz" to a name without it
             np.savez(fh, format=np.int64(_FORMAT), layers=np.int64(len(self.W)), n=np.int64(self.n),
                      masked=np.bool_(self.masked), dueling=np.bool_(self.dueling), **arrays)
@@ -94,14 +98,16 @@ class NumpyQ:
             raise ValueError(f"{path}: not a Q-network file ({exc})") from None
         for key in ("format", "layers", "n", "masked", "dueling"):
             if key not in data:
-                raise ValueError(f"{path}: key {key!r} missing (expected the {Q_FILE} written by train)")
+                raise ValueError(f"{path}: key {key!r} missing (expected the {Q_FILE} "
+                                 "written by train)")
         if int(data["format"]) != _FORMAT:
             raise ValueError(f"{path}: format {int(data['format'])}, expected {_FORMAT}")
         n_layers = int(data["layers"])
         missing = [k for i in range(n_layers) for k in (f"W{i}", f"b{i}") if k not in data]
         if missing:
             raise ValueError(f"{path}: layer arrays {missing} missing")
-        return cls([data[f"W{i}"] for i in range(n_layers)], [data[f"b{i}"] for i in range(n_layers)],
+        return cls([data[f"W{i}"] for i in range(n_layers)],
+                   [data[f"b{i}"] for i in range(n_layers)],
                    n=int(data["n"]), masked=bool(data["masked"]), dueling=bool(data["dueling"]))
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:

@@ -67,7 +67,8 @@ def _field_names(cls: type[DQNHyper]) -> list[str]:
 
 
 def hyper_schema(cls: type[DQNHyper], required: bool = True) -> dict[str, Any]:
-    """JSON Schema of one method's hyperparameters (every field required unless not ``required``)."""
+    """JSON Schema of one method's hyperparameters (every field required unless not
+    ``required``)."""
     out: dict[str, Any] = {
         "type": "object",
         "additionalProperties": False,
@@ -172,8 +173,9 @@ class DQNHyper:
             key = ".".join(str(p) for p in err.absolute_path) or "<hyperparameters>"
             raise ValueError(f"{self.method} hyperparameter {key!r}: {err.message}")
         if self.early_stop_patience > 0 and not self.keep_best:
-            raise ValueError(f"{self.method}: early_stop_patience = {self.early_stop_patience} needs "
-                             "keep_best (a stopped run reports the best network it evaluated)")
+            raise ValueError(f"{self.method}: early_stop_patience = {self.early_stop_patience} "
+                             "needs keep_best (a stopped run reports the best network it "
+                             "evaluated)")
         if self.demo_search_evals > 0 and self.demo_searches < 1:
             raise ValueError(f"{self.method}: demo_search_evals = {self.demo_search_evals} needs "
                              "demo_searches >= 1")
@@ -233,7 +235,8 @@ def trained_method(name: str, train_cfg: dict[str, Any] | None = None) -> tuple[
     """(algorithm, profile) of a trained method: ``ma_dqn`` -> (ma_dqn, train.profile),
     ``ma_dqn_paper`` -> (ma_dqn, paper); the same for ``sa_dqn``."""
     if name not in TRAINED_METHODS:
-        raise ValueError(f"unknown trained method {name!r}; expected one of {list(TRAINED_METHODS)}")
+        raise ValueError(f"unknown trained method {name!r}; expected one of "
+                         f"{list(TRAINED_METHODS)}")
     if name.endswith(PAPER_SUFFIX):
         return name[: -len(PAPER_SUFFIX)], "paper"
     cfg = DEFAULT_TRAIN if train_cfg is None else train_cfg
@@ -252,8 +255,8 @@ _PAPER_MA = MAHyper(**_PAPER_COMMON, learning_rate=5e-4, net_arch=(256,), episod
                     obs_extra=False, transitions="decision", team_spirit=0.0,
                     team_spirit_start=0.0, team_spirit_fraction=0.0)
 _PAPER_SA = SAHyper(**_PAPER_COMMON, learning_rate=1e-5, net_arch=(128, 128, 128), episodes=5000)
-_IMPROVED_COMMON = dict(reward="dollar", learning_rate=1e-3, gamma=1.0, batch_size=128, masking=True,
-                        double_q=True, keep_best=True, eval_every_episodes=1)
+_IMPROVED_COMMON = dict(reward="dollar", learning_rate=1e-3, gamma=1.0, batch_size=128,
+                        masking=True, double_q=True, keep_best=True, eval_every_episodes=1)
 
 PROFILES: dict[str, dict[str, DQNHyper]] = {
     "paper": {"ma_dqn": _PAPER_MA, "sa_dqn": _PAPER_SA},
@@ -281,8 +284,8 @@ DEFAULT_TRAIN: dict[str, Any] = {
     "sa_dqn_cases": ["M3_N5_HDB", "M3_N5_MDB", "M3_N5_LDB"],
     "sa_max_actions": 5000,
     "threads": 1,
-    "rollout": {"methods": list(registry.config_methods("train.rollout.methods")), "passes": 3, "beam": 1, "local_search_evals": 60000,
-                "local_search_kick": 0},
+    "rollout": {"methods": list(registry.config_methods("train.rollout.methods")), "passes": 3,
+                "beam": 1, "local_search_evals": 60000, "local_search_kick": 0},
     "profile": "improved",
     "profiles": {},
 }
@@ -291,7 +294,8 @@ DEFAULT_TRAIN: dict[str, Any] = {
 def key_hint(method: str, key: str) -> str:
     """' (an MA-DQN-only hyperparameter)' when ``key`` belongs to another method, else ''."""
     for other, cls in HYPER_CLASSES.items():
-        if other != method and key in _field_names(cls) and key not in _field_names(HYPER_CLASSES[method]):
+        if (other != method and key in _field_names(cls)
+                and key not in _field_names(HYPER_CLASSES[method])):
             return f" ({key!r} is a hyperparameter of {other} only)"
     return ""
 
@@ -323,7 +327,8 @@ def hyper_from_dict(method: str, data: dict[str, Any], source: str = "hyperparam
     return cls(**{n: data[n] for n in _field_names(cls)})
 
 
-def resolve_hyper(train_cfg: dict[str, Any] | None, method: str, profile: str | None = None) -> DQNHyper:
+def resolve_hyper(train_cfg: dict[str, Any] | None, method: str,
+                  profile: str | None = None) -> DQNHyper:
     """The hyperparameters of ``method`` under ``profile`` (default: ``train.profile``).
 
     A package profile (:data:`PROFILES`) is used as defined, with the overrides of
@@ -345,8 +350,8 @@ def resolve_hyper(train_cfg: dict[str, Any] | None, method: str, profile: str | 
     elif profile in custom:
         base = spec.get("base")
         if base not in PROFILES:
-            raise ValueError(f"train.profiles.{profile}.base = {base!r}: a new profile needs a base, "
-                             f"one of {sorted(PROFILES)}")
+            raise ValueError(f"train.profiles.{profile}.base = {base!r}: a new profile needs a "
+                             f"base, one of {sorted(PROFILES)}")
     else:
         raise ValueError(f"unknown training profile {profile!r}; expected one of "
                          f"{sorted(set(PROFILES) | set(custom))}")
@@ -362,7 +367,8 @@ def profiles_schema() -> dict[str, Any]:
     return {
         "type": "object",
         "propertyNames": {"pattern": "^[a-z_][a-z0-9_]*$"},
-        "additionalProperties": {"type": "object", "additionalProperties": False, "properties": body},
+        "additionalProperties": {"type": "object", "additionalProperties": False,
+                                 "properties": body},
     }
 
 

@@ -147,7 +147,8 @@ def rollout_plan(q_net, make_env: Callable[[], object], *, passes: int = 1, beam
     _replay(env, best)
     actions = env.joint_actions() if hasattr(env, "joint_actions") else env.actions.copy()
     return RolloutResult(decisions=best, actions=actions, profit=best_val, base_profit=base_val,
-                         passes=done_passes, completions=completions, seconds=time.perf_counter() - t0)
+                         passes=done_passes, completions=completions,
+                         seconds=time.perf_counter() - t0)
 
 
 def rollout_run(run_dir, inst, placement=None, *, passes: int = 1, beam: int = 1,
@@ -173,7 +174,8 @@ def rollout_run(run_dir, inst, placement=None, *, passes: int = 1, beam: int = 1
     if local_search_evals > 0:
         ls = improve_plan(inst, placement, res.actions, max_evals=int(local_search_evals),
                           kick=int(local_search_kick), seed=int(used["seed"]))
-        log.info("local search: $%.2f (rollout $%.2f), %d plans scored, %d moves, %d kicks, %.1f s%s",
+        log.info("local search: $%.2f (rollout $%.2f), %d plans scored, %d moves, "
+                 "%d kicks, %.1f s%s",
                  ls.profit, res.profit, ls.evals, ls.moves, ls.kicks, ls.seconds,
                  " (budget reached)" if ls.exhausted else "")
         res.rollout_profit = res.profit

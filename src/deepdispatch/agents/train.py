@@ -126,7 +126,8 @@ class FreshInfoVecEnv(DummyVecEnv):
                 obs, self.reset_infos[i] = self.envs[i].reset()
             self.buf_infos[i] = info
             self._save_obs(i, obs)
-        return self._obs_from_buf(), np.copy(self.buf_rews), np.copy(self.buf_dones), list(self.buf_infos)
+        return (self._obs_from_buf(), np.copy(self.buf_rews), np.copy(self.buf_dones),
+                list(self.buf_infos))
 
     def _obs_from_buf(self):
         """A copy of the observation buffer (SB3 deep-copies its dict of one array)."""
@@ -200,9 +201,11 @@ def train(
     policy = MaskedDQNPolicy if hyper.masking or hyper.dueling else MlpDQNPolicy
     # fused Adam: one kernel per step instead of ~10 foreach ops (78 vs 184 us a step on the MA
     # network); the same update up to float rounding
-    policy_kwargs: dict[str, Any] = {"net_arch": list(hyper.net_arch), "optimizer_kwargs": {"fused": True}}
+    policy_kwargs: dict[str, Any] = {"net_arch": list(hyper.net_arch),
+                                     "optimizer_kwargs": {"fused": True}}
     if policy is MaskedDQNPolicy:
-        policy_kwargs.update(masked=hyper.masking, dueling=hyper.dueling, mask_features=hyper.mask_features)
+        policy_kwargs.update(masked=hyper.masking, dueling=hyper.dueling,
+                             mask_features=hyper.mask_features)
     multi = isinstance(hyper, MAHyper)
     per_aircraft = multi and hyper.transitions == "aircraft"
     team = {"team_spirit": hyper.team_spirit, "team_spirit_fraction": hyper.team_spirit_fraction,
@@ -226,8 +229,10 @@ def train(
     curve = CurveCallback()
     evaluator = (GreedyEvalCallback(inst, placement, hyper) if score is None
                  else ScoredEvalCallback(inst, placement, hyper, score))
-    demos = DemoSearchCallback(inst, placement, hyper, total, evaluator) if hyper.demo_search_evals > 0 else None
-    stopper = (EarlyStopCallback(evaluator, total, hyper.early_stop_start, hyper.early_stop_patience)
+    demos = (DemoSearchCallback(inst, placement, hyper, total, evaluator)
+             if hyper.demo_search_evals > 0 else None)
+    stopper = (EarlyStopCallback(evaluator, total, hyper.early_stop_start,
+                                 hyper.early_stop_patience)
                if hyper.early_stop_patience > 0 else None)
     callbacks = [curve, evaluator, *([demos] if demos else []), *([stopper] if stopper else []),
                  ProgressLogCallback(inst, method, total, curve, evaluator)]
@@ -245,7 +250,8 @@ def train(
     log.info("%s %s: greedy profit $%.2f (final network $%.2f, best at episode %s), %.1f s",
              method, inst.case, traj.total_profit, final, evaluator.best_episode, train_seconds)
 
-    used = {"profile": profile, "method": method, **asdict(hyper), "seed": int(seed), "timesteps": total,
+    used = {"profile": profile, "method": method, **asdict(hyper), "seed": int(seed),
+            "timesteps": total,
             "library": f"stable-baselines3 {stable_baselines3.__version__}, torch {th.__version__}",
             "episodes_trained": len(curve.rows), "decisions_per_episode": per_ep,
             "timesteps_trained": int(model.num_timesteps),
@@ -253,7 +259,8 @@ def train(
             "threads": int(threads), "train_seconds": round(train_seconds, 3),
             "best_episode": evaluator.best_episode,
             "demo_searches_run": demos.searches if demos else 0,
-            "demo_profit": None if demos is None or demos.demo_actions is None else round(demos.demo_profit, 6),
+            "demo_profit": (None if demos is None or demos.demo_actions is None
+                            else round(demos.demo_profit, 6)),
             "demo_episodes_added": int(model.demo_added),
             "search_seconds": round(demos.seconds, 3) if demos else 0.0, "case": inst.case,
             "instance": inst.source, "placement": [int(x) for x in placement],
@@ -288,6 +295,6 @@ def train_cli(args) -> int:
     res = train(inst, args.method, args.seed, args.out, hyper, placement, profile=profile,
                 threads=int(train_cfg["threads"]), timesteps=args.timesteps,
                 sa_max_actions=int(train_cfg["sa_max_actions"]))
-    print(f"{args.method} seed {args.seed}: greedy profit ${res.profit:,.2f} in {res.train_seconds:.1f} s "
-          f"-> {args.out}")
+    print(f"{args.method} seed {args.seed}: greedy profit ${res.profit:,.2f} in "
+          f"{res.train_seconds:.1f} s -> {args.out}")
     return 0

@@ -47,12 +47,13 @@ class AgentPolicy:
                             f"{type(env).__name__}")
         predict = getattr(agent, "predict", None)
         if callable(predict):
-            self._choose: Callable[[np.ndarray], object] = lambda obs: predict(obs, deterministic=True)[0]
+            self._choose: Callable[[np.ndarray], object] = (
+                lambda obs: predict(obs, deterministic=True)[0])
         elif callable(agent):
             self._choose = agent
         else:
-            raise TypeError(f"AgentPolicy needs an agent with predict(obs, deterministic=True) or a callable "
-                            f"obs -> action, got {type(agent).__name__}")
+            raise TypeError("AgentPolicy needs an agent with predict(obs, deterministic=True) or "
+                            f"a callable obs -> action, got {type(agent).__name__}")
         self.env = env
         self.status = "ok"
 
@@ -69,7 +70,8 @@ class AgentPolicy:
             raise ValueError(f"the agent returned action {a}, outside 0..{n - 1}")
         return a
 
-    def act(self, t: int, location: np.ndarray, battery_kwh: np.ndarray, demand_t: np.ndarray) -> np.ndarray:
+    def act(self, t: int, location: np.ndarray, battery_kwh: np.ndarray,
+            demand_t: np.ndarray) -> np.ndarray:
         env = self.env
         if isinstance(env, JointDispatchEnv):
             obs, _ = env.start_step(t, location, battery_kwh, demand_t)

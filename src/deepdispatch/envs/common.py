@@ -21,8 +21,8 @@ import numpy as np
 from deepdispatch.dynamics import BATTERY_TOL_KWH, StepOutcome
 from deepdispatch.instance import Instance, load_instance
 
-__all__ = ["REWARD_TYPES", "reward_scales", "outcome_reward", "FastArrays", "dollar_info", "env_instance",
-           "step_start"]
+__all__ = ["REWARD_TYPES", "reward_scales", "outcome_reward", "FastArrays", "dollar_info",
+           "env_instance", "step_start"]
 
 REWARD_TYPES = ("paper", "dollar")
 
@@ -53,7 +53,8 @@ def env_instance(instance: Instance | str | os.PathLike | dict[str, Any]) -> Ins
         return Instance.from_dict(instance)
     if isinstance(instance, (str, os.PathLike)):
         return load_instance(instance)
-    raise TypeError(f"instance must be an Instance, a path or a dict, got {type(instance).__name__}")
+    raise TypeError("instance must be an Instance, a path or a dict, got "
+                    f"{type(instance).__name__}")
 
 
 def reward_scales(inst: Instance, reward: str) -> tuple[float, float]:

@@ -82,7 +82,8 @@ def joint_action_table(M: int, N: int) -> np.ndarray:
 class JointDispatchEnv(gym.Env):
     """Gymnasium env: one joint action per step, T steps per episode.
 
-    instance: the instance, or the path of its file (:func:`~deepdispatch.envs.common.env_instance`);
+    instance: the instance, or the path of its file
+    (:func:`~deepdispatch.envs.common.env_instance`);
     placement: (N,) initial vertiport ids (batteries start full), None for the
     deterministic fill (:func:`~deepdispatch.plans.initial_placement`);
     reward: "paper" or "dollar" (see :mod:`deepdispatch.envs.common`);
@@ -92,8 +93,8 @@ class JointDispatchEnv(gym.Env):
 
     metadata = {"render_modes": []}
 
-    def __init__(self, instance: Instance | str | os.PathLike, placement=None, reward: str = "paper", *,
-                 obs_mask: bool = False, max_actions: int = 100_000):
+    def __init__(self, instance: Instance | str | os.PathLike, placement=None,
+                 reward: str = "paper", *, obs_mask: bool = False, max_actions: int = 100_000):
         super().__init__()
         self.inst = inst = env_instance(instance)
         self.arrays = FastArrays.of(inst)  # the instance's arrays, cached
@@ -136,7 +137,8 @@ class JointDispatchEnv(gym.Env):
         instance's), as if the episode had reached it; returns ``(observation, info)`` as
         :meth:`reset` does. The observation's demand features and the next :meth:`step`'s
         transition use ``demand_t``; the actions of other steps are left as they are."""
-        self.t, self.location, self.battery = step_start(self.inst, t, location, battery_kwh, demand_t)
+        self.t, self.location, self.battery = step_start(self.inst, t, location, battery_kwh,
+                                                         demand_t)
         self.step_demand = None if demand_t is None else np.array(demand_t, dtype=np.int64)
         mask = self.action_mask()
         return self._obs(mask), {"t": self.t, "action_mask": mask}

@@ -393,16 +393,16 @@ class SequentialDispatchEnv(gym.Env):
     An episode has T * N decisions. ``info``: ``agent`` (who acted), ``t``, dollar
     components of the decision (see module docstring), ``step_closed`` (when it is,
     ``aircraft_rewards``: (N,) every aircraft's real reward of the closed step) and
-    ``action_mask`` (int8 (M+1,)) of the next aircraft to decide. The StepOutcome of the last closed step is
-    ``env.core.last_outcome``. ``instance``, ``placement``, ``reward``: as
+    ``action_mask`` (int8 (M+1,)) of the next aircraft to decide. The StepOutcome of the last closed
+    step is ``env.core.last_outcome``. ``instance``, ``placement``, ``reward``: as
     :class:`~deepdispatch.envs.joint.JointDispatchEnv`; ``obs_mask``, ``obs_extra``: the
     optional observation blocks of the module docstring.
     """
 
     metadata = {"render_modes": []}
 
-    def __init__(self, instance: Instance | str | os.PathLike, placement=None, reward: str = "paper", *,
-                 obs_mask: bool = False, obs_extra: bool = False):
+    def __init__(self, instance: Instance | str | os.PathLike, placement=None,
+                 reward: str = "paper", *, obs_mask: bool = False, obs_extra: bool = False):
         super().__init__()
         self.inst = inst = env_instance(instance)
         self.core = SequentialCore(inst, placement, reward, obs_mask=obs_mask, obs_extra=obs_extra)
@@ -469,8 +469,8 @@ class MultiDispatchEnv(AECEnv):
 
     metadata = {"render_modes": [], "name": "deepdispatch_multi_v0", "is_parallelizable": False}
 
-    def __init__(self, instance: Instance | str | os.PathLike, placement=None, reward: str = "paper", *,
-                 obs_mask: bool = False, obs_extra: bool = False):
+    def __init__(self, instance: Instance | str | os.PathLike, placement=None,
+                 reward: str = "paper", *, obs_mask: bool = False, obs_extra: bool = False):
         super().__init__()
         self.inst = inst = env_instance(instance)
         self.core = SequentialCore(inst, placement, reward, obs_mask=obs_mask, obs_extra=obs_extra)

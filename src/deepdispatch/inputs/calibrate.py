@@ -41,8 +41,8 @@ from .common import BIN_MINUTES, BINS_PER_DAY, InputError, hhmm_to_minutes
 from .instances import build_instance
 from .regime import BASE_GROUP, RegimeParameters, demand_groups, implied_periods, regime_inputs
 
-__all__ = ["FitSettings", "FitResult", "RegimeBuilder", "fit_regime", "score_regime", "residual_table",
-           "aircraft_bound", "aircraft_bounds"]
+__all__ = ["FitSettings", "FitResult", "RegimeBuilder", "fit_regime", "score_regime",
+           "residual_table", "aircraft_bound", "aircraft_bounds"]
 
 log = logging.getLogger("deepdispatch.inputs.calibrate")
 
@@ -91,8 +91,9 @@ class RegimeBuilder:
     suppliers: ``prices.suppliers`` of config; base_size: vertiports of the ``base`` group.
     """
 
-    def __init__(self, cases: list[dict], tables: dict[str, pd.DataFrame], *, aircraft: dict, economics: dict,
-                 min_daily_demand: float, suppliers: dict[str, dict], base_size: int):  # fmt: skip
+    def __init__(self, cases: list[dict], tables: dict[str, pd.DataFrame], *, aircraft: dict,
+                 economics: dict, min_daily_demand: float, suppliers: dict[str, dict],
+                 base_size: int):  # fmt: skip
         self.cases = {c["case"]: c for c in cases}
         self.tables = tables
         self.aircraft, self.economics = aircraft, economics
@@ -104,9 +105,9 @@ class RegimeBuilder:
 
     def block_inputs(self, params: RegimeParameters, block: str) -> dict[str, Any]:
         t = self.tables
-        return regime_inputs(params, block, routes=t["routes"], daily=t["daily"], demand=t["demand"],
-                             prices=t["prices"], aircraft=self.aircraft, suppliers=self.suppliers,
-                             base_size=self.base_size)  # fmt: skip
+        return regime_inputs(params, block, routes=t["routes"], daily=t["daily"],
+                             demand=t["demand"], prices=t["prices"], aircraft=self.aircraft,
+                             suppliers=self.suppliers, base_size=self.base_size)  # fmt: skip
 
     def instances(self, params: RegimeParameters, case_ids: list[str]) -> dict[str, dict]:
         """Instance dicts of ``case_ids`` under ``params``."""
@@ -115,8 +116,9 @@ class RegimeBuilder:
             c = self.cases[cid]
             if c["block"] not in per_block:
                 per_block[c["block"]] = self.block_inputs(params, c["block"])
-            out[cid] = build_instance(**c, vertiports=self.tables["vertiports"], **per_block[c["block"]],
-                                      economics=self.economics, min_daily_demand=self.min_daily_demand)  # fmt: skip
+            out[cid] = build_instance(**c, vertiports=self.tables["vertiports"],
+                                      **per_block[c["block"]], economics=self.economics,
+                                      min_daily_demand=self.min_daily_demand)  # fmt: skip
         return out
 
     def start(self, settings: FitSettings) -> RegimeParameters:
@@ -141,8 +143,10 @@ class RegimeBuilder:
             return [cid for cid, c in self.cases.items() if c["block"] == block and c["M"] >= need]
         if key[0] == "prices":
             lo, hi = settings.price_bounds
-            a = self.block_inputs(params.with_value(key, lo), self.blocks[0])["prices"]["price_per_kwh"].to_numpy()
-            b = self.block_inputs(params.with_value(key, hi), self.blocks[0])["prices"]["price_per_kwh"].to_numpy()
+            a = self.block_inputs(params.with_value(key, lo),
+                                  self.blocks[0])["prices"]["price_per_kwh"].to_numpy()
+            b = self.block_inputs(params.with_value(key, hi),
+                                  self.blocks[0])["prices"]["price_per_kwh"].to_numpy()
             bins = set(np.nonzero(~np.isclose(a, b))[0].tolist())
             return [cid for cid, c in self.cases.items() if bins & set(_case_bins(c))]
         return list(self.cases)
@@ -168,9 +172,11 @@ def _solve_value(args: tuple[str, float]) -> float:
     """Proven OPT profit of one instance (JSON text); raises if not proven optimal."""
     text, time_limit_s = args
     data = json.loads(text)
-    res = solve(Instance.from_dict(data, source=f"implied instance {data['case']}"), time_limit_s=time_limit_s)
+    res = solve(Instance.from_dict(data, source=f"implied instance {data['case']}"),
+                time_limit_s=time_limit_s)
     if not res.optimal:
-        raise InputError(f"calibration: {data['case']} not solved to proven optimality ({res.status}, gap {res.gap:.3g})")
+        raise InputError(f"calibration: {data['case']} not solved to proven optimality "
+                         f"({res.status}, gap {res.gap:.3g})")
     return float(res.objective)
 
 
@@ -184,7 +190,8 @@ class _Optima:
     def __init__(self, workers: int, time_limit_s: float):
         self.cache: dict[str, float] = {}
         self.time_limit_s = time_limit_s
-        self.pool = ProcessPoolExecutor(max_workers=workers, initializer=_quiet) if workers > 1 else None
+        self.pool = (ProcessPoolExecutor(max_workers=workers, initializer=_quiet)
+                     if workers > 1 else None)
         self.solves = 0
 
     def __call__(self, instances: list[dict]) -> list[float]:
@@ -192,7 +199,8 @@ class _Optima:
         keys = [hashlib.sha1(t.encode()).hexdigest() for t in texts]
         todo = {k: t for k, t in zip(keys, texts, strict=True) if k not in self.cache}
         args = [(t, self.time_limit_s) for t in todo.values()]
-        vals = list(self.pool.map(_solve_value, args, chunksize=1)) if self.pool else [_solve_value(a) for a in args]
+        vals = (list(self.pool.map(_solve_value, args, chunksize=1))
+                if self.pool else [_solve_value(a) for a in args])
         self.cache.update(zip(todo, vals, strict=True))
         self.solves += len(todo)
         return [self.cache[k] for k in keys]
@@ -214,7 +222,8 @@ class FitResult:
     solves: int
 
 
-def _coordinates(builder: RegimeBuilder, start: RegimeParameters, settings: FitSettings) -> list[tuple]:
+def _coordinates(builder: RegimeBuilder, start: RegimeParameters,
+                 settings: FitSettings) -> list[tuple]:
     keys: list[tuple] = [("demand", b, g) for b in builder.blocks for g in builder.groups]
     if settings.route_length_bounds is not None:
         keys.append(("route_length_factor",))
@@ -234,9 +243,10 @@ def _bounds(key: tuple, settings: FitSettings) -> tuple[float, float, bool]:
     return (*settings.price_bounds, False)
 
 
-def _line_search(f: Callable[[list[float]], list[float]], lo: float, hi: float, current: float, log_scale: bool,
-                 grid: int, refine: int) -> tuple[float, float]:  # fmt: skip
-    """Global 1-D minimisation of a step function: grid + golden section; ties -> nearest current."""
+def _line_search(f: Callable[[list[float]], list[float]], lo: float, hi: float, current: float,
+                 log_scale: bool, grid: int, refine: int) -> tuple[float, float]:  # fmt: skip
+    """Global 1-D minimisation of a step function: grid + golden section; ties -> nearest
+    current."""
     pts = list(np.geomspace(lo, hi, grid) if log_scale else np.linspace(lo, hi, grid))
     pts = sorted({round(float(x), 6) for x in pts} | {round(float(current), 6)})
     vals = f(pts)
@@ -273,7 +283,8 @@ def _sq_errors(profits: dict[str, float], targets: dict[str, float]) -> float:
     return float(sum(((profits[c] - targets[c]) / targets[c]) ** 2 for c in profits))
 
 
-def fit_regime(builder: RegimeBuilder, targets: dict[str, float], settings: FitSettings, workers: int = 1) -> FitResult:
+def fit_regime(builder: RegimeBuilder, targets: dict[str, float], settings: FitSettings,
+               workers: int = 1) -> FitResult:
     """Fit the parameters to ``targets`` (case -> study OPT profit, every case of the builder)."""
     missing = sorted(set(builder.cases) - set(targets))
     if missing:
@@ -292,7 +303,8 @@ def fit_regime(builder: RegimeBuilder, targets: dict[str, float], settings: FitS
         params = start
         current = profits(params, ids)
         start_obj = _sq_errors(current, targets)
-        log.info("calibration: start objective %.6f (sum of squared relative errors over %d cases)", start_obj, len(ids))
+        log.info("calibration: start objective %.6f (sum of squared relative errors over %d cases)",
+                 start_obj, len(ids))
         trace = []
         for p in range(settings.passes):
             for key in _coordinates(builder, start, settings):
@@ -305,41 +317,53 @@ def fit_regime(builder: RegimeBuilder, targets: dict[str, float], settings: FitS
                     flat = optima([d[c] for d in insts for c in cases])
                     out = []
                     for i in range(len(values)):
-                        got = dict(zip(cases, flat[i * len(cases) : (i + 1) * len(cases)], strict=True))
+                        got = dict(zip(cases, flat[i * len(cases) : (i + 1) * len(cases)],
+                                       strict=True))
                         out.append(_sq_errors(got, targets))
                     return out
 
-                value, _ = _line_search(f, lo, hi, params.value(key), log_scale, settings.grid, settings.refine)
+                value, _ = _line_search(f, lo, hi, params.value(key), log_scale, settings.grid,
+                                        settings.refine)
                 params = params.with_value(key, value)
                 current.update(profits(params, cases))
                 obj = _sq_errors(current, targets)
                 trace.append({"pass": p + 1, "coordinate": ".".join(map(str, key)), "value": value,
-                              "cases": len(cases), "objective": obj, "solves": optima.solves})  # fmt: skip
-                log.info("calibration: pass %d, %s = %.6g over %d cases: objective %.6f (%d solves so far)",
-                         p + 1, ".".join(map(str, key)), value, len(cases), obj, optima.solves)  # fmt: skip
-        return FitResult(parameters=params, start=start, objective=_sq_errors(current, targets), start_objective=start_obj,
-                         implied=current, default=default, trace=pd.DataFrame(trace, columns=TRACE_COLUMNS), solves=optima.solves)  # fmt: skip
+                              "cases": len(cases), "objective": obj,
+                              "solves": optima.solves})  # fmt: skip
+                log.info("calibration: pass %d, %s = %.6g over %d cases: objective %.6f "
+                         "(%d solves so far)",
+                         p + 1, ".".join(map(str, key)), value, len(cases), obj,
+                         optima.solves)  # fmt: skip
+        return FitResult(parameters=params, start=start, objective=_sq_errors(current, targets),
+                         start_objective=start_obj, implied=current, default=default,
+                         trace=pd.DataFrame(trace, columns=TRACE_COLUMNS),
+                         solves=optima.solves)  # fmt: skip
     finally:
         optima.close()
 
 
-def score_regime(builder: RegimeBuilder, targets: dict[str, float], params: RegimeParameters, settings: FitSettings,
-                 workers: int = 1) -> FitResult:  # fmt: skip
+def score_regime(builder: RegimeBuilder, targets: dict[str, float], params: RegimeParameters,
+                 settings: FitSettings, workers: int = 1) -> FitResult:  # fmt: skip
     """A given parameter set scored as :func:`fit_regime` scores its result (no search)."""
     optima = _Optima(workers, settings.time_limit_s)
     try:
         ids = list(builder.cases)
         neutral = RegimeParameters.neutral(builder.blocks, builder.groups)
-        default = dict(zip(ids, optima([builder.instances(neutral, ids)[c] for c in ids]), strict=True))
-        implied = dict(zip(ids, optima([builder.instances(params, ids)[c] for c in ids]), strict=True))
+        default = dict(zip(ids, optima([builder.instances(neutral, ids)[c] for c in ids]),
+                           strict=True))
+        implied = dict(zip(ids, optima([builder.instances(params, ids)[c] for c in ids]),
+                           strict=True))
         obj = _sq_errors(implied, targets)
-        return FitResult(parameters=params, start=params, objective=obj, start_objective=obj, implied=implied,
-                         default=default, trace=pd.DataFrame(columns=TRACE_COLUMNS), solves=optima.solves)  # fmt: skip
+        return FitResult(parameters=params, start=params, objective=obj, start_objective=obj,
+                         implied=implied, default=default,
+                         trace=pd.DataFrame(columns=TRACE_COLUMNS),
+                         solves=optima.solves)  # fmt: skip
     finally:
         optima.close()
 
 
-def residual_table(result: FitResult, targets: dict[str, float], cases: dict[str, dict], tolerance: float) -> pd.DataFrame:
+def residual_table(result: FitResult, targets: dict[str, float], cases: dict[str, dict],
+                   tolerance: float) -> pd.DataFrame:
     """One row per case: study OPT, our default and implied OPT, their relative errors."""
     rows = []
     for cid, c in cases.items():
@@ -370,8 +394,9 @@ def aircraft_bound(builder: RegimeBuilder, params: RegimeParameters, block: str)
     aircraft = inputs["aircraft"]
     reach = float(aircraft["range_miles"])
     ids = [1, 2, 3]
-    vps = pd.DataFrame({"id": ids, "icao": ["X1", "X2", "X3"], "name": ["bound 1", "bound 2", "bound 3"],
-                        "lat": [0.0, 0.0, 0.0], "lon": [0.0, 1.0, 2.0], "county_fips": ["0", "0", "0"]})  # fmt: skip
+    vps = pd.DataFrame({"id": ids, "icao": ["X1", "X2", "X3"],
+                        "name": ["bound 1", "bound 2", "bound 3"], "lat": [0.0, 0.0, 0.0],
+                        "lon": [0.0, 1.0, 2.0], "county_fips": ["0", "0", "0"]})  # fmt: skip
     pairs = [(j, k) for j in ids for k in ids if j != k]
     routes = pd.DataFrame({"origin": [j for j, _ in pairs], "destination": [k for _, k in pairs],
                            "miles": reach, "within_range": True})  # fmt: skip
@@ -381,22 +406,26 @@ def aircraft_bound(builder: RegimeBuilder, params: RegimeParameters, block: str)
     daily = pd.DataFrame({"origin": [j for j, _ in pairs], "destination": [k for _, k in pairs],
                           "daily_passengers": load * BINS_PER_DAY})  # fmt: skip
     data = build_instance(
-        case=f"M3_N1_{block}", M=3, N=1, block=block, block_start=c["block_start"], steps=c["steps"],
-        step_minutes=c["step_minutes"], pads=1, vertiports=vps, routes=routes, daily=daily, demand=demand,
-        prices=inputs["prices"], aircraft=aircraft, economics=builder.economics, min_daily_demand=1,
+        case=f"M3_N1_{block}", M=3, N=1, block=block, block_start=c["block_start"],
+        steps=c["steps"], step_minutes=c["step_minutes"], pads=1, vertiports=vps, routes=routes,
+        daily=daily, demand=demand, prices=inputs["prices"], aircraft=aircraft,
+        economics=builder.economics, min_daily_demand=1,
     )  # fmt: skip
     return _solve_value((json.dumps(data), 60.0))
 
 
-def aircraft_bounds(builder: RegimeBuilder, params: RegimeParameters, targets: dict[str, float]) -> pd.DataFrame:
+def aircraft_bounds(builder: RegimeBuilder, params: RegimeParameters,
+                    targets: dict[str, float]) -> pd.DataFrame:
     """Per block: the study's highest OPT profit per aircraft (and its case) beside
     :func:`aircraft_bound` under the default parameters and under ``params``."""
     neutral = RegimeParameters.neutral(builder.blocks, builder.groups)
     rows = []
     for block in builder.blocks:
-        per = {cid: targets[cid] / c["N"] for cid, c in builder.cases.items() if c["block"] == block and cid in targets}
+        per = {cid: targets[cid] / c["N"] for cid, c in builder.cases.items()
+               if c["block"] == block and cid in targets}
         best = max(per, key=per.get)
-        rows.append({"block": block, "study_case": best, "study_per_aircraft": round(per[best], 6),
-                     "bound_default": round(aircraft_bound(builder, neutral, block), 6),
-                     "bound_implied": round(aircraft_bound(builder, params, block), 6)})  # fmt: skip
+        rows.append({
+            "block": block, "study_case": best, "study_per_aircraft": round(per[best], 6),
+            "bound_default": round(aircraft_bound(builder, neutral, block), 6),
+            "bound_implied": round(aircraft_bound(builder, params, block), 6)})  # fmt: skip
     return pd.DataFrame(rows)

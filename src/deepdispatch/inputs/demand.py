@@ -35,13 +35,16 @@ def apportion(expected: np.ndarray) -> np.ndarray:
     left = total - int(base.sum())
     if left > 0:
         frac = x - base
-        order = np.lexsort((np.arange(x.size), -frac))  # largest fraction first, earlier bin on ties
+        # largest fraction first, earlier bin on ties
+        order = np.lexsort((np.arange(x.size), -frac))
         base[order[:left]] += 1
     return base
 
 
-def daily_route_demand(vertiports: pd.DataFrame, flows: pd.DataFrame, shares: pd.DataFrame) -> pd.DataFrame:
-    """One row per directed vertiport pair: trips by direction, shares, expected and integer daily demand."""
+def daily_route_demand(vertiports: pd.DataFrame, flows: pd.DataFrame,
+                       shares: pd.DataFrame) -> pd.DataFrame:
+    """One row per directed vertiport pair: trips by direction, shares, expected and integer daily
+    demand."""
     f = {(r.residence_fips, r.workplace_fips): int(r.commuters) for r in flows.itertuples()}
     s = {(r.residence_fips, r.workplace_fips): float(r.share_evtol) for r in shares.itertuples()}
     rows = []
@@ -86,6 +89,7 @@ def demand_by_step(daily: pd.DataFrame, curves: pd.DataFrame) -> pd.DataFrame:
         n = apportion(x)
         if int(n.sum()) != int(r.daily_passengers):
             raise AssertionError("apportionment lost passengers")  # pragma: no cover
-        parts.append(pd.DataFrame({"bin": np.arange(BINS_PER_DAY), "start": labels, "origin": r.origin,
-                                   "destination": r.destination, "expected": x, "passengers": n}))  # fmt: skip
+        parts.append(pd.DataFrame({"bin": np.arange(BINS_PER_DAY), "start": labels,
+                                   "origin": r.origin, "destination": r.destination, "expected": x,
+                                   "passengers": n}))  # fmt: skip
     return pd.concat(parts, ignore_index=True)

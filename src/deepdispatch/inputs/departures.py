@@ -58,7 +58,8 @@ HOME, WORK, WEEKDAY = 1, 3, 2
 
 def _table(h2w: np.ndarray, w2h: np.ndarray) -> pd.DataFrame:
     return pd.DataFrame(
-        {"bin": np.arange(BINS_PER_DAY), "start": bin_labels(), "home_to_work": h2w, "work_to_home": w2h}
+        {"bin": np.arange(BINS_PER_DAY), "start": bin_labels(), "home_to_work": h2w,
+         "work_to_home": w2h}
     )
 
 
@@ -77,7 +78,8 @@ def validate_curves(df: pd.DataFrame, where: str, tol: float = 1e-6) -> pd.DataF
     return df
 
 
-def curves_from_nhts(path: str | Path, states: list[str], cbsas: list[str] | None = None) -> pd.DataFrame:
+def curves_from_nhts(path: str | Path, states: list[str],
+                     cbsas: list[str] | None = None) -> pd.DataFrame:
     """Weighted weekday commute departure curves from an NHTS 2017 trip file (csv or zip)."""
     path = Path(path)
     if not path.exists():
@@ -91,10 +93,12 @@ def curves_from_nhts(path: str | Path, states: list[str], cbsas: list[str] | Non
         df = pd.read_csv(raw, dtype=str)
     else:
         df = pd.read_csv(path, dtype=str)
-    missing = [c for c in NHTS_COLUMNS if c not in df.columns and not (c == "HH_CBSA" and not cbsas)]
+    missing = [c for c in NHTS_COLUMNS
+               if c not in df.columns and not (c == "HH_CBSA" and not cbsas)]
     if missing:
         raise InputError(f"{path}: NHTS trip file is missing column(s) {missing}")
-    num = {c: pd.to_numeric(df[c], errors="coerce") for c in ("STRTTIME", "WHYFROM", "WHYTO", "WTTRDFIN", "TDWKND")}
+    num = {c: pd.to_numeric(df[c], errors="coerce")
+           for c in ("STRTTIME", "WHYFROM", "WHYTO", "WTTRDFIN", "TDWKND")}
     keep = (num["TDWKND"] == WEEKDAY) & df["HHSTATE"].isin(states)
     if cbsas:
         keep &= df["HH_CBSA"].isin([str(c) for c in cbsas])
@@ -104,16 +108,20 @@ def curves_from_nhts(path: str | Path, states: list[str], cbsas: list[str] | Non
     bad = keep & ((hh > 23) | (mm > 59))
     if bad.any():
         i = int(bad.to_numpy().nonzero()[0][0])
-        raise InputError(f"{path}: field 'STRTTIME' on data row {i + 1} is '{df['STRTTIME'].iloc[i]}', not HHMM")
+        raise InputError(f"{path}: field 'STRTTIME' on data row {i + 1} is "
+                         f"'{df['STRTTIME'].iloc[i]}', not HHMM")
     b = ((hh * 60 + mm) // BIN_MINUTES).clip(0, BINS_PER_DAY - 1)
     curves = {}
     for name, (f, t) in {"home_to_work": (HOME, WORK), "work_to_home": (WORK, HOME)}.items():
         sel = keep & (num["WHYFROM"] == f) & (num["WHYTO"] == t)
-        w = np.bincount(b[sel].to_numpy(), weights=num["WTTRDFIN"][sel].to_numpy(), minlength=BINS_PER_DAY)
+        w = np.bincount(b[sel].to_numpy(), weights=num["WTTRDFIN"][sel].to_numpy(),
+                        minlength=BINS_PER_DAY)
         if w.sum() <= 0:
-            raise InputError(f"{path}: no weighted {name.replace('_', ' ')} weekday trips for states {states}, CBSAs {cbsas}")
+            raise InputError(f"{path}: no weighted {name.replace('_', ' ')} weekday trips for "
+                             f"states {states}, CBSAs {cbsas}")
         curves[name] = w / w.sum()
-    log.info("NHTS %s: %d weekday trips kept for states %s, CBSAs %s", path, int(keep.sum()), states, cbsas)
+    log.info("NHTS %s: %d weekday trips kept for states %s, CBSAs %s", path, int(keep.sum()),
+             states, cbsas)
     return validate_curves(_table(curves["home_to_work"], curves["work_to_home"]), str(path))
 
 
@@ -129,7 +137,8 @@ def curves_from_census2000(path: str | Path, return_shift_hours: float) -> pd.Da
         s = hhmm_to_minutes(r["start"], f"{where} field 'start'")
         e = hhmm_to_minutes(r["end"], f"{where} field 'end'", allow_24=True)
         if s % BIN_MINUTES or e % BIN_MINUTES or e <= s:
-            raise InputError(f"{where}: interval {r['start']}-{r['end']} is not a run of half-hour bins")
+            raise InputError(f"{where}: interval {r['start']}-{r['end']} is not a run of "
+                             "half-hour bins")
         if float(r["percent"]) < 0:
             raise InputError(f"{where}: field 'percent' is negative")
         bins = range(s // BIN_MINUTES, e // BIN_MINUTES)
@@ -139,11 +148,13 @@ def curves_from_census2000(path: str | Path, return_shift_hours: float) -> pd.Da
     if (covered != 1).any():
         b = int(np.nonzero(covered != 1)[0][0])
         what = "gap" if covered[b] == 0 else "overlap"
-        raise InputError(f"{path}: {what} at bin {bin_labels()[b]} (published bins must tile the day)")
+        raise InputError(f"{path}: {what} at bin {bin_labels()[b]} (published bins must "
+                         "tile the day)")
     h2w = h2w / h2w.sum()
     shift = return_shift_hours * 60 / BIN_MINUTES
     if shift != int(shift):
-        raise InputError(f"demand.departures.return_shift_hours: {return_shift_hours} is not a multiple of 0.5 h")
+        raise InputError(f"demand.departures.return_shift_hours: {return_shift_hours} is not a "
+                         "multiple of 0.5 h")
     w2h = np.roll(h2w, int(shift))
     return validate_curves(_table(h2w, w2h), str(path))
 
@@ -163,7 +174,8 @@ def build_departures(
     """Curves from the configured source; returns (table, sentence naming the source used)."""
     if source == "nhts2017":
         if nhts_path is None:
-            raise InputError("demand.departures.source: nhts2017 needs the downloaded NHTS trip file")
+            raise InputError("demand.departures.source: nhts2017 needs the downloaded "
+                             "NHTS trip file")
         return curves_from_nhts(nhts_path, states, cbsas), f"departures: nhts2017 from {nhts_path}"
     if source == "census2000":
         return (
@@ -174,14 +186,17 @@ def build_departures(
     if source != "auto":
         raise InputError(f"demand.departures.source: unknown source '{source}'")
     if nhts_path is not None and Path(nhts_path).exists():
-        return curves_from_nhts(nhts_path, states, cbsas), f"departures: auto -> nhts2017 from existing {nhts_path}"
+        return (curves_from_nhts(nhts_path, states, cbsas),
+                f"departures: auto -> nhts2017 from existing {nhts_path}")
     reason = "no download URL configured"
     if nhts_url and download_dest is not None:
         try:
             download(nhts_url, download_dest, timeout_s)
-            return curves_from_nhts(download_dest, states, cbsas), f"departures: auto -> nhts2017 downloaded from {nhts_url}"
+            return (curves_from_nhts(download_dest, states, cbsas),
+                    f"departures: auto -> nhts2017 downloaded from {nhts_url}")
         except OSError as exc:
-            reason = f"download of {nhts_url} failed within {timeout_s:g} s ({type(exc).__name__}: {exc})"
+            reason = (f"download of {nhts_url} failed within {timeout_s:g} s "
+                      f"({type(exc).__name__}: {exc})")
     msg = (
         f"departures: auto -> offline embedded Census 2000 table ({Path(census_path).name}), "
         f"work->home = home->work shifted {return_shift_hours:g} h, because {reason}"

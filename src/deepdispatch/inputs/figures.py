@@ -18,7 +18,8 @@ from matplotlib.ticker import MaxNLocator  # noqa: E402
 from deepdispatch.palette import OKABE_ITO  # noqa: E402
 from deepdispatch.style import figure_style, save_figure  # noqa: E402
 
-__all__ = ["PALETTE", "NAD83", "county_polygons", "state_county_polygons", "plot_network_map", "plot_demand_by_route", "plot_electricity_price", "save"]
+__all__ = ["PALETTE", "NAD83", "county_polygons", "state_county_polygons", "plot_network_map",
+           "plot_demand_by_route", "plot_electricity_price", "save"]
 
 # The project's one palette (deepdispatch.palette), as a list: the seven colours, then black.
 PALETTE = [c for k, c in OKABE_ITO.items() if k != "black"] + [OKABE_ITO["black"]]
@@ -44,7 +45,8 @@ def state_county_polygons(states: list[str]):
     (2-digit FIPS), read offline with geopandas."""
     import geopandas as gpd
 
-    gdf = gpd.read_file(county_shapefile(), where=f"STATEFP IN ({','.join(repr(s) for s in sorted(states))})")
+    gdf = gpd.read_file(county_shapefile(),
+                        where=f"STATEFP IN ({','.join(repr(s) for s in sorted(states))})")
     return gdf if gdf.crs is not None else gdf.set_crs(NAD83)
 
 
@@ -64,7 +66,8 @@ def plot_network_map(vertiports: pd.DataFrame, routes: pd.DataFrame, daily: pd.D
     for _, c in gdf.iterrows():
         pt = c.geometry.representative_point()
         ax.annotate(c["NAME"], (pt.x, pt.y), ha="center", fontsize=8, color="0.35", style="italic")
-    r = routes.merge(daily[["origin", "destination", "daily_passengers"]], on=["origin", "destination"])
+    r = routes.merge(daily[["origin", "destination", "daily_passengers"]],
+                     on=["origin", "destination"])
     r = r[r["within_range"] & (r["daily_passengers"] >= min_daily_demand)]
     pos = vertiports.set_index("id")[["lon", "lat"]]
     top = max(1, int(r["daily_passengers"].max())) if len(r) else 1
@@ -77,27 +80,33 @@ def plot_network_map(vertiports: pd.DataFrame, routes: pd.DataFrame, daily: pd.D
             continue
         drawn.add(key)
         a, b = pos.loc[x.origin], pos.loc[x.destination]
-        ax.plot([a.lon, b.lon], [a.lat, b.lat], color=PALETTE[4], lw=0.8 + 3.0 * pax / (2 * top), alpha=0.8, zorder=2)
-    ax.scatter(vertiports["lon"], vertiports["lat"], s=60, color=PALETTE[5], edgecolor="k", zorder=3)
+        ax.plot([a.lon, b.lon], [a.lat, b.lat], color=PALETTE[4], lw=0.8 + 3.0 * pax / (2 * top),
+                alpha=0.8, zorder=2)
+    ax.scatter(vertiports["lon"], vertiports["lat"], s=60, color=PALETTE[5], edgecolor="k",
+               zorder=3)
     for v in vertiports.itertuples():
-        ax.annotate(f"{v.id} {v.icao}", (v.lon, v.lat), xytext=(5, 5), textcoords="offset points", fontsize=9, weight="bold")
+        ax.annotate(f"{v.id} {v.icao}", (v.lon, v.lat), xytext=(5, 5), textcoords="offset points",
+                    fontsize=9, weight="bold")
     ax.set_xlabel("longitude (deg)")
     ax.xaxis.set_major_locator(MaxNLocator(5))  # keep the tick labels apart at 300 dpi
     ax.set_ylabel("latitude (deg)")
-    ax.set_title("Vertiport network; lines = feasible routes (width ~ daily eVTOL demand, both directions)", fontsize=9)
+    ax.set_title("Vertiport network; lines = feasible routes (width ~ daily eVTOL demand, "
+                 "both directions)", fontsize=9)
     ax.set_aspect(1 / np.cos(np.deg2rad(vertiports["lat"].mean())))
     save(fig, paths)
 
 
 @figure_style()
 def plot_demand_by_route(demand: pd.DataFrame, vertiports: pd.DataFrame, routes: pd.DataFrame,
-                         blocks: dict[str, str], steps: int, paths: list[str | Path]) -> None:  # fmt: skip
+                         blocks: dict[str, str], steps: int,
+                         paths: list[str | Path]) -> None:  # fmt: skip
     """Stacked bars of passengers per route per half-hour through the day; blocks shaded."""
     inr = routes[routes["within_range"]][["origin", "destination"]]
     d = demand.merge(inr, on=["origin", "destination"])
     tot = d.groupby(["origin", "destination"])["passengers"].sum()
     keep = tot[tot > 0].index
-    piv = d.pivot_table(index="bin", columns=["origin", "destination"], values="passengers", aggfunc="sum").fillna(0)
+    piv = d.pivot_table(index="bin", columns=["origin", "destination"], values="passengers",
+                        aggfunc="sum").fillna(0)
     piv = piv[[c for c in piv.columns if c in keep]]
     colors = (PALETTE * 4 + list(plt.get_cmap("tab20").colors))[: piv.shape[1]]
     hatches = ["", "//", "..", "xx"]
@@ -113,27 +122,31 @@ def plot_demand_by_route(demand: pd.DataFrame, vertiports: pd.DataFrame, routes:
         h, m = map(int, start.split(":"))
         b0 = (h * 60 + m) // 30
         ax.axvspan(b0, b0 + steps, color="0.5", alpha=0.12, zorder=0)
-        ax.text(b0 + steps / 2, top * 1.03, name, ha="center", va="bottom", fontsize=9, weight="bold")
+        ax.text(b0 + steps / 2, top * 1.03, name, ha="center", va="bottom", fontsize=9,
+                weight="bold")
     ax.set_xlim(0, 48)
     ax.set_ylim(0, top * 1.12 + 1)
     ax.set_xticks(range(0, 49, 4), [f"{h:02d}:00" for h in range(0, 25, 2)])
     ax.set_xlabel("time of day (half-hour steps)")
     ax.set_ylabel("eVTOL passengers per 30 min")
-    ax.legend(ncol=2, fontsize=7, title="route", title_fontsize=8, bbox_to_anchor=(1.01, 1), loc="upper left")
-    ax.set_title("Potential eVTOL passenger demand by route (routes within range); shaded: demand blocks", fontsize=10)
+    ax.legend(ncol=2, fontsize=7, title="route", title_fontsize=8, bbox_to_anchor=(1.01, 1),
+              loc="upper left")
+    ax.set_title("Potential eVTOL passenger demand by route (routes within range); shaded: "
+                 "demand blocks", fontsize=10)
     save(fig, paths)
 
 
 @figure_style()
-def plot_electricity_price(prices: pd.DataFrame, suppliers: list[str], blocks: dict[str, str], steps: int,
-                           paths: list[str | Path]) -> None:  # fmt: skip
+def plot_electricity_price(prices: pd.DataFrame, suppliers: list[str], blocks: dict[str, str],
+                           steps: int, paths: list[str | Path]) -> None:  # fmt: skip
     """Mean price per half-hour step, with each supplier that has a price as a thin line."""
     fig, ax = plt.subplots(figsize=(10, 4))
     x = np.arange(len(prices) + 1)
     for i, s in enumerate(suppliers):
         v = prices[s].to_numpy(float)
         if np.isfinite(v).any():
-            ax.step(x, np.append(v, v[-1]), where="post", lw=1, ls="--", color=PALETTE[(i + 1) % 8], label=s)
+            ax.step(x, np.append(v, v[-1]), where="post", lw=1, ls="--", color=PALETTE[(i + 1) % 8],
+                    label=s)
     v = prices["price_per_kwh"].to_numpy(float)
     ax.step(x, np.append(v, v[-1]), where="post", lw=2.2, color=PALETTE[7], label="mean (E(t))")
     top = np.nanmax(v)
@@ -148,5 +161,6 @@ def plot_electricity_price(prices: pd.DataFrame, suppliers: list[str], blocks: d
     ax.set_xlabel("time of day")
     ax.set_ylabel("electricity price ($/kWh)")
     ax.legend(fontsize=8, loc="upper left")
-    ax.set_title("Electricity price, Monday 5 June 2023 (mean over suppliers with a price in force)", fontsize=10)
+    ax.set_title("Electricity price, Monday 5 June 2023 (mean over suppliers with a "
+                 "price in force)", fontsize=10)
     save(fig, paths)

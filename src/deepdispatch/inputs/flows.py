@@ -27,7 +27,8 @@ import pandas as pd
 
 from .common import InputError, read_table
 
-__all__ = ["LODES_COLUMNS", "read_lodes", "read_acs", "acs_counties", "validate_flows", "FLOW_COLUMNS"]
+__all__ = ["LODES_COLUMNS", "read_lodes", "read_acs", "acs_counties", "validate_flows",
+           "FLOW_COLUMNS"]
 
 log = logging.getLogger("deepdispatch.inputs.flows")
 
@@ -75,17 +76,20 @@ def read_lodes(path: str | Path, counties: list[str], chunksize: int = 500_000) 
         s = chunk["S000"]
         if s.isna().any() or (s < 0).any():
             i = int((s.isna() | (s < 0)).to_numpy().nonzero()[0][0])
-            raise InputError(f"{path}: field 'S000' on data row {row0 + i + 1} is '{s.iloc[i]}', expected a count >= 0")
+            raise InputError(f"{path}: field 'S000' on data row {row0 + i + 1} is '{s.iloc[i]}', "
+                             "expected a count >= 0")
         row0 += len(chunk)
         res = chunk["h_geocode"].str[:5]
         work = chunk["w_geocode"].str[:5]
         keep = res.isin(wanted) & work.isin(wanted)
         if keep.any():
             parts.append(
-                pd.DataFrame({"residence_fips": res[keep], "workplace_fips": work[keep], "commuters": s[keep].astype("int64")})
+                pd.DataFrame({"residence_fips": res[keep], "workplace_fips": work[keep],
+                              "commuters": s[keep].astype("int64")})
             )
     if parts:
-        agg = pd.concat(parts).groupby(["residence_fips", "workplace_fips"], as_index=False)["commuters"].sum()
+        agg = pd.concat(parts).groupby(["residence_fips", "workplace_fips"],
+                                       as_index=False)["commuters"].sum()
     else:
         agg = pd.DataFrame(columns=["residence_fips", "workplace_fips", "commuters"])
     full = _complete(agg, counties)
@@ -104,18 +108,21 @@ def read_acs(path: str | Path, counties: list[str]) -> pd.DataFrame:
     df = df.rename(columns={"workers": "commuters"})
     df = validate_flows(df.assign(source="acs2009_2013"), str(path), counties, column="workers")
     keep = df["residence_fips"].isin(counties) & df["workplace_fips"].isin(counties)
-    return _complete(df[keep], counties, fill={"moe90": pd.NA, "source": "acs2009_2013"})[FLOW_COLUMNS]
+    return _complete(df[keep], counties,
+                     fill={"moe90": pd.NA, "source": "acs2009_2013"})[FLOW_COLUMNS]
 
 
 def acs_counties(path: str | Path) -> list[str]:
     """The counties the embedded ACS table has flows of (as residence or workplace)."""
-    df = read_table(path, ["residence_fips", "workplace_fips"], dtype={"residence_fips": str, "workplace_fips": str})
+    df = read_table(path, ["residence_fips", "workplace_fips"],
+                    dtype={"residence_fips": str, "workplace_fips": str})
     return sorted(set(df["residence_fips"]) | set(df["workplace_fips"]))
 
 
 def _complete(df: pd.DataFrame, counties: list[str], fill: dict | None = None) -> pd.DataFrame:
     """All ordered county pairs (including intra-county), missing pairs with 0 commuters."""
-    idx = pd.MultiIndex.from_product([counties, counties], names=["residence_fips", "workplace_fips"])
+    idx = pd.MultiIndex.from_product([counties, counties],
+                                     names=["residence_fips", "workplace_fips"])
     out = df.set_index(["residence_fips", "workplace_fips"]).reindex(idx).reset_index()
     out["commuters"] = out["commuters"].fillna(0).astype("int64")
     for k, v in (fill or {}).items():
@@ -123,18 +130,21 @@ def _complete(df: pd.DataFrame, counties: list[str], fill: dict | None = None) -
     return out
 
 
-def validate_flows(df: pd.DataFrame, where: str, counties: list[str], column: str = "commuters") -> pd.DataFrame:
+def validate_flows(df: pd.DataFrame, where: str, counties: list[str],
+                   column: str = "commuters") -> pd.DataFrame:
     """Check a flows table: 5-digit FIPS strings, integer counts >= 0, no duplicate pairs."""
     for col in ("residence_fips", "workplace_fips"):
         bad = ~df[col].astype(str).str.fullmatch(r"\d{5}")
         if bad.any():
             i = int(bad.to_numpy().nonzero()[0][0])
-            raise InputError(f"{where}: field '{col}' on row {i + 1} is '{df[col].iloc[i]}', not a 5-digit FIPS code")
+            raise InputError(f"{where}: field '{col}' on row {i + 1} is '{df[col].iloc[i]}', not a "
+                             "5-digit FIPS code")
     c = pd.to_numeric(df["commuters"], errors="coerce")
     bad = c.isna() | (c < 0) | (c != c.round())
     if bad.any():
         i = int(bad.to_numpy().nonzero()[0][0])
-        raise InputError(f"{where}: field '{column}' on row {i + 1} is '{df['commuters'].iloc[i]}', expected an integer count >= 0")
+        raise InputError(f"{where}: field '{column}' on row {i + 1} is "
+                         f"'{df['commuters'].iloc[i]}', expected an integer count >= 0")
     dup = df.duplicated(["residence_fips", "workplace_fips"])
     if dup.any():
         i = int(dup.to_numpy().nonzero()[0][0])
@@ -172,17 +182,21 @@ def build_flows(
             raise InputError("demand.flows.source: lodes2019 needs the downloaded LODES file")
         return read_lodes(lodes_path, counties), f"flows: lodes2019 from {lodes_path}"
     if source == "acs2009_2013":
-        return read_acs(acs_path, counties), f"flows: acs2009_2013 (embedded {Path(acs_path).name}, as configured)"
+        return (read_acs(acs_path, counties),
+                f"flows: acs2009_2013 (embedded {Path(acs_path).name}, as configured)")
     if source != "auto":
         raise InputError(f"demand.flows.source: unknown source '{source}'")
     if lodes_path is not None and Path(lodes_path).exists():
-        return read_lodes(lodes_path, counties), f"flows: auto -> lodes2019 from existing {lodes_path}"
+        return (read_lodes(lodes_path, counties),
+                f"flows: auto -> lodes2019 from existing {lodes_path}")
     reason = "no download URL configured"
     if lodes_url and download_dest is not None:
         try:
             download(lodes_url, download_dest, timeout_s)
-            return read_lodes(download_dest, counties), f"flows: auto -> lodes2019 downloaded from {lodes_url}"
+            return (read_lodes(download_dest, counties),
+                    f"flows: auto -> lodes2019 downloaded from {lodes_url}")
         except OSError as exc:
-            reason = f"download of {lodes_url} failed within {timeout_s:g} s ({type(exc).__name__}: {exc})"
+            reason = (f"download of {lodes_url} failed within {timeout_s:g} s "
+                      f"({type(exc).__name__}: {exc})")
     msg = f"flows: auto -> offline embedded ACS 2009-2013 ({Path(acs_path).name}) because {reason}"
     return read_acs(acs_path, counties), msg

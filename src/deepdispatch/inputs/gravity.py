@@ -67,7 +67,8 @@ class GravityFit:
     def expected(self, pop_residence, pop_workplace, miles) -> np.ndarray:
         """E[F] for arrays of residence and workplace populations and distances (miles)."""
         c = self.coef
-        return np.exp(c["const"] + c["log_pop_residence"] * np.log(np.asarray(pop_residence, dtype=float))
+        return np.exp(c["const"]
+                      + c["log_pop_residence"] * np.log(np.asarray(pop_residence, dtype=float))
                       + c["log_pop_workplace"] * np.log(np.asarray(pop_workplace, dtype=float))
                       + c["log_miles"] * np.log(np.asarray(miles, dtype=float)))
 
@@ -77,7 +78,8 @@ class GravityFit:
                 "coef": {k: round(v, 6) for k, v in self.coef.items()},
                 "se": {k: round(v, 6) for k, v in self.se.items()},
                 "pairs": self.n, "deviance": round(self.deviance, 3),
-                "null_deviance": round(self.null_deviance, 3), "pseudo_r2": round(self.pseudo_r2, 6)}
+                "null_deviance": round(self.null_deviance, 3),
+                "pseudo_r2": round(self.pseudo_r2, 6)}
 
 
 def read_population(path) -> pd.DataFrame:
@@ -108,7 +110,8 @@ def check_population(population: pd.DataFrame, counties: list[str], where: str) 
     bad = out.isna() | ~(out > 0)
     if bad.any():
         c = out.index[bad.to_numpy()][0]
-        raise InputError(f"{where}: county {c}: population '{pop.loc[c]}', expected a positive number")
+        raise InputError(f"{where}: county {c}: population '{pop.loc[c]}', expected a "
+                         "positive number")
     return out.astype(float)
 
 
@@ -122,7 +125,8 @@ def county_centroids(fips: list[str]) -> pd.DataFrame:
     if absent:
         raise InputError(f"county boundary file has no county {absent[0]} (5-digit FIPS)")
     pts = gdf.to_crs(ALBERS_CA).centroid.to_crs("EPSG:4326")
-    out = pd.DataFrame({"fips": gdf["GEOID"].astype(str), "lat": pts.y.to_numpy(), "lon": pts.x.to_numpy()})
+    out = pd.DataFrame({"fips": gdf["GEOID"].astype(str), "lat": pts.y.to_numpy(),
+                        "lon": pts.x.to_numpy()})
     return out.set_index("fips").loc[list(fips)].reset_index()
 
 
@@ -135,19 +139,22 @@ def pair_distances(centroids: pd.DataFrame) -> pd.DataFrame:
 
 
 def _design(pairs: pd.DataFrame, pop: pd.Series) -> np.ndarray:
-    return np.column_stack([np.ones(len(pairs)), np.log(pop.loc[pairs["residence_fips"]].to_numpy()),
-                            np.log(pop.loc[pairs["workplace_fips"]].to_numpy()), np.log(pairs["miles"].to_numpy())])
+    return np.column_stack([np.ones(len(pairs)),
+                            np.log(pop.loc[pairs["residence_fips"]].to_numpy()),
+                            np.log(pop.loc[pairs["workplace_fips"]].to_numpy()),
+                            np.log(pairs["miles"].to_numpy())])
 
 
 def _with_miles(pairs: pd.DataFrame, distances: pd.DataFrame, where: str) -> pd.DataFrame:
     out = pairs.merge(distances, on=["residence_fips", "workplace_fips"], how="left")
     if out["miles"].isna().any():
         r = out[out["miles"].isna()].iloc[0]
-        raise InputError(f"{where}: no distance for county pair {r.residence_fips} -> {r.workplace_fips}")
+        raise InputError(f"{where}: no distance for county pair {r.residence_fips} -> "
+                         f"{r.workplace_fips}")
     if not (out["miles"] > 0).all():
         r = out[~(out["miles"] > 0)].iloc[0]
-        raise InputError(f"{where}: distance of {r.residence_fips} -> {r.workplace_fips} is {r.miles}, "
-                         "expected > 0 miles")
+        raise InputError(f"{where}: distance of {r.residence_fips} -> {r.workplace_fips} is "
+                         f"{r.miles}, expected > 0 miles")
     return out
 
 
@@ -162,8 +169,8 @@ def fit_gravity(flows: pd.DataFrame, population: pd.DataFrame, distances: pd.Dat
     inter = flows[flows["residence_fips"] != flows["workplace_fips"]][
         ["residence_fips", "workplace_fips", "commuters"]].reset_index(drop=True)
     if len(inter) <= len(GRAVITY_TERMS):
-        raise InputError(f"{where}: {len(inter)} inter-county flows; the gravity model needs more than "
-                         f"{len(GRAVITY_TERMS)}")
+        raise InputError(f"{where}: {len(inter)} inter-county flows; the gravity model needs more "
+                         f"than {len(GRAVITY_TERMS)}")
     counties = sorted(set(inter["residence_fips"]) | set(inter["workplace_fips"]))
     pop = check_population(population, counties, where)
     inter = _with_miles(inter, distances, where)
@@ -179,29 +186,33 @@ def fit_gravity(flows: pd.DataFrame, population: pd.DataFrame, distances: pd.Dat
                       null_deviance=float(res.null_deviance))
 
 
-def extend_flows(flows: pd.DataFrame, counties: list[str], population: pd.DataFrame, distances: pd.DataFrame,
+def extend_flows(flows: pd.DataFrame, counties: list[str], population: pd.DataFrame,
+                 distances: pd.DataFrame,
                  fit: GravityFit, where: str = "gravity model") -> pd.DataFrame:
     """Flows among ``counties`` (:data:`~.flows.FLOW_COLUMNS`): every pair ``flows`` has
     (published) as it is; every other ordered pair of distinct counties the fitted
     expectation rounded half up, moe90 missing, source ``gravity``."""
     have = flows[flows["residence_fips"].isin(counties) & flows["workplace_fips"].isin(counties)]
     known = set(zip(have["residence_fips"], have["workplace_fips"], strict=True))
-    todo = pd.DataFrame([(a, b) for a in counties for b in counties if a != b and (a, b) not in known],
+    todo = pd.DataFrame([(a, b) for a in counties for b in counties
+                         if a != b and (a, b) not in known],
                         columns=["residence_fips", "workplace_fips"])
     if todo.empty:
         return have[FLOW_COLUMNS].reset_index(drop=True)
     pop = check_population(population, list(counties), where)
     todo = _with_miles(todo, distances, where)
-    exp = fit.expected(pop.loc[todo["residence_fips"]].to_numpy(), pop.loc[todo["workplace_fips"]].to_numpy(),
-                       todo["miles"].to_numpy())
-    modelled = todo.assign(commuters=np.floor(exp + 0.5).astype(np.int64), moe90=pd.NA, source=MODELLED_SOURCE)
+    exp = fit.expected(pop.loc[todo["residence_fips"]].to_numpy(),
+                       pop.loc[todo["workplace_fips"]].to_numpy(), todo["miles"].to_numpy())
+    modelled = todo.assign(commuters=np.floor(exp + 0.5).astype(np.int64), moe90=pd.NA,
+                           source=MODELLED_SOURCE)
     out = pd.concat([have[FLOW_COLUMNS], modelled[FLOW_COLUMNS]], ignore_index=True)
     order = {c: i for i, c in enumerate(counties)}
     key = out["residence_fips"].map(order) * len(counties) + out["workplace_fips"].map(order)
     return out.iloc[np.argsort(key.to_numpy(), kind="stable")].reset_index(drop=True)
 
 
-def complete_flows(flows: pd.DataFrame, counties: list[str], covered: list[str], population: pd.DataFrame,
+def complete_flows(flows: pd.DataFrame, counties: list[str], covered: list[str],
+                   population: pd.DataFrame,
                    where: str = "gravity model", centroids: pd.DataFrame | None = None,
                    ) -> tuple[pd.DataFrame, GravityFit | None]:
     """The flows among ``counties`` with the pairs of counties the source does not cover

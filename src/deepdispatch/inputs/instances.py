@@ -22,12 +22,15 @@ from .common import BIN_MINUTES, BINS_PER_DAY, InputError, hhmm_to_minutes, minu
 __all__ = ["feasible_routes", "build_instance"]
 
 
-def feasible_routes(routes: pd.DataFrame, daily: pd.DataFrame, M: int, min_daily_demand: float) -> pd.DataFrame:
+def feasible_routes(routes: pd.DataFrame, daily: pd.DataFrame, M: int,
+                    min_daily_demand: float) -> pd.DataFrame:
     """R_f of the M-subnetwork: origin, destination, miles, daily_passengers."""
-    r = routes.merge(daily[["origin", "destination", "daily_passengers"]], on=["origin", "destination"], how="left")
+    r = routes.merge(daily[["origin", "destination", "daily_passengers"]],
+                     on=["origin", "destination"], how="left")
     if r["daily_passengers"].isna().any():
         raise InputError("daily demand table lacks a route of the network table")
-    sel = (r["origin"] <= M) & (r["destination"] <= M) & r["within_range"] & (r["daily_passengers"] >= min_daily_demand)
+    sel = ((r["origin"] <= M) & (r["destination"] <= M) & r["within_range"]
+           & (r["daily_passengers"] >= min_daily_demand))
     return r[sel].sort_values(["origin", "destination"]).reset_index(drop=True)
 
 
@@ -55,9 +58,11 @@ def build_instance(
     pads: of every vertiport (an int) or of each, ids 1..M in order (M ints)."""
     per_id = [int(pads)] * M if np.ndim(pads) == 0 else [int(p) for p in pads]
     if len(per_id) != M:
-        raise InputError(f"{case}: pads {list(pads)} name {len(per_id)} vertiports, the case has M = {M}")
+        raise InputError(f"{case}: pads {list(pads)} name {len(per_id)} vertiports, the "
+                         f"case has M = {M}")
     if step_minutes != BIN_MINUTES:
-        raise InputError(f"episode.step_minutes: {step_minutes}, the inputs are built on {BIN_MINUTES}-min bins")
+        raise InputError(f"episode.step_minutes: {step_minutes}, the inputs are built on "
+                         f"{BIN_MINUTES}-min bins")
     rf = feasible_routes(routes, daily, M, min_daily_demand)
     start_bin = hhmm_to_minutes(block_start, f"episode.blocks.{block}") // BIN_MINUTES
     vps = vertiports[vertiports["id"] <= M].sort_values("id")
@@ -85,12 +90,13 @@ def build_instance(
         "block": block,
         "step_minutes": int(step_minutes),
         "vertiports": [
-            {"id": int(v.id), "icao": v.icao, "name": v.name, "lat": float(v.lat), "lon": float(v.lon),
-             "pads": per_id[int(v.id) - 1]}
+            {"id": int(v.id), "icao": v.icao, "name": v.name, "lat": float(v.lat),
+             "lon": float(v.lon), "pads": per_id[int(v.id) - 1]}
             for v in vps.itertuples()
         ],
         "routes": [
-            {"origin": int(r.origin), "destination": int(r.destination), "miles": round(float(r.miles), 6)}
+            {"origin": int(r.origin), "destination": int(r.destination),
+             "miles": round(float(r.miles), 6)}
             for r in rf.itertuples()
         ],
         "aircraft": {

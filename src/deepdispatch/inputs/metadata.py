@@ -18,10 +18,12 @@ import pandas as pd
 __all__ = ["write_provenance", "inputs_metadata"]
 
 
-def write_provenance(path: str | Path, *, name: str, requested: str, used: list[str], message: str) -> None:
+def write_provenance(path: str | Path, *, name: str, requested: str, used: list[str],
+                     message: str) -> None:
     """Record that input ``name`` was asked for ``requested`` and built from ``used``."""
     Path(path).write_text(
-        json.dumps({"input": name, "requested": requested, "used": used, "message": message}, indent=1) + "\n"
+        json.dumps({"input": name, "requested": requested, "used": used, "message": message},
+                   indent=1) + "\n"
     )
 
 
@@ -49,9 +51,11 @@ def inputs_metadata(
         rec = json.loads(Path(p).read_text())
         sources[rec["input"]] = {k: rec[k] for k in ("requested", "used", "message")}
     coef = pd.read_csv(coefficients_csv)
-    sources["mode choice coefficients"] = {"used": sorted(coef["source"].dropna().unique().tolist())}
+    sources["mode choice coefficients"] = {
+        "used": sorted(coef["source"].dropna().unique().tolist())}
     sources["network"] = {
-        "used": [f"airportsdata {version('airportsdata')} coordinates; pyproj {version('pyproj')} WGS84 geodesic distances"]
+        "used": [f"airportsdata {version('airportsdata')} coordinates; pyproj {version('pyproj')} "
+                 "WGS84 geodesic distances"]
     }
 
     prices = pd.read_csv(price_by_step_csv)
@@ -89,9 +93,9 @@ def inputs_metadata(
         extrapolations.append({
             "input": "commute flows",
             "counties": grav["modelled_counties"],
-            "method": f"gravity model {grav['model']}, fitted to the {grav['pairs']} published flows among "
-                      f"{', '.join(grav['fitted_on'])} (pseudo-R^2 {grav['pseudo_r2']:.3f}); county "
-                      f"populations from {grav['population']}",
+            "method": f"gravity model {grav['model']}, fitted to the {grav['pairs']} published "
+                      f"flows among {', '.join(grav['fitted_on'])} (pseudo-R^2 "
+                      f"{grav['pseudo_r2']:.3f}); county populations from {grav['population']}",
             "coefficients": c,
             "modelled_pairs": grav["modelled_pairs"],
         })
@@ -100,12 +104,13 @@ def inputs_metadata(
         extrapolations.append({
             "input": "median household income (mode choice's income class)",
             "counties": inc["counties"],
-            "method": f"{Path(inc['source']).name} (ACS 2014-2018) x {inc['ratio']}, the mean SAIPE 2018 / "
-                      f"ACS ratio of {', '.join(inc['matched_on'])}",
+            "method": f"{Path(inc['source']).name} (ACS 2014-2018) x {inc['ratio']}, the mean "
+                      f"SAIPE 2018 / ACS ratio of {', '.join(inc['matched_on'])}",
             "income": inc.get("income"),
         })
     for e in extrapolations:
-        deviations.append(f"EXTRAPOLATION {e['input']} of {', '.join(e['counties'])}: {e['method']}")
+        deviations.append(f"EXTRAPOLATION {e['input']} of {', '.join(e['counties'])}: "
+                          f"{e['method']}")
     return {
         "network": network,
         "extrapolations": extrapolations,

@@ -86,7 +86,8 @@ def estimate_coefficients() -> pd.DataFrame:
     )
     for i, c in enumerate(CLASSES):
         X[f"cost_per_usd_{c}"] = d["invc"].astype(float) * (cls == i)
-    res = ConditionalLogit(d["choice"].astype(float), X, groups=d["individual"]).fit(method="bfgs", maxiter=2000, disp=0)
+    res = ConditionalLogit(d["choice"].astype(float), X,
+                           groups=d["individual"]).fit(method="bfgs", maxiter=2000, disp=0)
     notes = {
         "cost_per_usd_low": f"household income < {q1:g} (x $1000, sample tertile)",
         "cost_per_usd_mid": f"{q1:g} <= household income < {q2:g}",
@@ -119,10 +120,11 @@ def config_coefficients(cfg: dict) -> pd.DataFrame:
     if missing:
         raise InputError(f"demand.modechoice.coefficients.values: missing term(s) {missing}")
     if not cfg.get("citation"):
-        raise InputError("demand.modechoice.coefficients.citation: config coefficients need a citation")
+        raise InputError("demand.modechoice.coefficients.citation: config coefficients "
+                         "need a citation")
     return pd.DataFrame(
-        {"term": need, "coef": [float(vals[t]) for t in need], "se": np.nan, "z": np.nan, "p": np.nan,
-         "source": cfg["citation"], "note": "config"}
+        {"term": need, "coef": [float(vals[t]) for t in need], "se": np.nan, "z": np.nan,
+         "p": np.nan, "source": cfg["citation"], "note": "config"}
     )  # fmt: skip
 
 
@@ -161,18 +163,26 @@ def complete_incomes(context: pd.DataFrame, other: pd.DataFrame, counties: list[
     missing = [c for c in dict.fromkeys(map(str, counties)) if c not in have]
     if not missing:
         return context, None
-    o = other.assign(fips=other["fips"].astype(str)).set_index("fips")["median_household_income_usd"]
+    o = (other.assign(fips=other["fips"].astype(str))
+         .set_index("fips")["median_household_income_usd"])
     absent = [c for c in missing if c not in o.index]
     if absent:
-        raise InputError(f"{where}: no row for county {absent[0]} (field 'median_household_income_usd')")
-    c = context.assign(fips=context["fips"].astype(str)).set_index("fips")["median_household_income_usd"]
+        raise InputError(f"{where}: no row for county {absent[0]} (field "
+                         "'median_household_income_usd')")
+    c = (context.assign(fips=context["fips"].astype(str))
+         .set_index("fips")["median_household_income_usd"])
     both = [f for f in c.index if f in o.index]
     if not both:
-        raise InputError(f"{where}: shares no county with the SAIPE table, so its level cannot be matched")
+        raise InputError(f"{where}: shares no county with the SAIPE table, so its level "
+                         "cannot be matched")
     ratio = float((c.loc[both] / o.loc[both]).mean())
-    added = pd.DataFrame({"fips": missing, "median_household_income_usd": (o.loc[missing] * ratio).round().to_numpy()})
+    added = pd.DataFrame({
+        "fips": missing,
+        "median_household_income_usd": (o.loc[missing] * ratio).round().to_numpy(),
+    })
     record = {"counties": missing, "source": where, "ratio": round(ratio, 6), "matched_on": both,
-              "income": dict(zip(missing, map(float, added["median_household_income_usd"]), strict=True))}
+              "income": dict(zip(missing, map(float, added["median_household_income_usd"]),
+                                 strict=True))}
     return pd.concat([context, added], ignore_index=True), record
 
 
@@ -190,16 +200,19 @@ def income_classes(context: pd.DataFrame, thresholds: dict, where: str,
     for i, r in context.iterrows():
         inc = r["median_household_income_usd"]
         if pd.isna(inc) or inc <= 0:
-            raise InputError(f"{where}: field 'median_household_income_usd' on row {i + 1} is '{inc}'")
+            raise InputError(f"{where}: field 'median_household_income_usd' on row "
+                             f"{i + 1} is '{inc}'")
         out[str(r["fips"])] = "low" if inc < lo else ("high" if inc >= hi else "mid")
     missing = [c for c in (counties or []) if str(c) not in out]
     if missing:
-        raise InputError(f"{where}: no row for county {missing[0]} (field 'median_household_income_usd'); "
-                         "the mode-choice model classes every county of the network by its income")
+        raise InputError(f"{where}: no row for county {missing[0]} (field "
+                         "'median_household_income_usd'); the mode-choice model classes every "
+                         "county of the network by its income")
     return out
 
 
-def trip_attributes(miles: float, att: dict, fare_per_mile: float, cruise_mph: float) -> dict[str, dict[str, float]]:
+def trip_attributes(miles: float, att: dict, fare_per_mile: float,
+                    cruise_mph: float) -> dict[str, dict[str, float]]:
     """One-way trip attributes per mode for a vertiport-to-vertiport distance ``miles``.
 
     ``att`` is ``demand.modechoice.attributes``; car and transit travel the road distance
@@ -217,7 +230,8 @@ def trip_attributes(miles: float, att: dict, fare_per_mile: float, cruise_mph: f
         "transit": {
             "cost_usd": tr["fare_usd"],
             "ivt_min": 60.0 * road / tr["speed_mph"],
-            "ovt_min": tr["access_egress_min"] + tr["wait_min"] + tr["transfers"] * tr["transfer_wait_min"],
+            "ovt_min": (tr["access_egress_min"] + tr["wait_min"]
+                        + tr["transfers"] * tr["transfer_wait_min"]),
             "transfers": float(tr["transfers"]),
         },
         "evtol": {

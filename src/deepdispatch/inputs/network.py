@@ -59,14 +59,17 @@ def check_counties(vertiports: pd.DataFrame, where: str = "network.vertiports") 
     absent = [f for f in fips if f not in set(polys["GEOID"])]
     if absent:
         i = int((vertiports["county_fips"].astype(str) == absent[0]).to_numpy().nonzero()[0][0])
-        raise InputError(f"{where}[{i}].county_fips: '{absent[0]}' is not a county of the Census boundary file")
-    pts = gpd.GeoSeries(gpd.points_from_xy(vertiports["lon"], vertiports["lat"]), crs="EPSG:4326").to_crs(polys.crs)
+        raise InputError(f"{where}[{i}].county_fips: '{absent[0]}' is not a county of the Census "
+                         "boundary file")
+    pts = gpd.GeoSeries(gpd.points_from_xy(vertiports["lon"], vertiports["lat"]),
+                        crs="EPSG:4326").to_crs(polys.crs)
     shape = polys.set_index("GEOID").geometry
     for i, (pt, f) in enumerate(zip(pts, vertiports["county_fips"].astype(str), strict=True)):
         if not shape[f].contains(pt):
             inside = polys.loc[polys.contains(pt), "GEOID"].tolist()
             raise InputError(f"{where}[{i}]: {vertiports['icao'].iloc[i]} lies in county "
-                             f"{inside[0] if inside else 'none of the file'}, not in county_fips '{f}'")
+                             f"{inside[0] if inside else 'none of the file'}, not in "
+                             f"county_fips '{f}'")
 
 
 def geodesic_miles(lat1: float, lon1: float, lat2: float, lon2: float) -> float:

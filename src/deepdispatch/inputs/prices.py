@@ -39,18 +39,21 @@ def supplier_minutes(name: str, spec: dict) -> np.ndarray | None:
             s = hhmm_to_minutes(s_txt, f"{key}.hours[{h_i}]")
             e = hhmm_to_minutes(e_txt, f"{key}.hours[{h_i}]", allow_24=True)
             if e <= s:
-                raise InputError(f"{key}.hours[{h_i}]: {s_txt}-{e_txt} ends before it starts (split at 24:00)")
+                raise InputError(f"{key}.hours[{h_i}]: {s_txt}-{e_txt} ends before it starts "
+                                 "(split at 24:00)")
             clash = owner[s:e] >= 0
             if clash.any():
                 m = s + int(np.nonzero(clash)[0][0])
                 other = periods[int(owner[m])]["name"]
-                raise InputError(f"{key}.hours[{h_i}]: overlaps period '{other}' at {m // 60:02d}:{m % 60:02d}")
+                raise InputError(f"{key}.hours[{h_i}]: overlaps period '{other}' at "
+                                 f"{m // 60:02d}:{m % 60:02d}")
             owner[s:e] = p_i
             rate[s:e] = np.nan if price is None else float(price)
     gap = owner < 0
     if gap.any():
         m = int(np.nonzero(gap)[0][0])
-        raise InputError(f"prices.suppliers.{name}.periods: gap at {m // 60:02d}:{m % 60:02d} (periods must cover the day)")
+        raise InputError(f"prices.suppliers.{name}.periods: gap at {m // 60:02d}:{m % 60:02d} "
+                         "(periods must cover the day)")
     return rate
 
 
@@ -62,7 +65,8 @@ def price_table(suppliers: dict[str, dict]) -> pd.DataFrame:
         minutes = supplier_minutes(name, spec)
         label = f"{spec.get('supplier', name)} / {spec.get('schedule', '')}".strip(" /")
         if minutes is None:
-            log.warning("prices: supplier %s (%s) has no periods (status: %s); left out of the mean",
+            log.warning("prices: supplier %s (%s) has no periods (status: %s); "
+                        "left out of the mean",
                         name, label, spec.get("status"))  # fmt: skip
             out[name] = np.nan
             cols.append(name)
@@ -72,9 +76,9 @@ def price_table(suppliers: dict[str, dict]) -> pd.DataFrame:
             vals = np.where(np.isnan(per_bin).any(axis=1), np.nan, per_bin.mean(axis=1))
         missing = int(np.isnan(vals).sum())
         if missing:
-            log.warning("prices: supplier %s (%s) has no verified price in %d of %d half-hour steps "
-                        "(status: %s); left out of the mean there", name, label, missing, BINS_PER_DAY,
-                        spec.get("status"))  # fmt: skip
+            log.warning("prices: supplier %s (%s) has no verified price in %d of %d half-hour "
+                        "steps (status: %s); left out of the mean there", name, label, missing,
+                        BINS_PER_DAY, spec.get("status"))  # fmt: skip
         out[name] = vals
         cols.append(name)
     n = out[cols].notna().sum(axis=1)

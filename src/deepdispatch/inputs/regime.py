@@ -69,12 +69,13 @@ def implied_periods(suppliers: dict[str, dict], supplier: str | None) -> list[st
     if supplier is None:
         return []
     if supplier not in suppliers:
-        raise InputError(f"study_regime.fit.price_supplier: '{supplier}' is not a supplier of prices.suppliers "
-                         f"(expected one of {sorted(suppliers)})")  # fmt: skip
-    periods = [p["name"] for p in suppliers[supplier].get("periods") or [] if p.get("price_per_kwh") is None]
+        raise InputError(f"study_regime.fit.price_supplier: '{supplier}' is not a supplier of "
+                         f"prices.suppliers (expected one of {sorted(suppliers)})")  # fmt: skip
+    periods = [p["name"] for p in suppliers[supplier].get("periods") or []
+               if p.get("price_per_kwh") is None]
     if not periods:
-        raise InputError(f"study_regime.fit.price_supplier: supplier '{supplier}' has no period without a "
-                         "price (nothing to imply)")  # fmt: skip
+        raise InputError(f"study_regime.fit.price_supplier: supplier '{supplier}' has no period "
+                         "without a price (nothing to imply)")  # fmt: skip
     return periods
 
 
@@ -129,7 +130,8 @@ class RegimeParameters:
         where: str = "study_regime.parameters",
     ) -> RegimeParameters:  # fmt: skip
         """Parse and check a parameter set: every block and group, positive finite values,
-        and a price for every null-priced period of ``price_supplier`` (InputError naming the key)."""
+        and a price for every null-priced period of ``price_supplier`` (InputError naming the
+        key)."""
         for key in ("demand", "route_length_factor", "range_factor", "price_supplier", "prices"):
             if key not in data:
                 raise InputError(f"{where}: missing key '{key}'")
@@ -139,7 +141,8 @@ class RegimeParameters:
                 raise InputError(f"{where}.demand: missing block '{b}' (expected blocks {blocks})")
             for g in groups:
                 if g not in demand[b]:
-                    raise InputError(f"{where}.demand.{b}: missing group '{g}' (expected groups {groups})")
+                    raise InputError(f"{where}.demand.{b}: missing group '{g}' (expected "
+                                     f"groups {groups})")
         for b, gs in demand.items():
             if b not in blocks:
                 raise InputError(f"{where}.demand: unknown block '{b}' (expected {blocks})")
@@ -154,7 +157,8 @@ class RegimeParameters:
         prices = dict(data["prices"] or {})
         for p in periods:
             if p not in prices:
-                raise InputError(f"{where}.prices: missing period '{p}' of supplier '{supplier}' (expected {periods})")
+                raise InputError(f"{where}.prices: missing period '{p}' of supplier '{supplier}' "
+                                 f"(expected {periods})")
         for p, v in prices.items():
             if p not in periods:
                 raise InputError(f"{where}.prices: '{p}' is not a null-priced period of supplier "
@@ -181,8 +185,8 @@ def load_fit(path: str | Path) -> tuple[RegimeParameters, int, dict[str, dict]]:
     for key in ("parameters", "blocks", "groups", "base_size", "suppliers"):
         if key not in data:
             raise InputError(f"{path}: missing key '{key}'")
-    params = RegimeParameters.from_dict(data["parameters"], data["blocks"], data["groups"], data["suppliers"],
-                                        where=f"{path}: parameters")  # fmt: skip
+    params = RegimeParameters.from_dict(data["parameters"], data["blocks"], data["groups"],
+                                        data["suppliers"], where=f"{path}: parameters")  # fmt: skip
     return params, int(data["base_size"]), data["suppliers"]
 
 
@@ -202,7 +206,8 @@ def regime_inputs(
     (keyword arguments of :func:`deepdispatch.inputs.instances.build_instance`)."""
     out_aircraft = aircraft
     if params.range_factor != 1.0:
-        out_aircraft = {**aircraft, "range_miles": round(float(aircraft["range_miles"]) * params.range_factor, 6)}
+        out_aircraft = {**aircraft, "range_miles": round(float(aircraft["range_miles"])
+                                                         * params.range_factor, 6)}
     range_miles = float(out_aircraft["range_miles"])
     out_routes = routes
     if params.route_length_factor != 1.0 or params.range_factor != 1.0:
@@ -218,7 +223,8 @@ def regime_inputs(
         totals = {}
         idx = 0
         for (o, d), part in out_demand.groupby(["origin", "destination"], sort=False):
-            m = mult.get(route_group(o, d, base_size), 1.0)  # a group beyond the grid's M: in no instance
+            # a group beyond the grid's M: in no instance
+            m = mult.get(route_group(o, d, base_size), 1.0)
             x = part["expected"].to_numpy(float) * m
             n = apportion(x)
             expected[idx : idx + len(x)] = x
@@ -228,7 +234,9 @@ def regime_inputs(
         out_demand["expected"] = expected
         out_demand["passengers"] = passengers
         out_daily = daily.copy()
-        out_daily["daily_passengers"] = [totals[(int(o), int(d))] for o, d in zip(daily["origin"], daily["destination"], strict=True)]
+        out_daily["daily_passengers"] = [
+            totals[(int(o), int(d))]
+            for o, d in zip(daily["origin"], daily["destination"], strict=True)]
     out_prices = prices
     if params.price_supplier is not None:
         filled = json.loads(json.dumps(suppliers))

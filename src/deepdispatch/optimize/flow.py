@@ -55,7 +55,8 @@ Energy discretisation and MIP start
 -----------------------------------
 Two options serve the scale benchmark (``benchmarks/bench_scale.py``) and the scale
 stage (a MIP start: the rolling horizon's flow), not the study's 36 cases (always solved
-exact and without a start), and their code lives in its own modules: ``energy_step_kwh``/``rounding`` round flight energies to whole steps of D kWh
+exact and without a start), and their code lives in its own modules:
+``energy_step_kwh``/``rounding`` round flight energies to whole steps of D kWh
 so that large networks keep few energy states (:mod:`deepdispatch.optimize.discretise`:
 the rounding, and why the two roundings bracket the true optimum); ``start`` hands HiGHS
 a feasible plan as its first incumbent (:mod:`deepdispatch.optimize.start`).
@@ -119,13 +120,15 @@ def validate_for_optimizer(inst: Instance) -> None:
         )
     if (inst.demand < 0).any():
         t, j, k = (int(v) for v in np.argwhere(inst.demand < 0)[0])
-        raise OptimizeError(f"{src}: negative demand {int(inst.demand[t, j, k])} on ({j}, {k}) in step {t}")
+        raise OptimizeError(f"{src}: negative demand {int(inst.demand[t, j, k])} "
+                            f"on ({j}, {k}) in step {t}")
     if not np.all(np.isfinite(inst.price_per_kwh)):
         raise OptimizeError(f"{src}: electricity prices must be finite")
 
 
 def _rows_constraint(
-    m: linopy.Model, mat: sparse.csr_matrix, labels: np.ndarray, sign: str, rhs: np.ndarray, name: str
+    m: linopy.Model, mat: sparse.csr_matrix, labels: np.ndarray, sign: str, rhs: np.ndarray,
+    name: str
 ) -> None:
     """Add constraints ``mat[r] @ vars sign rhs[r]`` for every row r of ``mat``.
 
@@ -294,7 +297,8 @@ def decompose(inst: Instance, graph: Graph, flow: np.ndarray,
     placement = np.asarray(placement, dtype=np.int64)
     order = np.argsort(placement, kind="stable")
     if not np.array_equal(sorted_placement, placement[order]):
-        raise OptimizeError(f"{inst.source}: the flow does not start from the placement {placement.tolist()}")
+        raise OptimizeError(f"{inst.source}: the flow does not start from the placement "
+                            f"{placement.tolist()}")
     actions[:, order] = actions.copy()
     return placement.copy(), actions
 

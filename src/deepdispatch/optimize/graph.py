@@ -17,8 +17,8 @@ from deepdispatch.instance import Instance
 from deepdispatch.optimize.discretise import route_energy_kwh
 from deepdispatch.optimize.result import OptimizeError
 
-__all__ = ["WAIT_ARC", "RECHARGE_ARC", "FLIGHT_ARC", "SOURCE_ARC", "ENERGY_KEY_DECIMALS", "DEFAULT_MAX_ARCS",
-           "Graph", "build_graph"]
+__all__ = ["WAIT_ARC", "RECHARGE_ARC", "FLIGHT_ARC", "SOURCE_ARC", "ENERGY_KEY_DECIMALS",
+           "DEFAULT_MAX_ARCS", "Graph", "build_graph"]
 
 WAIT_ARC, RECHARGE_ARC, FLIGHT_ARC, SOURCE_ARC = 0, 1, 2, 3
 ENERGY_KEY_DECIMALS = 6  # g values equal to 1e-6 kWh are one state (exact mode)

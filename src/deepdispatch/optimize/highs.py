@@ -112,7 +112,8 @@ def _start_vector(m: linopy.Model, start: dict[str, np.ndarray]) -> np.ndarray:
         labels = var.labels.values.reshape(-1)
         vals = np.asarray(start[name], dtype=float).reshape(-1)
         if vals.shape != labels.shape:
-            raise ValueError(f"MIP start for {name!r} has {vals.size} values, expected {labels.size}")
+            raise ValueError(f"MIP start for {name!r} has {vals.size} values, expected "
+                             f"{labels.size}")
         ok = labels >= 0
         by_label[labels[ok]] = vals[ok]
     cols = by_label[m.matrices.vlabels]

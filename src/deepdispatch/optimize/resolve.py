@@ -93,7 +93,8 @@ class FlowResolver:
         template = replace(mean, demand=ones)  # only the model's variables depend on it
         g = self.graph = build_graph(template, energy_step_kwh, rounding, max_arcs=max_arcs)
         fm = build_model(template, g)
-        solver = linopy.solvers.Solver.from_name("highs", model=fm.model, io_api="direct", options={})
+        solver = linopy.solvers.Solver.from_name("highs", model=fm.model, io_api="direct",
+                                                 options={})
         base = solver.solver_model.getLp()
         vlabels = np.asarray(fm.model.matrices.vlabels)
         col_of = np.full(int(vlabels.max()) + 1, -1, dtype=np.int64)
@@ -111,7 +112,8 @@ class FlowResolver:
         am = base.a_matrix_
         parts = (np.asarray(am.value_), np.asarray(am.index_), np.asarray(am.start_))
         rowwise = am.format_ == highspy.MatrixFormat.kRowwise
-        A = sparse.csr_matrix(parts, shape=(r, n)) if rowwise else sparse.csc_matrix(parts, shape=(r, n)).tocsr()
+        A = (sparse.csr_matrix(parts, shape=(r, n)) if rowwise
+             else sparse.csc_matrix(parts, shape=(r, n)).tocsr())
         self.moving = np.nonzero(g.arc_kind != SOURCE_ARC)[0]
         blocks = [sparse.block_diag([A] * K, format="csr")] if K > 1 else [A]
         n_link = (K - 1) * self.moving.size
@@ -135,8 +137,10 @@ class FlowResolver:
         self.col_upper = np.tile(np.asarray(base.col_upper_), K)
         lp.col_lower_ = self.col_lower
         lp.col_upper_ = self.col_upper
-        lp.row_lower_ = np.r_[np.tile(np.asarray(base.row_lower_), K), np.full(n_link, -highspy.kHighsInf)]
-        lp.row_upper_ = np.r_[np.tile(np.asarray(base.row_upper_), K), np.full(n_link, highspy.kHighsInf)]
+        lp.row_lower_ = np.r_[np.tile(np.asarray(base.row_lower_), K),
+                              np.full(n_link, -highspy.kHighsInf)]
+        lp.row_upper_ = np.r_[np.tile(np.asarray(base.row_upper_), K),
+                              np.full(n_link, highspy.kHighsInf)]
         lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
         lp.a_matrix_.start_ = full.indptr
         lp.a_matrix_.index_ = full.indices
@@ -145,8 +149,8 @@ class FlowResolver:
         lp.sense_ = highspy.ObjSense.kMaximize
         h = self.highs = highspy.Highs()
         h.setOptionValue("output_flag", False)
-        for k, v in dict(time_limit=float(time_limit_s), mip_rel_gap=float(mip_rel_gap), mip_abs_gap=1e-6,
-                         threads=int(threads), random_seed=int(seed)).items():
+        for k, v in dict(time_limit=float(time_limit_s), mip_rel_gap=float(mip_rel_gap),
+                         mip_abs_gap=1e-6, threads=int(threads), random_seed=int(seed)).items():
             h.setOptionValue(k, v)
         h.passModel(lp)
         self.x_ub = np.asarray(base.col_upper_)[self.x_col]
@@ -157,7 +161,8 @@ class FlowResolver:
             ids = np.nonzero((g.node_t == t) & (g.node_k == k))[0]
             self._nodes[(t, k)] = (g.node_g[ids], ids)
         mv = self.moving
-        self._arc_of = {(int(a), int(b)): int(i) for i, a, b in zip(mv, g.arc_tail[mv], g.arc_head[mv], strict=True)}
+        self._arc_of = {(int(a), int(b)): int(i)
+                        for i, a, b in zip(mv, g.arc_tail[mv], g.arc_head[mv], strict=True)}
         self._src_of = {int(g.arc_dest[i]): int(i) for i in np.nonzero(g.arc_kind == SOURCE_ARC)[0]}
         self.build_seconds = time.perf_counter() - t0
         self.solve_seconds: list[float] = []
@@ -171,15 +176,16 @@ class FlowResolver:
             e = self.mean.battery_kwh - float(b)
             p = int(np.argmin(np.abs(gs - e))) if gs.size else -1
             if p < 0 or abs(gs[p] - e) > NODE_TOL_KWH:
-                raise RuntimeError(f"aircraft {i} at vertiport {k} with {b} kWh in step {t} is not a "
-                                   "state of the flow graph")
+                raise RuntimeError(f"aircraft {i} at vertiport {k} with {b} kWh in step {t} is not "
+                                   "a state of the flow graph")
             out[i] = ids[p]
         return out
 
     def arcs_between(self, tails: np.ndarray, heads: np.ndarray) -> np.ndarray:
         """The arc of each aircraft's move from node ``tails[i]`` to node ``heads[i]``."""
         try:
-            return np.array([self._arc_of[(int(a), int(b))] for a, b in zip(tails, heads, strict=True)])
+            return np.array([self._arc_of[(int(a), int(b))]
+                             for a, b in zip(tails, heads, strict=True)])
         except KeyError as exc:
             raise RuntimeError(f"no arc between graph nodes {exc.args[0]}") from None
 
@@ -209,7 +215,8 @@ class FlowResolver:
             futures = np.broadcast_to(self.mean.demand, (K, *self.mean.demand.shape))
         futures = np.asarray(futures)
         if futures.shape != (K, *self.mean.demand.shape):
-            raise ValueError(f"futures must have shape {(K, *self.mean.demand.shape)}, got {futures.shape}")
+            raise ValueError(f"futures must have shape {(K, *self.mean.demand.shape)}, got "
+                             f"{futures.shape}")
         src = g.arc_kind == SOURCE_ARC  # (their arc_t is -1)
         fixed = ((g.arc_t < t) & ~src) | (src & (not choose_placement))
         x_lo = np.where(fixed, past_flow, 0.0)
@@ -224,7 +231,8 @@ class FlowResolver:
             off = k * n
             lo[off + self.x_col], hi[off + self.x_col] = x_lo, x_hi
             ahead = futures[k][wt, wj, wk].astype(float)
-            hi[off + self.w_col] = np.where((wt < t) | (wt >= end), 0.0, np.where(wt == t, now, ahead))
+            hi[off + self.w_col] = np.where((wt < t) | (wt >= end), 0.0,
+                                            np.where(wt == t, now, ahead))
             lo[off + self.w_col] = 0.0
         h = self.highs
         idx = np.arange(K * n, dtype=np.int32)
@@ -256,7 +264,8 @@ class FlowResolver:
         status = "optimal" if model_status == highspy.HighsModelStatus.kOptimal else "time_limit"
         return StepSolution(flow, float(info.objective_function_value), status, seconds, cols)
 
-    def actions_at(self, t: int, nodes: np.ndarray, flow: np.ndarray, location: np.ndarray) -> np.ndarray:
+    def actions_at(self, t: int, nodes: np.ndarray, flow: np.ndarray,
+                   location: np.ndarray) -> np.ndarray:
         """Deal step t's arc flow onto the aircraft at ``nodes`` (aircraft order, arc order)."""
         g = self.graph
         left = flow.copy()
@@ -270,7 +279,8 @@ class FlowResolver:
             while arcs and left[arcs[0]] == 0:
                 arcs.pop(0)
             if not arcs:
-                raise RuntimeError(f"step {t}: the solved flow does not carry aircraft {i} out of its node")
+                raise RuntimeError(f"step {t}: the solved flow does not carry aircraft {i} "
+                                   "out of its node")
             arc = arcs[0]
             left[arc] -= 1
             kind = g.arc_kind[arc]

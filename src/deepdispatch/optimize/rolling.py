@@ -80,7 +80,8 @@ def rolling_horizon(inst: Instance, *, window: int, commit: int, time_limit_s: f
         raise OptimizeError(f"rolling horizon needs 1 <= commit <= window, got commit {commit}, "
                             f"window {window}")
     if energy_step_kwh is not None and rounding != "up":
-        raise OptimizeError("a rolling-horizon plan must be feasible: discretise with rounding 'up'")
+        raise OptimizeError("a rolling-horizon plan must be feasible: discretise with "
+                            "rounding 'up'")
     t_start = time.perf_counter()
     resolver = FlowResolver(inst, 1, time_limit_s=time_limit_s, threads=threads, seed=seed,
                             energy_step_kwh=energy_step_kwh, rounding=rounding, max_arcs=max_arcs)
@@ -110,11 +111,11 @@ def rolling_horizon(inst: Instance, *, window: int, commit: int, time_limit_s: f
     diff = traj.total_profit - objective
     exact = energy_step_kwh is None
     if (exact and abs(diff) >= ABS_GAP_TOL) or (not exact and diff <= -ABS_GAP_TOL):
-        raise OptimizeError(f"{inst.source}: rolling-horizon plan replays to {traj.total_profit:.6f}, "
-                            f"model value {objective:.6f}")
+        raise OptimizeError(f"{inst.source}: rolling-horizon plan replays to "
+                            f"{traj.total_profit:.6f}, model value {objective:.6f}")
     return RollingResult(
-        placement=placement, actions=actions, flow=past, trajectory=traj, objective=objective, status=status,
-        build_seconds=resolver.build_seconds, seconds=time.perf_counter() - t_start,
+        placement=placement, actions=actions, flow=past, trajectory=traj, objective=objective,
+        status=status, build_seconds=resolver.build_seconds, seconds=time.perf_counter() - t_start,
         window_seconds=list(resolver.solve_seconds),
         stats={"arcs": g.n_arcs, "windows": math.ceil(inst.T / commit), "window": window,
                "commit": commit, "energy_step_kwh": energy_step_kwh},

@@ -62,7 +62,8 @@ def start_flow(
     from deepdispatch.plans import initial_placement
 
     if policy not in START_POLICIES:
-        raise OptimizeError(f"unknown start policy {policy!r}; expected one of {list(START_POLICIES)}")
+        raise OptimizeError(f"unknown start policy {policy!r}; expected one of "
+                            f"{list(START_POLICIES)}")
     g = graph
     loc = initial_placement(inst, placement)
     energy = route_energy_kwh(inst, g.energy_step_kwh, g.rounding or "up")
@@ -111,5 +112,6 @@ def start_values(inst: Instance, fm: FlowModel, flow: np.ndarray) -> dict[str, n
     vals = {"x": flow.astype(float)}
     if fm.w is not None:
         F = _trip_flights(inst, fm.graph, flow)
-        vals["w"] = np.minimum(inst.demand.reshape(-1)[fm.trip_keys], inst.capacity * F[fm.trip_keys])
+        vals["w"] = np.minimum(inst.demand.reshape(-1)[fm.trip_keys],
+                               inst.capacity * F[fm.trip_keys])
     return vals

@@ -140,7 +140,8 @@ def training_curve_figure(
         if opt_profit is not None and np.isfinite(opt_profit):
             axes[1].axhline(opt_profit, color=opt_style["color"], linestyle="--",
                             label=f"optimum ${opt_profit:,.2f}")
-        axes[0].set(xlabel="episode", ylabel=f"episode reward ({reward_label})", title="Episode reward")
+        axes[0].set(xlabel="episode", ylabel=f"episode reward ({reward_label})",
+                    title="Episode reward")
         axes[1].set(xlabel="episode", ylabel="episode profit ($)", title="Episode operating profit")
         for ax in axes:
             ax.legend(loc="lower right")
@@ -161,7 +162,8 @@ def dispatch_figure(inst, plan: pd.DataFrame, *, case: str, method_label: str) -
     p = PlanArrays(plan)
     M = inst.M
     with figure_style():
-        fig, ax = plt.subplots(figsize=(1.0 + 0.75 * (p.T + 1), 0.9 + 0.42 * p.N), constrained_layout=True)
+        fig, ax = plt.subplots(figsize=(1.0 + 0.75 * (p.T + 1), 0.9 + 0.42 * p.N),
+                               constrained_layout=True)
         cmap = ListedColormap([vertiport_colour(k) for k in range(1, M + 1)])
         ax.imshow(p.location.T - 1, cmap=cmap, vmin=-0.5, vmax=M - 0.5, aspect="auto")
         for i in range(p.N):
@@ -180,7 +182,8 @@ def dispatch_figure(inst, plan: pd.DataFrame, *, case: str, method_label: str) -
         ax.set_yticks(np.arange(-0.5, p.N), minor=True)
         ax.grid(which="minor", color="white", linewidth=1.5)
         ax.tick_params(which="minor", length=0)
-        handles = [Patch(color=vertiport_colour(k), label=f"vertiport {k}") for k in range(1, M + 1)]
+        handles = [Patch(color=vertiport_colour(k), label=f"vertiport {k}")
+                   for k in range(1, M + 1)]
         handles.append(Patch(color="white", label=f"{RECHARGE_SYMBOL} recharge, \u2192k fly to k"))
         ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
         ax.set_title(f"Dispatch decisions of {method_label}, {case}")
@@ -210,7 +213,8 @@ def passengers_figure(inst, plan: pd.DataFrame, *, case: str, method_label: str)
                 ax.text(t, ri, str(v), ha="center", va="center", fontsize=8,
                         color="black" if v > 0.55 * vmax else "white")
         ax.set_xticks(range(p.T), [str(t) for t in range(p.T)])
-        ax.set_yticks(range(len(routes)), [f"r{j}{k} ({inst.miles[j, k]:.1f} mi)" for j, k in routes])
+        ax.set_yticks(range(len(routes)),
+                      [f"r{j}{k} ({inst.miles[j, k]:.1f} mi)" for j, k in routes])
         ax.set_xlabel("time step t")
         ax.grid(False)
         fig.colorbar(im, ax=ax, label="passengers carried")
@@ -256,7 +260,8 @@ def _layout_matrix(df: pd.DataFrame, value: str) -> tuple[np.ndarray, list[str],
     return mat, [f"M={m} {b}" for m, b in rows], Ns
 
 
-def gap_heatmap_figure(gaps: pd.DataFrame, method: str, *, study: StudyFigures | None = None) -> plt.Figure:
+def gap_heatmap_figure(gaps: pd.DataFrame, method: str, *,
+                       study: StudyFigures | None = None) -> plt.Figure:
     """Optimality gap (%) of one method over the cases: rows M x block, columns N.
 
     Cells show our gap; where the study published one, it follows in brackets.
@@ -274,7 +279,8 @@ def gap_heatmap_figure(gaps: pd.DataFrame, method: str, *, study: StudyFigures |
         pub = {}
         if sv is not None:
             pub = {(r.M, r.block, r.N): r.value for r in sv.itertuples()}
-        fig, ax = plt.subplots(figsize=(1.8 + 1.1 * len(Ns), 0.9 + 0.38 * len(rows)), constrained_layout=True)
+        fig, ax = plt.subplots(figsize=(1.8 + 1.1 * len(Ns), 0.9 + 0.38 * len(rows)),
+                               constrained_layout=True)
         finite = mat[np.isfinite(mat)]
         vmax = max(float(finite.max()) if finite.size else 1.0, 1e-9)
         vmin = min(0.0, float(finite.min()) if finite.size else 0.0)
@@ -314,7 +320,8 @@ def profit_vs_n_figure(stats: pd.DataFrame, *, study: StudyFigures | None = None
     Ms = sorted(set(stats["M"]))
     blocks = sorted(set(stats["block"]), key=block_rank)
     with figure_style():
-        fig, axes = plt.subplots(len(Ms), len(blocks), figsize=(2.9 * len(blocks) + 0.6, 2.3 * len(Ms) + 0.6),
+        fig, axes = plt.subplots(len(Ms), len(blocks),
+                                 figsize=(2.9 * len(blocks) + 0.6, 2.3 * len(Ms) + 0.6),
                                  squeeze=False, sharex=True, constrained_layout=True)
         for i, m_ in enumerate(Ms):
             for j, b in enumerate(blocks):
@@ -327,15 +334,18 @@ def profit_vs_n_figure(stats: pd.DataFrame, *, study: StudyFigures | None = None
                     st = method_style(meth)
                     yerr = s["profit_std"].fillna(0.0).to_numpy()
                     ax.errorbar(s["N"], s["profit_mean"], yerr=yerr if yerr.any() else None,
-                                color=st["color"], marker=st["marker"], label=st["label"], capsize=2)
+                                color=st["color"], marker=st["marker"], label=st["label"],
+                                capsize=2)
                 if study is not None:
                     for meth, marker in (("opt", "o"), ("ma_dqn", "s")):
                         sv = study_values(study, "profit", meth)
                         if sv is None:
                             continue
-                        s = sv[(sv["M"] == m_) & (sv["block"] == b) & sv["N"].isin(set(sel["N"]))].sort_values("N")
+                        s = sv[(sv["M"] == m_) & (sv["block"] == b)
+                               & sv["N"].isin(set(sel["N"]))].sort_values("N")
                         if len(s):
-                            ax.plot(s["N"], s["value"], marker=marker, label=f"study {method_style(meth)['label']}",
+                            ax.plot(s["N"], s["value"], marker=marker,
+                                    label=f"study {method_style(meth)['label']}",
                                     **STUDY_STYLE, alpha=0.8 if meth == "opt" else 0.55)
                 ax.set_title(f"M = {m_}, {b}")
                 if i == len(Ms) - 1:
@@ -361,7 +371,8 @@ def cost_figure(stats: pd.DataFrame, *, study: StudyFigures | None = None) -> pl
     x: fleet size N (markers shifted by M); y: wall-clock seconds, log scale. The study's
     reported ~1 hour per case is a dotted reference line.
     """
-    series = [("opt", "solve_seconds_mean", "OPT solve"), ("ma_dqn", "train_seconds_mean", "MA-DQN training"),
+    series = [("opt", "solve_seconds_mean", "OPT solve"),
+              ("ma_dqn", "train_seconds_mean", "MA-DQN training"),
               ("sa_dqn", "train_seconds_mean", "SA-DQN training")]
     Ms = sorted(set(stats["M"]))
     m_markers = ["o", "s", "^", "D", "v"]
@@ -391,10 +402,11 @@ def cost_figure(stats: pd.DataFrame, *, study: StudyFigures | None = None) -> pl
                            label="study: about 1 h per case")
         if plotted:
             ax.set_yscale("log")
-        ax.set(xlabel="fleet size N (points spread by method and M)", ylabel="wall-clock seconds per case",
-               title="Computational cost vs problem size")
+        ax.set(xlabel="fleet size N (points spread by method and M)",
+               ylabel="wall-clock seconds per case", title="Computational cost vs problem size")
         ax.set_xticks(sorted(set(stats["N"])))
-        fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncol=3, frameon=False)
+        fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncol=3,
+                   frameon=False)
     return fig
 
 

@@ -30,13 +30,14 @@ import pandas as pd
 from deepdispatch import registry
 from deepdispatch.stochastic.summary import summary_frame
 
-__all__ = ["REOPTIMISERS", "LEARNERS", "LEARNING_COLUMNS", "SWEEP_LEARNING_COLUMNS", "training_frame",
-           "learning_frame", "learning_sweep_frame"]
+__all__ = ["REOPTIMISERS", "LEARNERS", "LEARNING_COLUMNS", "SWEEP_LEARNING_COLUMNS",
+           "training_frame", "learning_frame", "learning_sweep_frame"]
 
-REOPTIMISERS = registry.names("stochastic", family="online_optimiser", trained=False)  # mpc, mpc_saa
+# mpc, mpc_saa
+REOPTIMISERS = registry.names("stochastic", family="online_optimiser", trained=False)
 LEARNERS = registry.names("stochastic", trained=True)
-LEARNING_COLUMNS = ["method", "cases", "pct_mean", "vs_mpc", "above_mpc", "below_mpc", "saa_cases", "vs_saa",
-                    "above_saa", "below_saa", "step_ms", "train_seconds"]
+LEARNING_COLUMNS = ["method", "cases", "pct_mean", "vs_mpc", "above_mpc", "below_mpc", "saa_cases",
+                    "vs_saa", "above_saa", "below_saa", "step_ms", "train_seconds"]
 SWEEP_LEARNING_COLUMNS = ["method", "demand", "dispersion", "cases", "pct_mean", "vs_mpc_points",
                           "vs_saa_points"]
 
@@ -48,8 +49,10 @@ def training_frame(records: Sequence[tuple[str, int, str, str | Path]]) -> pd.Da
     for method, seed, case, path in records:
         record = json.loads(Path(path).read_text())
         if "train_seconds" not in record:
-            raise ValueError(f"{path}: key 'train_seconds' missing (expected a training run's record)")
-        rows.append({"method": method, "seed": int(seed), "case": case, "train_seconds": float(record["train_seconds"])})
+            raise ValueError(f"{path}: key 'train_seconds' missing (expected a training "
+                             "run's record)")
+        rows.append({"method": method, "seed": int(seed), "case": case,
+                     "train_seconds": float(record["train_seconds"])})
     return pd.DataFrame(rows, columns=["method", "seed", "case", "train_seconds"])
 
 
@@ -77,23 +80,28 @@ def learning_frame(table: pd.DataFrame, training: pd.DataFrame | None = None) ->
     by_mpc = summary_frame(table, reference="mpc")
     saa = "mpc_saa"
     saa_cases = sorted(set(table.loc[table["method"] == saa, "case"]))
-    by_saa = summary_frame(table[table["case"].isin(saa_cases)], reference=saa) if saa_cases else None
+    by_saa = (summary_frame(table[table["case"].isin(saa_cases)], reference=saa)
+              if saa_cases else None)
     rows = []
     for m in methods:
         g = by_mpc[(by_mpc["method"] == m) & (by_mpc["case"] != "all")]
         _, vs_mpc, above, below = _paired(by_mpc, m, "mpc")
-        s_cases, vs_saa, s_above, s_below = (_paired(by_saa, m, saa) if by_saa is not None and m != saa
+        s_cases, vs_saa, s_above, s_below = (_paired(by_saa, m, saa)
+                                             if by_saa is not None and m != saa
                                              else (0, float("nan"), 0, 0))
         secs = float("nan")
         if training is not None and len(training):
             t = training[training["method"] == m]
-            secs = float(t.groupby("case")["train_seconds"].mean().mean()) if len(t) else float("nan")
-        rows.append({"method": m, "cases": int(g["case"].nunique()),
-                     "pct_mean": float(pd.to_numeric(g["pct_hindsight_mean"], errors="coerce").mean()),
-                     "vs_mpc": vs_mpc if m != "mpc" else 0.0, "above_mpc": above, "below_mpc": below,
-                     "saa_cases": s_cases, "vs_saa": vs_saa, "above_saa": s_above, "below_saa": s_below,
-                     "step_ms": 1000 * float(pd.to_numeric(g["decision_seconds_mean"], errors="coerce").mean()),
-                     "train_seconds": secs})
+            secs = (float(t.groupby("case")["train_seconds"].mean().mean())
+                    if len(t) else float("nan"))
+        rows.append({
+            "method": m, "cases": int(g["case"].nunique()),
+            "pct_mean": float(pd.to_numeric(g["pct_hindsight_mean"], errors="coerce").mean()),
+            "vs_mpc": vs_mpc if m != "mpc" else 0.0, "above_mpc": above, "below_mpc": below,
+            "saa_cases": s_cases, "vs_saa": vs_saa, "above_saa": s_above, "below_saa": s_below,
+            "step_ms": 1000 * float(pd.to_numeric(g["decision_seconds_mean"],
+                                                  errors="coerce").mean()),
+            "train_seconds": secs})
     return pd.DataFrame(rows, columns=LEARNING_COLUMNS)
 
 
@@ -125,7 +133,8 @@ def learning_sweep_frame(sweep: pd.DataFrame | None) -> pd.DataFrame:
             if method not in pct.columns or pct[method].notna().sum() == 0:
                 continue
             rows.append({"method": method, "demand": demand, "dispersion": float(k),
-                         "cases": int(pct[method].notna().sum()), "pct_mean": float(pct[method].mean()),
+                         "cases": int(pct[method].notna().sum()),
+                         "pct_mean": float(pct[method].mean()),
                          "vs_mpc_points": _lead(pct, method, "mpc"),
                          "vs_saa_points": _lead(pct, method, "mpc_saa")})
     return pd.DataFrame(rows, columns=SWEEP_LEARNING_COLUMNS)

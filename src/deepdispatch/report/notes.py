@@ -55,15 +55,16 @@ ELECTRICITY = STUDY_INPUTS["electricity"]
 # status, ``suppliers_with_price_per_step`` the electricity price's deviation,
 # ``extrapolations`` are among the deviations, ``network`` names the file's network); any
 # other key is listed by its path.
-RENDERED_METADATA = {"data_sources", "tariffs", "missing", "suppliers_with_price_per_step", "deviations",
-                     "extrapolations", "network"}
+RENDERED_METADATA = {"data_sources", "tariffs", "missing", "suppliers_with_price_per_step",
+                     "deviations", "extrapolations", "network"}
 
 # hyperparameters.json key -> key of the study's published table (study.yaml
 # ``hyperparameters``), from the report's hyperparameter table. The study's exploration
 # row ("linear annealed") gives the schedule's shape, not the fraction of training it
 # lasts, so ``exploration_fraction`` counts as not published.
 PUBLISHED_HYPERPARAMETERS = {
-    k: study_key for _, study_key, keys in HYPERPARAMETER_ROWS if study_key != "exploration" for k in keys
+    k: study_key for _, study_key, keys in HYPERPARAMETER_ROWS
+    if study_key != "exploration" for k in keys
 }
 
 
@@ -147,7 +148,8 @@ def _hyperparameter_deviations(
                 shown = _value_text(pub[PUBLISHED_HYPERPARAMETERS[f.name]])
             else:
                 shown = f"not published (recipe: {_value_text(recipe[f.name])})"
-            out.append((f"{method}.{f.name}", shown, here[0] if len(here) == 1 else "varies: " + "; ".join(here)))
+            out.append((f"{method}.{f.name}", shown,
+                        here[0] if len(here) == 1 else "varies: " + "; ".join(here)))
     return out
 
 
@@ -156,9 +158,11 @@ def _source_rows(study_sources: dict[str, Any], meta: dict[str, Any]) -> list[li
     run_sources = dict(meta.get("data_sources") or {})
     tariffs = meta.get("tariffs") or {}
     if tariffs:
-        with_prices = [t for t in tariffs.values() if isinstance(t, dict) and t.get("prices_present")]
+        with_prices = [t for t in tariffs.values()
+                       if isinstance(t, dict) and t.get("prices_present")]
         run_sources.setdefault(ELECTRICITY, {"used": [
-            f"tariff sheets of {len(tariffs)} supplier(s), {len(with_prices)} with prices (see Tariffs)"]})
+            f"tariff sheets of {len(tariffs)} supplier(s), {len(with_prices)} with prices "
+            "(see Tariffs)"]})
     devs = meta.get("deviations") or []
     devs = devs if isinstance(devs, list) else [devs]
     notes: dict[str, list[str]] = {}
@@ -183,8 +187,8 @@ def _source_rows(study_sources: dict[str, Any], meta: dict[str, Any]) -> list[li
                 note.insert(0, f"requested {rec['requested']}")
         else:
             here = "not recorded" if rec is None else _value_text(rec)
-        rows.append([rst.cell(name), rst.cell(study_of.get(name, "not listed by the study")), rst.cell(here),
-                     rst.cell("; ".join(note))])
+        rows.append([rst.cell(name), rst.cell(study_of.get(name, "not listed by the study")),
+                     rst.cell(here), rst.cell("; ".join(note))])
     for d in notes.get("", []):
         rows.append([rst.cell("(other)"), "", "", rst.cell(d)])
     return rows
@@ -193,7 +197,8 @@ def _source_rows(study_sources: dict[str, Any], meta: dict[str, Any]) -> list[li
 def _flat(obj: Any, prefix: str = "") -> list[tuple[str, Any]]:
     """(dotted path, value) of every leaf; lists of scalars are one leaf."""
     if isinstance(obj, dict):
-        return [kv for k, v in obj.items() for kv in _flat(v, f"{prefix}.{k}" if prefix else str(k))]
+        return [kv for k, v in obj.items()
+                for kv in _flat(v, f"{prefix}.{k}" if prefix else str(k))]
     if isinstance(obj, list | tuple) and any(isinstance(v, dict | list | tuple) for v in obj):
         return [kv for i, v in enumerate(obj) for kv in _flat(v, f"{prefix}[{i}]")]
     return [(prefix, obj)]

@@ -95,7 +95,8 @@ class Table:
     def _groups_start(self) -> list[bool]:
         """True for the first row of each group of the leading index level (after row 0)."""
         first = [idx[0] if isinstance(idx, tuple) else idx for idx in self.body.index]
-        return [i > 0 and first[i] != first[i - 1] for i in range(len(first))] if self.body.index.nlevels > 1 else [False] * len(first)
+        return ([i > 0 and first[i] != first[i - 1] for i in range(len(first))]
+                if self.body.index.nlevels > 1 else [False] * len(first))
 
     def _header_levels(self) -> list[list[tuple[str, int]]]:
         """Column header rows as (text, span) runs."""
@@ -126,7 +127,8 @@ class Table:
         n_idx = len(self._index_names())
         lines.append("|" + "|".join([":---"] * n_idx + ["---:"] * (len(header) - n_idx)) + "|")
         for labels, (_, row) in zip(self._index_rows(), self.body.iterrows(), strict=True):
-            lines.append("| " + " | ".join(_md(x) for x in [*labels, *map(str, row.tolist())]) + " |")
+            lines.append("| " + " | ".join(_md(x) for x in [*labels, *map(str, row.tolist())])
+                         + " |")
         if self.notes:
             lines.append("")
             lines += [f"{_md_text(n)}  " for n in self.notes]
@@ -226,7 +228,7 @@ p.note {{ font-size: 12px; color: #333; margin: .2em 0; }}
 <body>
 {body}
 </body></html>
-"""
+"""  # noqa: E501 (a CSS rule of the page; a line break would change the page written)
 
 _LATEX_SPECIAL = {
     "\\": r"\textbackslash{}",

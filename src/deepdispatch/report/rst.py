@@ -49,7 +49,8 @@ def bullets(items: list[str]) -> list[str]:
     return [f"- {x}" for x in items] if items else ["- (none)"]
 
 
-def list_table(header: list[str], rows: list[list[str]], widths: list[int] | None = None) -> list[str]:
+def list_table(header: list[str], rows: list[list[str]],
+               widths: list[int] | None = None) -> list[str]:
     """A ``list-table`` directive; cells are rst already (see :func:`cell`)."""
     lines = [".. list-table::", "   :header-rows: 1"]
     if widths:

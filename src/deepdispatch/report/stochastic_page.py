@@ -92,7 +92,8 @@ def _sweep_context(sweep: pd.DataFrame) -> dict[str, Any] | None:
     rows, everywhere = [], []
     for method, g in sweep.groupby("method", sort=False):
         by = g.set_index("demand")
-        cells = [f"{_num(by.at[d, 'vs_mpc_points'], '+.2f')} / {_num(by.at[d, 'vs_saa_points'], '+.2f')}"
+        cells = [f"{_num(by.at[d, 'vs_mpc_points'], '+.2f')} / "
+                 f"{_num(by.at[d, 'vs_saa_points'], '+.2f')}"
                  if d in by.index else "-" for d in demands]
         rows.append([rst.cell(registry.label(method)), *cells])
         saa = by.reindex(demands)["vs_saa_points"].to_numpy(dtype=float)

@@ -102,7 +102,8 @@ def flatten(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
 
 def _show(v: Any) -> str:
     if isinstance(v, list | tuple):
-        return f"{len(v)} [" + ", ".join(map(str, v)) + "]" if all(isinstance(x, int | float) for x in v) else ", ".join(map(str, v))
+        return (f"{len(v)} [" + ", ".join(map(str, v)) + "]"
+                if all(isinstance(x, int | float) for x in v) else ", ".join(map(str, v)))
     if isinstance(v, float):
         return f"{v:g}"
     return str(v)
@@ -135,7 +136,8 @@ RUN_KEYS = {"case", "instance", "placement", "profit", "train_seconds", "seed", 
             "method", "episodes_trained", "threads"}
 
 
-def hyperparameter_table(used: dict[str, list[dict[str, Any]]], study: StudyFigures | None) -> Table:
+def hyperparameter_table(used: dict[str, list[dict[str, Any]]],
+                         study: StudyFigures | None) -> Table:
     """Hyperparameters of both agents as used, beside the study's Table 2.
 
     used: method -> list of hyperparameters.json dicts (one per trained run). A value that
@@ -176,7 +178,8 @@ def hyperparameter_table(used: dict[str, list[dict[str, Any]]], study: StudyFigu
         data=data.reset_index(drop=True),
         body=body,
         notes=[
-            f"Ours: read from results/train/<method>/seed<seed>/<case>/hyperparameters.json ({n_runs}).",
+            "Ours: read from "
+            f"results/train/<method>/seed<seed>/<case>/hyperparameters.json ({n_runs}).",
             f"Study: {study.table_ref('hyperparameters') if study else 'not available'}.",
         ],
     )
@@ -190,8 +193,10 @@ def _layout_body(wide: pd.DataFrame, digits: int, std_shown: bool) -> pd.DataFra
     for n in Ns:
         for q in qs:
             if q == "ours":
-                std = wide[(n, "ours_std")] if std_shown and (n, "ours_std") in wide.columns else None
-                vals = [fmt_number(v, digits, None if std is None else std.iloc[i]) for i, v in enumerate(wide[(n, q)])]
+                std = (wide[(n, "ours_std")]
+                       if std_shown and (n, "ours_std") in wide.columns else None)
+                vals = [fmt_number(v, digits, None if std is None else std.iloc[i])
+                        for i, v in enumerate(wide[(n, q)])]
             else:
                 vals = [fmt_number(v, digits) for v in wide[(n, q)]]
             cols.append((f"N = {n}", q))
@@ -210,7 +215,8 @@ def _layout_data(wide: pd.DataFrame) -> pd.DataFrame:
     return data.reset_index()
 
 
-def profit_layout_table(stats: pd.DataFrame, method: str, study: StudyFigures | None = None) -> Table:
+def profit_layout_table(stats: pd.DataFrame, method: str,
+                        study: StudyFigures | None = None) -> Table:
     """Operating profit of one method in the study's layout, the study's values beside.
 
     stats: :func:`deepdispatch.evaluate.run_stats` output.
@@ -220,13 +226,14 @@ def profit_layout_table(stats: pd.DataFrame, method: str, study: StudyFigures | 
     multi = bool((s["n_runs"] > 1).any())
     wide = study_layout(s, "profit_mean", sv, std="profit_std" if multi else None)
     key = f"profit_{method}"
-    ref = study.table_ref(key) if study is not None and key in study.meta.get("tables", {}) else None
+    ref = (study.table_ref(key)
+           if study is not None and key in study.meta.get("tables", {}) else None)
     notes = ["Operating profit in dollars per episode (SPEC section 4)."]
     if multi:
         notes.append("Ours: mean \u00b1 sample standard deviation over seeds.")
     if sv is not None:
-        notes.append(f"Study: {ref or study.citation}. Our demand and price inputs differ from the study's, "
-                     "so absolute profits differ; compare gaps.")
+        notes.append(f"Study: {ref or study.citation}. Our demand and price inputs differ from the "
+                     "study's, so absolute profits differ; compare gaps.")
     else:
         notes.append("The study published no figures for this method.")
     return Table(
@@ -245,12 +252,14 @@ def gap_layout_table(gaps: pd.DataFrame, method: str, study: StudyFigures | None
     multi = bool((g["n_runs"] > 1).any())
     wide = study_layout(g, "gap_percent_mean", sv, std="gap_percent_std" if multi else None)
     key = f"gap_{method}"
-    ref = study.table_ref(key) if study is not None and key in study.meta.get("tables", {}) else None
+    ref = (study.table_ref(key)
+           if study is not None and key in study.meta.get("tables", {}) else None)
     notes = ["Optimality gap (OPT - method) / OPT in percent, per case."]
     if len(g):
         notes.append(
             f"Ours over {int(g['gap_percent_mean'].notna().sum())} case(s): mean "
-            f"{fmt_number(g['gap_percent_mean'].mean())}%, max {fmt_number(g['gap_percent_mean'].max())}%."
+            f"{fmt_number(g['gap_percent_mean'].mean())}%, max "
+            f"{fmt_number(g['gap_percent_mean'].max())}%."
         )
     if multi:
         notes.append("Ours: mean \u00b1 sample standard deviation over seeds.")
@@ -279,29 +288,36 @@ def recipe_gap_table(gaps: pd.DataFrame, method: str, study: StudyFigures | None
     wide = long.unstack("N").swaplevel(0, 1, axis=1)
     Ns = sorted({n for n, _ in wide.columns})
     quantities = list(cols)
-    wide = wide.reindex(columns=pd.MultiIndex.from_product([Ns, quantities], names=["N", "quantity"]))
+    wide = wide.reindex(columns=pd.MultiIndex.from_product([Ns, quantities],
+                                                           names=["N", "quantity"]))
     order = sorted(wide.index, key=lambda mb: (mb[0], block_rank(mb[1])))
     wide = wide.reindex(pd.MultiIndex.from_tuples(order, names=["M", "block"])) if order else wide
-    body = pd.DataFrame({(f"N = {n}", q): [fmt_number(v) for v in wide[(n, q)]] for n in Ns for q in quantities},
+    body = pd.DataFrame({(f"N = {n}", q): [fmt_number(v) for v in wide[(n, q)]]
+                         for n in Ns for q in quantities},
                         index=pd.MultiIndex.from_tuples([(f"M = {m}", b) for m, b in wide.index],
-                                                        names=["", "block"]) if len(wide.index) else None)
+                                                        names=["", "block"])
+                        if len(wide.index) else None)
     key = f"gap_{method}"
-    ref = study.table_ref(key) if study is not None and key in study.meta.get("tables", {}) else "not published"
+    ref = (study.table_ref(key)
+           if study is not None and key in study.meta.get("tables", {}) else "not published")
     notes = ["Optimality gap (OPT - method) / OPT in percent.",
              f"study: the study's published gap of {method_label(method)} ({ref}).",
-             f"study's recipe: {method_label(recipe)} run here (profile paper: the study's hyperparameter "
-             "table, our choices where it is silent).",
+             f"study's recipe: {method_label(recipe)} run here (profile paper: the study's "
+             "hyperparameter table, our choices where it is silent).",
              f"ours: {method_label(method)} with the configured profile."]
     for label, m in (("study's recipe", recipe), ("ours", method)):
         g = gaps[gaps["method"] == m]["gap_percent_mean"].dropna()
         if len(g):
-            notes.append(f"{label}: mean {fmt_number(g.mean())}%, max {fmt_number(g.max())}% over {len(g)} case(s)"
-                         + (" (mean over seeds)." if (gaps[gaps["method"] == m]["n_runs"] > 1).any() else "."))
+            notes.append(f"{label}: mean {fmt_number(g.mean())}%, max {fmt_number(g.max())}% over "
+                         f"{len(g)} case(s)"
+                         + (" (mean over seeds)." if (gaps[gaps["method"] == m]["n_runs"] > 1).any()
+                            else "."))
     if sv is not None and len(sv):
-        notes.append(f"study: mean {fmt_number(sv['value'].mean())}%, max {fmt_number(sv['value'].max())}% "
-                     f"over {len(sv)} case(s).")
+        notes.append(f"study: mean {fmt_number(sv['value'].mean())}%, max "
+                     f"{fmt_number(sv['value'].max())}% over {len(sv)} case(s).")
     return Table(name=f"gap_recipes_{method}",
-                 title=f"Optimality gap (%) of {method_label(method)}: the study's, its recipe here, ours",
+                 title=f"Optimality gap (%) of {method_label(method)}: the study's, its "
+                 "recipe here, ours",
                  data=_layout_data(wide), body=body, notes=notes)
 
 
@@ -312,8 +328,10 @@ def m3n5_table(stats: pd.DataFrame, gaps: pd.DataFrame, study: StudyFigures | No
     s = stats[(stats["M"] == M) & (stats["N"] == N)]
     g = gaps[(gaps["M"] == M) & (gaps["N"] == N)]
     blocks = sorted(set(s["block"]), key=block_rank)
-    sp = study.profits if study is not None else pd.DataFrame(columns=["method", "M", "N", "block", "profit_usd"])
-    sg = study.gaps if study is not None else pd.DataFrame(columns=["method", "M", "N", "block", "gap_percent"])
+    sp = (study.profits if study is not None
+          else pd.DataFrame(columns=["method", "M", "N", "block", "profit_usd"]))
+    sg = (study.gaps if study is not None
+          else pd.DataFrame(columns=["method", "M", "N", "block", "gap_percent"]))
 
     def one(df, method, block, col):
         v = df[(df["method"] == method) & (df["block"] == block)]
@@ -339,12 +357,14 @@ def m3n5_table(stats: pd.DataFrame, gaps: pd.DataFrame, study: StudyFigures | No
         data_rows.append(d)
         body_rows.append(cells)
     cols = [(f"{method_label(m)} profit ($)", q) for m in methods for q in ("ours", "study")]
-    cols += [(f"{method_label(m)} gap (%)", q) for m in methods if m != "opt" for q in ("ours", "study")]
+    cols += [(f"{method_label(m)} gap (%)", q) for m in methods if m != "opt"
+             for q in ("ours", "study")]
     body = pd.DataFrame(body_rows, index=pd.Index(blocks, name="block"),
                         columns=pd.MultiIndex.from_tuples(cols) if cols else None)
     notes = [f"M = {M} vertiports, N = {N} aircraft; gap = (OPT - method) / OPT."]
     if study is not None:
-        notes.append(f"Study: {study.table_ref('profit_m3_n5')} (profits) and {study.table_ref('gap_m3_n5')} (gaps).")
+        notes.append(f"Study: {study.table_ref('profit_m3_n5')} (profits) and "
+                     f"{study.table_ref('gap_m3_n5')} (gaps).")
     if "sa_dqn" not in methods:
         notes.append("SA-DQN is not configured or produced no result for this case.")
     return Table(
@@ -372,7 +392,8 @@ def cost_table(stats: pd.DataFrame, study: StudyFigures | None = None) -> Table:
             cols.append((m, "train_seconds_mean", f"{method_label(m)} train (s)"))
         # a rollout row's solve_seconds are its rollout and local search, after training
         if f"{m}_rollout" in present:
-            cols.append((f"{m}_rollout", "solve_seconds_mean", f"{method_label(m)} rollout + search (s)"))
+            cols.append((f"{m}_rollout", "solve_seconds_mean",
+                         f"{method_label(m)} rollout + search (s)"))
     case_rows = stats[CASE_COLS].drop_duplicates()
     case_rows = case_rows.assign(_b=case_rows["block"].map(lambda b: "{}{}".format(*block_rank(b))))
     case_rows = case_rows.sort_values(["M", "N", "_b"]).drop(columns="_b")
@@ -397,20 +418,23 @@ def cost_table(stats: pd.DataFrame, study: StudyFigures | None = None) -> Table:
                 secs = c.get("seconds_per_case")
                 sign = {"about": "\u2248 ", "under": "< "}.get(c.get("relation"), "")
                 pub.append(sign + fmt_number(secs, 0) if secs is not None else DASH)
-                notes.append(f"Study, {method_label(m)}: {c.get('qualifier')} ({c.get('hardware')}; {c.get('software')}).")
+                notes.append(f"Study, {method_label(m)}: {c.get('qualifier')} "
+                             f"({c.get('hardware')}; {c.get('software')}).")
             else:
                 pub.append(DASH)
         body_rows.append(pub)
         index.append(("study", "", "reported per case"))
-        notes.append(f"Study: {study.citation}, section 'Experimental Configuration' and Conclusion; "
-                     "it published no per-case times.")
-    notes.insert(0, "Wall-clock seconds per run (mean over seeds for seeded methods), measured by the producing rules.")
+        notes.append(f"Study: {study.citation}, section 'Experimental Configuration' and "
+                     "Conclusion; it published no per-case times.")
+    notes.insert(0, "Wall-clock seconds per run (mean over seeds for seeded methods), measured by "
+                    "the producing rules.")
     if any(m.endswith("_rollout") for m, _, _ in cols):
-        notes.insert(1, "Rollout + search: the rollout and local search of a trained network's plan "
-                        "(rows 'DQN + rollout'), on top of that network's training time.")
+        notes.insert(1, "Rollout + search: the rollout and local search of a trained network's "
+                        "plan (rows 'DQN + rollout'), on top of that network's training time.")
     body = pd.DataFrame(body_rows, index=pd.MultiIndex.from_tuples(index, names=["", "", "block"]),
                         columns=[label for _, _, label in cols])
-    return Table(name="compute_cost", title="Computational cost: optimiser solve time vs agent training time",
+    return Table(name="compute_cost",
+                 title="Computational cost: optimiser solve time vs agent training time",
                  data=data, body=body, notes=notes)
 
 
@@ -426,7 +450,8 @@ def gap_summary_table(summary: pd.DataFrame, study: StudyFigures | None = None) 
         sc = getattr(r, "study_cases", np.nan)
         row = [
             str(r.cases), DASH if pd.isna(sc) else str(int(sc)),
-            fmt_number(r.gap_percent_mean), fmt_number(getattr(r, "study_gap_percent_mean", np.nan)),
+            fmt_number(r.gap_percent_mean),
+            fmt_number(getattr(r, "study_gap_percent_mean", np.nan)),
         ]
         if has_runs:
             lo, hi = r.gap_percent_ci_low, r.gap_percent_ci_high
@@ -434,38 +459,46 @@ def gap_summary_table(summary: pd.DataFrame, study: StudyFigures | None = None) 
                     DASH if pd.isna(lo) else f"{fmt_number(lo)}\u2013{fmt_number(hi)}",
                     fmt_number(r.gap_percent_seed_std)]
         row += [
-            fmt_number(r.gap_percent_max) + (f" ({r.case_max})" if isinstance(r.case_max, str) else ""),
+            fmt_number(r.gap_percent_max)
+            + (f" ({r.case_max})" if isinstance(r.case_max, str) else ""),
             fmt_number(getattr(r, "study_gap_percent_max", np.nan)),
-            fmt_number(r.gap_percent_min) + (f" ({r.case_min})" if isinstance(r.case_min, str) else ""),
+            fmt_number(r.gap_percent_min)
+            + (f" ({r.case_min})" if isinstance(r.case_min, str) else ""),
             fmt_number(getattr(r, "study_gap_percent_min", np.nan)),
         ]
         if has_runs:
             worst = getattr(r, "case_run_max", None)
             seed = getattr(r, "seed_run_max", None)
-            where = f" ({worst}" + (f", seed {int(seed)})" if pd.notna(seed) else ")") if isinstance(worst, str) else ""
+            where = (f" ({worst}" + (f", seed {int(seed)})" if pd.notna(seed) else ")")
+                     if isinstance(worst, str) else "")
             row.append(fmt_number(getattr(r, "gap_percent_run_max", np.nan)) + where)
         rows.append(row)
-    cols = [("cases", "ours"), ("cases", "study"), ("mean gap (%)", "ours"), ("mean gap (%)", "study")]
+    cols = [("cases", "ours"), ("cases", "study"), ("mean gap (%)", "ours"),
+            ("mean gap (%)", "study")]
     if has_runs:
         cols += [("runs", "ours"), ("seeds per case", "ours"), ("mean gap 95% CI (%)", "ours"),
                  ("std over seeds (%)", "ours")]
-    cols += [("max gap (%)", "ours"), ("max gap (%)", "study"), ("min gap (%)", "ours"), ("min gap (%)", "study")]
+    cols += [("max gap (%)", "ours"), ("max gap (%)", "study"), ("min gap (%)", "ours"),
+             ("min gap (%)", "study")]
     if has_runs:
         cols += [("worst run (%)", "ours")]
-    body = pd.DataFrame(rows, index=pd.Index([method_label(m) for m in summary["method"]], name="method"),
+    body = pd.DataFrame(rows,
+                        index=pd.Index([method_label(m) for m in summary["method"]], name="method"),
                         columns=pd.MultiIndex.from_tuples(cols))
-    notes = ["Gap = (OPT - method) / OPT per case (mean over seeds), then mean / max / min over the cases."]
+    notes = ["Gap = (OPT - method) / OPT per case (mean over seeds), then mean / max / min "
+             "over the cases."]
     if has_runs:
-        notes.append("95% CI: percentile bootstrap (scipy.stats.bootstrap, 10,000 resamples, seed 0) of the "
-                     "mean gap over the (case, seed) runs; std over seeds: the mean over cases of each case's "
-                     "sample standard deviation over seeds (a dash with one seed); worst run: the largest "
-                     "gap of a single (case, seed).")
+        notes.append("95% CI: percentile bootstrap (scipy.stats.bootstrap, 10,000 resamples, "
+                     "seed 0) of the mean gap over the (case, seed) runs; std over seeds: the mean "
+                     "over cases of each case's sample standard deviation over seeds (a dash with "
+                     "one seed); worst run: the largest gap of a single (case, seed).")
     if study is not None:
-        notes.append(f"Study: {study.citation}, text of section 'Multi-agent Deep Q-learning eVTOL Dispatch "
-                     f"Algorithm' (MA-DQN, 36 cases) and {study.table_ref('gap_m3_n5')} (SA-DQN, 3 cases); "
-                     "its figures are single runs. A study's-recipe row is compared with the study's own "
-                     "figures of that method.")
-    return Table(name="gap_summary", title="Optimality gap per method: mean, max and min over the cases",
+        notes.append(f"Study: {study.citation}, text of section 'Multi-agent Deep Q-learning eVTOL "
+                     f"Dispatch Algorithm' (MA-DQN, 36 cases) and {study.table_ref('gap_m3_n5')} "
+                     "(SA-DQN, 3 cases); its figures are single runs. A study's-recipe row is "
+                     "compared with the study's own figures of that method.")
+    return Table(name="gap_summary",
+                 title="Optimality gap per method: mean, max and min over the cases",
                  data=summary, body=body, notes=notes)
 
 
@@ -480,9 +513,11 @@ def replay_table(check: pd.DataFrame) -> Table:
             "ok": ["yes" if ok else "NO" for ok in check["ok"]],
         }
     )
-    body.index = pd.MultiIndex.from_arrays([check["case"], [method_label(m) for m in check["method"]]],
+    body.index = pd.MultiIndex.from_arrays([check["case"],
+                                            [method_label(m) for m in check["method"]]],
                                            names=["case", "method"])
-    return Table(name="replay_check", title="Every plan replayed through the dynamics (SPEC section 4)",
+    return Table(name="replay_check",
+                 title="Every plan replayed through the dynamics (SPEC section 4)",
                  data=check, body=body,
-                 notes=["A plan passes when its replayed profit, the sum of its profit column and its "
-                        "profit row agree to within a cent."])
+                 notes=["A plan passes when its replayed profit, the sum of its profit column and "
+                        "its profit row agree to within a cent."])

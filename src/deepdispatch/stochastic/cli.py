@@ -36,7 +36,8 @@ def add_online_parser(sub, func) -> None:
     o.add_argument("scenarios", help="scenario CSV of the days (the stage's: "
                    "results/scenarios/pilot/CASE.csv, then results/scenarios/test/CASE.csv)")
     o.add_argument("--out", required=True, help="plans CSV to write (plan columns plus scenario)")
-    o.add_argument("--placement", help="plan CSV whose t=0 locations give the initial placement and whose "
+    o.add_argument("--placement",
+                   help="plan CSV whose t=0 locations give the initial placement and whose "
                    "actions opt_plan executes (default: the instance's optimum, solved here; for a "
                    "trained method, its run's placement)")
     o.add_argument("--rows", help="CSV of one row per day (results/tables/stochastic.csv columns)")
@@ -47,10 +48,12 @@ def add_online_parser(sub, func) -> None:
                    help="mpc_saa: sampled futures K")
     o.add_argument("--scenario-seed", type=int, default=DEFAULTS["seed"],
                    help="mpc_saa: seed of the training stream its futures come from")
-    _add_demand_arguments(o, "demand model of the days (labels the rows; mpc_saa draws its futures from it)")
-    o.add_argument("--run", help="training run directory of a trained method (ma_dqn: trained on the mean "
-                   "day, e.g. results/train/ma_dqn/seed0/CASE; the stage's own, trained on sampled days: "
-                   "results/stochastic/train/METHOD/seed0/CASE)")
+    _add_demand_arguments(o, "demand model of the days (labels the rows; mpc_saa draws its "
+                             "futures from it)")
+    o.add_argument("--run",
+                   help="training run directory of a trained method (ma_dqn: trained on the mean "
+                   "day, e.g. results/train/ma_dqn/seed0/CASE; the stage's own, trained on sampled "
+                   "days: results/stochastic/train/METHOD/seed0/CASE)")
     o.set_defaults(func=func)
 
 
@@ -58,8 +61,8 @@ def _add_demand_arguments(parser, what: str) -> None:
     from deepdispatch.stochastic.defaults import DEFAULTS
     from deepdispatch.stochastic.scenarios import DISTRIBUTIONS
 
-    parser.add_argument("--distribution", choices=list(DISTRIBUTIONS), default=DEFAULTS["demand"]["distribution"],
-                        help=what)
+    parser.add_argument("--distribution", choices=list(DISTRIBUTIONS),
+                        default=DEFAULTS["demand"]["distribution"], help=what)
     parser.add_argument("--dispersion", type=float, default=DEFAULTS["demand"]["dispersion"],
                         help="negative binomial k of that model")
     parser.add_argument("--sigma", type=float, default=DEFAULTS["demand"]["sigma"],
@@ -71,12 +74,13 @@ def add_scenarios_parser(sub, func) -> None:
     from deepdispatch.stochastic.defaults import DEFAULTS
     from deepdispatch.stochastic.scenarios import STREAMS
 
-    s = sub.add_parser("scenarios", help="draw sampled days of uncertain demand around INSTANCE.json")
+    s = sub.add_parser("scenarios",
+                       help="draw sampled days of uncertain demand around INSTANCE.json")
     s.add_argument("instance", help="instance JSON: its demand is the mean day")
     s.add_argument("--days", type=int, required=True, help="how many days (scenarios 0..K-1)")
     s.add_argument("--out", required=True, help="scenario CSV to write (docs/spec.md section 9)")
-    s.add_argument("--seed", type=int, default=DEFAULTS["seed"], help="seed of the streams (the pipeline's: "
-                   "stochastic.seed)")
+    s.add_argument("--seed", type=int, default=DEFAULTS["seed"],
+                   help="seed of the streams (the pipeline's: stochastic.seed)")
     s.add_argument("--stream", choices=list(STREAMS), default="test",
                    help="test days, or the separate stream training days come from")
     s.add_argument("--first", type=int, default=0, help="number of the first day of the stream")
@@ -95,8 +99,8 @@ def scenarios_cli(args: argparse.Namespace) -> int:
     days = sample_days(inst, model, args.seed, args.days, stream=args.stream, first=args.first)
     write_scenarios(args.out, inst, days)
     totals = days.sum(axis=(1, 2, 3))
-    print(f"{args.days} {args.stream} day(s) of {inst.case} ({args.distribution}), passengers per day "
-          f"{totals.min()}..{totals.max()} (mean day {int(inst.demand.sum())}) -> {args.out}")
+    print(f"{args.days} {args.stream} day(s) of {inst.case} ({args.distribution}), passengers per "
+          f"day {totals.min()}..{totals.max()} (mean day {int(inst.demand.sum())}) -> {args.out}")
     return 0
 
 
@@ -111,8 +115,8 @@ def online_cli(args: argparse.Namespace) -> int:
 
     trained = args.method in TRAINED_METHODS
     if trained != bool(args.run):
-        raise ValueError(f"{args.method}: --run DIR is for the trained methods ({', '.join(TRAINED_METHODS)}), "
-                         "and they need it")
+        raise ValueError(f"{args.method}: --run DIR is for the trained methods "
+                         f"({', '.join(TRAINED_METHODS)}), and they need it")
     inst = load_instance(args.instance)
     scenarios = read_scenarios(args.scenarios, inst)  # checked before any work
     actions = None
@@ -128,7 +132,8 @@ def online_cli(args: argparse.Namespace) -> int:
             raise FileNotFoundError(f"{args.method} needs a training run; missing {hyper}")
         placement = json.loads(hyper.read_text()).get("placement")
         if placement is None:
-            raise ValueError(f"{hyper}: key 'placement' missing (expected the file written by train)")
+            raise ValueError(f"{hyper}: key 'placement' missing (expected the file "
+                             "written by train)")
     else:
         res = solve(inst)
         if res.actions is None:
@@ -137,8 +142,9 @@ def online_cli(args: argparse.Namespace) -> int:
     rows = score_method(
         args.method, inst, scenarios, placement, args.out, opt_actions=actions,
         seed=args.seed if args.method == "mpc_saa" else None, run_dir=args.run,
-        demand=DemandModel(args.distribution, args.dispersion, args.sigma), scenario_seed=args.scenario_seed,
-        futures=args.futures, time_limit_s=args.time_limit, log=logging.getLogger("deepdispatch.online"),
+        demand=DemandModel(args.distribution, args.dispersion, args.sigma),
+        scenario_seed=args.scenario_seed, futures=args.futures, time_limit_s=args.time_limit,
+        log=logging.getLogger("deepdispatch.online"),
     )
     if args.rows:
         rows.to_csv(args.rows, index=False)

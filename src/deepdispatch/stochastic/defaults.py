@@ -16,7 +16,8 @@ __all__ = ["ONLINE_METHODS", "METHODS", "SEEDED_METHODS", "TRAINED_METHODS", "DE
 # The stage's methods (deepdispatch.registry, stage "stochastic"), in display order.
 METHODS = registry.names("stochastic")
 ONLINE_METHODS = registry.names("stochastic", online=True)  # all but the hindsight bound
-TRAINED_METHODS = registry.names("stochastic", trained=True)  # act with a training run (its directory)
+# act with a training run (its directory)
+TRAINED_METHODS = registry.names("stochastic", trained=True)
 # mpc_saa: its K futures are drawn with the run's seed; the trained methods: one network per seed
 SEEDED_METHODS = frozenset(registry.names("stochastic", seeded=True))
 
@@ -31,7 +32,8 @@ DEFAULTS: dict[str, Any] = {
     "time_limit_s": 60,
     "mpc_saa": {"futures": 10, "cases": ["M4_N10_HDB", "M4_N10_MDB", "M4_N10_LDB"]},
     "mpc_tuned": {"days": 30, "scales": [0.9, 1.0, 1.1, 1.2, 1.3, 1.4]},
-    "ma_dagger": {"days": 30, "rounds": 4, "eval_days": 10, "cases": ["M4_N10_HDB", "M4_N10_MDB", "M4_N10_LDB"]},
+    "ma_dagger": {"days": 30, "rounds": 4, "eval_days": 10,
+                  "cases": ["M4_N10_HDB", "M4_N10_MDB", "M4_N10_LDB"]},
     "ma_dqn_stoch": {"cases": None, "eval_days": 10,
                      "overrides": {"eval_every_episodes": 10, "max_timesteps": 75000}},
     "sweep": {

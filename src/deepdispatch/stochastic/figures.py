@@ -43,8 +43,8 @@ def pct_hindsight_figure(summary: pd.DataFrame) -> plt.Figure:
             g = f[f["method"] == m].set_index("case").reindex(cases)
             st = registry.style(m)
             ax.errorbar(x + (i - (len(methods) - 1) / 2) * width, g["pct_hindsight_mean"],
-                        yerr=g["pct_hindsight_ci95"], fmt=st["marker"], color=st["color"], label=st["label"],
-                        markersize=4, capsize=1.5, linewidth=0.8)
+                        yerr=g["pct_hindsight_ci95"], fmt=st["marker"], color=st["color"],
+                        label=st["label"], markersize=4, capsize=1.5, linewidth=0.8)
         ax.axhline(100, color=OKABE_ITO["black"], linewidth=0.8, linestyle=":")
         ax.set_xticks(x, cases, rotation=90)
         ax.set_ylabel("profit, % of the day's hindsight optimum")
@@ -64,9 +64,11 @@ def compute_figure(summary: pd.DataFrame) -> plt.Figure:
             g = f[f["method"] == m]
             st = registry.style(m)
             sec = np.maximum(g["decision_seconds_mean"].to_numpy(dtype=float), MIN_SECONDS)
-            ax.scatter(sec, g["pct_hindsight_mean"], color=st["color"], marker=st["marker"], s=10, alpha=0.45)
-            ax.scatter([np.exp(np.log(sec).mean())], [g["pct_hindsight_mean"].mean()], color=st["color"],
-                       marker=st["marker"], s=60, edgecolor="black", linewidth=0.6, label=st["label"])
+            ax.scatter(sec, g["pct_hindsight_mean"], color=st["color"], marker=st["marker"], s=10,
+                       alpha=0.45)
+            ax.scatter([np.exp(np.log(sec).mean())], [g["pct_hindsight_mean"].mean()],
+                       color=st["color"], marker=st["marker"], s=60, edgecolor="black",
+                       linewidth=0.6, label=st["label"])
         ax.set_xscale("log")
         ax.set_xlabel("decision time per step (s, log scale; means: geometric)")
         ax.set_ylabel("profit, % of hindsight")
@@ -84,18 +86,21 @@ def sweep_figure(sweep: pd.DataFrame) -> plt.Figure:
 
         return placeholder_figure("no dispersion sweep configured")
     cases = list(dict.fromkeys(sweep["case"]))
-    order = (sweep[["demand", "dispersion"]].drop_duplicates().sort_values("dispersion", ascending=False))
+    order = (sweep[["demand", "dispersion"]].drop_duplicates()
+             .sort_values("dispersion", ascending=False))
     labels = order["demand"].tolist()
     names = ["Poisson" if not np.isfinite(k) else f"NB k={k:g}" for k in order["dispersion"]]
     with figure_style():
-        fig, axes = plt.subplots(1, len(cases), figsize=(2.6 * len(cases) + 0.6, 3.2), sharey=True, squeeze=False)
+        fig, axes = plt.subplots(1, len(cases), figsize=(2.6 * len(cases) + 0.6, 3.2), sharey=True,
+                                 squeeze=False)
         for ax, case in zip(axes[0], cases, strict=True):
             f = sweep[sweep["case"] == case]
             for m in _methods(f):
                 g = f[f["method"] == m].set_index("demand").reindex(labels)
                 st = registry.style(m)
-                ax.errorbar(np.arange(len(labels)), 100 - g["pct_hindsight_mean"], yerr=g["pct_hindsight_ci95"],
-                            color=st["color"], marker=st["marker"], label=st["label"], capsize=2, markersize=4)
+                ax.errorbar(np.arange(len(labels)), 100 - g["pct_hindsight_mean"],
+                            yerr=g["pct_hindsight_ci95"], color=st["color"], marker=st["marker"],
+                            label=st["label"], capsize=2, markersize=4)
             ax.set_xticks(np.arange(len(labels)), names)
             ax.set_title(case)
             ax.set_xlabel("demand (more dispersed to the right)")

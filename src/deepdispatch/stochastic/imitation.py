@@ -29,8 +29,8 @@ online on ``eval_days`` held-out training days, and the best round's is kept.
 
 Training days come from the training stream of the run's seed as ``ma_dqn_stoch``'s do
 (:func:`~deepdispatch.stochastic.trained.stochastic_days`), none equal to a possible test
-day; the held-out days are the first of them. The network acts online as every trained dispatcher does
-(:class:`deepdispatch.envs.AgentPolicy`): non-anticipative by construction.
+day; the held-out days are the first of them. The network acts online as every trained dispatcher
+does (:class:`deepdispatch.envs.AgentPolicy`): non-anticipative by construction.
 
 Files of a run (``results/stochastic/train/ma_dagger/seed{seed}/{case}/``):
 ``q_network.npz`` (:class:`~deepdispatch.agents.numpy_q.NumpyQ`: the scores, masked) and
@@ -72,9 +72,12 @@ METHOD = "ma_dagger"
 class ImitationSettings:
     """How ``ma_dagger`` is trained (module docstring)."""
 
-    days: int = DEFAULTS["ma_dagger"]["days"]            # training days per round
-    rounds: int = DEFAULTS["ma_dagger"]["rounds"]        # DAgger rounds after round 0 (behaviour cloning)
-    eval_days: int = DEFAULTS["ma_dagger"]["eval_days"]  # held-out training days ranking the rounds' networks
+    # training days per round
+    days: int = DEFAULTS["ma_dagger"]["days"]
+    # DAgger rounds after round 0 (behaviour cloning)
+    rounds: int = DEFAULTS["ma_dagger"]["rounds"]
+    # held-out training days ranking the rounds' networks
+    eval_days: int = DEFAULTS["ma_dagger"]["eval_days"]
     hidden: tuple[int, ...] = (256,)
     epochs: int = 20               # passes over the labelled states after each round
     batch_size: int = 256
@@ -97,7 +100,8 @@ class ImitationSettings:
         known = {f for f in cls.__dataclass_fields__}
         unknown = sorted(set(d) - known)
         if unknown:
-            raise ValueError(f"{METHOD}: unknown setting(s) {unknown}; expected some of {sorted(known)}")
+            raise ValueError(f"{METHOD}: unknown setting(s) {unknown}; expected some of "
+                             f"{sorted(known)}")
         d = dict(d)
         if "hidden" in d:
             d["hidden"] = tuple(int(h) for h in d["hidden"])
@@ -117,7 +121,8 @@ class ImitationRun:
 
     @property
     def train_seconds(self) -> float:
-        return float(sum(r["solve_seconds"] + r["fit_seconds"] + r["eval_seconds"] for r in self.rounds))
+        return float(sum(r["solve_seconds"] + r["fit_seconds"] + r["eval_seconds"]
+                         for r in self.rounds))
 
 
 def _view(mean: Instance, placement: np.ndarray) -> SequentialDispatchEnv:
@@ -143,15 +148,18 @@ class _Expert:
         self.policy.futures = np.asarray(day, dtype=np.int64)[None]
         self.policy.reset(placement)
 
-    def act(self, t: int, location: np.ndarray, battery_kwh: np.ndarray, demand_t: np.ndarray) -> np.ndarray:
+    def act(self, t: int, location: np.ndarray, battery_kwh: np.ndarray,
+            demand_t: np.ndarray) -> np.ndarray:
         a = self.policy.act(t, location, battery_kwh, demand_t)
         if self.policy.status != "ok":
-            raise RuntimeError(f"{METHOD}: the expert's solve at step {t} ended {self.policy.status}")
+            raise RuntimeError(f"{METHOD}: the expert's solve at step {t} ended "
+                               f"{self.policy.status}")
         return a
 
 
 def _label_day(mean: Instance, view: SequentialDispatchEnv, expert: _Expert, day: np.ndarray,
-               placement: np.ndarray, learner: AgentPolicy | None) -> tuple[list[np.ndarray], list[int], float]:
+               placement: np.ndarray,
+               learner: AgentPolicy | None) -> tuple[list[np.ndarray], list[int], float]:
     """Play ``day`` (the learner's actions, or the expert's when ``learner`` is None) and
     label every aircraft's decision of every step with the expert's action from the state
     reached. Returns (observations, labels, the day's profit)."""
@@ -172,7 +180,8 @@ def _label_day(mean: Instance, view: SequentialDispatchEnv, expert: _Expert, day
             mask = core.mask(i)
             a = int(target[i])
             if not mask[a]:
-                raise RuntimeError(f"{METHOD}: the expert's action {a} of aircraft {i} at step {t} is masked")
+                raise RuntimeError(f"{METHOD}: the expert's action {a} of aircraft {i} at step "
+                                   f"{t} is masked")
             obs.append(core.observe(i, mask))
             labels.append(a)
             core.decide(a)
@@ -230,7 +239,8 @@ class _Net:
         from torch import nn
 
         lin = [m for m in self.model if isinstance(m, nn.Linear)]
-        return NumpyQ([m.weight.detach().numpy().copy() for m in lin], [m.bias.detach().numpy().copy() for m in lin],
+        return NumpyQ([m.weight.detach().numpy().copy() for m in lin],
+                      [m.bias.detach().numpy().copy() for m in lin],
                       n=self.n_actions, masked=True, dueling=False)
 
 
@@ -239,9 +249,10 @@ def _mean_online(mean: Instance, q: NumpyQ, placement: np.ndarray, days: list[In
     return float(np.mean([run_online(day, policy, placement).profit for day in days]))
 
 
-def train_imitation(mean: Instance, seed: int, placement: np.ndarray, out_dir: str | Path | None = None, *,
-                    settings: ImitationSettings | None = None, demand: DemandModel | None = None,
-                    scenario_seed: int = 0, exclude: np.ndarray | None = None, threads: int = 1) -> ImitationRun:
+def train_imitation(mean: Instance, seed: int, placement: np.ndarray,
+                    out_dir: str | Path | None = None, *, settings: ImitationSettings | None = None,
+                    demand: DemandModel | None = None, scenario_seed: int = 0,
+                    exclude: np.ndarray | None = None, threads: int = 1) -> ImitationRun:
     """Train ``ma_dagger`` on the case whose mean instance is ``mean`` (module docstring)
     from ``placement``; ``exclude``: the possible test days (S, T, M+1, M+1), never trained
     on. Writes the run's files into ``out_dir`` when given."""
@@ -252,7 +263,8 @@ def train_imitation(mean: Instance, seed: int, placement: np.ndarray, out_dir: s
     demand = demand or DemandModel()
     placement = np.asarray(placement, dtype=np.int64)
     mean.check_placement(placement)
-    held_out, stream = stochastic_days(mean, demand, scenario_seed, seed, settings.eval_days, exclude)
+    held_out, stream = stochastic_days(mean, demand, scenario_seed, seed, settings.eval_days,
+                                       exclude)
     eval_insts = [scenario_instance(mean, d, k) for k, d in enumerate(held_out)]
     view = _view(mean, placement)
     expert = _Expert(mean, settings.time_limit_s)
@@ -276,12 +288,14 @@ def train_imitation(mean: Instance, seed: int, placement: np.ndarray, out_dir: s
         q = net.numpy()
         score = _mean_online(mean, q, placement, eval_insts)
         t3 = time.process_time()
-        run.rounds.append({"round": r, "states": len(y), "played_by": "expert" if learner is None else "network",
-                           "played_profit": float(np.mean(profits)), "loss": loss, "eval_profit": score,
-                           "solve_seconds": t1 - t0, "fit_seconds": t2 - t1, "eval_seconds": t3 - t2})
+        run.rounds.append({"round": r, "states": len(y),
+                           "played_by": "expert" if learner is None else "network",
+                           "played_profit": float(np.mean(profits)), "loss": loss,
+                           "eval_profit": score, "solve_seconds": t1 - t0, "fit_seconds": t2 - t1,
+                           "eval_seconds": t3 - t2})
         log.info("%s %s round %d: %d labelled states, played $%.2f, held-out $%.2f, loss %.4f "
-                 "(%.1f s solving, %.1f s fitting)", METHOD, mean.case, r, len(y), np.mean(profits), score, loss,
-                 t1 - t0, t2 - t1)
+                 "(%.1f s solving, %.1f s fitting)", METHOD, mean.case, r, len(y), np.mean(profits),
+                 score, loss, t1 - t0, t2 - t1)
         if score > best:
             best, run.q, run.best_round = score, q, r
         learner = imitation_policy(mean, q, placement)
@@ -290,13 +304,16 @@ def train_imitation(mean: Instance, seed: int, placement: np.ndarray, out_dir: s
     return run
 
 
-def _write(run: ImitationRun, mean: Instance, out_dir: str | Path, demand: DemandModel, scenario_seed: int) -> None:
+def _write(run: ImitationRun, mean: Instance, out_dir: str | Path, demand: DemandModel,
+           scenario_seed: int) -> None:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     run.q.save(out / Q_FILE)
-    record = {"method": METHOD, "case": mean.case, "seed": run.seed, "settings": asdict(run.settings),
-              "demand": asdict(demand), "scenario_seed": int(scenario_seed), "placement": run.placement.tolist(),
-              "best_round": run.best_round, "train_seconds": round(run.train_seconds, 3), "rounds": run.rounds}
+    record = {"method": METHOD, "case": mean.case, "seed": run.seed,
+              "settings": asdict(run.settings), "demand": asdict(demand),
+              "scenario_seed": int(scenario_seed), "placement": run.placement.tolist(),
+              "best_round": run.best_round, "train_seconds": round(run.train_seconds, 3),
+              "rounds": run.rounds}
     (out / RECORD_FILE).write_text(json.dumps(record, indent=1) + "\n")
 
 
@@ -308,8 +325,9 @@ def load_imitation(run_dir: str | Path, mean: Instance) -> ImitationRun:
     q = NumpyQ.load(run_dir / Q_FILE)
     n_obs = _view(mean, placement).observation_space.shape[0]
     if q.n_inputs != n_obs or q.n != mean.M + 1 or not q.masked:
-        raise ValueError(f"{run_dir / Q_FILE}: a network of {q.n_inputs} inputs and {q.n} actions does not fit "
-                         f"{mean.case} ({n_obs} inputs, {mean.M + 1} actions, masked)")
-    return ImitationRun(q=q, settings=ImitationSettings.from_dict(record["settings"]), seed=int(record["seed"]),
-                        placement=placement, rounds=list(record.get("rounds", [])),
+        raise ValueError(f"{run_dir / Q_FILE}: a network of {q.n_inputs} inputs and {q.n} actions "
+                         f"does not fit {mean.case} ({n_obs} inputs, {mean.M + 1} actions, masked)")
+    return ImitationRun(q=q, settings=ImitationSettings.from_dict(record["settings"]),
+                        seed=int(record["seed"]), placement=placement,
+                        rounds=list(record.get("rounds", [])),
                         best_round=int(record.get("best_round", 0)))

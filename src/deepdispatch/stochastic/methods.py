@@ -141,7 +141,8 @@ def load_training(method: str, run_dir: str | Path, mean: Instance) -> TrainingR
 
         return load_imitation(run_dir, mean)
     if method not in TRAINED_METHODS:
-        raise ValueError(f"{method} is not a trained method; expected one of {list(TRAINED_METHODS)}")
+        raise ValueError(f"{method} is not a trained method; expected one of "
+                         f"{list(TRAINED_METHODS)}")
     run = load_run(run_dir, mean)
     if run.stochastic != (method == "ma_dqn_stoch"):
         kind = "sampled days" if run.stochastic else "the mean day"
@@ -169,7 +170,8 @@ def make_policy(method: str, mean: Instance, *, opt_actions: np.ndarray | None =
         if method == "mpc_tuned":
             from deepdispatch.stochastic.mpc import TunedMPCPolicy
 
-            return TunedMPCPolicy(mean, run.scale, time_limit_s=time_limit_s, threads=threads, seed=solver_seed)
+            return TunedMPCPolicy(mean, run.scale, time_limit_s=time_limit_s, threads=threads,
+                                  seed=solver_seed)
         if method == "ma_dagger":
             from deepdispatch.stochastic.imitation import imitation_policy
 
@@ -188,7 +190,8 @@ def make_policy(method: str, mean: Instance, *, opt_actions: np.ndarray | None =
     if method == "mpc_saa":
         if futures is None:
             raise ValueError("mpc_saa needs its sampled futures")
-        return SAAPolicy(mean, futures, time_limit_s=time_limit_s, threads=threads, seed=solver_seed)
+        return SAAPolicy(mean, futures, time_limit_s=time_limit_s, threads=threads,
+                         seed=solver_seed)
     raise ValueError(f"unknown online method {method!r}; expected one of {list(ONLINE_METHODS)}")
 
 
@@ -204,7 +207,8 @@ def hindsight_day(resolver: FlowResolver, day: Instance, placement: np.ndarray, 
     sol = resolver.solve(0, past, day.demand[0], np.asarray(day.demand)[None])
     if sol.flow is None:
         raise RuntimeError(f"{day.source}: hindsight found no plan ({sol.status})")
-    _, actions = decompose(day, g, sol.flow, placement=placement)  # the placement's own aircraft numbers
+    # the placement's own aircraft numbers
+    _, actions = decompose(day, g, sol.flow, placement=placement)
     traj = simulate(day, placement, actions)
     if abs(traj.total_profit - sol.objective) >= ABS_GAP_TOL:
         raise RuntimeError(f"{day.source}: hindsight plan replays to {traj.total_profit:.6f}, "
@@ -240,7 +244,8 @@ def run_method(method: str, mean: Instance, scenarios: Scenarios, placement: np.
             out.append(hindsight_day(resolver, day, placement, s))
     else:
         dispatcher = make_policy(method, mean, opt_actions=opt_actions, futures=futures,
-                                 time_limit_s=time_limit_s, threads=threads, run=run, policy=policy, seed=seed)
+                                 time_limit_s=time_limit_s, threads=threads, run=run, policy=policy,
+                                 seed=seed)
         resolver = getattr(dispatcher, "resolver", None)  # the rolling-horizon model, if any
         for s, day in enumerate(days):
             r = run_online(day, dispatcher, placement)
@@ -260,16 +265,19 @@ def run_method(method: str, mean: Instance, scenarios: Scenarios, placement: np.
 
 
 def hindsight_rows(mean: Instance, scenarios: Scenarios, placement: np.ndarray, *,
-                   demand: DemandModel | None = None, time_limit_s: float = DEFAULTS["time_limit_s"],
+                   demand: DemandModel | None = None,
+                   time_limit_s: float = DEFAULTS["time_limit_s"],
                    threads: int = 1) -> pd.DataFrame:
     """The hindsight bound's rows on every day of ``scenarios`` (each day solved exactly
     from ``placement``): the reference of a method's % of hindsight."""
-    results = run_method("hindsight", mean, scenarios, placement, time_limit_s=time_limit_s, threads=threads)
+    results = run_method("hindsight", mean, scenarios, placement, time_limit_s=time_limit_s,
+                         threads=threads)
     return day_rows(mean, "hindsight", None, results, demand=(demand or DemandModel()).label())
 
 
 # --------------------------------------------------------------------------- plan files
-def day_plan_frame(days: Sequence[Instance], results: Sequence[DayResult], first: int = 0) -> pd.DataFrame:
+def day_plan_frame(days: Sequence[Instance], results: Sequence[DayResult],
+                   first: int = 0) -> pd.DataFrame:
     """All days' plans: ``scenario`` (``first`` + the day's position) then the plan
     columns of SPEC section 8."""
     frames = []
@@ -298,17 +306,21 @@ def read_day_plans(path: str | Path) -> dict[int, pd.DataFrame]:
     """A stochastic plan file split by scenario (each frame checked on replay)."""
     df = pd.read_csv(path)
     if "scenario" not in df.columns:
-        raise ValueError(f"{path}: column 'scenario' missing (docs/spec.md section 9 stochastic plan)")
-    return {int(s): g.drop(columns="scenario").reset_index(drop=True) for s, g in df.groupby("scenario")}
+        raise ValueError(f"{path}: column 'scenario' missing "
+                         "(docs/spec.md section 9 stochastic plan)")
+    return {int(s): g.drop(columns="scenario").reset_index(drop=True)
+            for s, g in df.groupby("scenario")}
 
 
-def replay_day_plans(path: str | Path, days: Sequence[Instance], first: int = 0) -> dict[int, ReplayReport]:
+def replay_day_plans(path: str | Path, days: Sequence[Instance],
+                     first: int = 0) -> dict[int, ReplayReport]:
     """Replay every day's rows of a stochastic plan file on that day's instance (the file
     checked once, :func:`deepdispatch.plans.replay_plans`): scenario ``first + i`` on
     ``days[i]``; the reports are keyed by scenario number."""
     df = pd.read_csv(path)
     if "scenario" not in df.columns:
-        raise ValueError(f"{path}: column 'scenario' missing (docs/spec.md section 9 stochastic plan)")
+        raise ValueError(f"{path}: column 'scenario' missing "
+                         "(docs/spec.md section 9 stochastic plan)")
     if first:
         df["scenario"] = pd.to_numeric(df["scenario"], errors="coerce") - int(first)
     return {int(first) + s: r for s, r in replay_plans(days, df, "scenario", str(path)).items()}
@@ -320,9 +332,10 @@ def day_rows(mean: Instance, method: str, seed: int | None, results: Sequence[Da
     (the longest decision of the day), ``steps`` (T) and ``demand`` (the label of the
     days' demand model, :meth:`DemandModel.label`); scenario numbers from ``first``."""
     rows = [{
-        "case": mean.case, "M": mean.M, "N": mean.N, "block": mean.block, "method": method, "seed": seed,
-        "scenario": int(first) + r.scenario, "profit": round(r.profit, 6), "online_seconds": round(r.online_seconds, 6),
-        "status": r.status, "max_step_seconds": round(float(np.max(r.step_seconds)), 6),
+        "case": mean.case, "M": mean.M, "N": mean.N, "block": mean.block, "method": method,
+        "seed": seed, "scenario": int(first) + r.scenario, "profit": round(r.profit, 6),
+        "online_seconds": round(r.online_seconds, 6), "status": r.status,
+        "max_step_seconds": round(float(np.max(r.step_seconds)), 6),
         "steps": int(r.step_seconds.size), "demand": demand,
     } for r in results]
     df = pd.DataFrame(rows, columns=[*STOCHASTIC_COLUMNS, "max_step_seconds", "steps", "demand"])
@@ -339,16 +352,20 @@ def score_settings(run: dict, mean: Instance) -> dict:
     out["seed"] = run.get("seed")
     out["demand"] = DemandModel.from_dict(dict(run["demand"]))
     if "exclude_test_days" in run:
-        out["exclude"] = possible_test_days(mean, out["demand"], run["scenario_seed"], run["exclude_test_days"])
+        out["exclude"] = possible_test_days(mean, out["demand"], run["scenario_seed"],
+                                            run["exclude_test_days"])
     return out
 
 
-def score_method(method: str, mean: Instance, scenarios: Scenarios, placement: np.ndarray, out_plan: str | Path,
+def score_method(method: str, mean: Instance, scenarios: Scenarios, placement: np.ndarray,
+                 out_plan: str | Path,
                  *, opt_actions: np.ndarray | None = None, seed: int | None = None,
                  demand: DemandModel | None = None, scenario_seed: int = DEFAULTS["seed"],
-                 futures: int = DEFAULTS["mpc_saa"]["futures"], time_limit_s: float = DEFAULTS["time_limit_s"],
+                 futures: int = DEFAULTS["mpc_saa"]["futures"],
+                 time_limit_s: float = DEFAULTS["time_limit_s"],
                  threads: int = 1, run_dir: str | Path | None = None, first: int = 0,
-                 exclude: np.ndarray | None = None, policy: str | None = None, log=None) -> pd.DataFrame:
+                 exclude: np.ndarray | None = None, policy: str | None = None,
+                 log=None) -> pd.DataFrame:
     """Run ``method`` on every day, write its plan file, replay it, return its rows.
 
     The days are numbered from ``first`` in the plan file and the rows (days ``first``..
@@ -377,13 +394,16 @@ def score_method(method: str, mean: Instance, scenarios: Scenarios, placement: n
                           exclude=scenarios.demand if exclude is None else exclude)
     days = [scenario_instance(mean, scenarios.demand[s], s) for s in range(len(scenarios))]
     results = run_method(method, mean, scenarios, placement, opt_actions=opt_actions, futures=fut,
-                         time_limit_s=time_limit_s, threads=threads, days=days, run=run, policy=policy,
-                         seed=seed, log=log)
+                         time_limit_s=time_limit_s, threads=threads, days=days, run=run,
+                         policy=policy, seed=seed, log=log)
     write_day_plans(out_plan, days, results, first)
     reports = replay_day_plans(out_plan, days, first)
-    bad = [s for s, r in reports.items() if not r.ok or abs(r.profit - results[s - int(first)].profit) >= 0.005]
+    bad = [s for s, r in reports.items()
+           if not r.ok or abs(r.profit - results[s - int(first)].profit) >= 0.005]
     if bad or len(reports) != len(results):
         s = bad[0] if bad else None
-        detail = reports[s].summary() if s is not None else f"{len(reports)} of {len(results)} days written"
+        detail = (reports[s].summary()
+                  if s is not None else f"{len(reports)} of {len(results)} days written")
         raise RuntimeError(f"{out_plan}: {method} plan of scenario {s} does not replay:\n{detail}")
-    return day_rows(mean, method, seed, results, demand=(demand or DemandModel()).label(), first=first)
+    return day_rows(mean, method, seed, results, demand=(demand or DemandModel()).label(),
+                    first=first)

@@ -53,7 +53,8 @@ class _RollingPolicy:
         self.status = "ok"
         self._past = np.zeros(self.resolver.graph.n_arcs, dtype=np.int64)
         np.add.at(self._past, self.resolver.source_arcs(placement), 1)
-        self._prev = self.resolver.nodes_of(0, placement, np.full(len(placement), self.resolver.mean.battery_kwh))
+        self._prev = self.resolver.nodes_of(0, placement,
+                                            np.full(len(placement), self.resolver.mean.battery_kwh))
         self._t = 0
 
     def act(self, t, location, battery_kwh, demand_t):
@@ -74,20 +75,23 @@ class _RollingPolicy:
 class MPCPolicy(_RollingPolicy):
     """``mpc``: exact re-optimisation of the remaining steps, mean demand after step t."""
 
-    def __init__(self, mean: Instance, *, time_limit_s: float = 60.0, threads: int = 1, seed: int = 0):
-        super().__init__(FlowResolver(mean, 1, time_limit_s=time_limit_s, threads=threads, seed=seed), None)
+    def __init__(self, mean: Instance, *, time_limit_s: float = 60.0, threads: int = 1,
+                 seed: int = 0):
+        super().__init__(FlowResolver(mean, 1, time_limit_s=time_limit_s, threads=threads,
+                                      seed=seed), None)
 
 
 class TunedMPCPolicy(_RollingPolicy):
     """``mpc_tuned``: :class:`MPCPolicy` planning against ``scale`` x the mean demand after
     step t (step t's realized demand as it is)."""
 
-    def __init__(self, mean: Instance, scale: float, *, time_limit_s: float = 60.0, threads: int = 1,
-                 seed: int = 0, resolver: FlowResolver | None = None):
+    def __init__(self, mean: Instance, scale: float, *, time_limit_s: float = 60.0,
+                 threads: int = 1, seed: int = 0, resolver: FlowResolver | None = None):
         if not float(scale) > 0:
             raise ValueError(f"mpc_tuned: the forecast scale must be > 0, got {scale}")
         self.scale = float(scale)
-        resolver = resolver or FlowResolver(mean, 1, time_limit_s=time_limit_s, threads=threads, seed=seed)
+        resolver = resolver or FlowResolver(mean, 1, time_limit_s=time_limit_s, threads=threads,
+                                            seed=seed)
         super().__init__(resolver, (self.scale * np.asarray(mean.demand, dtype=float))[None])
 
 
@@ -98,6 +102,6 @@ class SAAPolicy(_RollingPolicy):
     def __init__(self, mean: Instance, futures: np.ndarray, *, time_limit_s: float = 60.0,
                  threads: int = 1, seed: int = 0):
         futures = np.asarray(futures, dtype=np.int64)
-        super().__init__(FlowResolver(mean, futures.shape[0], time_limit_s=time_limit_s, threads=threads,
-                                      seed=seed), futures)
+        super().__init__(FlowResolver(mean, futures.shape[0], time_limit_s=time_limit_s,
+                                      threads=threads, seed=seed), futures)
 

@@ -19,13 +19,16 @@ from deepdispatch.policy import policy_source
 from deepdispatch.stochastic.defaults import SEEDED_METHODS, TRAINED_METHODS
 from deepdispatch.stochastic.scenarios import DemandModel
 
-__all__ = ["RUN_PATTERN", "run_pattern", "with_user_methods", "policy_files", "STAGE_TRAIN_DIR", "STOCH_TRAIN_DIR", "train_dir", "PILOT_PREFIX", "stage_cases", "saa_cases", "stoch_train_cases", "method_cases",
-           "sweep_cases", "sweep_demands", "run_seeds", "run_files", "trained_run_files", "training_records", "stoch_train_hyper",
-           "run_params", "run_minutes"]
+__all__ = ["RUN_PATTERN", "run_pattern", "with_user_methods", "policy_files", "STAGE_TRAIN_DIR",
+           "STOCH_TRAIN_DIR", "train_dir", "PILOT_PREFIX", "stage_cases", "saa_cases",
+           "stoch_train_cases", "method_cases", "sweep_cases", "sweep_demands", "run_seeds",
+           "run_files", "trained_run_files", "training_records", "stoch_train_hyper", "run_params",
+           "run_minutes"]
 
 # Methods that solve the flow model on each day (and so run under the stage's time limit):
 # the re-optimising methods and the hindsight bound.
-_SOLVING = (*registry.names("stochastic", family="online_optimiser"), *registry.names("stochastic", online=False))
+_SOLVING = (*registry.names("stochastic", family="online_optimiser"),
+            *registry.names("stochastic", online=False))
 
 
 
@@ -35,10 +38,13 @@ def _pattern(plain: Sequence[str], seeded: Sequence[str]) -> str:
 
 
 # the {run} wildcard of the stage's own methods
-RUN_PATTERN = _pattern(registry.names("stochastic", seeded=False), registry.names("stochastic", seeded=True))
-STAGE_TRAIN_DIR = "results/stochastic/train/{method}/seed{seed}/{case}"  # the stage's own training runs
+RUN_PATTERN = _pattern(registry.names("stochastic", seeded=False),
+                       registry.names("stochastic", seeded=True))
+# the stage's own training runs
+STAGE_TRAIN_DIR = "results/stochastic/train/{method}/seed{seed}/{case}"
 STOCH_TRAIN_DIR = STAGE_TRAIN_DIR.replace("{method}", "ma_dqn_stoch")  # ma_dqn_stoch's runs
-PILOT_PREFIX = "results/stochastic/pilot"  # every run on the pilot's days (deepdispatch.stochastic.precision)
+# every run on the pilot's days (deepdispatch.stochastic.precision)
+PILOT_PREFIX = "results/stochastic/pilot"
 
 
 def with_user_methods(stoch: dict[str, Any], custom: dict[str, Any]) -> dict[str, Any]:
@@ -54,8 +60,10 @@ def run_pattern(stoch: dict[str, Any]) -> str:
     """The ``{run}`` wildcard's pattern: :data:`RUN_PATTERN` and the stage's user methods
     (:func:`with_user_methods`), each as its name or, seeded, ``name/seed{s}``."""
     users = stoch.get("custom") or {}
-    plain = [*registry.names("stochastic", seeded=False), *(n for n, u in users.items() if not u["seeded"])]
-    seeded = [*registry.names("stochastic", seeded=True), *(n for n, u in users.items() if u["seeded"])]
+    plain = [*registry.names("stochastic", seeded=False),
+             *(n for n, u in users.items() if not u["seeded"])]
+    seeded = [*registry.names("stochastic", seeded=True),
+              *(n for n, u in users.items() if u["seeded"])]
     return _pattern(plain, seeded)
 
 
@@ -132,7 +140,8 @@ def run_files(stoch: dict[str, Any], kind: str, cases: Sequence[str], trained_se
     out = []
     for m in stoch["methods"]:
         for c in method_cases(stoch, m, cases):
-            runs = [f"{m}/seed{s}" for s in run_seeds(stoch, m, trained_seeds)] if _seeded(stoch, m) else [m]
+            runs = ([f"{m}/seed{s}" for s in run_seeds(stoch, m, trained_seeds)]
+                    if _seeded(stoch, m) else [m])
             out += [f"{prefix}/{kind}/{r}/{c}.csv" for r in runs]
     return out
 
@@ -167,7 +176,8 @@ def training_records(stoch: dict[str, Any], cases: Sequence[str], trained_seeds:
         if m not in TRAINED_METHODS:
             continue
         for c in method_cases(stoch, m, cases):
-            out += [(m, s, c, trained_run_files(f"{m}/seed{s}", c)[-1]) for s in run_seeds(stoch, m, trained_seeds)]
+            out += [(m, s, c, trained_run_files(f"{m}/seed{s}", c)[-1])
+                    for s in run_seeds(stoch, m, trained_seeds)]
     return out
 
 
@@ -177,7 +187,8 @@ def stoch_train_hyper(stoch: dict[str, Any], train_cfg: dict[str, Any]) -> dict[
     is a ValueError naming it)."""
     from deepdispatch.agents.profiles import resolve_hyper, with_overrides
 
-    hyper = with_overrides(resolve_hyper(train_cfg, "ma_dqn"), dict(stoch["ma_dqn_stoch"]["overrides"]),
+    hyper = with_overrides(resolve_hyper(train_cfg, "ma_dqn"),
+                           dict(stoch["ma_dqn_stoch"]["overrides"]),
                            where="stochastic.ma_dqn_stoch.overrides")
     return dataclasses.asdict(hyper)
 
@@ -187,7 +198,8 @@ def _split_run(run: str) -> tuple[str, int | None]:
     return method, (int(rest[0][len("seed"):]) if rest else None)
 
 
-def run_params(stoch: dict[str, Any], run: str, case: str, demand: str | None = None) -> dict[str, Any]:
+def run_params(stoch: dict[str, Any], run: str, case: str,
+               demand: str | None = None) -> dict[str, Any]:
     """The ``stochastic_method`` script's settings of one run; ``demand``: a sweep label
     (None: the main run's model). Only what the method uses, so that a rule reruns when,
     and only when, its own settings change (mpc_saa's K does not rerun mpc)."""

@@ -20,8 +20,8 @@ methods have run, so each case is sampled in two stages (Stein, 1945):
 Stein's rule fixes ``n`` from the pilot's ``s``: the interval over all ``n`` days that
 the summary reports has a half-width near ``halfwidth``, a little above or below it as
 the spread of the later days differs from the pilot's (at 100 pilot days and Stein's
-``s`` as is, 5 of 183 (case, method) pairs ended up to 0.07 points over +-1, measured at a4d0cc2). With
-``assurance`` (stochastic.precision.assurance) ``s`` is replaced by its one-sided
+``s`` as is, 5 of 183 (case, method) pairs ended up to 0.07 points over +-1, measured at a4d0cc2).
+With ``assurance`` (stochastic.precision.assurance) ``s`` is replaced by its one-sided
 upper confidence limit at that level, ``s sqrt((n0 - 1) / chi2(1 - assurance, n0 - 1))``
 (Browne, 1995, Statistics in Medicine 14:1933-1940: the pilot's ``s`` underestimates
 the spread about half the time, and then the final interval is wider than planned), so
@@ -103,13 +103,14 @@ def stein_days(pilot: pd.DataFrame, halfwidth: float | None, max_days: int,
         elif not math.isfinite(h0):
             need = int(max_days)
         else:  # Stein: (t s / d)^2 days with a positive hindsight, scaled to all days
-            need_valid = math.ceil(valid * (h0 / halfwidth) ** 2 * sd_inflation(valid, assurance) - 1e-9)
+            need_valid = math.ceil(valid * (h0 / halfwidth) ** 2 * sd_inflation(valid, assurance)
+                                   - 1e-9)
             need = math.ceil(need_valid * n0 / valid - 1e-9)
         methods[str(r["method"])] = {"pilot_halfwidth": h0, "days_needed": int(need)}
     wanted = max([n0, *(m["days_needed"] for m in methods.values())])
     return {"case": str(cases[0]), "pilot_days": n0, "days": int(min(wanted, int(max_days))),
-            "halfwidth": halfwidth, "assurance": assurance, "max_days": int(max_days), "capped": bool(wanted > int(max_days)),
-            "methods": methods}
+            "halfwidth": halfwidth, "assurance": assurance, "max_days": int(max_days),
+            "capped": bool(wanted > int(max_days)), "methods": methods}
 
 
 def extend_run(method: str, mean: Instance, test: Scenarios, pilot: Scenarios, *,

@@ -96,10 +96,12 @@ class DemandModel:
 
     def __post_init__(self) -> None:
         if self.distribution not in DISTRIBUTIONS:
-            raise ValueError(f"distribution must be one of {list(DISTRIBUTIONS)}, got {self.distribution!r}")
+            raise ValueError(f"distribution must be one of {list(DISTRIBUTIONS)}, got "
+                             f"{self.distribution!r}")
         if self.distribution == "negative_binomial":
             if self.dispersion is None or not float(self.dispersion) > 0:
-                raise ValueError(f"negative_binomial needs a dispersion k > 0, got {self.dispersion!r}")
+                raise ValueError("negative_binomial needs a dispersion k > 0, got "
+                                 f"{self.dispersion!r}")
         if not float(self.sigma) >= 0:
             raise ValueError(f"sigma must be >= 0, got {self.sigma!r}")
 
@@ -191,8 +193,8 @@ def training_days(inst: Instance, model: DemandModel, seed: int,
         else:
             skipped += 1
             if skipped >= MAX_SKIPS:
-                raise ScenarioError(f"{inst.case}: {MAX_SKIPS} training days in a row equal test days: "
-                                    "the demand leaves too few distinct days")
+                raise ScenarioError(f"{inst.case}: {MAX_SKIPS} training days in a row equal test "
+                                    "days: the demand leaves too few distinct days")
 
 
 # --------------------------------------------------------------------------- files
@@ -238,13 +240,15 @@ def _check_demand(inst: Instance, demand: np.ndarray) -> np.ndarray:
     if d.ndim == 3:
         d = d[None]
     if d.shape[1:] != (inst.T, inst.M + 1, inst.M + 1):
-        raise ScenarioError(f"demand must have shape (S, {inst.T}, {inst.M + 1}, {inst.M + 1}), got {d.shape}")
+        raise ScenarioError(f"demand must have shape (S, {inst.T}, {inst.M + 1}, {inst.M + 1}), "
+                            f"got {d.shape}")
     if not np.all(np.equal(np.mod(d, 1), 0)) or (d < 0).any():
         raise ScenarioError("demand must be integers >= 0")
     off = (d != 0) & ~inst.feasible[None, None]
     if off.any():
         s, t, j, k = (int(v) for v in np.argwhere(off)[0])
-        raise ScenarioError(f"scenario {s} step {t}: demand on ({j}, {k}), which is not a route of the instance")
+        raise ScenarioError(f"scenario {s} step {t}: demand on ({j}, {k}), which is not a route of "
+                            "the instance")
     return d.astype(np.int64)
 
 
@@ -272,7 +276,8 @@ def read_scenarios(path: str | Path, inst: Instance) -> Scenarios:
     except FileNotFoundError:
         raise ScenarioError(f"{src}: scenario file not found") from None
     except pd.errors.EmptyDataError:
-        raise ScenarioError(f"{src}: scenario file is empty (docs/spec.md section 9 scenario format)") from None
+        raise ScenarioError(f"{src}: scenario file is empty "
+                            "(docs/spec.md section 9 scenario format)") from None
     except (pd.errors.ParserError, UnicodeDecodeError) as exc:
         raise ScenarioError(f"{src}: not a readable CSV ({exc})") from None
     missing = [c for c in SCENARIO_COLUMNS if c not in df.columns]
@@ -356,7 +361,8 @@ def scenario_instance(inst: Instance, demand: np.ndarray, scenario: int | None =
     steps = []
     for t, step in enumerate(inst.data["steps"]):
         s = {k: v for k, v in step.items() if k != "demand"}
-        s["demand"] = [{"origin": j, "destination": k, "passengers": int(d[t, j, k])} for j, k in inst.routes]
+        s["demand"] = [{"origin": j, "destination": k, "passengers": int(d[t, j, k])}
+                       for j, k in inst.routes]
         steps.append(s)
     data["steps"] = steps
     what = "day" if scenario is None else f"scenario {scenario}"

@@ -82,10 +82,12 @@ def check_rows(df: pd.DataFrame, tol: float = ABS_GAP_TOL) -> None:
                             f"{bad['scenario'].tolist()[:10]} ({bad['status'].iloc[0]})")
         days = set(h["scenario"])
         hp = h.set_index("scenario")["profit"]
-        for (method, seed), r in g[g["method"] != "hindsight"].groupby(["method", "seed"], dropna=False, sort=False):
+        for (method, seed), r in g[g["method"] != "hindsight"].groupby(["method", "seed"],
+                                                                       dropna=False, sort=False):
             label = method if pd.isna(seed) else f"{method} seed {seed}"
             if set(r["scenario"]) != days or r["scenario"].duplicated().any():
-                problems.append(f"{case}: {label} covers scenarios {sorted(set(r['scenario']))[:10]}..., "
+                problems.append(f"{case}: {label} covers scenarios "
+                                f"{sorted(set(r['scenario']))[:10]}..., "
                                 f"hindsight {sorted(days)[:10]}...")
                 continue
             over = r["profit"].to_numpy() - hp.loc[r["scenario"]].to_numpy()
@@ -94,7 +96,8 @@ def check_rows(df: pd.DataFrame, tol: float = ABS_GAP_TOL) -> None:
                                 f"{int(r['scenario'].iloc[i])}, more than hindsight's "
                                 f"${hp.loc[r['scenario'].iloc[i]]:,.2f}")
     if problems:
-        raise StochasticCheckError("stochastic results break the hindsight bound:\n  " + "\n  ".join(problems))
+        raise StochasticCheckError("stochastic results break the hindsight bound:\n  "
+                                   + "\n  ".join(problems))
 
 
 def ci95(x: np.ndarray) -> tuple[float, float]:
@@ -124,27 +127,32 @@ def summary_frame(df: pd.DataFrame, reference: str = "mpc") -> pd.DataFrame:
             if h is not None:
                 hh = h.reindex(p.index).to_numpy()
                 ok = hh > 0
-                row["pct_hindsight_mean"], row["pct_hindsight_ci95"] = ci95(100 * p.to_numpy()[ok] / hh[ok])
+                row["pct_hindsight_mean"], row["pct_hindsight_ci95"] = ci95(
+                    100 * p.to_numpy()[ok] / hh[ok])
                 row["days_hindsight_zero"] = int((~ok).sum())
             if ref is not None:
                 row[f"diff_{reference}_mean"], row[f"diff_{reference}_ci95"] = ci95(
                     p.to_numpy() - ref.reindex(p.index).to_numpy())
             per_step = r["online_seconds"] / r["steps"] if "steps" in r else r["online_seconds"]
             row["decision_seconds_mean"] = float(per_step.mean())
-            row["decision_seconds_max"] = float(r["max_step_seconds"].max()) if "max_step_seconds" in r else np.nan
+            row["decision_seconds_max"] = (float(r["max_step_seconds"].max())
+                                           if "max_step_seconds" in r else np.nan)
             row["not_ok"] = int((~r["status"].isin(["ok", "optimal"])).sum())
             out.append(row)
     frame = pd.DataFrame(out)
     if frame.empty:
         return frame
-    frame = frame.iloc[np.lexsort((frame["method"].map(_method_rank), frame["block"].map(_block_rank),
+    frame = frame.iloc[np.lexsort((frame["method"].map(_method_rank),
+                                   frame["block"].map(_block_rank),
                                    frame["N"], frame["M"]))].reset_index(drop=True)
     means = [c for c in frame.columns if c.endswith("_mean") or c == "days"]
     allrows = frame.groupby("method", sort=False)[means].mean().reset_index()
     allrows["case"] = "all"
     allrows["cases"] = frame.groupby("method", sort=False)["case"].nunique().to_numpy()
-    allrows["decision_seconds_max"] = frame.groupby("method", sort=False)["decision_seconds_max"].max().to_numpy()
-    allrows = allrows.iloc[np.argsort(allrows["method"].map(_method_rank).to_numpy(), kind="stable")]
+    allrows["decision_seconds_max"] = (frame.groupby("method", sort=False)["decision_seconds_max"]
+                                       .max().to_numpy())
+    allrows = allrows.iloc[np.argsort(allrows["method"].map(_method_rank).to_numpy(),
+                                      kind="stable")]
     frame["cases"] = 1
     out = pd.concat([frame, allrows], ignore_index=True)
     # counts stay integers (empty where an `all` row has none), not floats like 3.0
@@ -169,8 +177,10 @@ def summary_table(frame: pd.DataFrame, reference: str = "mpc"):
         rows.append({
             "days": fmt_number(r.get("days"), 0),
             "profit ($)": _pm(r.get("profit_mean"), r.get("profit_ci95", np.nan), 0),
-            "% of hindsight": _pm(r.get("pct_hindsight_mean"), r.get("pct_hindsight_ci95", np.nan), 2),
-            f"vs {ref_label} ($)": _pm(r.get(f"diff_{reference}_mean"), r.get(f"diff_{reference}_ci95", np.nan), 0),
+            "% of hindsight": _pm(r.get("pct_hindsight_mean"),
+                                  r.get("pct_hindsight_ci95", np.nan), 2),
+            f"vs {ref_label} ($)": _pm(r.get(f"diff_{reference}_mean"),
+                                       r.get(f"diff_{reference}_ci95", np.nan), 0),
             "decision s/step": fmt_number(r.get("decision_seconds_mean"), 4),
             "max s/step": fmt_number(r.get("decision_seconds_max"), 4),
         })
@@ -178,14 +188,18 @@ def summary_table(frame: pd.DataFrame, reference: str = "mpc"):
     notes = [
         "Every method on the same sampled days (common random numbers), from the deterministic "
         "optimum's initial placement; hindsight = the exact optimum of each day (an upper bound).",
-        "% of hindsight: mean over days of 100 x profit / the day's hindsight profit (mean of ratios).",
-        f"vs {ref_label}: paired difference, mean over days of profit - {ref_label}'s profit on the same day.",
-        "\u00b1: half-width of the 95% Student-t interval over days. Decision s/step: mean wall time "
-        "of one step's decision (hindsight: its solve of the whole day, per step); max: the longest.",
+        "% of hindsight: mean over days of 100 x profit / the day's hindsight profit "
+        "(mean of ratios).",
+        f"vs {ref_label}: paired difference, mean over days of profit - {ref_label}'s profit on "
+        "the same day.",
+        "\u00b1: half-width of the 95% Student-t interval over days. Decision s/step: mean wall "
+        "time of one step's decision (hindsight: its solve of the whole day, per step); "
+        "max: the longest.",
         "Rows 'all': mean over the cases a method ran on of its per-case means (compare methods "
         "with the same number of cases).",
     ]
-    return Table(name="stochastic_summary", title="Online dispatch on sampled days: profit and % of the "
+    return Table(name="stochastic_summary",
+                 title="Online dispatch on sampled days: profit and % of the "
                  "hindsight optimum", data=frame, body=body, notes=notes)
 
 

@@ -54,8 +54,8 @@ from deepdispatch.stochastic.scenarios import (
     training_days,
 )
 
-__all__ = ["SEED_BLOCK", "STOCH_KEY", "TrainedRun", "load_run", "read_run_record", "training_case", "QNetworkPolicy",
-           "online_profit", "stochastic_days", "train_stochastic"]
+__all__ = ["SEED_BLOCK", "STOCH_KEY", "TrainedRun", "load_run", "read_run_record", "training_case",
+           "QNetworkPolicy", "online_profit", "stochastic_days", "train_stochastic"]
 
 if TYPE_CHECKING:
     from deepdispatch.agents.numpy_q import NumpyQ
@@ -98,8 +98,9 @@ def load_run(run_dir: str | Path, inst: Instance) -> TrainedRun:
     return TrainedRun(path=Path(run_dir), q=q, hyper=hyper, record=record, placement=placement)
 
 
-def training_case(instance_file: str | Path, plan_file: str | Path, demand: dict[str, Any], scenario_seed: int,
-                  max_days: int) -> tuple[Instance, np.ndarray, DemandModel, np.ndarray]:
+def training_case(instance_file: str | Path, plan_file: str | Path, demand: dict[str, Any],
+                  scenario_seed: int, max_days: int
+                  ) -> tuple[Instance, np.ndarray, DemandModel, np.ndarray]:
     """What every training rule of the stage starts from: the case's instance (the mean),
     the placement (the t = 0 locations of the optimiser's plan ``plan_file``), the days'
     demand model (``demand``: {distribution, dispersion, sigma}) and the possible test days
@@ -126,7 +127,8 @@ def read_run_record(run_dir: str | Path, method: str, mean: Instance, keys: tupl
         if key not in record:
             raise ValueError(f"{path}: key {key!r} missing (expected an {method} run)")
     if record["method"] != method or record["case"] != mean.case:
-        raise ValueError(f"{path}: a run of {record['method']} on {record['case']}, expected {method} on {mean.case}")
+        raise ValueError(f"{path}: a run of {record['method']} on {record['case']}, expected "
+                         f"{method} on {mean.case}")
     placement = np.asarray(record["placement"], dtype=np.int64)
     mean.check_placement(placement)
     return record, placement
@@ -145,28 +147,32 @@ class QNetworkPolicy(AgentPolicy):
 
     def __init__(self, mean: Instance, q, hyper: MAHyper, placement: np.ndarray):
         if not isinstance(hyper, MAHyper):
-            raise ValueError(f"QNetworkPolicy needs MA-DQN hyperparameters, got {type(hyper).__name__}")
+            raise ValueError("QNetworkPolicy needs MA-DQN hyperparameters, got "
+                             f"{type(hyper).__name__}")
         self.q = q
         env = SequentialDispatchEnv(mean, placement, hyper.reward, obs_mask=hyper.masking,
                                     obs_extra=hyper.obs_extra)
         super().__init__(q.act, env)
 
 
-def online_profit(q, hyper: MAHyper, mean: Instance, placement: np.ndarray, days: Sequence[Instance]) -> float:
+def online_profit(q, hyper: MAHyper, mean: Instance, placement: np.ndarray,
+                  days: Sequence[Instance]) -> float:
     """Mean profit ($) of the network's online policy over ``days`` (day instances) from
     ``placement``: what ``ma_dqn_stoch``'s keep-best ranks networks by."""
     policy = QNetworkPolicy(mean, q, hyper, placement)
     return float(np.mean([run_online(day, policy, placement).profit for day in days]))
 
 
-def stochastic_days(mean: Instance, demand: DemandModel, scenario_seed: int, run_seed: int, eval_days: int,
+def stochastic_days(mean: Instance, demand: DemandModel, scenario_seed: int, run_seed: int,
+                    eval_days: int,
                     exclude: np.ndarray | None = None) -> tuple[np.ndarray, Iterator[np.ndarray]]:
     """(evaluation days (K, T, M+1, M+1), the training episodes' days) of run seed
     ``run_seed`` (module docstring): training-stream days of ``scenario_seed`` from
     ``run_seed * SEED_BLOCK`` on, none equal to a day of ``exclude`` (the test days)."""
     if int(eval_days) < 1:
         raise ValueError(f"ma_dqn_stoch needs at least one evaluation day, got {eval_days}")
-    it = training_days(mean, demand, scenario_seed, exclude=exclude, first=int(run_seed) * SEED_BLOCK)
+    it = training_days(mean, demand, scenario_seed, exclude=exclude,
+                       first=int(run_seed) * SEED_BLOCK)
     held_out = np.stack([next(it) for _ in range(int(eval_days))])
     return held_out, it
 
@@ -200,13 +206,15 @@ def train_stochastic(mean: Instance, seed: int, out_dir: str | Path | None, hype
     res = train(mean, "ma_dqn", seed, out_dir, hyper, placement, profile=profile, threads=threads,
                 demand_sampler=sampler, score=score)
     record = {"demand": {"distribution": demand.distribution, "dispersion": demand.dispersion,
-                         "sigma": demand.sigma}, "label": demand.label(), "scenario_seed": int(scenario_seed),
-              "stream": "train", "first_day": int(seed) * SEED_BLOCK, "eval_days": int(eval_days),
-              "episode_days_drawn": drawn[0], "test_days_excluded": 0 if exclude is None else len(exclude),
+                         "sigma": demand.sigma}, "label": demand.label(),
+              "scenario_seed": int(scenario_seed), "stream": "train",
+              "first_day": int(seed) * SEED_BLOCK, "eval_days": int(eval_days),
+              "episode_days_drawn": drawn[0],
+              "test_days_excluded": 0 if exclude is None else len(exclude),
               "best_eval_profit": round(scores[0], 6)}
     res.hyper[STOCH_KEY] = record
     if out_dir is not None:
         (Path(out_dir) / "hyperparameters.json").write_text(json.dumps(res.hyper, indent=1) + "\n")
-    log.info("ma_dqn_stoch %s seed %d: %d training days drawn, kept network from episode %s", mean.case,
-             seed, drawn[0], res.best_episode)
+    log.info("ma_dqn_stoch %s seed %d: %d training days drawn, kept network from episode %s",
+             mean.case, seed, drawn[0], res.best_episode)
     return res

@@ -72,7 +72,8 @@ class TunedRun:
 
 
 def tune_forecast(mean: Instance, placement: np.ndarray, days: Sequence[Instance],
-                  scales: Sequence[float] = FORECAST_SCALES, *, time_limit_s: float = DEFAULTS["time_limit_s"],
+                  scales: Sequence[float] = FORECAST_SCALES, *,
+                  time_limit_s: float = DEFAULTS["time_limit_s"],
                   threads: int = 1, seed: int = 0) -> ForecastTuning:
     """The scale of ``scales`` whose :class:`~deepdispatch.stochastic.mpc.TunedMPCPolicy`
     earns most on average over ``days`` (training-day instances) from ``placement``; ties
@@ -98,9 +99,11 @@ def tune_forecast(mean: Instance, placement: np.ndarray, days: Sequence[Instance
                           tuple(day_profits))
 
 
-def train_forecast(mean: Instance, seed: int, placement: np.ndarray, out_dir: str | Path | None = None, *,
+def train_forecast(mean: Instance, seed: int, placement: np.ndarray,
+                   out_dir: str | Path | None = None, *,
                    days: int = DEFAULTS[METHOD]["days"], scales: Sequence[float] = FORECAST_SCALES,
-                   demand: DemandModel | None = None, scenario_seed: int = 0, exclude: np.ndarray | None = None,
+                   demand: DemandModel | None = None, scenario_seed: int = 0,
+                   exclude: np.ndarray | None = None,
                    time_limit_s: float = DEFAULTS["time_limit_s"]) -> TunedRun:
     """Learn ``mpc_tuned``'s scale for the case of ``mean`` and run seed ``seed`` on
     ``days`` of the seed's training days (none equal to a day of ``exclude``, the possible
@@ -109,10 +112,12 @@ def train_forecast(mean: Instance, seed: int, placement: np.ndarray, out_dir: st
     placement = np.asarray(placement, dtype=np.int64)
     mean.check_placement(placement)
     train, _ = stochastic_days(mean, demand, scenario_seed, seed, days, exclude)
-    tuning = tune_forecast(mean, placement, [scenario_instance(mean, d, k) for k, d in enumerate(train)],
+    tuning = tune_forecast(mean, placement,
+                           [scenario_instance(mean, d, k) for k, d in enumerate(train)],
                            scales, time_limit_s=time_limit_s)
     record = {"method": METHOD, "case": mean.case, "seed": int(seed), "scale": tuning.scale,
-              "tuning": asdict(tuning), "demand": asdict(demand), "scenario_seed": int(scenario_seed),
+              "tuning": asdict(tuning), "demand": asdict(demand),
+              "scenario_seed": int(scenario_seed),
               "placement": placement.tolist(), "train_seconds": round(tuning.seconds, 3)}
     if out_dir is not None:
         out = Path(out_dir)
@@ -126,5 +131,6 @@ def load_tuned(run_dir: str | Path, mean: Instance) -> TunedRun:
     file and the key when it is another method's or case's, or lacks a key."""
     record, placement = read_run_record(run_dir, METHOD, mean, ("scale",))
     if not float(record["scale"]) > 0:
-        raise ValueError(f"{Path(run_dir) / RECORD_FILE}: key 'scale' must be > 0, got {record['scale']}")
+        raise ValueError(f"{Path(run_dir) / RECORD_FILE}: key 'scale' must be > 0, got "
+                         f"{record['scale']}")
     return TunedRun(float(record["scale"]), int(record["seed"]), placement, record)
