@@ -13,7 +13,7 @@ Usage (from the repository, with its virtual environment for psutil and pandas):
 
     .venv/bin/python benchmarks/bench_default_run.py --dest /tmp/dd-run --out run.md
     .venv/bin/python benchmarks/bench_default_run.py --dest /tmp/dd-st --target stochastic  # one stage
-"""
+"""  # noqa: E501
 
 from __future__ import annotations
 
@@ -89,8 +89,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", help="Markdown report (default: DEST/default_run.md)")
     p.add_argument("--source", default=str(REPO), help="repository to clone (default: this one)")
     p.add_argument("--target", nargs="*", default=[],
-                   help="snakemake targets appended to the main command (default: none, the whole run), "
-                        "e.g. `stochastic` to time one stage as a new user would run it")
+                   help="snakemake targets appended to the main command (default: none, the whole "
+                        "run), e.g. `stochastic` to time one stage as a new user would run it")
     args = p.parse_args(argv)
     dest = Path(args.dest)
     if dest.exists():
@@ -106,8 +106,8 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.monotonic()
     env = {k: v for k, v in os.environ.items() if k not in ("VIRTUAL_ENV", "PYTHONPATH")}
     with open(log_path, "w") as log:
-        proc = subprocess.Popen(["bash", "-c", command], cwd=dest, stdout=log, stderr=subprocess.STDOUT,
-                                env=env)
+        proc = subprocess.Popen(["bash", "-c", command], cwd=dest, stdout=log,
+                                stderr=subprocess.STDOUT, env=env)
         mem = TreeMemory(proc.pid)
         mem.start()
         rc = proc.wait()
@@ -121,14 +121,18 @@ def main(argv: list[str] | None = None) -> int:
         "",
         f"- Command: `{command}`",
         f"- Started {started:%Y-%m-%d %H:%M} UTC on {platform.node()}: {os.cpu_count()} cores, "
-        f"{psutil.virtual_memory().total / gib:.1f} GiB of memory, Python {platform.python_version()}",
+        f"{psutil.virtual_memory().total / gib:.1f} GiB of memory, "
+        f"Python {platform.python_version()}",
         f"- Exit status {rc}; elapsed **{elapsed / 60:.1f} min** ({elapsed:,.0f} s)"
         + ("" if install is None else f", of which the install {install:,.0f} s"),
-        f"- Peak memory of the whole process tree (sampled each second): **{mem.peak_bytes / gib:.2f} GiB**",
+        "- Peak memory of the whole process tree (sampled each second): "
+        f"**{mem.peak_bytes / gib:.2f} GiB**",
         f"- Disk: the virtual environment {du_bytes(dest / '.venv') / gib:.2f} GiB, `results/` "
-        f"{du_bytes(dest / 'results') / gib:.2f} GiB, the whole clone {du_bytes(dest) / gib:.2f} GiB",
-        "- Produced by `benchmarks/bench_default_run.py`; the table by `benchmarks/summarise_run.py "
-        "results/benchmarks` (job times from Snakemake's `benchmark:` files)",
+        f"{du_bytes(dest / 'results') / gib:.2f} GiB, the whole clone "
+        f"{du_bytes(dest) / gib:.2f} GiB",
+        "- Produced by `benchmarks/bench_default_run.py`; the table by "
+        "`benchmarks/summarise_run.py results/benchmarks` (job times from Snakemake's "
+        "`benchmark:` files)",
         "",
     ]
     bench = dest / "results" / "benchmarks"

@@ -146,7 +146,8 @@ def collect(args: argparse.Namespace) -> None:
                          "cpu_seconds": float(evals["cpu_seconds"].iloc[-1]),
                          "train_seconds": record["train_seconds"]})
     if not rows:
-        raise SystemExit(f"{src}: no train/<method>/seed*/<case>/evaluations.csv for {args.methods}")
+        raise SystemExit(f"{src}: no train/<method>/seed*/<case>/evaluations.csv for "
+                         f"{args.methods}")
     out.mkdir(parents=True, exist_ok=True)
     pd.DataFrame(rows, columns=RUN_COLUMNS).to_csv(out / "runs.csv", index=False)
     print(f"{len(rows)} runs -> {out / 'runs.csv'}")
@@ -162,7 +163,8 @@ def every_outcome(evals: pd.DataFrame, every: int) -> tuple[float, float]:
     return float(evals.loc[kept, "value"].max()), skipped
 
 
-def stop_outcome(evals: pd.DataFrame, total: int, start: float, patience: int) -> tuple[float, float]:
+def stop_outcome(evals: pd.DataFrame, total: int, start: float,
+                 patience: int) -> tuple[float, float]:
     """(kept value, CPU seconds) of a run stopped by the rule: at the first evaluation at or
     past ``start`` x ``total`` timesteps after which the last ``patience`` evaluations have
     not beaten the best so far (strictly, by more than 1e-9, as keep-best compares). Without
@@ -217,7 +219,8 @@ def rules(args: argparse.Namespace) -> None:
                 "worst_case_mean_pct": 100 * per_case.max(), "worst_case": per_case.idxmax(),
                 "worst_run_pct": 100 * d["gap"].max(),
                 "runs_worse": int((d["gap"] > d["full_gap"] + 1e-12).sum()),
-                "cpu_s": d["cpu"].sum(), "cpu_kept_pct": 100 * d["cpu"].sum() / d["full_cpu"].sum()})
+                "cpu_s": d["cpu"].sum(),
+                "cpu_kept_pct": 100 * d["cpu"].sum() / d["full_cpu"].sum()})
     table = pd.DataFrame(out_rows).sort_values(["method", "cases"], kind="stable")
     with pd.option_context("display.width", 200, "display.max_rows", 500):
         print(table.to_string(index=False, float_format=lambda x: f"{x:.2f}"))
@@ -243,21 +246,24 @@ def main() -> None:
     sub = p.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run", help="full trainings with their evaluation traces")
     r.add_argument("instances", nargs="+", help="instance JSON files")
-    r.add_argument("--opt-dir", default="results/plans/opt", help="the optimum's plans (placement, profit)")
+    r.add_argument("--opt-dir", default="results/plans/opt",
+                   help="the optimum's plans (placement, profit)")
     r.add_argument("--methods", nargs="+", default=["ma_dqn"])
     r.add_argument("--sa-cases", nargs="+", default=["M3_N5_HDB", "M3_N5_MDB", "M3_N5_LDB"])
     r.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     r.add_argument("--profile", default="improved")
     r.add_argument("--config", nargs="+", help="config YAMLs merged on top of config/config.yaml")
     r.add_argument("--jobs", type=int, default=2)
-    r.add_argument("--out", required=True, help="folder of runs.csv and evals/ (runs there are kept)")
+    r.add_argument("--out", required=True,
+                   help="folder of runs.csv and evals/ (runs there are kept)")
     r.set_defaults(func=run)
     c = sub.add_parser("collect", help="the traces of a finished pipeline run's trainings")
     c.add_argument("results", help="the run's results/ folder")
     c.add_argument("--methods", nargs="+", default=["ma_dqn"])
     c.add_argument("--out", required=True, help="folder of runs.csv and evals/")
     c.set_defaults(func=collect)
-    q = sub.add_parser("rules", help="stopping and evaluation rules on the traces of `run` or `collect`")
+    q = sub.add_parser("rules",
+                       help="stopping and evaluation rules on the traces of `run` or `collect`")
     q.add_argument("dir")
     q.add_argument("--starts", nargs="*", type=float, default=[0.5, 0.6, 0.7])
     q.add_argument("--patience", nargs="*", type=int, default=[50, 100, 200, 400])

@@ -79,7 +79,8 @@ def main() -> None:
     print(f"dynamics.step: {bench_dynamics(inst, pl, args.seconds):,.0f} joint steps/s")
     small = synthetic_instance(3, 5, seed=0)
     joint = JointDispatchEnv(small, default_placement(small), "paper")
-    print(f"JointDispatchEnv M3 N5 (1024 actions): {bench_env(joint, args.seconds, batch=200):,.0f} joint steps/s")
+    print("JointDispatchEnv M3 N5 (1024 actions): "
+          f"{bench_env(joint, args.seconds, batch=200):,.0f} joint steps/s")
 
 
 if __name__ == "__main__":

@@ -61,9 +61,11 @@ def run_case(path: str, n_days: int, tune_days: int, settings: dict) -> pd.DataF
     bound = np.array([r.profit for r in run_method("hindsight", mean, Scenarios(test), placement)])
 
     tuning_days, _ = stochastic_days(mean, model, 0, 0, tune_days, exclude)
-    tuning = tune_forecast(mean, placement, [scenario_instance(mean, d, k) for k, d in enumerate(tuning_days)])
+    tuning = tune_forecast(mean, placement,
+                           [scenario_instance(mean, d, k) for k, d in enumerate(tuning_days)])
     t0 = time.process_time()
-    dagger = train_imitation(mean, 0, placement, settings=ImitationSettings(**settings), exclude=exclude)
+    dagger = train_imitation(mean, 0, placement, settings=ImitationSettings(**settings),
+                             exclude=exclude)
     dagger_cpu = time.process_time() - t0
     policies = {
         "mpc": (MPCPolicy(mean), 0.0, None),
@@ -74,9 +76,10 @@ def run_case(path: str, n_days: int, tune_days: int, settings: dict) -> pd.DataF
     for name, (policy, train_cpu, scale) in policies.items():
         for s, day in enumerate(days):
             r = run_online(day, policy, placement)
-            rows.append({"case": mean.case, "N": mean.N, "method": name, "scenario": s, "profit": r.profit,
-                         "hindsight": bound[s], "step_ms": 1000 * r.online_seconds / mean.T,
-                         "train_cpu_s": train_cpu, "scale": scale})
+            rows.append({"case": mean.case, "N": mean.N, "method": name, "scenario": s,
+                         "profit": r.profit, "hindsight": bound[s],
+                         "step_ms": 1000 * r.online_seconds / mean.T, "train_cpu_s": train_cpu,
+                         "scale": scale})
     print(f"{mean.case}: scale {tuning.scale} (profits {[round(p, 1) for p in tuning.profits]}), "
           f"dagger best round {dagger.best_round}, {dagger_cpu:.1f} s", flush=True)
     return pd.DataFrame(rows)
@@ -86,13 +89,15 @@ def summarise(days: pd.DataFrame) -> pd.DataFrame:
     out = []
     base = days[days.method == "mpc"].set_index(["case", "scenario"])["profit"]
     for (case, method), g in days.groupby(["case", "method"], sort=False):
-        d = g.set_index(["case", "scenario"])["profit"] - base.loc[g.set_index(["case", "scenario"]).index]
+        d = (g.set_index(["case", "scenario"])["profit"]
+             - base.loc[g.set_index(["case", "scenario"]).index])
         half = 1.96 * d.std(ddof=1) / np.sqrt(len(d)) if len(d) > 1 else float("nan")
         out.append({"case": case, "method": method, "days": len(g),
                     "pct_hindsight": 100 * (g.profit / g.hindsight).mean(),
                     "vs_mpc": d.mean(), "vs_mpc_ci95": half,
-                    "ahead_of_mpc": bool(d.mean() - half > 0), "behind_mpc": bool(d.mean() + half < 0),
-                    "step_ms": g.step_ms.mean(), "train_cpu_s": g.train_cpu_s.iloc[0], "scale": g.scale.iloc[0]})
+                    "ahead_of_mpc": bool(d.mean() - half > 0),
+                    "behind_mpc": bool(d.mean() + half < 0), "step_ms": g.step_ms.mean(),
+                    "train_cpu_s": g.train_cpu_s.iloc[0], "scale": g.scale.iloc[0]})
     return pd.DataFrame(out)
 
 
@@ -101,8 +106,10 @@ def main(argv=None) -> int:
     ap.add_argument("instances", nargs="+")
     ap.add_argument("--days", type=int, default=100, help="test days per case (the stage's pilot)")
     ap.add_argument("--tune-days", type=int, default=30, help="mpc_tuned's training days")
-    ap.add_argument("--dagger-days", type=int, default=30, help="ma_dagger's training days per round")
-    ap.add_argument("--dagger-rounds", type=int, default=4, help="ma_dagger's DAgger rounds after round 0")
+    ap.add_argument("--dagger-days", type=int, default=30,
+                    help="ma_dagger's training days per round")
+    ap.add_argument("--dagger-rounds", type=int, default=4,
+                    help="ma_dagger's DAgger rounds after round 0")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
@@ -111,7 +118,8 @@ def main(argv=None) -> int:
     settings = {"days": args.dagger_days, "rounds": args.dagger_rounds}
     with ProcessPoolExecutor(args.jobs) as pool:
         frames = list(pool.map(run_case, args.instances, [args.days] * len(args.instances),
-                               [args.tune_days] * len(args.instances), [settings] * len(args.instances)))
+                               [args.tune_days] * len(args.instances),
+                               [settings] * len(args.instances)))
     days = pd.concat(frames, ignore_index=True)
     days.to_csv(out / "days.csv", index=False)
     cases = summarise(days)

@@ -11,7 +11,7 @@ Usage::
 
     python benchmarks/bench_localsearch.py results/instances/{M3_N5_MDB,M4_N10_LDB,M5_N20_MDB}.json \\
         --evals 20000 --kick 2
-"""
+"""  # noqa: E501
 
 from __future__ import annotations
 
@@ -40,9 +40,9 @@ def main(argv: list[str] | None = None) -> int:
             r = improve_plan(inst, place, start, max_evals=args.evals, kick=kick, seed=0)
             sec = time.perf_counter() - t0
             digest = hashlib.md5(r.actions.tobytes()).hexdigest()[:10]
-            print(f"{inst.case} kick={kick} profit {r.start_profit:.2f} -> {r.profit:.2f} evals={r.evals} "
-                  f"moves={r.moves} kicks={r.kicks} seconds={sec:.2f} us_per_plan={1e6 * sec / max(r.evals, 1):.0f} "
-                  f"plan={digest}", flush=True)
+            print(f"{inst.case} kick={kick} profit {r.start_profit:.2f} -> {r.profit:.2f} "
+                  f"evals={r.evals} moves={r.moves} kicks={r.kicks} seconds={sec:.2f} "
+                  f"us_per_plan={1e6 * sec / max(r.evals, 1):.0f} plan={digest}", flush=True)
     return 0
 
 

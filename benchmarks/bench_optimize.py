@@ -22,7 +22,8 @@ from pathlib import Path
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("folder", nargs="?", default="results/instances")
-    p.add_argument("--synthetic", action="store_true", help="36 synthetic cases instead of a folder")
+    p.add_argument("--synthetic", action="store_true",
+                   help="36 synthetic cases instead of a folder")
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--time-limit", type=float, default=120.0, help="seconds per case")
     p.add_argument("--out", help="CSV to write the per-case table to")

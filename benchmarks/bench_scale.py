@@ -51,7 +51,8 @@ EXTRA = ["KHWD", "KSFO", "KSQL", "KPAO", "KCCR", "KLVK", "KNUQ", "KSJC", "KAPC",
          "K0Q3", "K0Q9", "KO69", "KO88", "KVCB"]  # nearest public airports to KOAK, by distance
 
 
-def scale_instance_dict(M: int, N: int, T: int = 48, seed: int = 0, demand_scale: float = 6.0) -> dict:
+def scale_instance_dict(M: int, N: int, T: int = 48, seed: int = 0,
+                        demand_scale: float = 6.0) -> dict:
     """A SPEC-8 instance dict on real airports with synthetic demand (see module doc)."""
     import airportsdata
     import pyproj
@@ -83,7 +84,8 @@ def scale_instance_dict(M: int, N: int, T: int = 48, seed: int = 0, demand_scale
         steps.append({
             "t": t, "start": f"{t // 2:02d}:{30 * (t % 2):02d}",
             "price_per_kwh": 0.45 if 16 <= hour < 21 else 0.25,
-            "demand": [{"origin": r["origin"], "destination": r["destination"], "passengers": int(d)}
+            "demand": [{"origin": r["origin"], "destination": r["destination"],
+                        "passengers": int(d)}
                        for r, d in zip(routes, dem, strict=True)],
         })
     return {
@@ -223,7 +225,8 @@ def main(argv: list[str] | None = None) -> int:
             continue
         for step in (float(v) for v in a.steps.split(",")):
             for rounding in ("up", "down"):
-                r = run_isolated(M, N, T, step, rounding, a.time_limit, a.max_arcs, a.lp_solver, start)
+                r = run_isolated(M, N, T, step, rounding, a.time_limit, a.max_arcs, a.lp_solver,
+                                 start)
                 rows.append(r)
                 print(r, flush=True)
     df = pd.DataFrame(rows)

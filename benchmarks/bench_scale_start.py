@@ -50,7 +50,8 @@ def run_case(case: str, starts: list[str], time_limit_s: float, rolling: dict) -
         row = {"case": case, "M": inst.M, "N": inst.N, "T": inst.T, "start": start,
                "start_profit": round(start_profit, 2), "start_seconds": round(start_s, 2),
                "status": res.status, "profit": round(profit, 2), "bound": round(res.bound, 2),
-               "bracket_pct": (round(100 * (res.bound - profit) / abs(res.bound), 4) + 0.0  # no -0.0
+               "bracket_pct": (round(100 * (res.bound - profit) / abs(res.bound), 4)
+                               + 0.0  # no -0.0
                                if not math.isnan(profit) else math.nan),
                "solve_seconds": round(res.solve_seconds, 2),
                "total_seconds": round(time.perf_counter() - t0, 2)}
@@ -61,7 +62,8 @@ def run_case(case: str, starts: list[str], time_limit_s: float, rolling: dict) -
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--cases", default=",".join(load_config(ROOT / "config/config.yaml")["scale"]["cases"]))
+    ap.add_argument("--cases",
+                    default=",".join(load_config(ROOT / "config/config.yaml")["scale"]["cases"]))
     ap.add_argument("--starts", default="none,greedy,rolling")
     ap.add_argument("--time-limit", type=float, default=120.0)
     ap.add_argument("--out", default=str(ROOT / "results/benchmarks/scale_start.csv"))

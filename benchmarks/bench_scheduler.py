@@ -32,15 +32,18 @@ rule sleep:
     shell: "sleep {sleep}; touch {{output}}"
 """
 
-PATCH = "from deepdispatch.snakemake_compat import single_reevaluation_timer\nsingle_reevaluation_timer()\n"
+PATCH = ("from deepdispatch.snakemake_compat import single_reevaluation_timer\n"
+         "single_reevaluation_timer()\n")
 
 
 def run(workdir: Path, jobs: int, sleep: float, patched: bool) -> dict:
     workdir.mkdir(parents=True)
-    (workdir / "Snakefile").write_text(SNAKEFILE.format(patch=PATCH if patched else "", jobs=jobs, sleep=sleep))
+    (workdir / "Snakefile").write_text(SNAKEFILE.format(patch=PATCH if patched else "", jobs=jobs,
+                                                        sleep=sleep))
     cmd = [sys.executable, "-m", "snakemake", "--cores", "2", "--quiet", "all"]
     t0 = time.perf_counter()
-    proc = subprocess.Popen(cmd, cwd=workdir, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(cmd, cwd=workdir, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            text=True)
     ps = psutil.Process(proc.pid)
     cpu, threads = 0.0, 0
     while proc.poll() is None:

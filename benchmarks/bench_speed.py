@@ -52,12 +52,13 @@ res = train(inst, method, seed, None, hyper, placement, threads=1)
 cpu = time.process_time() - c0
 print("RESULT " + json.dumps({"package": str(Path(deepdispatch.__file__).parent), "profit": res.profit,
       "opt": opt, "train_seconds": res.train_seconds, "cpu_seconds": cpu, "timesteps": res.timesteps}))
-"""
+"""  # noqa: E501
 
 
 def export_ref(ref: str, dest: Path) -> Path:
     """The source tree of git revision ``ref`` under ``dest``; returns its ``src``."""
-    data = subprocess.run(["git", "-C", str(REPO), "archive", ref], check=True, capture_output=True).stdout
+    data = subprocess.run(["git", "-C", str(REPO), "archive", ref], check=True,
+                          capture_output=True).stdout
     with tarfile.open(fileobj=BytesIO(data)) as tar:
         tar.extractall(dest, filter="data")
     return dest / "src"
@@ -65,7 +66,8 @@ def export_ref(ref: str, dest: Path) -> Path:
 
 def run_child(src: Path, inst: Path, opt: Path, method: str, seed: int, over: dict) -> dict:
     env = dict(os.environ, PYTHONPATH=str(src), OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
-    res = subprocess.run([sys.executable, "-c", CHILD, str(inst), str(opt), method, str(seed), json.dumps(over)],
+    res = subprocess.run([sys.executable, "-c", CHILD, str(inst), str(opt), method, str(seed),
+                          json.dumps(over)],
                          capture_output=True, text=True, env=env)
     line = next((x for x in res.stdout.splitlines() if x.startswith("RESULT ")), None)
     if res.returncode != 0 or line is None:
@@ -111,8 +113,8 @@ def main() -> int:
                         row = {"case": case, "method": method, "seed": seed, "code": label,
                                "ref": args.ref if label == "ref" else "working tree",
                                "train_seconds": round(r["train_seconds"], 1),
-                               "cpu_seconds": round(r["cpu_seconds"], 1), "timesteps": r["timesteps"],
-                               "profit": round(r["profit"], 2),
+                               "cpu_seconds": round(r["cpu_seconds"], 1),
+                               "timesteps": r["timesteps"], "profit": round(r["profit"], 2),
                                "gap_pct": round(100 * (r["opt"] - r["profit"]) / r["opt"], 3)}
                         rows.append(row)
                         print(" ".join(f"{k2}={v}" for k2, v in row.items()), flush=True)

@@ -13,7 +13,7 @@ Usage::
 
     python benchmarks/bench_stochastic_train.py M4_N10_LDB --results results --days 100 --seeds 0 1 \\
         --variant default --variant half episodes=1000 max_timesteps=75000
-"""
+"""  # noqa: E501
 
 from __future__ import annotations
 
@@ -47,8 +47,10 @@ def _variant(spec: list[str]) -> tuple[str, dict]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("case")
-    ap.add_argument("--results", default="results", help="the pipeline's results (instances, opt plans)")
-    ap.add_argument("--work", default="bench_stochastic_train", help="folder for the runs and the cache")
+    ap.add_argument("--results", default="results",
+                    help="the pipeline's results (instances, opt plans)")
+    ap.add_argument("--work", default="bench_stochastic_train",
+                    help="folder for the runs and the cache")
     ap.add_argument("--days", type=int, default=DEFAULTS["test_days"])
     ap.add_argument("--seeds", type=int, nargs="+", default=[0])
     ap.add_argument("--variant", nargs="+", action="append", metavar="NAME [KEY=VALUE ...]",
@@ -68,7 +70,8 @@ def main(argv: list[str] | None = None) -> int:
     if cache.exists():
         base = json.loads(cache.read_text())
     else:
-        base = {m: [r.profit for r in run_method(m, mean, scenarios, placement, opt_actions=opt_actions, days=days)]
+        base = {m: [r.profit for r in run_method(m, mean, scenarios, placement,
+                                                 opt_actions=opt_actions, days=days)]
                 for m in ("hindsight", "mpc", "opt_plan")}
         cache.write_text(json.dumps(base))
     hindsight, mpc = np.array(base["hindsight"]), np.array(base["mpc"])
@@ -88,19 +91,24 @@ def main(argv: list[str] | None = None) -> int:
         if not (mean_day / "model.zip").exists():
             train(mean, "ma_dqn", seed, mean_day, None, placement)
         run = load_run(mean_day, mean)
-        line(f"seed {seed} ma_dqn", [r.profit for r in run_method("ma_dqn", mean, scenarios, placement, days=days,
-                                                                   run=run)])
+        line(f"seed {seed} ma_dqn",
+             [r.profit for r in run_method("ma_dqn", mean, scenarios, placement, days=days,
+                                            run=run)])
         for spec in args.variant or [["default"]]:
             name, over = _variant(spec)
-            hyper = with_overrides(resolve_hyper(DEFAULT_TRAIN, "ma_dqn"), {**stage, **over}, where=name)
+            hyper = with_overrides(resolve_hyper(DEFAULT_TRAIN, "ma_dqn"), {**stage, **over},
+                                   where=name)
             out = work / f"{name}/seed{seed}/{args.case}"
             t0 = time.perf_counter()
-            trained = train_stochastic(mean, seed, out, hyper, placement, profile=DEFAULT_TRAIN["profile"],
-                                       eval_days=DEFAULTS["ma_dqn_stoch"]["eval_days"], exclude=test)
+            trained = train_stochastic(mean, seed, out, hyper, placement,
+                                       profile=DEFAULT_TRAIN["profile"],
+                                       eval_days=DEFAULTS["ma_dqn_stoch"]["eval_days"],
+                                       exclude=test)
             sec = time.perf_counter() - t0
             stoch = load_run(out, mean)
             line(f"seed {seed} ma_dqn_stoch {name}",
-                 [r.profit for r in run_method("ma_dqn_stoch", mean, scenarios, placement, days=days, run=stoch)],
+                 [r.profit for r in run_method("ma_dqn_stoch", mean, scenarios, placement,
+                                               days=days, run=stoch)],
                  f", trained {sec:.1f} s, kept episode {trained.best_episode}")
     return 0
 

@@ -88,7 +88,8 @@ def main() -> None:
                     gap = (opt - res.profit) / opt if opt else float("nan")
                     row = {"case": inst.case, "method": method, "profile": profile, "seed": seed,
                            "opt": round(opt, 2), "profit": round(res.profit, 2),
-                           "gap_pct": round(100 * gap, 3), "train_seconds": round(res.train_seconds, 1),
+                           "gap_pct": round(100 * gap, 3),
+                           "train_seconds": round(res.train_seconds, 1),
                            "wall_seconds": round(time.perf_counter() - t0, 1),
                            "cpu_seconds": round(time.process_time() - c0, 1),
                            "timesteps": res.timesteps, "best_episode": res.best_episode}
@@ -96,8 +97,10 @@ def main() -> None:
                     print(" ".join(f"{k}={v}" for k, v in row.items()), flush=True)
     df = pd.DataFrame(rows)
     if not df.empty:
-        print(df.groupby(["method", "profile"])["gap_pct"].agg(["mean", "max", "count"]).to_string())
-        print(df.groupby(["method", "profile"])[["train_seconds", "cpu_seconds"]].agg(["mean", "max"]).to_string())
+        print(df.groupby(["method", "profile"])["gap_pct"]
+              .agg(["mean", "max", "count"]).to_string())
+        print(df.groupby(["method", "profile"])[["train_seconds", "cpu_seconds"]]
+              .agg(["mean", "max"]).to_string())
     if args.out:
         df.to_csv(args.out, index=False)
 

@@ -55,7 +55,8 @@ def read_records(results: Path, seed: int = 0) -> dict[str, dict]:
             raise SystemExit(f"{path}: no tuning.day_profits (a record of an older version)")
         out[path.parent.name] = tuning
     if not out:
-        raise SystemExit(f"{results}: no stochastic/train/{METHOD}/seed{seed}/*/hyperparameters.json")
+        raise SystemExit(f"{results}: "
+                         f"no stochastic/train/{METHOD}/seed{seed}/*/hyperparameters.json")
     return out
 
 
@@ -90,7 +91,8 @@ def rules(args: argparse.Namespace) -> None:
         specs.append((f"grid {g}", {"grid": grid}))
     for r in args.race:
         first, keep = (int(x) for x in r.split(":"))
-        specs.append((f"race: all on {first} days, best {keep} on the rest", {"race": (first, keep)}))
+        specs.append((f"race: all on {first} days, best {keep} on the rest",
+                      {"race": (first, keep)}))
     kept_rows, table = [], []
     for name, spec in specs:
         changed, runs, full_runs = [], 0, 0
@@ -157,7 +159,8 @@ def main() -> None:
     r.add_argument("results", help="the run's results/ folder")
     r.add_argument("--seed", type=int, default=0)
     r.add_argument("--days", nargs="*", type=int, default=[5, 10, 15, 20])
-    r.add_argument("--grids", nargs="*", default=[], help="comma-separated scales, e.g. 1.0,1.1,1.2")
+    r.add_argument("--grids", nargs="*", default=[],
+                   help="comma-separated scales, e.g. 1.0,1.1,1.2")
     r.add_argument("--race", nargs="*", default=[], help="FIRST:KEEP, e.g. 10:2")
     r.add_argument("--out", help="CSV of the kept scale per rule and case")
     r.set_defaults(func=rules)

@@ -52,7 +52,8 @@ def read_benchmarks(root: str | Path) -> pd.DataFrame:
         df = pd.read_csv(f, sep="\t")
         missing = [c for c in ("s", "cpu_time", "max_rss") if c not in df.columns]
         if missing or df.empty:
-            raise ValueError(f"{f}: not a Snakemake benchmark file (missing columns {missing} or no row)")
+            raise ValueError(f"{f}: not a Snakemake benchmark file (missing columns "
+                             f"{missing} or no row)")
         rel = f.relative_to(root)
         rss = pd.to_numeric(df["max_rss"].iloc[-1], errors="coerce")  # '-' when not measured
         rows.append({"family": family(rel), "job": str(rel.with_suffix("")),
@@ -73,28 +74,30 @@ def summarise(jobs: pd.DataFrame) -> pd.DataFrame:
     out["wall_share_pct"] = 100 * out["wall_s"] / jobs["wall_s"].sum()
     out["cpu_share_pct"] = 100 * out["cpu_s"] / jobs["cpu_s"].sum()
     out = out.sort_values("wall_s", ascending=False)
-    total = pd.DataFrame([{"jobs": len(jobs), "wall_s": jobs["wall_s"].sum(), "cpu_s": jobs["cpu_s"].sum(),
-                           "mean_wall_s": jobs["wall_s"].mean(), "max_wall_s": jobs["wall_s"].max(),
-                           "max_rss_mb": jobs["rss_mb"].max(), "wall_share_pct": 100.0,
-                           "cpu_share_pct": 100.0}], index=["all"])
+    total = pd.DataFrame([{"jobs": len(jobs), "wall_s": jobs["wall_s"].sum(),
+                           "cpu_s": jobs["cpu_s"].sum(), "mean_wall_s": jobs["wall_s"].mean(),
+                           "max_wall_s": jobs["wall_s"].max(), "max_rss_mb": jobs["rss_mb"].max(),
+                           "wall_share_pct": 100.0, "cpu_share_pct": 100.0}], index=["all"])
     return pd.concat([out, total]).rename_axis("family").reset_index()
 
 
 def markdown(table: pd.DataFrame) -> str:
     """The summary as a Markdown table (seconds to one decimal, memory in whole MB)."""
-    head = ("| family | jobs | wall (s) | CPU, sampled (s) | mean job (s) | largest job (s) | peak RSS of a job (MB) "
-            "| share of job time (%) | share of sampled CPU (%) |")
+    head = ("| family | jobs | wall (s) | CPU, sampled (s) | mean job (s) | largest job (s) "
+            "| peak RSS of a job (MB) | share of job time (%) | share of sampled CPU (%) |")
     lines = [head, "|:---|" + "---:|" * 8]
     for r in table.itertuples():
         rss = "–" if pd.isna(r.max_rss_mb) else f"{r.max_rss_mb:,.0f}"
-        lines.append(f"| {r.family} | {r.jobs:,} | {r.wall_s:,.1f} | {r.cpu_s:,.1f} | {r.mean_wall_s:,.2f} | "
-                     f"{r.max_wall_s:,.1f} | {rss} | {r.wall_share_pct:.1f} | {r.cpu_share_pct:.1f} |")
+        lines.append(f"| {r.family} | {r.jobs:,} | {r.wall_s:,.1f} | {r.cpu_s:,.1f} | "
+                     f"{r.mean_wall_s:,.2f} | {r.max_wall_s:,.1f} | {rss} | "
+                     f"{r.wall_share_pct:.1f} | {r.cpu_share_pct:.1f} |")
     return "\n".join(lines) + "\n"
 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("benchmarks", nargs="?", default="results/benchmarks", help="the run's benchmark folder")
+    p.add_argument("benchmarks", nargs="?", default="results/benchmarks",
+                   help="the run's benchmark folder")
     p.add_argument("--csv", help="also write the table as CSV")
     args = p.parse_args(argv)
     try:

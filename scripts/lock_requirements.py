@@ -71,18 +71,22 @@ def file_hash(entry: dict) -> str:
 
 
 def lock_text(entries: list[dict]) -> str:
-    rows = sorted((e["metadata"]["name"].lower(), e["metadata"]["version"], file_hash(e)) for e in entries)
+    rows = sorted((e["metadata"]["name"].lower(), e["metadata"]["version"], file_hash(e))
+                  for e in entries)
     torch = next((v for n, v, _ in rows if n == "torch"), "not locked")
     lines = [HEADER.format(torch=f"torch {torch}")]
-    lines += [f"{name}=={version} \\\n    --hash=sha256:{digest}\n" for name, version, digest in rows]
+    lines += [f"{name}=={version} \\\n    --hash=sha256:{digest}\n"
+              for name, version, digest in rows]
     return "".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--check", action="store_true", help="compare with the lock instead of writing it")
+    parser.add_argument("--check", action="store_true",
+                        help="compare with the lock instead of writing it")
     args = parser.parse_args(argv)
-    if platform.system() != "Linux" or platform.machine() != "x86_64" or sys.version_info[:2] != (3, 11):
+    if (platform.system() != "Linux" or platform.machine() != "x86_64"
+            or sys.version_info[:2] != (3, 11)):
         print(f"the lock is for Linux x86-64 and CPython 3.11; this is {platform.system()} "
               f"{platform.machine()}, Python {platform.python_version()}", file=sys.stderr)
         return 2
@@ -91,8 +95,8 @@ def main(argv: list[str] | None = None) -> int:
         if LOCK.exists() and LOCK.read_text() == text:
             print(f"{LOCK.relative_to(REPO)} is current")
             return 0
-        print(f"{LOCK.relative_to(REPO)} differs from a fresh resolution: run {Path(__file__).name}",
-              file=sys.stderr)
+        print(f"{LOCK.relative_to(REPO)} differs from a fresh resolution: "
+              f"run {Path(__file__).name}", file=sys.stderr)
         return 1
     LOCK.parent.mkdir(exist_ok=True)
     LOCK.write_text(text)

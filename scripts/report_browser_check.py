@@ -224,7 +224,7 @@ window.__ddcheck = {
   },
 };
 true
-"""
+"""  # noqa: E501
 
 
 class ReportPage:
@@ -290,15 +290,19 @@ class ReportPage:
         while time.monotonic() - t0 < timeout:
             self.service_child_sessions()
             tree = self.call("Page.getFrameTree")["frameTree"]
-            frames = [c["frame"] for c in tree.get("childFrames", []) if c["frame"].get("url") == url]
+            frames = [c["frame"] for c in tree.get("childFrames", [])
+                      if c["frame"].get("url") == url]
             if frames:
                 frame = frames[-1]
                 ctx = self.call("Page.createIsolatedWorld",
-                                {"frameId": frame["id"], "worldName": "ddcheck"})["executionContextId"]
+                                {"frameId": frame["id"],
+                                 "worldName": "ddcheck"})["executionContextId"]
                 res = self.call("Runtime.evaluate", {
-                    "expression": "({ready: document.readyState, tables: document.querySelectorAll('table').length,"
+                    "expression": "({ready: document.readyState,"
+                                  " tables: document.querySelectorAll('table').length,"
                                   " rows: document.querySelectorAll('tr').length,"
-                                  " text: (document.body ? document.body.innerText : '').slice(0, 200)})",
+                                  " text: (document.body ? document.body.innerText : '')"
+                                  ".slice(0, 200)})",
                     "contextId": ctx, "returnByValue": True})
                 last = res.get("result", {}).get("value") or {}
                 if last.get("ready") == "complete" and last.get("text"):
@@ -354,7 +358,8 @@ def check_report(report: Path, screenshot: Path | None, chromium: str,
                             problems.append(f"subcategory {sub!r} of {cat!r} is not listed")
                             continue
                         page.js(f"__ddcheck.clickText({json.dumps(sub)})")
-                    rows = page.wait_for("__ddcheck.resultRows().length ? __ddcheck.resultRows() : null")
+                    rows = page.wait_for("__ddcheck.resultRows().length ? "
+                                         "__ddcheck.resultRows() : null")
                     if not rows:
                         problems.append(f"{cat!r} / {sub!r} lists no results")
                         continue
@@ -364,12 +369,14 @@ def check_report(report: Path, screenshot: Path | None, chromium: str,
                         page.js(f"__ddcheck.openRow({i})")
                         content = page.wait_for(
                             "(c => c && (c.kind === 'html' || c.complete) ? c : null)"
-                            f"(__ddcheck.content({json.dumps(path)}))", timeout=20) or {"kind": None}
+                            f"(__ddcheck.content({json.dumps(path)}))",
+                            timeout=20) or {"kind": None}
                         entry.update(content)
                         if content["kind"] == "img":
                             entry["ok"] = content["width"] > 0 and content["height"] > 0
                         elif content["kind"] == "html":
-                            frame = page.frame_text(page.js(f"results[{json.dumps(path)}].data_uri"))
+                            frame = page.frame_text(
+                                page.js(f"results[{json.dumps(path)}].data_uri"))
                             entry["frame"] = frame
                             want_table = "/tables/" in path
                             entry["ok"] = bool(frame.get("text")) and (
@@ -381,7 +388,8 @@ def check_report(report: Path, screenshot: Path | None, chromium: str,
                         rendered[path] = entry
             if screenshot is not None:
                 # the last result opened, as a second picture beside the overview
-                _screenshot(page, screenshot.with_name(screenshot.stem + "_last" + screenshot.suffix))
+                _screenshot(page,
+                            screenshot.with_name(screenshot.stem + "_last" + screenshot.suffix))
             page.service_child_sessions()
         except _Abort:
             pass
@@ -401,7 +409,8 @@ def check_report(report: Path, screenshot: Path | None, chromium: str,
                 str(a.get("value", a.get("description", ""))) for a in p.get("args", [])))
         elif m == "Runtime.exceptionThrown":
             d = p.get("exceptionDetails", {})
-            errors.append("exception: " + str(d.get("exception", {}).get("description") or d.get("text")))
+            errors.append("exception: "
+                          + str(d.get("exception", {}).get("description") or d.get("text")))
         elif m == "Log.entryAdded" and p.get("entry", {}).get("level") == "error":
             e = p["entry"]
             errors.append(f"log {e.get('source')}: {e.get('text')} {e.get('url', '')}")

@@ -29,8 +29,8 @@ def rule_graph(snakemake: str) -> str:
     """The DOT text of the default run's rule graph, planned in an empty working folder."""
     env = {**os.environ, "SLURM_CONF": str(REPO / "tests/fixtures/slurm/no_cluster.conf")}
     with tempfile.TemporaryDirectory() as work:
-        res = subprocess.run([snakemake, "--snakefile", str(REPO / "Snakefile"), "--directory", work,
-                              "--rulegraph", "--forceall", "--quiet", "all"],
+        res = subprocess.run([snakemake, "--snakefile", str(REPO / "Snakefile"),
+                              "--directory", work, "--rulegraph", "--forceall", "--quiet", "all"],
                              capture_output=True, text=True, env=env, cwd=work, check=False)
     if res.returncode != 0 or "digraph" not in res.stdout:
         raise SystemExit(f"snakemake --rulegraph failed:\n{res.stderr[-3000:]}")
@@ -44,14 +44,16 @@ def main() -> int:
     args = p.parse_args()
     for tool in ("tred", "dot"):
         if shutil.which(tool) is None:
-            print(f"error: graphviz's {tool} not found (Debian: apt-get install graphviz)", file=sys.stderr)
+            print(f"error: graphviz's {tool} not found (Debian: apt-get install graphviz)",
+                  file=sys.stderr)
             return 2
     snakemake = str(Path(sys.executable).parent / "snakemake")
     dot = subprocess.run(["tred"], input=rule_graph(snakemake), capture_output=True, text=True,
                          check=True).stdout
     out = Path(args.out)
     out.with_suffix(".dot").write_text(dot)
-    svg = subprocess.run(["dot", "-Tsvg"], input=dot, capture_output=True, text=True, check=True).stdout
+    svg = subprocess.run(["dot", "-Tsvg"], input=dot, capture_output=True, text=True,
+                         check=True).stdout
     out.with_suffix(".svg").write_text(svg)
     print(f"wrote {out.with_suffix('.dot')} and {out.with_suffix('.svg')}")
     return 0

@@ -58,7 +58,8 @@ def main(argv: list[str] | None = None) -> int:
             block = block_file.read_text()
         else:
             replay = tables / "replay_check.csv"
-            block = status_markdown(pd.read_csv(tables / "profit.csv"), pd.read_csv(tables / "gap_summary.csv"),
+            block = status_markdown(pd.read_csv(tables / "profit.csv"),
+                                    pd.read_csv(tables / "gap_summary.csv"),
                                     pd.read_csv(replay) if replay.exists() else None)
         new = replace_status_block(new, block)
     for name, (rel, target) in BLOCKS.items():

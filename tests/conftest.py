@@ -34,7 +34,8 @@ def snakemake_cmd() -> list[str]:
 
 def snakemake_argv(args: list[str], workdir: Path) -> list[str]:
     """The command line that runs snakemake on the repo's Snakefile in ``workdir``."""
-    return snakemake_cmd() + ["--snakefile", str(REPO / "Snakefile"), "--directory", str(workdir), *args]
+    return snakemake_cmd() + ["--snakefile", str(REPO / "Snakefile"), "--directory", str(workdir),
+                              *args]
 
 
 # snakemake-executor-plugin-slurm (2.8.0) runs `scontrol show config` when it is imported,
@@ -53,13 +54,15 @@ def snakemake_env(cluster: bool = False) -> dict[str, str]:
     return env
 
 
-def run_snakemake(args: list[str], workdir: Path, timeout: int = 600) -> subprocess.CompletedProcess:
+def run_snakemake(args: list[str], workdir: Path,
+                  timeout: int = 600) -> subprocess.CompletedProcess:
     """Run snakemake on the repo's Snakefile with ``workdir`` as working directory."""
     return subprocess.run(snakemake_argv(args, workdir), capture_output=True, text=True,
                           timeout=timeout, env=snakemake_env(), cwd=workdir)
 
 
-def run_snakemake_in_group(args: list[str], workdir: Path, timeout: int, log: Path) -> tuple[int, str]:
+def run_snakemake_in_group(args: list[str], workdir: Path, timeout: int,
+                           log: Path) -> tuple[int, str]:
     """Run snakemake in a process group of its own, output (stdout and stderr) to ``log``.
 
     On a timeout the whole group (snakemake and its jobs) is killed and the output so far
@@ -109,7 +112,8 @@ def reference_run(tmp_path_factory) -> Path:
 def reference_report(reference_run) -> Path:
     """``snakemake --report`` of the reference run: ``report.html`` in its directory."""
     out = reference_run / "report.html"
-    res = run_snakemake(["--configfile", str(TEST_CONFIG), "--report", str(out)], reference_run, timeout=600)
+    res = run_snakemake(["--configfile", str(TEST_CONFIG), "--report", str(out)], reference_run,
+                        timeout=600)
     assert res.returncode == 0, (res.stdout + res.stderr)[-3000:]
     return out
 

@@ -42,10 +42,11 @@ def test_ma_dqn_beats_random_and_writes_its_files(tiny, ma_run):
     res, out = ma_run
     rand = np.mean([run_baseline(tiny, "random", PLACEMENT, seed=s).total_profit for s in range(5)])
     assert res.profit > rand
-    assert {p.name for p in out.iterdir()} >= {"model.zip", "q_network.npz", "curve.csv", "hyperparameters.json",
-                                                "plan.csv"}
+    assert {p.name for p in out.iterdir()} >= {"model.zip", "q_network.npz", "curve.csv",
+                                               "hyperparameters.json", "plan.csv"}
     curve = pd.read_csv(out / "curve.csv")
-    assert list(curve.columns) == ["episode", "timesteps", "episode_reward", "episode_profit", "exploration_rate"]
+    assert list(curve.columns) == ["episode", "timesteps", "episode_reward", "episode_profit",
+                                   "exploration_rate"]
     assert len(curve) == 150 and curve["exploration_rate"].iloc[-1] == pytest.approx(0.02)
     hyper = json.loads((out / "hyperparameters.json").read_text())
     assert hyper["profile"] == "improved" and hyper["reward"] == "dollar"
@@ -73,7 +74,8 @@ def test_same_seed_same_plan(tiny, ma_run, tmp_path, monkeypatch):
 
 
 def test_paper_profile_trains_with_the_paper_reward(tiny):
-    res = train(tiny, "ma_dqn", 1, None, _short("ma_dqn", "paper", episodes=40), PLACEMENT, profile="paper")
+    res = train(tiny, "ma_dqn", 1, None, _short("ma_dqn", "paper", episodes=40), PLACEMENT,
+                profile="paper")
     assert res.hyper["profile"] == "paper"
     assert res.hyper["reward"] == "paper" and res.hyper["learning_rate"] == 5e-4
     assert res.hyper["net_arch"] == [256]
@@ -188,7 +190,8 @@ def test_dueling_masked_network_saves_and_loads(tiny, tmp_path):
     model = DispatchDQN(MaskedDQNPolicy, env, learning_starts=10, gamma=1.0, seed=0, device="cpu",
                         policy_kwargs={"net_arch": [32], "masked": True, "dueling": True})
     model.learn(total_timesteps=200)
-    assert isinstance(model.q_net.q_net, DuelingHead) and isinstance(model.q_net_target.q_net, DuelingHead)
+    assert isinstance(model.q_net.q_net, DuelingHead) \
+        and isinstance(model.q_net_target.q_net, DuelingHead)
     obs, info = env.reset()
     x = th.as_tensor(obs[None, :])
     q = model.q_net(x).detach().numpy()[0]
@@ -231,13 +234,16 @@ def test_rollout_improves_a_do_nothing_base_policy(tiny):
     from deepdispatch.dynamics import simulate
 
     hyper = resolve_hyper(None, "ma_dqn")
-    res = rollout_plan(_AlwaysRecharge(tiny.M + 1), lambda: make_env(tiny, PLACEMENT, hyper), passes=2)
+    res = rollout_plan(_AlwaysRecharge(tiny.M + 1),
+                       lambda: make_env(tiny, PLACEMENT, hyper), passes=2)
     # recharging full batteries costs nothing: the base plan earns exactly 0
     assert res.base_profit == 0.0
     assert res.profit > 0.0
-    assert simulate(tiny, PLACEMENT, res.actions).total_profit == pytest.approx(res.profit, abs=1e-6)
+    assert simulate(tiny, PLACEMENT, res.actions).total_profit \
+        == pytest.approx(res.profit, abs=1e-6)
     assert res.actions.shape == (tiny.T, tiny.N) and len(res.decisions) == tiny.T * tiny.N
-    again = rollout_plan(_AlwaysRecharge(tiny.M + 1), lambda: make_env(tiny, PLACEMENT, hyper), passes=2)
+    again = rollout_plan(_AlwaysRecharge(tiny.M + 1),
+                         lambda: make_env(tiny, PLACEMENT, hyper), passes=2)
     assert again.decisions == res.decisions
 
 
@@ -257,8 +263,10 @@ def test_rollout_of_a_trained_run_is_no_worse_than_its_greedy_plan(tiny, ma_run)
     assert searched.profit >= ro.profit - 1e-9 and 0 < searched.search_evals <= 5000
     assert searched.trajectory.total_profit == pytest.approx(searched.profit, abs=1e-6)
     assert ro.rollout_profit is None and ro.search_evals == 0
-    kicked = rollout_run(out, tiny, passes=2, local_search_evals=searched.search_evals + 3000, local_search_kick=2)
-    assert kicked.profit >= searched.profit - 1e-6 and kicked.search_evals == searched.search_evals + 3000
+    kicked = rollout_run(out, tiny, passes=2, local_search_evals=searched.search_evals + 3000,
+                         local_search_kick=2)
+    assert kicked.profit >= searched.profit - 1e-6 \
+        and kicked.search_evals == searched.search_evals + 3000
     assert kicked.trajectory.total_profit == pytest.approx(kicked.profit, abs=1e-6)
     with pytest.raises(ValueError, match="local_search_evals"):
         rollout_run(out, tiny, local_search_evals=-1)
@@ -269,7 +277,8 @@ def test_rollout_of_sa_dqn_run(tmp_path):
 
     inst = synthetic_instance(2, 2, seed=1)
     # short searches: the test is that a joint-action run can be rolled out, not how well
-    res = train(inst, "sa_dqn", 0, tmp_path, _short("sa_dqn", episodes=100, demo_search_evals=2000), np.array([1, 2]))
+    res = train(inst, "sa_dqn", 0, tmp_path, _short("sa_dqn", episodes=100, demo_search_evals=2000),
+                np.array([1, 2]))
     ro = rollout_run(tmp_path, inst, local_search_evals=2000)
     assert ro.profit >= res.profit - 1e-9 and ro.actions.shape == (inst.T, inst.N)
 
@@ -304,8 +313,8 @@ def test_cli_rollout(tiny, ma_run, tmp_path):
     (True, False, True, [32]), (True, True, True, [32, 16]), (True, False, False, [32]),
     (True, True, False, [16, 16]), (False, False, True, [32]),
 ])
-def test_numpy_q_equals_the_torch_network_and_follows_its_updates(tiny, masked, dueling, mask_features, arch,
-                                                                 tmp_path):
+def test_numpy_q_equals_the_torch_network_and_follows_its_updates(tiny, masked, dueling,
+                                                                  mask_features, arch, tmp_path):
     import torch as th
 
     from deepdispatch.agents.dqn import DispatchDQN, MaskedDQNPolicy
@@ -317,7 +326,8 @@ def test_numpy_q_equals_the_torch_network_and_follows_its_updates(tiny, masked, 
                         policy_kwargs={"net_arch": arch, "masked": masked, "dueling": dueling,
                                        "mask_features": mask_features})
     fast = NumpyQ.from_network(model.q_net)
-    expect_inputs = env.observation_space.shape[0] - (tiny.M + 1 if masked and not mask_features else 0)
+    expect_inputs = (env.observation_space.shape[0]
+                     - (tiny.M + 1 if masked and not mask_features else 0))
     assert fast.n_inputs == expect_inputs
     obs, _ = env.reset()
     batch = [obs]
@@ -338,7 +348,8 @@ def test_numpy_q_equals_the_torch_network_and_follows_its_updates(tiny, masked, 
     check()
     fast.save(tmp_path / "q.npz")  # the file a run acts with: the same Q-values bit for bit
     back = NumpyQ.load(tmp_path / "q.npz")
-    assert (back.n, back.masked, back.dueling, back.n_inputs) == (fast.n, fast.masked, fast.dueling, fast.n_inputs)
+    assert (back.n, back.masked, back.dueling, back.n_inputs) \
+        == (fast.n, fast.masked, fast.dueling, fast.n_inputs)
     assert all(np.array_equal(back(o), fast(o)) for o in batch)
 
 
@@ -355,8 +366,10 @@ def test_greedy_episode_profit_is_the_replayed_plan_s(tiny, ma_run, method):
     rng = np.random.default_rng(5)
     n_in, n_out = env.observation_space.shape[0], env.action_space.n
     for _ in range(5):
-        q = NumpyQ([rng.normal(size=(16, n_in)).astype(np.float32), rng.normal(size=(n_out, 16)).astype(np.float32)],
-                   [rng.normal(size=16).astype(np.float32), rng.normal(size=n_out).astype(np.float32)],
+        q = NumpyQ([rng.normal(size=(16, n_in)).astype(np.float32),
+                    rng.normal(size=(n_out, 16)).astype(np.float32)],
+                   [rng.normal(size=16).astype(np.float32),
+                    rng.normal(size=n_out).astype(np.float32)],
                    n=n_out, masked=hyper.masking, dueling=False)
         actions, profit = greedy_episode(q, env)
         assert profit == simulate(tiny, PLACEMENT, actions).total_profit
@@ -368,9 +381,12 @@ def test_greedy_episode_profit_is_the_replayed_plan_s(tiny, ma_run, method):
 def test_greedy_evaluation_does_not_change_training(tiny, tmp_path):
     """Evaluating more often only lets keep_best choose among more networks: the
     training curve is the same and the kept plan is at least as good."""
-    rare = train(tiny, "ma_dqn", 0, tmp_path / "rare", _short("ma_dqn", eval_every_episodes=25), PLACEMENT)
-    often = train(tiny, "ma_dqn", 0, tmp_path / "often", _short("ma_dqn", eval_every_episodes=1), PLACEMENT)
-    assert pd.read_csv(tmp_path / "rare/curve.csv").equals(pd.read_csv(tmp_path / "often/curve.csv"))
+    rare = train(tiny, "ma_dqn", 0, tmp_path / "rare", _short("ma_dqn", eval_every_episodes=25),
+                 PLACEMENT)
+    often = train(tiny, "ma_dqn", 0, tmp_path / "often", _short("ma_dqn", eval_every_episodes=1),
+                  PLACEMENT)
+    assert pd.read_csv(tmp_path / "rare/curve.csv") \
+        .equals(pd.read_csv(tmp_path / "often/curve.csv"))
     assert often.profit >= rare.profit - 1e-9
 
 
@@ -379,7 +395,8 @@ def test_early_stop_is_the_full_run_cut_short(tiny, tmp_path):
     plan the full run had evaluated by the stop; it stops where the rule says, read off
     the full run's evaluations (what benchmarks/bench_early_stop.py relies on)."""
     start, patience = 0.3, 8
-    full = train(tiny, "ma_dqn", 0, tmp_path / "full", _short("ma_dqn", eval_every_episodes=1), PLACEMENT)
+    full = train(tiny, "ma_dqn", 0, tmp_path / "full", _short("ma_dqn", eval_every_episodes=1),
+                 PLACEMENT)
     cut = train(tiny, "ma_dqn", 0, tmp_path / "cut",
                 _short("ma_dqn", eval_every_episodes=1, early_stop_patience=patience,
                        early_stop_start=start), PLACEMENT)
@@ -387,8 +404,10 @@ def test_early_stop_is_the_full_run_cut_short(tiny, tmp_path):
     assert stopped is not None and stopped < full.timesteps == cut.timesteps
     assert cut.hyper["timesteps_trained"] == stopped
     # (SB3 collects in blocks of train_freq, so a full run can end a few steps past its total)
-    assert full.hyper["early_stopped_at"] is None and full.hyper["timesteps_trained"] >= full.timesteps
-    full_curve, cut_curve = pd.read_csv(tmp_path / "full/curve.csv"), pd.read_csv(tmp_path / "cut/curve.csv")
+    assert full.hyper["early_stopped_at"] is None \
+        and full.hyper["timesteps_trained"] >= full.timesteps
+    full_curve, cut_curve = (pd.read_csv(tmp_path / "full/curve.csv"),
+                             pd.read_csv(tmp_path / "cut/curve.csv"))
     assert cut_curve.equals(full_curve.iloc[: len(cut_curve)])
     assert cut_curve["timesteps"].iloc[-1] == stopped
     # the rule on the full run's evaluations: the first one past start after `patience`
@@ -402,7 +421,8 @@ def test_early_stop_is_the_full_run_cut_short(tiny, tmp_path):
     assert expected is not None and stopped == expected[0]
     assert cut.profit == pytest.approx(expected[1], abs=1e-6)
     assert cut.profit <= full.profit + 1e-9
-    assert replay_plan(tiny, read_plan(tmp_path / "cut/plan.csv", tiny)).profit == pytest.approx(cut.profit, abs=0.01)
+    assert replay_plan(tiny, read_plan(tmp_path / "cut/plan.csv", tiny)).profit \
+        == pytest.approx(cut.profit, abs=0.01)
 
 
 def test_early_stop_needs_keep_best():
@@ -421,7 +441,8 @@ def test_demo_episode_replays_a_plan_as_env_decisions(tiny):
     episode, term, profit = demo_episode(tiny, PLACEMENT, plan, hyper)
     traj = simulate(tiny, PLACEMENT, plan)
     assert profit == pytest.approx(traj.total_profit, abs=1e-6) and profit > 0
-    assert sorted(episode) == list(range(tiny.N)) and all(len(v) == tiny.T for v in episode.values())
+    assert sorted(episode) == list(range(tiny.N)) \
+        and all(len(v) == tiny.T for v in episode.values())
     codes = np.array([[episode[i][t][1] for i in range(tiny.N)] for t in range(tiny.T)])
     assert simulate(tiny, PLACEMENT, codes).total_profit == pytest.approx(profit, abs=1e-6)
     assert term.shape == episode[0][0][0].shape
@@ -438,7 +459,8 @@ def test_search_guided_demonstrations_run_and_reproduce(tiny, tmp_path):
     assert hyper["demo_searches_run"] == 2 and hyper["demo_episodes_added"] > 0
     assert hyper["demo_profit"] is not None and hyper["search_seconds"] > 0
     inst = synthetic_instance(2, 2, seed=1)
-    sa = train(inst, "sa_dqn", 0, tmp_path / "sa", _short("sa_dqn", demo_rollout=1, **over), np.array([1, 2]))
+    sa = train(inst, "sa_dqn", 0, tmp_path / "sa", _short("sa_dqn", demo_rollout=1, **over),
+               np.array([1, 2]))
     sa_hyper = json.loads((tmp_path / "sa" / "hyperparameters.json").read_text())
     assert sa_hyper["demo_searches_run"] == 2 and sa_hyper["demo_episodes_added"] > 0
     assert sa_hyper["demo_profit"] is not None and sa.profit > 0
@@ -543,7 +565,8 @@ def test_predict_acts_as_sb3_s_dqn(tiny, masking):
     model.policy.set_training_mode(True)
     assert model.policy.training and model.q_net.training and model.q_net_target.training
     model.policy.set_training_mode(False)
-    assert not model.policy.training and not model.q_net.training and not model.q_net_target.training
+    assert not model.policy.training and not model.q_net.training \
+        and not model.q_net_target.training
 
 
 def test_lean_sampler_draws_the_replay_buffer_s_minibatches(tiny):
@@ -554,7 +577,8 @@ def test_lean_sampler_draws_the_replay_buffer_s_minibatches(tiny):
     from deepdispatch.agents.dqn import DispatchDQN, MaskedDQNPolicy
 
     env = make_env(tiny, PLACEMENT, resolve_hyper(None, "ma_dqn"))
-    model = DispatchDQN(MaskedDQNPolicy, env, learning_starts=10**6, seed=0, device="cpu", double_q=True)
+    model = DispatchDQN(MaskedDQNPolicy, env, learning_starts=10**6, seed=0, device="cpu",
+                        double_q=True)
     model.learn(total_timesteps=200)
     sample = model._sampler()
     for n in (1, 7, 64):
@@ -565,7 +589,8 @@ def test_lean_sampler_draws_the_replay_buffer_s_minibatches(tiny):
         for a, b in zip(want[:5], got[:5], strict=True):
             assert a.dtype == b.dtype and a.shape == b.shape and th.equal(a, b)
         assert got.discounts is None
-    nstep = DispatchDQN(MaskedDQNPolicy, env, learning_starts=10**6, seed=0, device="cpu", n_steps=3)
+    nstep = DispatchDQN(MaskedDQNPolicy, env, learning_starts=10**6, seed=0, device="cpu",
+                        n_steps=3)
     nstep.learn(total_timesteps=50)
     np.random.seed(3)
     want = nstep.replay_buffer.sample(5)
@@ -584,7 +609,8 @@ def test_torch_q_is_the_network_s_forward_bit_for_bit(tiny, masked, dueling, mas
 
     from deepdispatch.agents.dqn import DispatchDQN, MaskedDQNPolicy, TorchQ
 
-    env = make_env(tiny, PLACEMENT, with_overrides(resolve_hyper(None, "ma_dqn"), {"masking": masked}))
+    env = make_env(tiny, PLACEMENT,
+                   with_overrides(resolve_hyper(None, "ma_dqn"), {"masking": masked}))
     model = DispatchDQN(MaskedDQNPolicy, env, learning_starts=10, gamma=1.0, seed=0, device="cpu",
                         policy_kwargs={"net_arch": arch, "masked": masked, "dueling": dueling,
                                        "mask_features": mask_features})
@@ -627,8 +653,8 @@ def test_gradient_steps_equal_sb3_s_dqn_update(tiny, double_q):
 
     def run(update) -> list:
         model.policy.load_state_dict(start)
-        model.policy.optimizer = model.policy.optimizer_class(model.q_net.parameters(),
-                                                              lr=1e-3, **model.policy.optimizer_kwargs)
+        model.policy.optimizer = model.policy.optimizer_class(
+            model.q_net.parameters(), lr=1e-3, **model.policy.optimizer_kwargs)
         np.random.seed(7)
         update(model, gradient_steps=50, batch_size=16)
         return [p.detach().clone() for p in model.q_net.parameters()]
@@ -652,8 +678,8 @@ def test_gradient_steps_equal_sb3_s_dqn_update(tiny, double_q):
     else:
         reference = DQN.train
     theirs = run(reference)
-    assert any(not th.equal(a, start[k]) for a, k in zip(mine, [f"q_net.{n}" for n, _ in
-                                                                model.q_net.named_parameters()], strict=True))
+    assert any(not th.equal(a, start[k]) for a, k in zip(
+        mine, [f"q_net.{n}" for n, _ in model.q_net.named_parameters()], strict=True))
     assert all(th.equal(a, b) for a, b in zip(mine, theirs, strict=True))
 
 
@@ -684,14 +710,17 @@ def test_trained_policy_acts_without_torch_as_the_saved_network(tiny, ma_run, tm
     code = ("import sys; from deepdispatch.instance import load_instance; "
             "from deepdispatch.agents.rollout import rollout_run; "
             f"r = rollout_run({str(out)!r}, load_instance({str(inst_file)!r})); "
-            "assert 'torch' not in sys.modules and 'stable_baselines3' not in sys.modules; print(r.profit)")
+            "assert 'torch' not in sys.modules and 'stable_baselines3' not in sys.modules; "
+            "print(r.profit)")
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
     assert done.returncode == 0, done.stderr
     wrong = tmp_path / "wrong"
     wrong.mkdir()
     (wrong / "hyperparameters.json").write_text((out / "hyperparameters.json").read_text())
-    other_env = make_env(synthetic_instance(4, 3, seed=5), np.array([1, 2, 3]), hyper)  # 5 actions, not 4
-    small = DispatchDQN(MaskedDQNPolicy, other_env, seed=0, device="cpu", policy_kwargs={"net_arch": [8]})
+    # 5 actions, not 4
+    other_env = make_env(synthetic_instance(4, 3, seed=5), np.array([1, 2, 3]), hyper)
+    small = DispatchDQN(MaskedDQNPolicy, other_env, seed=0, device="cpu",
+                        policy_kwargs={"net_arch": [8]})
     NumpyQ.from_network(small.q_net).save(wrong / Q_FILE)
     with pytest.raises(ValueError, match="q_network.npz.*inputs"):
         load_trained_policy(wrong, tiny)

@@ -62,7 +62,8 @@ def test_greedy_takes_the_best_flight_in_the_last_step():
     t = inst.T - 1  # no lookahead, no energy value: best immediate profit
     L = int(loc[0])
     d = np.minimum(inst.capacity, inst.demand[t, L])
-    gain = np.where(inst.feasible[L], (inst.fare_per_passenger_mile * d - inst.seats) * inst.miles[L], -1)
+    gain = np.where(inst.feasible[L],
+                    (inst.fare_per_passenger_mile * d - inst.seats) * inst.miles[L], -1)
     assert gain.max() > 0  # the instance offers aircraft 0 a profitable flight
     a = greedy_actions(inst, t, loc, full)
     assert a[0] == int(np.argmax(gain))

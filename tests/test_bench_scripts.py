@@ -46,7 +46,8 @@ def test_families_sum_their_jobs(tmp_path):
     _bench(tmp_path, "solve_opt/M3_N5_HDB.tsv", 4.0, 4.0)
     table = summarise_run.summarise(summarise_run.read_benchmarks(tmp_path)).set_index("family")
     assert table.loc["train_ma_dqn", "jobs"] == 2
-    assert table.loc["train_ma_dqn", "wall_s"] == 22.0 and table.loc["train_ma_dqn", "cpu_s"] == 17.0
+    assert table.loc["train_ma_dqn", "wall_s"] == 22.0 \
+        and table.loc["train_ma_dqn", "cpu_s"] == 17.0
     assert table.loc["train_ma_dqn", "max_rss_mb"] == 300.5
     assert table.loc["stochastic_method mpc", "cpu_s"] == 2.0
     assert table.loc["stochastic_method ma_dqn", "jobs"] == 1
@@ -99,11 +100,12 @@ def test_every_outcome_keeps_the_best_evaluated_episode_and_the_last():
 
 def test_learning_methods_are_compared_with_mpc_day_by_day():
     rows = []
-    for s, (mpc, tuned, h) in enumerate([(90.0, 95.0, 100.0), (80.0, 86.0, 100.0), (70.0, 73.0, 80.0)]):
-        rows += [{"case": "C", "N": 5, "method": "mpc", "scenario": s, "profit": mpc, "hindsight": h,
-                  "step_ms": 10.0, "train_cpu_s": 0.0, "scale": None},
-                 {"case": "C", "N": 5, "method": "mpc_tuned", "scenario": s, "profit": tuned, "hindsight": h,
-                  "step_ms": 12.0, "train_cpu_s": 3.0, "scale": 1.1}]
+    for s, (mpc, tuned, h) in enumerate([(90.0, 95.0, 100.0), (80.0, 86.0, 100.0),
+                                         (70.0, 73.0, 80.0)]):
+        rows += [{"case": "C", "N": 5, "method": "mpc", "scenario": s, "profit": mpc,
+                  "hindsight": h, "step_ms": 10.0, "train_cpu_s": 0.0, "scale": None},
+                 {"case": "C", "N": 5, "method": "mpc_tuned", "scenario": s, "profit": tuned,
+                  "hindsight": h, "step_ms": 12.0, "train_cpu_s": 3.0, "scale": 1.1}]
     out = bench_learn.summarise(pd.DataFrame(rows)).set_index("method")
     d = pd.Series([5.0, 6.0, 3.0])
     assert out.loc["mpc_tuned", "vs_mpc"] == pytest.approx(d.mean())
@@ -114,7 +116,8 @@ def test_learning_methods_are_compared_with_mpc_day_by_day():
 
 def test_a_cheaper_tuning_is_read_from_the_day_profits():
     # three scales on four days: 1.2 is best over all of them, 1.1 over the first two
-    tuning = {"scales": [1.0, 1.1, 1.2], "day_profits": [[10, 10, 10, 10], [12, 14, 9, 9], [11, 12, 13, 14]]}
+    tuning = {"scales": [1.0, 1.1, 1.2],
+              "day_profits": [[10, 10, 10, 10], [12, 14, 9, 9], [11, 12, 13, 14]]}
     assert bench_tuning_grid.rule_outcome(tuning) == (1.2, 12)
     assert bench_tuning_grid.rule_outcome(tuning, days=2) == (1.1, 6)
     assert bench_tuning_grid.rule_outcome(tuning, grid=[1.0, 1.1]) == (1.1, 8)

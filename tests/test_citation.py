@@ -21,7 +21,8 @@ SCHEMA_SHA256 = "0b8d22140da702d766df318dcff3a91af2f39521298dcf36d76315fd99cc169
 def validator():
     assert hashlib.sha256(SCHEMA.read_bytes()).hexdigest() == SCHEMA_SHA256
     schema = json.loads(SCHEMA.read_text())
-    return jsonschema.Draft7Validator(schema, format_checker=jsonschema.Draft7Validator.FORMAT_CHECKER)
+    return jsonschema.Draft7Validator(schema,
+                                      format_checker=jsonschema.Draft7Validator.FORMAT_CHECKER)
 
 
 @pytest.fixture(scope="module")
@@ -56,7 +57,8 @@ def test_citation_file_matches_the_package_and_cites_the_study(cff, project):
     ids = {i["type"]: i["value"] for i in study["identifiers"]}
     assert ids == {"other": "arXiv:2312.10809", "doi": "10.48550/arXiv.2312.10809"}
     assert "arXiv:2312.10809" in (ROOT / "README.md").read_text()
-    assert [a["family-names"] for a in study["authors"]] == ["Sabziyan Varnousfaderani", "Shihab", "Dulia"]
+    assert [a["family-names"] for a in study["authors"]] \
+        == ["Sabziyan Varnousfaderani", "Shihab", "Dulia"]
 
 
 def test_license_is_the_mit_text(project):

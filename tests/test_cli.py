@@ -25,7 +25,8 @@ def test_version(capsys):
 
 def test_every_argument_has_help_and_no_choice_is_repeated():
     subs = _subcommands(build_parser())
-    assert set(subs) == {"replay", "baseline", "solve", "train", "rollout", "scenarios", "online", "evaluate"}
+    assert set(subs) == {"replay", "baseline", "solve", "train", "rollout", "scenarios", "online",
+                         "evaluate"}
     for name, parser in subs.items():
         for action in parser._actions:
             if isinstance(action, argparse._HelpAction):
@@ -33,11 +34,13 @@ def test_every_argument_has_help_and_no_choice_is_repeated():
             assert action.help, f"deepdispatch {name}: {action.dest} has no help"
             if action.choices is not None:
                 choices = list(action.choices)
-                assert len(choices) == len(set(choices)), f"deepdispatch {name} {action.dest}: {choices}"
+                assert len(choices) == len(set(choices)), \
+                    f"deepdispatch {name} {action.dest}: {choices}"
 
 
 def test_help_names_no_document_outside_the_repository():
-    texts = [build_parser().format_help()] + [p.format_help() for p in _subcommands(build_parser()).values()]
+    texts = [build_parser().format_help()] + [p.format_help()
+                                              for p in _subcommands(build_parser()).values()]
     for text in texts:
         assert "SPEC" not in text, text
 
@@ -61,11 +64,13 @@ def test_scenarios_draws_the_stage_s_days_and_online_reads_them(tmp_path, capsys
     np.testing.assert_array_equal(got.demand, possible_test_days(inst, DemandModel(), 7, 4))
     # a later part of the stream is the same days, and the training stream is another
     later = tmp_path / "later.csv"
-    assert main(["scenarios", str(path), "--days", "2", "--first", "2", "--seed", "7", "--out", str(later)]) == 0
+    assert main(["scenarios", str(path), "--days", "2", "--first", "2", "--seed", "7",
+                 "--out", str(later)]) == 0
     np.testing.assert_array_equal(read_scenarios(later, inst).demand, got.demand[2:])
     train = tmp_path / "train.csv"
     nb = ["--distribution", "negative_binomial", "--dispersion", "2"]
-    assert main(["scenarios", str(path), "--days", "4", "--seed", "7", "--stream", "train", *nb, "--out", str(train)]) == 0
+    assert main(["scenarios", str(path), "--days", "4", "--seed", "7", "--stream", "train", *nb,
+                 "--out", str(train)]) == 0
     assert not np.array_equal(read_scenarios(train, inst).demand, got.demand)
     assert main(["scenarios", str(path), "--days", "0", "--out", str(out)]) == 2
     plans = tmp_path / "plans.csv"

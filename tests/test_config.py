@@ -71,17 +71,20 @@ def test_config_readme_documents_every_key():
         ({"grid": {"N": [5, 0]}}, r"key 'grid.N\[1\]'.*0 is less than the minimum of 1"),
         ({"grid": {"M": [3, 6]}}, r"key 'grid.M\[1\]'.*6 is greater than the maximum of 5"),
         ({"grid": {"M": [1]}}, r"key 'grid.M\[0\]'.*less than the minimum of 2"),
-        ({"grid": {"blocks": ["HDB", "XDB"]}}, r"key 'grid.blocks\[1\]'.*'XDB' is not defined.*HDB"),
+        ({"grid": {"blocks": ["HDB", "XDB"]}},
+         r"key 'grid.blocks\[1\]'.*'XDB' is not defined.*HDB"),
         ({"episode": {"blocks": {"HDB": "25:00"}}}, r"key 'episode.blocks.HDB'"),
         ({"run": {"seeds": []}}, r"key 'run.seeds'"),
         ({"scale": {"cases": ["M13_N50_DAY"]}},
          r"key 'scale.cases\[0\]': 'M13_N50_DAY': M = 13, but the scale network has 12 vertiports"),
         ({"scale": {"cases": ["M5_N50_HDB"]}}, r"key 'scale.cases\[0\]'.*does not match"),
-        ({"network": {"pads": 1}}, r"key 'network.pads': case 'M3_N5_HDB': pads \[1, 1, 1\] of its 3 "
+        ({"network": {"pads": 1}},
+         r"key 'network.pads': case 'M3_N5_HDB': pads \[1, 1, 1\] of its 3 "
          r"vertiports cannot hold N = 5"),
         ({"scale": {"vertiports": [{"icao": "KOAK", "county_fips": "06001"}]}},
          r"key 'scale.vertiports': \['KOAK'\] already in the network"),
-        ({"episode": {"blocks": {"DAY": "06:00"}}}, r"key 'episode.blocks': 'DAY' is the scale grid's block"),
+        ({"episode": {"blocks": {"DAY": "06:00"}}},
+         r"key 'episode.blocks': 'DAY' is the scale grid's block"),
     ],
 )
 def test_bad_config_names_the_key(default, override, pattern):
@@ -101,11 +104,13 @@ def test_a_vertiport_s_own_pads_override_the_rule(default):
     assert case_pads(cfg, Case(4, 20, "MDB")) == [10, 1, 10, 10]
     validate_config(cfg)
     cfg["network"]["vertiports"][1]["pads"] = 0
-    with pytest.raises(ConfigError, match=r"key 'network.vertiports\[1\].pads': 0 is less than the minimum of 1"):
+    with pytest.raises(ConfigError, match=r"key 'network.vertiports\[1\].pads': "
+                                          r"0 is less than the minimum of 1"):
         validate_config(cfg)
     cfg["network"]["vertiports"][1]["pads"] = 1
     cfg["network"]["pads"] = 2
-    with pytest.raises(ConfigError, match=r"case 'M3_N10_HDB': pads \[2, 1, 2\].*own: \{'KHAF': 1\}.*N = 10"):
+    with pytest.raises(ConfigError,
+                       match=r"case 'M3_N10_HDB': pads \[2, 1, 2\].*own: \{'KHAF': 1\}.*N = 10"):
         check_pads(cfg, Case(3, 10, "HDB"))
 
 
@@ -118,8 +123,9 @@ def test_a_conflict_only_the_scale_stage_has_is_its_own_error(default):
     assert "M8_N100_DAY" in {c.id for c in scale_cases(cfg)}
     validate_config(cfg)
     big = next(c for c in scale_cases(cfg) if c.id == "M8_N100_DAY")
-    with pytest.raises(ConfigError, match=r"key 'scale.cases': case 'M8_N100_DAY': pads \[10(, 10){7}\] "
-                                          r"of its 8 vertiports cannot hold N = 100"):
+    with pytest.raises(ConfigError,
+                       match=r"key 'scale.cases': case 'M8_N100_DAY': pads \[10(, 10){7}\] "
+                             r"of its 8 vertiports cannot hold N = 100"):
         check_pads(cfg, big)
 
 
@@ -130,7 +136,8 @@ def test_workflow_plans_the_default_run_and_refuses_the_scale_stage_with_too_few
     assert ok.returncode == 0, (ok.stdout + ok.stderr)[-2000:]
     bad = run_snakemake(["-n", "scale", *extra], tmp_path, timeout=300)
     assert bad.returncode != 0
-    assert "key 'scale.cases': case 'M8_N100_DAY'" in bad.stdout + bad.stderr, (bad.stdout + bad.stderr)[-2000:]
+    assert "key 'scale.cases': case 'M8_N100_DAY'" in bad.stdout + bad.stderr, \
+        (bad.stdout + bad.stderr)[-2000:]
 
 
 def test_M_beyond_listed_vertiports(default):
@@ -170,15 +177,16 @@ def test_code_fingerprint_follows_the_imported_library_code_only(tmp_path):
     (pkg / "sub").mkdir(parents=True)
     (pkg / "__init__.py").write_text('"""top."""\n')
     (pkg / "sub" / "__init__.py").write_text("")
-    (pkg / "sub" / "a.py").write_text("from . import b\n\ndef f():\n    from deepdispatch import c\n    return c.X\n")
+    (pkg / "sub" / "a.py").write_text("from . import b\n\ndef f():\n"
+                                      "    from deepdispatch import c\n    return c.X\n")
     (pkg / "sub" / "b.py").write_text("Y = 2\n")
     (pkg / "c.py").write_text("X = 1\n")
     (pkg / "unused.py").write_text("Z = 3\n")
     script = tmp_path / "script.py"
     script.write_text("import json\nfrom deepdispatch.sub.a import f\n")
     mods = imported_modules(script, pkg)
-    assert list(mods) == ["deepdispatch", "deepdispatch.c", "deepdispatch.sub", "deepdispatch.sub.a",
-                          "deepdispatch.sub.b"]
+    assert list(mods) == ["deepdispatch", "deepdispatch.c", "deepdispatch.sub",
+                          "deepdispatch.sub.a", "deepdispatch.sub.b"]
     before = code_fingerprint(script, pkg)
     (pkg / "unused.py").write_text("Z = 4\n")
     (pkg / "c.py").write_text('"""Docstring."""\n\n# a comment\nX = (\n    1\n)\n')
@@ -198,7 +206,8 @@ def test_code_fingerprint_covers_the_templates_a_module_renders(tmp_path):
     (pkg / "report" / "__init__.py").write_text("")
     (pkg / "report" / "page.py").write_text('PAGE = "page.rst.j2"\n')
     (pkg / "report" / "other.py").write_text('X = "not a template"\n')
-    (pkg / "report" / "templates" / "page.rst.j2").write_text('Title\n{% include "part.rst.j2" %}\n')
+    (pkg / "report" / "templates" / "page.rst.j2").write_text(
+        'Title\n{% include "part.rst.j2" %}\n')
     (pkg / "report" / "templates" / "part.rst.j2").write_text("Words.\n")
     (pkg / "report" / "templates" / "unused.rst.j2").write_text("Unused.\n")
     page, other = tmp_path / "page_script.py", tmp_path / "other_script.py"

@@ -80,7 +80,8 @@ def test_the_page_trains_scores_and_plays_as_it_says(tmp_path, monkeypatch, caps
     assert (tmp_path / "days.csv").exists() and (tmp_path / "my_dqn_days.csv").exists()
 
 
-@pytest.mark.parametrize("env_id", ["deepdispatch/JointDispatch-v0", "deepdispatch/SequentialDispatch-v0"])
+@pytest.mark.parametrize("env_id",
+                         ["deepdispatch/JointDispatch-v0", "deepdispatch/SequentialDispatch-v0"])
 def test_the_page_names_the_registered_ids(env_id):
     import gymnasium as gym
 
@@ -94,8 +95,10 @@ def test_every_spec_section_the_code_cites_exists():
     headings = set(re.findall(r"^## (\d+a?)\. ", spec, flags=re.M))
     assert {str(n) for n in range(1, 11)} <= headings
     cited: dict[str, str] = {}
-    for path in [*(REPO / "src").rglob("*.py"), *(REPO / "workflow").rglob("*.py"), *(REPO / "workflow").rglob("*.smk")]:
-        for m in re.finditer(r"(?:SPEC|docs/spec\.md)[ -](?:section |sections )?(\d+a?)", path.read_text()):
+    for path in [*(REPO / "src").rglob("*.py"), *(REPO / "workflow").rglob("*.py"),
+                 *(REPO / "workflow").rglob("*.smk")]:
+        for m in re.finditer(r"(?:SPEC|docs/spec\.md)[ -](?:section |sections )?(\d+a?)",
+                             path.read_text()):
             cited.setdefault(m.group(1), str(path.relative_to(REPO)))
     assert {"4", "8", "9"} <= set(cited)
     missing = {n: where for n, where in cited.items() if n not in headings}

@@ -117,7 +117,8 @@ def test_step_invariants(inst: Instance, seed: int):
         d = inst.demand[t]
         w = out.passengers
         assert np.all(w[~flying] == 0)
-        assert np.all(w[flying] <= np.minimum(inst.capacity, d[loc[flying], out.next_location[flying]]))
+        assert np.all(w[flying] <= np.minimum(inst.capacity,
+                                              d[loc[flying], out.next_location[flying]]))
         carried = np.zeros_like(d)
         np.add.at(carried, (loc[flying], out.next_location[flying]), w[flying])
         assert np.all(carried <= d)

@@ -63,9 +63,11 @@ def instance_file(tmp_path):
     ("deepdispatch/JointDispatch-v0", {}),
     ("deepdispatch/JointDispatch-v0", {"reward": "dollar", "obs_mask": True}),
     ("deepdispatch/SequentialDispatch-v0", {}),
-    ("deepdispatch/SequentialDispatch-v0", {"reward": "dollar", "obs_mask": True, "obs_extra": True}),
+    ("deepdispatch/SequentialDispatch-v0",
+     {"reward": "dollar", "obs_mask": True, "obs_extra": True}),
 ])  # fmt: skip
-def test_registered_ids_make_checked_environments_from_an_instance_file(instance_file, env_id, kwargs):
+def test_registered_ids_make_checked_environments_from_an_instance_file(instance_file, env_id,
+                                                                        kwargs):
     import gymnasium as gym
 
     import deepdispatch.envs as E
@@ -78,7 +80,8 @@ def test_registered_ids_make_checked_environments_from_an_instance_file(instance
     # no placement given: the deterministic fill, which the pipeline's CLI commands also use
     expected = default_placement(inst)
     assert expected.tolist() == [1, 1, 2, 2, 3]
-    placement = env.unwrapped.placement if env_id == E.JOINT_ENV_ID else env.unwrapped.core.placement
+    placement = (env.unwrapped.placement if env_id == E.JOINT_ENV_ID
+                 else env.unwrapped.core.placement)
     assert np.array_equal(placement, expected)
     # an episode ends by itself: T steps (T * N decisions), no time limit wrapper needed
     _, info = env.reset(seed=0)
@@ -89,7 +92,8 @@ def test_registered_ids_make_checked_environments_from_an_instance_file(instance
     assert not truncated and n == inst.T * (1 if env_id == E.JOINT_ENV_ID else inst.N)
 
 
-def test_environments_take_an_instance_a_path_or_its_dict_and_check_the_placement(inst, instance_file):
+def test_environments_take_an_instance_a_path_or_its_dict_and_check_the_placement(inst,
+                                                                                  instance_file):
     data = json.loads(instance_file.read_text())
     envs = [SequentialDispatchEnv(x) for x in (inst, instance_file, str(instance_file), data)]
     obs = [e.reset(seed=0)[0] for e in envs]

@@ -92,7 +92,8 @@ def test_gap_summary_mean_max_min(profit, study):
 def test_run_gaps_and_the_worst_seed(profit):
     r = run_gaps(profit)
     ma = r[(r["method"] == "ma_dqn") & (r["case"] == "M3_N5_MDB")].set_index("seed")
-    assert ma.loc[0, "gap_percent"] == pytest.approx(0.0) and ma.loc[1, "gap_percent"] == pytest.approx(5.0)
+    assert ma.loc[0, "gap_percent"] == pytest.approx(0.0) \
+        and ma.loc[1, "gap_percent"] == pytest.approx(5.0)
     assert len(r) == len(profit) - (profit["method"] == "opt").sum()
     g = gap_table(profit).set_index(["case", "method"])
     assert g.loc[("M3_N5_MDB", "ma_dqn"), "gap_percent_max"] == pytest.approx(5.0)
@@ -115,7 +116,8 @@ def test_gap_summary_over_runs(profit, study):
     assert ma["gap_percent_run_max"] == pytest.approx(5.0)
     assert ma["case_run_max"] == "M3_N5_MDB" and ma["seed_run_max"] == 1
     assert ma["gap_percent_ci_low"] < ma["gap_percent_mean"] < ma["gap_percent_ci_high"]
-    assert ma["gap_percent_seed_std"] == pytest.approx(np.mean([math.sqrt(2), math.sqrt(12.5), math.sqrt(0.5)]))
+    assert ma["gap_percent_seed_std"] \
+        == pytest.approx(np.mean([math.sqrt(2), math.sqrt(12.5), math.sqrt(0.5)]))
     assert math.isnan(s.loc["greedy", "gap_percent_seed_std"])
     paper = profit[profit["method"] == "ma_dqn"].assign(method="ma_dqn_paper")
     both = pd.concat([profit, paper], ignore_index=True)
@@ -141,7 +143,8 @@ def test_sort_cases_uses_study_block_order():
 def test_study_layout_rows_columns_and_study_beside(profit, study):
     st = run_stats(profit)
     ours = st[st["method"] == "ma_dqn"]
-    wide = study_layout(ours, "profit_mean", study_values(study, "profit", "ma_dqn"), std="profit_std")
+    wide = study_layout(ours, "profit_mean", study_values(study, "profit", "ma_dqn"),
+                        std="profit_std")
     assert list(wide.index) == [(3, "HDB"), (3, "MDB"), (4, "HDB")]
     assert list(wide.columns) == [(5, "ours"), (5, "ours_std"), (5, "study"),
                                   (10, "ours"), (10, "ours_std"), (10, "study")]

@@ -111,7 +111,8 @@ class Job:
 def started_jobs(text: str) -> dict[int, Job]:
     jobs = {}
     for m in JOB_BLOCK.finditer(text):
-        fields = dict(line.strip().split(": ", 1) for line in m.group(3).splitlines() if ": " in line)
+        fields = dict(line.strip().split(": ", 1) for line in m.group(3).splitlines()
+                      if ": " in line)
         if "jobid" not in fields:
             continue
         files = []
@@ -145,7 +146,8 @@ def job_stats(text: str) -> Counter:
 
 def mtimes(run_dir: Path) -> dict[str, int]:
     results = run_dir / "results"
-    return {str(p.relative_to(run_dir)): p.stat().st_mtime_ns for p in results.rglob("*") if p.is_file()}
+    return {str(p.relative_to(run_dir)): p.stat().st_mtime_ns for p in results.rglob("*")
+            if p.is_file()}
 
 
 # --- a real one-node SLURM cluster, and the run through it (its test is last) ---------
@@ -162,9 +164,10 @@ def slurm_cluster(request):
     _missing_prerequisite("SLURM", "sbatch")
     # On a pytest-xdist worker the option `dist` reads "no"; xdist sets `loadgroup` when the
     # suite runs with --dist loadgroup (pyproject.toml), which keeps this module on one worker.
-    if os.environ.get("PYTEST_XDIST_WORKER") and not getattr(request.config.option, "loadgroup", False):
-        reason = ("under pytest-xdist run with --dist loadgroup (the suite's default): on any other "
-                  "distribution two workers could share (and stop) one cluster")
+    if (os.environ.get("PYTEST_XDIST_WORKER")
+            and not getattr(request.config.option, "loadgroup", False)):
+        reason = ("under pytest-xdist run with --dist loadgroup (the suite's default): "
+                  "on any other distribution two workers could share (and stop) one cluster")
         if os.environ.get("CI") == "true":
             pytest.fail(f"SLURM: {reason}; CI must run this check")
         pytest.skip(f"SLURM: {reason}")
@@ -229,13 +232,14 @@ def slurm_run(slurm_cluster, tmp_path_factory):
     It spends most of its time on the scheduler's round trips (a Snakemake start in every
     job, status checks every 5 to 25 s) and leaves most of the two cores idle, so
     ``interrupted_run`` starts it first and the interrupted run and the browser checks go
-    on beside it; the SLURM test (:data:`SLURM_TEST`, last in the module) waits for it. Its SLURM jobs never outlive the module.
+    on beside it; the SLURM test (:data:`SLURM_TEST`, last in the module) waits for it. Its SLURM
+    jobs never outlive the module.
     """
     base = tmp_path_factory.mktemp("slurm")
     work = base / "run"
     work.mkdir()
-    args = [PART_TARGET, "--profile", str(REPO / "profiles/slurm"), "--configfile", str(TEST_CONFIG),
-            *slurm_override(slurm_cluster.partition)]
+    args = [PART_TARGET, "--profile", str(REPO / "profiles/slurm"),
+            "--configfile", str(TEST_CONFIG), *slurm_override(slurm_cluster.partition)]
     log = base / "snakemake.log"
     with open(log, "w") as out:
         proc = subprocess.Popen(snakemake_argv(args, work), stdout=out, stderr=subprocess.STDOUT,
@@ -297,14 +301,17 @@ def _kill_during_training(work: Path, log: Path, timeout: float = 900) -> tuple[
     try:
         while True:
             if proc.poll() is not None:
-                raise AssertionError("the run ended before a moment with only training jobs running:\n"
-                                     + log.read_text()[-4000:])
+                raise AssertionError(
+                    "the run ended before a moment with only training jobs running:\n"
+                    + log.read_text()[-4000:])
             if time.monotonic() - t0 > timeout:
-                raise AssertionError(f"no moment with only training jobs running within {timeout} s")
+                raise AssertionError(
+                    f"no moment with only training jobs running within {timeout} s")
             text = log.read_text(errors="replace")
             jobs = started_jobs(text)
             running = frozenset(set(jobs) - finished_jobids(text))
-            only_training = bool(running) and all(jobs[j].rule.startswith("train_") for j in running)
+            only_training = bool(running) and all(jobs[j].rule.startswith("train_")
+                                                  for j in running)
             if only_training and running == last:
                 if time.monotonic() - stable_since >= 1.0:
                     break
@@ -346,7 +353,8 @@ def interrupted_run(tmp_path_factory, request) -> Interrupted:
     return rec
 
 
-def test_interrupted_run_resumes_and_reruns_only_what_was_unfinished(interrupted_run, reference_run):
+def test_interrupted_run_resumes_and_reruns_only_what_was_unfinished(interrupted_run,
+                                                                     reference_run):
     run = interrupted_run
     assert any(j.rule.startswith("train_") for j in run.killed), run.killed
     assert "Directory cannot be locked" in run.locked, run.locked[-2000:]
@@ -363,13 +371,15 @@ def test_interrupted_run_resumes_and_reruns_only_what_was_unfinished(interrupted
     assert not rerun_keys & {j.key for j in finished1}
     # Files written before the kill are untouched, except the killed jobs' own.
     killed_files = {f for j in run.killed for f in j.files}
-    touched = sorted(p for p, t in run.before.items() if p not in killed_files and run.after.get(p) != t)
+    touched = sorted(p for p, t in run.before.items()
+                     if p not in killed_files and run.after.get(p) != t)
     assert not touched, touched
     for f in killed_files:
         assert f in run.after, f"{f} of a killed job was not made again"
 
     # The same tables as an uninterrupted run (timings aside).
-    assert {"profit.csv", "gap_summary.csv", "replay_check.csv"} <= {p.name for p in (run.work / "results/tables").iterdir()}
+    assert {"profit.csv", "gap_summary.csv", "replay_check.csv"} \
+        <= {p.name for p in (run.work / "results/tables").iterdir()}
     assert_same_tables(run.work, reference_run, part=True)
 
 
@@ -402,7 +412,8 @@ def expected_report_entries(run_dir: Path) -> dict[str, str]:
     res = run_dir / "results"
     copies = {p.name for p in (res / "report/inputs").glob("*.png")}
     out = {f"results/tables/{p.name}": "html" for p in (res / "tables").glob("*.html")}
-    out |= {f"results/figures/{p.name}": "img" for p in (res / "figures").glob("*.png") if p.name not in copies}
+    out |= {f"results/figures/{p.name}": "img" for p in (res / "figures").glob("*.png")
+            if p.name not in copies}
     out |= {f"results/report/inputs/{n}": "img" for n in copies}
     out |= {f"results/report/{p.name}": "html" for p in (res / "report").glob("*.html")}
     return out
@@ -412,7 +423,8 @@ def browser_check(report: Path, out_json: Path, *extra: str, timeout: int = 600)
     cmd = [sys.executable, str(REPO / "scripts/report_browser_check.py"), str(report),
            "--json", str(out_json), *extra]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
-    assert out_json.exists(), f"the browser check wrote no summary (rc {res.returncode}):\n{res.stderr[-4000:]}"
+    assert out_json.exists(), \
+        f"the browser check wrote no summary (rc {res.returncode}):\n{res.stderr[-4000:]}"
     return json.loads(out_json.read_text())
 
 
@@ -421,12 +433,14 @@ def test_browser_check_catches_network_requests_and_console_errors(tmp_path):
     _missing_prerequisite("Chromium", "chromium")
     page = tmp_path / "bad.html"
     page.write_text('<html><body><img src="http://127.0.0.1:9/remote.png">'
-                    '<script>console.error("broken on purpose"); throw new Error("thrown on purpose")</script>'
+                    '<script>console.error("broken on purpose"); '
+                    'throw new Error("thrown on purpose")</script>'
                     "</body></html>")
     summary = browser_check(page, tmp_path / "bad.json", "--load-timeout", "3", timeout=300)
     assert "http://127.0.0.1:9/remote.png" in summary["network_requests"], summary["requests"]
     errors = " ".join(summary["console_errors"])
-    assert "broken on purpose" in errors and "thrown on purpose" in errors, summary["console_errors"]
+    assert "broken on purpose" in errors and "thrown on purpose" in errors, \
+        summary["console_errors"]
     assert summary["problems"]
 
 
@@ -440,7 +454,8 @@ def test_report_renders_in_headless_chromium(reference_run, reference_report):
 
     expected = expected_report_entries(reference_run)
     assert len(expected) > 20, expected
-    assert set(summary["embedded"]) == set(expected), sorted(set(summary["embedded"]) ^ set(expected))
+    assert set(summary["embedded"]) == set(expected), \
+        sorted(set(summary["embedded"]) ^ set(expected))
     rendered = summary["rendered"]
     assert set(rendered) == set(expected), sorted(set(rendered) ^ set(expected))
     wrong = {p: e for p, e in rendered.items() if not e["ok"] or e["kind"] != expected[p]}
@@ -468,7 +483,8 @@ def test_slurm_profile_runs_the_test_config_through_sbatch(slurm_run, reference_
     # under the run's name.
     jobs = started_jobs(out)
     remote = [j for j in jobs.values() if not j.local]
-    assert len(remote) == sum(job_stats(out).values()) - sum(j.local for j in jobs.values()), out[-3000:]
+    assert len(remote) == sum(job_stats(out).values()) - sum(j.local for j in jobs.values()), \
+        out[-3000:]
     logs = sorted((work / ".snakemake/slurm_logs").rglob("*.log"))
     assert len(logs) == len(remote), (len(logs), len(remote))
     assert {p.relative_to(work / ".snakemake/slurm_logs").parts[0] for p in logs} == {

@@ -33,7 +33,8 @@ def _tiny():
     flows = pd.DataFrame({"residence_fips": ["06001", "06085", "06001", "06085"],
                           "workplace_fips": ["06085", "06001", "06001", "06085"],
                           "commuters": [1000, 200, 5000, 5000]})  # fmt: skip
-    shares = pd.DataFrame({"residence_fips": ["06001", "06085"], "workplace_fips": ["06085", "06001"],
+    shares = pd.DataFrame({"residence_fips": ["06001", "06085"],
+                           "workplace_fips": ["06085", "06001"],
                            "share_evtol": [0.01, 0.02]})  # fmt: skip
     return vps, flows, shares
 
@@ -58,4 +59,5 @@ def test_demand_by_step_spreads_by_curves_and_keeps_totals():
     s = demand_by_step(daily, curves)
     r12 = s[(s.origin == 1) & (s.destination == 2)].set_index("bin")["passengers"]
     assert r12[14] == 5 and r12[15] == 5 and r12[34] == 4 and r12.sum() == 14
-    assert s.groupby(["origin", "destination"])["passengers"].sum().tolist() == daily["daily_passengers"].tolist()
+    assert s.groupby(["origin", "destination"])["passengers"].sum().tolist() \
+        == daily["daily_passengers"].tolist()

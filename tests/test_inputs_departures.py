@@ -39,7 +39,8 @@ def test_nhts_missing_column(tmp_path):
 
     bad = tmp_path / "trippub.csv"
     pd.read_csv(NHTS, dtype=str).drop(columns=["WTTRDFIN"]).to_csv(bad, index=False)
-    with pytest.raises(InputError, match=r"trippub.csv: NHTS trip file is missing column\(s\) \['WTTRDFIN'\]"):
+    with pytest.raises(InputError,
+                       match=r"trippub.csv: NHTS trip file is missing column\(s\) \['WTTRDFIN'\]"):
         curves_from_nhts(bad, ["CA"])
 
 
@@ -64,7 +65,8 @@ def test_census_gap_is_rejected(tmp_path):
 def test_curve_not_summing_to_one_is_rejected():
     c = curves_from_census2000(CENSUS, 9)
     c.loc[3, "work_to_home"] += 0.01
-    with pytest.raises(InputError, match=r"curves.csv: field 'work_to_home' sums to 1.010000, expected 1"):
+    with pytest.raises(InputError,
+                       match=r"curves.csv: field 'work_to_home' sums to 1.010000, expected 1"):
         validate_curves(c, "curves.csv")
 
 

@@ -43,9 +43,11 @@ def test_lodes_gz_reads_the_same(tmp_path):
 def test_lodes_dropped_leading_zero_is_rejected(tmp_path):
     bad = tmp_path / "lodes.csv"
     # what a careless integer reader writes back: 60855001001000 (14 digits)
-    text = LODES.read_text().replace("060855001001000,060014001001000", "60855001001000,60014001001000", 1)
+    text = LODES.read_text().replace("060855001001000,060014001001000",
+                                     "60855001001000,60014001001000", 1)
     bad.write_text(text)
-    with pytest.raises(InputError, match=r"lodes.csv: field 'w_geocode' on data row 1 .*leading zero"):
+    with pytest.raises(InputError,
+                       match=r"lodes.csv: field 'w_geocode' on data row 1 .*leading zero"):
         read_lodes(bad, COUNTIES)
 
 
@@ -53,7 +55,8 @@ def test_lodes_missing_column_names_file_and_column(tmp_path):
     bad = tmp_path / "lodes.csv"
     df = pd.read_csv(LODES, dtype=str).drop(columns=["S000"])
     df.to_csv(bad, index=False)
-    with pytest.raises(InputError, match=r"lodes.csv: LODES file is missing column\(s\) \['S000'\]"):
+    with pytest.raises(InputError,
+                       match=r"lodes.csv: LODES file is missing column\(s\) \['S000'\]"):
         read_lodes(bad, COUNTIES)
 
 
@@ -77,7 +80,8 @@ def test_acs_table_transcribed_values():
 
 def test_acs_negative_count_names_file_and_field(tmp_path):
     bad = tmp_path / "flows.csv"
-    bad.write_text(ACS.read_text().replace("06085,Santa Clara,06081,San Mateo,43128", "06085,Santa Clara,06081,San Mateo,-43128"))
+    bad.write_text(ACS.read_text().replace("06085,Santa Clara,06081,San Mateo,43128",
+                                           "06085,Santa Clara,06081,San Mateo,-43128"))
     with pytest.raises(InputError, match=r"flows.csv: field 'workers' on row 2 .*-43128"):
         read_acs(bad, COUNTIES)
 

@@ -9,22 +9,28 @@ from deepdispatch.inputs.common import InputError, bin_labels
 from deepdispatch.inputs.instances import build_instance
 from deepdispatch.instance import Instance, instance_schema
 
-AIRCRAFT = {"capacity": 4, "seats": 5, "battery_kwh": 140.0, "range_miles": 60.0, "cruise_mph": 150.0}
+AIRCRAFT = {"capacity": 4, "seats": 5, "battery_kwh": 140.0, "range_miles": 60.0,
+            "cruise_mph": 150.0}
 ECON = {"fare_per_passenger_mile": 4.0, "cost_per_seat_mile": 1.0}
 
 
 def _tables():
     vps = pd.DataFrame({"id": [1, 2, 3], "icao": ["KAAA", "KBBB", "KCCC"], "name": ["A", "B", "C"],
-                        "lat": [37.0, 37.2, 37.4], "lon": [-122.0, -121.8, -121.6], "county_fips": ["1", "2", "3"]})  # fmt: skip
+                        "lat": [37.0, 37.2, 37.4], "lon": [-122.0, -121.8, -121.6],
+                        "county_fips": ["1", "2", "3"]})  # fmt: skip
     pairs = [(j, k) for j in (1, 2, 3) for k in (1, 2, 3) if j != k]
     miles = {(1, 2): 20.0, (2, 1): 20.0, (1, 3): 70.0, (3, 1): 70.0, (2, 3): 15.0, (3, 2): 15.0}
-    routes = pd.DataFrame([{"origin": j, "destination": k, "miles": miles[(j, k)], "within_range": miles[(j, k)] <= 60}
+    routes = pd.DataFrame([{"origin": j, "destination": k, "miles": miles[(j, k)],
+                            "within_range": miles[(j, k)] <= 60}
                            for j, k in pairs])  # fmt: skip
     daily_pax = {(1, 2): 48, (2, 1): 48, (1, 3): 48, (3, 1): 48, (2, 3): 0, (3, 2): 48}
-    daily = pd.DataFrame([{"origin": j, "destination": k, "daily_passengers": daily_pax[(j, k)]} for j, k in pairs])
-    demand = pd.DataFrame([{"bin": b, "origin": j, "destination": k, "passengers": daily_pax[(j, k)] // 48 + (b == 47)}
+    daily = pd.DataFrame([{"origin": j, "destination": k, "daily_passengers": daily_pax[(j, k)]}
+                          for j, k in pairs])
+    demand = pd.DataFrame([{"bin": b, "origin": j, "destination": k,
+                            "passengers": daily_pax[(j, k)] // 48 + (b == 47)}
                            for j, k in pairs for b in range(48)])  # fmt: skip
-    prices = pd.DataFrame({"bin": range(48), "start": bin_labels(), "price_per_kwh": np.linspace(0.1, 0.57, 48)})
+    prices = pd.DataFrame({"bin": range(48), "start": bin_labels(),
+                           "price_per_kwh": np.linspace(0.1, 0.57, 48)})
     return vps, routes, daily, demand, prices
 
 
@@ -47,7 +53,8 @@ def test_feasible_set_drops_long_and_demandless_routes():
     data = _build()
     # (1,3)/(3,1) are 70 mi > range; (2,3) has no daily demand
     assert [(r["origin"], r["destination"]) for r in data["routes"]] == [(1, 2), (2, 1), (3, 2)]
-    assert [(r["origin"], r["destination"]) for r in _build(min_daily=0)["routes"]] == [(1, 2), (2, 1), (2, 3), (3, 2)]
+    assert [(r["origin"], r["destination"]) for r in _build(min_daily=0)["routes"]] \
+        == [(1, 2), (2, 1), (2, 3), (3, 2)]
 
 
 def test_steps_wrap_past_midnight_with_prices_and_demand():

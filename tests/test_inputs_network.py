@@ -8,7 +8,8 @@ import pytest
 from deepdispatch.inputs import InputError
 from deepdispatch.inputs.network import geodesic_miles, route_table, vertiport_table
 
-STUDY = [("KRHV", "06085"), ("KHAF", "06081"), ("KOAK", "06001"), ("KTCY", "06077"), ("KC83", "06013")]
+STUDY = [("KRHV", "06085"), ("KHAF", "06081"), ("KOAK", "06001"), ("KTCY", "06077"),
+         ("KC83", "06013")]
 
 
 def _vps():
@@ -19,12 +20,14 @@ def test_vertiports_from_airportsdata():
     v = _vps()
     assert v["id"].tolist() == [1, 2, 3, 4, 5]
     r = v.iloc[0]
-    assert (r.icao, r.lat, r.lon) == ("KRHV", 37.332861, -121.819806)  # shared/data README section 5
+    # shared/data README section 5
+    assert (r.icao, r.lat, r.lon) == ("KRHV", 37.332861, -121.819806)
 
 
 def test_unknown_icao_names_the_entry():
     with pytest.raises(InputError, match=r"network.vertiports\[1\].icao: unknown ICAO code 'KZZZ'"):
-        vertiport_table([{"icao": "KRHV", "county_fips": "06085"}, {"icao": "KZZZ", "county_fips": "06081"}])
+        vertiport_table([{"icao": "KRHV", "county_fips": "06085"},
+                         {"icao": "KZZZ", "county_fips": "06081"}])
 
 
 def _haversine_miles(a, b):
@@ -62,9 +65,11 @@ def test_each_vertiport_lies_in_its_configured_county():
     cfg = yaml.safe_load((Path(__file__).resolve().parents[1] / "config/config.yaml").read_text())
     study = cfg["network"]["vertiports"]
     check_counties(vertiport_table(study))
-    check_counties(vertiport_table(study + [{"icao": "KDVO", "county_fips": "06041"}]))  # Novato, Marin
-    with pytest.raises(InputError, match=r"network.vertiports\[5\]: KDVO lies in county 06041, not in "
-                                         r"county_fips '06097'"):
+    # Novato, Marin
+    check_counties(vertiport_table(study + [{"icao": "KDVO", "county_fips": "06041"}]))
+    with pytest.raises(InputError,
+                       match=r"network.vertiports\[5\]: KDVO lies in county 06041, not in "
+                             r"county_fips '06097'"):
         check_counties(vertiport_table(study + [{"icao": "KDVO", "county_fips": "06097"}]))
     with pytest.raises(InputError, match=r"vertiports\[1\].county_fips: '06999' is not a county"):
         check_counties(vertiport_table([study[0], {"icao": "KHAF", "county_fips": "06999"}]))

@@ -32,10 +32,12 @@ def test_default_tariffs_give_amp_price_and_warn_about_the_others(caplog):
 def _two():
     a = {"supplier": "A", "schedule": "a", "source_url": "u", "effective_date": None, "status": "s",
          "periods": [{"name": "peak", "hours": [["16:00", "21:00"]], "price_per_kwh": 0.4},
-                     {"name": "off", "hours": [["00:00", "16:00"], ["21:00", "24:00"]], "price_per_kwh": 0.2}]}
+                     {"name": "off", "hours": [["00:00", "16:00"], ["21:00", "24:00"]],
+                      "price_per_kwh": 0.2}]}
     b = {"supplier": "B", "schedule": "b", "source_url": "u", "effective_date": None, "status": "s",
          "periods": [{"name": "peak", "hours": [["16:30", "20:00"]], "price_per_kwh": None},
-                     {"name": "off", "hours": [["00:00", "16:30"], ["20:00", "24:00"]], "price_per_kwh": 0.1}]}
+                     {"name": "off", "hours": [["00:00", "16:30"], ["20:00", "24:00"]],
+                      "price_per_kwh": 0.1}]}
     return {"a": a, "b": b}  # fmt: skip
 
 
@@ -51,7 +53,8 @@ def test_mean_over_suppliers_with_a_price_in_force():
 def test_overlapping_periods_are_rejected():
     s = _two()
     s["a"]["periods"][0]["hours"] = [["15:00", "21:00"]]
-    with pytest.raises(InputError, match=r"prices.suppliers.a.periods\[1\].hours\[0\]: overlaps period 'peak' at 15:00"):
+    with pytest.raises(InputError, match=r"prices.suppliers.a.periods\[1\].hours\[0\]: "
+                                         r"overlaps period 'peak' at 15:00"):
         price_table(s)
 
 

@@ -26,25 +26,32 @@ from deepdispatch.inputs.regime import (
     route_group,
 )
 
-AIRCRAFT = {"capacity": 4, "seats": 5, "battery_kwh": 140.0, "range_miles": 60.0, "cruise_mph": 150.0}
+AIRCRAFT = {"capacity": 4, "seats": 5, "battery_kwh": 140.0, "range_miles": 60.0,
+            "cruise_mph": 150.0}
 ECON = {"fare_per_passenger_mile": 4.0, "cost_per_seat_mile": 1.0}
 SUPPLIERS = {
-    "known": {"supplier": "K", "schedule": "tou", "source_url": "", "effective_date": None, "status": "",
+    "known": {"supplier": "K", "schedule": "tou", "source_url": "",
+              "effective_date": None, "status": "",
               "periods": [{"name": "peak", "hours": [["16:00", "21:00"]], "price_per_kwh": 0.40},
-                          {"name": "off", "hours": [["00:00", "16:00"], ["21:00", "24:00"]], "price_per_kwh": 0.20}]},
-    "hidden": {"supplier": "H", "schedule": "tou", "source_url": "", "effective_date": None, "status": "",
+                          {"name": "off", "hours": [["00:00", "16:00"], ["21:00", "24:00"]],
+                           "price_per_kwh": 0.20}]},
+    "hidden": {"supplier": "H", "schedule": "tou", "source_url": "",
+               "effective_date": None, "status": "",
                "periods": [{"name": "day", "hours": [["06:00", "18:00"]], "price_per_kwh": None},
-                           {"name": "night", "hours": [["00:00", "06:00"], ["18:00", "24:00"]], "price_per_kwh": None}]},
+                           {"name": "night", "hours": [["00:00", "06:00"], ["18:00", "24:00"]],
+                            "price_per_kwh": None}]},
 }  # fmt: skip
 MILES = {(1, 2): 20.0, (1, 3): 25.0, (2, 3): 15.0, (1, 4): 30.0, (2, 4): 58.0, (3, 4): 18.0}
 
 
 def _tables():
-    vps = pd.DataFrame({"id": [1, 2, 3, 4], "icao": ["KAAA", "KBBB", "KCCC", "KDDD"], "name": list("ABCD"),
-                        "lat": [37.0, 37.2, 37.4, 37.6], "lon": [-122.0] * 4, "county_fips": ["1", "2", "3", "4"]})  # fmt: skip
+    vps = pd.DataFrame({"id": [1, 2, 3, 4], "icao": ["KAAA", "KBBB", "KCCC", "KDDD"],
+                        "name": list("ABCD"), "lat": [37.0, 37.2, 37.4, 37.6], "lon": [-122.0] * 4,
+                        "county_fips": ["1", "2", "3", "4"]})  # fmt: skip
     pairs = [(j, k) for j in range(1, 5) for k in range(1, 5) if j != k]
     miles = {**MILES, **{(k, j): v for (j, k), v in MILES.items()}}
-    routes = pd.DataFrame([{"origin": j, "destination": k, "miles": miles[(j, k)], "within_range": miles[(j, k)] <= 60}
+    routes = pd.DataFrame([{"origin": j, "destination": k, "miles": miles[(j, k)],
+                            "within_range": miles[(j, k)] <= 60}
                            for j, k in pairs])  # fmt: skip
     rng = np.random.default_rng(3)
     rows = []
@@ -65,23 +72,26 @@ def _tables():
 
 
 def _cases(Ms=(3, 4), Ns=(2, 4), blocks=(("EVE", "16:00"),)):
-    return [{"case": f"M{m}_N{n}_{b}", "M": m, "N": n, "block": b, "block_start": s, "steps": 4, "step_minutes": 30,
-             "pads": -(-n // 2)} for m in Ms for n in Ns for b, s in blocks]  # fmt: skip
+    return [{"case": f"M{m}_N{n}_{b}", "M": m, "N": n, "block": b, "block_start": s,
+             "steps": 4, "step_minutes": 30, "pads": -(-n // 2)}
+            for m in Ms for n in Ns for b, s in blocks]  # fmt: skip
 
 
 def _builder(**kw):
-    return RegimeBuilder(_cases(**kw), _tables(), aircraft=AIRCRAFT, economics=ECON, min_daily_demand=1,
-                         suppliers=SUPPLIERS, base_size=3)  # fmt: skip
+    return RegimeBuilder(_cases(**kw), _tables(), aircraft=AIRCRAFT, economics=ECON,
+                         min_daily_demand=1, suppliers=SUPPLIERS, base_size=3)  # fmt: skip
 
 
 def _settings(**kw):
-    base = dict(demand_bounds=(0.25, 4.0), route_length_bounds=(0.9, 1.1), range_bounds=None, price_supplier="hidden",
-                price_bounds=(0.1, 0.5), passes=2, grid=5, refine=0, time_limit_s=60)  # fmt: skip
+    base = dict(demand_bounds=(0.25, 4.0), route_length_bounds=(0.9, 1.1), range_bounds=None,
+                price_supplier="hidden", price_bounds=(0.1, 0.5), passes=2, grid=5, refine=0,
+                time_limit_s=60)  # fmt: skip
     return FitSettings(**{**base, **kw})
 
 
 def test_groups_follow_the_highest_vertiport():
-    assert route_group(1, 3, 3) == "base" and route_group(4, 2, 3) == "v4" and route_group(5, 4, 3) == "v5"
+    assert route_group(1, 3, 3) == "base" and route_group(4, 2, 3) == "v4" \
+        and route_group(5, 4, 3) == "v5"
     assert demand_groups(5, 3) == ["base", "v4", "v5"]
 
 
@@ -91,8 +101,9 @@ def test_neutral_parameters_give_the_default_tables_and_instances_byte_for_byte(
     neutral = RegimeParameters.neutral(b.blocks, b.groups)
     got = b.instances(neutral, list(b.cases))
     for cid, c in b.cases.items():
-        plain = build_instance(**c, vertiports=t["vertiports"], routes=t["routes"], daily=t["daily"], demand=t["demand"],
-                               prices=t["prices"], aircraft=AIRCRAFT, economics=ECON, min_daily_demand=1)  # fmt: skip
+        plain = build_instance(**c, vertiports=t["vertiports"], routes=t["routes"],
+                               daily=t["daily"], demand=t["demand"], prices=t["prices"],
+                               aircraft=AIRCRAFT, economics=ECON, min_daily_demand=1)  # fmt: skip
         assert json.dumps(got[cid]) == json.dumps(plain)
 
 
@@ -125,16 +136,19 @@ def test_range_factor_stretches_the_range_at_the_same_battery():
     b = _builder()
     p = RegimeParameters.neutral(b.blocks, b.groups).with_value(("range_factor",), 1.1)
     out = b.block_inputs(p, "EVE")
-    assert out["aircraft"]["range_miles"] == pytest.approx(66.0) and out["aircraft"]["battery_kwh"] == 140.0
+    assert out["aircraft"]["range_miles"] == pytest.approx(66.0) \
+        and out["aircraft"]["battery_kwh"] == 140.0
     far = p.with_value(("route_length_factor",), 1.1)  # 58 mi x 1.1 = 63.8 mi <= 66 mi
-    assert far.range_factor == 1.1 and b.block_inputs(far, "EVE")["routes"].set_index(["origin", "destination"]).loc[(2, 4), "within_range"]
+    assert far.range_factor == 1.1 and b.block_inputs(far, "EVE")["routes"] \
+        .set_index(["origin", "destination"]).loc[(2, 4), "within_range"]
     inst = b.instances(p, ["M4_N2_EVE"])["M4_N2_EVE"]
     assert inst["aircraft"]["range_miles"] == pytest.approx(66.0)
 
 
 def test_implied_prices_join_the_mean():
     b = _builder()
-    p = RegimeParameters(b.start(_settings()).demand, price_supplier="hidden", prices={"day": 0.10, "night": 0.30})
+    p = RegimeParameters(b.start(_settings()).demand, price_supplier="hidden",
+                         prices={"day": 0.10, "night": 0.30})
     prices = b.block_inputs(p, "EVE")["prices"].set_index("start")["price_per_kwh"]
     assert prices["12:00"] == pytest.approx((0.20 + 0.10) / 2)  # known off-peak, hidden day
     assert prices["17:00"] == pytest.approx((0.40 + 0.10) / 2)  # known peak, hidden day
@@ -144,26 +158,35 @@ def test_implied_prices_join_the_mean():
 def test_start_point_is_the_default_regime():
     b = _builder()
     start = b.start(_settings())
-    assert start.prices == {"day": pytest.approx(b.tables["prices"]["price_per_kwh"][12:36].mean(), abs=1e-6),
-                            "night": pytest.approx(b.tables["prices"]["price_per_kwh"][list(range(12)) + list(range(36, 48))].mean(), abs=1e-6)}  # fmt: skip
+    assert start.prices == {
+        "day": pytest.approx(b.tables["prices"]["price_per_kwh"][12:36].mean(), abs=1e-6),
+        "night": pytest.approx(
+            b.tables["prices"]["price_per_kwh"][list(range(12)) + list(range(36, 48))].mean(),
+            abs=1e-6)}  # fmt: skip
 
 
 @pytest.mark.parametrize(
     ("data", "msg"),
     [
-        ({"demand": {"EVE": {"base": 1.0}}, "route_length_factor": 1.0, "range_factor": 1.0, "price_supplier": None, "prices": {}},
+        ({"demand": {"EVE": {"base": 1.0}}, "route_length_factor": 1.0, "range_factor": 1.0,
+          "price_supplier": None, "prices": {}},
          "missing group 'v4'"),
-        ({"demand": {"EVE": {"base": 1.0, "v4": -2.0}}, "route_length_factor": 1.0, "range_factor": 1.0, "price_supplier": None,
-          "prices": {}}, "demand.EVE.v4: -2.0 must be a finite number > 0"),
-        ({"demand": {"EVE": {"base": 1.0, "v4": 1.0, "v9": 1.0}}, "route_length_factor": 1.0, "range_factor": 1.0, "price_supplier": None,
-          "prices": {}}, "unknown group 'v9'"),
-        ({"demand": {"EVE": {"base": 1.0, "v4": 1.0}}, "route_length_factor": 0.0, "range_factor": 1.0, "price_supplier": None,
-          "prices": {}}, "route_length_factor: 0.0 must be"),
-        ({"demand": {"EVE": {"base": 1.0, "v4": 1.0}}, "route_length_factor": 1.0, "range_factor": 1.0, "price_supplier": "hidden",
-          "prices": {"day": 0.2}}, "missing period 'night'"),
-        ({"demand": {"EVE": {"base": 1.0, "v4": 1.0}}, "route_length_factor": 1.0, "range_factor": 1.0, "price_supplier": "known",
-          "prices": {}}, "has no period without a price"),
-        ({"demand": {}, "route_length_factor": 1.0, "range_factor": 1.0, "price_supplier": None, "prices": {}}, "missing block 'EVE'"),
+        ({"demand": {"EVE": {"base": 1.0, "v4": -2.0}}, "route_length_factor": 1.0,
+          "range_factor": 1.0, "price_supplier": None, "prices": {}},
+         "demand.EVE.v4: -2.0 must be a finite number > 0"),
+        ({"demand": {"EVE": {"base": 1.0, "v4": 1.0, "v9": 1.0}}, "route_length_factor": 1.0,
+          "range_factor": 1.0, "price_supplier": None, "prices": {}}, "unknown group 'v9'"),
+        ({"demand": {"EVE": {"base": 1.0, "v4": 1.0}}, "route_length_factor": 0.0,
+          "range_factor": 1.0, "price_supplier": None, "prices": {}},
+         "route_length_factor: 0.0 must be"),
+        ({"demand": {"EVE": {"base": 1.0, "v4": 1.0}}, "route_length_factor": 1.0,
+          "range_factor": 1.0, "price_supplier": "hidden", "prices": {"day": 0.2}},
+         "missing period 'night'"),
+        ({"demand": {"EVE": {"base": 1.0, "v4": 1.0}}, "route_length_factor": 1.0,
+          "range_factor": 1.0, "price_supplier": "known", "prices": {}},
+         "has no period without a price"),
+        ({"demand": {}, "route_length_factor": 1.0, "range_factor": 1.0, "price_supplier": None,
+          "prices": {}}, "missing block 'EVE'"),
     ],
 )  # fmt: skip
 def test_bad_parameters_are_refused_by_name(data, msg):
@@ -179,7 +202,8 @@ def _config_with(tmp_path, section):
 
 def test_config_schema_refuses_negative_and_missing_groups(repo, tmp_path):
     good = {"demand": {b: {"base": 1.0, "v4": 1.0, "v5": 1.0} for b in ("HDB", "MDB", "LDB")},
-            "route_length_factor": 1.0, "range_factor": 1.0, "price_supplier": None, "prices": {}}  # fmt: skip
+            "route_length_factor": 1.0, "range_factor": 1.0, "price_supplier": None,
+            "prices": {}}  # fmt: skip
     load_config(repo / "config/config.yaml", _config_with(tmp_path, {"parameters": good}))
     bad = json.loads(json.dumps(good))
     bad["demand"]["MDB"]["v4"] = -1.0
@@ -187,16 +211,19 @@ def test_config_schema_refuses_negative_and_missing_groups(repo, tmp_path):
         load_config(repo / "config/config.yaml", _config_with(tmp_path, {"parameters": bad}))
     missing = json.loads(json.dumps(good))
     del missing["demand"]["LDB"]["v5"]
-    with pytest.raises(ConfigError, match=r"study_regime\.parameters\.demand\.LDB: missing group 'v5'"):
+    with pytest.raises(ConfigError,
+                       match=r"study_regime\.parameters\.demand\.LDB: missing group 'v5'"):
         load_config(repo / "config/config.yaml", _config_with(tmp_path, {"parameters": missing}))
     with pytest.raises(ConfigError, match=r"study_regime\.fit\.price_supplier: 'nope'"):
-        load_config(repo / "config/config.yaml", _config_with(tmp_path, {"fit": {"price_supplier": "nope"}}))
+        load_config(repo / "config/config.yaml",
+                    _config_with(tmp_path, {"fit": {"price_supplier": "nope"}}))
 
 
 def test_fit_recovers_known_parameters_on_a_synthetic_set():
     b = _builder()
     settings = _settings(passes=2)  # the second pass reaches the truth; a third repeats it
-    truth = (b.start(settings).with_value(("prices", "day"), 0.3).with_value(("demand", "EVE", "base"), 2.0).with_value(("demand", "EVE", "v4"), 2.0)
+    truth = (b.start(settings).with_value(("prices", "day"), 0.3)
+             .with_value(("demand", "EVE", "base"), 2.0).with_value(("demand", "EVE", "v4"), 2.0)
              .with_value(("route_length_factor",), 1.05))  # fmt: skip
     targets = score_regime(b, {c: 1.0 for c in b.cases}, truth, settings).implied
     assert len(set(targets.values())) == len(targets)  # the cases tell the parameters apart
@@ -204,20 +231,24 @@ def test_fit_recovers_known_parameters_on_a_synthetic_set():
     assert res.objective == pytest.approx(0.0, abs=1e-12)
     assert res.start_objective > 1e-4
     got = res.parameters
-    assert got.demand["EVE"]["base"] == pytest.approx(2.0) and got.demand["EVE"]["v4"] == pytest.approx(2.0)
-    assert got.route_length_factor == pytest.approx(1.05) and got.prices["day"] == pytest.approx(0.3)
-    assert res.trace["cases"].tolist()[-1] == 0  # the night price prices no step of the block: never scored
+    assert got.demand["EVE"]["base"] == pytest.approx(2.0) \
+        and got.demand["EVE"]["v4"] == pytest.approx(2.0)
+    assert got.route_length_factor == pytest.approx(1.05) \
+        and got.prices["day"] == pytest.approx(0.3)
+    # the night price prices no step of the block: never scored
+    assert res.trace["cases"].tolist()[-1] == 0
     table = residual_table(res, targets, b.cases, 0.05)
     assert table["within_tolerance"].all() and (table["implied_rel_error"].abs() < 1e-9).all()
-    assert list(res.trace.columns) == ["pass", "coordinate", "value", "cases", "objective", "solves"]
+    assert list(res.trace.columns) == ["pass", "coordinate", "value", "cases", "objective",
+                                       "solves"]
 
 
 def test_fit_file_round_trip(tmp_path):
     b = _builder()
     p = b.start(_settings())
     path = tmp_path / "parameters.json"
-    path.write_text(json.dumps({"parameters": p.to_dict(), "blocks": b.blocks, "groups": b.groups, "base_size": 3,
-                                "suppliers": SUPPLIERS}))  # fmt: skip
+    path.write_text(json.dumps({"parameters": p.to_dict(), "blocks": b.blocks, "groups": b.groups,
+                                "base_size": 3, "suppliers": SUPPLIERS}))  # fmt: skip
     got, base, sup = load_fit(path)
     assert got == p and base == 3 and sup == SUPPLIERS
     path.write_text(json.dumps({"parameters": p.to_dict()}))

@@ -37,8 +37,8 @@ def _wrapper(tmp: Path) -> Path:
 def _smk(snakefile: Path, workdir: Path, *args: str, extra_config: Path | None = None) -> str:
     configs = [str(ROOT / "config" / "test.yaml")] + ([str(extra_config)] if extra_config else [])
     # --configfile takes several values, so it comes last, after the targets
-    cmd = [str(SNAKEMAKE), *args, "--snakefile", str(snakefile), "--directory", str(workdir), "--cores", "1",
-           "--configfile", *configs]  # fmt: skip
+    cmd = [str(SNAKEMAKE), *args, "--snakefile", str(snakefile), "--directory", str(workdir),
+           "--cores", "1", "--configfile", *configs]  # fmt: skip
     env = {**snakemake_env(), "PATH": f"{SNAKEMAKE.parent}:{os.environ['PATH']}"}
     res = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
     assert res.returncode == 0, res.stdout + res.stderr
@@ -55,7 +55,8 @@ def built(tmp_path_factory):
     snakefile = _wrapper(tmp)
     work = tmp / "run"
     work.mkdir()
-    _smk(snakefile, work, "results/instances/M3_N5_HDB.json", "results/figures/electricity_price.png")
+    _smk(snakefile, work, "results/instances/M3_N5_HDB.json",
+         "results/figures/electricity_price.png")
     return snakefile, work
 
 
@@ -80,7 +81,8 @@ def test_tariff_change_replans_prices_not_demand(built, tmp_path):
     out = _smk(snakefile, work, "-n", "results/instances/M3_N5_HDB.json", extra_config=extra)
     planned = _planned(out)
     assert "build_prices" in planned and "build_instance" in planned
-    assert not planned & {"build_flows", "build_departures", "build_modechoice", "build_demand", "build_network"}
+    assert not planned & {"build_flows", "build_departures", "build_modechoice", "build_demand",
+                          "build_network"}
 
 
 def test_a_network_beyond_the_study_counties_gets_modelled_flows(built, tmp_path):
@@ -90,7 +92,8 @@ def test_a_network_beyond_the_study_counties_gets_modelled_flows(built, tmp_path
     import pandas as pd
 
     _, study = built
-    assert json.loads((study / "results/inputs/flows/gravity.json").read_text()) is None  # all published
+    # all published
+    assert json.loads((study / "results/inputs/flows/gravity.json").read_text()) is None
     cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
     vps = cfg["network"]["vertiports"] + [{"icao": "KDVO", "county_fips": "06041"},
                                           {"icao": "KAPC", "county_fips": "06055"},
@@ -100,18 +103,19 @@ def test_a_network_beyond_the_study_counties_gets_modelled_flows(built, tmp_path
     extra.write_text(json.dumps({"network": {"vertiports": vps}, "scale": {"vertiports": scale}}))
     work = tmp_path / "run8"
     work.mkdir()
-    _smk(_wrapper(tmp_path), work, "results/instances/M3_N5_HDB.json", "results/inputs/demand/daily_demand.csv",
-         extra_config=extra)
-    flows = pd.read_csv(work / "results/inputs/flows/county_flows.csv", dtype={"residence_fips": str,
-                                                                               "workplace_fips": str})
-    published = pd.read_csv(study / "results/inputs/flows/county_flows.csv", dtype={"residence_fips": str,
-                                                                                   "workplace_fips": str})
+    _smk(_wrapper(tmp_path), work, "results/instances/M3_N5_HDB.json",
+         "results/inputs/demand/daily_demand.csv", extra_config=extra)
+    flows = pd.read_csv(work / "results/inputs/flows/county_flows.csv",
+                        dtype={"residence_fips": str, "workplace_fips": str})
+    published = pd.read_csv(study / "results/inputs/flows/county_flows.csv",
+                            dtype={"residence_fips": str, "workplace_fips": str})
     key = ["residence_fips", "workplace_fips"]
     both = flows.merge(published, on=key, suffixes=("", "_study"))
     assert len(both) == 25 and (both["commuters"] == both["commuters_study"]).all()
     modelled = flows[flows["source"] == "gravity"]
     new = {"06041", "06055", "06087"}
-    assert len(modelled) == 8 * 7 - 5 * 4  # every ordered pair of distinct counties touching a new one
+    # every ordered pair of distinct counties touching a new one
+    assert len(modelled) == 8 * 7 - 5 * 4
     assert (modelled["residence_fips"].isin(new) | modelled["workplace_fips"].isin(new)).all()
     assert (modelled["commuters"] >= 0).all()
     record = json.loads((work / "results/inputs/flows/gravity.json").read_text())
@@ -142,4 +146,5 @@ def test_a_scale_day_instance_from_the_scale_network(built):
     assert len(scale) == 12 * 11
     both = study.merge(scale, on=["origin", "destination"], suffixes=("", "_scale"))
     assert len(both) == 20 and (both["daily_passengers"] == both["daily_passengers_scale"]).all()
-    assert inst.demand[:, 6:, :].sum() + inst.demand[:, :, 6:].sum() > 0  # the new vertiports have demand
+    # the new vertiports have demand
+    assert inst.demand[:, 6:, :].sum() + inst.demand[:, :, 6:].sum() > 0

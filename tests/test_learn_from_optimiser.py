@@ -73,7 +73,8 @@ def test_tuning_keeps_the_scale_that_earned_most_on_the_training_days(tiny, plac
     days = _days(tiny, sample_days(tiny, DemandModel(), seed=5, n=3, stream="train"))
     tuning = tune_forecast(tiny, placement, days, (0.7, 1.0, 1.3))
     assert tuning.scales == (0.7, 1.0, 1.3) and tuning.days == 3
-    again = [np.mean([run_online(d, TunedMPCPolicy(tiny, s), placement).profit for d in days]) for s in tuning.scales]
+    again = [np.mean([run_online(d, TunedMPCPolicy(tiny, s), placement).profit for d in days])
+             for s in tuning.scales]
     assert tuning.profits == pytest.approx(again, abs=1e-9)
     assert tuning.profits[tuning.scales.index(tuning.scale)] == max(tuning.profits)
     with pytest.raises(ValueError, match="at least one scale"):
@@ -83,7 +84,8 @@ def test_tuning_keeps_the_scale_that_earned_most_on_the_training_days(tiny, plac
 def test_a_tuned_run_records_its_days_scale_and_loads(tiny, placement, test_days, tmp_path):
     run = train_forecast(tiny, 2, placement, tmp_path, days=2, scales=[1.0, 1.2], exclude=test_days)
     loaded = load_tuned(tmp_path, tiny)
-    assert loaded.scale == run.scale and loaded.seed == 2 and np.array_equal(loaded.placement, placement)
+    assert loaded.scale == run.scale and loaded.seed == 2 \
+        and np.array_equal(loaded.placement, placement)
     record = json.loads((tmp_path / "hyperparameters.json").read_text())
     assert record["tuning"]["scales"] == [1.0, 1.2] and record["tuning"]["days"] == 2
     # the days it tuned on are the seed's training days, none a test day
@@ -133,7 +135,8 @@ def test_dagger_settings_are_checked():
 
 
 @pytest.mark.parametrize("method", ["mpc_tuned", "ma_dagger"])
-def test_the_online_command_runs_a_trained_run(tiny, placement, test_days, dagger, method, tmp_path, capsys):
+def test_the_online_command_runs_a_trained_run(tiny, placement, test_days, dagger, method, tmp_path,
+                                               capsys):
     inst_file, days_file = tmp_path / "tiny.json", tmp_path / "days.csv"
     tiny.to_json(inst_file)
     write_scenarios(days_file, tiny, test_days)
@@ -143,7 +146,8 @@ def test_the_online_command_runs_a_trained_run(tiny, placement, test_days, dagge
     opt = tmp_path / "opt.csv"
     write_plan(opt, tiny, solve(tiny).trajectory)
     rows = tmp_path / "rows.csv"
-    assert main(["online", method, str(inst_file), str(days_file), "--run", str(run_dir), "--placement", str(opt),
+    assert main(["online", method, str(inst_file), str(days_file), "--run", str(run_dir),
+                 "--placement", str(opt),
                  "--out", str(tmp_path / "plans.csv"), "--rows", str(rows)]) == 0
     assert f"{method}: {len(test_days)} days" in capsys.readouterr().out
     import pandas as pd

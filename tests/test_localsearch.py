@@ -55,7 +55,8 @@ def test_partial_rescoring_equals_full_simulation(inst):
     for t0 in range(inst.T):
         cand = plan.actions.copy()
         cand[t0:] = rng.integers(0, inst.M + 1, size=(inst.T - t0, inst.N))
-        assert plan.score(cand, t0) == pytest.approx(simulate(inst, place, cand).total_profit, abs=1e-9)
+        assert plan.score(cand, t0) == pytest.approx(simulate(inst, place, cand).total_profit,
+                                                     abs=1e-9)
 
 
 def test_iterated_local_search_escapes_the_first_local_optimum(inst):
@@ -154,7 +155,8 @@ def _reference_search(inst, placement, actions, max_evals, kick=0, seed=0, tol=1
                     if e1[a1] == e1[plan.actions[t1, i1]]:
                         continue
                     for a2 in range(A):
-                        if a2 == plan.actions[t2, i2] or (e2 is not None and e2[a2] == e2[plan.actions[t2, i2]]):
+                        if (a2 == plan.actions[t2, i2]
+                                or (e2 is not None and e2[a2] == e2[plan.actions[t2, i2]])):
                             continue
                         if not budget_left():
                             return False
@@ -211,8 +213,8 @@ def _reference_search(inst, placement, actions, max_evals, kick=0, seed=0, tol=1
 
 
 @pytest.mark.parametrize("M,N,seed,budget,kick", [
-    (3, 4, 2, 10**6, 0), (3, 4, 2, 3000, 2), (3, 4, 2, 6000, 2), (2, 3, 5, 5000, 1), (4, 6, 7, 4000, 3),
-    (3, 5, 11, 137, 0), (4, 6, 7, 1234, 1), (5, 8, 1, 2500, 2),
+    (3, 4, 2, 10**6, 0), (3, 4, 2, 3000, 2), (3, 4, 2, 6000, 2), (2, 3, 5, 5000, 1),
+    (4, 6, 7, 4000, 3), (3, 5, 11, 137, 0), (4, 6, 7, 1234, 1), (5, 8, 1, 2500, 2),
 ])
 def test_batched_search_is_the_one_at_a_time_search(M, N, seed, budget, kick):
     """The same plan, profit, plans scored, moves, kicks and budget flag as scoring the
@@ -221,6 +223,7 @@ def test_batched_search_is_the_one_at_a_time_search(M, N, seed, budget, kick):
     place = default_placement(inst)
     start = np.random.default_rng(seed).integers(0, M + 1, size=(inst.T, N))
     res = improve_plan(inst, place, start, max_evals=budget, kick=kick, seed=seed)
-    acts, profit, evals, moves, exhausted, kicks = _reference_search(inst, place, start, budget, kick, seed)
+    acts, profit, evals, moves, exhausted, kicks = _reference_search(inst, place, start, budget,
+                                                                     kick, seed)
     assert np.array_equal(res.actions, acts) and res.profit == profit
     assert (res.evals, res.moves, res.exhausted, res.kicks) == (evals, moves, exhausted, kicks)

@@ -14,8 +14,8 @@ from packaging.utils import canonicalize_name
 
 REPO = Path(__file__).resolve().parents[1]
 LOCK = REPO / "requirements" / "lock.txt"
-ENTRY = re.compile(r"^(?P<name>[A-Za-z0-9._-]+)==(?P<version>\S+) \\\n    --hash=sha256:(?P<sha>[0-9a-f]{64})$",
-                   re.M)
+ENTRY = re.compile(r"^(?P<name>[A-Za-z0-9._-]+)==(?P<version>\S+) \\\n    "
+                   r"--hash=sha256:(?P<sha>[0-9a-f]{64})$", re.M)
 
 
 def locked() -> dict[str, tuple[str, str]]:
@@ -31,7 +31,8 @@ def locked() -> dict[str, tuple[str, str]]:
 
 def pyproject_pins() -> list[Requirement]:
     project = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]
-    return [Requirement(r) for r in [*project["dependencies"], *project["optional-dependencies"]["test"]]]
+    return [Requirement(r) for r in [*project["dependencies"],
+                                     *project["optional-dependencies"]["test"]]]
 
 
 def test_every_pyproject_pin_is_locked_at_its_version():
@@ -76,5 +77,6 @@ def test_this_environment_is_the_lock_s():
         if have != version:
             wrong[name] = (version, have)
     if wrong:
-        pytest.fail(f"installed versions differ from {LOCK.name} (locked, installed): {wrong}; install "
-                    "with the README's commands, or regenerate the lock (scripts/lock_requirements.py)")
+        pytest.fail(f"installed versions differ from {LOCK.name} (locked, installed): {wrong}; "
+                    "install with the README's commands, "
+                    "or regenerate the lock (scripts/lock_requirements.py)")

@@ -83,7 +83,8 @@ def test_flow_and_per_aircraft_formulations_agree(kw):
     per = solve_per_aircraft(inst, time_limit_s=60)
     assert flow.optimal and per.optimal
     assert flow.objective == pytest.approx(per.objective, abs=ABS_GAP_TOL / 10)
-    assert per.trajectory.total_profit == pytest.approx(flow.trajectory.total_profit, abs=ABS_GAP_TOL)
+    assert per.trajectory.total_profit == pytest.approx(flow.trajectory.total_profit,
+                                                        abs=ABS_GAP_TOL)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -171,7 +172,8 @@ def test_discretised_route_energies_are_whole_steps_either_side_of_the_true_ones
     inst = synthetic_instance(4, 6, 8, 9, range_miles=40.0)
     assert np.array_equal(route_energy_kwh(inst, None, "up"), inst.energy_kwh)
     up, down = route_energy_kwh(inst, 10.0, "up"), route_energy_kwh(inst, 10.0, "down")
-    assert np.allclose(up / 10.0, np.rint(up / 10.0)) and np.allclose(down / 10.0, np.rint(down / 10.0))
+    assert np.allclose(up / 10.0, np.rint(up / 10.0)) \
+        and np.allclose(down / 10.0, np.rint(down / 10.0))
     assert np.all(down <= inst.energy_kwh + 1e-9) and np.all(inst.energy_kwh <= up + 1e-9)
     assert np.all(up - down <= 10.0 + 1e-9)
     with pytest.raises(OptimizeError, match="energy_step_kwh must be > 0"):
@@ -250,7 +252,8 @@ def test_solve_opt_rule_writes_plan_and_proven_row(tmp_path):
 
     (tmp_path / "results/instances").mkdir(parents=True)
     path = _case_file(tmp_path / "results/instances")
-    res = run_snakemake(["--cores", "1", "results/rows/opt/M3_N5_HDB.csv", "--allowed-rules", "solve_opt"],
+    res = run_snakemake(["--cores", "1", "results/rows/opt/M3_N5_HDB.csv",
+                         "--allowed-rules", "solve_opt"],
                         tmp_path, timeout=300)
     assert res.returncode == 0, (res.stdout + res.stderr)[-3000:]
     row = pd.read_csv(tmp_path / "results/rows/opt/M3_N5_HDB.csv").iloc[0]
@@ -304,7 +307,8 @@ def test_greedy_start_is_feasible_for_the_discretised_model(rounding):
         for vname, var in fm.model.variables.items():
             lab = var.labels.values.reshape(-1)
             by_label = dict(zip(lab.tolist(), vals[vname].tolist(), strict=True))
-            lhs += np.vectorize(lambda v, by=by_label: by.get(int(v), 0.0))(con.vars.values) * con.coeffs.values
+            lhs += (np.vectorize(lambda v, by=by_label: by.get(int(v), 0.0))(con.vars.values)
+                    * con.coeffs.values)
         lhs = lhs.sum(axis=-1)
         rhs = con.rhs.values
         sign = con.sign.values.reshape(-1)[0] if con.sign.values.size else "="
@@ -375,7 +379,8 @@ def test_rows_constraint_adds_exactly_the_rows_of_its_matrix(sign):
     x = m.add_variables(lower=xr.DataArray(np.zeros(n_cols), dims=["c"]), name="x")
     _rows_constraint(m, mat, x.labels.values.reshape(-1), sign, rhs, "r")
     assert len(m.constraints) == len(np.unique(np.ceil(np.log2(lengths))))
-    got_rows = np.concatenate([m.constraints[n].data.coords[f"{n}_row"].values for n in m.constraints])
+    got_rows = np.concatenate([m.constraints[n].data.coords[f"{n}_row"].values
+                               for n in m.constraints])
     assert sorted(got_rows.tolist()) == list(range(n_rows))
     A = m.matrices.A.toarray()
     assert A.shape == (n_rows, n_cols)

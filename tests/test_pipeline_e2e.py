@@ -52,7 +52,8 @@ def test_profit_table_has_every_method(run_dir, cfg):
     df = pd.read_csv(run_dir / "results/tables/profit.csv")
     ids = {c.id for c in cases(cfg)}
     assert set(df["case"]) == ids
-    assert {"opt", "greedy", "random", "ma_dqn", "sa_dqn", "ma_dqn_paper", "sa_dqn_paper"} <= set(df["method"])
+    assert {"opt", "greedy", "random", "ma_dqn", "sa_dqn", "ma_dqn_paper", "sa_dqn_paper"} \
+        <= set(df["method"])
     # the study's recipe trains with the paper profile, ours with the configured one
     assert set(df[df.method.str.endswith("_paper")]["profile"]) == {"paper"}
     assert set(df[df.method.isin(["ma_dqn", "sa_dqn"])]["profile"]) == {cfg["train"]["profile"]}

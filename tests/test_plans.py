@@ -49,7 +49,8 @@ def test_plan_frame_layout(inst, traj):
     df = plan_frame(inst, traj)
     assert list(df.columns) == PLAN_COLUMNS
     assert len(df) == inst.T * inst.N
-    assert df[["t", "aircraft"]].values.tolist() == [[t, i] for t in range(inst.T) for i in range(inst.N)]
+    assert df[["t", "aircraft"]].values.tolist() \
+        == [[t, i] for t in range(inst.T) for i in range(inst.N)]
     assert np.allclose(df.profit, df.revenue - df.operating_cost - df.charging_cost)
     assert df.profit.sum() == pytest.approx(traj.total_profit, abs=1e-9)
 
@@ -66,7 +67,8 @@ def test_round_trip_replays_to_the_cent(inst, traj, plan_path):
     assert report.disagreements == []
     assert round(report.profit, 2) == round(traj.total_profit, 2)
     assert abs(report.recorded_profit - traj.total_profit) < 1e-3
-    assert np.array_equal(report.trajectory.stacked("next_battery_kwh"), traj.stacked("next_battery_kwh"))
+    assert np.array_equal(report.trajectory.stacked("next_battery_kwh"),
+                          traj.stacked("next_battery_kwh"))
     assert "OK" in report.summary()
 
 
@@ -100,7 +102,8 @@ def test_tampered_plan_disagrees(inst, plan_path, tmp_path, column, value):
     df.to_csv(path, index=False)
     report = replay_plan(inst, read_plan(path, inst))
     assert not report.ok
-    assert any(d.startswith(f"t=2 aircraft=1 {column}:") for d in report.disagreements), report.disagreements
+    assert any(d.startswith(f"t=2 aircraft=1 {column}:") for d in report.disagreements), \
+        report.disagreements
     assert "DISAGREES" in report.summary()
 
 
@@ -131,13 +134,15 @@ def _rewrite(plan_path, tmp_path, fn):
     "fn, match",
     [
         (lambda d: d.drop(columns="profit"), r"column 'profit': missing"),
-        (lambda d: d.assign(passengers=d.passengers.astype(float) + 0.5), r"column 'passengers'.*not an integer"),
+        (lambda d: d.assign(passengers=d.passengers.astype(float) + 0.5),
+         r"column 'passengers'.*not an integer"),
         (lambda d: d.assign(revenue="abc"), r"column 'revenue'.*not a finite number"),
         (lambda d: d.iloc[:-1], r"column 't'.*expected T\*N"),
         (lambda d: pd.concat([d, d.iloc[[0]]]), r"column 't'.*repeats"),
         (lambda d: d.assign(action=d.action.where(d.index != 3, 9)), r"column 'action'.*0\.\.4"),
         (lambda d: d.assign(t=d.t + 1), r"column 't'.*0\.\.5"),
-        (lambda d: d.assign(location=d.location.where(d.index != 0, 0)), r"column 'location'.*1\.\.4"),
+        (lambda d: d.assign(location=d.location.where(d.index != 0, 0)),
+         r"column 'location'.*1\.\.4"),
     ],
 )
 def test_bad_plan_files_give_clear_errors(inst, plan_path, tmp_path, fn, match):

@@ -82,13 +82,16 @@ def test_the_example_runs_to_a_plan_that_replays(case):
     assert run.status == "ok" and run.step_seconds.shape == (inst.T,)
     assert 0 < run.profit <= opt.objective + 1e-6
     # it flies: more than the profit of waiting all day (zero)
-    assert ((run.trajectory.actions != run.trajectory.location) & (run.trajectory.actions > 0)).any()
+    assert ((run.trajectory.actions != run.trajectory.location)
+            & (run.trajectory.actions > 0)).any()
 
 
 def test_a_user_method_s_entry_and_its_defaults():
     m = registry.user_method("mine", {"policy": SPEC})
-    assert (m.family, m.stages, m.seeded, m.label, m.policy) == ("user", registry.USER_STAGES, False, "mine", SPEC)
-    assert registry.user_method("mine", {"policy": SPEC, "seeded": True, "stages": ["grid"]}).stages == ("grid",)
+    assert (m.family, m.stages, m.seeded, m.label, m.policy) \
+        == ("user", registry.USER_STAGES, False, "mine", SPEC)
+    assert registry.user_method("mine", {"policy": SPEC, "seeded": True,
+                                         "stages": ["grid"]}).stages == ("grid",)
     with pytest.raises(ValueError, match="'greedy' is a method of the pipeline"):
         registry.user_method("greedy", {"policy": SPEC})
 
@@ -96,15 +99,16 @@ def test_a_user_method_s_entry_and_its_defaults():
 def test_evaluate_on_a_case_prints_the_profit_and_gap_of_the_plan(case, tmp_path, capsys):
     inst, d, opt = case
     out = tmp_path / "plan.csv"
-    assert main(["evaluate", str(d / "M3_N3_HDB.json"), "--policy", SPEC, "--opt", str(d / "opt.csv"),
-                 "--out", str(out)]) == 0
+    assert main(["evaluate", str(d / "M3_N3_HDB.json"), "--policy", SPEC,
+                 "--opt", str(d / "opt.csv"), "--out", str(out)]) == 0
     text = capsys.readouterr().out
     profit = replay_plan(inst, read_plan(out, inst)).profit
     gap = 100 * (opt.objective - profit) / opt.objective
     assert f"profit ${profit:,.2f}; optimum ${opt.objective:,.2f}; gap {gap:.4f}%" in text
     expected = run_online(inst, make_policy(SPEC, inst), opt.trajectory.location[0]).profit
     assert profit == pytest.approx(expected, abs=1e-6)
-    assert main(["evaluate", str(d / "M3_N3_HDB.json"), "--policy", "busiest_route:nope", "--out", str(out)]) == 2
+    assert main(["evaluate", str(d / "M3_N3_HDB.json"), "--policy", "busiest_route:nope",
+                 "--out", str(out)]) == 2
 
 
 def test_evaluate_on_days_gives_the_stage_s_rows(case, tmp_path, capsys):
@@ -112,29 +116,34 @@ def test_evaluate_on_days_gives_the_stage_s_rows(case, tmp_path, capsys):
     write_scenarios(tmp_path / "days.csv", inst, sample_days(inst, DemandModel(), seed=5, n=4))
     days = read_scenarios(tmp_path / "days.csv", inst)
     rows_csv = tmp_path / "rows.csv"
-    assert main(["evaluate", str(d / "M3_N3_HDB.json"), "--policy", SPEC, "--opt", str(d / "opt.csv"),
-                 "--days", str(tmp_path / "days.csv"), "--name", "busiest_route", "--rows", str(rows_csv),
+    assert main(["evaluate", str(d / "M3_N3_HDB.json"), "--policy", SPEC,
+                 "--opt", str(d / "opt.csv"), "--days", str(tmp_path / "days.csv"),
+                 "--name", "busiest_route", "--rows", str(rows_csv),
                  "--out", str(tmp_path / "plans.csv")]) == 0
     text = capsys.readouterr().out
     placement = opt.trajectory.location[0]
-    stage = score_method("busiest_route", inst, days, placement, tmp_path / "stage.csv", policy=SPEC)
+    stage = score_method("busiest_route", inst, days, placement, tmp_path / "stage.csv",
+                         policy=SPEC)
     written = pd.read_csv(rows_csv)
     assert written["profit"].round(2).tolist() == stage["profit"].round(2).tolist()
     both = pd.concat([hindsight_rows(inst, days, placement), stage], ignore_index=True)
-    pct = summary_frame(both).set_index(["case", "method"]).loc[(inst.case, "busiest_route"), "pct_hindsight_mean"]
+    pct = (summary_frame(both).set_index(["case", "method"])
+           .loc[(inst.case, "busiest_route"), "pct_hindsight_mean"])
     assert f"{pct:.2f}% of hindsight" in text
     assert 0 < pct <= 100 + 1e-9
 
 
 def test_a_method_added_to_the_registry_alone_reaches_the_tables(monkeypatch):
-    extra = registry.Method("tmp_method", "Temporary", "baseline", ("grid",), False, "#F0E442", "*", "a test's")
+    extra = registry.Method("tmp_method", "Temporary", "baseline", ("grid",), False, "#F0E442", "*",
+                            "a test's")
     methods = (*registry.METHODS[:1], extra, *registry.METHODS[1:])
     monkeypatch.setattr(registry, "METHODS", methods)
     monkeypatch.setattr(registry, "_BY_NAME", {m.name: m for m in methods})
     rows = []
     for case, opt_profit in (("M3_N5_HDB", 100.0), ("M3_N5_MDB", 200.0)):
         rows += [profit_row(case, "opt", opt_profit, status="optimal"),
-                 profit_row(case, "tmp_method", 0.9 * opt_profit), profit_row(case, "greedy", 0.5 * opt_profit)]
+                 profit_row(case, "tmp_method", 0.9 * opt_profit),
+                 profit_row(case, "greedy", 0.5 * opt_profit)]
     summary = gap_summary(gap_table(pd.DataFrame(rows)))
     assert summary["method"].tolist() == ["tmp_method", "greedy"]  # the registry's order
     table = gap_summary_table(summary)
@@ -148,4 +157,5 @@ def test_extending_page_shows_the_example_module():
     code = (EXAMPLES / "busiest_route.py").read_text()
     body = code.split('"""', 2)[2].strip()  # the module without its docstring
     assert body in page
-    assert (EXAMPLES / "custom_methods.yaml").read_text().split("custom_methods:", 1)[1].strip() in page
+    assert (EXAMPLES / "custom_methods.yaml").read_text().split("custom_methods:", 1)[1].strip() \
+        in page

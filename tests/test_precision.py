@@ -75,7 +75,8 @@ def test_stein_days_with_the_upper_confidence_limit_of_s():
     d = stein_days(rows, 1.0, 1000, assurance=0.9)
     assert d["days"] == 347 and d["assurance"] == 0.9
     assert d["methods"]["mpc"]["days_needed"] == 0
-    assert sd_inflation(100, 0.9) == pytest.approx(1.2155, abs=1e-4)  # the default's factor at 100 days
+    # the default's factor at 100 days
+    assert sd_inflation(100, 0.9) == pytest.approx(1.2155, abs=1e-4)
     assert sd_inflation(4, None) == 1.0
     # the higher the assurance, the more days; never fewer than Stein's rule with s as is
     n = [stein_days(rows, 1.0, 10_000, assurance=a)["days"] for a in (None, 0.5, 0.8, 0.9, 0.99)]
@@ -112,7 +113,8 @@ def test_score_method_numbers_days_from_first(tiny, opt, tmp_path):
     rows = score_method("greedy", tiny, Scenarios(days), opt.placement, out, first=5)
     assert rows["scenario"].tolist() == [5, 6, 7]
     assert sorted(set(pd.read_csv(out)["scenario"])) == [5, 6, 7]
-    reps = replay_day_plans(out, [scenario_instance(tiny, d, s) for s, d in enumerate(days)], first=5)
+    reps = replay_day_plans(out, [scenario_instance(tiny, d, s) for s, d in enumerate(days)],
+                            first=5)
     assert sorted(reps) == [5, 6, 7] and all(r.ok for r in reps.values())
 
 
@@ -165,20 +167,26 @@ def test_mpc_saa_futures_avoid_every_possible_test_day(tiny):
     settings = score_settings(r, tiny)
     assert np.array_equal(settings["exclude"], possible_test_days(tiny, DemandModel(), 0, 40))
     assert np.array_equal(settings["exclude"][:3], sample_days(tiny, DemandModel(), 0, 3))
-    assert "exclude_test_days" not in run_params(stoch, "mpc_saa/seed0", "M4_N10_MDB", "nb_k2")  # sweep
+    # sweep
+    assert "exclude_test_days" not in run_params(stoch, "mpc_saa/seed0", "M4_N10_MDB", "nb_k2")
     assert "exclude" not in score_settings(run_params(stoch, "mpc", "M4_N10_MDB"), tiny)
 
 
 def test_config_precision_defaults_and_validation():
     cfg = yaml.safe_load((REPO / "config/config.yaml").read_text())
-    assert cfg["stochastic"]["precision"] == DEFAULTS["precision"] == {"halfwidth": 1.0, "assurance": 0.9,
-                                                                      "max_days": 1000}
-    bad = deep_merge(copy.deepcopy(cfg), {"stochastic": {"test_days": 50, "precision": {"max_days": 20}}})
-    with pytest.raises(ConfigError, match=r"stochastic.precision.max_days': 20 days are fewer than .* 50"):
+    assert cfg["stochastic"]["precision"] == DEFAULTS["precision"] \
+        == {"halfwidth": 1.0, "assurance": 0.9, "max_days": 1000}
+    bad = deep_merge(copy.deepcopy(cfg),
+                     {"stochastic": {"test_days": 50, "precision": {"max_days": 20}}})
+    with pytest.raises(ConfigError,
+                       match=r"stochastic.precision.max_days': 20 days are fewer than .* 50"):
         validate_config(bad)
     with pytest.raises(ConfigError, match="halfwidth"):
-        validate_config(deep_merge(copy.deepcopy(cfg), {"stochastic": {"precision": {"halfwidth": -1}}}))
+        validate_config(deep_merge(copy.deepcopy(cfg),
+                                   {"stochastic": {"precision": {"halfwidth": -1}}}))
     for bad in (0, 1, 1.2):
         with pytest.raises(ConfigError, match="assurance"):
-            validate_config(deep_merge(copy.deepcopy(cfg), {"stochastic": {"precision": {"assurance": bad}}}))
-    validate_config(deep_merge(copy.deepcopy(cfg), {"stochastic": {"precision": {"assurance": None}}}))
+            validate_config(deep_merge(copy.deepcopy(cfg),
+                                       {"stochastic": {"precision": {"assurance": bad}}}))
+    validate_config(deep_merge(copy.deepcopy(cfg),
+                               {"stochastic": {"precision": {"assurance": None}}}))

@@ -45,7 +45,8 @@ def test_methods_have_their_own_keys():
     ma = {f.name for f in dataclasses.fields(MAHyper)}
     sa = {f.name for f in dataclasses.fields(SAHyper)}
     assert sa < ma
-    assert ma - sa == {"obs_extra", "transitions", "team_spirit", "team_spirit_start", "team_spirit_fraction"}
+    assert ma - sa == {"obs_extra", "transitions", "team_spirit", "team_spirit_start",
+                       "team_spirit_fraction"}
     assert "difference_rewards" not in ma  # removed: no profile used it (docs/dqn.md)
 
 
@@ -63,7 +64,8 @@ def test_config_names_a_profile_and_carries_only_overrides(default):
     assert default["train"] == DEFAULT_TRAIN
     assert default["train"]["profiles"] == {}
     for method in HYPER_CLASSES:
-        assert resolve_hyper(default["train"], method) == PROFILES[default["train"]["profile"]][method]
+        assert resolve_hyper(default["train"], method) \
+            == PROFILES[default["train"]["profile"]][method]
 
 
 def test_config_readme_holds_the_generated_table():
@@ -93,7 +95,8 @@ def test_markdown_table_shows_each_profile_s_values():
     ({"paper": {"base": "improved"}}, r"paper.*is a package profile"),
     ({"improved": {"ma_dqn": {"transitions": "aircraft", "n_steps": 3, "gamma": 0.9}}},
      r"need gamma = 1"),
-    ({"improved": {"sa_dqn": {"demo_searches": 0}}}, r"demo_search_evals = 30000 needs demo_searches"),
+    ({"improved": {"sa_dqn": {"demo_searches": 0}}},
+     r"demo_search_evals = 30000 needs demo_searches"),
 ])
 def test_bad_profiles_are_refused_by_name(default, override, pattern):
     bad = deep_merge(copy.deepcopy(default), {"train": {"profiles": override}})
@@ -122,7 +125,8 @@ def test_overrides_and_new_profiles(default):
 
 
 def test_with_overrides_names_the_key():
-    with pytest.raises(ValueError, match=r"here: unknown sa_dqn hyperparameter.*obs_extra.*ma_dqn only"):
+    with pytest.raises(ValueError,
+                       match=r"here: unknown sa_dqn hyperparameter.*obs_extra.*ma_dqn only"):
         with_overrides(PROFILES["paper"]["sa_dqn"], {"obs_extra": True}, where="here")
     with pytest.raises(ValueError, match=r"'learning_rate'"):
         with_overrides(PROFILES["paper"]["sa_dqn"], {"learning_rate": 0})

@@ -26,7 +26,8 @@ def test_names_and_labels_are_unique():
 
 @pytest.mark.parametrize("stage", sorted(registry.STAGES))
 def test_methods_of_a_stage_are_told_apart_in_a_figure(stage):
-    looks = [(registry.style(m)["color"], registry.style(m)["marker"]) for m in registry.names(stage)]
+    looks = [(registry.style(m)["color"], registry.style(m)["marker"])
+             for m in registry.names(stage)]
     assert len(set(looks)) == len(looks)
     colours = [c for c, _ in looks]
     # with at most eight methods (the palette), no two share a colour
@@ -42,7 +43,8 @@ def test_derived_methods_name_registered_bases():
 
 
 def test_rollout_bases_are_trained_methods():
-    assert set(registry.config_methods("train.rollout.methods")) <= set(registry.config_methods("train.methods"))
+    assert set(registry.config_methods("train.rollout.methods")) \
+        <= set(registry.config_methods("train.methods"))
 
 
 def test_a_method_must_have_a_known_family_and_stage():
@@ -62,8 +64,10 @@ def test_order_label_style_and_seeding_of_unregistered_methods():
     assert registry.label("mine") == "mine"
     assert registry.style("mine")["marker"] == "x" and registry.style("mine")["color"] not in {
         registry.style(m)["color"] for m in ("opt", "ma_dqn", "greedy")}
-    assert not registry.seeded("mine") and registry.seeded("random") and not registry.seeded("greedy")
-    assert sorted(["LDB", "XDB", "HDB", "MDB"], key=registry.block_rank) == ["HDB", "MDB", "LDB", "XDB"]
+    assert not registry.seeded("mine") and registry.seeded("random") \
+        and not registry.seeded("greedy")
+    assert sorted(["LDB", "XDB", "HDB", "MDB"], key=registry.block_rank) \
+        == ["HDB", "MDB", "LDB", "XDB"]
 
 
 def test_hindsight_is_the_one_method_that_is_not_online():
@@ -84,13 +88,15 @@ def test_config_schema_accepts_exactly_the_registry_s_methods():
 
 def test_defaults_list_every_method_their_lists_accept():
     assert DEFAULT_TRAIN["methods"] == list(registry.config_methods("train.methods"))
-    assert DEFAULT_TRAIN["rollout"]["methods"] == list(registry.config_methods("train.rollout.methods"))
+    assert DEFAULT_TRAIN["rollout"]["methods"] \
+        == list(registry.config_methods("train.rollout.methods"))
     assert STOCHASTIC_DEFAULTS["methods"] == list(registry.names("stochastic"))
 
 
 # --- nothing else spells out a label or a list of methods ------------------------------
 def _python_files():
-    files = sorted((ROOT / "src" / "deepdispatch").rglob("*.py")) + sorted((ROOT / "workflow" / "scripts").glob("*.py"))
+    files = (sorted((ROOT / "src" / "deepdispatch").rglob("*.py"))
+             + sorted((ROOT / "workflow" / "scripts").glob("*.py")))
     return [p for p in files if p.name != "registry.py"]
 
 
@@ -110,7 +116,8 @@ def _spelled_out(tree: ast.AST, keyed_definitions: bool = False) -> list[str]:
         elif isinstance(node, ast.Dict) and not keyed_definitions:
             elements = [k for k in node.keys if k is not None]
         if elements and len(elements) >= 2 and all(
-                isinstance(e, ast.Constant) and isinstance(e.value, str) and e.value in NAMES for e in elements):
+                isinstance(e, ast.Constant) and isinstance(e.value, str) and e.value in NAMES
+                for e in elements):
             found.append(f"line {node.lineno}: a list of methods {[e.value for e in elements]}")
     return found
 
@@ -126,11 +133,13 @@ def test_no_python_module_outside_the_registry_spells_out_labels_or_method_lists
 
 
 _QUOTED = "|".join(re.escape(n) for n in sorted(NAMES, key=len, reverse=True))
-_LIST_OF_NAMES = re.compile(rf"[\[({{]\s*[\"']?(?:{_QUOTED})[\"']?\s*,\s*[\"']?(?:{_QUOTED})[\"']?\s*[,\])}}]")
+_LIST_OF_NAMES = re.compile(rf"[\[({{]\s*[\"']?(?:{_QUOTED})[\"']?\s*,"
+                            rf"\s*[\"']?(?:{_QUOTED})[\"']?\s*[,\])}}]")
 
 
 def test_no_rule_or_schema_spells_out_labels_or_method_lists():
-    files = sorted((ROOT / "workflow").rglob("*.smk")) + sorted((ROOT / "src" / "deepdispatch" / "schemas").rglob("*.yaml"))
+    files = (sorted((ROOT / "workflow").rglob("*.smk"))
+             + sorted((ROOT / "src" / "deepdispatch" / "schemas").rglob("*.yaml")))
     problems = []
     for path in files:
         for i, line in enumerate(path.read_text().splitlines(), 1):
@@ -138,7 +147,8 @@ def test_no_rule_or_schema_spells_out_labels_or_method_lists():
             if path.suffix == ".yaml" and "enum:" not in code:  # prose may name methods
                 code = ""
             if _LIST_OF_NAMES.search(code):
-                problems.append(f"{path.relative_to(ROOT)} line {i}: a list of methods: {line.strip()}")
+                problems.append(f"{path.relative_to(ROOT)} line {i}: "
+                                f"a list of methods: {line.strip()}")
             for lab in LABELS:
                 if re.search(rf"[\"']{re.escape(lab)}[\"']", code):
                     problems.append(f"{path.relative_to(ROOT)} line {i}: the label {lab!r}")
@@ -146,10 +156,12 @@ def test_no_rule_or_schema_spells_out_labels_or_method_lists():
 
 
 def test_the_scan_finds_what_it_looks_for():
-    tree = ast.parse('A = ("greedy", "random")\nB = {"opt": 1, "mpc": 2}\nC = "MPC-SAA"\nD = ["greedy", "x"]\n')
+    tree = ast.parse('A = ("greedy", "random")\nB = {"opt": 1, "mpc": 2}\n'
+                     'C = "MPC-SAA"\nD = ["greedy", "x"]\n')
     found = _spelled_out(tree)
     assert [f.split(":")[0] for f in found] == ["line 1", "line 2", "line 3"]
-    assert _LIST_OF_NAMES.search("methods=[ma_dqn, sa_dqn]") and not _LIST_OF_NAMES.search("[ma_dqn]")
+    assert _LIST_OF_NAMES.search("methods=[ma_dqn, sa_dqn]") \
+        and not _LIST_OF_NAMES.search("[ma_dqn]")
 
 
 def test_spec_holds_the_generated_method_table():
@@ -164,4 +176,5 @@ def test_each_method_names_the_module_that_builds_it():
     import importlib.util
 
     for m in registry.METHODS:
-        assert m.built_by.startswith("deepdispatch.") and importlib.util.find_spec(m.built_by), m.name
+        assert m.built_by.startswith("deepdispatch.") and importlib.util.find_spec(m.built_by), \
+            m.name

@@ -29,7 +29,8 @@ def _tree(root, files: dict[str, str]) -> None:
 
 def test_source_files_are_the_tracked_ones_or_all_but_run_outputs(tmp_path):
     _tree(tmp_path, {"a.py": "1", "sub/b.yaml": "2", "results/t.csv": "3", ".snakemake/x": "4",
-                     ".venv/bin/python": "5", "pkg.egg-info/PKG-INFO": "6", "sub/__pycache__/b.pyc": "7"})
+                     ".venv/bin/python": "5", "pkg.egg-info/PKG-INFO": "6",
+                     "sub/__pycache__/b.pyc": "7"})
     assert source_files(tmp_path) == ["a.py", "sub/b.yaml"]
     subprocess.run(["git", "init", "-q"], cwd=tmp_path, check=True)
     subprocess.run(["git", "add", "a.py"], cwd=tmp_path, check=True)
@@ -48,7 +49,8 @@ def test_source_tarball_is_reproducible_and_holds_the_files(tmp_path):
     with tarfile.open(tmp_path / "one.tar.gz") as tar:
         members = {m.name: m for m in tar.getmembers()}
         assert sorted(members) == ["p-1/a.py", "p-1/d/b.txt", "p-1/run.sh"]
-        assert {m.mtime for m in members.values()} == {EPOCH} and {m.uid for m in members.values()} == {0}
+        assert {m.mtime for m in members.values()} == {EPOCH} \
+            and {m.uid for m in members.values()} == {0}
         assert members["p-1/run.sh"].mode == 0o755 and members["p-1/a.py"].mode == 0o644
         assert tar.extractfile("p-1/d/b.txt").read() == b"b"
 
@@ -63,7 +65,8 @@ def test_zenodo_metadata_of_the_project_s_citation():
 
 
 def test_zenodo_metadata_names_a_missing_key(tmp_path):
-    (tmp_path / "CITATION.cff").write_text("cff-version: 1.2.0\ntitle: x\nauthors: [{name: a}]\nlicense: MIT\n")
+    (tmp_path / "CITATION.cff").write_text("cff-version: 1.2.0\ntitle: x\n"
+                                           "authors: [{name: a}]\nlicense: MIT\n")
     with pytest.raises(ValueError, match=r"CITATION.cff: key\(s\) \['version'\] missing"):
         zenodo_metadata(tmp_path / "CITATION.cff")
 
@@ -113,5 +116,6 @@ def test_release_target_of_the_reference_run(reference_run, tmp_path):
         names = set(tar.getnames())
         assert {f"{prefix}/Snakefile", f"{prefix}/config/config.yaml", f"{prefix}/LICENSE"} <= names
         assert any(n.startswith(f"{prefix}/resources/") for n in names)
-        assert tar.extractfile(f"{prefix}/requirements/lock.txt").read() == (REPO / "requirements/lock.txt").read_bytes()
+        assert tar.extractfile(f"{prefix}/requirements/lock.txt").read() \
+            == (REPO / "requirements/lock.txt").read_bytes()
     assert "<html" in (dest / "report.html").read_text(errors="replace")[:5000].lower()

@@ -46,8 +46,9 @@ def all_tables(profit, study):
     from deepdispatch.envs.joint import decode_joint_action
 
     stats, gaps = run_stats(profit), gap_table(profit)
-    hyper = {"ma_dqn": [{"learning_rate": 5e-4, "net_arch": [256], "gamma": 0.99, "reward": "paper"},
-                        {"learning_rate": 1e-3, "net_arch": [256], "gamma": 0.99, "reward": "paper"}]}
+    hyper = {"ma_dqn": [
+        {"learning_rate": 5e-4, "net_arch": [256], "gamma": 0.99, "reward": "paper"},
+        {"learning_rate": 1e-3, "net_arch": [256], "gamma": 0.99, "reward": "paper"}]}
     return [
         T.action_space_table(decode_joint_action, 2, 2, study),
         T.hyperparameter_table(hyper, study),
@@ -136,7 +137,8 @@ def test_action_space_is_the_studys_table_1(all_tables):
 def test_profit_layout_puts_study_beside_ours(all_tables):
     t = all_tables[3]  # ma_dqn
     assert t.name == "profit_ma_dqn"
-    assert list(t.body.columns) == [("N = 5", "ours"), ("N = 5", "study"), ("N = 10", "ours"), ("N = 10", "study")]
+    assert list(t.body.columns) == [("N = 5", "ours"), ("N = 5", "study"), ("N = 10", "ours"),
+                                    ("N = 10", "study")]
     assert list(t.body.index) == [("M = 3", "HDB"), ("M = 3", "MDB"), ("M = 4", "HDB")]
     # two seeds: mean +- sample std
     assert t.body.loc[("M = 3", "HDB"), ("N = 5", "ours")] == "980.00 \u00b1 14.14"
@@ -253,7 +255,8 @@ def test_every_figure_is_written_as_png_300_dpi_and_pdf(fake, study, tmp_path):
     figs = {
         "training_curve": F.training_curve_figure(curves, case="M4_N5_HDB",
                                                   opt_reward=F.optimum_reward(inst, opt, "paper"),
-                                                  opt_profit=float(opt["profit"].sum()), study_note="study"),
+                                                  opt_profit=float(opt["profit"].sum()),
+                                                  study_note="study"),
         "dispatch": F.dispatch_figure(inst, plan, case="M4_N5_HDB", method_label="MA-DQN"),
         "passengers": F.passengers_figure(inst, plan, case="M4_N5_HDB", method_label="MA-DQN"),
         "financial": F.financial_figure({"ma_dqn": plan, "opt": opt}, case="M4_N5_HDB"),
@@ -299,13 +302,15 @@ def test_every_report_output_has_a_caption_that_renders():
     names |= set(re.findall(r'tagged_table\(\s*f?"[^"]+",\s*"([a-z0-9_]+)"', smk))
     assert {"profit_table", "gap_table", "training_curve", "dispatch", "passengers", "financial",
             "gap_heatmap", "profit_vs_n", "compute_cost", "input_figure", "reproduction_notes",
-            "action_space_table", "hyperparameters_table", "m3_n5_table", "compute_cost_table"} <= names
+            "action_space_table", "hyperparameters_table", "m3_n5_table",
+            "compute_cost_table"} <= names
     config = load_config(REPO / "config/config.yaml", REPO / "config/test.yaml")
     env = jinja2.Environment()
     for name in sorted(names) + ["workflow"]:
         path = REPO / "workflow/report" / f"{name}.rst"
         assert path.exists(), f"missing caption {path}"
-        sm = SimpleNamespace(config=config, params=SimpleNamespace(case="M3_N5_HDB", method="ma_dqn", seed=0),
+        sm = SimpleNamespace(config=config,
+                             params=SimpleNamespace(case="M3_N5_HDB", method="ma_dqn", seed=0),
                              wildcards=SimpleNamespace(method="ma_dqn", name="network_map"))
         text = env.from_string(path.read_text()).render(snakemake=sm)
         assert "test" in text, f"{name}: caption does not name the config"
@@ -357,23 +362,27 @@ def check_rst(rst: str) -> None:
 INPUTS_METADATA = {
     "data_sources": {
         "commute flows": {"requested": "auto", "used": ["acs2009_2013"],
-                          "message": "flows: auto -> offline embedded ACS 2009-2013 because download failed"},
-        "departure curves": {"requested": "auto", "used": ["departures: auto -> offline Census 2000 table"],
+                          "message": "flows: auto -> offline embedded ACS 2009-2013 "
+                                     "because download failed"},
+        "departure curves": {"requested": "auto",
+                             "used": ["departures: auto -> offline Census 2000 table"],
                              "message": "departures: auto -> offline Census 2000 table"},
         "mode choice coefficients": {"used": ["estimated: statsmodels ConditionalLogit"]},
         "network": {"used": ["airportsdata coordinates"]},
     },
     "tariffs": {
-        "amp_ev_tou": {"supplier": "Alameda Municipal Power", "status": "verified (periods and prices)",
-                       "effective_date": None, "prices_present": True},
+        "amp_ev_tou": {"supplier": "Alameda Municipal Power",
+                       "status": "verified (periods and prices)", "effective_date": None,
+                       "prices_present": True},
         "pge_bev": {"supplier": "PG&E", "status": "periods verified; prices not found (null)",
                     "effective_date": "2023-03-01", "prices_present": False},
     },
     "missing": ["PG&E (pge_bev): periods verified; prices not found (null)"],
     "suppliers_with_price_per_step": {"min": 1, "max": 1},
-    "deviations": ["commute flows: flows: auto -> offline embedded ACS 2009-2013 because download failed",
-                   "departure curves: departures: auto -> offline Census 2000 table",
-                   "electricity price: mean over 1..1 supplier(s) with a price in force; missing: PG&E"],
+    "deviations": [
+        "commute flows: flows: auto -> offline embedded ACS 2009-2013 because download failed",
+        "departure curves: departures: auto -> offline Census 2000 table",
+        "electricity price: mean over 1..1 supplier(s) with a price in force; missing: PG&E"],
 }
 
 
@@ -392,7 +401,8 @@ def profile_runs(profile: str, method: str, **run) -> list[dict]:
 
 def test_reproduction_notes_list_deviations(profit, study):
     config = load_config(REPO / "config/config.yaml", REPO / "config/test.yaml")
-    hyper = {"ma_dqn": profile_runs("improved", "ma_dqn"), "sa_dqn": profile_runs("improved", "sa_dqn"),
+    hyper = {"ma_dqn": profile_runs("improved", "ma_dqn"),
+             "sa_dqn": profile_runs("improved", "sa_dqn"),
              "ma_dqn_paper": profile_runs("paper", "ma_dqn_paper")}
     rst = reproduction_notes(config, profit.assign(solver="highs"), hyper, INPUTS_METADATA, study)
     check_rst(rst)
@@ -425,7 +435,8 @@ def test_reproduction_notes_list_deviations(profit, study):
     assert by_input["network"][0] == "not listed by the study"
     tariffs = list_tables(rst)[2]
     assert [r[0] for r in tariffs[1:]] == ["``amp_ev_tou``", "``pge_bev``"]
-    assert tariffs[2][1:] == ["PG&E", "periods verified; prices not found (null)", "2023-03-01", "no"]
+    assert tariffs[2][1:] \
+        == ["PG&E", "periods verified; prices not found (null)", "2023-03-01", "no"]
 
     # missing values: one row per value, each with its path (tariff facts counted once)
     missing = section_table(rst, "Missing input values (e.g. tariff values)")
@@ -436,9 +447,11 @@ def test_reproduction_notes_list_deviations(profit, study):
 
     assert "Gurobi" in rst and "highs" in rst
     rl = next(line for line in rst.splitlines() if line.startswith("- **ma\\_dqn\\_paper**"))
-    assert "stable-baselines3" in rl and "(study: Ray RLlib)" in rl  # the study's method of the recipe
+    # the study's method of the recipe
+    assert "stable-baselines3" in rl and "(study: Ray RLlib)" in rl
     html_text = rst_to_html(rst)
-    assert "<html" in html_text and "Reproduction notes" in html_text and html_text.count("<table") == 4
+    assert "<html" in html_text and "Reproduction notes" in html_text \
+        and html_text.count("<table") == 4
 
 
 def test_reproduction_notes_of_unknown_metadata_and_partial_runs(profit, study):
@@ -446,17 +459,23 @@ def test_reproduction_notes_of_unknown_metadata_and_partial_runs(profit, study):
     keys of a profile compares what it has."""
     config = load_config(REPO / "config/config.yaml", REPO / "config/test.yaml")
     meta = {"flows": {"source": "acs2009_2013"},
-            "prices": {"pge": {"peak": None, "missing": ["super_off_peak price"]}, "list": [{"a": 1}]},
+            "prices": {"pge": {"peak": None, "missing": ["super_off_peak price"]},
+                       "list": [{"a": 1}]},
             "deviations": ["flows from ACS instead of LODES 2019"]}
-    hyper = {"ma_dqn": [{"reward": "dollar", "library": "stable-baselines3 2.9.2", "total_timesteps": 10}]}
+    hyper = {"ma_dqn": [{"reward": "dollar", "library": "stable-baselines3 2.9.2",
+                         "total_timesteps": 10}]}
     rst = reproduction_notes(config, profit.assign(solver="highs"), hyper, meta, study)
     check_rst(rst)
     assert "flows from ACS instead of LODES 2019" in rst
     assert "- ``flows.source``: acs2009\\_2013" in rst and "- ``prices.list[0].a``: 1" in rst
-    rows = {r[0].strip("`"): r[1:] for r in section_table(rst, "Settings that differ from the study")[1:]}
-    assert rows["ma_dqn.reward"][1] == "dollar" and not any(k.startswith("ma_dqn.learning") for k in rows)
-    missing = {r[0].strip("`"): r[1] for r in section_table(rst, "Missing input values (e.g. tariff values)")[1:]}
-    assert missing["prices.pge.peak"] == "no value" and missing["prices.pge"] == "super\\_off\\_peak price"
+    rows = {r[0].strip("`"): r[1:]
+            for r in section_table(rst, "Settings that differ from the study")[1:]}
+    assert rows["ma_dqn.reward"][1] == "dollar" \
+        and not any(k.startswith("ma_dqn.learning") for k in rows)
+    missing = {r[0].strip("`"): r[1]
+               for r in section_table(rst, "Missing input values (e.g. tariff values)")[1:]}
+    assert missing["prices.pge.peak"] == "no value" \
+        and missing["prices.pge"] == "super\\_off\\_peak price"
     assert "dollar" in rst
 
 
@@ -468,7 +487,8 @@ def test_find_missing():
 def test_readme_block_replaced_between_markers(profit):
     summary = gap_summary(gap_table(profit))
     block = status_markdown(profit, summary, run_name="test")
-    assert "| MA-DQN | 8 | 4 | 2.00 | \u2013 | 2.50 | \u2013 | \u2013 | 380 |" in block  # 4 cases x 2 seeds
+    # 4 cases x 2 seeds
+    assert "| MA-DQN | 8 | 4 | 2.00 | \u2013 | 2.50 | \u2013 | \u2013 | 380 |" in block
     # with the study's published summary, its figures stand beside ours
     from deepdispatch.evaluate import load_study
 
@@ -478,7 +498,8 @@ def test_readme_block_replaced_between_markers(profit):
     # with the runs, the mean's bootstrap interval too
     from deepdispatch.evaluate import run_gaps
 
-    block = status_markdown(profit, gap_summary(gap_table(profit), study, runs=run_gaps(profit)), run_name="test")
+    block = status_markdown(profit, gap_summary(gap_table(profit), study, runs=run_gaps(profit)),
+                            run_name="test")
     row = next(line for line in block.splitlines() if line.startswith("| MA-DQN |"))
     lo, hi = (float(x) for x in row.split(" | ")[4].split("\u2013"))
     assert lo < 2.0 < hi and row.endswith("| 2.50 | 1.75 | 4.05 | 380 |")
@@ -517,13 +538,15 @@ def test_update_readme_script_study_regime_block_alone(tmp_path):
     (tables / "study_regime").mkdir(parents=True)
     (tables / "study_regime/readme_block.md").write_text("| method | gap |\n")
     assert subprocess.run(cmd, capture_output=True).returncode == 0
-    assert readme.read_text() == text.replace("old\n", "| method | gap |\n")  # the status block untouched
+    # the status block untouched
+    assert readme.read_text() == text.replace("old\n", "| method | gap |\n")
 
 
 # --- the rules on fake producer outputs (slow: one snakemake run) -------------------------------
-MY_RULES = ["profit_table", "gaps", "replay_check", "evaluate", "report_tables", "report_action_space",
-            "report_hyperparameters", "report_training_curve", "report_worked_case", "report_gap_heatmap",
-            "report_overview_figures", "report_input_figure", "report_notes", "readme_status", "report"]
+MY_RULES = ["profit_table", "gaps", "replay_check", "evaluate", "report_tables",
+            "report_action_space", "report_hyperparameters", "report_training_curve",
+            "report_worked_case", "report_gap_heatmap", "report_overview_figures",
+            "report_input_figure", "report_notes", "readme_status", "report"]
 
 
 @pytest.mark.slow
@@ -552,13 +575,14 @@ def test_evaluate_and_report_rules_on_fake_results(tmp_path):
     notes = (tmp_path / "results/report/reproduction_notes.rst").read_text()
     assert "Data sources" in notes and "Missing input values" in notes
     # the configured tariffs lack PG&E's prices
-    assert re.search(r"``prices\.suppliers\.\w+\.periods\[0\]\.price_per_kwh``\n\s+- no value", notes)
+    assert re.search(r"``prices\.suppliers\.\w+\.periods\[0\]\.price_per_kwh``\n\s+- no value",
+                     notes)
     check_rst(notes)
     assert json.loads((tmp_path / "results/inputs/metadata.json").read_text())
 
 
 def test_replay_table_shows_seeds_as_integers():
-    check = pd.DataFrame({"case": ["M3_N5_HDB"] * 2, "method": ["opt", "ma_dqn"], "seed": [np.nan, 0.0],
-                          "replayed_profit": [1.0, 2.0], "row_profit": [1.0, 2.0], "max_abs_diff": [0.0, 0.0],
-                          "ok": [True, True]})
+    check = pd.DataFrame({"case": ["M3_N5_HDB"] * 2, "method": ["opt", "ma_dqn"],
+                          "seed": [np.nan, 0.0], "replayed_profit": [1.0, 2.0],
+                          "row_profit": [1.0, 2.0], "max_abs_diff": [0.0, 0.0], "ok": [True, True]})
     assert T.replay_table(check).body["seed"].tolist() == ["\u2013", "0"]

@@ -18,8 +18,8 @@ from deepdispatch.stochastic.summary import summary_frame
 PROFITS = {  # case -> method -> profit per day (3 days)
     "M3_N5_HDB": {"hindsight": [100, 100, 100], "mpc": [90, 92, 94], "mpc_saa": [95, 95, 95],
                   "mpc_tuned": [96, 97, 98], "ma_dagger": [80, 81, 82]},
-    "M4_N10_MDB": {"hindsight": [200, 200, 200], "mpc": [190, 190, 190], "mpc_tuned": [190, 190, 190],
-                   "ma_dagger": [150, 160, 170]},
+    "M4_N10_MDB": {"hindsight": [200, 200, 200], "mpc": [190, 190, 190],
+                   "mpc_tuned": [190, 190, 190], "ma_dagger": [150, 160, 170]},
 }
 
 
@@ -30,15 +30,16 @@ def _table() -> pd.DataFrame:
         for m, profits in methods.items():
             for s, p in enumerate(profits):
                 rows.append({"case": case, "M": M, "N": N, "block": case[-3:], "method": m,
-                             "seed": 0 if registry.seeded(m) else None, "scenario": s, "profit": float(p),
-                             "online_seconds": 0.06, "status": "ok", "max_step_seconds": 0.02, "steps": 6,
-                             "demand": "poisson"})
+                             "seed": 0 if registry.seeded(m) else None, "scenario": s,
+                             "profit": float(p), "online_seconds": 0.06, "status": "ok",
+                             "max_step_seconds": 0.02, "steps": 6, "demand": "poisson"})
     return pd.DataFrame(rows)
 
 
 def test_the_frame_pairs_each_learner_with_mpc_and_mpc_saa(tmp_path):
     records = []
-    for i, (m, case, secs) in enumerate([("mpc_tuned", "M3_N5_HDB", 30.0), ("mpc_tuned", "M4_N10_MDB", 40.0),
+    for i, (m, case, secs) in enumerate([("mpc_tuned", "M3_N5_HDB", 30.0),
+                                         ("mpc_tuned", "M4_N10_MDB", 40.0),
                                          ("ma_dagger", "M3_N5_HDB", 50.0)]):
         f = tmp_path / f"{i}.json"
         f.write_text(json.dumps({"method": m, "train_seconds": secs}))
@@ -61,10 +62,12 @@ def test_the_frame_pairs_each_learner_with_mpc_and_mpc_saa(tmp_path):
 def test_the_section_says_who_is_ahead_and_keeps_the_losers():
     text = "\n".join(learning_section(learning_frame(_table())))
     assert text.lstrip().startswith(TITLE)
-    assert "MPC, learned forecast: 96.00% of hindsight on 2 case(s), +2.50 $/day against MPC" in text
+    assert "MPC, learned forecast: 96.00% of hindsight on 2 case(s), +2.50 $/day against MPC" \
+        in text
     assert "DAgger (hindsight)" in text and "behind on 2" in text
     assert "Ahead of MPC on average and on more cases than behind: MPC, learned forecast." in text
-    assert learning_section(learning_frame(_table()[lambda d: d.method.isin(["hindsight", "greedy"])])) == []
+    assert learning_section(
+        learning_frame(_table()[lambda d: d.method.isin(["hindsight", "greedy"])])) == []
 
 
 def test_the_stage_s_page_holds_the_section():
@@ -97,7 +100,8 @@ def test_the_sweep_table_gives_each_learner_s_lead_per_demand_model():
     assert tuned.loc["poisson", "vs_mpc_points"] == pytest.approx((5.0 + 0.0) / 2)
     assert tuned.loc["poisson", "vs_saa_points"] == pytest.approx(2.0)
     assert tuned.loc["nb_k2_sigma0.0", "vs_saa_points"] == pytest.approx(-2.0)
-    assert tuned.loc["poisson", "cases"] == 2 and tuned.loc["poisson", "pct_mean"] == pytest.approx(96.0)
+    assert tuned.loc["poisson", "cases"] == 2 \
+        and tuned.loc["poisson", "pct_mean"] == pytest.approx(96.0)
     text = "\n".join(learning_section(learning_frame(table), frame))
     assert "Under more dispersed demand (the dispersion sweep, 2 case(s))" in text
     assert "+2.50 / +2.00" in text and "+2.50 / -2.00" in text

@@ -159,8 +159,9 @@ def fit():
         "cases": 3,
         "solves": 120,
         "seconds": 33.5,
-        "method": "Coordinate descent on *demand* multipliers, then `route_length_factor_` and prices | "
-        "minimising the sum of squared relative errors_ of OPT against the study's Table 3.",
+        "method": "Coordinate descent on *demand* multipliers, then `route_length_factor_` and "
+        "prices | minimising the sum of squared relative errors_ of OPT against the study's "
+        "Table 3.",
     }
 
 
@@ -340,23 +341,28 @@ def test_report_study_regime_script_writes_every_output(tmp_path, default, impli
     import matplotlib.pyplot as plt
 
     rows = []
-    for k, row in enumerate(default.to_dict("records")):  # one row file per run, as the rules write them
+    # one row file per run, as the rules write them
+    for k, row in enumerate(default.to_dict("records")):
         rows.append(tmp_path / f"row{k}.csv")
         pd.DataFrame([row]).to_csv(rows[-1], index=False)
     implied.to_csv(tmp_path / "regime_profit.csv", index=False)
     residuals.to_csv(tmp_path / "residuals.csv", index=False)
     # the inputs tables and tariffs of the regime tests (4 vertiports, a tariff without prices)
     tables = regime_tables()
-    names = {"vertiports": "vertiports", "routes": "routes", "daily": "daily", "by_step": "demand", "prices": "prices"}
+    names = {"vertiports": "vertiports", "routes": "routes", "daily": "daily", "by_step": "demand",
+             "prices": "prices"}
     for key, name in names.items():
         tables[name].to_csv(tmp_path / f"{key}.csv", index=False)
     fit = {**fit, "suppliers": SUPPLIERS, "parameters": {**fit["parameters"], "range_factor": 1.1,
            "price_supplier": "hidden", "prices": {"day": 0.3, "night": 0.2}}}  # fmt: skip
     (tmp_path / "parameters.json").write_text(json.dumps(fit))
     build = {
-        "cases": [{"case": c, "M": M, "N": N, "block": b, "block_start": {"HDB": "15:30", "MDB": "09:00"}[b],
-                   "steps": 6, "step_minutes": 30, "pads": -(-N // 2)} for c, (M, N, b) in CASES.items()],
-        "aircraft": AIRCRAFT, "economics": ECON, "min_daily_demand": 1, "suppliers": SUPPLIERS, "base_size": 3,
+        "cases": [{"case": c, "M": M, "N": N, "block": b,
+                   "block_start": {"HDB": "15:30", "MDB": "09:00"}[b],
+                   "steps": 6, "step_minutes": 30, "pads": -(-N // 2)}
+                  for c, (M, N, b) in CASES.items()],
+        "aircraft": AIRCRAFT, "economics": ECON, "min_daily_demand": 1, "suppliers": SUPPLIERS,
+        "base_size": 3,
     }  # fmt: skip
     out = tmp_path / "out"
     outputs = {

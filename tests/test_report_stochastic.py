@@ -137,7 +137,8 @@ def sweep():
 # --- the numbers ---------------------------------------------------------------------------------
 def test_method_stats_exact_values(summary):
     st = S.method_stats(summary).set_index("method")
-    assert list(st.index) == ["hindsight", "opt_plan", "mpc", "ma_dqn_stoch", "greedy"]  # the registry's order
+    # the registry's order
+    assert list(st.index) == ["hindsight", "opt_plan", "mpc", "ma_dqn_stoch", "greedy"]
     assert (st["cases"] == 3).all() and (st["days"] == 4).all()
     assert st.loc["ma_dqn_stoch", "seeds"] == 2 and st.loc["mpc", "seeds"] == 0
     assert st.loc["greedy", "pct_mean"] == pytest.approx(93.1)
@@ -170,16 +171,19 @@ def test_precision_stats_and_the_days_a_case_needs():
     df.loc[g, "profit"] *= np.tile([1.0, 0.9, 1.0, 0.9], int(g.sum()) // 4)
     summary = summary_frame(df)
     p = S.precision_stats(summary).set_index("method")
-    assert list(p.index) == ["opt_plan", "mpc", "ma_dqn_stoch", "greedy"]  # hindsight has no interval
+    # hindsight has no interval
+    assert list(p.index) == ["opt_plan", "mpc", "ma_dqn_stoch", "greedy"]
     pct = 100 * 0.95 * 0.98 * np.array([1.0, 0.9, 1.0, 0.9])
     half = stats.t.ppf(0.975, 3) * pct.std(ddof=1) / 2
     assert p.loc["greedy", "half_max"] == pytest.approx(half, rel=1e-9)
-    assert (p.loc["greedy", "within"], p.loc["greedy", "cases"], p.loc["greedy", "days"]) == (0, 3, 4)
+    assert (p.loc["greedy", "within"], p.loc["greedy", "cases"], p.loc["greedy", "days"]) \
+        == (0, 3, 4)
     assert p.loc["greedy", "days_needed"] == int(np.ceil(4 * half**2)) == 293
     assert (p.loc["mpc", "within"], p.loc["mpc", "days_needed"]) == (3, 4)
     notes = P.stochastic_notes(summary)
     strict_rst(notes)
-    assert "1 method (Greedy) is not within it on every case; the largest number of days needed is 293." in notes
+    assert ("1 method (Greedy) is not within it on every case; the largest number of days "
+            "needed is 293.") in notes
     table = list_table(notes, "Precision: test days for \u00b11.0 point")
     assert table[4] == ["Greedy", "0 of 3", f"{half:.2f}", p.loc["greedy", "case_max"], "4", "293"]
     assert "Every method is within it on every case." in P.stochastic_notes(summary_of())
@@ -255,8 +259,8 @@ def test_notes_render_and_state_the_numbers(summary, sweep):
     assert rst.startswith("Uncertain demand: online dispatch on sampled days\n")
     text = unescape(rst)
     assert (
-        "3 cases, 4 sampled test days per case; 5 methods (Hindsight, OPT plan, MPC, MA-DQN (stochastic), "
-        "Greedy)" in text
+        "3 cases, 4 sampled test days per case; 5 methods (Hindsight, OPT plan, MPC, "
+        "MA-DQN (stochastic), Greedy)" in text
     )
     assert "mean over cases of these per-case means of ratios" in text
     assert (
@@ -397,7 +401,8 @@ def test_readme_block_rows(summary):
         "0.1)" in other
     )
     assert (
-        "The configuration asks for at least 100 test days per case: this summary is of another run."
+        "The configuration asks for at least 100 test days per case: "
+        "this summary is of another run."
         in other
     )
     # Stein's rule only adds days: a summary with more days than the pilot's is this run's

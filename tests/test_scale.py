@@ -81,7 +81,8 @@ def test_rolling_horizon_on_a_tiny_case_is_deterministic_and_refuses_bad_options
 def test_a_window_leaves_the_aircraft_waiting_after_it(day):
     r = FlowResolver(day)
     g = r.graph
-    sol = r.solve(0, np.zeros(g.n_arcs, dtype=np.int64), day.demand[0], horizon=3, choose_placement=True)
+    sol = r.solve(0, np.zeros(g.n_arcs, dtype=np.int64), day.demand[0], horizon=3,
+                  choose_placement=True)
     after = g.arc_t >= 3
     assert sol.flow[after & (g.arc_kind != WAIT_ARC)].sum() == 0
     assert sol.flow[(g.arc_t == 0)].sum() == day.N  # the placement was chosen: N aircraft move
@@ -93,7 +94,8 @@ def test_a_window_leaves_the_aircraft_waiting_after_it(day):
 def test_a_rolling_start_is_never_lost_and_a_bad_start_is_refused(day, opt):
     rh = rolling_horizon(day, window=3, commit=2)
     res = solve(day, start=rh.flow, time_limit_s=30)
-    assert res.stats["start"] == "flow" and res.stats["start_objective"] == pytest.approx(rh.objective)
+    assert res.stats["start"] == "flow" \
+        and res.stats["start_objective"] == pytest.approx(rh.objective)
     assert res.replay_profit >= rh.profit - 0.01
     assert res.objective == pytest.approx(opt.objective, abs=0.01)
     with pytest.raises(OptimizeError, match="one per arc of this graph"):
@@ -115,18 +117,22 @@ def test_the_bound_of_an_early_stop_is_above_every_plan(day):
 def test_scale_options_for_day_cases_only():
     cfg = load_config(REPO / "config/config.yaml")
     study = optimizer_options(cfg, "M4_N5_HDB")
-    assert study["rolling_start"] is None and study["time_limit_s"] == cfg["optimize"]["time_limit_s"]
+    assert study["rolling_start"] is None \
+        and study["time_limit_s"] == cfg["optimize"]["time_limit_s"]
     scale = optimizer_options(cfg, "M8_N50_DAY")
     assert scale["time_limit_s"] == cfg["scale"]["optimize"]["time_limit_s"]
     assert scale["rolling_start"] == cfg["scale"]["rolling"]
     r = cfg["scale"]["rolling"]
-    assert optimizer_seconds(scale, T=36) == scale["time_limit_s"] + -(-36 // r["commit"]) * r["time_limit_s"]
+    assert optimizer_seconds(scale, T=36) \
+        == scale["time_limit_s"] + -(-36 // r["commit"]) * r["time_limit_s"]
 
 
 def test_a_commit_longer_than_the_window_is_refused(tmp_path):
     over = tmp_path / "over.yaml"
-    over.write_text(yaml.safe_dump({"scale": {"rolling": {"window": 4, "commit": 6, "time_limit_s": 5}}}))
-    with pytest.raises(ConfigError, match=r"key 'scale.rolling.commit': 6 steps exceed the window of 4"):
+    over.write_text(yaml.safe_dump({"scale": {"rolling": {"window": 4, "commit": 6,
+                                                          "time_limit_s": 5}}}))
+    with pytest.raises(ConfigError,
+                       match=r"key 'scale.rolling.commit': 6 steps exceed the window of 4"):
         load_config(REPO / "config/config.yaml", over)
 
 
@@ -148,7 +154,8 @@ def _rows():
 
 
 def test_scale_table_scores_every_run_against_its_case_bound():
-    t = scale_table(_rows(), {"M5_N20_DAY": 36, "M8_N50_DAY": 36}, ["opt", "rolling", "greedy", "ma_dqn"])
+    t = scale_table(_rows(), {"M5_N20_DAY": 36, "M8_N50_DAY": 36},
+                    ["opt", "rolling", "greedy", "ma_dqn"])
     assert list(t.columns) == SCALE_COLUMNS
     assert t["method"].tolist() == ["opt", "greedy", "ma_dqn", "opt", "rolling", "ma_dqn"]
     assert t["compute_seconds"].tolist() == [4.0, 0.5, 200.0, 122.0, 30.0, 700.0]
@@ -157,15 +164,16 @@ def test_scale_table_scores_every_run_against_its_case_bound():
     assert s.loc["M5_N20_DAY", "bracket_pct"] == 0.0 and s.loc["M5_N20_DAY", "best_method"] == "opt"
     assert s.loc["M8_N50_DAY", "bracket_pct"] == pytest.approx(5.0)  # (200 - 190) / 200
     assert s.loc["M8_N50_DAY", "best_method"] == "rolling"
-    assert largest_within(t) == {"opt": "M8_N50_DAY", "greedy": "M5_N20_DAY", "ma_dqn": "M5_N20_DAY",
-                                 "rolling": "M8_N50_DAY"}
+    assert largest_within(t) == {"opt": "M8_N50_DAY", "greedy": "M5_N20_DAY",
+                                 "ma_dqn": "M5_N20_DAY", "rolling": "M8_N50_DAY"}
     extra = [{"input": "commute flows", "counties": ["06041", "06055"], "method": "gravity model"}]
     md = scale_markdown(t, extra)
     assert "| M8_N50_DAY | 8 | 50 | 36 | 200.0 | 190.0 | rolling | 5.0 |" in md
     assert "- EXTRAPOLATION commute flows of 06041, 06055: gravity model" in md
     block = scale_readme_block(t)
     # columns in the registry's order: opt, rolling, ma_dqn, greedy
-    assert "| M8_N50_DAY | 200.00 | 5.0000 | 90.00 (122.0) | 95.00 (30.0) | 75.00 (700.0) | – |" in block
+    assert "| M8_N50_DAY | 200.00 | 5.0000 | 90.00 (122.0) | 95.00 (30.0) | 75.00 (700.0) | – |" \
+        in block
     with pytest.raises(ValueError, match="no optimiser row with a finite bound"):
         scale_table(_rows().iloc[1:], {"M5_N20_DAY": 36, "M8_N50_DAY": 36})
 
@@ -173,7 +181,8 @@ def test_scale_table_scores_every_run_against_its_case_bound():
 # --------------------------------------------------------------------------- workflow
 SMALL_SCALE = {
     "scale": {"cases": ["M6_N8_DAY"], "day": {"start": "06:00", "steps": 8},
-              "optimize": {"time_limit_s": 20}, "rolling": {"window": 4, "commit": 2, "time_limit_s": 5}},
+              "optimize": {"time_limit_s": 20},
+              "rolling": {"window": 4, "commit": 2, "time_limit_s": 5}},
     # the dispatcher of docs/extending.md, on the scale cases only
     "custom_methods": {"busiest_route": {"policy": "busiest_route:make", "stages": ["scale"]}},
 }
@@ -206,9 +215,12 @@ def test_the_scale_target_on_a_small_day_case(tmp_path, monkeypatch):
     meta = json.loads((tmp_path / "results/inputs/scale/metadata.json").read_text())
     assert meta["network"] == "scale"
     (flows,) = [e for e in meta["extrapolations"] if e["input"] == "commute flows"]
-    assert len(flows["counties"]) == 7 and "gravity model" in flows["method"]  # the 7 beyond the study's
-    (incomes,) = [e for e in meta["extrapolations"] if e["input"].startswith("median household income")]
+    # the 7 beyond the study's
+    assert len(flows["counties"]) == 7 and "gravity model" in flows["method"]
+    (incomes,) = [e for e in meta["extrapolations"]
+                  if e["input"].startswith("median household income")]
     assert incomes["counties"] == flows["counties"]  # none of the seven has a SAIPE 2018 row
     assert "county_income_acs_2014_2018.csv (ACS 2014-2018) x 1.07716" in incomes["method"]
     assert any(d.startswith("EXTRAPOLATION commute flows of 06041") for d in meta["deviations"])
-    assert "EXTRAPOLATION commute flows of 06041" in (tmp_path / "results/tables/scale.md").read_text()
+    assert "EXTRAPOLATION commute flows of 06041" \
+        in (tmp_path / "results/tables/scale.md").read_text()

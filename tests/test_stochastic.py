@@ -107,8 +107,8 @@ def ma_run(tiny, opt, tmp_path_factory):
 def stoch_run(tiny, opt, days, tmp_path_factory):
     """A short ma_dqn_stoch run (sampled training days, test days ``days`` excluded)."""
     out = tmp_path_factory.mktemp("ma_dqn_stoch")
-    res = train_stochastic(tiny, 0, out, _short_ma(), opt.placement, profile="improved", eval_days=3,
-                           exclude=days)
+    res = train_stochastic(tiny, 0, out, _short_ma(), opt.placement, profile="improved",
+                           eval_days=3, exclude=days)
     return res, out
 
 
@@ -131,10 +131,12 @@ def dagger_run(tiny, opt, days, tmp_path_factory):
 def policies(tiny, opt, ma_run, stoch_run, tuned_run, dagger_run):
     """One policy per online method (their models are built once)."""
     fut = saa_futures(tiny, DemandModel(), 0, 4)
-    runs = {m: load_training(m, d, tiny) for m, d in (("ma_dqn", ma_run[1]), ("ma_dqn_stoch", stoch_run[1]),
-                                                      ("mpc_tuned", tuned_run[1]), ("ma_dagger", dagger_run[1]))}
+    runs = {m: load_training(m, d, tiny)
+            for m, d in (("ma_dqn", ma_run[1]), ("ma_dqn_stoch", stoch_run[1]),
+                         ("mpc_tuned", tuned_run[1]), ("ma_dagger", dagger_run[1]))}
     assert set(runs) == set(TRAINED_METHODS)
-    return {m: make_policy(m, tiny, opt_actions=opt.actions, futures=fut, run=runs.get(m)) for m in ONLINE_METHODS}
+    return {m: make_policy(m, tiny, opt_actions=opt.actions, futures=fut, run=runs.get(m))
+            for m in ONLINE_METHODS}
 
 
 # --------------------------------------------------------------------------- sampler
@@ -183,7 +185,8 @@ def test_days_are_reproducible_and_streams_differ(tiny):
     assert not any(np.array_equal(x, y) for x in a for y in train)
     assert not np.array_equal(a, sample_days(tiny, DemandModel(), 1, 5))
     # seed streams: distinct spawn keys for the two streams, cases and days
-    keys = {day_seed(0, s, c, i).spawn_key for s in ("test", "train") for c in ("A", "B") for i in range(3)}
+    keys = {day_seed(0, s, c, i).spawn_key
+            for s in ("test", "train") for c in ("A", "B") for i in range(3)}
     assert len(keys) == 12
     assert (a >= 0).all() and ((a == 0) | tiny.feasible).all()
 
@@ -345,9 +348,10 @@ def test_hindsight_bounds_every_method_on_every_day(tiny, opt, days, policies):
     sc = Scenarios(days)
     day_insts = [scenario_instance(tiny, days[s], s) for s in range(len(days))]
     hind = run_method("hindsight", tiny, sc, opt.placement, days=day_insts)
-    rows = [pd.DataFrame({"case": "c", "M": 3, "N": 3, "block": "SYN", "method": "hindsight", "seed": pd.NA,
-                          "scenario": range(len(days)), "profit": [r.profit for r in hind],
-                          "online_seconds": 0.0, "status": "optimal"})]
+    rows = [pd.DataFrame({"case": "c", "M": 3, "N": 3, "block": "SYN", "method": "hindsight",
+                          "seed": pd.NA, "scenario": range(len(days)),
+                          "profit": [r.profit for r in hind], "online_seconds": 0.0,
+                          "status": "optimal"})]
     for m, pol in policies.items():
         runs = [run_online(day, pol, opt.placement) for day in day_insts]
         for s, r in enumerate(runs):
@@ -407,7 +411,8 @@ def test_online_methods_are_non_anticipative(tiny, opt, days, policies, method):
         differs_later |= not np.array_equal(a, b)
         shape = (tiny.M + 1, tiny.M + 1)
         assert spy.seen == [(s, shape, False) for s in range(tiny.T)] * 2
-    assert differs_later or method == "opt_plan", f"{method} never reacted to the requests: no power"
+    assert differs_later or method == "opt_plan", \
+        f"{method} never reacted to the requests: no power"
 
 
 def test_mpc_resolves_one_model_and_reports_its_solve_times(tiny, opt, days, policies):
@@ -424,8 +429,8 @@ def test_score_method_writes_plans_that_replay_on_each_day(tiny, opt, days, tmp_
     sc = Scenarios(days[:3])
     out = tmp_path / "mpc.csv"
     rows = score_method("mpc", tiny, sc, opt.placement, out)
-    assert list(rows.columns[:10]) == ["case", "M", "N", "block", "method", "seed", "scenario", "profit",
-                                       "online_seconds", "status"]
+    assert list(rows.columns[:10]) == ["case", "M", "N", "block", "method", "seed", "scenario",
+                                       "profit", "online_seconds", "status"]
     df = pd.read_csv(out)
     assert df.columns[0] == "scenario" and len(df) == 3 * tiny.T * tiny.N
     day_insts = [scenario_instance(tiny, days[s], s) for s in range(3)]
@@ -453,10 +458,11 @@ def test_cli_online_runs_every_method(tiny, opt, days, tmp_path):
     write_plan(plan, tiny, opt.trajectory)
     for m in ("hindsight", "opt_plan", "greedy"):
         out, rows = tmp_path / f"{m}.csv", tmp_path / f"{m}_rows.csv"
-        assert main(["online", m, str(inst_path), str(sc_path), "--out", str(out), "--rows", str(rows),
-                     "--placement", str(plan)]) == 0
+        assert main(["online", m, str(inst_path), str(sc_path), "--out", str(out),
+                     "--rows", str(rows), "--placement", str(plan)]) == 0
         assert len(pd.read_csv(rows)) == 2 and out.exists()
-    assert main(["online", "ma_dqn", str(inst_path), str(sc_path), "--out", str(tmp_path / "x.csv")]) == 2
+    assert main(["online", "ma_dqn", str(inst_path), str(sc_path),
+                 "--out", str(tmp_path / "x.csv")]) == 2
     assert main(["online", "mpc", str(inst_path), str(sc_path), "--out", str(tmp_path / "x.csv"),
                  "--run", str(tmp_path)]) == 2
 
@@ -480,11 +486,13 @@ def test_core_start_step_resumes_an_episode_exactly(tiny, opt):
         loc, bat = ref.location.copy(), ref.battery.copy()
         other.start_step(t, loc, bat, tiny.demand[t] if t % 2 else None)
         for i in range(tiny.N):
-            assert np.array_equal(ref.mask(i), other.mask(i)) and np.array_equal(ref.observe(i), other.observe(i))
+            assert np.array_equal(ref.mask(i), other.mask(i)) \
+                and np.array_equal(ref.observe(i), other.observe(i))
             a = int(opt.actions[t, i])
             ref.decide(a)
             other.decide(a)
-        assert np.array_equal(ref.location, other.location) and np.array_equal(ref.battery, other.battery)
+        assert np.array_equal(ref.location, other.location) \
+            and np.array_equal(ref.battery, other.battery)
     with pytest.raises(ValueError, match="step 4 outside"):
         other.start_step(tiny.T, loc, bat)
 
@@ -517,7 +525,8 @@ def test_env_plays_other_requests_and_keeps_the_forecast(tiny, opt, days):
     assert any(not np.array_equal(a, b) for a, b in zip(plain, obs, strict=True))
     env.reset()
     assert core.demand is tiny.demand
-    assert all(np.array_equal(a, b) for a, b in zip(plain, _observations(env, opt.actions), strict=True))
+    assert all(np.array_equal(a, b)
+               for a, b in zip(plain, _observations(env, opt.actions), strict=True))
     with pytest.raises(ValueError, match="integers >= 0 of shape"):
         core.set_demand(day[:2])
 
@@ -555,7 +564,8 @@ def test_train_demand_sampler_hook(tiny, opt, tmp_path):
     then earn the days' profits (the curve differs)."""
     hyper = _short_ma(episodes=40, learning_starts=100)
     plain = train(tiny, "ma_dqn", 3, tmp_path / "plain", hyper, opt.placement)
-    same = train(tiny, "ma_dqn", 3, tmp_path / "same", hyper, opt.placement, demand_sampler=lambda: tiny.demand)
+    same = train(tiny, "ma_dqn", 3, tmp_path / "same", hyper, opt.placement,
+                 demand_sampler=lambda: tiny.demand)
     assert (tmp_path / "plain/curve.csv").read_text() == (tmp_path / "same/curve.csv").read_text()
     assert np.array_equal(plain.trajectory.actions, same.trajectory.actions)
     drawn = []
@@ -571,7 +581,8 @@ def test_train_demand_sampler_hook(tiny, opt, tmp_path):
     assert len({d.tobytes() for d in drawn}) == len(drawn)
     assert not curve.equals(pd.read_csv(tmp_path / "plain/curve.csv"))
     with pytest.raises(ValueError, match="needs ma_dqn"):
-        train(tiny, "sa_dqn", 0, None, resolve_hyper(None, "sa_dqn"), opt.placement, demand_sampler=sampler)
+        train(tiny, "sa_dqn", 0, None, resolve_hyper(None, "sa_dqn"), opt.placement,
+              demand_sampler=sampler)
 
 
 def test_ma_dqn_stoch_keeps_the_best_network_on_held_out_training_days(tiny, opt, days, stoch_run):
@@ -585,7 +596,8 @@ def test_ma_dqn_stoch_keeps_the_best_network_on_held_out_training_days(tiny, opt
     assert not {d.tobytes() for d in held} & {d.tobytes() for d in episodes}  # held out
     run = load_run(out, tiny)
     assert run.stochastic and run.seed == 0
-    kept = online_profit(run.q, run.hyper, tiny, opt.placement, [scenario_instance(tiny, d) for d in held])
+    kept = online_profit(run.q, run.hyper, tiny, opt.placement,
+                         [scenario_instance(tiny, d) for d in held])
     assert kept == pytest.approx(rec["best_eval_profit"], abs=1e-6)  # the best score seen, restored
     other, _ = stochastic_days(tiny, DemandModel(), 0, 1, 3)
     assert SEED_BLOCK > 10**5 and not np.array_equal(other, held)  # seeds use other days
@@ -595,18 +607,20 @@ def test_trained_methods_score_and_check_their_runs(tiny, opt, days, ma_run, sto
     from deepdispatch.cli import main
 
     sc = Scenarios(days[:2])
-    rows = score_method("ma_dqn_stoch", tiny, sc, opt.placement, tmp_path / "p.csv", run_dir=stoch_run[1])
+    rows = score_method("ma_dqn_stoch", tiny, sc, opt.placement, tmp_path / "p.csv",
+                        run_dir=stoch_run[1])
     assert rows["seed"].tolist() == [0, 0] and rows["method"].tolist() == ["ma_dqn_stoch"] * 2
     with pytest.raises(ValueError, match="trained on the mean day is not method ma_dqn_stoch"):
         score_method("ma_dqn_stoch", tiny, sc, opt.placement, tmp_path / "p.csv", run_dir=ma_run[1])
     with pytest.raises(ValueError, match="has seed 0, not 2"):
-        score_method("ma_dqn", tiny, sc, opt.placement, tmp_path / "p.csv", run_dir=ma_run[1], seed=2)
+        score_method("ma_dqn", tiny, sc, opt.placement, tmp_path / "p.csv", run_dir=ma_run[1],
+                     seed=2)
     inst_path, sc_path = tmp_path / "i.json", tmp_path / "s.csv"
     tiny.to_json(inst_path)
     write_scenarios(sc_path, tiny, days[:2])
     out, rows_path = tmp_path / "ma.csv", tmp_path / "ma_rows.csv"
-    assert main(["online", "ma_dqn", str(inst_path), str(sc_path), "--out", str(out), "--rows", str(rows_path),
-                 "--run", str(ma_run[1])]) == 0
+    assert main(["online", "ma_dqn", str(inst_path), str(sc_path), "--out", str(out),
+                 "--rows", str(rows_path), "--run", str(ma_run[1])]) == 0
     cli_rows = pd.read_csv(rows_path)
     assert cli_rows["seed"].tolist() == [0, 0]
     day_insts = [scenario_instance(tiny, days[s], s) for s in range(2)]
@@ -620,31 +634,37 @@ def _rows(profits: dict[str, list[float]]) -> pd.DataFrame:
     out = []
     for m, ps in profits.items():
         for s, p in enumerate(ps):
-            out.append({"case": "M3_N5_HDB", "M": 3, "N": 5, "block": "HDB", "method": m, "seed": pd.NA,
-                        "scenario": s, "profit": p, "online_seconds": 0.6, "status": "optimal" if
-                        m == "hindsight" else "ok", "max_step_seconds": 0.2, "steps": 6})
+            out.append({"case": "M3_N5_HDB", "M": 3, "N": 5, "block": "HDB", "method": m,
+                        "seed": pd.NA, "scenario": s, "profit": p, "online_seconds": 0.6,
+                        "status": "optimal" if m == "hindsight" else "ok",
+                        "max_step_seconds": 0.2, "steps": 6})
     return pd.DataFrame(out)
 
 
 def test_summary_mean_of_ratios_paired_difference_and_intervals():
-    df = _rows({"hindsight": [100.0, 200.0, 400.0], "mpc": [90.0, 190.0, 380.0], "greedy": [50.0, 100.0, 200.0]})
+    df = _rows({"hindsight": [100.0, 200.0, 400.0], "mpc": [90.0, 190.0, 380.0],
+                "greedy": [50.0, 100.0, 200.0]})
     check_rows(df)
     f = summary_frame(df).set_index(["case", "method"])
     g = f.loc[("M3_N5_HDB", "greedy")]
-    assert g["pct_hindsight_mean"] == pytest.approx(50.0) and g["pct_hindsight_ci95"] == pytest.approx(0.0)
+    assert g["pct_hindsight_mean"] == pytest.approx(50.0) \
+        and g["pct_hindsight_ci95"] == pytest.approx(0.0)
     m = f.loc[("M3_N5_HDB", "mpc")]
     assert m["pct_hindsight_mean"] == pytest.approx(np.mean([90, 95, 95]))  # mean of ratios
     diff = np.array([50, 100, 200]) - np.array([90, 190, 380])
     from scipy import stats
     half = stats.t.ppf(0.975, 2) * diff.std(ddof=1) / np.sqrt(3)
-    assert g["diff_mpc_mean"] == pytest.approx(diff.mean()) and g["diff_mpc_ci95"] == pytest.approx(half)
-    assert g["decision_seconds_mean"] == pytest.approx(0.1) and g["decision_seconds_max"] == pytest.approx(0.2)
+    assert g["diff_mpc_mean"] == pytest.approx(diff.mean()) \
+        and g["diff_mpc_ci95"] == pytest.approx(half)
+    assert g["decision_seconds_mean"] == pytest.approx(0.1) \
+        and g["decision_seconds_max"] == pytest.approx(0.2)
     assert ("all", "greedy") in f.index
 
 
 def test_check_rows_fails_loudly(tmp_path):
     df = _rows({"hindsight": [100.0, 200.0], "mpc": [90.0, 200.5]})
-    with pytest.raises(StochasticCheckError, match=r"mpc earns \$200.50 on scenario 1, more than hindsight"):
+    with pytest.raises(StochasticCheckError,
+                       match=r"mpc earns \$200.50 on scenario 1, more than hindsight"):
         check_rows(df)
     with pytest.raises(StochasticCheckError, match="covers scenarios"):
         check_rows(_rows({"hindsight": [100.0, 200.0], "mpc": [90.0]}))
@@ -652,11 +672,12 @@ def test_check_rows_fails_loudly(tmp_path):
     bad.loc[0, "status"] = "time_limit"
     with pytest.raises(StochasticCheckError, match="not proven optimal"):
         check_rows(bad)
-    two = pd.concat([_rows({"hindsight": [100.0], "mpc": [90.0]}).assign(demand=d) for d in ("poisson", "nb_k2")])
+    two = pd.concat([_rows({"hindsight": [100.0], "mpc": [90.0]}).assign(demand=d)
+                     for d in ("poisson", "nb_k2")])
     check_rows(two)  # the same scenario under two demand models is two days
     with pytest.raises(StochasticCheckError, match="nb_k2 M3_N5_HDB: mpc earns"):
-        check_rows(two.assign(profit=np.where((two["demand"] == "nb_k2") & (two["method"] == "mpc"), 101.0,
-                                              two["profit"])))
+        check_rows(two.assign(profit=np.where((two["demand"] == "nb_k2") & (two["method"] == "mpc"),
+                                              101.0, two["profit"])))
     p = tmp_path / "r.csv"
     _rows({"mpc": [1.0], "hindsight": [2.0]}).to_csv(p, index=False)
     assert collect_rows([p])["method"].tolist() == ["hindsight", "mpc"]
@@ -715,14 +736,18 @@ def test_figures_draw_from_the_tables(tmp_path):
     from deepdispatch.stochastic.summary import sweep_frame
     from deepdispatch.style import save_figure
 
-    df = _rows({"hindsight": [100.0, 200.0, 400.0], "mpc": [90.0, 190.0, 380.0], "opt_plan": [80.0, 150.0, 300.0]})
+    df = _rows({"hindsight": [100.0, 200.0, 400.0], "mpc": [90.0, 190.0, 380.0],
+                "opt_plan": [80.0, 150.0, 300.0]})
     df["demand"] = "poisson"
     df.loc[df["method"] == "mpc", "online_seconds"] = 3.0
-    sweep = pd.concat([df, df.assign(demand="nb_k2", profit=df["profit"] * np.where(df["method"] == "hindsight", 1, 0.9))])
+    sweep = pd.concat([df, df.assign(
+        demand="nb_k2", profit=df["profit"] * np.where(df["method"] == "hindsight", 1, 0.9))])
     frame = sweep_frame(sweep, ["M3_N5_HDB"])
-    assert frame["dispersion"].tolist()[0] == np.inf and set(frame["demand"]) == {"poisson", "nb_k2"}
+    assert frame["dispersion"].tolist()[0] == np.inf \
+        and set(frame["demand"]) == {"poisson", "nb_k2"}
     summary = summary_frame(df)
-    for name, fig in [("a", pct_hindsight_figure(summary)), ("b", compute_figure(summary)), ("c", sweep_figure(frame))]:
+    for name, fig in [("a", pct_hindsight_figure(summary)), ("b", compute_figure(summary)),
+                      ("c", sweep_figure(frame))]:
         assert fig.axes
         save_figure(fig, tmp_path / f"{name}.png", tmp_path / f"{name}.pdf", dpi=50)
         assert (tmp_path / f"{name}.png").stat().st_size > 0
@@ -760,7 +785,8 @@ def test_rule_paths_and_run_settings():
     assert len(files) == 4 * 2 + 1 + 2 * 2 + 1 + 2 + 1
     assert "results/stochastic/rows/ma_dagger/seed0/M4_N10_MDB.csv" in files
     stoch["seeds"] = [0, 1]
-    assert len(run_files(stoch, "rows", ["M3_N5_HDB", "M4_N10_MDB"], [0, 1])) == 4 * 2 + 2 + 2 * 2 + 2 + 2 * 2 + 2
+    assert len(run_files(stoch, "rows", ["M3_N5_HDB", "M4_N10_MDB"], [0, 1])) \
+        == 4 * 2 + 2 + 2 * 2 + 2 + 2 * 2 + 2
     assert trained_run_files("ma_dqn/seed1", "M3_N5_HDB") == [
         "results/train/ma_dqn/seed1/M3_N5_HDB/q_network.npz",
         "results/train/ma_dqn/seed1/M3_N5_HDB/hyperparameters.json"]
@@ -768,28 +794,33 @@ def test_rule_paths_and_run_settings():
         "results/stochastic/train/ma_dqn_stoch/seed0/M3_N5_HDB/q_network.npz"
     assert trained_run_files("mpc", "M3_N5_HDB") == []
     records = training_records(stoch, ["M3_N5_HDB", "M4_N10_MDB"], [0, 1])
-    assert ("mpc_tuned", 1, "M4_N10_MDB", "results/stochastic/train/mpc_tuned/seed1/M4_N10_MDB/hyperparameters.json") \
-        in records
+    assert ("mpc_tuned", 1, "M4_N10_MDB",
+            "results/stochastic/train/mpc_tuned/seed1/M4_N10_MDB/hyperparameters.json") in records
     # ma_dqn 2 x 2, ma_dqn_stoch 2 seeds x 1 case, mpc_tuned 2 x 2, ma_dagger 2 x 1
-    assert len(records) == 4 + 2 + 4 + 2 and all(r[3].endswith("hyperparameters.json") for r in records)
+    assert len(records) == 4 + 2 + 4 + 2 \
+        and all(r[3].endswith("hyperparameters.json") for r in records)
     assert trained_run_files("mpc_tuned/seed3", "M3_N5_HDB") == [
         "results/stochastic/train/mpc_tuned/seed3/M3_N5_HDB/hyperparameters.json"]
     assert trained_run_files("ma_dagger/seed0", "M3_N5_HDB") == [
         "results/stochastic/train/ma_dagger/seed0/M3_N5_HDB/q_network.npz",
         "results/stochastic/train/ma_dagger/seed0/M3_N5_HDB/hyperparameters.json"]
-    assert re.fullmatch(RUN_PATTERN, "ma_dqn_stoch/seed2") and not re.fullmatch(RUN_PATTERN, "ma_dqn")
+    assert re.fullmatch(RUN_PATTERN, "ma_dqn_stoch/seed2") \
+        and not re.fullmatch(RUN_PATTERN, "ma_dqn")
     hyper = stoch_train_hyper(stoch, {"profile": "improved", "profiles": {}})
     assert hyper["eval_every_episodes"] == 10 and hyper["obs_extra"] is True
     assert hyper["max_timesteps"] == 75000 < resolve_hyper(None, "ma_dqn").max_timesteps
     assert hyper["episodes"] == resolve_hyper(None, "ma_dqn").episodes
-    bad = deep_merge(copy.deepcopy(stoch), {"ma_dqn_stoch": {"overrides": {"demo_kick": 1, "colour": 2}}})
-    with pytest.raises(ValueError, match=r"stochastic.ma_dqn_stoch.overrides: unknown ma_dqn .*colour"):
+    bad = deep_merge(copy.deepcopy(stoch),
+                     {"ma_dqn_stoch": {"overrides": {"demo_kick": 1, "colour": 2}}})
+    with pytest.raises(ValueError,
+                       match=r"stochastic.ma_dqn_stoch.overrides: unknown ma_dqn .*colour"):
         stoch_train_hyper(bad, {"profile": "improved", "profiles": {}})
     p = run_params(stoch, "mpc_saa/seed3", "M4_N10_MDB", "nb_k2")
     assert (p["method"], p["seed"], p["demand"]["dispersion"]) == ("mpc_saa", 3, 2.0)
     assert run_params(stoch, "mpc", "M4_N10_MDB")["seed"] is None
     assert sweep_cases(stoch, ["M4_N10_LDB", "M3_N5_HDB"]) == ["M4_N10_LDB"]
-    with pytest.raises(ValueError, match=r"stochastic.cases\[0\]': 'M9_N1_HDB' is not a case of the grid"):
+    with pytest.raises(ValueError,
+                       match=r"stochastic.cases\[0\]': 'M9_N1_HDB' is not a case of the grid"):
         stage_cases(dict(stoch, cases=["M9_N1_HDB"]), grid)
 
 
@@ -810,9 +841,11 @@ def test_stochastic_stage_of_the_reference_run(reference_run):
     pilot = pd.read_csv(work / "results/stochastic/pilot/rows/mpc/M3_N5_HDB.csv")
     mpc = table[table["method"] == "mpc"].reset_index(drop=True)
     assert pilot["scenario"].tolist() == [0, 1, 2] and mpc["scenario"].tolist() == list(range(n))
-    assert np.allclose(mpc["profit"].iloc[:3], pilot["profit"])  # the pilot's days are kept as they ran
+    # the pilot's days are kept as they ran
+    assert np.allclose(mpc["profit"].iloc[:3], pilot["profit"])
     assert len(table) == len(registry.names("stochastic")) * n and list(table.columns[:10]) == [
-        "case", "M", "N", "block", "method", "seed", "scenario", "profit", "online_seconds", "status"]
+        "case", "M", "N", "block", "method", "seed", "scenario", "profit", "online_seconds",
+        "status"]
     from deepdispatch.instance import load_instance
 
     inst = load_instance(work / "results/instances/M3_N5_HDB.json")
@@ -823,11 +856,13 @@ def test_stochastic_stage_of_the_reference_run(reference_run):
         reps = replay_day_plans(work / f"results/stochastic/plans/{m}/M3_N5_HDB.csv", day_insts)
         rows = table[table["method"] == m.split("/")[0]].set_index("scenario")["profit"]
         assert all(r.ok and abs(r.profit - rows[s]) < 0.005 for s, r in reps.items()), m
-    for name in ("stochastic_summary.md", "stochastic_summary.tex", "stochastic_summary.csv", "stochastic_sweep.csv"):
+    for name in ("stochastic_summary.md", "stochastic_summary.tex", "stochastic_summary.csv",
+                 "stochastic_sweep.csv"):
         assert (work / "results/tables" / name).exists()
     assert (work / "results/figures/stochastic_pct_hindsight.png").stat().st_size > 0
     notes = (work / "results/tables/stochastic_notes.rst").read_text()
     section = notes[notes.index("Does learning beat re-optimisation?"):]
     assert all(registry.label(m) in section for m in registry.names("stochastic", trained=True))
     sweep = pd.read_csv(work / "results/tables/stochastic_sweep.csv")
-    assert set(sweep["case"]) == {"M3_N5_HDB"} and len(set(sweep["demand"])) == 2  # Poisson and k = 2
+    # Poisson and k = 2
+    assert set(sweep["case"]) == {"M3_N5_HDB"} and len(set(sweep["demand"])) == 2

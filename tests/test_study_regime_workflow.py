@@ -43,8 +43,8 @@ def regime_run(reference_run, tmp_path_factory):
     work = _copy(reference_run, tmp, "run")
     default_files = {p: p.stat().st_mtime_ns for p in (work / "results").rglob("*") if p.is_file()}
     extra = _config(tmp, QUICK_FIT, "quick_fit")
-    res = run_snakemake(["study_regime", "--cores", "2", "--configfile", str(TEST_CONFIG), str(extra)], work,
-                        timeout=1200)  # fmt: skip
+    res = run_snakemake(["study_regime", "--cores", "2", "--configfile", str(TEST_CONFIG),
+                         str(extra)], work, timeout=1200)  # fmt: skip
     assert res.returncode == 0, (res.stdout + res.stderr)[-5000:]
     return work, default_files, res.stdout + res.stderr
 
@@ -55,7 +55,8 @@ def test_the_target_adds_the_regime_and_reruns_nothing_of_the_default(regime_run
     # Snakemake's own bookkeeping aside, no file of the default regime was rewritten
     assert not [c for c in changed if "/logs/" not in c and "/benchmarks/" not in c], changed
     outputs = [line.split("output:", 1)[1] for line in log.splitlines() if "output:" in line]
-    assert outputs and all("study_regime" in o for o in outputs), outputs  # every job was the regime's
+    # every job was the regime's
+    assert outputs and all("study_regime" in o for o in outputs), outputs
 
 
 def test_fit_report_is_labelled_implied_and_scores_every_case(regime_run):
@@ -68,7 +69,8 @@ def test_fit_report_is_labelled_implied_and_scores_every_case(regime_run):
     assert res["case"].tolist() == [CASE]
     assert abs(res["implied_rel_error"].iloc[0]) <= abs(res["default_rel_error"].iloc[0])
     trace = pd.read_csv(work / "results/inputs/study_regime/fit_trace.csv")
-    # one pass over: the demand multiplier of each (block, group), the length and range factors, each price
+    # one pass over: the demand multiplier of each (block, group), the length and range factors,
+    # each price
     n_demand = sum(len(g) for g in fit["parameters"]["demand"].values())
     assert n_demand == 1 and fit["groups"] == ["base"]  # grid M = [3]: the base group only
     assert len(trace) == n_demand + 2 + len(fit["parameters"]["prices"])
@@ -114,8 +116,9 @@ def test_neutral_parameters_rebuild_the_default_instance_byte_for_byte(reference
     neutral = {"demand": {"HDB": {"base": 1.0}}, "route_length_factor": 1.0, "range_factor": 1.0,
                "price_supplier": None, "prices": {}}  # fmt: skip
     extra = _config(tmp_path, {"study_regime": {"parameters": neutral}}, "neutral")
-    res = run_snakemake([f"results/instances/study_regime/{CASE}.json", "--cores", "1", "--configfile",
-                         str(TEST_CONFIG), str(extra)], work, timeout=600)  # fmt: skip
+    res = run_snakemake([f"results/instances/study_regime/{CASE}.json", "--cores", "1",
+                         "--configfile", str(TEST_CONFIG), str(extra)], work,
+                        timeout=600)  # fmt: skip
     assert res.returncode == 0, (res.stdout + res.stderr)[-3000:]
     a = (work / f"results/instances/{CASE}.json").read_bytes()
     b = (work / f"results/instances/study_regime/{CASE}.json").read_bytes()

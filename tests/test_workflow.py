@@ -21,7 +21,8 @@ def test_ruff_is_clean():
 
 
 def test_snakemake_lint_is_clean(tmp_path):
-    res = subprocess.run(snakemake_cmd() + ["--lint"], cwd=REPO, capture_output=True, text=True, timeout=300)
+    res = subprocess.run(snakemake_cmd() + ["--lint"], cwd=REPO, capture_output=True, text=True,
+                         timeout=300)
     out = res.stdout + res.stderr
     assert res.returncode == 0, out[-3000:]
     assert "Congratulations" in out or "no issues" in out.lower(), out[-3000:]
@@ -50,25 +51,27 @@ def test_dry_run_plans_all_36_cases(tmp_path):
 
 
 def test_slurm_profile_dry_run_parses(tmp_path):
-    res = run_snakemake(["-n", "--quiet", "rules", "--profile", str(REPO / "profiles/slurm")], tmp_path, timeout=300)
+    res = run_snakemake(["-n", "--quiet", "rules", "--profile", str(REPO / "profiles/slurm")],
+                        tmp_path, timeout=300)
     out = res.stdout + res.stderr
     assert res.returncode == 0, out[-3000:]
 
 
 def _checkout_copy(dest: Path) -> Path:
     """The checkout's files (no virtual environment, results or Snakemake state) in ``dest``."""
-    skip = shutil.ignore_patterns(".git", ".venv", "results", ".snakemake", "__pycache__", "*.egg-info",
-                                  ".pytest_cache", "downloads")
+    skip = shutil.ignore_patterns(".git", ".venv", "results", ".snakemake", "__pycache__",
+                                  "*.egg-info", ".pytest_cache", "downloads")
     shutil.copytree(REPO, dest, ignore=skip)
     return dest
 
 
-def _in_checkout(args: list[str], checkout: Path, timeout: int = 600) -> subprocess.CompletedProcess:
+def _in_checkout(args: list[str], checkout: Path,
+                 timeout: int = 600) -> subprocess.CompletedProcess:
     """snakemake run in ``checkout`` as the README runs it (its own Snakefile, no --directory),
     with the checkout's own library (PYTHONPATH) in the workflow and in its jobs."""
     env = dict(snakemake_env(), PYTHONPATH=str(checkout / "src"))
-    return subprocess.run(snakemake_cmd() + args + TEST_CFG, cwd=checkout, capture_output=True, text=True,
-                          timeout=timeout, env=env)
+    return subprocess.run(snakemake_cmd() + args + TEST_CFG, cwd=checkout, capture_output=True,
+                          text=True, timeout=timeout, env=env)
 
 
 TEST_CFG = ["--configfile", "config/test.yaml"]
@@ -154,5 +157,6 @@ def test_no_tracked_file_speaks_of_issues_sessions_or_stops():
             text = path.read_text()
         except UnicodeDecodeError:
             continue
-        hits += [f"{name}:{i}" for i, line in enumerate(text.splitlines(), 1) if pattern.search(line)]
+        hits += [f"{name}:{i}" for i, line in enumerate(text.splitlines(), 1)
+                 if pattern.search(line)]
     assert not hits, hits

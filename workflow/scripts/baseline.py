@@ -24,8 +24,10 @@ with script_logging(snakemake) as log:
     report = replay_plan(inst, read_plan(snakemake.output.plan, inst))
     if not report.ok:
         raise RuntimeError(f"{method} plan does not replay:\n{report.summary()}")
-    log.info("%s on %s (seed %s): profit $%.2f in %.3f s", method, case, seed, report.profit, seconds)
+    log.info("%s on %s (seed %s): profit $%.2f in %.3f s", method, case, seed, report.profit,
+             seconds)
     write_row(
         snakemake.output.row,
-        profit_row(case, method, report.profit, seed=seed, solve_seconds=round(seconds, 6), status="ok"),
+        profit_row(case, method, report.profit, seed=seed, solve_seconds=round(seconds, 6),
+                   status="ok"),
     )

@@ -17,7 +17,8 @@ with script_logging(snakemake) as log:
     inst = load_instance(snakemake.input.instance)
     placement = read_placement(snakemake.input.placement, inst)
     run, profit = play_case(inst, p.policy, placement, snakemake.output.plan, seed=p.seed)
-    log.info("%s (%s) on %s (seed %s): profit $%.2f, %.3f s deciding, status %s", p.method, p.policy, p.case,
-             p.seed, profit, run.online_seconds, run.status)
+    log.info("%s (%s) on %s (seed %s): profit $%.2f, %.3f s deciding, status %s", p.method,
+             p.policy, p.case, p.seed, profit, run.online_seconds, run.status)
     write_row(snakemake.output.row, profit_row(p.case, p.method, profit, seed=p.seed,
-                                               solve_seconds=round(run.online_seconds, 6), status=run.status))
+                                               solve_seconds=round(run.online_seconds, 6),
+                                               status=run.status))

@@ -27,7 +27,8 @@ from deepdispatch.logs import script_logging
 
 with script_logging(snakemake) as log:
     i, p = snakemake.input, snakemake.params
-    logging.getLogger("deepdispatch.inputs.prices").setLevel(logging.ERROR)  # one warning per solve otherwise
+    # one warning per solve otherwise
+    logging.getLogger("deepdispatch.inputs.prices").setLevel(logging.ERROR)
     tables = {
         "vertiports": pd.read_csv(i.vertiports, dtype={"county_fips": str}),
         "routes": pd.read_csv(i.routes),
@@ -49,7 +50,8 @@ with script_logging(snakemake) as log:
         result = fit_regime(builder, targets, settings, workers=int(snakemake.threads))
     else:
         source = "config"
-        given = RegimeParameters.from_dict(section["parameters"], builder.blocks, builder.groups, p.suppliers)
+        given = RegimeParameters.from_dict(section["parameters"], builder.blocks, builder.groups,
+                                           p.suppliers)
         result = score_regime(builder, targets, given, settings, workers=int(snakemake.threads))
     seconds = time.perf_counter() - t0
     tol = float(section["fit"]["tolerance"])
@@ -80,13 +82,14 @@ with script_logging(snakemake) as log:
             f"{builder.base_size}, then the routes each added vertiport brings), applied to the "
             "expected demand of every half-hour bin before the integer apportionment; a global "
             "factor on the geodesic route lengths (bounds "
-            f"{settings.route_length_bounds}); a factor on the aircraft's range at the same battery "
-            f"(bounds {settings.range_bounds}); and the prices of the periods of tariff "
-            f"{settings.price_supplier} that are not published here (bounds {settings.price_bounds} "
-            "$/kWh), which join the mean electricity price. Search: cyclic coordinate search, "
-            f"{settings.passes} passes, each coordinate a global 1-D search ({settings.grid}-point "
-            f"grid over its bounds, then {settings.refine} golden-section steps), the exact "
-            "optimiser (linopy + HiGHS, proven optimum) inside the fit."
+            f"{settings.route_length_bounds}); a factor on the aircraft's range at the same "
+            f"battery (bounds {settings.range_bounds}); and the prices of the periods of tariff "
+            f"{settings.price_supplier} that are not published here (bounds "
+            f"{settings.price_bounds} $/kWh), which join the mean electricity price. Search: "
+            f"cyclic coordinate search, {settings.passes} passes, each coordinate a global 1-D "
+            f"search ({settings.grid}-point grid over its bounds, then {settings.refine} "
+            "golden-section steps), the exact optimiser (linopy + HiGHS, proven optimum) inside "
+            "the fit."
             if source == "fit"
             else "Parameters given in config (study_regime.parameters); not fitted here."
         ),

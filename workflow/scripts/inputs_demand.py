@@ -17,5 +17,5 @@ with script_logging(snakemake) as log:
     daily.to_csv(snakemake.output.daily, index=False)
     by_step.to_csv(snakemake.output.by_step, index=False)
     for r in daily.itertuples():
-        log.info("route %d->%d (%s->%s): %d passengers/day", r.origin, r.destination, r.origin_icao, r.destination_icao,
-                 r.daily_passengers)  # fmt: skip
+        log.info("route %d->%d (%s->%s): %d passengers/day", r.origin, r.destination, r.origin_icao,
+                 r.destination_icao, r.daily_passengers)  # fmt: skip

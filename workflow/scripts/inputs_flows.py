@@ -18,7 +18,8 @@ from deepdispatch.inputs.metadata import write_provenance
 from deepdispatch.logs import script_logging
 
 with script_logging(snakemake) as log:
-    counties = list(pd.read_csv(snakemake.input.vertiports, dtype={"county_fips": str})["county_fips"])
+    counties = list(pd.read_csv(snakemake.input.vertiports,
+                                dtype={"county_fips": str})["county_fips"])
     counties = list(dict.fromkeys(counties))  # one entry per county, network order
     p = snakemake.params
     table, message = build_flows(
@@ -31,16 +32,19 @@ with script_logging(snakemake) as log:
         timeout_s=float(p.timeout_s),
     )
     # LODES covers every California county; the embedded table only its five
-    covered = counties if set(table["source"]) == {"lodes2019"} else acs_counties(snakemake.input.acs)
+    covered = (counties if set(table["source"]) == {"lodes2019"}
+               else acs_counties(snakemake.input.acs))
     population = read_population(snakemake.input.population)
-    table, fit = complete_flows(table, counties, covered, population, where=str(snakemake.input.population))
+    table, fit = complete_flows(table, counties, covered, population,
+                                where=str(snakemake.input.population))
     record = None
     if fit is not None:
         missing = [c for c in counties if c not in set(covered)]
-        message += (f"; EXTRAPOLATION: the {len(missing)} counties {', '.join(missing)} have no published flows, "
-                    f"their pairs are modelled by a gravity model (PPML) fitted to {fit.n} published "
-                    f"inter-county flows (pseudo-R^2 {fit.pseudo_r2:.3f})")
-        record = {**fit.summary(), "modelled_counties": missing, "fitted_on": sorted(set(covered) & set(counties)),
+        message += (f"; EXTRAPOLATION: the {len(missing)} counties {', '.join(missing)} have no "
+                    "published flows, their pairs are modelled by a gravity model (PPML) fitted "
+                    f"to {fit.n} published inter-county flows (pseudo-R^2 {fit.pseudo_r2:.3f})")
+        record = {**fit.summary(), "modelled_counties": missing,
+                  "fitted_on": sorted(set(covered) & set(counties)),
                   "population": Path(snakemake.input.population).name, "modelled_pairs":
                   int((table["source"] == MODELLED_SOURCE).sum())}
     log.warning("SOURCE %s", message)

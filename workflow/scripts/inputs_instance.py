@@ -23,8 +23,10 @@ with script_logging(snakemake) as log:
     }
     if "regime" in i.keys():
         params, base_size, suppliers = load_fit(i.regime)
-        tables = regime_inputs(params, p.case["block"], **tables, suppliers=suppliers, base_size=base_size)
-        log.info("%s: study regime (parameters implied by the study's OPT profits, %s)", p.case["case"], i.regime)
+        tables = regime_inputs(params, p.case["block"], **tables, suppliers=suppliers,
+                               base_size=base_size)
+        log.info("%s: study regime (parameters implied by the study's OPT profits, %s)",
+                 p.case["case"], i.regime)
     data = build_instance(
         **p.case,
         vertiports=pd.read_csv(i.vertiports, dtype={"county_fips": str}),
@@ -36,4 +38,5 @@ with script_logging(snakemake) as log:
         json.dump(data, f, indent=1)
         f.write("\n")
     log.info("%s: %d routes, %d passengers over %d steps", data["case"], len(data["routes"]),
-             sum(d["passengers"] for s in data["steps"] for d in s["demand"]), len(data["steps"]))  # fmt: skip
+             sum(d["passengers"] for s in data["steps"] for d in s["demand"]),
+             len(data["steps"]))  # fmt: skip

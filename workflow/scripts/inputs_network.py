@@ -7,7 +7,9 @@ with script_logging(snakemake) as log:
     vps = vertiport_table(snakemake.params.vertiports)
     check_counties(vps)
     routes = route_table(vps, float(snakemake.params.range_miles))
-    log.warning("network: coordinates from airportsdata (ICAO %s); lengths WGS84 geodesic (pyproj)", list(vps["icao"]))
+    log.warning("network: coordinates from airportsdata (ICAO %s); lengths WGS84 geodesic (pyproj)",
+                list(vps["icao"]))
     vps.to_csv(snakemake.output.vertiports, index=False)
     routes.to_csv(snakemake.output.routes, index=False)
-    log.info("%d vertiports, %d directed routes, %d within range", len(vps), len(routes), int(routes["within_range"].sum()))
+    log.info("%d vertiports, %d directed routes, %d within range", len(vps), len(routes),
+             int(routes["within_range"].sum()))

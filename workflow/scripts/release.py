@@ -21,7 +21,8 @@ from deepdispatch.logs import script_logging
 from deepdispatch.release import write_checksums, write_release
 
 with script_logging(snakemake) as log:
-    root = Path(snakemake.scriptdir).resolve().parents[1]  # the checkout: workflow/scripts/ -> ../..
+    # the checkout: workflow/scripts/ -> ../..
+    root = Path(snakemake.scriptdir).resolve().parents[1]
     out = snakemake.output
     dest = Path(out.sums).parent
     made = write_release(root, "results", dest, snakemake.params.version)

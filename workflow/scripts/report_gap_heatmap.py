@@ -11,5 +11,6 @@ from deepdispatch.style import save_figure
 
 with script_logging(snakemake):
     gaps = pd.read_csv(snakemake.input.gaps)
-    fig = gap_heatmap_figure(gaps, snakemake.wildcards.method, study=load_study(Path(snakemake.input.study[0]).parent))
+    fig = gap_heatmap_figure(gaps, snakemake.wildcards.method,
+                             study=load_study(Path(snakemake.input.study[0]).parent))
     save_figure(fig, snakemake.output.png, snakemake.output.pdf, dpi=snakemake.params.dpi)

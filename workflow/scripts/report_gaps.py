@@ -17,6 +17,7 @@ with script_logging(snakemake) as log:
     gaps.to_csv(snakemake.output.gaps, index=False)
     summary.to_csv(snakemake.output.summary, index=False)
     for r in summary.itertuples():
-        log.info("%s: %d case(s), %d run(s), mean gap %.3f%% (95%% CI %.3f-%.3f%%), max gap %.3f%% (%s)",
-                 r.method, r.cases, r.runs, r.gap_percent_mean, r.gap_percent_ci_low, r.gap_percent_ci_high,
+        log.info("%s: %d case(s), %d run(s), "
+                 "mean gap %.3f%% (95%% CI %.3f-%.3f%%), max gap %.3f%% (%s)", r.method, r.cases,
+                 r.runs, r.gap_percent_mean, r.gap_percent_ci_low, r.gap_percent_ci_high,
                  r.gap_percent_max, r.case_max)

@@ -17,6 +17,7 @@ with script_logging(snakemake):
     for method, path in zip(p.hyper_methods, snakemake.input.hyper, strict=True):
         hyper.setdefault(method, []).append(json.loads(Path(path).read_text()))
     meta = json.loads(Path(snakemake.input.inputs_metadata).read_text())
-    rst = reproduction_notes(p.config, profit, hyper, meta, load_study(Path(snakemake.input.study[0]).parent))
+    rst = reproduction_notes(p.config, profit, hyper, meta,
+                             load_study(Path(snakemake.input.study[0]).parent))
     Path(snakemake.output.rst).write_text(rst)
     Path(snakemake.output.html).write_text(rst_to_html(rst))

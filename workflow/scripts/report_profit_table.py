@@ -6,4 +6,5 @@ from deepdispatch.results import collect_rows
 with script_logging(snakemake) as log:
     df = collect_rows(list(snakemake.input.rows))
     df.to_csv(snakemake.output[0], index=False)
-    log.info("profit table: %d rows, methods %s -> %s", len(df), sorted(set(df["method"])), snakemake.output[0])
+    log.info("profit table: %d rows, methods %s -> %s", len(df), sorted(set(df["method"])),
+             snakemake.output[0])

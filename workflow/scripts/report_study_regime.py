@@ -44,8 +44,9 @@ with script_logging(snakemake) as log:
     residuals = pd.read_csv(i.residuals)
     fit = json.loads(Path(i.parameters).read_text())
     methods = list(p.methods)
-    tables_in = {"vertiports": pd.read_csv(i.vertiports, dtype={"county_fips": str}), "routes": pd.read_csv(i.routes),
-                 "daily": pd.read_csv(i.daily), "demand": pd.read_csv(i.by_step), "prices": pd.read_csv(i.prices)}  # fmt: skip
+    tables_in = {"vertiports": pd.read_csv(i.vertiports, dtype={"county_fips": str}),
+                 "routes": pd.read_csv(i.routes), "daily": pd.read_csv(i.daily),
+                 "demand": pd.read_csv(i.by_step), "prices": pd.read_csv(i.prices)}  # fmt: skip
     builder = RegimeBuilder(list(p.cases), tables_in, aircraft=p.aircraft, economics=p.economics,
                             min_daily_demand=float(p.min_daily_demand), suppliers=p.suppliers,
                             base_size=int(p.base_size))  # fmt: skip
@@ -54,9 +55,9 @@ with script_logging(snakemake) as log:
     bounds = aircraft_bounds(builder, params, targets)
     bounds.to_csv(o.bounds, index=False)
     for r in bounds.itertuples():
-        log.info("%s: study's best $%.2f per aircraft (%s); one aircraft on any network: at most $%.2f "
-                 "(configured aircraft and prices), $%.2f (implied)", r.block, r.study_per_aircraft, r.study_case,
-                 r.bound_default, r.bound_implied)  # fmt: skip
+        log.info("%s: study's best $%.2f per aircraft (%s); one aircraft on any network: at most "
+                 "$%.2f (configured aircraft and prices), $%.2f (implied)", r.block,
+                 r.study_per_aircraft, r.study_case, r.bound_default, r.bound_implied)  # fmt: skip
     summary = regime_gap_summary(default, regime, study, methods)
     tables = [regime_gap_table(default, regime, study, m) for m in methods]
     tables += [regime_gap_summary_table(summary), regime_fit_table(residuals, fit["tolerance"]),
@@ -65,13 +66,14 @@ with script_logging(snakemake) as log:
         folder = Path(getattr(o, f"{t.name}_md")).parent
         write_table(t, folder, formats=("md", "tex", "html"))
         log.info("table %s -> %s", t.name, folder)
-    pd.concat([regime_gaps(default, regime, study, m) for m in methods], ignore_index=True).to_csv(o.gaps_csv, index=False)
+    pd.concat([regime_gaps(default, regime, study, m) for m in methods],
+              ignore_index=True).to_csv(o.gaps_csv, index=False)
     summary.to_csv(o.summary, index=False)
     Path(o.readme).write_text(regime_readme_markdown(fit, residuals, summary))
     for r in summary.itertuples():
-        log.info("%s, %s: %d case(s), mean gap %.3f%% (95%% CI %.3f-%.3f%%), max %.3f%% (%s)", r.method, r.regime,
-                 r.cases, r.gap_percent_mean, r.gap_percent_ci_low, r.gap_percent_ci_high, r.gap_percent_max,
-                 r.case_max)  # fmt: skip
+        log.info("%s, %s: %d case(s), mean gap %.3f%% (95%% CI %.3f-%.3f%%), max %.3f%% (%s)",
+                 r.method, r.regime, r.cases, r.gap_percent_mean, r.gap_percent_ci_low,
+                 r.gap_percent_ci_high, r.gap_percent_max, r.case_max)  # fmt: skip
     rst = regime_notes(fit, residuals, bounds)
     Path(o.notes).write_text(rst)
     Path(o.notes_html).write_text(rst_to_html(rst))

@@ -27,10 +27,13 @@ with script_logging(snakemake) as log:
         wc = study.meta.get("worked_case", {})
         note = None
         if wc.get("case") == p.case:
-            note = (f"study ({study.figure_ref('training_curve')}): final {wc['ma_dqn_final_reward']:.2f}, "
+            note = (f"study ({study.figure_ref('training_curve')}): "
+                    f"final {wc['ma_dqn_final_reward']:.2f}, "
                     f"optimum {wc['opt_reward']:.2f} (paper reward)")
-        label = {"paper": "paper reward, Eq. 7 and 10", "dollar": "profit / (C l_max)"}.get(reward, reward)
+        label = {"paper": "paper reward, Eq. 7 and 10",
+                 "dollar": "profit / (C l_max)"}.get(reward, reward)
         log.info("optimum's %s reward on %s: %.4f", reward, p.case, opt_r)
-        fig = training_curve_figure(curves, case=p.case, opt_reward=opt_r, opt_profit=float(opt["profit"].sum()),
-                                    reward_label=label, window=p.window, study_note=note)
+        fig = training_curve_figure(curves, case=p.case, opt_reward=opt_r,
+                                    opt_profit=float(opt["profit"].sum()), reward_label=label,
+                                    window=p.window, study_note=note)
     save_figure(fig, snakemake.output.png, snakemake.output.pdf, dpi=p.dpi)

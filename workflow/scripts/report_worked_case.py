@@ -15,7 +15,8 @@ with script_logging(snakemake):
     opt = pd.read_csv(snakemake.input.opt_plan)
     label = method_label(p.method)
     o = snakemake.output
-    save_figure(dispatch_figure(inst, plan, case=p.case, method_label=label), o.dispatch_png, o.dispatch_pdf, dpi=p.dpi)
+    save_figure(dispatch_figure(inst, plan, case=p.case, method_label=label), o.dispatch_png,
+                o.dispatch_pdf, dpi=p.dpi)
     save_figure(passengers_figure(inst, plan, case=p.case, method_label=label), o.passengers_png,
                 o.passengers_pdf, dpi=p.dpi)
     plans = {p.method: plan} if p.method == "opt" else {p.method: plan, "opt": opt}

@@ -37,8 +37,9 @@ with script_logging(snakemake) as log:
              res.search_evals, res.seconds)
     write_row(snakemake.output.row, profit_row(
         p.case, p.method, report.profit, seed=int(p.seed),
-        train_seconds=float(trained["train_seconds"]), solve_seconds=round(res.seconds, 3), status="ok",
-        reward=trained["reward"], profile=trained["profile"], timesteps=trained["timesteps_trained"],
-        greedy_profit=round(res.base_profit, 6), rollout_profit=round(rollout_profit, 6),
-        rollout_passes=res.passes, rollout_completions=res.completions,
-        search_evals=res.search_evals, search_moves=res.search_moves))
+        train_seconds=float(trained["train_seconds"]), solve_seconds=round(res.seconds, 3),
+        status="ok", reward=trained["reward"], profile=trained["profile"],
+        timesteps=trained["timesteps_trained"], greedy_profit=round(res.base_profit, 6),
+        rollout_profit=round(rollout_profit, 6), rollout_passes=res.passes,
+        rollout_completions=res.completions, search_evals=res.search_evals,
+        search_moves=res.search_moves))

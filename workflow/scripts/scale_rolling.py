@@ -25,9 +25,9 @@ with script_logging(snakemake) as log:
     if not report.ok:
         raise RuntimeError(f"{p.case}: rolling-horizon plan does not replay:\n{report.summary()}")
     log.info("%s: rolling horizon (window %s, commit %s): profit $%.2f (%s), %d windows in %.2f s "
-             "(model built once in %.2f s; longest window %.2f s)", p.case, r["window"], r["commit"],
-             report.profit, res.status, len(res.window_seconds), res.seconds, res.build_seconds,
-             max(res.window_seconds))
+             "(model built once in %.2f s; longest window %.2f s)", p.case, r["window"],
+             r["commit"], report.profit, res.status, len(res.window_seconds), res.seconds,
+             res.build_seconds, max(res.window_seconds))
     write_row(snakemake.output.row, profit_row(
         p.case, "rolling", report.profit, seed=None, solve_seconds=round(res.seconds, 6),
         status=res.status, window=int(r["window"]), commit=int(r["commit"]),

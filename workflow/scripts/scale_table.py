@@ -27,8 +27,8 @@ with script_logging(snakemake) as log:
         case = row["case"].iloc[0]
         report = replay_plan(insts[case], read_plan(plan_path, insts[case]))
         if not report.ok or abs(report.profit - float(row["profit"].iloc[0])) > MONEY_TOL:
-            raise RuntimeError(f"{plan_path}: replays to ${report.profit:.2f}, its row {row_path} says "
-                               f"${float(row['profit'].iloc[0]):.2f}\n{report.summary()}")
+            raise RuntimeError(f"{plan_path}: replays to ${report.profit:.2f}, its row {row_path} "
+                               f"says ${float(row['profit'].iloc[0]):.2f}\n{report.summary()}")
         rows.append(row)
     table = scale_table(pd.concat(rows, ignore_index=True), {c: i.T for c, i in insts.items()},
                         list(snakemake.params.methods))

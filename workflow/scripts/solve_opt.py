@@ -30,8 +30,9 @@ with script_logging(snakemake) as log:
                              time_limit_s=float(r["time_limit_s"]), threads=int(snakemake.threads),
                              seed=int(o["seed"]))
         start, start_seconds = rh.flow, rh.seconds
-        log.info("%s: MIP start from a rolling horizon (window %s, commit %s): $%.2f (%s) in %.2f s",
-                 p.case, r["window"], r["commit"], rh.profit, rh.status, rh.seconds)
+        log.info("%s: MIP start from a rolling horizon (window %s, commit %s): "
+                 "$%.2f (%s) in %.2f s", p.case, r["window"], r["commit"], rh.profit, rh.status,
+                 rh.seconds)
     res = solve(
         inst, time_limit_s=float(o["time_limit_s"]), mip_rel_gap=float(o["mip_rel_gap"]),
         threads=int(snakemake.threads), seed=int(o["seed"]), log_file=snakemake.log.solver,

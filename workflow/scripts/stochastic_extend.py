@@ -21,7 +21,8 @@ with script_logging(snakemake) as log:
     if days["days"] == days["pilot_days"]:  # what extend_run does then, at a job's least cost
         shutil.copyfile(i.pilot_plan, o.plan)
         shutil.copyfile(i.pilot_rows, o.rows)
-        log.info("%s on %s: the pilot's %d days are the test days", r["method"], r["case"], days["days"])
+        log.info("%s on %s: the pilot's %d days are the test days", r["method"], r["case"],
+                 days["days"])
     else:
         from pathlib import Path
 
@@ -45,4 +46,5 @@ with script_logging(snakemake) as log:
                           out_plan=o.plan, opt_actions=actions, threads=int(snakemake.threads),
                           run_dir=run_dir, log=log, **score_settings(r, inst))
         rows.to_csv(o.rows, index=False)
-        log.info("%s on %s: %d test days (%d in the pilot)", r["method"], inst.case, len(test), len(pilot))
+        log.info("%s on %s: %d test days (%d in the pilot)", r["method"], inst.case, len(test),
+                 len(pilot))

@@ -20,6 +20,7 @@ with script_logging(snakemake) as log:
         "stochastic_compute": lambda: compute_figure(summary),
         "stochastic_sweep": lambda: sweep_figure(sweep),
     }
-    for name, png, pdf in zip(snakemake.params.names, snakemake.output.png, snakemake.output.pdf, strict=True):
+    for name, png, pdf in zip(snakemake.params.names, snakemake.output.png, snakemake.output.pdf,
+                              strict=True):
         save_figure(makers[name](), png, pdf, dpi=int(snakemake.params.dpi))
         log.info("figure %s -> %s", name, png)

@@ -18,12 +18,14 @@ from deepdispatch.stochastic.trained import training_case
 
 with script_logging(snakemake) as log:
     p = snakemake.params
-    inst, placement, demand, test = training_case(snakemake.input.instance, snakemake.input.placement, p.demand,
+    inst, placement, demand, test = training_case(snakemake.input.instance,
+                                                  snakemake.input.placement, p.demand,
                                                   p.scenario_seed, p.max_days)
-    settings = ImitationSettings.from_dict({**dict(p.settings), "time_limit_s": float(p.time_limit_s)})
-    run = train_imitation(inst, int(p.seed), placement, Path(snakemake.output.qnet).parent, settings=settings,
-                          demand=demand, scenario_seed=int(p.scenario_seed), exclude=test,
-                          threads=int(snakemake.threads))
-    log.info("ma_dagger on %s (seed %s): round %d kept, mean online profit $%.2f on %d held-out training "
-             "days; %.1f s", p.case, p.seed, run.best_round, run.rounds[run.best_round]["eval_profit"],
-             settings.eval_days, run.train_seconds)
+    settings = ImitationSettings.from_dict({**dict(p.settings),
+                                            "time_limit_s": float(p.time_limit_s)})
+    run = train_imitation(inst, int(p.seed), placement, Path(snakemake.output.qnet).parent,
+                          settings=settings, demand=demand, scenario_seed=int(p.scenario_seed),
+                          exclude=test, threads=int(snakemake.threads))
+    log.info("ma_dagger on %s (seed %s): round %d kept, mean online profit $%.2f on %d held-out "
+             "training days; %.1f s", p.case, p.seed, run.best_round,
+             run.rounds[run.best_round]["eval_profit"], settings.eval_days, run.train_seconds)

@@ -23,5 +23,7 @@ with script_logging(snakemake) as log:
     Path(out.summary_tex).write_text(table.to_latex())
     allrows = frame[frame["case"] == "all"]
     for _, r in allrows.iterrows():
-        log.info("%s: mean %% of hindsight %.2f over %d cases", r["method"], r["pct_hindsight_mean"], r["cases"])
-    log.info("%d rows, %d cases: no method beats hindsight on any day", len(df), df["case"].nunique())
+        log.info("%s: mean %% of hindsight %.2f over %d cases", r["method"],
+                 r["pct_hindsight_mean"], r["cases"])
+    log.info("%d rows, %d cases: no method beats hindsight on any day", len(df),
+             df["case"].nunique())

@@ -1,8 +1,8 @@
 """A case's test days by Stein's two-stage rule (deepdispatch.stochastic.precision).
 
 params: case, demand ({distribution, dispersion, sigma}), seed (of the day streams),
-halfwidth (target points, or None), assurance (or None), max_days. input: instance (the mean), pilot (the
-pilot's days), rows (every run's rows on the pilot's days). output: days (JSON: the
+halfwidth (target points, or None), assurance (or None), max_days. input: instance (the mean), pilot
+(the pilot's days), rows (every run's rows on the pilot's days). output: days (JSON: the
 pilot's days, the case's days, each method's pilot half-width and days needed), scenarios
 (results/scenarios/test/{case}.csv: days 0..n-1 of the test stream, the pilot's first).
 """
@@ -28,11 +28,13 @@ with script_logging(snakemake) as log:
     check_rows(rows)
     days = stein_days(rows, p.halfwidth, int(p.max_days), p.assurance)
     if days["pilot_days"] != len(pilot):
-        raise RuntimeError(f"{p.case}: the pilot rows cover {days['pilot_days']} days, {i.pilot} has {len(pilot)}")
+        raise RuntimeError(f"{p.case}: the pilot rows cover {days['pilot_days']} days, "
+                           f"{i.pilot} has {len(pilot)}")
     model = DemandModel.from_dict(dict(p.demand))
     demand = sample_days(inst, model, int(p.seed), days["days"], stream="test")
     if (demand[:len(pilot)] != pilot.demand).any():
-        raise RuntimeError(f"{i.pilot}: not the first days of the test stream (seed {p.seed}, {model.label()})")
+        raise RuntimeError(f"{i.pilot}: not the first days of the test stream "
+                           f"(seed {p.seed}, {model.label()})")
     write_scenarios(o.scenarios, inst, demand)
     with open(o.days, "w") as fh:
         json.dump(days, fh, indent=2)

@@ -19,7 +19,8 @@ from deepdispatch.stochastic.trained import train_stochastic, training_case
 
 with script_logging(snakemake) as log:
     p = snakemake.params
-    inst, placement, demand, test = training_case(snakemake.input.instance, snakemake.input.placement, p.demand,
+    inst, placement, demand, test = training_case(snakemake.input.instance,
+                                                  snakemake.input.placement, p.demand,
                                                   p.scenario_seed, p.max_days)
     hyper = hyper_from_dict("ma_dqn", dict(p.hyper), source="params of rule stochastic_train")
     out_dir = Path(snakemake.output.model).parent
@@ -28,7 +29,8 @@ with script_logging(snakemake) as log:
                            eval_days=int(p.eval_days), exclude=test, threads=int(snakemake.threads))
     report = replay_plan(inst, read_plan(snakemake.output.plan, inst))
     if not report.ok:
-        raise RuntimeError(f"ma_dqn_stoch plan on the mean day does not replay:\n{report.summary()}")
+        raise RuntimeError("ma_dqn_stoch plan on the mean day does not replay:\n"
+                           f"{report.summary()}")
     log.info("ma_dqn_stoch on %s (seed %s): mean online profit $%.2f on %d held-out training days, "
              "$%.2f on the mean day, trained %.1f s", p.case, p.seed,
              res.hyper["training_demand"]["best_eval_profit"], int(p.eval_days), report.profit,

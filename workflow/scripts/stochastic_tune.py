@@ -17,12 +17,15 @@ from deepdispatch.stochastic.tuned import train_forecast
 
 with script_logging(snakemake) as log:
     p = snakemake.params
-    inst, placement, demand, test = training_case(snakemake.input.instance, snakemake.input.placement, p.demand,
+    inst, placement, demand, test = training_case(snakemake.input.instance,
+                                                  snakemake.input.placement, p.demand,
                                                   p.scenario_seed, p.max_days)
-    run = train_forecast(inst, int(p.seed), placement, Path(snakemake.output.hyper).parent, days=int(p.days),
-                         scales=list(p.scales), demand=demand, scenario_seed=int(p.scenario_seed), exclude=test,
+    run = train_forecast(inst, int(p.seed), placement, Path(snakemake.output.hyper).parent,
+                         days=int(p.days), scales=list(p.scales), demand=demand,
+                         scenario_seed=int(p.scenario_seed), exclude=test,
                          time_limit_s=float(p.time_limit_s))
     tuning = run.record["tuning"]
-    log.info("mpc_tuned on %s (seed %s): scale %s kept; mean profit on %d training days by scale %s; %.1f s",
-             p.case, p.seed, run.scale, tuning["days"],
-             {s: round(v, 2) for s, v in zip(tuning["scales"], tuning["profits"], strict=True)}, tuning["seconds"])
+    log.info("mpc_tuned on %s (seed %s): scale %s kept; mean profit on %d training "
+             "days by scale %s; %.1f s", p.case, p.seed, run.scale, tuning["days"],
+             {s: round(v, 2) for s, v in zip(tuning["scales"], tuning["profits"], strict=True)},
+             tuning["seconds"])

@@ -2,7 +2,8 @@
 
 params: method (the reported method: ma_dqn, sa_dqn, ma_dqn_paper, sa_dqn_paper),
 algorithm (ma_dqn or sa_dqn), profile (its hyperparameter profile), case (grid id), seed
-(int), hyper (the resolved hyperparameters, as a dict), sa_max_actions (int). threads: torch threads of the rule.
+(int), hyper (the resolved hyperparameters, as a dict), sa_max_actions (int).
+threads: torch threads of the rule.
 input: instance (JSON), placement (the optimiser's plan; its t=0 locations).
 output: model, curve, hyper (run directory files), plan (SPEC section 8 CSV), row.
 """
@@ -33,6 +34,6 @@ with script_logging(snakemake) as log:
     log.info("%s on %s (seed %s): profit $%.2f, trained %.1f s", p.method, p.case, p.seed,
              report.profit, res.train_seconds)
     write_row(snakemake.output.row, profit_row(
-        p.case, p.method, report.profit, seed=int(p.seed), train_seconds=round(res.train_seconds, 3),
-        status="ok", reward=res.hyper["reward"], profile=res.hyper["profile"],
-        timesteps=res.hyper["timesteps_trained"]))
+        p.case, p.method, report.profit, seed=int(p.seed),
+        train_seconds=round(res.train_seconds, 3), status="ok", reward=res.hyper["reward"],
+        profile=res.hyper["profile"], timesteps=res.hyper["timesteps_trained"]))
