@@ -46,7 +46,7 @@ def test_dry_run_plans_all_36_cases(tmp_path):
     for rule in ("build_instance", "solve_opt"):
         assert jobs.get(rule) == 36, (rule, jobs)
     # the README's picture of the workflow (scripts/rule_graph.py) draws exactly these rules
-    drawn = set(re.findall(r'label = "(\w+)"', (REPO / "docs/workflow.dot").read_text()))
+    drawn = set(re.findall(r'label="?(\w+)', (REPO / "docs/workflow.dot").read_text()))
     assert drawn == set(jobs), ("run scripts/rule_graph.py", sorted(drawn ^ set(jobs)))
 
 
