@@ -35,14 +35,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from deepdispatch.stochastic.tuned import kept_scale
+
 METHOD = "mpc_tuned"
-
-
-def kept_scale(scales: list[float], means: list[float]) -> float:
-    """The scale the tuning keeps: the highest mean (rounded to 1e-6 $), ties to the
-    scale nearest 1 (as ``deepdispatch.stochastic.tuned.tune_forecast``)."""
-    best = max(range(len(scales)), key=lambda i: (round(means[i], 6), -abs(scales[i] - 1.0)))
-    return scales[best]
 
 
 def read_records(results: Path, seed: int = 0) -> dict[str, dict]:

@@ -39,8 +39,8 @@ from deepdispatch.stochastic.mpc import TunedMPCPolicy
 from deepdispatch.stochastic.scenarios import DemandModel, scenario_instance
 from deepdispatch.stochastic.trained import read_run_record, stochastic_days
 
-__all__ = ["METHOD", "FORECAST_SCALES", "ForecastTuning", "TunedRun", "tune_forecast",
-           "train_forecast", "load_tuned"]
+__all__ = ["METHOD", "FORECAST_SCALES", "ForecastTuning", "TunedRun", "kept_scale",
+           "tune_forecast", "train_forecast", "load_tuned"]
 
 METHOD = "mpc_tuned"
 FORECAST_SCALES = tuple(DEFAULTS[METHOD]["scales"])  # the grid (1.0 is mpc itself)
@@ -71,6 +71,13 @@ class TunedRun:
     record: dict[str, Any]
 
 
+def kept_scale(scales: Sequence[float], profits: Sequence[float]) -> float:
+    """The scale a tuning keeps: the highest mean profit (rounded to 1e-6 $), ties going
+    to the scale nearest 1 (``mpc`` itself)."""
+    best = max(range(len(scales)), key=lambda i: (round(profits[i], 6), -abs(scales[i] - 1.0)))
+    return scales[best]
+
+
 def tune_forecast(mean: Instance, placement: np.ndarray, days: Sequence[Instance],
                   scales: Sequence[float] = FORECAST_SCALES, *,
                   time_limit_s: float = DEFAULTS["time_limit_s"],
@@ -94,8 +101,8 @@ def tune_forecast(mean: Instance, placement: np.ndarray, days: Sequence[Instance
             raise RuntimeError(f"{METHOD} on {mean.case}: a training day's solve ended {bad[0]}")
         day_profits.append(tuple(round(float(r.profit), 6) for r in runs))
         profits.append(float(np.mean([r.profit for r in runs])))
-    best = max(range(len(scales)), key=lambda i: (round(profits[i], 6), -abs(scales[i] - 1.0)))
-    return ForecastTuning(scales[best], scales, tuple(profits), len(days), time.process_time() - t0,
+    return ForecastTuning(kept_scale(scales, profits), scales, tuple(profits), len(days),
+                          time.process_time() - t0,
                           tuple(day_profits))
 
 
