@@ -49,7 +49,20 @@ CASE_KEYS = ["case", "M", "N", "block"]
 
 
 def sort_cases(df: pd.DataFrame, extra: Iterable[str] = ()) -> pd.DataFrame:
-    """Sort rows by M, N, block (study order), then the ``extra`` columns."""
+    """Sort rows by M, N, block (study order), then the ``extra`` columns.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        Rows with M, N and block columns (and the ``extra`` ones).
+    extra : Iterable[str], default ()
+        Further columns to sort by, after M, N and block.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The rows of ``df`` in that order, with a fresh index.
+    """
     key = df["block"].map(lambda b: "{}{}".format(*block_rank(b)))
     return (
         df.assign(_block=key)
@@ -64,9 +77,14 @@ def sort_cases(df: pd.DataFrame, extra: Iterable[str] = ()) -> pd.DataFrame:
 class StudyFigures:
     """The study's published numbers (``resources/study``), transcribed with citation.
 
-    profits: case, M, N, block, method, profit_usd, table (Tables 3, 4, 6).
-    gaps: case, M, N, block, method, gap_percent, table (Tables 5, 7).
-    meta: study.yaml (citation, table numbers, hyperparameters, gap summary, costs).
+    Attributes
+    ----------
+    profits : pandas.DataFrame
+        case, M, N, block, method, profit_usd, table (Tables 3, 4, 6).
+    gaps : pandas.DataFrame
+        case, M, N, block, method, gap_percent, table (Tables 5, 7).
+    meta : dict[str, Any], default {}
+        study.yaml (citation, table numbers, hyperparameters, gap summary, costs).
     """
 
     profits: pd.DataFrame
@@ -75,21 +93,59 @@ class StudyFigures:
 
     @property
     def citation(self) -> str:
+        """The study's short citation (study.yaml ``citation.short``).
+
+        "the Deep-Dispatch study" when study.yaml has none.
+        """
         c = self.meta.get("citation", {})
         return c.get("short", "the Deep-Dispatch study")
 
     def table_ref(self, key: str) -> str:
-        """'Table 3 of <citation>' for a key of study.yaml's ``tables``."""
+        """'Table 3 of <citation>' for a key of study.yaml's ``tables``.
+
+        Parameters
+        ----------
+        key : str
+            A key of study.yaml's ``tables``.
+
+        Returns
+        -------
+        str
+            'Table <number> of <citation>', or the citation alone when the key is not there.
+        """
         t = self.meta.get("tables", {}).get(key)
         return f"Table {t['number']} of {self.citation}" if t else self.citation
 
     def figure_ref(self, key: str) -> str:
+        """'Fig. 5 of <citation>' for a key of study.yaml's ``figures``.
+
+        Parameters
+        ----------
+        key : str
+            A key of study.yaml's ``figures``.
+
+        Returns
+        -------
+        str
+            'Fig. <number> of <citation>', or the citation alone when the key is not there.
+        """
         f = self.meta.get("figures", {}).get(key)
         return f"Fig. {f['number']} of {self.citation}" if f else self.citation
 
 
 def load_study(folder: str | Path) -> StudyFigures:
-    """Read ``profits.csv``, ``gaps.csv`` and ``study.yaml`` from ``folder``."""
+    """Read ``profits.csv``, ``gaps.csv`` and ``study.yaml`` from ``folder``.
+
+    Parameters
+    ----------
+    folder : str or Path
+        The folder of the study's figures (``resources/study``).
+
+    Returns
+    -------
+    StudyFigures
+        The study's profits, gaps and meta data.
+    """
     folder = Path(folder)
     profits = pd.read_csv(folder / "profits.csv", comment="#")
     gaps = pd.read_csv(folder / "gaps.csv", comment="#")
@@ -100,8 +156,23 @@ def load_study(folder: str | Path) -> StudyFigures:
 def study_values(study: StudyFigures | None, kind: str, method: str) -> pd.DataFrame | None:
     """The study's per-case values for one method as (case, M, N, block, value), or None.
 
-    kind: ``"profit"`` (dollars) or ``"gap"`` (percent). A ``*_paper`` method (the study's
-    own recipe, run here) gets the study's values of its base method.
+    A ``*_paper`` method (the study's own recipe, run here) gets the study's values of its
+    base method.
+
+    Parameters
+    ----------
+    study : StudyFigures or None
+        The study's figures (:func:`load_study`); None gives None.
+    kind : str
+        ``"profit"`` (dollars) or ``"gap"`` (percent).
+    method : str
+        The method whose values to look up.
+
+    Returns
+    -------
+    pandas.DataFrame or None
+        Columns case, M, N, block, value; None without a study or when the study has no
+        values for the method.
     """
     if study is None:
         return None
@@ -116,9 +187,17 @@ def study_values(study: StudyFigures | None, kind: str, method: str) -> pd.DataF
 def run_stats(profit: pd.DataFrame) -> pd.DataFrame:
     """Mean and std over seeds per (case, method).
 
-    Columns: case, M, N, block, method, n_runs, profit_mean, profit_std, train_seconds_mean,
-    solve_seconds_mean. The std is the sample standard deviation (ddof = 1), NaN for a
-    single run.
+    Parameters
+    ----------
+    profit : pandas.DataFrame
+        The collected profit rows (one per case, method and seed).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns: case, M, N, block, method, n_runs, profit_mean, profit_std,
+        train_seconds_mean, solve_seconds_mean. The std is the sample standard deviation
+        (ddof = 1), NaN for a single run.
     """
     if profit.empty:
         return pd.DataFrame(
@@ -144,7 +223,24 @@ def run_gaps(profit: pd.DataFrame, reference: str = "opt") -> pd.DataFrame:
 
     gap = (opt - method) / opt, in percent. Cases without a reference row are dropped; a
     reference profit <= 0 gives NaN (a gap relative to a non-positive optimum means
-    nothing). Columns: case, M, N, block, method, seed, profit, opt_profit, gap_percent.
+    nothing).
+
+    Parameters
+    ----------
+    profit : pandas.DataFrame
+        The collected profit rows (one per case, method and seed).
+    reference : str, default "opt"
+        The method the gaps are relative to.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns: case, M, N, block, method, seed, profit, opt_profit, gap_percent.
+
+    Raises
+    ------
+    ValueError
+        When a case has more than one reference row.
     """
     cols = [*CASE_KEYS, "method", "seed", "profit", "opt_profit", "gap_percent"]
     ref = profit[profit["method"] == reference]
@@ -166,8 +262,18 @@ def gap_table(profit: pd.DataFrame, reference: str = "opt") -> pd.DataFrame:
     """Optimality gap per case and method: mean and sample std over seeds of
     :func:`run_gaps`, and the worst seed's gap.
 
-    Columns: case, M, N, block, method, n_runs, opt_profit, profit_mean, profit_std,
-    gap_percent_mean, gap_percent_std, gap_percent_max, opt_status.
+    Parameters
+    ----------
+    profit : pandas.DataFrame
+        The collected profit rows (one per case, method and seed).
+    reference : str, default "opt"
+        The method the gaps are relative to.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns: case, M, N, block, method, n_runs, opt_profit, profit_mean, profit_std,
+        gap_percent_mean, gap_percent_std, gap_percent_max, opt_status.
     """
     cols = [*CASE_KEYS, "method", "n_runs", "opt_profit", "profit_mean", "profit_std",
             "gap_percent_mean", "gap_percent_std", "gap_percent_max", "opt_status"]
@@ -195,9 +301,24 @@ BOOTSTRAP_SEED = 0
 
 
 def mean_ci(values, confidence: float = 0.95) -> tuple[float, float]:
-    """Percentile bootstrap interval of the mean of ``values`` (``scipy.stats.bootstrap``,
-    :data:`BOOTSTRAP_RESAMPLES` resamples, seeded by :data:`BOOTSTRAP_SEED`: the same
-    values give the same interval). One value, or all equal: (value, value)."""
+    """Percentile bootstrap interval of the mean of ``values``.
+
+    ``scipy.stats.bootstrap``, :data:`BOOTSTRAP_RESAMPLES` resamples, seeded by
+    :data:`BOOTSTRAP_SEED`: the same values give the same interval. Non-finite values are
+    left out.
+
+    Parameters
+    ----------
+    values : array_like
+        The values (e.g. the gaps of single runs).
+    confidence : float, default 0.95
+        The confidence level of the interval.
+
+    Returns
+    -------
+    tuple[float, float]
+        (low, high). One value, or all equal: (value, value); no finite value: (NaN, NaN).
+    """
     x = np.asarray(values, dtype=float)
     x = x[np.isfinite(x)]
     if x.size == 0:
@@ -218,13 +339,26 @@ def gap_summary(gaps: pd.DataFrame, study: StudyFigures | None = None,
     """Mean, max and min of the per-case mean gap, per method; with ``runs``
     (:func:`run_gaps`) also the statistics over the single runs.
 
-    Columns: method, cases, gap_percent_mean, gap_percent_max, case_max, gap_percent_min,
-    case_min; with runs: runs, seeds (how many per case, e.g. ``3``, or ``1-3``),
-    gap_percent_ci_low / _high (95% percentile bootstrap interval of the mean gap over
-    the (case, seed) runs, :func:`mean_ci`), gap_percent_seed_std (mean over cases of the
-    std over seeds), gap_percent_run_max with case_run_max and seed_run_max (the worst
-    single run); and, where the study published a summary for the method (study.yaml
-    ``gap_summary``) or per-case gaps, study_gap_percent_mean / _max / _min.
+    Parameters
+    ----------
+    gaps : pandas.DataFrame
+        The per-case gaps (:func:`gap_table`).
+    study : StudyFigures, optional
+        The study's figures, for the study's gap summary beside ours.
+    runs : pandas.DataFrame, optional
+        The gaps of the single runs (:func:`run_gaps`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per method in the registry's order. Columns: method, cases,
+        gap_percent_mean, gap_percent_max, case_max, gap_percent_min, case_min; with runs:
+        runs, seeds (how many per case, e.g. ``3``, or ``1-3``), gap_percent_ci_low / _high
+        (95% percentile bootstrap interval of the mean gap over the (case, seed) runs,
+        :func:`mean_ci`), gap_percent_seed_std (mean over cases of the std over seeds),
+        gap_percent_run_max with case_run_max and seed_run_max (the worst single run); and,
+        where the study published a summary for the method (study.yaml ``gap_summary``) or
+        per-case gaps, study_cases and study_gap_percent_mean / _max / _min.
     """
     rows = []
     published = (study.meta.get("gap_summary", {}) if study is not None else {}) or {}
@@ -287,14 +421,25 @@ def study_layout(
 ) -> pd.DataFrame:
     """Lay a per-case value out as the study's tables: rows (M, block), columns N.
 
-    ours: rows with M, N, block and the ``value`` column (and ``std`` if given).
-    study: rows with M, N, block, value (from :func:`study_values`), or None.
+    Parameters
+    ----------
+    ours : pandas.DataFrame
+        Rows with M, N, block and the ``value`` column (and ``std`` if given).
+    value : str
+        The column of ``ours`` to lay out.
+    study : pandas.DataFrame, optional
+        Rows with M, N, block, value (from :func:`study_values`), or None.
+    std : str, optional
+        A column of ``ours`` with the value's standard deviation.
 
-    Returns a frame with a row MultiIndex (M, block) in study order and a column
-    MultiIndex (N, quantity) where quantity is ``ours`` (and ``ours_std`` when ``std`` is
-    given, ``study`` when ``study`` is given). Cells without a value are NaN. Rows and
-    columns are the union of ours and the study's only where ours has that M, N and block:
-    the layout covers the configured grid, and the study's values sit beside ours.
+    Returns
+    -------
+    pandas.DataFrame
+        A frame with a row MultiIndex (M, block) in study order and a column MultiIndex
+        (N, quantity) where quantity is ``ours`` (and ``ours_std`` when ``std`` is given,
+        ``study`` when ``study`` is given). Cells without a value are NaN. Rows and columns
+        are the union of ours and the study's only where ours has that M, N and block: the
+        layout covers the configured grid, and the study's values sit beside ours.
     """
     keys = ["M", "block", "N"]
     parts = {"ours": ours.set_index(keys)[value]}
@@ -330,16 +475,29 @@ def replay_check(
 ) -> pd.DataFrame:
     """Replay every plan through the dynamics; one row per plan.
 
-    runs: dicts with case, method, seed (or None), plan (path), row (path of its one-row
-    profit CSV), instance (path). The replay functions default to
-    :func:`deepdispatch.instance.load_instance`, :func:`deepdispatch.plans.read_plan` and
-    :func:`deepdispatch.plans.replay_plan` (``report.ok``, ``report.profit``,
-    ``report.summary()``).
+    Parameters
+    ----------
+    runs : Iterable[dict[str, Any]]
+        Dicts with case, method, seed (or None), plan (path), row (path of its one-row
+        profit CSV), instance (path).
+    load_instance : Callable[[str], Any], optional
+        Reads an instance from its path; default :func:`deepdispatch.instance.load_instance`.
+        Each instance is read once.
+    read_plan : Callable[[str, Any], pandas.DataFrame], optional
+        Reads a plan for an instance; default :func:`deepdispatch.plans.read_plan`.
+    replay_plan : Callable[[Any, pandas.DataFrame], Any], optional
+        Replays a plan on an instance; default :func:`deepdispatch.plans.replay_plan`
+        (``report.ok``, ``report.profit``, ``report.summary()``).
+    tolerance : float, default CENT
+        Dollars: profits that differ by this (one cent) or more fail.
 
-    Columns: case, method, seed, plan, replay_ok, replayed_profit, plan_profit (sum of the
-    plan's profit column), row_profit, max_abs_diff (dollars, over the three), ok, summary.
-    ``ok`` is False when the replay reports a disagreement or any two profits differ by
-    ``tolerance`` (one cent) or more.
+    Returns
+    -------
+    pandas.DataFrame
+        Columns: case, method, seed, plan, replay_ok, replayed_profit, plan_profit (sum of
+        the plan's profit column), row_profit, max_abs_diff (dollars, over the three), ok,
+        summary. ``ok`` is False when the replay reports a disagreement or any two profits
+        differ by ``tolerance`` (one cent) or more.
     """
     if load_instance is None:
         from deepdispatch.instance import load_instance
@@ -378,7 +536,19 @@ def replay_check(
 
 
 def failed_replays(check: pd.DataFrame) -> str:
-    """A message listing the plans of ``check`` that failed, or '' when all passed."""
+    """A message listing the plans of ``check`` that failed, or '' when all passed.
+
+    Parameters
+    ----------
+    check : pandas.DataFrame
+        The rows of :func:`replay_check`.
+
+    Returns
+    -------
+    str
+        One line per failed plan (its profits, difference and replay summary) under a
+        count; '' when all passed.
+    """
     bad = check[~check["ok"].astype(bool)]
     if bad.empty:
         return ""
