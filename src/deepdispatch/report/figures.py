@@ -44,8 +44,32 @@ __all__ = [
 class PlanArrays:
     """A plan file as arrays. Shapes: (T, N) unless noted; money in dollars.
 
-    location: (T + 1, N) vertiport ids at the start of each step, then the final one.
-    action: requested paper codes; flew: the aircraft flew in step t (as applied).
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The plan, with the columns of docs/spec.md section 8 and T x N rows (any order).
+
+    Raises
+    ------
+    ValueError
+        When the plan lacks a column or does not have T x N rows.
+
+    Attributes
+    ----------
+    T, N : int
+        Time steps and aircraft.
+    location : numpy.ndarray
+        (T + 1, N) vertiport ids at the start of each step, then the final one.
+    next_location : numpy.ndarray
+        Vertiport ids at the end of each step.
+    action : numpy.ndarray
+        Requested paper codes.
+    passengers, revenue, operating_cost, charging_cost, profit : numpy.ndarray
+        Per aircraft and step, as in the plan.
+    recharge : numpy.ndarray
+        The requested action was a recharge (code 0).
+    flew : numpy.ndarray
+        The aircraft flew in step t (as applied).
     """
 
     def __init__(self, df: pd.DataFrame):
@@ -75,7 +99,13 @@ class PlanArrays:
         self.flew = nxt != loc
 
     def per_step(self) -> pd.DataFrame:
-        """Money per step: t, revenue, operating_cost, charging_cost, profit."""
+        """Money per step: t, revenue, operating_cost, charging_cost, profit.
+
+        Returns
+        -------
+        pandas.DataFrame
+            One row per step t, each amount summed over the aircraft.
+        """
         return pd.DataFrame({
             "t": np.arange(self.T),
             "revenue": self.revenue.sum(axis=1),
@@ -88,9 +118,21 @@ class PlanArrays:
 def optimum_reward(inst, opt_plan: pd.DataFrame, reward: str = "paper") -> float:
     """The episode reward the optimal plan earns under the agents' training reward.
 
-    reward ``paper``: the study's Eq. 7/10, summed over aircraft and steps, replayed
-    through :mod:`deepdispatch.dynamics`; ``dollar``: profit / (C * l_max) (the agents'
-    dollar-proportional reward, see deepdispatch.agents.profiles). Other rewards: NaN.
+    Parameters
+    ----------
+    inst : Instance
+        The instance of the plan.
+    opt_plan : pandas.DataFrame
+        The optimal plan (docs/spec.md section 8 columns).
+    reward : str, default "paper"
+        ``paper``: the study's Eq. 7/10, summed over aircraft and steps, replayed through
+        :mod:`deepdispatch.dynamics`; ``dollar``: profit / (C * l_max) (the agents'
+        dollar-proportional reward, see deepdispatch.agents.profiles).
+
+    Returns
+    -------
+    float
+        The episode reward; NaN for other rewards.
     """
     from deepdispatch.dynamics import paper_reward, simulate
 
@@ -119,8 +161,29 @@ def training_curve_figure(
 ) -> plt.Figure:
     """Episode reward (and profit in dollars) over training episodes, one line per seed.
 
-    curves: seed -> curve.csv frame. window: rolling-mean episodes (0: about 1/50 of the run).
     The optimum's reward and profit are dashed reference lines.
+
+    Parameters
+    ----------
+    curves : dict[int, pandas.DataFrame]
+        Seed -> curve.csv frame.
+    case : str
+        The case, for the title.
+    opt_reward : float or None
+        The optimum's episode reward (:func:`optimum_reward`); None or NaN: no line.
+    opt_profit : float or None
+        The optimum's profit in dollars; None or NaN: no line.
+    reward_label : str, default "paper reward (Eq. 7, 10)"
+        The reward's name on the y axis.
+    window : int, default 0
+        Rolling-mean episodes (0: about 1/50 of the run).
+    study_note : str, optional
+        A note under the title (wrapped to the figure's width).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two panels: episode reward and episode operating profit.
     """
     with figure_style():
         fig, axes = plt.subplots(1, 2, figsize=(8.5, 3.2), constrained_layout=True)
@@ -158,6 +221,22 @@ def dispatch_figure(inst, plan: pd.DataFrame, *, case: str, method_label: str) -
     Columns t = 0..T-1 give the location at the start of step t, and the last column the
     final location; a bolt in cell (i, t) means aircraft i recharged during step t, an
     arrow that it flew.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance of the plan.
+    plan : pandas.DataFrame
+        The plan (docs/spec.md section 8 columns).
+    case : str
+        The case, for the title.
+    method_label : str
+        The method's name, for the title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The grid of aircraft (rows) by time step (columns).
     """
     p = PlanArrays(plan)
     M = inst.M
@@ -191,7 +270,24 @@ def dispatch_figure(inst, plan: pd.DataFrame, *, case: str, method_label: str) -
 
 
 def passengers_figure(inst, plan: pd.DataFrame, *, case: str, method_label: str) -> plt.Figure:
-    """Passengers carried per route (rows, longest first) per time step (columns)."""
+    """Passengers carried per route (rows, longest first) per time step (columns).
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance of the plan.
+    plan : pandas.DataFrame
+        The plan (docs/spec.md section 8 columns).
+    case : str
+        The case, for the title.
+    method_label : str
+        The method's name, for the title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The heat map of passengers carried.
+    """
     p = PlanArrays(plan)
     routes = sorted(inst.routes, key=lambda r: (-inst.miles[r], r))
     carried = np.zeros((len(routes), p.T), dtype=int)
@@ -225,7 +321,17 @@ def passengers_figure(inst, plan: pd.DataFrame, *, case: str, method_label: str)
 def financial_figure(plans: dict[str, pd.DataFrame], *, case: str) -> plt.Figure:
     """2 x 2 panels: recharging cost, operating cost, revenue, operating profit per step.
 
-    plans: method -> plan frame (e.g. the agent's and the optimum's), bars side by side.
+    Parameters
+    ----------
+    plans : dict[str, pandas.DataFrame]
+        Method -> plan frame (e.g. the agent's and the optimum's), bars side by side.
+    case : str
+        The case, for the title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The four panels, each method's total in its legend.
     """
     steps = {m: PlanArrays(df).per_step() for m, df in plans.items()}
     panels = [("charging_cost", "Recharging cost ($)"), ("operating_cost", "Operating cost ($)"),
@@ -265,6 +371,20 @@ def gap_heatmap_figure(gaps: pd.DataFrame, method: str, *,
     """Optimality gap (%) of one method over the cases: rows M x block, columns N.
 
     Cells show our gap; where the study published one, it follows in brackets.
+
+    Parameters
+    ----------
+    gaps : pandas.DataFrame
+        The per-case gaps (:func:`deepdispatch.evaluate.gap_table`).
+    method : str
+        The method to show.
+    study : StudyFigures, optional
+        The study's figures, for its published gaps.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The heat map; a figure saying "no ... results" when the method has no gaps.
     """
     g = gaps[gaps["method"] == method]
     st = method_style(method)
@@ -314,6 +434,21 @@ def profit_vs_n_figure(stats: pd.DataFrame, *, study: StudyFigures | None = None
 
     Error bars: standard deviation over seeds. The study's OPT and MA-DQN profits are
     grey dashed lines (its inputs differ from ours, so levels differ).
+
+    Parameters
+    ----------
+    stats : pandas.DataFrame
+        The per-case statistics (:func:`deepdispatch.evaluate.run_stats`).
+    study : StudyFigures, optional
+        The study's figures, for its published profits.
+    methods : list[str], optional
+        The methods in the order to draw them; the other methods of ``stats`` follow in the
+        registry's order (all of them in that order when None).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The panels, with one legend under them.
     """
     methods = list(methods) if methods else sorted(set(stats["method"]), key=method_rank)
     methods += [m for m in sorted(set(stats["method"]), key=method_rank) if m not in methods]
@@ -370,6 +505,18 @@ def cost_figure(stats: pd.DataFrame, *, study: StudyFigures | None = None) -> pl
 
     x: fleet size N (markers shifted by M); y: wall-clock seconds, log scale. The study's
     reported ~1 hour per case is a dotted reference line.
+
+    Parameters
+    ----------
+    stats : pandas.DataFrame
+        The per-case statistics (:func:`deepdispatch.evaluate.run_stats`).
+    study : StudyFigures, optional
+        The study's figures, for its reported seconds per case (study.yaml ``costs``).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The scatter plot.
     """
     series = [("opt", "solve_seconds_mean", "OPT solve"),
               ("ma_dqn", "train_seconds_mean", "MA-DQN training"),
@@ -411,7 +558,18 @@ def cost_figure(stats: pd.DataFrame, *, study: StudyFigures | None = None) -> pl
 
 
 def placeholder_figure(message: str) -> plt.Figure:
-    """A figure that says why the real one could not be drawn (e.g. no training curve)."""
+    """A figure that says why the real one could not be drawn (e.g. no training curve).
+
+    Parameters
+    ----------
+    message : str
+        The reason, shown in the figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A small figure with the message.
+    """
     with figure_style():
         fig, ax = plt.subplots(figsize=(5, 1.5))
         ax.text(0.5, 0.5, message, ha="center", va="center", wrap=True)
