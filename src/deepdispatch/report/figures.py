@@ -49,11 +49,6 @@ class PlanArrays:
     df : pandas.DataFrame
         The plan, with the columns of docs/spec.md section 8 and T x N rows (any order).
 
-    Raises
-    ------
-    ValueError
-        When the plan lacks a column or does not have T x N rows.
-
     Attributes
     ----------
     T, N : int
@@ -70,6 +65,11 @@ class PlanArrays:
         The requested action was a recharge (code 0).
     flew : numpy.ndarray
         The aircraft flew in step t (as applied).
+
+    Raises
+    ------
+    ValueError
+        When the plan lacks a column or does not have T x N rows.
     """
 
     def __init__(self, df: pd.DataFrame):
