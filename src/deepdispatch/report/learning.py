@@ -43,8 +43,24 @@ SWEEP_LEARNING_COLUMNS = ["method", "demand", "dispersion", "cases", "pct_mean",
 
 
 def training_frame(records: Sequence[tuple[str, int, str, str | Path]]) -> pd.DataFrame:
-    """(method, seed, case, train_seconds) of each training run ``(method, seed, case,
-    record file)``; ValueError naming the file when its record has no ``train_seconds``."""
+    """(method, seed, case, train_seconds) of each training run.
+
+    Parameters
+    ----------
+    records : Sequence[tuple[str, int, str, str or Path]]
+        ``(method, seed, case, record file)`` per training run; the record is the run's JSON
+        with its ``train_seconds``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns method, seed, case, train_seconds; one row per run.
+
+    Raises
+    ------
+    ValueError
+        Naming the file when its record has no ``train_seconds``.
+    """
     rows = []
     for method, seed, case, path in records:
         record = json.loads(Path(path).read_text())
@@ -71,9 +87,22 @@ def _paired(summary: pd.DataFrame, method: str, reference: str) -> tuple[int, fl
 
 
 def learning_frame(table: pd.DataFrame, training: pd.DataFrame | None = None) -> pd.DataFrame:
-    """One row per re-optimiser and learning method in ``table`` (the stage's per-day rows,
-    ``results/tables/stochastic.csv``), in the registry's order (module docstring);
-    ``training``: :func:`training_frame` (None: no training seconds)."""
+    """One row per re-optimiser and learning method in ``table``, in the registry's order.
+
+    The columns are those of the module docstring (:data:`LEARNING_COLUMNS`).
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        The stage's per-day rows, ``results/tables/stochastic.csv``.
+    training : pandas.DataFrame, optional
+        :func:`training_frame` (None: no training seconds).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns :data:`LEARNING_COLUMNS`; empty when no such method is in ``table``.
+    """
     methods = [m for m in (*REOPTIMISERS, *LEARNERS) if m in set(table["method"])]
     if not methods:
         return pd.DataFrame(columns=LEARNING_COLUMNS)
@@ -114,9 +143,22 @@ def _lead(pct: pd.DataFrame, method: str, reference: str) -> float:
 
 
 def learning_sweep_frame(sweep: pd.DataFrame | None) -> pd.DataFrame:
-    """One row per learning method and demand model of ``sweep`` (the stage's sweep table,
-    :func:`deepdispatch.stochastic.summary.sweep_frame`), from the least to the most
-    dispersed demand (module docstring); empty without a sweep or a learning method in it."""
+    """One row per learning method and demand model of ``sweep``.
+
+    From the least to the most dispersed demand; the columns are those of the module
+    docstring (:data:`SWEEP_LEARNING_COLUMNS`).
+
+    Parameters
+    ----------
+    sweep : pandas.DataFrame or None
+        The stage's sweep table, :func:`deepdispatch.stochastic.summary.sweep_frame`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns :data:`SWEEP_LEARNING_COLUMNS`; empty without a sweep or a learning method
+        in it.
+    """
     if sweep is None or sweep.empty or "pct_hindsight_mean" not in sweep.columns:
         return pd.DataFrame(columns=SWEEP_LEARNING_COLUMNS)
     s = sweep.assign(pct=pd.to_numeric(sweep["pct_hindsight_mean"], errors="coerce"),
