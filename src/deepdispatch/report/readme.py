@@ -24,8 +24,22 @@ def status_markdown(profit: pd.DataFrame, summary: pd.DataFrame, replay: pd.Data
                     run_name: str | None = None) -> str:
     """A Markdown status table: per method, runs, cases, mean/max gap and compute time.
 
-    profit: results/tables/profit.csv; summary: results/tables/gap_summary.csv;
-    replay: results/tables/replay_check.csv (optional).
+    Parameters
+    ----------
+    profit : pandas.DataFrame
+        results/tables/profit.csv.
+    summary : pandas.DataFrame
+        results/tables/gap_summary.csv.
+    replay : pandas.DataFrame, optional
+        results/tables/replay_check.csv; with it, a line on how many plans replay to the
+        cent.
+    run_name : str, optional
+        The configuration's name, for a line above the table.
+
+    Returns
+    -------
+    str
+        The Markdown, ending in a newline.
     """
     lines = []
     if run_name:
@@ -69,7 +83,24 @@ def status_markdown(profit: pd.DataFrame, summary: pd.DataFrame, replay: pd.Data
 def replace_block(text: str, block: str, name: str) -> str:
     """``text`` with everything between the markers of block ``name`` replaced by ``block``.
 
-    Raises ValueError when the markers are missing or out of order.
+    Parameters
+    ----------
+    text : str
+        The README's text.
+    block : str
+        The new content of the block.
+    name : str
+        The block's name (``status``, ``study_regime``).
+
+    Returns
+    -------
+    str
+        The new text; outside the markers it is ``text``.
+
+    Raises
+    ------
+    ValueError
+        When the markers are missing or out of order.
     """
     start, end = f"<!-- {name}:start -->", f"<!-- {name}:end -->"
     i, j = text.find(start), text.find(end)
@@ -79,5 +110,18 @@ def replace_block(text: str, block: str, name: str) -> str:
 
 
 def replace_status_block(text: str, block: str) -> str:
-    """:func:`replace_block` of the status block (the default run)."""
+    """:func:`replace_block` of the status block (the default run).
+
+    Parameters
+    ----------
+    text : str
+        The README's text.
+    block : str
+        The new status block (:func:`status_markdown`).
+
+    Returns
+    -------
+    str
+        The new text.
+    """
     return replace_block(text, block, "status")
