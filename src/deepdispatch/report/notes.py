@@ -102,8 +102,23 @@ def _same(a: Any, b: Any) -> bool:
 
 
 def find_missing(obj: Any, path: str = "") -> list[str]:
-    """Paths of values that are None, or listed under a key named ``missing`` (whose path
-    is that of the dict holding it, or ``missing`` at the top)."""
+    """Paths of values that are None, or listed under a key named ``missing``.
+
+    An item listed under ``missing`` has the path of the dict holding it, or ``missing`` at
+    the top; a ``status`` string that says "missing" or "not found" is listed too.
+
+    Parameters
+    ----------
+    obj : Any
+        Nested dicts and lists (a config section, the inputs stage's metadata).
+    path : str, default ""
+        The dotted path of ``obj`` itself ("" at the top).
+
+    Returns
+    -------
+    list[str]
+        One ``"path: state"`` per missing value (``no value`` for a None).
+    """
     out: list[str] = []
     if isinstance(obj, dict):
         for k, v in obj.items():
@@ -213,7 +228,23 @@ def reproduction_notes(
 ) -> str:
     """The notes page as reStructuredText (see the module docstring for the sources).
 
-    hyperparameters: trained method -> the ``hyperparameters.json`` dicts of its runs.
+    Parameters
+    ----------
+    config : dict[str, Any]
+        The configuration, as the report rule hands it over.
+    profit : pandas.DataFrame
+        The profit rows (results/tables/profit.csv).
+    hyperparameters : dict[str, list[dict[str, Any]]]
+        Trained method -> the ``hyperparameters.json`` dicts of its runs.
+    inputs_metadata : dict[str, Any] or None
+        The inputs stage's metadata file; None: not recorded.
+    study : StudyFigures
+        The study's figures (setup, hyperparameters, citation).
+
+    Returns
+    -------
+    str
+        The page, rendered from ``reproduction_notes.rst.j2``.
     """
     setup = study.meta.get("setup", {})
     return rst.render(
