@@ -87,6 +87,16 @@ def study_order(df: pd.DataFrame) -> pd.DataFrame:
 
     :func:`deepdispatch.evaluate.sort_cases` orders by M, N, block; a stable sort by
     (M, block) on top of it gives the study's order, N ascending within each block.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        Rows with M, N and block columns.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The rows in that order, with a fresh index.
     """
     if df.empty:
         return df.reset_index(drop=True)
@@ -122,12 +132,26 @@ def regime_gaps(
 ) -> pd.DataFrame:
     """One method's gap per case on both instance sets, the study's beside.
 
-    One row per case on which the method has a gap in at least one set (from
-    :func:`deepdispatch.evaluate.gap_table`: a case needs an OPT row), in the study's
-    order. Columns: method, case, M, N, block, study_gap (the study's published gap, %),
-    default_gap / implied_gap (mean over seeds, %), their sample std over seeds
-    (``*_gap_std``, NaN for one run) and run counts (``*_runs``); NaN where the method did
-    not run in that set.
+    Parameters
+    ----------
+    default_profit : pandas.DataFrame
+        The profit rows of our inputs (results/tables/profit.csv).
+    regime_profit : pandas.DataFrame
+        The profit rows of the study regime (results/tables/study_regime/profit.csv).
+    study : StudyFigures or None
+        The study's figures, for its published gaps.
+    method : str
+        The method.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per case on which the method has a gap in at least one set (from
+        :func:`deepdispatch.evaluate.gap_table`: a case needs an OPT row), in the study's
+        order. Columns (:data:`REGIME_GAP_COLUMNS`): method, case, M, N, block, study_gap
+        (the study's published gap, %), default_gap / implied_gap (mean over seeds, %), their
+        sample std over seeds (``*_gap_std``, NaN for one run) and run counts (``*_runs``);
+        NaN where the method did not run in that set.
     """
     parts = {}
     for regime, profit in (("default", default_profit), ("implied", regime_profit)):
@@ -194,17 +218,32 @@ def regime_gap_summary(
 ) -> pd.DataFrame:
     """Mean, 95% interval and max of the gap per method and regime.
 
-    One row per (method, regime), regime in ``study`` / ``default`` / ``implied``.
-    Columns: method, regime, cases, runs, gap_percent_mean (mean over cases of the
-    per-case mean gap), gap_percent_ci_low / _high (percentile bootstrap interval of the
-    mean gap over the (case, seed) runs, :func:`deepdispatch.evaluate.mean_ci`),
-    gap_percent_max (the largest per-case mean gap) and case_max.
-
     Default and implied: :func:`deepdispatch.evaluate.gap_summary` of each set's profit
     rows, over the cases the method ran on in that set. Study: its published per-case
     gaps (single runs) over the cases on which the method ran in at least one set, so
     that a reduced grid is compared with the study's figures of the same cases; NaN (and
     0 cases) where it published none.
+
+    Parameters
+    ----------
+    default_profit : pandas.DataFrame
+        The profit rows of our inputs (results/tables/profit.csv).
+    regime_profit : pandas.DataFrame
+        The profit rows of the study regime (results/tables/study_regime/profit.csv).
+    study : StudyFigures or None
+        The study's figures, for its published gaps.
+    methods : Iterable[str]
+        The methods, in the order of the rows.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per (method, regime), regime in ``study`` / ``default`` / ``implied``.
+        Columns (:data:`SUMMARY_COLUMNS`): method, regime, cases, runs, gap_percent_mean
+        (mean over cases of the per-case mean gap), gap_percent_ci_low / _high (percentile
+        bootstrap interval of the mean gap over the (case, seed) runs,
+        :func:`deepdispatch.evaluate.mean_ci`), gap_percent_max (the largest per-case mean
+        gap) and case_max.
     """
     summaries = {}
     for regime, profit in (("default", default_profit), ("implied", regime_profit)):
@@ -233,7 +272,21 @@ PARAMETER_COLUMNS = ["kind", "parameter", "block", "group", "supplier", "period"
 
 
 def group_label(group: str, base_size: int | None) -> str:
-    """A demand group as read: ``base`` (routes among the first vertiports) or ``v{k}``."""
+    """A demand group as read: ``base`` (routes among the first vertiports) or ``v{k}``.
+
+    Parameters
+    ----------
+    group : str
+        The group's key in the fit (``base`` or ``v{k}``).
+    base_size : int or None
+        How many vertiports the base group's routes are among; None: not said.
+
+    Returns
+    -------
+    str
+        E.g. ``base (routes among vertiports 1-3)`` or ``v4 (routes touching vertiport 4)``;
+        any other key as it is.
+    """
     if group == "base":
         return f"base (routes among vertiports 1-{base_size})" if base_size else "base"
     m = re.fullmatch(r"v(\d+)", str(group))
@@ -249,10 +302,17 @@ def _parameter(kind: str, parameter: str, value: Any, unit: str, **where: Any) -
 def regime_parameters(fit: dict[str, Any]) -> pd.DataFrame:
     """The fit's parameters, one row per parameter (columns :data:`PARAMETER_COLUMNS`).
 
-    kind: ``demand multiplier`` (per block and group), ``route length`` (the factor of
-    every route length), ``aircraft range`` (the range factor at the same battery) or
-    ``implied price`` (per period of the supplier whose prices the
-    fit implies).
+    Parameters
+    ----------
+    fit : dict[str, Any]
+        The fit's parameters JSON (results/inputs/study_regime/).
+
+    Returns
+    -------
+    pandas.DataFrame
+        kind: ``demand multiplier`` (per block and group), ``route length`` (the factor of
+        every route length), ``aircraft range`` (the range factor at the same battery) or
+        ``implied price`` (per period of the supplier whose prices the fit implies).
     """
     p = fit.get("parameters", {}) or {}
     demand = p.get("demand", {}) or {}
@@ -281,13 +341,38 @@ def regime_parameters(fit: dict[str, Any]) -> pd.DataFrame:
 
 
 def value_text(r: Any) -> str:
-    """A parameter's value (a row of :func:`regime_parameters`) as text: a price to 4
-    decimals, the rest to 3."""
+    """A parameter's value as text: a price to 4 decimals, the rest to 3.
+
+    Parameters
+    ----------
+    r : Any
+        A row of :func:`regime_parameters` (with ``value`` and ``kind``).
+
+    Returns
+    -------
+    str
+        The value as text.
+    """
     return fmt_number(r.value, 4 if r.kind == KIND_LABELS["price"] else 3)
 
 
 def signed(x: Any, digits: int = 2, scale: float = 1.0) -> str:
-    """A signed number (``+1.23``) of ``x * scale``, or a dash."""
+    """A signed number (``+1.23``) of ``x * scale``, or a dash.
+
+    Parameters
+    ----------
+    x : Any
+        The number; anything not a finite number gives the dash.
+    digits : int, default 2
+        Decimals.
+    scale : float, default 1.0
+        Factor applied first (100: a fraction as percent).
+
+    Returns
+    -------
+    str
+        The signed number, or :data:`deepdispatch.report.render.DASH`.
+    """
     try:
         v = float(x) * scale
     except (TypeError, ValueError):
@@ -296,9 +381,19 @@ def signed(x: Any, digits: int = 2, scale: float = 1.0) -> str:
 
 
 def fit_residuals(residuals: pd.DataFrame) -> pd.DataFrame:
-    """A copy of the fit's residuals (case, M, N, block, study_opt, default_opt,
-    implied_opt, default_rel_error, implied_rel_error as fractions, within_tolerance) in
-    the study's order."""
+    """A copy of the fit's residuals in the study's order.
+
+    Parameters
+    ----------
+    residuals : pandas.DataFrame
+        The fit's residuals CSV: case, M, N, block, study_opt, default_opt, implied_opt,
+        default_rel_error, implied_rel_error (as fractions), within_tolerance.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The copy, in the study's order (:func:`study_order`).
+    """
     return study_order(residuals.copy()) if len(residuals) else residuals.copy()
 
 
@@ -312,14 +407,36 @@ def _as_bool(x: Any) -> bool:
 
 
 def within_tolerance(residuals: pd.DataFrame) -> pd.Series:
-    """Per residual row, whether the case is within the fit's tolerance (a CSV's strings
-    read as bools)."""
+    """Per residual row, whether the case is within the fit's tolerance.
+
+    Parameters
+    ----------
+    residuals : pandas.DataFrame
+        The fit's residuals, with the within_tolerance column.
+
+    Returns
+    -------
+    pandas.Series
+        Bools (a CSV's strings read as bools; missing is False).
+    """
     if not len(residuals):
         return pd.Series(dtype=bool)
     return residuals["within_tolerance"].map(_as_bool)
 
 
 def mean_abs_error(residuals: pd.DataFrame, regime: str) -> float:
-    """The mean absolute relative error (%) of our OPT against the study's, on the
-    ``default`` or ``implied`` instances."""
+    """The mean absolute relative error (%) of our OPT against the study's.
+
+    Parameters
+    ----------
+    residuals : pandas.DataFrame
+        The fit's residuals.
+    regime : str
+        ``default`` or ``implied``: on which instances.
+
+    Returns
+    -------
+    float
+        The mean of the absolute relative errors, in percent.
+    """
     return (100 * residuals[f"{regime}_rel_error"].astype(float).abs()).mean()
