@@ -88,8 +88,25 @@ def _figure_legend(fig: plt.Figure, axes: Any) -> None:
 def regime_profit_figure(
     default_profit: pd.DataFrame, regime_profit: pd.DataFrame, study: StudyFigures | None
 ) -> plt.Figure:
-    """OPT profit vs fleet size N, one panel per (M, block): the study's published OPT, our
-    OPT with our demand and our OPT with the implied demand (one line each)."""
+    """OPT profit vs fleet size N, one panel per (M, block).
+
+    The study's published OPT, our OPT with our demand and our OPT with the implied demand
+    (one line each).
+
+    Parameters
+    ----------
+    default_profit : pandas.DataFrame
+        The profit rows of our inputs (results/tables/profit.csv).
+    regime_profit : pandas.DataFrame
+        The profit rows of the study regime (results/tables/study_regime/profit.csv).
+    study : StudyFigures or None
+        The study's figures, for its published OPT.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The panels; a figure saying "no OPT results" when neither set has an OPT row.
+    """
     ours = {"default": _opt_stats(default_profit), "implied": _opt_stats(regime_profit)}
     both = (
         pd.concat([s for s in ours.values() if len(s)])
@@ -205,9 +222,24 @@ def _parameter_panel(bx: plt.Axes, params: pd.DataFrame, fit: dict[str, Any]) ->
 
 
 def regime_fit_figure(residuals: pd.DataFrame, fit: dict[str, Any]) -> plt.Figure:
-    """Left: each case's relative error of OPT against the study's, before (our demand) and
+    """The fit itself: its errors per case (left) and the parameters it implies (right).
+
+    Left: each case's relative error of OPT against the study's, before (our demand) and
     after (implied demand) the fit, with the tolerance band. Right: the demand multipliers
-    per block and group (bars), annotated with the route-length factor and implied prices."""
+    per block and group (bars), annotated with the route-length factor and implied prices.
+
+    Parameters
+    ----------
+    residuals : pandas.DataFrame
+        The fit's residuals CSV (:func:`deepdispatch.report.regime_frames.fit_residuals`).
+    fit : dict[str, Any]
+        The fit's parameters JSON (tolerance, parameters, label).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The two panels.
+    """
     res = fit_residuals(residuals)
     params = regime_parameters(fit)
     with figure_style():

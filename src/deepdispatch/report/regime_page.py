@@ -93,10 +93,27 @@ def _residual_context(fit: dict[str, Any], residuals: pd.DataFrame) -> dict[str,
 def regime_notes(
     fit: dict[str, Any], residuals: pd.DataFrame, bounds: pd.DataFrame | None = None
 ) -> str:
-    """The study regime's page (reStructuredText): what the parameters are, how they were
-    obtained, their values, and how many cases they bring within the tolerance; with
-    ``bounds`` (:func:`deepdispatch.inputs.calibrate.aircraft_bounds`), what demand and
-    route lengths cannot explain."""
+    """The study regime's page (reStructuredText).
+
+    What the parameters are, how they were obtained, their values, and how many cases they
+    bring within the tolerance; with ``bounds``, what demand and route lengths cannot
+    explain.
+
+    Parameters
+    ----------
+    fit : dict[str, Any]
+        The fit's parameters JSON (results/inputs/study_regime/).
+    residuals : pandas.DataFrame
+        The fit's residuals CSV.
+    bounds : pandas.DataFrame, optional
+        :func:`deepdispatch.inputs.calibrate.aircraft_bounds`: per block, the study's best
+        case per aircraft and the bounds with the configured and the implied parameters.
+
+    Returns
+    -------
+    str
+        The page, rendered from ``regime_notes.rst.j2``.
+    """
     return rst.render(
         "regime_notes.rst.j2",
         fitted=fit.get("source") == "fit",
@@ -132,9 +149,25 @@ def _gap_cells(part: pd.DataFrame) -> dict[str, dict[str, Any] | None]:
 def regime_readme_markdown(
     fit: dict[str, Any], residuals: pd.DataFrame, summary: pd.DataFrame
 ) -> str:
-    """README block of the study regime: how close the implied OPT comes to the study's,
-    and each method's mean gap in the three regimes (``summary``:
-    :func:`deepdispatch.report.regime_frames.regime_gap_summary`)."""
+    """README block of the study regime.
+
+    How close the implied OPT comes to the study's, and each method's mean gap in the three
+    regimes.
+
+    Parameters
+    ----------
+    fit : dict[str, Any]
+        The fit's parameters JSON (source, tolerance).
+    residuals : pandas.DataFrame
+        The fit's residuals CSV.
+    summary : pandas.DataFrame
+        :func:`deepdispatch.report.regime_frames.regime_gap_summary`.
+
+    Returns
+    -------
+    str
+        The Markdown block, rendered from ``regime_readme.md.j2``.
+    """
     rows = [
         {"method": method_label(method), **_gap_cells(part)}
         for method, part in summary.groupby("method", sort=False)
