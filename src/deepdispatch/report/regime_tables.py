@@ -93,6 +93,22 @@ def regime_gap_table(
     Gaps in percent, ``mean ± std`` over seeds where a case has several; a dash where the
     method did not run in that set (or the study published no gap). The last row, "mean",
     averages each column over the cases on which the method ran in both sets.
+
+    Parameters
+    ----------
+    default_profit : pandas.DataFrame
+        The profit rows of our inputs (results/tables/profit.csv).
+    regime_profit : pandas.DataFrame
+        The profit rows of the study regime (results/tables/study_regime/profit.csv).
+    study : StudyFigures or None
+        The study's figures, for its published gaps.
+    method : str
+        The method.
+
+    Returns
+    -------
+    Table
+        ``regime_gap_{method}``, its data :func:`.regime_frames.regime_gaps`.
     """
     data = regime_gaps(default_profit, regime_profit, study, method)
     cols = ["study gap (%)", "our gap (%), our demand", "our gap (%), implied demand"]
@@ -124,7 +140,18 @@ def regime_gap_table(
 
 
 def regime_gap_summary_table(summary: pd.DataFrame) -> Table:
-    """The gap summary (:func:`.regime_frames.regime_gap_summary`): rows method x regime."""
+    """The gap summary (:func:`.regime_frames.regime_gap_summary`): rows method x regime.
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        :func:`.regime_frames.regime_gap_summary`.
+
+    Returns
+    -------
+    Table
+        ``regime_gap_summary``: cases, runs, mean gap, its 95% interval and the max case gap.
+    """
     rows, index = [], []
     for r in summary.itertuples():
         lo, hi = r.gap_percent_ci_low, r.gap_percent_ci_high
@@ -169,10 +196,21 @@ def regime_gap_summary_table(summary: pd.DataFrame) -> Table:
 def regime_fit_table(residuals: pd.DataFrame, tolerance: float | None = None) -> Table:
     """Per case: the study's OPT, ours on both sets and the relative errors.
 
-    residuals: the fit's residuals CSV (case, M, N, block, study_opt, default_opt,
-    implied_opt, default_rel_error, implied_rel_error as fractions, within_tolerance).
     The last row gives the mean absolute relative error of each set and how many cases
     fall within the tolerance.
+
+    Parameters
+    ----------
+    residuals : pandas.DataFrame
+        The fit's residuals CSV (case, M, N, block, study_opt, default_opt, implied_opt,
+        default_rel_error, implied_rel_error as fractions, within_tolerance).
+    tolerance : float, optional
+        The fit's tolerance (a fraction), shown in the notes.
+
+    Returns
+    -------
+    Table
+        ``regime_fit``, its data the residuals in the study's order.
     """
     data = fit_residuals(residuals)
     within = within_tolerance(data)
@@ -231,7 +269,18 @@ def regime_fit_table(residuals: pd.DataFrame, tolerance: float | None = None) ->
 
 
 def regime_parameters_table(fit: dict[str, Any]) -> Table:
-    """The study regime's parameters: kind | parameter | value | unit."""
+    """The study regime's parameters: kind | parameter | value | unit.
+
+    Parameters
+    ----------
+    fit : dict[str, Any]
+        The fit's parameters JSON (:func:`.regime_frames.regime_parameters`).
+
+    Returns
+    -------
+    Table
+        ``regime_parameters``, with notes on what each kind means.
+    """
     data = regime_parameters(fit)
     body = pd.DataFrame(
         [[value_text(r), r.unit] for r in data.itertuples()],
