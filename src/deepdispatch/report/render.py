@@ -37,7 +37,23 @@ PM = " \u00b1 "
 
 
 def fmt_number(x: Any, digits: int = 2, std: Any = None) -> str:
-    """A number with ``digits`` decimals, ``mean ± std`` when std is finite, or a dash."""
+    """A number with ``digits`` decimals, ``mean ± std`` when std is finite, or a dash.
+
+    Parameters
+    ----------
+    x : Any
+        The number; None, NaN, NA or an infinite value gives the dash, a value that is not a
+        number its ``str``.
+    digits : int, default 2
+        Decimals of the number and of the std.
+    std : Any, optional
+        The standard deviation to append; None, NA or not finite: none.
+
+    Returns
+    -------
+    str
+        The cell's text.
+    """
     if x is None or (isinstance(x, float) and math.isnan(x)) or x is pd.NA:
         return DASH
     try:
@@ -61,9 +77,21 @@ def fmt_number(x: Any, digits: int = 2, std: Any = None) -> str:
 class Table:
     """One table: numbers for CSV, display strings for Markdown/LaTeX/HTML.
 
-    name: file stem under results/tables; title: caption first sentence; notes: lines
-    printed under the table (sources, units). body: index = row labels (1 or more levels),
-    columns = 1 or 2 levels of header labels; every cell a string.
+    Attributes
+    ----------
+    name : str
+        File stem under results/tables.
+    title : str
+        Caption first sentence.
+    data : pandas.DataFrame
+        The numbers, written to CSV for other tools.
+    body : pandas.DataFrame
+        Index = row labels (1 or more levels), columns = 1 or 2 levels of header labels;
+        every cell a string.
+    notes : list[str], default []
+        Lines printed under the table (sources, units).
+    label : str, optional
+        The LaTeX label; None: ``tab:{name}``.
     """
 
     name: str
@@ -114,6 +142,13 @@ class Table:
         return [top, bottom]
 
     def flat_columns(self) -> list[str]:
+        """The column headers as one row: two levels joined by a space.
+
+        Returns
+        -------
+        list[str]
+            One header per column of ``body``.
+        """
         cols = self.body.columns
         if cols.nlevels == 1:
             return [str(c) for c in cols]
@@ -121,6 +156,13 @@ class Table:
 
     # --- renderers -------------------------------------------------------------------------
     def to_markdown(self) -> str:
+        """The table as Markdown: bold title, a pipe table, the notes under it.
+
+        Returns
+        -------
+        str
+            The Markdown, ending in a newline.
+        """
         header = self._index_names() + self.flat_columns()
         lines = [f"**{self.title}**", ""]
         lines.append("| " + " | ".join(_md(h) for h in header) + " |")
@@ -135,6 +177,15 @@ class Table:
         return "\n".join(lines) + "\n"
 
     def to_latex(self) -> str:
+        """The table as a LaTeX ``table`` float (booktabs rules, a rule between row groups).
+
+        The notes follow in a footnote-size minipage under the tabular.
+
+        Returns
+        -------
+        str
+            The LaTeX, ending in a newline.
+        """
         n_idx = len(self._index_names())
         n_cols = n_idx + self.body.shape[1]
         spec = "@{}" + "l" * n_idx + "r" * self.body.shape[1] + "@{}"
@@ -178,6 +229,19 @@ class Table:
         return "\n".join(out) + "\n"
 
     def to_html(self, standalone: bool = True) -> str:
+        """The table as HTML (a rule above each row group, the notes under it).
+
+        Parameters
+        ----------
+        standalone : bool, default True
+            A whole page (:data:`HTML_PAGE`, with its style); False: the table element and the
+            notes only.
+
+        Returns
+        -------
+        str
+            The HTML.
+        """
         e = html.escape
         n_idx = len(self._index_names())
         levels = self._header_levels()
@@ -207,6 +271,13 @@ class Table:
         return HTML_PAGE.format(title=e(self.title), body=body)
 
     def to_csv(self, path: str | Path) -> None:
+        """Write ``data`` (the numbers, not the display strings) as CSV without its index.
+
+        Parameters
+        ----------
+        path : str or Path
+            The file to write.
+        """
         self.data.to_csv(path, index=False)
 
 
@@ -252,7 +323,18 @@ _LATEX_SPECIAL = {
 
 
 def latex_escape(text: str) -> str:
-    """Escape LaTeX's special characters (and map ± – ≤ ≥ × to math)."""
+    """Escape LaTeX's special characters (and map ± – ≤ ≥ × to math).
+
+    Parameters
+    ----------
+    text : str
+        The text (anything is converted with ``str``).
+
+    Returns
+    -------
+    str
+        The escaped text.
+    """
     return "".join(_LATEX_SPECIAL.get(ch, ch) for ch in str(text))
 
 
@@ -268,7 +350,22 @@ FORMATS = ("csv", "md", "tex", "html")
 
 
 def write_table(table: Table, folder: str | Path, formats: Sequence[str] = FORMATS) -> list[Path]:
-    """Write ``{name}.{csv,md,tex,html}`` (or the given ``formats``) under ``folder``."""
+    """Write ``{name}.{csv,md,tex,html}`` (or the given ``formats``) under ``folder``.
+
+    Parameters
+    ----------
+    table : Table
+        The table.
+    folder : str or Path
+        Where to write; created if missing.
+    formats : Sequence[str], default FORMATS
+        The extensions to write, of ``csv``, ``md``, ``tex``, ``html``.
+
+    Returns
+    -------
+    list[Path]
+        The files written, in the order of ``formats``.
+    """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     writers = {
