@@ -26,7 +26,18 @@ _BLOCK_START = re.compile(r"^([-+*:.>#]|\(?[0-9A-Za-z#]{1,4}[.)](\s|$))")
 
 
 def escape(text: Any) -> str:
-    """Escape the characters rst would read as markup inside running text."""
+    """Escape the characters rst would read as markup inside running text.
+
+    Parameters
+    ----------
+    text : Any
+        The text (anything is converted with ``str``).
+
+    Returns
+    -------
+    str
+        The text with a backslash before each backslash, ``*``, backquote, ``|`` and ``_``.
+    """
     s = str(text)
     for ch in ("\\", "*", "`", "|", "_"):
         s = s.replace(ch, "\\" + ch)
@@ -34,24 +45,73 @@ def escape(text: Any) -> str:
 
 
 def cell(text: Any) -> str:
-    """One table cell or list item of running text, escaped (one line)."""
+    """One table cell or list item of running text, escaped (one line).
+
+    Parameters
+    ----------
+    text : Any
+        The text; runs of white space (line breaks included) become one space.
+
+    Returns
+    -------
+    str
+        The escaped text; a backslash first where it would start a list, field list,
+        directive or doctest.
+    """
     s = escape(" ".join(str(text).split()))
     return "\\" + s if _BLOCK_START.match(s) else s
 
 
 def literal(key: Any) -> str:
-    """``key`` as inline literal text."""
+    """``key`` as inline literal text.
+
+    Parameters
+    ----------
+    key : Any
+        The text to show literally (a config key, a file name).
+
+    Returns
+    -------
+    str
+        ``key`` between double backquotes.
+    """
     return f"``{key}``"
 
 
 def bullets(items: list[str]) -> list[str]:
-    """A bullet list of rst items (``- (none)`` when empty)."""
+    """A bullet list of rst items (``- (none)`` when empty).
+
+    Parameters
+    ----------
+    items : list[str]
+        The items, rst already (see :func:`cell`).
+
+    Returns
+    -------
+    list[str]
+        One line per item.
+    """
     return [f"- {x}" for x in items] if items else ["- (none)"]
 
 
 def list_table(header: list[str], rows: list[list[str]],
                widths: list[int] | None = None) -> list[str]:
-    """A ``list-table`` directive; cells are rst already (see :func:`cell`)."""
+    """A ``list-table`` directive; cells are rst already (see :func:`cell`).
+
+    Parameters
+    ----------
+    header : list[str]
+        The header row.
+    rows : list[list[str]]
+        The body rows.
+    widths : list[int], optional
+        The columns' relative widths (the directive's ``:widths:``).
+
+    Returns
+    -------
+    list[str]
+        The directive's lines, ending in a blank one.
+    """
     lines = [".. list-table::", "   :header-rows: 1"]
     if widths:
         lines.append("   :widths: " + " ".join(map(str, widths)))
@@ -64,7 +124,20 @@ def list_table(header: list[str], rows: list[list[str]],
 
 
 def section(title: str, char: str = "-") -> list[str]:
-    """A section title underlined with ``char``, blank lines around."""
+    """A section title underlined with ``char``, blank lines around.
+
+    Parameters
+    ----------
+    title : str
+        The title.
+    char : str, default "-"
+        The underline character (its level in the page).
+
+    Returns
+    -------
+    list[str]
+        The lines.
+    """
     return ["", title, char * len(title), ""]
 
 
@@ -88,9 +161,23 @@ def _templates():
 
 
 def render(template: str, **context: Any) -> str:
-    """The page ``template`` (a file of ``deepdispatch/report/templates/``: ``*.rst.j2`` for
-    pages, ``*.md.j2`` for README blocks) filled with
-    ``context``; runs of blank lines are closed up to one and the page ends with one newline."""
+    """The page ``template`` filled with ``context``.
+
+    Runs of blank lines are closed up to one and the page ends with one newline.
+
+    Parameters
+    ----------
+    template : str
+        A file of ``deepdispatch/report/templates/``: ``*.rst.j2`` for pages, ``*.md.j2`` for
+        README blocks.
+    **context : Any
+        The names the template uses; an undefined one is an error.
+
+    Returns
+    -------
+    str
+        The page.
+    """
     text = _templates().get_template(template).render(**context)
     return re.sub(r"\n{3,}", "\n\n", text).strip("\n") + "\n"
 
@@ -103,7 +190,18 @@ TABLE_CSS = ("<style>table { width: 100%; table-layout: fixed; } "
 
 
 def rst_to_html(text: str) -> str:
-    """A standalone HTML page from reStructuredText (docutils, embedded stylesheet)."""
+    """A standalone HTML page from reStructuredText (docutils, embedded stylesheet).
+
+    Parameters
+    ----------
+    text : str
+        The page's reStructuredText.
+
+    Returns
+    -------
+    str
+        The HTML page, with :data:`TABLE_CSS` added to its head.
+    """
     from docutils.core import publish_string
 
     out = publish_string(
