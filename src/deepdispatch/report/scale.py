@@ -59,10 +59,29 @@ def scale_table(rows: pd.DataFrame, steps: Mapping[str, int], methods: list[str]
                 ) -> pd.DataFrame:
     """``results/tables/scale.csv``: one row per (case, method, seed) with ``SCALE_COLUMNS``.
 
-    rows: the runs' profit rows (``deepdispatch.results.profit_row`` columns, ``bound`` on
-    the ``opt`` rows); steps: T of each case; methods: their order (default: as given).
     The ``bound`` column is the case's certified bound on the optimiser's row, empty on the
-    others. Raises ValueError for a case without its optimiser's row or bound.
+    others.
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        The runs' profit rows (``deepdispatch.results.profit_row`` columns, ``bound`` on the
+        ``opt`` rows).
+    steps : Mapping[str, int]
+        T of each case.
+    methods : list[str], optional
+        The methods' order (default: the registry's order).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns :data:`SCALE_COLUMNS`, cases in the order given, then methods, then seeds.
+
+    Raises
+    ------
+    ValueError
+        For a case without its T in ``steps``, without its optimiser's row or bound, or a row
+        that records no compute time.
     """
     df = rows.copy()
     missing = sorted(set(df["case"]) - set(steps))
@@ -85,18 +104,51 @@ def scale_table(rows: pd.DataFrame, steps: Mapping[str, int], methods: list[str]
 
 
 def case_bounds(table: pd.DataFrame) -> pd.Series:
-    """The certified bound of each case (its optimiser's row)."""
+    """The certified bound of each case (its optimiser's row).
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        :func:`scale_table`.
+
+    Returns
+    -------
+    pandas.Series
+        Case -> bound (dollars).
+    """
     return table[table["method"] == "opt"].set_index("case")["bound"].astype(float)
 
 
 def with_pct(table: pd.DataFrame) -> pd.DataFrame:
-    """``table`` with ``pct_of_bound`` = 100 x profit / the case's bound."""
+    """``table`` with ``pct_of_bound`` = 100 x profit / the case's bound.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        :func:`scale_table`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        A copy with the ``pct_of_bound`` column.
+    """
     b = table["case"].map(case_bounds(table))
     return table.assign(pct_of_bound=100.0 * table["profit"] / b)
 
 
 def scale_summary(table: pd.DataFrame) -> pd.DataFrame:
-    """One row per case: its bound, the best plan of any method and the bracket (%)."""
+    """One row per case: its bound, the best plan of any method and the bracket (%).
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        :func:`scale_table`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns :data:`SUMMARY_COLUMNS`.
+    """
     out = []
     bounds = case_bounds(table)
     for case, g in table.groupby("case", sort=False):
@@ -110,8 +162,22 @@ def scale_summary(table: pd.DataFrame) -> pd.DataFrame:
 
 
 def largest_within(table: pd.DataFrame, limit_s: float = METHOD_LIMIT_S) -> dict[str, str | None]:
-    """Per method, the largest case (by M x N x T, then N) whose every run took at most
-    ``limit_s`` seconds of compute; None if none did."""
+    """Per method, the largest case whose every run took at most ``limit_s`` seconds.
+
+    The largest by M x N x T, then N.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        :func:`scale_table`.
+    limit_s : float, default METHOD_LIMIT_S
+        Seconds of compute (one core).
+
+    Returns
+    -------
+    dict[str, str or None]
+        Method -> the case; None if no case was within the limit.
+    """
     out: dict[str, str | None] = {}
     for m, g in table.groupby("method", sort=False):
         ok = g.groupby("case", sort=False).agg(M=("M", "first"), N=("N", "first"), T=("T", "first"),
@@ -134,8 +200,23 @@ def _md(frame: pd.DataFrame) -> str:
 
 
 def scale_markdown(table: pd.DataFrame, extrapolations: list[dict] | None = None) -> str:
-    """The stage's Markdown page: the bracket per case, % of bound and compute per method,
-    and the scale network's extrapolations (``extrapolations`` of its inputs metadata)."""
+    """The stage's Markdown page.
+
+    The bracket per case, % of bound and compute per method, the largest case each method
+    handles within :data:`METHOD_LIMIT_S`, and the scale network's extrapolations.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        :func:`scale_table`.
+    extrapolations : list[dict], optional
+        ``extrapolations`` of the scale network's inputs metadata (input, counties, method).
+
+    Returns
+    -------
+    str
+        The page.
+    """
     t = with_pct(table)
     s = scale_summary(table)
     runs = t.groupby(["case", "method"], sort=False).agg(
@@ -185,7 +266,18 @@ def scale_markdown(table: pd.DataFrame, extrapolations: list[dict] | None = None
 
 
 def scale_readme_block(table: pd.DataFrame) -> str:
-    """README's scale block: per case its bracket, each method's % of bound and compute."""
+    """README's scale block: per case its bracket, each method's % of bound and compute.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        :func:`scale_table`.
+
+    Returns
+    -------
+    str
+        The Markdown block, ending in a newline.
+    """
     t = with_pct(table)
     s = scale_summary(table).set_index("case")
     runs = t.groupby(["case", "method"], sort=False).agg(
@@ -214,7 +306,18 @@ def _size_axis(table: pd.DataFrame) -> tuple[list[str], dict[str, int]]:
 
 
 def pct_of_bound_figure(table: pd.DataFrame) -> plt.Figure:
-    """% of the certified bound per method, cases by size (M, then N) on x."""
+    """% of the certified bound per method, cases by size (M, then N) on x.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        :func:`scale_table`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One point per run, a dashed line at 100 %.
+    """
     t = with_pct(table)
     cases, pos = _size_axis(t)
     methods = _methods(t)
@@ -236,7 +339,18 @@ def pct_of_bound_figure(table: pd.DataFrame) -> plt.Figure:
 
 
 def compute_figure(table: pd.DataFrame) -> plt.Figure:
-    """Compute seconds per method against the case's size M x N (log-log)."""
+    """Compute seconds per method against the case's size M x N (log-log).
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        :func:`scale_table`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One line per method (mean over seeds), a dashed line at :data:`METHOD_LIMIT_S`.
+    """
     t = table.assign(size=table["M"] * table["N"])
     methods = _methods(t)
     with figure_style():
