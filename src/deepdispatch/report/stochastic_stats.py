@@ -122,16 +122,47 @@ def _check_columns(frame: pd.DataFrame, required: Iterable[str], source: str) ->
 
 
 def read_summary(path: str | Path) -> pd.DataFrame:
-    """``results/tables/stochastic_summary.csv``; ValueError naming the file and the
-    columns it lacks."""
+    """Read ``results/tables/stochastic_summary.csv``, its columns checked.
+
+    Parameters
+    ----------
+    path : str or Path
+        The summary CSV.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The summary as written.
+
+    Raises
+    ------
+    ValueError
+        Naming the file and the columns of :data:`SUMMARY_COLUMNS` it lacks.
+    """
     frame = pd.read_csv(path)
     _check_columns(frame, SUMMARY_COLUMNS, str(path))
     return frame
 
 
 def read_sweep(path: str | Path) -> pd.DataFrame:
-    """``results/tables/stochastic_sweep.csv`` (header only when no sweep is configured);
-    ValueError naming the file and the columns it lacks."""
+    """Read ``results/tables/stochastic_sweep.csv`` (header only when no sweep is configured).
+
+    Parameters
+    ----------
+    path : str or Path
+        The sweep CSV.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The sweep as written (no rows when none is configured).
+
+    Raises
+    ------
+    ValueError
+        Naming the file and the columns it lacks (:data:`SWEEP_COLUMNS`, and
+        pct_hindsight_mean when it has rows).
+    """
     frame = pd.read_csv(path)
     required = SWEEP_COLUMNS + (["pct_hindsight_mean"] if len(frame) else [])
     _check_columns(frame, required, str(path))
@@ -139,12 +170,40 @@ def read_sweep(path: str | Path) -> pd.DataFrame:
 
 
 def ordered(methods: Iterable[str]) -> list[str]:
-    """Distinct methods in the registry's order (unregistered ones after, by name)."""
+    """Distinct methods in the registry's order (unregistered ones after, by name).
+
+    Parameters
+    ----------
+    methods : Iterable[str]
+        The methods, repeats allowed.
+
+    Returns
+    -------
+    list[str]
+        Each method once.
+    """
     return sorted(dict.fromkeys(methods), key=registry.rank)
 
 
 def per_case(summary: pd.DataFrame) -> pd.DataFrame:
-    """The per-case rows (not ``all``), every optional column present (NaN if absent)."""
+    """The per-case rows (not ``all``), every optional column present (NaN if absent).
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        The stage's summary (:func:`read_summary`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The rows with the columns of :data:`OPTIONAL_COLUMNS` added where missing; case as
+        text, M, N and days as numbers.
+
+    Raises
+    ------
+    ValueError
+        When the summary lacks a column of :data:`SUMMARY_COLUMNS`.
+    """
     _check_columns(summary, SUMMARY_COLUMNS, "stochastic summary")
     f = summary[summary["case"].astype(str) != "all"].copy()
     for c in OPTIONAL_COLUMNS:
@@ -159,7 +218,24 @@ def per_case(summary: pd.DataFrame) -> pd.DataFrame:
 def case_means(
     f: pd.DataFrame, method: str, cases: Iterable[str], col: str = "pct_hindsight_mean"
 ) -> float:
-    """Mean over ``cases`` of a method's per-case ``col`` (``f``: :func:`per_case`)."""
+    """Mean over ``cases`` of a method's per-case ``col``.
+
+    Parameters
+    ----------
+    f : pandas.DataFrame
+        :func:`per_case`.
+    method : str
+        The method.
+    cases : Iterable[str]
+        The cases to average over.
+    col : str, default "pct_hindsight_mean"
+        The column.
+
+    Returns
+    -------
+    float
+        The mean; NaN when no case has a value.
+    """
     g = f[(f["method"] == method) & f["case"].isin(list(cases))]
     v = pd.to_numeric(g[col], errors="coerce")
     return float(v.mean()) if v.notna().any() else float("nan")
@@ -209,16 +285,25 @@ def _method_row(m: str, g: pd.DataFrame, a: pd.Series | None) -> dict[str, Any]:
 def method_stats(summary: pd.DataFrame) -> pd.DataFrame:
     """One row per method (the stage's order), over the cases it ran on.
 
-    Columns: method; cases; days (test days per case, the largest); seeds (the most of any
-    case); pct_mean (the ``all`` row's pct_hindsight_mean: the mean over cases of each case's
-    mean over days of 100 x profit / the day's hindsight profit; recomputed the same way
-    where the summary has no ``all`` row), pct_min / case_min and pct_max / case_max (the
-    range of the per-case means over cases); diff_mean (the mean over cases of the mean
-    paired difference to MPC, $/day); above / below / contains: the cases on which that
-    difference's 95% interval lies above zero, below zero, or contains zero; no_interval:
-    cases with no interval (a single day); seconds_mean (mean over cases of the mean
-    decision time per step) and seconds_max (the longest single step); not_ok (runs with a
-    status other than ok/optimal).
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        The stage's summary (:func:`read_summary`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns (:data:`STATS_COLUMNS`): method; cases; days (test days per case, the
+        largest); seeds (the most of any case); pct_mean (the ``all`` row's
+        pct_hindsight_mean: the mean over cases of each case's mean over days of
+        100 x profit / the day's hindsight profit; recomputed the same way where the summary
+        has no ``all`` row), pct_min / case_min and pct_max / case_max (the range of the
+        per-case means over cases); diff_mean (the mean over cases of the mean paired
+        difference to MPC, $/day); above / below / contains: the cases on which that
+        difference's 95% interval lies above zero, below zero, or contains zero; no_interval:
+        cases with no interval (a single day); seconds_mean (mean over cases of the mean
+        decision time per step) and seconds_max (the longest single step); not_ok (runs with
+        a status other than ok/optimal).
     """
     f = per_case(summary)
     allrows = (
@@ -302,13 +387,24 @@ def _mpc_verdict(f: pd.DataFrame, stats: pd.DataFrame) -> dict[str, Any]:
 
 
 def target_verdicts(summary: pd.DataFrame) -> dict[str, dict[str, Any]]:
-    """The stage's targets, each ``{"verdict": holds | does not hold | cannot be judged,
-    "text": the sentence that says why, with the numbers}``.
+    """The stage's targets, each with its verdict and the sentence that says why.
 
     ``plan``: ``ma_dqn_stoch``'s mean profit above ``opt_plan``'s on every case on which
     both ran (on the same test days, so the difference of the means is the mean paired
     difference). ``mpc``: ``ma_dqn_stoch``'s mean paired difference to ``mpc`` over its
     cases (the ``all`` row's diff_mpc_mean) above zero.
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        The stage's summary (:func:`read_summary`).
+
+    Returns
+    -------
+    dict[str, dict[str, Any]]
+        ``plan`` and ``mpc`` -> ``{"verdict": holds | does not hold | cannot be judged,
+        "text": the sentence that says why, with the numbers}`` (and the numbers themselves
+        where the target could be judged).
     """
     f = per_case(summary)
     stats = method_stats(summary).set_index("method")
@@ -317,13 +413,26 @@ def target_verdicts(summary: pd.DataFrame) -> dict[str, dict[str, Any]]:
 
 # --- the precision ---------------------------------------------------------------------------
 def precision_stats(summary: pd.DataFrame, target: float = CI_TARGET_POINTS) -> pd.DataFrame:
-    """One row per method with an interval (hindsight, always 100%, has none): cases (with
-    a 95% half-width of the mean % of hindsight), within (those whose half-width is at most
-    ``target`` points), half_max / case_max (the widest and its case), days (that case's
-    test days) and days_needed: the days that case would need for ``target`` at the same
-    day-to-day spread, ceil(days x (half_max / target)^2) (the usual projection from a
-    pilot sample; the t quantile's small change with the days is ignored), or its own days
-    when it is within ``target`` already."""
+    """One row per method with an interval (hindsight, always 100%, has none).
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        The stage's summary (:func:`read_summary`).
+    target : float, default CI_TARGET_POINTS
+        The 95% half-width aimed at, in points of % of hindsight.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns (:data:`PRECISION_COLUMNS`): cases (with a 95% half-width of the mean % of
+        hindsight), within (those whose half-width is at most ``target`` points), half_max /
+        case_max (the widest and its case), days (that case's test days) and days_needed:
+        the days that case would need for ``target`` at the same day-to-day spread,
+        ceil(days x (half_max / target)^2) (the usual projection from a pilot sample; the t
+        quantile's small change with the days is ignored), or its own days when it is within
+        ``target`` already.
+    """
     f = per_case(summary)
     rows = []
     for m in ordered(f["method"]):
