@@ -105,11 +105,24 @@ def _sweep_context(sweep: pd.DataFrame) -> dict[str, Any] | None:
 
 
 def learning_section(frame: pd.DataFrame, sweep: pd.DataFrame | None = None) -> list[str]:
-    """The page's section (reST lines) from
-    :func:`~deepdispatch.report.learning.learning_frame`; empty without rows. Every method
-    of the frame is in its table; the learning ones, those that lose included, each get a
-    sentence. ``sweep``: :func:`~deepdispatch.report.learning.learning_sweep_frame`, the
-    same methods under each demand model of the dispersion sweep."""
+    """The page's section on whether learning beats re-optimisation, as reST lines.
+
+    Every method of the frame is in its table; the learning ones, those that lose
+    included, each get a sentence.
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        :func:`~deepdispatch.report.learning.learning_frame`.
+    sweep : pandas.DataFrame, optional
+        :func:`~deepdispatch.report.learning.learning_sweep_frame`, the same methods under
+        each demand model of the dispersion sweep.
+
+    Returns
+    -------
+    list[str]
+        The section's lines, opening and closing with a blank line; empty without rows.
+    """
     if frame.empty:
         return []
     learners = [r for r in frame.itertuples() if r.method in LEARNERS]
@@ -283,18 +296,30 @@ def _overview(f: pd.DataFrame, stats: pd.DataFrame) -> dict[str, Any]:
 
 def stochastic_notes(summary: pd.DataFrame, sweep: pd.DataFrame | None = None,
                      learning: pd.DataFrame | None = None) -> str:
-    """The stage's page (reStructuredText): cases and days; each method's mean % of
-    hindsight, its range over cases and its paired difference to MPC; the online method
-    closest to hindsight; the stage's targets (:func:`target_verdicts`); the precision of
-    the estimates (:func:`precision_stats`); decision times; %
-    of hindsight by block and by N; with ``sweep``, the regret per method and demand model.
+    """The stage's page (reStructuredText).
 
-    ``summary``: :func:`deepdispatch.stochastic.summary.summary_frame` (or
-    :func:`~deepdispatch.report.stochastic_stats.read_summary`); ``sweep``:
-    :func:`~deepdispatch.stochastic.summary.sweep_frame` (or
-    :func:`~deepdispatch.report.stochastic_stats.read_sweep`); ``learning``:
-    :func:`deepdispatch.report.learning.learning_frame`, the section on whether learning
-    beats re-optimisation (:func:`learning_section`). Every number is read from them.
+    Cases and days; each method's mean % of hindsight, its range over cases and its paired
+    difference to MPC; the online method closest to hindsight; the stage's targets
+    (:func:`target_verdicts`); the precision of the estimates (:func:`precision_stats`);
+    decision times; % of hindsight by block and by N; with ``sweep``, the regret per method
+    and demand model. Every number is read from the frames given.
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        :func:`deepdispatch.stochastic.summary.summary_frame` (or
+        :func:`~deepdispatch.report.stochastic_stats.read_summary`).
+    sweep : pandas.DataFrame, optional
+        :func:`~deepdispatch.stochastic.summary.sweep_frame` (or
+        :func:`~deepdispatch.report.stochastic_stats.read_sweep`).
+    learning : pandas.DataFrame, optional
+        :func:`deepdispatch.report.learning.learning_frame`, the section on whether learning
+        beats re-optimisation (:func:`learning_section`).
+
+    Returns
+    -------
+    str
+        The page, rendered from ``stochastic_notes.rst.j2``.
     """
     f = per_case(summary)
     if f.empty:
@@ -346,15 +371,29 @@ def stochastic_readme_markdown(
     days: int | None = None,
     demand: Mapping[str, Any] | DemandModel | None = None,
 ) -> str:
-    """The README's ``stochastic`` block (Markdown): one sentence (cases, test days per case,
-    the demand model: :func:`~deepdispatch.report.stochastic_format.demand_text`, Poisson
-    when None), then one row per method: cases, mean % of hindsight [min, max over cases],
-    mean paired difference to MPC ($/day), cases whose 95% interval of that difference lies
-    above / below zero, mean decision time per step (ms).
+    """The README's ``stochastic`` block (Markdown).
 
-    ``days``: the configured pilot's test days per case (stochastic.test_days; Stein's
-    two-stage rule adds days to a case, never removes any); the sentence states the
-    summary's, and says so where a case has fewer (a summary of another run).
+    One sentence (cases, test days per case, the demand model), then one row per method:
+    cases, mean % of hindsight [min, max over cases], mean paired difference to MPC
+    ($/day), cases whose 95% interval of that difference lies above / below zero, mean
+    decision time per step (ms).
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        The stage's summary (:func:`~deepdispatch.report.stochastic_stats.read_summary`).
+    days : int, optional
+        The configured pilot's test days per case (stochastic.test_days; Stein's two-stage
+        rule adds days to a case, never removes any); the sentence states the summary's, and
+        says so where a case has fewer (a summary of another run).
+    demand : Mapping[str, Any] or DemandModel, optional
+        The demand model (:func:`~deepdispatch.report.stochastic_format.demand_text`),
+        Poisson when None.
+
+    Returns
+    -------
+    str
+        The block, rendered from ``stochastic_readme.md.j2``.
     """
     f = per_case(summary)
     stats = method_stats(summary)
