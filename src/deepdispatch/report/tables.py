@@ -45,9 +45,29 @@ def action_space_table(
 ) -> Table:
     """The single-agent joint action space (the study's Table 1), from ``decode``.
 
-    decode(index, M, N) -> (N,) per-aircraft paper codes (0 = recharge, k = vertiport k).
     Actions are numbered a_1.. as in the study; aircraft columns 1..N (study numbering;
     our aircraft i is the study's aircraft i + 1).
+
+    Parameters
+    ----------
+    decode : Callable[[int, int, int], Sequence[int]]
+        decode(index, M, N) -> (N,) per-aircraft paper codes (0 = recharge, k = vertiport k).
+    M : int, default 2
+        Vertiports.
+    N : int, default 2
+        Aircraft.
+    study : StudyFigures, optional
+        The study's figures, for the reference to its table.
+
+    Returns
+    -------
+    Table
+        ``action_space``: one row per joint action, (M + 1) ** N of them.
+
+    Raises
+    ------
+    ValueError
+        When ``decode`` does not give N codes per action.
     """
     n_actions = (M + 1) ** N
     codes = np.array([np.asarray(decode(i, M, N), dtype=int) for i in range(n_actions)])
@@ -89,7 +109,20 @@ HYPERPARAMETER_ROWS: list[tuple[str, str, tuple[str, ...]]] = [
 
 
 def flatten(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Nested dict -> {'a.b': value}."""
+    """Nested dict -> {'a.b': value}.
+
+    Parameters
+    ----------
+    d : dict[str, Any]
+        The nested dict (a hyperparameters.json).
+    prefix : str, default ""
+        Put before every key (with its dot: ``"a."``).
+
+    Returns
+    -------
+    dict[str, Any]
+        One entry per leaf, keys joined by dots.
+    """
     out: dict[str, Any] = {}
     for k, v in d.items():
         key = f"{prefix}{k}"
@@ -140,9 +173,20 @@ def hyperparameter_table(used: dict[str, list[dict[str, Any]]],
                          study: StudyFigures | None) -> Table:
     """Hyperparameters of both agents as used, beside the study's Table 2.
 
-    used: method -> list of hyperparameters.json dicts (one per trained run). A value that
-    differs between runs is shown as ``varies: a; b``. Keys the study's table lacks are
-    listed after its rows with a dash in the study's column.
+    A value that differs between runs is shown as ``varies: a; b``. Keys the study's table
+    lacks are listed after its rows with a dash in the study's column.
+
+    Parameters
+    ----------
+    used : dict[str, list[dict[str, Any]]]
+        Method -> list of hyperparameters.json dicts (one per trained run).
+    study : StudyFigures or None
+        The study's figures, for its published hyperparameters.
+
+    Returns
+    -------
+    Table
+        ``hyperparameters``: rows hyperparameter, columns (method, study / ours).
     """
     methods = sorted(used, key=registry.rank)
     flat = {m: [flatten(r) for r in used[m]] for m in methods}
@@ -219,7 +263,19 @@ def profit_layout_table(stats: pd.DataFrame, method: str,
                         study: StudyFigures | None = None) -> Table:
     """Operating profit of one method in the study's layout, the study's values beside.
 
-    stats: :func:`deepdispatch.evaluate.run_stats` output.
+    Parameters
+    ----------
+    stats : pandas.DataFrame
+        :func:`deepdispatch.evaluate.run_stats` output.
+    method : str
+        The method.
+    study : StudyFigures, optional
+        The study's figures, for its published profits.
+
+    Returns
+    -------
+    Table
+        ``profit_{method}``: rows (M, block), columns (N, ours / study).
     """
     s = stats[stats["method"] == method]
     sv = study_values(study, "profit", method)
@@ -246,7 +302,22 @@ def profit_layout_table(stats: pd.DataFrame, method: str,
 
 
 def gap_layout_table(gaps: pd.DataFrame, method: str, study: StudyFigures | None = None) -> Table:
-    """Optimality gap (percent) of one method in the study's layout, the study's beside."""
+    """Optimality gap (percent) of one method in the study's layout, the study's beside.
+
+    Parameters
+    ----------
+    gaps : pandas.DataFrame
+        :func:`deepdispatch.evaluate.gap_table` output.
+    method : str
+        The method.
+    study : StudyFigures, optional
+        The study's figures, for its published gaps.
+
+    Returns
+    -------
+    Table
+        ``gap_{method}``: rows (M, block), columns (N, ours / study).
+    """
     g = gaps[gaps["method"] == method]
     sv = study_values(study, "gap", method)
     multi = bool((g["n_runs"] > 1).any())
@@ -275,8 +346,25 @@ def gap_layout_table(gaps: pd.DataFrame, method: str, study: StudyFigures | None
 
 
 def recipe_gap_table(gaps: pd.DataFrame, method: str, study: StudyFigures | None = None) -> Table:
-    """The study's published gap | the study's recipe run here (``{method}_paper``) | our
-    profile (``method``), per case in the study's layout (mean over seeds)."""
+    """The study's published gap, the study's recipe run here and our profile, per case.
+
+    The study's published gap | the study's recipe run here (``{method}_paper``) | our
+    profile (``method``), per case in the study's layout (mean over seeds).
+
+    Parameters
+    ----------
+    gaps : pandas.DataFrame
+        :func:`deepdispatch.evaluate.gap_table` output.
+    method : str
+        The method (its configured profile); its recipe is ``{method}_paper``.
+    study : StudyFigures, optional
+        The study's figures, for its published gaps.
+
+    Returns
+    -------
+    Table
+        ``gap_recipes_{method}``: rows (M, block), columns (N, study / study's recipe / ours).
+    """
     recipe = f"{method}{PAPER_SUFFIX}"
     keys = ["M", "block", "N"]
     cases = gaps[gaps["method"].isin([method, recipe])][keys].drop_duplicates()
@@ -323,7 +411,26 @@ def recipe_gap_table(gaps: pd.DataFrame, method: str, study: StudyFigures | None
 
 def m3n5_table(stats: pd.DataFrame, gaps: pd.DataFrame, study: StudyFigures | None = None,
                M: int = 3, N: int = 5) -> Table:
-    """Single-agent vs multi-agent vs optimiser at one (M, N): profits and gaps, study beside."""
+    """Single-agent vs multi-agent vs optimiser at one (M, N): profits and gaps, study beside.
+
+    Parameters
+    ----------
+    stats : pandas.DataFrame
+        :func:`deepdispatch.evaluate.run_stats` output.
+    gaps : pandas.DataFrame
+        :func:`deepdispatch.evaluate.gap_table` output.
+    study : StudyFigures, optional
+        The study's figures, for its published profits and gaps.
+    M : int, default 3
+        Vertiports.
+    N : int, default 5
+        Aircraft.
+
+    Returns
+    -------
+    Table
+        ``m{M}_n{N}_methods``: one row per block.
+    """
     methods = [m for m in registry.names("grid", in_study=True) if m in set(stats["method"])]
     s = stats[(stats["M"] == M) & (stats["N"] == N)]
     g = gaps[(gaps["M"] == M) & (gaps["N"] == N)]
@@ -334,6 +441,24 @@ def m3n5_table(stats: pd.DataFrame, gaps: pd.DataFrame, study: StudyFigures | No
           else pd.DataFrame(columns=["method", "M", "N", "block", "gap_percent"]))
 
     def one(df, method, block, col):
+        """The value of ``col`` of one method on one block at (M, N), or NaN.
+
+        Parameters
+        ----------
+        df : pandas.DataFrame
+            Ours or the study's rows.
+        method : str
+            The method.
+        block : str
+            The block.
+        col : str
+            The column.
+
+        Returns
+        -------
+        float
+            The first matching row's value; NaN without one.
+        """
         v = df[(df["method"] == method) & (df["block"] == block)]
         if "M" in v.columns:
             v = v[(v["M"] == M) & (v["N"] == N)]
@@ -379,11 +504,22 @@ def m3n5_table(stats: pd.DataFrame, gaps: pd.DataFrame, study: StudyFigures | No
 def cost_table(stats: pd.DataFrame, study: StudyFigures | None = None) -> Table:
     """Computational cost per case: optimiser solve seconds vs agent training seconds.
 
-    stats: run_stats (train_seconds_mean, solve_seconds_mean). Where rollout rows exist, a
-    column gives their rollout + local search seconds (spent after, and on top of, the
-    training of the same network). Summary rows give the total
+    Where rollout rows exist, a column gives their rollout + local search seconds (spent
+    after, and on top of, the training of the same network). Summary rows give the total
     and the mean per case, and the study's reported cost per case (no per-case times were
     published).
+
+    Parameters
+    ----------
+    stats : pandas.DataFrame
+        run_stats (train_seconds_mean, solve_seconds_mean).
+    study : StudyFigures, optional
+        The study's figures, for its reported costs (study.yaml ``costs``).
+
+    Returns
+    -------
+    Table
+        ``compute_cost``: rows (M, N, block), one column per method's seconds.
     """
     cols = [("opt", "solve_seconds_mean", "OPT solve (s)")]
     present = set(stats["method"])
@@ -442,8 +578,23 @@ CASE_COLS = ["case", "M", "N", "block"]
 
 
 def gap_summary_table(summary: pd.DataFrame, study: StudyFigures | None = None) -> Table:
-    """Mean (with its 95% bootstrap interval over the runs), max and min optimality gap
-    per method, the worst single run, the study's figures beside."""
+    """Mean, max and min optimality gap per method, the study's figures beside.
+
+    The mean with its 95% bootstrap interval over the runs, and the worst single run,
+    where ``summary`` has the statistics over the runs.
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        :func:`deepdispatch.evaluate.gap_summary` output.
+    study : StudyFigures, optional
+        The study's figures, for the note on where its figures are published.
+
+    Returns
+    -------
+    Table
+        ``gap_summary``: one row per method.
+    """
     rows = []
     has_runs = "gap_percent_ci_low" in summary.columns
     for r in summary.itertuples():
@@ -503,7 +654,18 @@ def gap_summary_table(summary: pd.DataFrame, study: StudyFigures | None = None) 
 
 
 def replay_table(check: pd.DataFrame) -> Table:
-    """The plan replay check as a table."""
+    """The plan replay check as a table.
+
+    Parameters
+    ----------
+    check : pandas.DataFrame
+        :func:`deepdispatch.evaluate.replay_check` output.
+
+    Returns
+    -------
+    Table
+        ``replay_check``: one row per plan, indexed by (case, method).
+    """
     body = pd.DataFrame(
         {
             "seed": [DASH if pd.isna(s) else str(int(s)) for s in check["seed"]],
