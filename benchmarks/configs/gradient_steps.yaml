@@ -1,4 +1,4 @@
-# Variants of the session-9 speed study in docs/dqn.md (MA-DQN; merged on top of
+# Variants of the 15 December 2026 speed study in docs/dqn.md (MA-DQN; merged on top of
 # config/config.yaml by benchmarks/bench_train.py --config). `improved` trains every 16
 # decisions since then; f4 is `improved` as it was before (every 4).
 #   python benchmarks/bench_train.py results/instances/{M4_N15_MDB,M4_N20_MDB,M5_N20_MDB}.json \
