@@ -16,6 +16,7 @@ import pandas as pd
 from matplotlib.colors import ListedColormap
 from matplotlib.patches import Patch
 
+from deepdispatch.dynamics import paper_reward, simulate
 from deepdispatch.evaluate import StudyFigures, study_values
 from deepdispatch.plans import PLAN_COLUMNS
 from deepdispatch.registry import block_rank
@@ -134,7 +135,6 @@ def optimum_reward(inst, opt_plan: pd.DataFrame, reward: str = "paper") -> float
     float
         The episode reward; NaN for other rewards.
     """
-    from deepdispatch.dynamics import paper_reward, simulate
 
     p = PlanArrays(opt_plan)
     if reward == "dollar":

@@ -143,6 +143,8 @@ def section(title: str, char: str = "-") -> list[str]:
 
 @functools.cache
 def _templates():
+    # jinja2 and docutils are imported where a page is rendered: most report jobs write
+    # tables and figures only and never load them
     import jinja2
 
     env = jinja2.Environment(
@@ -202,7 +204,7 @@ def rst_to_html(text: str) -> str:
     str
         The HTML page, with :data:`TABLE_CSS` added to its head.
     """
-    from docutils.core import publish_string
+    from docutils.core import publish_string  # only where a page is rendered (_templates)
 
     out = publish_string(
         text,
