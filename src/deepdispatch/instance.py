@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 from functools import cache
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
@@ -110,83 +110,15 @@ class Instance:
     @classmethod
     def from_dict(cls, data: dict[str, Any], source: str = "<dict>") -> Instance:
         """Validate ``data`` (SPEC section 8) and build the arrays."""
-        import jsonschema
-
-        validator = jsonschema.Draft202012Validator(instance_schema())
-        errors = sorted(validator.iter_errors(data), key=lambda e: list(e.absolute_path))
-        if errors:
-            e = errors[0]
-            raise InstanceError(
-                f"{source}: key '{_json_path(e.absolute_path)}': {e.message} "
-                f"(docs/spec.md section 8 instance format)"
-            )
-
-        def fail(key: str, msg: str) -> None:
-            raise InstanceError(f"{source}: key '{key}': {msg}")
-
+        _check_schema(data, source)
         M, N = int(data["M"]), int(data["N"])
-        vps = data["vertiports"]
-        ids = [int(v["id"]) for v in vps]
-        if len(vps) != M:
-            fail("vertiports", f"has {len(vps)} entries, expected M = {M}")
-        if sorted(ids) != list(range(1, M + 1)):
-            fail("vertiports[].id", f"ids {ids} must be exactly 1..{M}")
         ac = data["aircraft"]
-        if int(ac["count"]) != N:
-            fail("aircraft.count", f"is {ac['count']}, expected N = {N}")
-        if int(ac["seats"]) < int(ac["capacity"]):
-            fail("aircraft.seats", "must be at least aircraft.capacity")
+        _check_counts(data, source, M, N)
         range_miles = float(ac["range_miles"])
-
-        pads = np.zeros(M + 1, dtype=np.int64)
-        for v in vps:
-            pads[int(v["id"])] = int(v["pads"])
-        if pads.sum() < N:
-            fail(
-                "vertiports[].pads",
-                f"total pads {int(pads.sum())} < N = {N} aircraft: no initial placement fits",
-            )
-
-        miles = np.zeros((M + 1, M + 1), dtype=np.float64)
-        feasible = np.zeros((M + 1, M + 1), dtype=bool)
-        for r_i, r in enumerate(data["routes"]):
-            j, k, mi = int(r["origin"]), int(r["destination"]), float(r["miles"])
-            key = f"routes[{r_i}]"
-            if not (1 <= j <= M and 1 <= k <= M):
-                fail(key, f"origin/destination ({j}, {k}) must be vertiport ids in 1..{M}")
-            if j == k:
-                fail(key, f"origin equals destination ({j})")
-            if feasible[j, k]:
-                fail(key, f"duplicate route ({j}, {k})")
-            if mi > range_miles + 1e-9:
-                fail(
-                    key,
-                    f"route ({j}, {k}) is {mi:.3f} mi, longer than the range "
-                    f"{range_miles} mi (docs/spec.md section 1 feasibility)",
-                )
-            miles[j, k] = mi
-            feasible[j, k] = True
-
-        steps = data["steps"]
-        T = len(steps)
-        demand = np.zeros((T, M + 1, M + 1), dtype=np.int64)
-        price = np.zeros(T, dtype=np.float64)
-        starts = []
-        for t, s in enumerate(steps):
-            if int(s["t"]) != t:
-                fail(f"steps[{t}].t", f"is {s['t']}, expected {t} (steps in order from 0)")
-            price[t] = float(s["price_per_kwh"])
-            if not math.isfinite(price[t]):
-                fail(f"steps[{t}].price_per_kwh", "must be a finite number")
-            starts.append(str(s["start"]))
-            for d_i, d in enumerate(s["demand"]):
-                j, k, p = int(d["origin"]), int(d["destination"]), int(d["passengers"])
-                if not (1 <= j <= M and 1 <= k <= M) or j == k:
-                    fail(
-                        f"steps[{t}].demand[{d_i}]",
-                        f"origin/destination ({j}, {k}) must be distinct ids in 1..{M}",
-                    )
-                demand[t, j, k] += p
+        pads = _pads_array(data["vertiports"], source, M, N)
+        miles, feasible = _route_arrays(data["routes"], source, M, range_miles)
+        demand, price, starts = _step_arrays(data["steps"], source, M)
+        T = len(data["steps"])
 
         for arr in (pads, miles, feasible, demand, price):
             arr.setflags(write=False)
@@ -235,6 +167,112 @@ class Instance:
                 f"{self.source}: {what}: vertiport {k} holds {int(occ[k])} aircraft "
                 f"but has {int(self.pads[k])} pads"
             )
+
+
+
+# --- the checks of Instance.from_dict, in the order it makes them ---------------------
+def _fail(source: str, key: str, msg: str) -> NoReturn:
+    """Raise the :class:`InstanceError` of ``source`` naming ``key``."""
+    raise InstanceError(f"{source}: key '{key}': {msg}")
+
+
+def _check_schema(data: dict[str, Any], source: str) -> None:
+    """The JSON schema's check; the first error (by key path) is raised."""
+    import jsonschema
+
+    validator = jsonschema.Draft202012Validator(instance_schema())
+    errors = sorted(validator.iter_errors(data), key=lambda e: list(e.absolute_path))
+    if errors:
+        e = errors[0]
+        raise InstanceError(
+            f"{source}: key '{_json_path(e.absolute_path)}': {e.message} "
+            f"(docs/spec.md section 8 instance format)"
+        )
+
+
+def _check_counts(data: dict[str, Any], source: str, M: int, N: int) -> None:
+    """The vertiports are ids 1..M, the aircraft N, with seats >= capacity."""
+    vps = data["vertiports"]
+    ids = [int(v["id"]) for v in vps]
+    if len(vps) != M:
+        _fail(source, "vertiports", f"has {len(vps)} entries, expected M = {M}")
+    if sorted(ids) != list(range(1, M + 1)):
+        _fail(source, "vertiports[].id", f"ids {ids} must be exactly 1..{M}")
+    ac = data["aircraft"]
+    if int(ac["count"]) != N:
+        _fail(source, "aircraft.count", f"is {ac['count']}, expected N = {N}")
+    if int(ac["seats"]) < int(ac["capacity"]):
+        _fail(source, "aircraft.seats", "must be at least aircraft.capacity")
+
+
+def _pads_array(vps: list[dict[str, Any]], source: str, M: int, N: int) -> np.ndarray:
+    """Pads by id, shape (M+1,); their total must hold the N aircraft."""
+    pads = np.zeros(M + 1, dtype=np.int64)
+    for v in vps:
+        pads[int(v["id"])] = int(v["pads"])
+    if pads.sum() < N:
+        _fail(
+            source,
+            "vertiports[].pads",
+            f"total pads {int(pads.sum())} < N = {N} aircraft: no initial placement fits",
+        )
+    return pads
+
+
+def _route_arrays(
+    routes: list[dict[str, Any]], source: str, M: int, range_miles: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Miles and feasibility of R_f, shape (M+1, M+1) each: distinct ids, no duplicate
+    route, none longer than the range."""
+    miles = np.zeros((M + 1, M + 1), dtype=np.float64)
+    feasible = np.zeros((M + 1, M + 1), dtype=bool)
+    for r_i, r in enumerate(routes):
+        j, k, mi = int(r["origin"]), int(r["destination"]), float(r["miles"])
+        key = f"routes[{r_i}]"
+        if not (1 <= j <= M and 1 <= k <= M):
+            _fail(source, key, f"origin/destination ({j}, {k}) must be vertiport ids in 1..{M}")
+        if j == k:
+            _fail(source, key, f"origin equals destination ({j})")
+        if feasible[j, k]:
+            _fail(source, key, f"duplicate route ({j}, {k})")
+        if mi > range_miles + 1e-9:
+            _fail(
+                source,
+                key,
+                f"route ({j}, {k}) is {mi:.3f} mi, longer than the range "
+                f"{range_miles} mi (docs/spec.md section 1 feasibility)",
+            )
+        miles[j, k] = mi
+        feasible[j, k] = True
+    return miles, feasible
+
+
+def _step_arrays(
+    steps: list[dict[str, Any]], source: str, M: int
+) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """Demand (T, M+1, M+1), price (T,) and start times of the steps, which must be in
+    order from 0 with finite prices and demand between distinct ids."""
+    T = len(steps)
+    demand = np.zeros((T, M + 1, M + 1), dtype=np.int64)
+    price = np.zeros(T, dtype=np.float64)
+    starts = []
+    for t, s in enumerate(steps):
+        if int(s["t"]) != t:
+            _fail(source, f"steps[{t}].t", f"is {s['t']}, expected {t} (steps in order from 0)")
+        price[t] = float(s["price_per_kwh"])
+        if not math.isfinite(price[t]):
+            _fail(source, f"steps[{t}].price_per_kwh", "must be a finite number")
+        starts.append(str(s["start"]))
+        for d_i, d in enumerate(s["demand"]):
+            j, k, p = int(d["origin"]), int(d["destination"]), int(d["passengers"])
+            if not (1 <= j <= M and 1 <= k <= M) or j == k:
+                _fail(
+                    source,
+                    f"steps[{t}].demand[{d_i}]",
+                    f"origin/destination ({j}, {k}) must be distinct ids in 1..{M}",
+                )
+            demand[t, j, k] += p
+    return demand, price, starts
 
 
 def load_instance(path: str | Path) -> Instance:

@@ -56,10 +56,7 @@ def build_instance(
     """The instance dict; validated with :meth:`deepdispatch.instance.Instance.from_dict`.
 
     pads: of every vertiport (an int) or of each, ids 1..M in order (M ints)."""
-    per_id = [int(pads)] * M if np.ndim(pads) == 0 else [int(p) for p in pads]
-    if len(per_id) != M:
-        raise InputError(f"{case}: pads {list(pads)} name {len(per_id)} vertiports, the "
-                         f"case has M = {M}")
+    per_id = _pads_per_id(case, M, pads)
     if step_minutes != BIN_MINUTES:
         raise InputError(f"episode.step_minutes: {step_minutes}, the inputs are built on "
                          f"{BIN_MINUTES}-min bins")
@@ -68,21 +65,7 @@ def build_instance(
     vps = vertiports[vertiports["id"] <= M].sort_values("id")
     dem = demand.set_index(["bin", "origin", "destination"])["passengers"]
     price = prices.set_index("bin")["price_per_kwh"]
-    steps_out = []
-    for t in range(steps):
-        b = (start_bin + t) % BINS_PER_DAY
-        steps_out.append(
-            {
-                "t": t,
-                "start": minutes_to_hhmm(b * BIN_MINUTES),
-                "price_per_kwh": round(float(price[b]), 6),
-                "demand": [
-                    {"origin": int(r.origin), "destination": int(r.destination),
-                     "passengers": int(dem[(b, r.origin, r.destination)])}
-                    for r in rf.itertuples()
-                ],
-            }
-        )  # fmt: skip
+    steps_out = _step_entries(rf, dem, price, start_bin, steps)
     data = {
         "case": case,
         "M": int(M),
@@ -115,3 +98,35 @@ def build_instance(
     }
     Instance.from_dict(data, source=f"instance {case}")
     return data
+
+
+def _pads_per_id(case: str, M: int, pads: int | Sequence[int]) -> list[int]:
+    """The pads of ids 1..M in order, from one int for all or M ints."""
+    per_id = [int(pads)] * M if np.ndim(pads) == 0 else [int(p) for p in pads]
+    if len(per_id) != M:
+        raise InputError(f"{case}: pads {list(pads)} name {len(per_id)} vertiports, the "
+                         f"case has M = {M}")
+    return per_id
+
+
+def _step_entries(rf: pd.DataFrame, dem: pd.Series, price: pd.Series, start_bin: int,
+                  steps: int) -> list[dict]:
+    """The ``steps`` entries from bin ``start_bin`` on (wrapping past midnight): start, price
+    in force and the passengers of every route of ``rf``; ``dem`` and ``price`` are indexed
+    by (bin, origin, destination) and by bin."""
+    steps_out = []
+    for t in range(steps):
+        b = (start_bin + t) % BINS_PER_DAY
+        steps_out.append(
+            {
+                "t": t,
+                "start": minutes_to_hhmm(b * BIN_MINUTES),
+                "price_per_kwh": round(float(price[b]), 6),
+                "demand": [
+                    {"origin": int(r.origin), "destination": int(r.destination),
+                     "passengers": int(dem[(b, r.origin, r.destination)])}
+                    for r in rf.itertuples()
+                ],
+            }
+        )  # fmt: skip
+    return steps_out

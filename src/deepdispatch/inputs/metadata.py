@@ -46,6 +46,30 @@ def inputs_metadata(
     Each non-null record becomes one entry of ``extrapolations``: what was modelled rather
     than observed, and from what.
     """
+    sources = _data_sources(provenance_files, coefficients_csv)
+    prices = pd.read_csv(price_by_step_csv)
+    tariffs, missing = _tariffs(suppliers)
+    n_min, n_max = int(prices["n_suppliers"].min()), int(prices["n_suppliers"].max())
+    deviations = _deviations(sources, missing, n_min, n_max)
+    extrapolations = _extrapolations(gravity_json, incomes_json)
+    for e in extrapolations:
+        deviations.append(f"EXTRAPOLATION {e['input']} of {', '.join(e['counties'])}: "
+                          f"{e['method']}")
+    return {
+        "network": network,
+        "extrapolations": extrapolations,
+        "data_sources": sources,
+        "tariffs": tariffs,
+        "missing": missing,
+        "suppliers_with_price_per_step": {"min": n_min, "max": n_max},
+        "deviations": deviations,
+    }
+
+
+def _data_sources(provenance_files: list[str | Path],
+                  coefficients_csv: str | Path) -> dict[str, Any]:
+    """Each input's source: the provenance records, the mode-choice coefficients' sources and
+    the network's libraries."""
     sources: dict[str, Any] = {}
     for p in provenance_files:
         rec = json.loads(Path(p).read_text())
@@ -57,8 +81,11 @@ def inputs_metadata(
         "used": [f"airportsdata {version('airportsdata')} coordinates; pyproj {version('pyproj')} "
                  "WGS84 geodesic distances"]
     }
+    return sources
 
-    prices = pd.read_csv(price_by_step_csv)
+
+def _tariffs(suppliers: dict[str, dict[str, Any]]) -> tuple[dict[str, Any], list[str]]:
+    """Each supplier's tariff facts, and the suppliers that lack a price of some period."""
     tariffs: dict[str, Any] = {}
     missing: list[str] = []
     for key, sup in suppliers.items():
@@ -72,8 +99,13 @@ def inputs_metadata(
         }
         if not has:
             missing.append(f"{sup.get('supplier', key)} ({key}): {sup.get('status', 'no prices')}")
-    n_min, n_max = int(prices["n_suppliers"].min()), int(prices["n_suppliers"].max())
+    return tariffs, missing
 
+
+def _deviations(sources: dict[str, Any], missing: list[str], n_min: int,
+                n_max: int) -> list[str]:
+    """The deviations of the sources (a fallback's message, no source recorded) and of the
+    electricity price (suppliers without prices)."""
     deviations = []
     for name, rec in sources.items():
         used = rec.get("used", [])
@@ -86,6 +118,12 @@ def inputs_metadata(
             f"electricity price: mean over {n_min}..{n_max} supplier(s) with a price in force; "
             f"missing: {'; '.join(missing)}"
         )
+    return deviations
+
+
+def _extrapolations(gravity_json: str | Path | None,
+                    incomes_json: str | Path | None) -> list[dict[str, Any]]:
+    """One entry per non-null record of the gravity model and of the rescaled incomes."""
     extrapolations = []
     grav = json.loads(Path(gravity_json).read_text()) if gravity_json is not None else None
     if grav:
@@ -108,15 +146,4 @@ def inputs_metadata(
                       f"SAIPE 2018 / ACS ratio of {', '.join(inc['matched_on'])}",
             "income": inc.get("income"),
         })
-    for e in extrapolations:
-        deviations.append(f"EXTRAPOLATION {e['input']} of {', '.join(e['counties'])}: "
-                          f"{e['method']}")
-    return {
-        "network": network,
-        "extrapolations": extrapolations,
-        "data_sources": sources,
-        "tariffs": tariffs,
-        "missing": missing,
-        "suppliers_with_price_per_step": {"min": n_min, "max": n_max},
-        "deviations": deviations,
-    }
+    return extrapolations
