@@ -101,6 +101,17 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``deepdispatch`` argument parser, one subcommand per command.
+
+    The commands: replay, baseline, solve, train, rollout, and the scenarios, online and
+    evaluate commands of :mod:`deepdispatch.stochastic.cli` and
+    :mod:`deepdispatch.evaluate_cli`.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The parser; each subcommand sets ``func``, the function that runs it.
+    """
     p = argparse.ArgumentParser(prog="deepdispatch", description=__doc__.splitlines()[0])
     p.add_argument("-v", "--verbose", action="store_true", help="log at DEBUG level")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
@@ -166,6 +177,20 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the command of ``argv``.
+
+    Bad input (a ValueError or FileNotFoundError) is one clear line on stderr, no traceback.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments after ``deepdispatch``; None reads ``sys.argv``.
+
+    Returns
+    -------
+    int
+        The exit status: the command's own (0 on success), 2 on bad input.
+    """
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
                         format="%(levelname)s %(name)s: %(message)s")

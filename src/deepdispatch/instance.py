@@ -35,7 +35,13 @@ class InstanceError(ValueError):
 
 @cache
 def instance_schema() -> dict[str, Any]:
-    """The JSON schema of SPEC section 8's instance file."""
+    """The JSON schema of SPEC section 8's instance file.
+
+    Returns
+    -------
+    dict[str, Any]
+        ``schemas/instance.schema.json`` of the package, parsed (read once, cached).
+    """
     text = resources.files("deepdispatch").joinpath("schemas/instance.schema.json").read_text()
     return json.loads(text)
 
@@ -104,12 +110,32 @@ class Instance:
 
     @property
     def total_pads(self) -> int:
+        """Pads of all the vertiports together."""
         return int(self.pads.sum())
 
     # --- construction -------------------------------------------------------------
     @classmethod
     def from_dict(cls, data: dict[str, Any], source: str = "<dict>") -> Instance:
-        """Validate ``data`` (SPEC section 8) and build the arrays."""
+        """Validate ``data`` (SPEC section 8) and build the arrays.
+
+        Parameters
+        ----------
+        data : dict[str, Any]
+            The instance dict, as the JSON file holds it; kept as :attr:`data`.
+        source : str, default "<dict>"
+            What the errors name as the instance (the file's path for :func:`load_instance`).
+
+        Returns
+        -------
+        Instance
+            The instance, its arrays padded at index 0 and read-only.
+
+        Raises
+        ------
+        InstanceError
+            When ``data`` breaks the JSON schema or a semantic rule of SPEC section 8, naming
+            ``source`` and the offending key.
+        """
         _check_schema(data, source)
         M, N = int(data["M"]), int(data["N"])
         ac = data["aircraft"]
@@ -148,11 +174,31 @@ class Instance:
         )
 
     def to_json(self, path: str | Path) -> None:
-        """Write the instance's JSON (exactly the validated input dict)."""
+        """Write the instance's JSON (exactly the validated input dict).
+
+        Parameters
+        ----------
+        path : str or Path
+            The file to write.
+        """
         Path(path).write_text(json.dumps(self.data, indent=1) + "\n")
 
     def check_placement(self, location: np.ndarray, what: str = "initial placement") -> None:
-        """Raise InstanceError unless ``location`` (ids, shape (N,)) fits the pads."""
+        """Raise InstanceError unless ``location`` fits the pads.
+
+        Parameters
+        ----------
+        location : numpy.ndarray
+            Vertiport id of each aircraft, shape (N,).
+        what : str, default "initial placement"
+            What the error calls ``location``.
+
+        Raises
+        ------
+        InstanceError
+            When ``location`` is not N ids in 1..M or a vertiport holds more aircraft than
+            it has pads.
+        """
         location = np.asarray(location)
         if location.shape != (self.N,):
             raise InstanceError(f"{self.source}: {what}: expected {self.N} locations, got "
@@ -276,7 +322,23 @@ def _step_arrays(
 
 
 def load_instance(path: str | Path) -> Instance:
-    """Read and validate an instance file (SPEC section 8)."""
+    """Read and validate an instance file (SPEC section 8).
+
+    Parameters
+    ----------
+    path : str or Path
+        The instance's JSON file.
+
+    Returns
+    -------
+    Instance
+        The instance (:meth:`Instance.from_dict`, with the path as its source).
+
+    Raises
+    ------
+    InstanceError
+        When the file is missing, is not valid JSON or breaks SPEC section 8.
+    """
     path = Path(path)
     try:
         data = json.loads(path.read_text())

@@ -15,11 +15,28 @@ FORMAT = "%(asctime)s %(levelname)s %(name)s: %(message)s"
 def script_logging(snakemake=None, level: int = logging.INFO):
     """Send the ``deepdispatch`` loggers (and warnings) to the rule's log file and stderr.
 
+    Exceptions are logged with their traceback before they propagate. On exit the root
+    logger's handlers and level come back.
+
+    Parameters
+    ----------
+    snakemake : object, optional
+        The script's ``snakemake`` object; its first ``log`` file (if any) gets the log,
+        rewritten. None logs to stderr only.
+    level : int, default logging.INFO
+        Level of the root logger within the block.
+
+    Yields
+    ------
+    logging.Logger
+        The ``deepdispatch`` logger.
+
+    Examples
+    --------
     Usage in a workflow script::
 
         with script_logging(snakemake):
             ...
-    Exceptions are logged with their traceback before they propagate.
     """
     handlers: list[logging.Handler] = [logging.StreamHandler(sys.stderr)]
     log_files = list(getattr(snakemake, "log", []) or []) if snakemake is not None else []

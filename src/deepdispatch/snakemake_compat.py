@@ -52,8 +52,18 @@ setattr(_schedule_reevaluation_once, _MARK, True)
 def single_reevaluation_timer(scheduler_cls=None) -> bool:
     """Patch Snakemake's ``JobScheduler`` (or ``scheduler_cls``) as the module docstring says.
 
-    Idempotent. Returns True when the method is (now) patched, False when this Snakemake
-    has no such method (its scheduler differs; nothing is changed).
+    Idempotent.
+
+    Parameters
+    ----------
+    scheduler_cls : type, optional
+        The class to patch; None patches ``snakemake.scheduling.job_scheduler.JobScheduler``.
+
+    Returns
+    -------
+    bool
+        True when the method is (now) patched, False when this Snakemake has no such method
+        (its scheduler differs; nothing is changed).
     """
     if scheduler_cls is None:
         try:

@@ -61,18 +61,48 @@ RC = {
 
 
 def vertiport_colour(vertiport_id: int) -> str:
-    """Fill colour of vertiport ``vertiport_id`` (ids 1..M)."""
+    """Fill colour of vertiport ``vertiport_id``.
+
+    Parameters
+    ----------
+    vertiport_id : int
+        A vertiport id (1..M); the colours repeat after seven.
+
+    Returns
+    -------
+    str
+        The hex colour, from Okabe and Ito's palette.
+    """
     return _VERTIPORT_COLOURS[(int(vertiport_id) - 1) % len(_VERTIPORT_COLOURS)]
 
 
 @contextmanager
 def figure_style():
+    """Draw with the report's figure style (:data:`RC`) within the ``with`` block.
+
+    Yields
+    ------
+    None
+        Nothing; matplotlib's previous settings come back on exit.
+    """
     with plt.rc_context(RC):
         yield
 
 
 def save_figure(fig, png: str | Path, pdf: str | Path | None = None, dpi: int = 300) -> None:
-    """Write ``fig`` as PNG at ``dpi`` and, if given, as PDF; then close it."""
+    """Write ``fig`` as PNG at ``dpi`` and, if given, as PDF; then close it.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    png : str or Path
+        The PNG file; parent folders are created.
+    pdf : str or Path, optional
+        The PDF file, if one is wanted; parent folders are created.
+    dpi : int, default 300
+        Resolution of the PNG.
+    """
     for p in (png, pdf):
         if p is not None:
             Path(p).parent.mkdir(parents=True, exist_ok=True)

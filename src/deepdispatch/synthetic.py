@@ -27,7 +27,36 @@ def synthetic_instance_dict(
     max_demand: int = 12,
     route_density: float = 1.0,
 ) -> dict:
-    """A random instance dict: vertiports on a 50-mile square, prices in [0.1, 0.5]."""
+    """A random instance dict: vertiports on a 50-mile square, prices in [0.1, 0.5].
+
+    Parameters
+    ----------
+    M : int
+        Vertiports, ids 1..M.
+    N : int
+        Aircraft.
+    T : int, default 6
+        Steps of 30 minutes from 08:00.
+    seed : int, default 0
+        Seed of the random positions, routes, demand and prices; part of the case name.
+    pads : int, optional
+        Pads of each vertiport; None gives ceil(N / 2).
+    capacity : int, default 4
+        Passengers per aircraft; the seats are one more.
+    battery_kwh : float, default 140.0
+        Battery capacity.
+    range_miles : float, default 60.0
+        Range; longer vertiport pairs get no route.
+    max_demand : int, default 12
+        Passengers of a route in a step are uniform in 0..max_demand.
+    route_density : float, default 1.0
+        Probability that a pair within range is a route.
+
+    Returns
+    -------
+    dict
+        The instance dict (SPEC section 8), block ``SYN``.
+    """
     rng = np.random.default_rng(seed)
     xy = rng.uniform(0.0, 50.0, size=(M, 2))
     p = math.ceil(N / 2) if pads is None else pads
@@ -66,6 +95,25 @@ def synthetic_instance_dict(
 
 
 def synthetic_instance(M: int, N: int, T: int = 6, seed: int = 0, **kw) -> Instance:
-    """:func:`synthetic_instance_dict` validated into an :class:`Instance`."""
+    """:func:`synthetic_instance_dict` validated into an :class:`Instance`.
+
+    Parameters
+    ----------
+    M : int
+        Vertiports.
+    N : int
+        Aircraft.
+    T : int, default 6
+        Steps.
+    seed : int, default 0
+        The random seed.
+    **kw
+        The other keyword arguments of :func:`synthetic_instance_dict`.
+
+    Returns
+    -------
+    Instance
+        The instance, its source ``synthetic(seed=...)``.
+    """
     return Instance.from_dict(synthetic_instance_dict(M, N, T, seed, **kw),
                               source=f"synthetic(seed={seed})")
