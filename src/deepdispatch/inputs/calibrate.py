@@ -66,7 +66,35 @@ class FitSettings:
 
     @classmethod
     def from_config(cls, fit: dict[str, Any], time_limit_s: float) -> FitSettings:
+        """The settings of config's ``study_regime.fit`` section.
+
+        Parameters
+        ----------
+        fit : dict[str, Any]
+            ``study_regime.fit``: the bounds (a null route-length or range bound keeps
+            that parameter as configured), price_supplier, passes, grid, refine.
+        time_limit_s : float
+            Time limit of each exact solve, seconds.
+
+        Returns
+        -------
+        FitSettings
+            The settings.
+        """
+
         def bounds(key: str) -> tuple[float, float] | None:
+            """The (low, high) bounds of ``fit[key]``.
+
+            Parameters
+            ----------
+            key : str
+                The key of ``fit``.
+
+            Returns
+            -------
+            tuple of float, or None
+                The bounds; None where the config's value is null.
+            """
             return None if fit[key] is None else tuple(map(float, fit[key]))
 
         return cls(
@@ -85,10 +113,23 @@ class FitSettings:
 class RegimeBuilder:
     """Instances of the grid under a parameter set, from the default inputs tables.
 
-    cases: one dict per case with the keyword arguments of ``build_instance`` that vary by
-    case (case, M, N, block, block_start, steps, step_minutes, pads); shared: aircraft,
-    economics, min_daily_demand; tables: vertiports, routes, daily, demand, prices;
-    suppliers: ``prices.suppliers`` of config; base_size: vertiports of the ``base`` group.
+    Parameters
+    ----------
+    cases : list of dict
+        One dict per case with the keyword arguments of ``build_instance`` that vary by
+        case (case, M, N, block, block_start, steps, step_minutes, pads).
+    tables : dict[str, pandas.DataFrame]
+        The default inputs tables: vertiports, routes, daily, demand, prices.
+    aircraft : dict
+        The aircraft config section, shared by the cases.
+    economics : dict
+        The economics config section, shared by the cases.
+    min_daily_demand : float
+        Least daily demand of a feasible route, shared by the cases.
+    suppliers : dict[str, dict]
+        ``prices.suppliers`` of config.
+    base_size : int
+        Vertiports of the ``base`` group.
     """
 
     def __init__(self, cases: list[dict], tables: dict[str, pd.DataFrame], *, aircraft: dict,
@@ -104,13 +145,40 @@ class RegimeBuilder:
         self.groups = demand_groups(max(int(c["M"]) for c in cases), self.base_size)
 
     def block_inputs(self, params: RegimeParameters, block: str) -> dict[str, Any]:
+        """The inputs tables of ``block`` under ``params`` (:func:`.regime.regime_inputs`).
+
+        Parameters
+        ----------
+        params : RegimeParameters
+            The parameter set.
+        block : str
+            The demand block.
+
+        Returns
+        -------
+        dict[str, Any]
+            routes, daily, demand, prices and aircraft.
+        """
         t = self.tables
         return regime_inputs(params, block, routes=t["routes"], daily=t["daily"],
                              demand=t["demand"], prices=t["prices"], aircraft=self.aircraft,
                              suppliers=self.suppliers, base_size=self.base_size)  # fmt: skip
 
     def instances(self, params: RegimeParameters, case_ids: list[str]) -> dict[str, dict]:
-        """Instance dicts of ``case_ids`` under ``params``."""
+        """Instance dicts of ``case_ids`` under ``params``.
+
+        Parameters
+        ----------
+        params : RegimeParameters
+            The parameter set.
+        case_ids : list of str
+            Cases of the builder.
+
+        Returns
+        -------
+        dict[str, dict]
+            Case id -> instance dict.
+        """
         out, per_block = {}, {}
         for cid in case_ids:
             c = self.cases[cid]
@@ -122,9 +190,20 @@ class RegimeBuilder:
         return out
 
     def start(self, settings: FitSettings) -> RegimeParameters:
-        """The default regime as a parameter set: multipliers and length factor 1, and each
-        implied price at the default E(t) averaged over its period (E(t) unchanged where the
-        default mean is flat over the period)."""
+        """The default regime as a parameter set.
+
+        Parameters
+        ----------
+        settings : FitSettings
+            The fit's settings (its ``price_supplier``).
+
+        Returns
+        -------
+        RegimeParameters
+            Multipliers and length factor 1, and each implied price at the default E(t)
+            averaged over its period (E(t) unchanged where the default mean is flat over
+            the period).
+        """
         p = RegimeParameters.neutral(self.blocks, self.groups)
         if settings.price_supplier is None:
             return p
@@ -136,7 +215,23 @@ class RegimeBuilder:
         return replace(p, price_supplier=settings.price_supplier, prices=prices)
 
     def affected(self, key: tuple, params: RegimeParameters, settings: FitSettings) -> list[str]:
-        """The cases a coordinate can change."""
+        """The cases a coordinate can change.
+
+        Parameters
+        ----------
+        key : tuple
+            The coordinate (:meth:`.regime.RegimeParameters.with_value`).
+        params : RegimeParameters
+            The current parameter set.
+        settings : FitSettings
+            The fit's settings (a price's bounds).
+
+        Returns
+        -------
+        list of str
+            A demand multiplier's block's cases with M >= the group's vertiport; a price's
+            cases whose steps it prices (between its bounds); every case otherwise.
+        """
         if key[0] == "demand":
             block, group = key[1], key[2]
             need = 0 if group == BASE_GROUP else int(group[1:])
@@ -212,6 +307,28 @@ class _Optima:
 
 @dataclass
 class FitResult:
+    """A fitted (or scored) parameter set and the OPT profits it gives.
+
+    Attributes
+    ----------
+    parameters : RegimeParameters
+        The fitted parameters.
+    start : RegimeParameters
+        The search's start (:meth:`RegimeBuilder.start`).
+    objective : float
+        Sum over the cases of the squared relative error under ``parameters``.
+    start_objective : float
+        The same under ``start``.
+    implied : dict[str, float]
+        Case -> OPT profit under the fitted parameters.
+    default : dict[str, float]
+        Case -> OPT profit under the default inputs.
+    trace : pandas.DataFrame
+        pass, coordinate, value, cases, objective, solves (after each coordinate).
+    solves : int
+        Exact solves made.
+    """
+
     parameters: RegimeParameters
     start: RegimeParameters
     objective: float
@@ -285,7 +402,29 @@ def _sq_errors(profits: dict[str, float], targets: dict[str, float]) -> float:
 
 def fit_regime(builder: RegimeBuilder, targets: dict[str, float], settings: FitSettings,
                workers: int = 1) -> FitResult:
-    """Fit the parameters to ``targets`` (case -> study OPT profit, every case of the builder)."""
+    """Fit the parameters to ``targets`` by the module docstring's search.
+
+    Parameters
+    ----------
+    builder : RegimeBuilder
+        The cases and default tables.
+    targets : dict[str, float]
+        Case -> study OPT profit, every case of the builder.
+    settings : FitSettings
+        Bounds and search budget.
+    workers : int, default 1
+        Exact solves at a time (a process pool when > 1).
+
+    Returns
+    -------
+    FitResult
+        The fit, its start, the implied and default OPT profits and the trace.
+
+    Raises
+    ------
+    InputError
+        When a case has no target or an instance is not solved to proven optimality.
+    """
     missing = sorted(set(builder.cases) - set(targets))
     if missing:
         raise InputError(f"calibration: no study OPT profit for case(s) {missing}")
@@ -344,7 +483,26 @@ def fit_regime(builder: RegimeBuilder, targets: dict[str, float], settings: FitS
 
 def score_regime(builder: RegimeBuilder, targets: dict[str, float], params: RegimeParameters,
                  settings: FitSettings, workers: int = 1) -> FitResult:  # fmt: skip
-    """A given parameter set scored as :func:`fit_regime` scores its result (no search)."""
+    """A given parameter set scored as :func:`fit_regime` scores its result (no search).
+
+    Parameters
+    ----------
+    builder : RegimeBuilder
+        The cases and default tables.
+    targets : dict[str, float]
+        Case -> study OPT profit.
+    params : RegimeParameters
+        The parameter set.
+    settings : FitSettings
+        The settings (the solves' time limit).
+    workers : int, default 1
+        Exact solves at a time.
+
+    Returns
+    -------
+    FitResult
+        ``params`` as both start and result, an empty trace.
+    """
     optima = _Optima(workers, settings.time_limit_s)
     try:
         ids = list(builder.cases)
@@ -364,7 +522,25 @@ def score_regime(builder: RegimeBuilder, targets: dict[str, float], params: Regi
 
 def residual_table(result: FitResult, targets: dict[str, float], cases: dict[str, dict],
                    tolerance: float) -> pd.DataFrame:
-    """One row per case: study OPT, our default and implied OPT, their relative errors."""
+    """One row per case: study OPT, our default and implied OPT, their relative errors.
+
+    Parameters
+    ----------
+    result : FitResult
+        The fit.
+    targets : dict[str, float]
+        Case -> study OPT profit.
+    cases : dict[str, dict]
+        Case id -> its case dict (M, N, block).
+    tolerance : float
+        Relative error within which an implied OPT counts as matching.
+
+    Returns
+    -------
+    pandas.DataFrame
+        case, M, N, block, study_opt, default_opt, implied_opt, default_rel_error,
+        implied_rel_error, within_tolerance.
+    """
     rows = []
     for cid, c in cases.items():
         t = targets[cid]
@@ -388,6 +564,20 @@ def aircraft_bound(builder: RegimeBuilder, params: RegimeParameters, block: str)
     (one pad each) on three vertiports with every route at the range and a full load on
     every route and step, at the block's prices. A study profit per aircraft above it
     cannot come from demand or route lengths.
+
+    Parameters
+    ----------
+    builder : RegimeBuilder
+        The cases and default tables (the block's start, steps and economics).
+    params : RegimeParameters
+        The parameter set.
+    block : str
+        The demand block.
+
+    Returns
+    -------
+    float
+        The bound, dollars per aircraft per episode.
     """
     c = next(c for c in builder.cases.values() if c["block"] == block)
     inputs = builder.block_inputs(params, block)
@@ -417,7 +607,22 @@ def aircraft_bound(builder: RegimeBuilder, params: RegimeParameters, block: str)
 def aircraft_bounds(builder: RegimeBuilder, params: RegimeParameters,
                     targets: dict[str, float]) -> pd.DataFrame:
     """Per block: the study's highest OPT profit per aircraft (and its case) beside
-    :func:`aircraft_bound` under the default parameters and under ``params``."""
+    :func:`aircraft_bound` under the default parameters and under ``params``.
+
+    Parameters
+    ----------
+    builder : RegimeBuilder
+        The cases and default tables.
+    params : RegimeParameters
+        The parameter set.
+    targets : dict[str, float]
+        Case -> study OPT profit.
+
+    Returns
+    -------
+    pandas.DataFrame
+        block, study_case, study_per_aircraft, bound_default, bound_implied.
+    """
     neutral = RegimeParameters.neutral(builder.blocks, builder.groups)
     rows = []
     for block in builder.blocks:

@@ -39,7 +39,27 @@ class InputError(ValueError):
 
 
 def hhmm_to_minutes(text: str, where: str = "time", allow_24: bool = False) -> int:
-    """Minutes after midnight of an "HH:MM" string (0..1439, or 1440 for "24:00")."""
+    """Minutes after midnight of an "HH:MM" string.
+
+    Parameters
+    ----------
+    text : str
+        The time, "HH:MM".
+    where : str, default "time"
+        What the error names (the config key or file field).
+    allow_24 : bool, default False
+        Whether "24:00" is allowed (as the end of an interval).
+
+    Returns
+    -------
+    int
+        0..1439, or 1440 for "24:00".
+
+    Raises
+    ------
+    InputError
+        When ``text`` is not HH:MM or not a time of day.
+    """
     try:
         hh, mm = str(text).split(":")
         h, m = int(hh), int(mm)
@@ -52,20 +72,54 @@ def hhmm_to_minutes(text: str, where: str = "time", allow_24: bool = False) -> i
 
 
 def minutes_to_hhmm(minutes: int) -> str:
-    """"HH:MM" of minutes after midnight (taken modulo one day)."""
+    """"HH:MM" of minutes after midnight.
+
+    Parameters
+    ----------
+    minutes : int
+        Minutes after midnight, taken modulo one day.
+
+    Returns
+    -------
+    str
+        The time, "HH:MM".
+    """
     minutes = int(minutes) % 1440
     return f"{minutes // 60:02d}:{minutes % 60:02d}"
 
 
 def bin_labels() -> list[str]:
-    """Start times "00:00" .. "23:30" of the 48 half-hour bins of a day."""
+    """Start times of the 48 half-hour bins of a day.
+
+    Returns
+    -------
+    list of str
+        "00:00" .. "23:30".
+    """
     return [minutes_to_hhmm(b * BIN_MINUTES) for b in range(BINS_PER_DAY)]
 
 
 def read_table(path: str | Path, required: list[str], dtype: dict | None = None) -> pd.DataFrame:
     """Read a shipped CSV (lines starting with '#' are provenance comments).
 
-    Raises InputError naming the file and the missing column.
+    Parameters
+    ----------
+    path : str or Path
+        The CSV.
+    required : list of str
+        Columns it must have.
+    dtype : dict, optional
+        Column types, as :func:`pandas.read_csv` takes them.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The table.
+
+    Raises
+    ------
+    InputError
+        Naming the file when it is missing, or the file and the missing column.
     """
     path = Path(path)
     if not path.exists():
@@ -78,7 +132,18 @@ def read_table(path: str | Path, required: list[str], dtype: dict | None = None)
 
 
 def sha256(path: str | Path) -> str:
-    """Hex SHA-256 of a file."""
+    """Hex SHA-256 of a file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    str
+        Its SHA-256, hex digits.
+    """
     h = hashlib.sha256()
     with open(path, "rb") as f:
         for chunk in iter(lambda: f.read(1 << 20), b""):
@@ -89,9 +154,26 @@ def sha256(path: str | Path) -> str:
 def download(url: str, dest: str | Path, timeout_s: float) -> str:
     """Download ``url`` to ``dest`` (atomically) and return its SHA-256.
 
-    ``timeout_s`` bounds the connection and each read, so an offline machine fails in
-    seconds. Raises OSError (urllib's URLError is one) on any failure; a partial file is
-    removed. The checksum is also written beside the file as ``<dest>.sha256``.
+    The checksum is also written beside the file as ``<dest>.sha256``.
+
+    Parameters
+    ----------
+    url : str
+        What to download.
+    dest : str or Path
+        Where to write it; parent folders are created.
+    timeout_s : float
+        Bounds the connection and each read, so an offline machine fails in seconds.
+
+    Returns
+    -------
+    str
+        The file's SHA-256, hex digits.
+
+    Raises
+    ------
+    OSError
+        On any failure (urllib's URLError is one); a partial file is removed.
     """
     dest = Path(dest)
     dest.parent.mkdir(parents=True, exist_ok=True)

@@ -26,7 +26,24 @@ __all__ = ["apportion", "daily_route_demand", "demand_by_step"]
 
 
 def apportion(expected: np.ndarray) -> np.ndarray:
-    """Integers summing to floor(sum + 0.5), each within 1 of ``expected`` (largest remainder)."""
+    """Integers summing to floor(sum + 0.5), each within 1 of ``expected`` (largest remainder).
+
+    Parameters
+    ----------
+    expected : numpy.ndarray
+        Expected demand per bin, finite and >= 0.
+
+    Returns
+    -------
+    numpy.ndarray
+        Integer demand per bin (int64), ``floor(expected)`` plus one for the largest
+        fractional parts, ties to the earlier bin.
+
+    Raises
+    ------
+    InputError
+        When ``expected`` has a negative or non-finite value.
+    """
     x = np.asarray(expected, dtype=float)
     if (x < 0).any() or not np.isfinite(x).all():
         raise InputError("demand per bin must be finite and >= 0")
@@ -44,7 +61,31 @@ def apportion(expected: np.ndarray) -> np.ndarray:
 def daily_route_demand(vertiports: pd.DataFrame, flows: pd.DataFrame,
                        shares: pd.DataFrame) -> pd.DataFrame:
     """One row per directed vertiport pair: trips by direction, shares, expected and integer daily
-    demand."""
+    demand.
+
+    Parameters
+    ----------
+    vertiports : pandas.DataFrame
+        The vertiports: id, icao, county_fips.
+    flows : pandas.DataFrame
+        Commuters per weekday: residence_fips, workplace_fips, commuters; a missing county
+        pair has none.
+    shares : pandas.DataFrame
+        The eVTOL share of each county pair (:mod:`.modechoice`): residence_fips,
+        workplace_fips, share_evtol.
+
+    Returns
+    -------
+    pandas.DataFrame
+        origin, destination (ids), their ICAO codes and county FIPS, commuters and shares
+        home->work and work->home, expected trips each way, expected_daily and
+        daily_passengers = floor(expected_daily + 0.5).
+
+    Raises
+    ------
+    InputError
+        When ``shares`` lacks a county pair of two vertiports.
+    """
     f = {(r.residence_fips, r.workplace_fips): int(r.commuters) for r in flows.itertuples()}
     s = {(r.residence_fips, r.workplace_fips): float(r.share_evtol) for r in shares.itertuples()}
     rows = []
@@ -80,7 +121,22 @@ def daily_route_demand(vertiports: pd.DataFrame, flows: pd.DataFrame,
 
 
 def demand_by_step(daily: pd.DataFrame, curves: pd.DataFrame) -> pd.DataFrame:
-    """Long table: bin, start, origin, destination, expected, passengers (integers per bin)."""
+    """Long table: bin, start, origin, destination, expected, passengers (integers per bin).
+
+    Parameters
+    ----------
+    daily : pandas.DataFrame
+        The daily demand (:func:`daily_route_demand`).
+    curves : pandas.DataFrame
+        The 48 bins' departure curves: home_to_work, work_to_home (fractions of the day's
+        trips).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per (route, bin): the expected passengers and their integers
+        (:func:`apportion`), which sum to the route's daily_passengers.
+    """
     h, w = curves["home_to_work"].to_numpy(float), curves["work_to_home"].to_numpy(float)
     labels = bin_labels()
     parts = []

@@ -64,7 +64,28 @@ def _table(h2w: np.ndarray, w2h: np.ndarray) -> pd.DataFrame:
 
 
 def validate_curves(df: pd.DataFrame, where: str, tol: float = 1e-6) -> pd.DataFrame:
-    """Check 48 bins, shares >= 0, each curve summing to 1 (within ``tol``)."""
+    """Check 48 bins, shares >= 0, each curve summing to 1 (within ``tol``).
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The curves: one row per bin, home_to_work and work_to_home.
+    where : str
+        What the errors name (the file).
+    tol : float, default 1e-6
+        How far from 1 a curve's sum may be.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``df``, unchanged.
+
+    Raises
+    ------
+    InputError
+        When a bin or column is missing, a share is negative or non-finite, or a curve
+        does not sum to 1.
+    """
     if len(df) != BINS_PER_DAY:
         raise InputError(f"{where}: has {len(df)} bins, expected {BINS_PER_DAY} half-hour bins")
     for col in ("home_to_work", "work_to_home"):
@@ -80,7 +101,29 @@ def validate_curves(df: pd.DataFrame, where: str, tol: float = 1e-6) -> pd.DataF
 
 def curves_from_nhts(path: str | Path, states: list[str],
                      cbsas: list[str] | None = None) -> pd.DataFrame:
-    """Weighted weekday commute departure curves from an NHTS 2017 trip file (csv or zip)."""
+    """Weighted weekday commute departure curves from an NHTS 2017 trip file (csv or zip).
+
+    Parameters
+    ----------
+    path : str or Path
+        ``trippub.csv``, or a zip archive holding it.
+    states : list of str
+        Households' states kept (``HHSTATE``).
+    cbsas : list of str, optional
+        Households' CBSAs kept (``HH_CBSA``); None or empty keeps all (and the column may
+        be absent).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The curves, one row per bin (:func:`validate_curves`).
+
+    Raises
+    ------
+    InputError
+        When the file or a column is missing, a start time is not HHMM, or a direction
+        has no weighted weekday trip.
+    """
     path = Path(path)
     if not path.exists():
         raise InputError(f"{path}: NHTS trip file not found")
@@ -126,7 +169,26 @@ def curves_from_nhts(path: str | Path, states: list[str],
 
 
 def curves_from_census2000(path: str | Path, return_shift_hours: float) -> pd.DataFrame:
-    """Home->work from the Census 2000 table; work->home = home->work shifted (see module)."""
+    """Home->work from the Census 2000 table; work->home = home->work shifted (see module).
+
+    Parameters
+    ----------
+    path : str or Path
+        The shipped table (start, end, percent; a ``home`` start is "worked at home").
+    return_shift_hours : float
+        Shift of the work->home curve, a multiple of 0.5 h.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The curves, one row per bin (:func:`validate_curves`).
+
+    Raises
+    ------
+    InputError
+        When a published interval is not a run of half-hour bins, a percent is negative,
+        the intervals do not tile the day, or the shift is not a multiple of 0.5 h.
+    """
     df = read_table(path, ["start", "end", "percent"])
     h2w = np.zeros(BINS_PER_DAY)
     covered = np.zeros(BINS_PER_DAY, dtype=int)
@@ -171,7 +233,41 @@ def build_departures(
     download_dest: str | Path | None = None,
     timeout_s: float = 5.0,
 ) -> tuple[pd.DataFrame, str]:
-    """Curves from the configured source; returns (table, sentence naming the source used)."""
+    """Curves from the configured source (see the module docstring).
+
+    Parameters
+    ----------
+    source : str
+        ``nhts2017``, ``census2000`` or ``auto`` (``demand.departures.source``).
+    census_path : str or Path
+        The embedded Census 2000 table.
+    return_shift_hours : float
+        Shift of the Census work->home curve, hours.
+    states : list of str
+        NHTS households' states kept.
+    cbsas : list of str or None
+        NHTS households' CBSAs kept; None keeps all.
+    nhts_path : str or Path, optional
+        The NHTS trip file, if downloaded; ``nhts2017`` needs it.
+    nhts_url : str, optional
+        Where ``auto`` downloads the trip file from when ``nhts_path`` is absent.
+    download_dest : str or Path, optional
+        Where ``auto`` writes the download.
+    timeout_s : float, default 5.0
+        Timeout of the download's connection and each read, seconds.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The curves, one row per bin.
+    str
+        A sentence naming the source used (and, for an ``auto`` fallback, why).
+
+    Raises
+    ------
+    InputError
+        When the source is unknown, ``nhts2017`` has no trip file, or a table is unusable.
+    """
     if source == "nhts2017":
         if nhts_path is None:
             raise InputError("demand.departures.source: nhts2017 needs the downloaded "

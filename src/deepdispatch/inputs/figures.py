@@ -26,12 +26,26 @@ PALETTE = [c for k, c in OKABE_ITO.items() if k != "black"] + [OKABE_ITO["black"
 
 
 def save(fig, paths: list[str | Path]) -> None:
-    """Save ``fig`` as ``paths = [png, pdf]`` (PNG at 300 dpi) with the project's saver."""
+    """Save ``fig`` as PNG (300 dpi) and PDF with the project's saver.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure; closed afterwards.
+    paths : list of str or Path
+        ``[png, pdf]``.
+    """
     save_figure(fig, *paths)
 
 
 def county_shapefile() -> Path:
-    """The Census cartographic boundary file (cb_2016_us_county_500k) shipped by plotly-geo."""
+    """The Census cartographic boundary file (cb_2016_us_county_500k) shipped by plotly-geo.
+
+    Returns
+    -------
+    Path
+        The ``.shp`` file inside the installed plotly-geo package.
+    """
     import _plotly_geo
 
     return Path(_plotly_geo.__file__).parent / "package_data" / "cb_2016_us_county_500k.shp"
@@ -41,8 +55,18 @@ NAD83 = "EPSG:4269"  # the Census cartographic boundary files' datum (plotly-geo
 
 
 def state_county_polygons(states: list[str]):
-    """GeoDataFrame (GEOID = 5-digit FIPS, CRS NAD83) of every county of the given states
-    (2-digit FIPS), read offline with geopandas."""
+    """Every county of the given states, read offline with geopandas.
+
+    Parameters
+    ----------
+    states : list of str
+        States, 2-digit FIPS.
+
+    Returns
+    -------
+    geopandas.GeoDataFrame
+        The counties, GEOID = 5-digit FIPS, CRS NAD83.
+    """
     import geopandas as gpd
 
     gdf = gpd.read_file(county_shapefile(),
@@ -51,7 +75,18 @@ def state_county_polygons(states: list[str]):
 
 
 def county_polygons(fips: list[str]):
-    """GeoDataFrame of the given counties (GEOID = 5-digit FIPS, CRS NAD83)."""
+    """The given counties' polygons.
+
+    Parameters
+    ----------
+    fips : list of str
+        Counties, 5-digit FIPS.
+
+    Returns
+    -------
+    geopandas.GeoDataFrame
+        The counties (GEOID = 5-digit FIPS, CRS NAD83).
+    """
     gdf = state_county_polygons(sorted({f[:2] for f in fips}))
     return gdf[gdf["GEOID"].isin(fips)].reset_index(drop=True)
 
@@ -59,7 +94,21 @@ def county_polygons(fips: list[str]):
 @figure_style()
 def plot_network_map(vertiports: pd.DataFrame, routes: pd.DataFrame, daily: pd.DataFrame,
                      min_daily_demand: float, paths: list[str | Path]) -> None:  # fmt: skip
-    """County outlines, vertiports labelled with id and ICAO, feasible routes (width ~ demand)."""
+    """County outlines, vertiports labelled with id and ICAO, feasible routes (width ~ demand).
+
+    Parameters
+    ----------
+    vertiports : pandas.DataFrame
+        The vertiports: id, icao, lat, lon, county_fips.
+    routes : pandas.DataFrame
+        The route table (:func:`deepdispatch.inputs.network.route_table`).
+    daily : pandas.DataFrame
+        Daily demand per route (:func:`deepdispatch.inputs.demand.daily_route_demand`).
+    min_daily_demand : float
+        Routes within range with at least this daily demand are drawn (the feasible ones).
+    paths : list of str or Path
+        ``[png, pdf]``.
+    """
     gdf = county_polygons(sorted(vertiports["county_fips"].unique()))
     fig, ax = plt.subplots(figsize=(7, 6))
     gdf.plot(ax=ax, facecolor="#f2f2f2", edgecolor="0.4", linewidth=0.8)
@@ -100,7 +149,23 @@ def plot_network_map(vertiports: pd.DataFrame, routes: pd.DataFrame, daily: pd.D
 def plot_demand_by_route(demand: pd.DataFrame, vertiports: pd.DataFrame, routes: pd.DataFrame,
                          blocks: dict[str, str], steps: int,
                          paths: list[str | Path]) -> None:  # fmt: skip
-    """Stacked bars of passengers per route per half-hour through the day; blocks shaded."""
+    """Stacked bars of passengers per route per half-hour through the day; blocks shaded.
+
+    Parameters
+    ----------
+    demand : pandas.DataFrame
+        Passengers per route and bin (:func:`deepdispatch.inputs.demand.demand_by_step`).
+    vertiports : pandas.DataFrame
+        The vertiports (not drawn).
+    routes : pandas.DataFrame
+        The route table; routes within range with any passengers are drawn.
+    blocks : dict[str, str]
+        Demand block name -> start time "HH:MM".
+    steps : int
+        Half-hour steps of a block (the shaded width).
+    paths : list of str or Path
+        ``[png, pdf]``.
+    """
     inr = routes[routes["within_range"]][["origin", "destination"]]
     d = demand.merge(inr, on=["origin", "destination"])
     tot = d.groupby(["origin", "destination"])["passengers"].sum()
@@ -139,7 +204,22 @@ def plot_demand_by_route(demand: pd.DataFrame, vertiports: pd.DataFrame, routes:
 @figure_style()
 def plot_electricity_price(prices: pd.DataFrame, suppliers: list[str], blocks: dict[str, str],
                            steps: int, paths: list[str | Path]) -> None:  # fmt: skip
-    """Mean price per half-hour step, with each supplier that has a price as a thin line."""
+    """Mean price per half-hour step, with each supplier that has a price as a thin line.
+
+    Parameters
+    ----------
+    prices : pandas.DataFrame
+        One row per bin: price_per_kwh (the mean) and a column per supplier
+        (:func:`deepdispatch.inputs.prices.price_table`).
+    suppliers : list of str
+        The supplier columns; one without any price is left out.
+    blocks : dict[str, str]
+        Demand block name -> start time "HH:MM".
+    steps : int
+        Half-hour steps of a block (the shaded width).
+    paths : list of str or Path
+        ``[png, pdf]``.
+    """
     fig, ax = plt.subplots(figsize=(10, 4))
     x = np.arange(len(prices) + 1)
     for i, s in enumerate(suppliers):

@@ -42,8 +42,26 @@ FLOW_COLUMNS = ["residence_fips", "workplace_fips", "commuters", "moe90", "sourc
 def read_lodes(path: str | Path, counties: list[str], chunksize: int = 500_000) -> pd.DataFrame:
     """Aggregate a LODES OD file (csv or csv.gz) to county pairs among ``counties``.
 
-    Raises InputError naming the file and field for a missing column, a geocode that is
-    not 15 digits (e.g. a dropped leading zero), or a negative / non-integer ``S000``.
+    Parameters
+    ----------
+    path : str or Path
+        The LODES OD file.
+    counties : list of str
+        The study counties, 5-digit FIPS.
+    chunksize : int, default 500_000
+        Rows read at a time.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The flows table (:data:`FLOW_COLUMNS`), every ordered pair of ``counties``
+        (missing pairs 0 commuters), source ``lodes2019``.
+
+    Raises
+    ------
+    InputError
+        Naming the file and field for a missing file or column, a geocode that is not 15
+        digits (e.g. a dropped leading zero), or a negative / non-integer ``S000``.
     """
     path = Path(path)
     if not path.exists():
@@ -99,7 +117,21 @@ def read_lodes(path: str | Path, counties: list[str], chunksize: int = 500_000) 
 
 
 def read_acs(path: str | Path, counties: list[str]) -> pd.DataFrame:
-    """The embedded ACS 2009-2013 county flows, restricted to ``counties``."""
+    """The embedded ACS 2009-2013 county flows, restricted to ``counties``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The shipped table (residence_fips, workplace_fips, workers, moe90).
+    counties : list of str
+        The study counties, 5-digit FIPS.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The flows table (:data:`FLOW_COLUMNS`), every ordered pair of ``counties``
+        (missing pairs 0 commuters), source ``acs2009_2013``.
+    """
     df = read_table(
         path,
         ["residence_fips", "workplace_fips", "workers", "moe90"],
@@ -113,7 +145,18 @@ def read_acs(path: str | Path, counties: list[str]) -> pd.DataFrame:
 
 
 def acs_counties(path: str | Path) -> list[str]:
-    """The counties the embedded ACS table has flows of (as residence or workplace)."""
+    """The counties the embedded ACS table has flows of (as residence or workplace).
+
+    Parameters
+    ----------
+    path : str or Path
+        The shipped table.
+
+    Returns
+    -------
+    list of str
+        Their 5-digit FIPS, sorted.
+    """
     df = read_table(path, ["residence_fips", "workplace_fips"],
                     dtype={"residence_fips": str, "workplace_fips": str})
     return sorted(set(df["residence_fips"]) | set(df["workplace_fips"]))
@@ -132,7 +175,32 @@ def _complete(df: pd.DataFrame, counties: list[str], fill: dict | None = None) -
 
 def validate_flows(df: pd.DataFrame, where: str, counties: list[str],
                    column: str = "commuters") -> pd.DataFrame:
-    """Check a flows table: 5-digit FIPS strings, integer counts >= 0, no duplicate pairs."""
+    """Check a flows table: 5-digit FIPS strings, integer counts >= 0, no duplicate pairs.
+
+    A county of ``counties`` without any flow is logged as a WARNING.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The table: residence_fips, workplace_fips, commuters.
+    where : str
+        What the errors name (the file).
+    counties : list of str
+        The study counties, 5-digit FIPS.
+    column : str, default "commuters"
+        The counts' column name in the file, for the errors.
+
+    Returns
+    -------
+    pandas.DataFrame
+        A copy of ``df``, commuters as int64.
+
+    Raises
+    ------
+    InputError
+        When a FIPS code is not 5 digits, a count is not an integer >= 0, or a county pair
+        is duplicated.
+    """
     for col in ("residence_fips", "workplace_fips"):
         bad = ~df[col].astype(str).str.fullmatch(r"\d{5}")
         if bad.any():
@@ -167,13 +235,42 @@ def build_flows(
     download_dest: str | Path | None = None,
     timeout_s: float = 5.0,
 ) -> tuple[pd.DataFrame, str]:
-    """Flows from the configured ``source``; returns (table, sentence naming the source used).
+    """Flows from the configured ``source``.
 
     - ``lodes2019``: read ``lodes_path`` (downloaded by the retrieve rule); errors propagate.
     - ``acs2009_2013``: the embedded table.
     - ``auto``: use ``lodes_path`` if it exists, else try one download of ``lodes_url`` to
       ``download_dest`` with ``timeout_s``; on any network failure fall back to the
       embedded table. Bad *content* of a LODES file is never silently replaced.
+
+    Parameters
+    ----------
+    source : str
+        ``lodes2019``, ``acs2009_2013`` or ``auto`` (``demand.flows.source``).
+    counties : list of str
+        The study counties, 5-digit FIPS.
+    acs_path : str or Path
+        The embedded ACS table.
+    lodes_path : str or Path, optional
+        The LODES file, if downloaded; ``lodes2019`` needs it.
+    lodes_url : str, optional
+        Where ``auto`` downloads the LODES file from.
+    download_dest : str or Path, optional
+        Where ``auto`` writes the download.
+    timeout_s : float, default 5.0
+        Timeout of the download's connection and each read, seconds.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The flows table (:data:`FLOW_COLUMNS`).
+    str
+        A sentence naming the source used (and, for an ``auto`` fallback, why).
+
+    Raises
+    ------
+    InputError
+        When the source is unknown, ``lodes2019`` has no file, or a table is unusable.
     """
     from .common import download
 

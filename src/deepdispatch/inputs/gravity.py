@@ -58,14 +58,31 @@ class GravityFit:
 
     @property
     def n(self) -> int:
+        """Pairs the model was fitted on."""
         return len(self.fitted)
 
     @property
     def pseudo_r2(self) -> float:
+        """1 - deviance / null deviance; NaN when the null deviance is not positive."""
         return 1.0 - self.deviance / self.null_deviance if self.null_deviance > 0 else float("nan")
 
     def expected(self, pop_residence, pop_workplace, miles) -> np.ndarray:
-        """E[F] for arrays of residence and workplace populations and distances (miles)."""
+        """E[F] for arrays of residence and workplace populations and distances (miles).
+
+        Parameters
+        ----------
+        pop_residence : array_like
+            Populations of the residence counties.
+        pop_workplace : array_like
+            Populations of the workplace counties.
+        miles : array_like
+            Distances between their centroids, statute miles.
+
+        Returns
+        -------
+        numpy.ndarray
+            The expected flows, shaped as the inputs broadcast.
+        """
         c = self.coef
         return np.exp(c["const"]
                       + c["log_pop_residence"] * np.log(np.asarray(pop_residence, dtype=float))
@@ -73,7 +90,14 @@ class GravityFit:
                       + c["log_miles"] * np.log(np.asarray(miles, dtype=float)))
 
     def summary(self) -> dict:
-        """JSON-ready record (for results/inputs/metadata.json and the report)."""
+        """JSON-ready record (for results/inputs/metadata.json and the report).
+
+        Returns
+        -------
+        dict
+            model (the equation), coef, se, pairs, deviance, null_deviance, pseudo_r2
+            (rounded).
+        """
         return {"model": "log E[F_ij] = const + b log P_i + b' log P_j + b'' log d_ij (PPML, HC1)",
                 "coef": {k: round(v, 6) for k, v in self.coef.items()},
                 "se": {k: round(v, 6) for k, v in self.se.items()},
@@ -83,8 +107,23 @@ class GravityFit:
 
 
 def read_population(path) -> pd.DataFrame:
-    """fips, county, population of the embedded county population file
-    (``resources/county_population_2020.csv``); InputError naming the file and column."""
+    """fips, county, population of the embedded county population file.
+
+    Parameters
+    ----------
+    path : str or Path
+        ``resources/county_population_2020.csv``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        fips, county, population.
+
+    Raises
+    ------
+    InputError
+        Naming the file and column (:func:`check_population`).
+    """
     from .common import read_table
 
     df = read_table(path, ["fips", "county", "population_2020"], dtype={"fips": str})
@@ -94,8 +133,28 @@ def read_population(path) -> pd.DataFrame:
 
 
 def check_population(population: pd.DataFrame, counties: list[str], where: str) -> pd.Series:
-    """fips -> population for ``counties``; InputError naming ``where``, the column and the
-    county when one is missing or its population is not a positive number."""
+    """fips -> population for ``counties``.
+
+    Parameters
+    ----------
+    population : pandas.DataFrame
+        fips, population.
+    counties : list of str
+        The counties needed, 5-digit FIPS.
+    where : str
+        What the errors name (the file or the model).
+
+    Returns
+    -------
+    pandas.Series
+        Population (float) by fips, in the order of ``counties``.
+
+    Raises
+    ------
+    InputError
+        Naming ``where``, the column and the county when a column is missing, a county
+        appears twice, one is missing or its population is not a positive number.
+    """
     for col in ("fips", "population"):
         if col not in population.columns:
             raise InputError(f"{where}: column '{col}' missing (expected fips, population)")
@@ -116,8 +175,23 @@ def check_population(population: pd.DataFrame, counties: list[str], where: str) 
 
 
 def county_centroids(fips: list[str]) -> pd.DataFrame:
-    """fips, lat, lon (WGS84 degrees) of each county's polygon centroid (EPSG:3310);
-    InputError naming a FIPS code the boundary file does not have."""
+    """fips, lat, lon (WGS84 degrees) of each county's polygon centroid (EPSG:3310).
+
+    Parameters
+    ----------
+    fips : list of str
+        The counties, 5-digit FIPS.
+
+    Returns
+    -------
+    pandas.DataFrame
+        fips, lat, lon, in the order of ``fips``.
+
+    Raises
+    ------
+    InputError
+        Naming a FIPS code the boundary file does not have.
+    """
     from .figures import county_polygons
 
     gdf = county_polygons(list(fips))
@@ -132,7 +206,18 @@ def county_centroids(fips: list[str]) -> pd.DataFrame:
 
 def pair_distances(centroids: pd.DataFrame) -> pd.DataFrame:
     """residence_fips, workplace_fips, miles: geodesic distance between the centroids of
-    every ordered pair of distinct counties."""
+    every ordered pair of distinct counties.
+
+    Parameters
+    ----------
+    centroids : pandas.DataFrame
+        fips, lat, lon (:func:`county_centroids`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per ordered pair: residence_fips, workplace_fips, miles.
+    """
     rows = [(a.fips, b.fips, geodesic_miles(a.lat, a.lon, b.lat, b.lon))
             for a in centroids.itertuples() for b in centroids.itertuples() if a.fips != b.fips]
     return pd.DataFrame(rows, columns=["residence_fips", "workplace_fips", "miles"])
@@ -160,10 +245,30 @@ def _with_miles(pairs: pd.DataFrame, distances: pd.DataFrame, where: str) -> pd.
 
 def fit_gravity(flows: pd.DataFrame, population: pd.DataFrame, distances: pd.DataFrame,
                 where: str = "gravity model") -> GravityFit:
-    """Fit the model (module docstring) to the inter-county pairs of ``flows`` (columns
-    residence_fips, workplace_fips, commuters), with ``population`` (fips, population) and
-    ``distances`` (:func:`pair_distances`). InputError when fewer pairs than
-    coefficients have flows, or an input lacks a county."""
+    """Fit the model (module docstring) to the inter-county pairs of ``flows``.
+
+    Parameters
+    ----------
+    flows : pandas.DataFrame
+        Columns residence_fips, workplace_fips, commuters.
+    population : pandas.DataFrame
+        fips, population.
+    distances : pandas.DataFrame
+        :func:`pair_distances`.
+    where : str, default "gravity model"
+        What the errors name.
+
+    Returns
+    -------
+    GravityFit
+        The fit.
+
+    Raises
+    ------
+    InputError
+        When fewer pairs than coefficients have flows, an input lacks a county, or the fit
+        does not converge.
+    """
     import statsmodels.api as sm
 
     inter = flows[flows["residence_fips"] != flows["workplace_fips"]][
@@ -189,9 +294,31 @@ def fit_gravity(flows: pd.DataFrame, population: pd.DataFrame, distances: pd.Dat
 def extend_flows(flows: pd.DataFrame, counties: list[str], population: pd.DataFrame,
                  distances: pd.DataFrame,
                  fit: GravityFit, where: str = "gravity model") -> pd.DataFrame:
-    """Flows among ``counties`` (:data:`~.flows.FLOW_COLUMNS`): every pair ``flows`` has
-    (published) as it is; every other ordered pair of distinct counties the fitted
-    expectation rounded half up, moe90 missing, source ``gravity``."""
+    """Flows among ``counties``, the published ones kept and the others modelled.
+
+    Parameters
+    ----------
+    flows : pandas.DataFrame
+        The published flows (:data:`~.flows.FLOW_COLUMNS`).
+    counties : list of str
+        The network's counties, 5-digit FIPS; the output's order.
+    population : pandas.DataFrame
+        fips, population.
+    distances : pandas.DataFrame
+        :func:`pair_distances`.
+    fit : GravityFit
+        The fitted model.
+    where : str, default "gravity model"
+        What the errors name.
+
+    Returns
+    -------
+    pandas.DataFrame
+        :data:`~.flows.FLOW_COLUMNS`: every pair ``flows`` has (published) as it is; every
+        other ordered pair of distinct counties the fitted expectation rounded half up,
+        moe90 missing, source ``gravity``; ordered by residence then workplace as in
+        ``counties``.
+    """
     have = flows[flows["residence_fips"].isin(counties) & flows["workplace_fips"].isin(counties)]
     known = set(zip(have["residence_fips"], have["workplace_fips"], strict=True))
     todo = pd.DataFrame([(a, b) for a in counties for b in counties
@@ -216,11 +343,35 @@ def complete_flows(flows: pd.DataFrame, counties: list[str], covered: list[str],
                    where: str = "gravity model", centroids: pd.DataFrame | None = None,
                    ) -> tuple[pd.DataFrame, GravityFit | None]:
     """The flows among ``counties`` with the pairs of counties the source does not cover
-    modelled: ``flows`` is the source's table among ``counties`` (its pairs touching a
-    county outside ``covered`` are the source's zeros, not data, and are dropped); the
-    model is fitted on the pairs among ``covered`` and predicts every ordered pair of
+    modelled.
+
+    The model is fitted on the pairs among ``covered`` and predicts every ordered pair of
     distinct counties that touches another county (their intra-county flows are not
-    modelled: no route uses them). (flows, None) when every county is covered."""
+    modelled: no route uses them).
+
+    Parameters
+    ----------
+    flows : pandas.DataFrame
+        The source's table among ``counties`` (its pairs touching a county outside
+        ``covered`` are the source's zeros, not data, and are dropped).
+    counties : list of str
+        The network's counties, 5-digit FIPS.
+    covered : list of str
+        The counties the source covers.
+    population : pandas.DataFrame
+        fips, population.
+    where : str, default "gravity model"
+        What the errors name.
+    centroids : pandas.DataFrame, optional
+        fips, lat, lon of ``counties``; None computes them (:func:`county_centroids`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The flows (:func:`extend_flows`); ``flows`` itself when every county is covered.
+    GravityFit or None
+        The fit; None when every county is covered.
+    """
     missing = [c for c in counties if c not in set(covered)]
     if not missing:
         return flows, None

@@ -24,7 +24,30 @@ __all__ = ["feasible_routes", "build_instance"]
 
 def feasible_routes(routes: pd.DataFrame, daily: pd.DataFrame, M: int,
                     min_daily_demand: float) -> pd.DataFrame:
-    """R_f of the M-subnetwork: origin, destination, miles, daily_passengers."""
+    """R_f of the M-subnetwork: origin, destination, miles, daily_passengers.
+
+    Parameters
+    ----------
+    routes : pandas.DataFrame
+        The route table (:func:`deepdispatch.inputs.network.route_table`).
+    daily : pandas.DataFrame
+        Daily demand per route (:func:`deepdispatch.inputs.demand.daily_route_demand`).
+    M : int
+        Vertiports of the subnetwork, ids 1..M.
+    min_daily_demand : float
+        Least integer daily demand of a route of R_f.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The routes among 1..M within range with daily demand >= ``min_daily_demand``, the
+        route table's columns and daily_passengers, sorted by (origin, destination).
+
+    Raises
+    ------
+    InputError
+        When the daily demand table lacks a route of the route table.
+    """
     r = routes.merge(daily[["origin", "destination", "daily_passengers"]],
                      on=["origin", "destination"], how="left")
     if r["daily_passengers"].isna().any():
@@ -55,7 +78,53 @@ def build_instance(
 ) -> dict:
     """The instance dict; validated with :meth:`deepdispatch.instance.Instance.from_dict`.
 
-    pads: of every vertiport (an int) or of each, ids 1..M in order (M ints)."""
+    Parameters
+    ----------
+    case : str
+        The case id.
+    M : int
+        Vertiports, ids 1..M (the first M of the network).
+    N : int
+        Aircraft.
+    block : str
+        The demand block's name.
+    block_start : str
+        Start time of the block, "HH:MM".
+    steps : int
+        Steps of the episode, from ``block_start`` on every 30 min, wrapping past midnight.
+    step_minutes : int
+        Minutes per step; must be the inputs' 30-min bins.
+    pads : int or Sequence[int]
+        Pads of every vertiport (an int) or of each, ids 1..M in order (M ints).
+    vertiports : pandas.DataFrame
+        The vertiport table (:func:`deepdispatch.inputs.network.vertiport_table`).
+    routes : pandas.DataFrame
+        The route table (:func:`deepdispatch.inputs.network.route_table`).
+    daily : pandas.DataFrame
+        Daily demand per route (:func:`deepdispatch.inputs.demand.daily_route_demand`).
+    demand : pandas.DataFrame
+        Passengers per route and bin (:func:`deepdispatch.inputs.demand.demand_by_step`).
+    prices : pandas.DataFrame
+        The price per bin (:func:`deepdispatch.inputs.prices.price_table`).
+    aircraft : dict
+        capacity, seats, battery_kwh, range_miles, cruise_mph.
+    economics : dict
+        fare_per_passenger_mile, cost_per_seat_mile.
+    min_daily_demand : float
+        Least integer daily demand of a route of R_f (:func:`feasible_routes`).
+
+    Returns
+    -------
+    dict
+        The instance dict (SPEC section 8).
+
+    Raises
+    ------
+    InputError
+        When ``pads`` does not name M vertiports or ``step_minutes`` is not 30.
+    deepdispatch.instance.InstanceError
+        When the dict breaks SPEC section 8.
+    """
     per_id = _pads_per_id(case, M, pads)
     if step_minutes != BIN_MINUTES:
         raise InputError(f"episode.step_minutes: {step_minutes}, the inputs are built on "

@@ -20,7 +20,21 @@ __all__ = ["write_provenance", "inputs_metadata"]
 
 def write_provenance(path: str | Path, *, name: str, requested: str, used: list[str],
                      message: str) -> None:
-    """Record that input ``name`` was asked for ``requested`` and built from ``used``."""
+    """Record that input ``name`` was asked for ``requested`` and built from ``used``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The provenance JSON to write.
+    name : str
+        The input.
+    requested : str
+        The configured source (``auto`` or a named one).
+    used : list of str
+        The sources it was built from.
+    message : str
+        The sentence naming the source used (and, for a fallback, why).
+    """
     Path(path).write_text(
         json.dumps({"input": name, "requested": requested, "used": used, "message": message},
                    indent=1) + "\n"
@@ -39,12 +53,32 @@ def inputs_metadata(
     """The metadata dict: data sources used, tariff values present and missing, deviations,
     and the network's extrapolations.
 
-    suppliers: the ``prices.suppliers`` config section (periods with ``price_per_kwh``);
-    gravity_json: the flows rule's gravity-model record (null when every county pair has
-    published flows); incomes_json: the mode-choice rule's rescaled-income record (null
-    when every county has a SAIPE income); network: its name (``study``, ``scale``).
-    Each non-null record becomes one entry of ``extrapolations``: what was modelled rather
-    than observed, and from what.
+    Parameters
+    ----------
+    provenance_files : list of str or Path
+        The build scripts' provenance JSONs (:func:`write_provenance`).
+    coefficients_csv : str or Path
+        The mode-choice coefficients table (its ``source`` column).
+    price_by_step_csv : str or Path
+        The price table per bin (its ``n_suppliers`` column).
+    suppliers : dict[str, dict[str, Any]]
+        The ``prices.suppliers`` config section (periods with ``price_per_kwh``).
+    gravity_json : str or Path, optional
+        The flows rule's gravity-model record (null when every county pair has published
+        flows).
+    incomes_json : str or Path, optional
+        The mode-choice rule's rescaled-income record (null when every county has a SAIPE
+        income).
+    network : str, default "study"
+        The network's name (``study``, ``scale``).
+
+    Returns
+    -------
+    dict[str, Any]
+        network, extrapolations, data_sources, tariffs, missing,
+        suppliers_with_price_per_step (min, max) and deviations. Each non-null record
+        becomes one entry of ``extrapolations``: what was modelled rather than observed,
+        and from what.
     """
     sources = _data_sources(provenance_files, coefficients_csv)
     prices = pd.read_csv(price_by_step_csv)

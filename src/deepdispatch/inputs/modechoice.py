@@ -63,10 +63,15 @@ ESTIMATION_SOURCE = (
 
 
 def estimate_coefficients() -> pd.DataFrame:
-    """Estimate the conditional logit; one row per term: term, coef, se, z, p, source, note.
+    """Estimate the conditional logit.
 
-    Terms: asc_air, asc_train, asc_bus (car is the reference), ivt_per_min, ovt_per_min,
-    cost_per_usd_low / _mid / _high (by household-income tertile of the sample).
+    Returns
+    -------
+    pandas.DataFrame
+        One row per term: term, coef, se, z, p, source, note; ``attrs`` holds the
+        log-likelihood (``loglik``) and the travellers (``n_obs``). Terms: asc_air,
+        asc_train, asc_bus (car is the reference), ivt_per_min, ovt_per_min,
+        cost_per_usd_low / _mid / _high (by household-income tertile of the sample).
     """
     import statsmodels.api as sm
     from statsmodels.discrete.conditional_models import ConditionalLogit
@@ -113,7 +118,24 @@ def estimate_coefficients() -> pd.DataFrame:
 
 
 def config_coefficients(cfg: dict) -> pd.DataFrame:
-    """Coefficient table from config values (``values``: term -> number; ``citation``)."""
+    """Coefficient table from config values.
+
+    Parameters
+    ----------
+    cfg : dict
+        ``demand.modechoice.coefficients``: ``values`` (term -> number) and ``citation``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The table of :func:`estimate_coefficients` for the applied terms (ivt_per_min,
+        ovt_per_min, cost_per_usd of each class), se, z and p NaN, the citation as source.
+
+    Raises
+    ------
+    InputError
+        When a term or the citation is missing.
+    """
     vals = cfg.get("values") or {}
     need = ["ivt_per_min", "ovt_per_min"] + [f"cost_per_usd_{c}" for c in CLASSES]
     missing = [t for t in need if t not in vals]
@@ -133,7 +155,24 @@ def _coef(table: pd.DataFrame) -> dict[str, float]:
 
 
 def values_of_time(table: pd.DataFrame) -> pd.DataFrame:
-    """Values of time by income class, $/h: 60 * b_time / b_cost[c] for in- and out-of-vehicle."""
+    """Values of time by income class, $/h: 60 * b_time / b_cost[c] for in- and out-of-vehicle.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        A coefficient table (term, coef).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per income class: income_class, cost_per_usd, vot_ivt_usd_per_h,
+        vot_ovt_usd_per_h.
+
+    Raises
+    ------
+    InputError
+        When a cost coefficient is not negative.
+    """
     b = _coef(table)
     rows = []
     for c in CLASSES:
@@ -153,12 +192,36 @@ def values_of_time(table: pd.DataFrame) -> pd.DataFrame:
 
 def complete_incomes(context: pd.DataFrame, other: pd.DataFrame, counties: list[str], where: str,
                      ) -> tuple[pd.DataFrame, dict | None]:
-    """``context`` (fips, median_household_income_usd: SAIPE 2018) with a row for every
-    county of ``counties`` it lacks, from ``other`` (the same columns, another vintage:
-    ACS 2014-2018) rescaled to ``context``'s level by the mean ratio context / other over
-    the counties both have: (table, record of the rescaling), record None when nothing
-    was missing. InputError naming ``where`` when a missing county is not in ``other``
-    or the two share no county."""
+    """``context`` with a row for every county of ``counties`` it lacks, from ``other``.
+
+    The added incomes are ``other``'s rescaled to ``context``'s level by the mean ratio
+    context / other over the counties both have.
+
+    Parameters
+    ----------
+    context : pandas.DataFrame
+        fips, median_household_income_usd: SAIPE 2018.
+    other : pandas.DataFrame
+        The same columns, another vintage: ACS 2014-2018.
+    counties : list of str
+        The network's counties.
+    where : str
+        ``other``'s file, named by the errors and the record.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``context`` with the added rows.
+    dict or None
+        The record of the rescaling (counties, source, ratio, matched_on, income); None
+        when nothing was missing.
+
+    Raises
+    ------
+    InputError
+        Naming ``where`` when a missing county is not in ``other`` or the two share no
+        county.
+    """
     have = set(context["fips"].astype(str))
     missing = [c for c in dict.fromkeys(map(str, counties)) if c not in have]
     if not missing:
@@ -190,8 +253,27 @@ def income_classes(context: pd.DataFrame, thresholds: dict, where: str,
                    counties: list[str] | None = None) -> dict[str, str]:
     """County FIPS -> income class from its median household income ($/yr).
 
-    ``thresholds``: ``{low_below: x, high_at_or_above: y}`` in dollars per year;
-    ``counties``: the network's, each of which must have a row (InputError naming it).
+    Parameters
+    ----------
+    context : pandas.DataFrame
+        fips, median_household_income_usd.
+    thresholds : dict
+        ``{low_below: x, high_at_or_above: y}`` in dollars per year.
+    where : str
+        ``context``'s file, named by the errors.
+    counties : list of str, optional
+        The network's, each of which must have a row.
+
+    Returns
+    -------
+    dict[str, str]
+        County FIPS -> ``low``, ``mid`` or ``high``.
+
+    Raises
+    ------
+    InputError
+        When low_below > high_at_or_above, an income is missing or <= 0, or a county of
+        ``counties`` has no row (naming it).
     """
     lo, hi = float(thresholds["low_below"]), float(thresholds["high_at_or_above"])
     if not lo <= hi:
@@ -215,8 +297,22 @@ def trip_attributes(miles: float, att: dict, fare_per_mile: float,
                     cruise_mph: float) -> dict[str, dict[str, float]]:
     """One-way trip attributes per mode for a vertiport-to-vertiport distance ``miles``.
 
-    ``att`` is ``demand.modechoice.attributes``; car and transit travel the road distance
-    ``road_circuity * miles``. Returns mode -> {cost_usd, ivt_min, ovt_min, transfers}.
+    Parameters
+    ----------
+    miles : float
+        The vertiport-to-vertiport distance; the eVTOL flies it.
+    att : dict
+        ``demand.modechoice.attributes``; car and transit travel the road distance
+        ``road_circuity * miles``.
+    fare_per_mile : float
+        The eVTOL fare per passenger mile, dollars.
+    cruise_mph : float
+        The eVTOL's cruise speed.
+
+    Returns
+    -------
+    dict[str, dict[str, float]]
+        Mode -> {cost_usd, ivt_min, ovt_min, transfers}.
     """
     road = att["road_circuity"] * miles
     car, tr, ev = att["car"], att["transit"], att["evtol"]
@@ -254,9 +350,33 @@ def mode_shares(
     fare_per_mile: float,
     cruise_mph: float,
 ) -> pd.DataFrame:
-    """Shares per county pair. ``pairs``: residence_fips, workplace_fips, miles (one row each).
+    """Shares per county pair.
 
-    Returns the pair, its income class, each mode's attributes, utility and share.
+    Parameters
+    ----------
+    pairs : pandas.DataFrame
+        residence_fips, workplace_fips, miles (one row each).
+    coefficients : pandas.DataFrame
+        A coefficient table (term, coef).
+    county_class : dict[str, str]
+        County FIPS -> income class (:func:`income_classes`); the residence county's class
+        applies.
+    att : dict
+        ``demand.modechoice.attributes`` (:func:`trip_attributes`).
+    applied_asc : dict[str, float]
+        Mode -> alternative-specific constant; a mode without one gets 0.
+    transfer_penalty_ovt_minutes : float
+        A transfer's out-of-vehicle minutes, b_xfer = b_ovt * that.
+    fare_per_mile : float
+        The eVTOL fare per passenger mile, dollars.
+    cruise_mph : float
+        The eVTOL's cruise speed.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per pair: the pair, its income class, miles, each mode's attributes,
+        utility and share.
     """
     b = _coef(coefficients)
     b_xfer = b["ovt_per_min"] * transfer_penalty_ovt_minutes

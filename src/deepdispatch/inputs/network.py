@@ -21,8 +21,22 @@ METERS_PER_MILE = 1609.344
 def vertiport_table(vertiports: list[dict], where: str = "network.vertiports") -> pd.DataFrame:
     """One row per vertiport, ids 1..M in config order.
 
-    ``vertiports``: config list of ``{icao, county_fips}``. Columns: id, icao, name, lat,
-    lon (degrees WGS84), county_fips. Raises InputError naming the entry of an unknown ICAO.
+    Parameters
+    ----------
+    vertiports : list of dict
+        Config list of ``{icao, county_fips}``.
+    where : str, default "network.vertiports"
+        The config key the errors name.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns: id, icao, name, lat, lon (degrees WGS84), county_fips.
+
+    Raises
+    ------
+    InputError
+        Naming the entry of an unknown ICAO.
     """
     import airportsdata
 
@@ -47,9 +61,24 @@ def vertiport_table(vertiports: list[dict], where: str = "network.vertiports") -
 
 
 def check_counties(vertiports: pd.DataFrame, where: str = "network.vertiports") -> None:
-    """InputError naming the entry when a vertiport's coordinates do not lie in its
-    configured ``county_fips`` (the Census county polygons shipped by plotly-geo; the
-    county decides the vertiport's flows, incomes and the gravity model's inputs)."""
+    """Check that each vertiport's coordinates lie in its configured ``county_fips``.
+
+    The county polygons are the Census ones shipped by plotly-geo; the county decides the
+    vertiport's flows, incomes and the gravity model's inputs.
+
+    Parameters
+    ----------
+    vertiports : pandas.DataFrame
+        The vertiport table (:func:`vertiport_table`).
+    where : str, default "network.vertiports"
+        The config key the errors name.
+
+    Raises
+    ------
+    InputError
+        Naming the entry when a vertiport's coordinates do not lie in its configured
+        ``county_fips``, or when that is not a county of the Census boundary file.
+    """
     import geopandas as gpd
 
     from .figures import state_county_polygons
@@ -73,7 +102,24 @@ def check_counties(vertiports: pd.DataFrame, where: str = "network.vertiports") 
 
 
 def geodesic_miles(lat1: float, lon1: float, lat2: float, lon2: float) -> float:
-    """WGS84 geodesic distance between two points (degrees), statute miles."""
+    """WGS84 geodesic distance between two points (degrees), statute miles.
+
+    Parameters
+    ----------
+    lat1 : float
+        Latitude of the first point.
+    lon1 : float
+        Longitude of the first point.
+    lat2 : float
+        Latitude of the second point.
+    lon2 : float
+        Longitude of the second point.
+
+    Returns
+    -------
+    float
+        The distance, statute miles (1 mi = 1609.344 m).
+    """
     from pyproj import Geod
 
     _, _, meters = Geod(ellps="WGS84").inv(lon1, lat1, lon2, lat2)
@@ -81,7 +127,21 @@ def geodesic_miles(lat1: float, lon1: float, lat2: float, lon2: float) -> float:
 
 
 def route_table(vertiports: pd.DataFrame, range_miles: float) -> pd.DataFrame:
-    """All directed pairs j != k: origin, destination (ids), miles, within_range."""
+    """All directed pairs j != k: origin, destination (ids), miles, within_range.
+
+    Parameters
+    ----------
+    vertiports : pandas.DataFrame
+        The vertiport table (:func:`vertiport_table`).
+    range_miles : float
+        The aircraft's range; ``within_range`` is miles <= range.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per pair: origin, destination, origin_icao, destination_icao, miles
+        (geodesic, rounded to 6 decimals), within_range.
+    """
     rows = []
     for _, a in vertiports.iterrows():
         for _, b in vertiports.iterrows():

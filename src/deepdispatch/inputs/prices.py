@@ -24,7 +24,28 @@ log = logging.getLogger("deepdispatch.inputs.prices")
 
 
 def supplier_minutes(name: str, spec: dict) -> np.ndarray | None:
-    """Rate in force each minute of the day ($/kWh, NaN where null); None without periods."""
+    """Rate in force each minute of the day.
+
+    Parameters
+    ----------
+    name : str
+        The supplier's key in ``prices.suppliers``, named by the errors.
+    spec : dict
+        Its config entry; ``periods`` each with ``price_per_kwh`` (or null) and ``hours``,
+        a list of (start, end) "HH:MM" pairs.
+
+    Returns
+    -------
+    numpy.ndarray or None
+        $/kWh for each of the 1440 minutes, shape (1440,), NaN where the price is null;
+        None without periods.
+
+    Raises
+    ------
+    InputError
+        Naming the key when a price is negative or non-finite, an interval ends before it
+        starts, or the periods overlap or leave a gap.
+    """
     periods = spec.get("periods") or []
     if not periods:
         return None
@@ -58,7 +79,28 @@ def supplier_minutes(name: str, spec: dict) -> np.ndarray | None:
 
 
 def price_table(suppliers: dict[str, dict]) -> pd.DataFrame:
-    """Per half-hour bin: each supplier's rate, the number with a price, and the mean ($/kWh)."""
+    """Per half-hour bin: each supplier's rate, the number with a price, and the mean ($/kWh).
+
+    A supplier without periods, or without a price in some bins, is left out of the mean
+    there, with a WARNING.
+
+    Parameters
+    ----------
+    suppliers : dict[str, dict]
+        The ``prices.suppliers`` config section.
+
+    Returns
+    -------
+    pandas.DataFrame
+        bin, start, one column per supplier key, n_suppliers and price_per_kwh (the mean
+        over the suppliers with a price in force).
+
+    Raises
+    ------
+    InputError
+        When no supplier has a price in force in some bin, or a supplier's periods are
+        unusable (:func:`supplier_minutes`).
+    """
     out = pd.DataFrame({"bin": np.arange(BINS_PER_DAY), "start": bin_labels()})
     cols = []
     for name, spec in suppliers.items():

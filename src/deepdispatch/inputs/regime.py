@@ -54,18 +54,65 @@ BASE_GROUP = "base"
 
 
 def route_group(origin: int, destination: int, base_size: int) -> str:
-    """Demand group of a route: ``base`` among vertiports 1..base_size, else ``v{highest id}``."""
+    """Demand group of a route: ``base`` among vertiports 1..base_size, else ``v{highest id}``.
+
+    Parameters
+    ----------
+    origin : int
+        The route's origin id.
+    destination : int
+        The route's destination id.
+    base_size : int
+        Vertiports of the smallest network of the grid.
+
+    Returns
+    -------
+    str
+        The group's name.
+    """
     top = max(int(origin), int(destination))
     return BASE_GROUP if top <= base_size else f"v{top}"
 
 
 def demand_groups(n_vertiports: int, base_size: int) -> list[str]:
-    """Every demand group of a network of ``n_vertiports`` (``base`` first)."""
+    """Every demand group of a network of ``n_vertiports`` (``base`` first).
+
+    Parameters
+    ----------
+    n_vertiports : int
+        Vertiports of the network.
+    base_size : int
+        Vertiports of the smallest network of the grid.
+
+    Returns
+    -------
+    list of str
+        ``base``, then ``v{k}`` for k = base_size+1..n_vertiports.
+    """
     return [BASE_GROUP] + [f"v{k}" for k in range(base_size + 1, n_vertiports + 1)]
 
 
 def implied_periods(suppliers: dict[str, dict], supplier: str | None) -> list[str]:
-    """Period names of ``supplier`` whose price is null in config (the ones a fit implies)."""
+    """Period names of ``supplier`` whose price is null in config (the ones a fit implies).
+
+    Parameters
+    ----------
+    suppliers : dict[str, dict]
+        The ``prices.suppliers`` config section.
+    supplier : str, optional
+        The supplier whose prices are fitted; None fits none.
+
+    Returns
+    -------
+    list of str
+        The period names; empty when ``supplier`` is None.
+
+    Raises
+    ------
+    InputError
+        When ``supplier`` is not a supplier of ``suppliers`` or has no period without a
+        price.
+    """
     if supplier is None:
         return []
     if supplier not in suppliers:
@@ -92,12 +139,43 @@ class RegimeParameters:
 
     @classmethod
     def neutral(cls, blocks: list[str], groups: list[str]) -> RegimeParameters:
-        """Multipliers of 1, lengths as measured, the configured prices: the default inputs."""
+        """Multipliers of 1, lengths as measured, the configured prices: the default inputs.
+
+        Parameters
+        ----------
+        blocks : list of str
+            The demand blocks.
+        groups : list of str
+            The demand groups (:func:`demand_groups`).
+
+        Returns
+        -------
+        RegimeParameters
+            The neutral parameter set.
+        """
         return cls(demand={b: {g: 1.0 for g in groups} for b in blocks})
 
     def with_value(self, key: tuple, value: float) -> RegimeParameters:
-        """A copy with one coordinate changed: ``("demand", block, group)``,
-        ``("route_length_factor",)``, ``("range_factor",)`` or ``("prices", period)``."""
+        """A copy with one coordinate changed.
+
+        Parameters
+        ----------
+        key : tuple
+            ``("demand", block, group)``, ``("route_length_factor",)``, ``("range_factor",)``
+            or ``("prices", period)``.
+        value : float
+            The coordinate's new value.
+
+        Returns
+        -------
+        RegimeParameters
+            The copy.
+
+        Raises
+        ------
+        KeyError
+            When ``key`` names no coordinate.
+        """
         if key[0] == "demand":
             demand = {b: dict(g) for b, g in self.demand.items()}
             demand[key[1]][key[2]] = float(value)
@@ -109,6 +187,18 @@ class RegimeParameters:
         raise KeyError(key)
 
     def value(self, key: tuple) -> float:
+        """One coordinate's value.
+
+        Parameters
+        ----------
+        key : tuple
+            The coordinate, as :meth:`with_value` takes it.
+
+        Returns
+        -------
+        float
+            Its value.
+        """
         if key[0] == "demand":
             return self.demand[key[1]][key[2]]
         if key[0] in ("route_length_factor", "range_factor"):
@@ -116,6 +206,13 @@ class RegimeParameters:
         return self.prices[key[1]]
 
     def to_dict(self) -> dict[str, Any]:
+        """The parameter set as JSON-ready data, which :meth:`from_dict` reads back.
+
+        Returns
+        -------
+        dict[str, Any]
+            demand, route_length_factor, range_factor, price_supplier, prices (copies).
+        """
         return {
             "demand": {b: dict(g) for b, g in self.demand.items()},
             "route_length_factor": self.route_length_factor,
@@ -130,8 +227,32 @@ class RegimeParameters:
         where: str = "study_regime.parameters",
     ) -> RegimeParameters:  # fmt: skip
         """Parse and check a parameter set: every block and group, positive finite values,
-        and a price for every null-priced period of ``price_supplier`` (InputError naming the
-        key)."""
+        and a price for every null-priced period of ``price_supplier``.
+
+        Parameters
+        ----------
+        data : dict[str, Any]
+            The parameter set (:meth:`to_dict`).
+        blocks : list of str
+            The demand blocks it must have, and only those.
+        groups : list of str
+            The demand groups each block must have, and only those.
+        suppliers : dict[str, dict]
+            The ``prices.suppliers`` config section (:func:`implied_periods`).
+        where : str, default "study_regime.parameters"
+            The key the errors name.
+
+        Returns
+        -------
+        RegimeParameters
+            The parameter set, values as floats.
+
+        Raises
+        ------
+        InputError
+            Naming the key of a missing or unknown entry or of a value that is not a finite
+            number > 0.
+        """
         for key in ("demand", "route_length_factor", "range_factor", "price_supplier", "prices"):
             if key not in data:
                 raise InputError(f"{where}: missing key '{key}'")
@@ -180,7 +301,27 @@ def _positive(v: Any, key: str) -> None:
 
 def load_fit(path: str | Path) -> tuple[RegimeParameters, int, dict[str, dict]]:
     """The parameters of a fit file written by the calibration rule, with the ``base_size``
-    and the price ``suppliers`` they were fitted with."""
+    and the price ``suppliers`` they were fitted with.
+
+    Parameters
+    ----------
+    path : str or Path
+        The fit file.
+
+    Returns
+    -------
+    RegimeParameters
+        The parameters.
+    int
+        The ``base_size``.
+    dict[str, dict]
+        The price ``suppliers``.
+
+    Raises
+    ------
+    InputError
+        Naming the file when a key is missing or the parameters are unusable.
+    """
     data = json.loads(Path(path).read_text())
     for key in ("parameters", "blocks", "groups", "base_size", "suppliers"):
         if key not in data:
@@ -202,8 +343,36 @@ def regime_inputs(
     suppliers: dict[str, dict],
     base_size: int,
 ) -> dict[str, Any]:
-    """The inputs of ``block`` under ``params``: routes, daily, demand, prices and aircraft
-    (keyword arguments of :func:`deepdispatch.inputs.instances.build_instance`)."""
+    """The inputs of ``block`` under ``params``.
+
+    Parameters
+    ----------
+    params : RegimeParameters
+        The parameter set.
+    block : str
+        The demand block.
+    routes : pandas.DataFrame
+        The route table.
+    daily : pandas.DataFrame
+        Daily demand per route.
+    demand : pandas.DataFrame
+        Passengers per route and bin.
+    prices : pandas.DataFrame
+        The price per bin.
+    aircraft : dict
+        The aircraft config section.
+    suppliers : dict[str, dict]
+        The ``prices.suppliers`` config section.
+    base_size : int
+        Vertiports of the smallest network of the grid (:func:`route_group`).
+
+    Returns
+    -------
+    dict[str, Any]
+        routes, daily, demand, prices and aircraft (keyword arguments of
+        :func:`deepdispatch.inputs.instances.build_instance`); a table the parameters leave
+        unchanged is the input itself.
+    """
     out_aircraft = aircraft
     if params.range_factor != 1.0:
         out_aircraft = {**aircraft, "range_miles": round(float(aircraft["range_miles"])
