@@ -20,7 +20,21 @@ __all__ = ["write_provenance", "inputs_metadata"]
 
 def write_provenance(path: str | Path, *, name: str, requested: str, used: list[str],
                      message: str) -> None:
-    """Record that input ``name`` was asked for ``requested`` and built from ``used``."""
+    """Record that input ``name`` was asked for ``requested`` and built from ``used``.
+
+    Parameters
+    ----------
+    path : str or Path
+        The provenance JSON to write.
+    name : str
+        The input.
+    requested : str
+        The configured source (``auto`` or a named one).
+    used : list of str
+        The sources it was built from.
+    message : str
+        The sentence naming the source used (and, for a fallback, why).
+    """
     Path(path).write_text(
         json.dumps({"input": name, "requested": requested, "used": used, "message": message},
                    indent=1) + "\n"
@@ -39,13 +53,57 @@ def inputs_metadata(
     """The metadata dict: data sources used, tariff values present and missing, deviations,
     and the network's extrapolations.
 
-    suppliers: the ``prices.suppliers`` config section (periods with ``price_per_kwh``);
-    gravity_json: the flows rule's gravity-model record (null when every county pair has
-    published flows); incomes_json: the mode-choice rule's rescaled-income record (null
-    when every county has a SAIPE income); network: its name (``study``, ``scale``).
-    Each non-null record becomes one entry of ``extrapolations``: what was modelled rather
-    than observed, and from what.
+    Parameters
+    ----------
+    provenance_files : list of str or Path
+        The build scripts' provenance JSONs (:func:`write_provenance`).
+    coefficients_csv : str or Path
+        The mode-choice coefficients table (its ``source`` column).
+    price_by_step_csv : str or Path
+        The price table per bin (its ``n_suppliers`` column).
+    suppliers : dict[str, dict[str, Any]]
+        The ``prices.suppliers`` config section (periods with ``price_per_kwh``).
+    gravity_json : str or Path, optional
+        The flows rule's gravity-model record (null when every county pair has published
+        flows).
+    incomes_json : str or Path, optional
+        The mode-choice rule's rescaled-income record (null when every county has a SAIPE
+        income).
+    network : str, default "study"
+        The network's name (``study``, ``scale``).
+
+    Returns
+    -------
+    dict[str, Any]
+        network, extrapolations, data_sources, tariffs, missing,
+        suppliers_with_price_per_step (min, max) and deviations. Each non-null record
+        becomes one entry of ``extrapolations``: what was modelled rather than observed,
+        and from what.
     """
+    sources = _data_sources(provenance_files, coefficients_csv)
+    prices = pd.read_csv(price_by_step_csv)
+    tariffs, missing = _tariffs(suppliers)
+    n_min, n_max = int(prices["n_suppliers"].min()), int(prices["n_suppliers"].max())
+    deviations = _deviations(sources, missing, n_min, n_max)
+    extrapolations = _extrapolations(gravity_json, incomes_json)
+    for e in extrapolations:
+        deviations.append(f"EXTRAPOLATION {e['input']} of {', '.join(e['counties'])}: "
+                          f"{e['method']}")
+    return {
+        "network": network,
+        "extrapolations": extrapolations,
+        "data_sources": sources,
+        "tariffs": tariffs,
+        "missing": missing,
+        "suppliers_with_price_per_step": {"min": n_min, "max": n_max},
+        "deviations": deviations,
+    }
+
+
+def _data_sources(provenance_files: list[str | Path],
+                  coefficients_csv: str | Path) -> dict[str, Any]:
+    """Each input's source: the provenance records, the mode-choice coefficients' sources and
+    the network's libraries."""
     sources: dict[str, Any] = {}
     for p in provenance_files:
         rec = json.loads(Path(p).read_text())
@@ -57,8 +115,11 @@ def inputs_metadata(
         "used": [f"airportsdata {version('airportsdata')} coordinates; pyproj {version('pyproj')} "
                  "WGS84 geodesic distances"]
     }
+    return sources
 
-    prices = pd.read_csv(price_by_step_csv)
+
+def _tariffs(suppliers: dict[str, dict[str, Any]]) -> tuple[dict[str, Any], list[str]]:
+    """Each supplier's tariff facts, and the suppliers that lack a price of some period."""
     tariffs: dict[str, Any] = {}
     missing: list[str] = []
     for key, sup in suppliers.items():
@@ -72,8 +133,13 @@ def inputs_metadata(
         }
         if not has:
             missing.append(f"{sup.get('supplier', key)} ({key}): {sup.get('status', 'no prices')}")
-    n_min, n_max = int(prices["n_suppliers"].min()), int(prices["n_suppliers"].max())
+    return tariffs, missing
 
+
+def _deviations(sources: dict[str, Any], missing: list[str], n_min: int,
+                n_max: int) -> list[str]:
+    """The deviations of the sources (a fallback's message, no source recorded) and of the
+    electricity price (suppliers without prices)."""
     deviations = []
     for name, rec in sources.items():
         used = rec.get("used", [])
@@ -86,6 +152,12 @@ def inputs_metadata(
             f"electricity price: mean over {n_min}..{n_max} supplier(s) with a price in force; "
             f"missing: {'; '.join(missing)}"
         )
+    return deviations
+
+
+def _extrapolations(gravity_json: str | Path | None,
+                    incomes_json: str | Path | None) -> list[dict[str, Any]]:
+    """One entry per non-null record of the gravity model and of the rescaled incomes."""
     extrapolations = []
     grav = json.loads(Path(gravity_json).read_text()) if gravity_json is not None else None
     if grav:
@@ -108,15 +180,4 @@ def inputs_metadata(
                       f"SAIPE 2018 / ACS ratio of {', '.join(inc['matched_on'])}",
             "income": inc.get("income"),
         })
-    for e in extrapolations:
-        deviations.append(f"EXTRAPOLATION {e['input']} of {', '.join(e['counties'])}: "
-                          f"{e['method']}")
-    return {
-        "network": network,
-        "extrapolations": extrapolations,
-        "data_sources": sources,
-        "tariffs": tariffs,
-        "missing": missing,
-        "suppliers_with_price_per_step": {"min": n_min, "max": n_max},
-        "deviations": deviations,
-    }
+    return extrapolations
