@@ -2,6 +2,8 @@
 
 The pipeline's workflow scripts call the same library functions as these commands.
 Each command's body lives in one small function here; the work is in the library.
+Each command imports what it needs inside its function, so that ``deepdispatch --help``
+and the light commands do not load torch, linopy or stable-baselines3.
 """
 
 from __future__ import annotations

@@ -224,7 +224,7 @@ def _fail(source: str, key: str, msg: str) -> NoReturn:
 
 def _check_schema(data: dict[str, Any], source: str) -> None:
     """The JSON schema's check; the first error (by key path) is raised."""
-    import jsonschema
+    import jsonschema  # a quarter of a second to import: only where an instance is validated
 
     validator = jsonschema.Draft202012Validator(instance_schema())
     errors = sorted(validator.iter_errors(data), key=lambda e: list(e.absolute_path))
