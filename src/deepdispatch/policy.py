@@ -51,10 +51,37 @@ __all__ = ["Policy", "PolicyFactory", "POLICY_PATTERN", "OnlineRun", "run_online
 class Policy(Protocol):
     """A dispatcher of one case (see the module docstring)."""
 
-    def reset(self, placement: np.ndarray) -> None: ...
+    def reset(self, placement: np.ndarray) -> None:
+        """Start a day with the aircraft at ``placement``, batteries full.
+
+        Parameters
+        ----------
+        placement : numpy.ndarray
+            (N,) vertiport ids.
+        """
+        ...
 
     def act(self, t: int, location: np.ndarray, battery_kwh: np.ndarray,
-            demand_t: np.ndarray) -> np.ndarray: ...
+            demand_t: np.ndarray) -> np.ndarray:
+        """The joint action of step ``t`` from the state reached and the step's requests.
+
+        Parameters
+        ----------
+        t : int
+            The step.
+        location : numpy.ndarray
+            (N,) the aircraft's vertiports.
+        battery_kwh : numpy.ndarray
+            (N,) the aircraft's batteries in kWh.
+        demand_t : numpy.ndarray
+            (M+1, M+1) the requests of step ``t``, read-only.
+
+        Returns
+        -------
+        numpy.ndarray
+            (N,) codes: 0 recharge, k fly to or stay at vertiport k (docs/spec.md section 4).
+        """
+        ...
 
 
 PolicyFactory = Callable[["Instance", "int | None"], Policy]
@@ -72,9 +99,25 @@ def _check_spec(spec: str) -> tuple[str, str]:
 
 
 def policy_source(spec: str) -> str:
-    """The file of the module of policy ``spec`` (relative to the working directory when it
-    is inside it, so that a run can move): an input of the runs of the policy, so that a
-    change to it reruns them. ValueError when the module cannot be found."""
+    """The file of the module of policy ``spec``: an input of the runs of the policy, so that
+    a change to it reruns them.
+
+    Parameters
+    ----------
+    spec : str
+        The policy's name, ``MODULE:FACTORY``.
+
+    Returns
+    -------
+    str
+        The module's file, relative to the working directory when it is inside it (so that
+        a run can move), else absolute.
+
+    Raises
+    ------
+    ValueError
+        When ``spec`` is not of the form ``MODULE:FACTORY`` or the module cannot be found.
+    """
     module, _ = _check_spec(spec)
     try:
         found = importlib.util.find_spec(module)
@@ -93,8 +136,24 @@ def policy_source(spec: str) -> str:
 
 
 def load_factory(spec: str) -> PolicyFactory:
-    """The factory named ``spec`` (``MODULE:FACTORY``); ValueError saying what is wrong (the
-    form, a module that does not import, a missing or uncallable name)."""
+    """The factory named ``spec``.
+
+    Parameters
+    ----------
+    spec : str
+        The policy's name, ``MODULE:FACTORY``.
+
+    Returns
+    -------
+    PolicyFactory
+        ``FACTORY`` of ``MODULE``, imported.
+
+    Raises
+    ------
+    ValueError
+        Saying what is wrong: the form, a module that does not import, a missing or
+        uncallable name.
+    """
     module_name, name = _check_spec(spec)
     try:
         module = importlib.import_module(module_name)
@@ -108,7 +167,28 @@ def load_factory(spec: str) -> PolicyFactory:
 
 
 def make_policy(spec: str, inst: Instance, seed: int | None = None) -> Policy:
-    """``FACTORY(inst, seed)`` of the policy named ``spec``, checked to be a :class:`Policy`."""
+    """``FACTORY(inst, seed)`` of the policy named ``spec``, checked to be a :class:`Policy`.
+
+    Parameters
+    ----------
+    spec : str
+        The policy's name, ``MODULE:FACTORY`` (:func:`load_factory`).
+    inst : Instance
+        The case's instance the policy is built from (on sampled days, the mean day).
+    seed : int, optional
+        The run's seed; None for a method that is not seeded.
+
+    Returns
+    -------
+    Policy
+        The policy the factory built.
+
+    Raises
+    ------
+    ValueError
+        When the factory cannot be loaded, does not take (instance, seed), or returns
+        something that lacks ``reset`` or ``act``.
+    """
     factory = load_factory(spec)
     try:
         inspect.signature(factory).bind(inst, seed)
@@ -123,8 +203,17 @@ def make_policy(spec: str, inst: Instance, seed: int | None = None) -> Policy:
 
 @dataclass(frozen=True)
 class OnlineRun:
-    """One day of one policy: its trajectory on the day, the wall-clock seconds of each
-    step's decision (shape (T,)) and the policy's status."""
+    """One day of one policy.
+
+    Attributes
+    ----------
+    trajectory : Trajectory
+        Its trajectory on the day.
+    step_seconds : numpy.ndarray
+        The wall-clock seconds of each step's decision, shape (T,).
+    status : str
+        The policy's status.
+    """
 
     trajectory: Trajectory
     step_seconds: np.ndarray
@@ -132,20 +221,35 @@ class OnlineRun:
 
     @property
     def profit(self) -> float:
+        """The day's profit in $ (the trajectory's total)."""
         return self.trajectory.total_profit
 
     @property
     def online_seconds(self) -> float:
+        """The seconds of all the day's decisions together."""
         return float(self.step_seconds.sum())
 
 
 def run_online(day: Instance, policy: Policy, placement: np.ndarray) -> OnlineRun:
-    """Run ``policy`` through ``day`` (an instance holding the day's requests: a case's own,
-    or a sampled day's) from ``placement`` ((N,) ids, batteries full).
+    """Run ``policy`` through ``day`` from ``placement``.
 
     The policy sees step t's requests only at step t (a read-only copy) and the state
     reached by the dynamics; its status is ``policy.status`` after the day (``"ok"`` when
     it has none).
+
+    Parameters
+    ----------
+    day : Instance
+        An instance holding the day's requests: a case's own, or a sampled day's.
+    policy : Policy
+        The dispatcher; it is reset to ``placement`` first.
+    placement : numpy.ndarray
+        (N,) vertiport ids the aircraft start at, batteries full.
+
+    Returns
+    -------
+    OnlineRun
+        The day's trajectory, each step's decision seconds and the policy's status.
     """
     loc = np.asarray(placement, dtype=np.int64).copy()
     day.check_placement(loc)
@@ -153,6 +257,22 @@ def run_online(day: Instance, policy: Policy, placement: np.ndarray) -> OnlineRu
     secs: list[float] = []
 
     def act(t: int, location: np.ndarray, battery_kwh: np.ndarray) -> np.ndarray:
+        """The policy's action at step ``t`` on copies of the state, its seconds recorded.
+
+        Parameters
+        ----------
+        t : int
+            The step.
+        location : numpy.ndarray
+            (N,) the aircraft's vertiports.
+        battery_kwh : numpy.ndarray
+            (N,) the aircraft's batteries in kWh.
+
+        Returns
+        -------
+        numpy.ndarray
+            (N,) the policy's action codes.
+        """
         d_t = np.array(day.demand[t], dtype=np.int64)
         d_t.setflags(write=False)
         t0 = time.perf_counter()
@@ -167,10 +287,32 @@ def run_online(day: Instance, policy: Policy, placement: np.ndarray) -> OnlineRu
 
 def play_case(inst: Instance, spec: str, placement: np.ndarray, out_plan: str | Path,
               seed: int | None = None) -> tuple[OnlineRun, float]:
-    """Run the policy ``spec`` on the case ``inst`` (its own requests) from ``placement``,
-    write its plan to ``out_plan`` and replay it: the run and the replayed profit, as the
-    pipeline scores a user's method (config ``custom_methods``). ValueError when the written
-    plan does not replay to the run's profit."""
+    """Run the policy ``spec`` on the case ``inst`` (its own requests), write its plan and
+    replay it, as the pipeline scores a user's method (config ``custom_methods``).
+
+    Parameters
+    ----------
+    inst : Instance
+        The case.
+    spec : str
+        The policy's name, ``MODULE:FACTORY``.
+    placement : numpy.ndarray
+        (N,) vertiport ids the aircraft start at.
+    out_plan : str or Path
+        Where the plan is written (:func:`deepdispatch.plans.write_plan`).
+    seed : int, optional
+        The seed the policy is built with.
+
+    Returns
+    -------
+    tuple[OnlineRun, float]
+        The run and the replayed profit.
+
+    Raises
+    ------
+    ValueError
+        When the written plan does not replay to the run's profit.
+    """
     # plans imports pandas
     from deepdispatch.plans import read_plan, replay_plan, write_plan  # noqa: PLC0415
 

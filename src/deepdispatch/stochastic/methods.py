@@ -110,16 +110,49 @@ STOCHASTIC_COLUMNS = ["case", "M", "N", "block", "method", "seed", "scenario", "
 class DayResult(OnlineRun):
     """One method on day ``scenario``: an :class:`~deepdispatch.policy.OnlineRun` (the
     trajectory on the day, decision seconds per step (T,), status ``ok``/``optimal`` or what
-    failed); hindsight's step seconds are its solve time, at t = 0."""
+    failed); hindsight's step seconds are its solve time, at t = 0.
+
+    Attributes
+    ----------
+    scenario : int
+        The day's position among the days run (0 by default).
+    """
 
     scenario: int = 0
 
 
 def saa_futures(mean: Instance, model: DemandModel, scenario_seed: int, k: int, run_seed: int = 0,
                 exclude: np.ndarray | None = None) -> np.ndarray:
-    """The K lookahead days (K, T, M+1, M+1) of ``mpc_saa`` with seed ``run_seed``: the
-    training days ``run_seed * K .. run_seed * K + K - 1`` of the stream of
-    ``scenario_seed`` (so seeds use disjoint days), none equal to a day of ``exclude``."""
+    """The K lookahead days of ``mpc_saa`` with seed ``run_seed``.
+
+    They are the training days ``run_seed * K .. run_seed * K + K - 1`` of the stream of
+    ``scenario_seed`` (so seeds use disjoint days), none equal to a day of ``exclude``.
+
+    Parameters
+    ----------
+    mean : Instance
+        The case's mean instance.
+    model : DemandModel
+        How the days are drawn.
+    scenario_seed : int
+        The seed of the days' streams.
+    k : int
+        K, the number of lookahead days (>= 1).
+    run_seed : int
+        The run's seed (0 by default).
+    exclude : numpy.ndarray, optional
+        Days (S, T, M+1, M+1) the lookahead days must not equal (the test days).
+
+    Returns
+    -------
+    numpy.ndarray
+        The days (K, T, M+1, M+1).
+
+    Raises
+    ------
+    ValueError
+        When ``k`` < 1.
+    """
     if int(k) < 1:
         raise ValueError(f"mpc_saa needs at least one future, got {k}")
     it = training_days(mean, model, scenario_seed, exclude=exclude)
@@ -129,9 +162,28 @@ def saa_futures(mean: Instance, model: DemandModel, scenario_seed: int, k: int, 
 
 
 def load_training(method: str, run_dir: str | Path, mean: Instance) -> TrainingRun:
-    """The training run of the trained ``method`` in ``run_dir`` for the case of ``mean``
-    (it has ``seed`` and ``placement``); ValueError when the directory holds another
-    method's run (an ma_dqn network trained on sampled days is ma_dqn_stoch's)."""
+    """The training run of the trained ``method`` in ``run_dir`` for the case of ``mean``.
+
+    Parameters
+    ----------
+    method : str
+        A trained method (ma_dqn, ma_dqn_stoch, mpc_tuned, ma_dagger).
+    run_dir : str or Path
+        The run's directory.
+    mean : Instance
+        The case's mean instance.
+
+    Returns
+    -------
+    TrainingRun
+        The run (it has ``seed`` and ``placement``).
+
+    Raises
+    ------
+    ValueError
+        When ``method`` is not a trained method, or the directory holds another method's
+        run (an ma_dqn network trained on sampled days is ma_dqn_stoch's).
+    """
     if method == "mpc_tuned":
         from deepdispatch.stochastic.tuned import load_tuned
 
@@ -156,11 +208,39 @@ def make_policy(method: str, mean: Instance, *, opt_actions: np.ndarray | None =
                 policy: str | None = None, seed: int | None = None) -> Policy:
     """The online policy of ``method`` for the case whose mean instance is ``mean``.
 
-    opt_plan needs ``opt_actions`` ((T, N), the deterministic optimum's plan); mpc_saa
-    needs ``futures`` ((K, T, M+1, M+1) training days, :func:`saa_futures`); the trained
-    methods need their training ``run`` (:func:`load_training`).
-    A user's method (config custom_methods) is its ``policy`` (MODULE:FACTORY, built from
-    ``mean`` and its run ``seed``, :func:`deepdispatch.policy.make_policy`).
+    Parameters
+    ----------
+    method : str
+        An online method (or a user's method's name when ``policy`` is given).
+    mean : Instance
+        The case's mean instance (the forecast).
+    opt_actions : numpy.ndarray, optional
+        opt_plan's need: (T, N), the deterministic optimum's plan.
+    futures : numpy.ndarray, optional
+        mpc_saa's need: (K, T, M+1, M+1) training days (:func:`saa_futures`).
+    time_limit_s : float
+        The rolling-horizon solvers' time limit per solve, in seconds.
+    threads : int
+        The solvers' threads.
+    solver_seed : int
+        The solvers' seed.
+    run : TrainingRun, optional
+        The trained methods' need: their training run (:func:`load_training`).
+    policy : str, optional
+        A user's method (config custom_methods): its policy, MODULE:FACTORY, built from
+        ``mean`` and its run ``seed`` (:func:`deepdispatch.policy.make_policy`).
+    seed : int, optional
+        The user's method's run seed.
+
+    Returns
+    -------
+    Policy
+        The method's policy.
+
+    Raises
+    ------
+    ValueError
+        When the method's need is missing or the method is unknown.
     """
     if policy is not None:
         return make_user_policy(policy, mean, seed)
@@ -197,7 +277,31 @@ def make_policy(method: str, mean: Instance, *, opt_actions: np.ndarray | None =
 
 def hindsight_day(resolver: FlowResolver, day: Instance, placement: np.ndarray, scenario: int = 0
                   ) -> DayResult:
-    """Exact optimum of ``day`` from ``placement`` on the resolver's built model."""
+    """Exact optimum of ``day`` from ``placement`` on the resolver's built model.
+
+    Parameters
+    ----------
+    resolver : FlowResolver
+        The case's built flow model (one future: the day, known whole at t = 0).
+    day : Instance
+        The day.
+    placement : numpy.ndarray
+        (N,) vertiport ids the aircraft start at.
+    scenario : int
+        The day's number in the result (0 by default).
+
+    Returns
+    -------
+    DayResult
+        The optimal plan's trajectory, the solve seconds at t = 0 (zeros after) and the
+        solver's status.
+
+    Raises
+    ------
+    RuntimeError
+        When the solve finds no plan, or the decomposed plan does not replay to the
+        objective (within the optimiser's absolute gap tolerance).
+    """
     from deepdispatch.optimize.flow import decompose
 
     g = resolver.graph
@@ -223,11 +327,48 @@ def run_method(method: str, mean: Instance, scenarios: Scenarios, placement: np.
                time_limit_s: float = DEFAULTS["time_limit_s"], threads: int = 1,
                days: Sequence[Instance] | None = None, run: TrainingRun | None = None,
                policy: str | None = None, seed: int | None = None, log=None) -> list[DayResult]:
-    """Run ``method`` on every day of ``scenarios`` from ``placement`` ((N,) ids).
+    """Run ``method`` on every day of ``scenarios`` from ``placement``.
 
-    ``days``: the scenario instances if already built (else built here); ``run``: the
-    training run of a trained method (:func:`load_training`); ``policy``, ``seed``: a user's method
-    (:func:`make_policy`).
+    Parameters
+    ----------
+    method : str
+        A method of the stage (or a user's method's name when ``policy`` is given).
+    mean : Instance
+        The case's mean instance.
+    scenarios : Scenarios
+        The days.
+    placement : numpy.ndarray
+        (N,) vertiport ids the aircraft start at.
+    opt_actions : numpy.ndarray, optional
+        opt_plan's plan (T, N) (:func:`make_policy`).
+    futures : numpy.ndarray, optional
+        mpc_saa's lookahead days (:func:`make_policy`).
+    time_limit_s : float
+        The solvers' time limit per solve, in seconds.
+    threads : int
+        The solvers' threads.
+    days : Sequence[Instance], optional
+        The scenario instances if already built (else built here).
+    run : TrainingRun, optional
+        The training run of a trained method (:func:`load_training`).
+    policy : str, optional
+        A user's method's policy, MODULE:FACTORY (:func:`make_policy`).
+    seed : int, optional
+        The user's method's run seed (:func:`make_policy`).
+    log : logging.Logger, optional
+        Where the mean profit, the decision seconds and the rolling-horizon solves are
+        logged; None logs nothing.
+
+    Returns
+    -------
+    list[DayResult]
+        One result per day, in the days' order.
+
+    Raises
+    ------
+    ValueError
+        When the method is unknown or the placement does not fit the case (an
+        :class:`~deepdispatch.instance.InstanceError`).
     """
     if method not in METHODS and policy is None:
         raise ValueError(f"unknown method {method!r}; expected one of {list(METHODS)}")
@@ -268,8 +409,29 @@ def hindsight_rows(mean: Instance, scenarios: Scenarios, placement: np.ndarray, 
                    demand: DemandModel | None = None,
                    time_limit_s: float = DEFAULTS["time_limit_s"],
                    threads: int = 1) -> pd.DataFrame:
-    """The hindsight bound's rows on every day of ``scenarios`` (each day solved exactly
-    from ``placement``): the reference of a method's % of hindsight."""
+    """The hindsight bound's rows on every day of ``scenarios``: the reference of a method's
+    % of hindsight.
+
+    Parameters
+    ----------
+    mean : Instance
+        The case's mean instance.
+    scenarios : Scenarios
+        The days.
+    placement : numpy.ndarray
+        (N,) vertiport ids each day is solved exactly from.
+    demand : DemandModel, optional
+        The days' demand model, for the rows' label (None: the Poisson default).
+    time_limit_s : float
+        The solver's time limit per day, in seconds.
+    threads : int
+        The solver's threads.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The rows (:func:`day_rows`) of method ``hindsight``, seed empty.
+    """
     results = run_method("hindsight", mean, scenarios, placement, time_limit_s=time_limit_s,
                          threads=threads)
     return day_rows(mean, "hindsight", None, results, demand=(demand or DemandModel()).label())
@@ -278,8 +440,23 @@ def hindsight_rows(mean: Instance, scenarios: Scenarios, placement: np.ndarray, 
 # --------------------------------------------------------------------------- plan files
 def day_plan_frame(days: Sequence[Instance], results: Sequence[DayResult],
                    first: int = 0) -> pd.DataFrame:
-    """All days' plans: ``scenario`` (``first`` + the day's position) then the plan
-    columns of SPEC section 8."""
+    """All days' plans in one frame.
+
+    Parameters
+    ----------
+    days : Sequence[Instance]
+        The days' instances, indexed by a result's ``scenario``.
+    results : Sequence[DayResult]
+        The method's results.
+    first : int
+        The number of the first day (0 by default).
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``scenario`` (``first`` + the day's position) then the plan columns of SPEC
+        section 8; no rows (those columns) when there are no results.
+    """
     frames = []
     for r in results:
         f = plan_frame(days[r.scenario], r.trajectory)
@@ -292,8 +469,19 @@ def day_plan_frame(days: Sequence[Instance], results: Sequence[DayResult],
 
 def write_day_plans(path: str | Path, days: Sequence[Instance], results: Sequence[DayResult],
                     first: int = 0) -> None:
-    """Write the days' plans (money rounded to 1e-6 $ as :func:`deepdispatch.plans.write_plan`);
-    scenario numbers from ``first``."""
+    """Write the days' plans (money rounded to 1e-6 $ as :func:`deepdispatch.plans.write_plan`).
+
+    Parameters
+    ----------
+    path : str or Path
+        Where to write; parent folders are created.
+    days : Sequence[Instance]
+        The days' instances.
+    results : Sequence[DayResult]
+        The method's results.
+    first : int
+        The scenario number of the first day (0 by default).
+    """
     df = day_plan_frame(days, results, first)
     for c in MONEY_COLUMNS:
         df[c] = df[c].round(MONEY_DECIMALS) + 0.0
@@ -303,7 +491,23 @@ def write_day_plans(path: str | Path, days: Sequence[Instance], results: Sequenc
 
 
 def read_day_plans(path: str | Path) -> dict[int, pd.DataFrame]:
-    """A stochastic plan file split by scenario (each frame checked on replay)."""
+    """A stochastic plan file split by scenario (each frame checked on replay).
+
+    Parameters
+    ----------
+    path : str or Path
+        The plan file.
+
+    Returns
+    -------
+    dict[int, pandas.DataFrame]
+        Each scenario's rows without the ``scenario`` column, keyed by scenario number.
+
+    Raises
+    ------
+    ValueError
+        When the file has no ``scenario`` column.
+    """
     df = pd.read_csv(path)
     if "scenario" not in df.columns:
         raise ValueError(f"{path}: column 'scenario' missing "
@@ -315,8 +519,27 @@ def read_day_plans(path: str | Path) -> dict[int, pd.DataFrame]:
 def replay_day_plans(path: str | Path, days: Sequence[Instance],
                      first: int = 0) -> dict[int, ReplayReport]:
     """Replay every day's rows of a stochastic plan file on that day's instance (the file
-    checked once, :func:`deepdispatch.plans.replay_plans`): scenario ``first + i`` on
-    ``days[i]``; the reports are keyed by scenario number."""
+    checked once, :func:`deepdispatch.plans.replay_plans`).
+
+    Parameters
+    ----------
+    path : str or Path
+        The plan file.
+    days : Sequence[Instance]
+        The days: scenario ``first + i`` is replayed on ``days[i]``.
+    first : int
+        The scenario number of ``days[0]`` (0 by default).
+
+    Returns
+    -------
+    dict[int, ReplayReport]
+        The reports, keyed by scenario number.
+
+    Raises
+    ------
+    ValueError
+        When the file has no ``scenario`` column.
+    """
     df = pd.read_csv(path)
     if "scenario" not in df.columns:
         raise ValueError(f"{path}: column 'scenario' missing "
@@ -328,9 +551,29 @@ def replay_day_plans(path: str | Path, days: Sequence[Instance],
 
 def day_rows(mean: Instance, method: str, seed: int | None, results: Sequence[DayResult],
              demand: str = "poisson", first: int = 0) -> pd.DataFrame:
-    """Rows of results/tables/stochastic.csv (SPEC section 9) plus ``max_step_seconds``
-    (the longest decision of the day), ``steps`` (T) and ``demand`` (the label of the
-    days' demand model, :meth:`DemandModel.label`); scenario numbers from ``first``."""
+    """Rows of results/tables/stochastic.csv (SPEC section 9).
+
+    Parameters
+    ----------
+    mean : Instance
+        The case's mean instance (case, M, N, block).
+    method : str
+        The method.
+    seed : int, optional
+        The run's seed (empty when None).
+    results : Sequence[DayResult]
+        The method's results, one row each.
+    demand : str
+        The label of the days' demand model (:meth:`DemandModel.label`).
+    first : int
+        The scenario number of the first day (0 by default).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The columns of :data:`STOCHASTIC_COLUMNS` plus ``max_step_seconds`` (the longest
+        decision of the day), ``steps`` (T) and ``demand``.
+    """
     rows = [{
         "case": mean.case, "M": mean.M, "N": mean.N, "block": mean.block, "method": method,
         "seed": seed, "scenario": int(first) + r.scenario, "profit": round(r.profit, 6),
@@ -344,10 +587,22 @@ def day_rows(mean: Instance, method: str, seed: int | None, results: Sequence[Da
 
 
 def score_settings(run: dict, mean: Instance) -> dict:
-    """:func:`score_method`'s settings from a run's rule params
-    (:func:`deepdispatch.stochastic.paths.run_params`): seed, demand, the solvers'
-    time_limit_s, mpc_saa's scenario_seed and futures, and its ``exclude`` (the test
-    stream's first ``exclude_test_days`` days) where the params ask for it."""
+    """:func:`score_method`'s settings from a run's rule params.
+
+    Parameters
+    ----------
+    run : dict
+        The run's params (:func:`deepdispatch.stochastic.paths.run_params`).
+    mean : Instance
+        The case's mean instance.
+
+    Returns
+    -------
+    dict
+        seed, demand (a :class:`DemandModel`), the solvers' time_limit_s, mpc_saa's
+        scenario_seed and futures, a user's policy, and mpc_saa's ``exclude`` (the test
+        stream's first ``exclude_test_days`` days) where the params ask for it.
+    """
     out = {k: run[k] for k in ("time_limit_s", "scenario_seed", "futures", "policy") if k in run}
     out["seed"] = run.get("seed")
     out["demand"] = DemandModel.from_dict(dict(run["demand"]))
@@ -368,16 +623,61 @@ def score_method(method: str, mean: Instance, scenarios: Scenarios, placement: n
                  log=None) -> pd.DataFrame:
     """Run ``method`` on every day, write its plan file, replay it, return its rows.
 
-    The days are numbered from ``first`` in the plan file and the rows (days ``first``..
-    of a stream, e.g. the test days added after a pilot). mpc_saa draws its ``futures``
-    lookahead days from the training stream of ``scenario_seed`` with ``demand``'s model
-    (:func:`saa_futures`, run seed ``seed``), none equal to a day of ``exclude`` (None:
-    the days of ``scenarios``). ma_dqn / ma_dqn_stoch act with the network of ``run_dir``
-    (its seed is the rows' seed; ``seed``, if given, must agree; an ma_dqn_stoch run must
-    have been trained on sampled days, an ma_dqn run on the mean day); mpc_tuned and
-    ma_dagger with their runs in ``run_dir`` likewise. A user's method runs
-    its ``policy`` (MODULE:FACTORY) built with ``seed``. Raises RuntimeError when a day's
-    written plan does not replay to its profit.
+    Parameters
+    ----------
+    method : str
+        A method of the stage (or a user's method's name when ``policy`` is given).
+    mean : Instance
+        The case's mean instance.
+    scenarios : Scenarios
+        The days.
+    placement : numpy.ndarray
+        (N,) vertiport ids the aircraft start at.
+    out_plan : str or Path
+        Where the days' plan file is written (:func:`write_day_plans`).
+    opt_actions : numpy.ndarray, optional
+        opt_plan's plan (T, N).
+    seed : int, optional
+        The run's seed: mpc_saa's (required), a user's method's; for a trained method, if
+        given, it must agree with the run's.
+    demand : DemandModel, optional
+        The days' demand model: mpc_saa draws its lookahead days with it, and the rows are
+        labelled with it (None: the Poisson default).
+    scenario_seed : int
+        mpc_saa draws its lookahead days from the training stream of this seed.
+    futures : int
+        mpc_saa's number of lookahead days (:func:`saa_futures`, run seed ``seed``).
+    time_limit_s : float
+        The solvers' time limit per solve, in seconds.
+    threads : int
+        The solvers' threads.
+    run_dir : str or Path, optional
+        A trained method's run: ma_dqn / ma_dqn_stoch act with the network of ``run_dir``
+        (its seed is the rows' seed; an ma_dqn_stoch run must have been trained on sampled
+        days, an ma_dqn run on the mean day); mpc_tuned and ma_dagger with their runs in
+        ``run_dir`` likewise.
+    first : int
+        The days are numbered from ``first`` in the plan file and the rows (days
+        ``first``.. of a stream, e.g. the test days added after a pilot).
+    exclude : numpy.ndarray, optional
+        Days mpc_saa's lookahead days must not equal (None: the days of ``scenarios``).
+    policy : str, optional
+        A user's method runs its ``policy`` (MODULE:FACTORY) built with ``seed``.
+    log : logging.Logger, optional
+        Where :func:`run_method` logs the run; None logs nothing.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The method's rows (:func:`day_rows`).
+
+    Raises
+    ------
+    ValueError
+        When a trained method has no ``run_dir`` or a ``seed`` other than its run's, or
+        mpc_saa has no ``seed``.
+    RuntimeError
+        When a day's written plan does not replay to its profit.
     """
     fut, run = None, None
     if method in TRAINED_METHODS:

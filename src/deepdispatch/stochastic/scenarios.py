@@ -1,7 +1,7 @@
 """Sampled days (SPEC section 9): the demand model, seeded streams, scenario files.
 
-Demand model
-------------
+**Demand model**
+
 A case's instance demand d_jk(t) is the *mean*. A sampled day draws every (t, j, k)
 count independently, given the day's shock S:
 
@@ -17,8 +17,8 @@ the shock the variance grows by d^2 (e^{sigma^2} - 1) (Poisson) or becomes
 d + d^2 e^{sigma^2} / k + d^2 (e^{sigma^2} - 1) (negative binomial). sigma = 0: no shock.
 Prices are the instance's.
 
-Streams
--------
+**Streams**
+
 Test days and training days come from separate numpy ``SeedSequence`` streams: day s of
 stream ``test`` (``train``) of a case is drawn from
 ``SeedSequence(seed, spawn_key=(stream id, crc32(case), s))`` with stream ids 0 (test)
@@ -28,8 +28,8 @@ streams can still produce an equal day by chance when the demand is tiny, so
 :func:`training_days` skips any day equal to a given test day: training days never
 equal test days.
 
-Scenario files
---------------
+**Scenario files**
+
 ``results/scenarios/test/{case}.csv``: columns ``scenario, t, origin, destination,
 passengers`` (:data:`SCENARIO_COLUMNS`), one row per (scenario, t, route of the
 instance's R_f), zeros included, scenarios numbered 0..S-1. :func:`read_scenarios`
@@ -85,9 +85,20 @@ class ScenarioError(ValueError):
 class DemandModel:
     """How a day is drawn around the instance's mean demand (module docstring).
 
-    distribution: ``poisson`` or ``negative_binomial``; dispersion: k of the negative
-    binomial (> 0; ignored for Poisson); sigma: sd of the log of the day's lognormal
-    shock (>= 0; 0 = no shock).
+    Attributes
+    ----------
+    distribution : str
+        ``poisson`` (default) or ``negative_binomial``.
+    dispersion : float or None
+        k of the negative binomial (> 0; ignored for Poisson).
+    sigma : float
+        sd of the log of the day's lognormal shock (>= 0; 0 = no shock, the default).
+
+    Raises
+    ------
+    ValueError
+        When built with an unknown distribution, a negative binomial without a dispersion
+        > 0, or a sigma < 0.
     """
 
     distribution: str = "poisson"
@@ -107,13 +118,35 @@ class DemandModel:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> DemandModel:
-        """From ``{distribution, dispersion, sigma}`` (the config's ``stochastic.demand``)."""
+        """The model of a config's ``stochastic.demand``.
+
+        Parameters
+        ----------
+        d : dict[str, Any]
+            ``{distribution, dispersion, sigma}``; a missing key takes its default.
+
+        Returns
+        -------
+        DemandModel
+            The model.
+        """
         return cls(distribution=str(d.get("distribution", "poisson")),
                    dispersion=None if d.get("dispersion") is None else float(d["dispersion"]),
                    sigma=float(d.get("sigma", 0.0)))
 
     def variance(self, mean: np.ndarray | float) -> np.ndarray:
-        """Variance of one count with mean ``mean`` (unconditional on the shock)."""
+        """Variance of one count with mean ``mean`` (unconditional on the shock).
+
+        Parameters
+        ----------
+        mean : numpy.ndarray or float
+            The counts' means.
+
+        Returns
+        -------
+        numpy.ndarray
+            The variances, the shape of ``mean``.
+        """
         mean = np.asarray(mean, dtype=float)
         s2 = np.exp(self.sigma**2)  # E[S^2]
         if self.distribution == "poisson":
@@ -121,13 +154,41 @@ class DemandModel:
         return mean + mean**2 * s2 / float(self.dispersion) + mean**2 * (s2 - 1.0)
 
     def label(self) -> str:
-        """Short name: ``poisson``, ``nb_k2``, ``poisson_sigma0.2``, ..."""
+        """Short name of the model.
+
+        Returns
+        -------
+        str
+            ``poisson``, ``nb_k2``, ``poisson_sigma0.2``, ...
+        """
         base = "poisson" if self.distribution == "poisson" else f"nb_k{self.dispersion:g}"
         return base + (f"_sigma{self.sigma:g}" if self.sigma > 0 else "")
 
 
 def day_seed(seed: int, stream: str, case: str, scenario: int) -> np.random.SeedSequence:
-    """The SeedSequence of day ``scenario`` of ``stream`` ("test" / "train") of ``case``."""
+    """The SeedSequence of day ``scenario`` of ``stream`` of ``case`` (module docstring).
+
+    Parameters
+    ----------
+    seed : int
+        The streams' seed (>= 0).
+    stream : str
+        ``"test"`` or ``"train"``.
+    case : str
+        The case's name.
+    scenario : int
+        The day's number (>= 0).
+
+    Returns
+    -------
+    numpy.random.SeedSequence
+        ``SeedSequence(seed, spawn_key=(stream id, crc32(case), scenario))``.
+
+    Raises
+    ------
+    ValueError
+        When the stream is unknown or ``seed`` or ``scenario`` is negative.
+    """
     if stream not in STREAMS:
         raise ValueError(f"stream must be one of {list(STREAMS)}, got {stream!r}")
     if int(seed) < 0 or int(scenario) < 0:
@@ -137,7 +198,22 @@ def day_seed(seed: int, stream: str, case: str, scenario: int) -> np.random.Seed
 
 
 def sample_day(mean: np.ndarray, model: DemandModel, rng: np.random.Generator) -> np.ndarray:
-    """One day's integer demand, the shape of ``mean`` (e.g. (T, M+1, M+1)), >= 0."""
+    """One day's integer demand drawn around ``mean`` (module docstring).
+
+    Parameters
+    ----------
+    mean : numpy.ndarray
+        The mean counts, e.g. (T, M+1, M+1).
+    model : DemandModel
+        How the day is drawn.
+    rng : numpy.random.Generator
+        The day's generator (the shock is drawn first, when there is one).
+
+    Returns
+    -------
+    numpy.ndarray
+        The counts, int64 >= 0, the shape of ``mean``.
+    """
     mean = np.asarray(mean, dtype=float)
     shock = 1.0
     if model.sigma > 0:
@@ -153,9 +229,29 @@ def sample_day(mean: np.ndarray, model: DemandModel, rng: np.random.Generator) -
 
 def sample_days(inst: Instance, model: DemandModel, seed: int, n: int, stream: str = "test",
                 first: int = 0) -> np.ndarray:
-    """Days ``first..first+n-1`` of ``stream``: demand of shape (n, T, M+1, M+1).
+    """Days ``first..first+n-1`` of ``stream``.
 
     Only routes of R_f get demand (the instance has none elsewhere).
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance whose demand is the mean.
+    model : DemandModel
+        How the days are drawn.
+    seed : int
+        The streams' seed.
+    n : int
+        How many days.
+    stream : str
+        ``"test"`` (default) or ``"train"``.
+    first : int
+        The number of the first day (0 by default).
+
+    Returns
+    -------
+    numpy.ndarray
+        Demand of shape (n, T, M+1, M+1), int64.
     """
     mean = np.where(inst.feasible[None], inst.demand, 0)
     out = np.empty((n, *mean.shape), dtype=np.int64)
@@ -167,18 +263,56 @@ def sample_days(inst: Instance, model: DemandModel, seed: int, n: int, stream: s
 
 def possible_test_days(inst: Instance, model: DemandModel, seed: int, max_days: int) -> np.ndarray:
     """Days ``0..max_days-1`` of the test stream: every day that can be a test day of a
-    stage whose cases have at most ``max_days`` (stochastic.precision.max_days)."""
+    stage whose cases have at most ``max_days`` (stochastic.precision.max_days).
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance whose demand is the mean.
+    model : DemandModel
+        How the days are drawn.
+    seed : int
+        The streams' seed.
+    max_days : int
+        The most days a case of the stage can have.
+
+    Returns
+    -------
+    numpy.ndarray
+        Demand of shape (max_days, T, M+1, M+1).
+    """
     return sample_days(inst, model, int(seed), int(max_days), stream="test")
 
 
 def training_days(inst: Instance, model: DemandModel, seed: int,
                   exclude: np.ndarray | None = None, first: int = 0) -> Iterator[np.ndarray]:
-    """Endless training days (T, M+1, M+1) of the ``train`` stream, in order from day
-    ``first``.
+    """Endless training days of the ``train`` stream, in order from day ``first``.
 
-    Any day equal to one of ``exclude`` (test days, shape (S, T, M+1, M+1)) is skipped,
-    so training days never equal test days. Raises :class:`ScenarioError` after
-    :data:`MAX_SKIPS` skips in a row (a demand so small that nearly every day is a test day).
+    Any day equal to one of ``exclude`` is skipped, so training days never equal test days.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance whose demand is the mean.
+    model : DemandModel
+        How the days are drawn.
+    seed : int
+        The streams' seed.
+    exclude : numpy.ndarray, optional
+        Test days, shape (S, T, M+1, M+1).
+    first : int
+        The number of the first day drawn (0 by default).
+
+    Yields
+    ------
+    numpy.ndarray
+        A training day (T, M+1, M+1).
+
+    Raises
+    ------
+    ScenarioError
+        After :data:`MAX_SKIPS` skips in a row (a demand so small that nearly every day is
+        a test day).
     """
     banned = set()
     if exclude is not None:
@@ -200,14 +334,23 @@ def training_days(inst: Instance, model: DemandModel, seed: int,
 # --------------------------------------------------------------------------- files
 @dataclass(frozen=True)
 class Scenarios:
-    """Sampled days of one instance. demand: (S, T, M+1, M+1) integers >= 0, indexed by
-    vertiport id like :attr:`Instance.demand`; ids: scenario numbers 0..S-1."""
+    """Sampled days of one instance.
+
+    Attributes
+    ----------
+    demand : numpy.ndarray
+        (S, T, M+1, M+1) integers >= 0, indexed by vertiport id like
+        :attr:`Instance.demand`.
+    source : str
+        Where the days come from (a scenario file), for messages.
+    """
 
     demand: np.ndarray
     source: str = "<scenarios>"
 
     @property
     def ids(self) -> np.ndarray:
+        """Scenario numbers 0..S-1."""
         return np.arange(self.demand.shape[0])
 
     def __len__(self) -> int:
@@ -215,7 +358,26 @@ class Scenarios:
 
 
 def scenario_frame(inst: Instance, demand: np.ndarray) -> pd.DataFrame:
-    """The scenario-file frame of ``demand`` (S, T, M+1, M+1): one row per (s, t, route)."""
+    """The scenario-file frame of ``demand``.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance the days are of (its routes give the rows).
+    demand : numpy.ndarray
+        (S, T, M+1, M+1) integers >= 0 (one day (T, M+1, M+1) is S = 1), on routes only.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns :data:`SCENARIO_COLUMNS`, one row per (s, t, route), zeros included.
+
+    Raises
+    ------
+    ScenarioError
+        When ``demand`` has another shape, is not integers >= 0, or has demand off the
+        instance's routes.
+    """
     demand = _check_demand(inst, demand)
     S = demand.shape[0]
     routes = np.array(inst.routes, dtype=np.int64).reshape(-1, 2)
@@ -229,7 +391,17 @@ def scenario_frame(inst: Instance, demand: np.ndarray) -> pd.DataFrame:
 
 
 def write_scenarios(path: str | Path, inst: Instance, demand: np.ndarray) -> None:
-    """Write a scenario file (parents created)."""
+    """Write a scenario file (:func:`scenario_frame`).
+
+    Parameters
+    ----------
+    path : str or Path
+        Where to write; parent folders are created.
+    inst : Instance
+        The instance the days are of.
+    demand : numpy.ndarray
+        (S, T, M+1, M+1) integers >= 0.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     scenario_frame(inst, demand).to_csv(path, index=False)
@@ -508,7 +680,7 @@ def read_scenarios(path: str | Path, inst: Instance) -> Scenarios:
 
 
 def scenario_instance(inst: Instance, demand: np.ndarray, scenario: int | None = None) -> Instance:
-    """``inst`` with the demand of one day, ``demand`` (T, M+1, M+1) integers >= 0.
+    """``inst`` with the demand of one day.
 
     The instance's JSON with every step's ``demand`` list replaced (one entry per route,
     zeros included; what :meth:`Instance.write` writes) and its demand array replaced. The
@@ -516,6 +688,25 @@ def scenario_instance(inst: Instance, demand: np.ndarray, scenario: int | None =
     schema asks of it); everything else is the already validated instance's, so the JSON
     is not validated again (that took 9 ms a day, most of an online greedy run). Prices and
     everything else stay as they are.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance (the mean day).
+    demand : numpy.ndarray
+        The day's demand, (T, M+1, M+1) integers >= 0.
+    scenario : int, optional
+        The day's scenario number, named in the instance's ``source``.
+
+    Returns
+    -------
+    Instance
+        The day's instance.
+
+    Raises
+    ------
+    ScenarioError
+        When the demand fails the checks or holds more than one day.
     """
     d = _check_demand(inst, demand)
     if d.shape[0] != 1:
