@@ -26,7 +26,15 @@ __all__ = ["add_online_parser", "online_cli", "add_scenarios_parser", "scenarios
 
 
 def add_online_parser(sub, func) -> None:
-    """Add the ``online`` subcommand to the subparsers ``sub`` (handler ``func``)."""
+    """Add the ``online`` subcommand to the subparsers ``sub``.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The main parser's subparsers.
+    func : Callable
+        The subcommand's handler (:func:`online_cli`).
+    """
     from deepdispatch.stochastic.defaults import DEFAULTS, METHODS
 
     o = sub.add_parser("online", help="run one online method (or hindsight) on sampled days")
@@ -70,7 +78,15 @@ def _add_demand_arguments(parser, what: str) -> None:
 
 
 def add_scenarios_parser(sub, func) -> None:
-    """Add the ``scenarios`` subcommand to the subparsers ``sub`` (handler ``func``)."""
+    """Add the ``scenarios`` subcommand to the subparsers ``sub``.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The main parser's subparsers.
+    func : Callable
+        The subcommand's handler (:func:`scenarios_cli`).
+    """
     from deepdispatch.stochastic.defaults import DEFAULTS
     from deepdispatch.stochastic.scenarios import STREAMS
 
@@ -89,6 +105,25 @@ def add_scenarios_parser(sub, func) -> None:
 
 
 def scenarios_cli(args: argparse.Namespace) -> int:
+    """``deepdispatch scenarios``: draw days with the stage's sampler and write their file.
+
+    Prints the days' passengers per day against the mean day's.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed ``scenarios`` arguments (:func:`add_scenarios_parser`).
+
+    Returns
+    -------
+    int
+        0, the exit status.
+
+    Raises
+    ------
+    ValueError
+        When ``--days`` < 1 or ``--first`` < 0.
+    """
     from deepdispatch.instance import load_instance
     from deepdispatch.stochastic.scenarios import DemandModel, sample_days, write_scenarios
 
@@ -105,6 +140,31 @@ def scenarios_cli(args: argparse.Namespace) -> int:
 
 
 def online_cli(args: argparse.Namespace) -> int:
+    """``deepdispatch online``: score one method on the days of a scenario file (module
+    docstring).
+
+    The scenario file is read and checked before any work. Prints the mean profit and the
+    decision seconds per step, and a warning naming the statuses of days that did not end
+    ``ok`` or ``optimal``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed ``online`` arguments (:func:`add_online_parser`).
+
+    Returns
+    -------
+    int
+        0, the exit status.
+
+    Raises
+    ------
+    ValueError
+        When ``--run`` is given to a method that is not trained or missing for one that is,
+        when the run's record has no placement, or when the instance's optimum has no plan.
+    FileNotFoundError
+        When a trained method's run has no ``hyperparameters.json``.
+    """
     import logging
 
     from deepdispatch.instance import load_instance

@@ -31,7 +31,19 @@ def _methods(frame: pd.DataFrame) -> list[str]:
 
 
 def pct_hindsight_figure(summary: pd.DataFrame) -> plt.Figure:
-    """Mean % of hindsight (95% CI) per method across the cases (x: cases in grid order)."""
+    """Mean % of hindsight (95% CI) per method across the cases (x: cases in grid order).
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        A :func:`deepdispatch.stochastic.summary.summary_frame` frame (its ``all`` rows
+        left out).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     f = summary[summary["case"] != "all"]
     cases = list(dict.fromkeys(f["case"]))
     x = np.arange(len(cases))
@@ -56,7 +68,19 @@ def pct_hindsight_figure(summary: pd.DataFrame) -> plt.Figure:
 
 def compute_figure(summary: pd.DataFrame) -> plt.Figure:
     """% of hindsight vs decision seconds per step (log x): small points per case, large
-    points the mean over cases."""
+    points the mean over cases.
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        A :func:`deepdispatch.stochastic.summary.summary_frame` frame (its ``all`` rows
+        left out); a decision faster than :data:`MIN_SECONDS` is drawn at it.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     f = summary[summary["case"] != "all"]
     with figure_style():
         fig, ax = plt.subplots(figsize=(5.2, 3.6))
@@ -80,7 +104,18 @@ def compute_figure(summary: pd.DataFrame) -> plt.Figure:
 
 def sweep_figure(sweep: pd.DataFrame) -> plt.Figure:
     """Regret (100 - mean % of hindsight, 95% CI) vs dispersion: Poisson, then k large to
-    small (more uncertain to the right), one panel per case."""
+    small (more uncertain to the right), one panel per case.
+
+    Parameters
+    ----------
+    sweep : pandas.DataFrame
+        A :func:`deepdispatch.stochastic.summary.sweep_frame` frame.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure; a placeholder saying no sweep is configured when ``sweep`` is empty.
+    """
     if sweep.empty:
         from deepdispatch.report.figures import placeholder_figure
 

@@ -14,8 +14,8 @@ objective the mean of the copies' profits.
 scale learned per case from the profit it realises on training days
 (:mod:`deepdispatch.stochastic.tuned`).
 
-Re-solved, not rebuilt
-----------------------
+**Re-solved, not rebuilt**
+
 Both re-solve one flow model per case, built once:
 :class:`deepdispatch.optimize.resolve.FlowResolver` (the bounds each solve changes are
 listed there). Each solve starts from the real state at t: every state the dynamics
@@ -73,7 +73,19 @@ class _RollingPolicy:
 
 
 class MPCPolicy(_RollingPolicy):
-    """``mpc``: exact re-optimisation of the remaining steps, mean demand after step t."""
+    """``mpc``: exact re-optimisation of the remaining steps, mean demand after step t.
+
+    Parameters
+    ----------
+    mean : Instance
+        The case's mean instance (the forecast).
+    time_limit_s : float
+        HiGHS's limit per re-solve, in seconds.
+    threads : int
+        HiGHS's threads.
+    seed : int
+        HiGHS's seed.
+    """
 
     def __init__(self, mean: Instance, *, time_limit_s: float = 60.0, threads: int = 1,
                  seed: int = 0):
@@ -83,7 +95,29 @@ class MPCPolicy(_RollingPolicy):
 
 class TunedMPCPolicy(_RollingPolicy):
     """``mpc_tuned``: :class:`MPCPolicy` planning against ``scale`` x the mean demand after
-    step t (step t's realized demand as it is)."""
+    step t (step t's realized demand as it is).
+
+    Parameters
+    ----------
+    mean : Instance
+        The case's mean instance (the forecast).
+    scale : float
+        The forecast's scale (> 0).
+    time_limit_s : float
+        HiGHS's limit per re-solve, in seconds.
+    threads : int
+        HiGHS's threads.
+    seed : int
+        HiGHS's seed.
+    resolver : FlowResolver, optional
+        A built one-future model of the case to re-solve (e.g. shared by the scales a
+        tuning tries; the three settings above are then its own); None builds one.
+
+    Raises
+    ------
+    ValueError
+        When ``scale`` is not > 0.
+    """
 
     def __init__(self, mean: Instance, scale: float, *, time_limit_s: float = 60.0,
                  threads: int = 1, seed: int = 0, resolver: FlowResolver | None = None):
@@ -96,8 +130,21 @@ class TunedMPCPolicy(_RollingPolicy):
 
 
 class SAAPolicy(_RollingPolicy):
-    """``mpc_saa``: sample-average lookahead over the K days ``futures`` (K, T, M+1, M+1)
-    (training-stream days; copy k sees future k's demand after step t)."""
+    """``mpc_saa``: sample-average lookahead over the K days ``futures``.
+
+    Parameters
+    ----------
+    mean : Instance
+        The case's mean instance.
+    futures : numpy.ndarray
+        (K, T, M+1, M+1) training-stream days; copy k sees future k's demand after step t.
+    time_limit_s : float
+        HiGHS's limit per re-solve, in seconds.
+    threads : int
+        HiGHS's threads.
+    seed : int
+        HiGHS's seed.
+    """
 
     def __init__(self, mean: Instance, futures: np.ndarray, *, time_limit_s: float = 60.0,
                  threads: int = 1, seed: int = 0):

@@ -30,24 +30,70 @@ __all__ = ["OptPlanPolicy", "GreedyPolicy", "forecast"]
 
 
 def forecast(mean: Instance, t: int, demand_t: np.ndarray) -> np.ndarray:
-    """What an online method knows at step t: (T, M+1, M+1) demand, step t realized,
-    the mean elsewhere (steps before t are the mean too: they are over)."""
+    """What an online method knows at step t.
+
+    Parameters
+    ----------
+    mean : Instance
+        The case's mean instance.
+    t : int
+        The step.
+    demand_t : numpy.ndarray
+        (M+1, M+1) the realized requests of step t.
+
+    Returns
+    -------
+    numpy.ndarray
+        (T, M+1, M+1) demand, int64: step t realized, the mean elsewhere (steps before t
+        are the mean too: they are over).
+    """
     d = np.array(mean.demand, dtype=np.int64)
     d[t] = demand_t
     return d
 
 
 class OptPlanPolicy:
-    """A fixed plan ((T, N) paper action codes), executed as is whatever the demand."""
+    """A fixed plan, executed as is whatever the demand.
+
+    Parameters
+    ----------
+    actions : numpy.ndarray
+        (T, N) paper action codes.
+    """
 
     def __init__(self, actions: np.ndarray):
         self.actions = np.asarray(actions, dtype=np.int64)
         self.status = "ok"
 
     def reset(self, placement: np.ndarray) -> None:
+        """Start a day; the plan's actions do not depend on the placement.
+
+        Parameters
+        ----------
+        placement : numpy.ndarray
+            (N,) vertiport ids (unused).
+        """
         self.status = "ok"
 
     def act(self, t, location, battery_kwh, demand_t):
+        """The plan's actions of step ``t``, whatever the state and the requests.
+
+        Parameters
+        ----------
+        t : int
+            The step.
+        location : numpy.ndarray
+            (N,) the aircraft's vertiports (unused).
+        battery_kwh : numpy.ndarray
+            (N,) the batteries in kWh (unused).
+        demand_t : numpy.ndarray
+            (M+1, M+1) step t's requests (unused).
+
+        Returns
+        -------
+        numpy.ndarray
+            (N,) a copy of the plan's step t.
+        """
         return self.actions[t].copy()
 
 
@@ -58,6 +104,11 @@ class GreedyPolicy:
     (its one-step lookahead); here it acts on an instance whose step t is the realized
     demand and whose step t + 1 is the mean (:func:`forecast`), so it never sees the
     day's later demand.
+
+    Parameters
+    ----------
+    mean : Instance
+        The case's mean instance (the forecast).
     """
 
     def __init__(self, mean: Instance):
@@ -65,8 +116,33 @@ class GreedyPolicy:
         self.status = "ok"
 
     def reset(self, placement: np.ndarray) -> None:
+        """Start a day (the greedy rule keeps no state).
+
+        Parameters
+        ----------
+        placement : numpy.ndarray
+            (N,) vertiport ids (unused).
+        """
         self.status = "ok"
 
     def act(self, t, location, battery_kwh, demand_t):
+        """The greedy baseline's actions at step ``t`` on the forecast (:func:`forecast`).
+
+        Parameters
+        ----------
+        t : int
+            The step.
+        location : numpy.ndarray
+            (N,) the aircraft's vertiports.
+        battery_kwh : numpy.ndarray
+            (N,) the batteries in kWh.
+        demand_t : numpy.ndarray
+            (M+1, M+1) step t's realized requests.
+
+        Returns
+        -------
+        numpy.ndarray
+            (N,) action codes (:func:`deepdispatch.baselines.greedy_actions`).
+        """
         known = scenario_instance(self.mean, forecast(self.mean, t, demand_t) * self.mean.feasible)
         return greedy_actions(known, t, location, battery_kwh)

@@ -48,10 +48,24 @@ FORECAST_SCALES = tuple(DEFAULTS[METHOD]["scales"])  # the grid (1.0 is mpc itse
 
 @dataclass(frozen=True)
 class ForecastTuning:
-    """What :func:`tune_forecast` found: the kept ``scale``, the grid ``scales`` and the
-    mean profit of each on the training days (``profits``), their number, CPU seconds, and
-    each scale's profit on each day (``day_profits``, scales x days: what a smaller grid or
-    fewer days would have kept can be read from it)."""
+    """What :func:`tune_forecast` found.
+
+    Attributes
+    ----------
+    scale : float
+        The kept scale.
+    scales : tuple[float, ...]
+        The grid.
+    profits : tuple[float, ...]
+        The mean profit of each scale on the training days.
+    days : int
+        The number of training days.
+    seconds : float
+        The tuning's CPU seconds.
+    day_profits : tuple[tuple[float, ...], ...]
+        Each scale's profit on each day (scales x days): what a smaller grid or fewer days
+        would have kept can be read from it.
+    """
 
     scale: float
     scales: tuple[float, ...]
@@ -63,7 +77,19 @@ class ForecastTuning:
 
 @dataclass(frozen=True)
 class TunedRun:
-    """A trained ``mpc_tuned`` of one case: its scale, seed, placement and record."""
+    """A trained ``mpc_tuned`` of one case.
+
+    Attributes
+    ----------
+    scale : float
+        The kept forecast scale.
+    seed : int
+        The run's seed.
+    placement : numpy.ndarray
+        (N,) the placement it was tuned from.
+    record : dict[str, Any]
+        The run's record (``hyperparameters.json``).
+    """
 
     scale: float
     seed: int
@@ -73,7 +99,20 @@ class TunedRun:
 
 def kept_scale(scales: Sequence[float], profits: Sequence[float]) -> float:
     """The scale a tuning keeps: the highest mean profit (rounded to 1e-6 $), ties going
-    to the scale nearest 1 (``mpc`` itself)."""
+    to the scale nearest 1 (``mpc`` itself).
+
+    Parameters
+    ----------
+    scales : Sequence[float]
+        The grid.
+    profits : Sequence[float]
+        Each scale's mean profit, in the grid's order.
+
+    Returns
+    -------
+    float
+        The kept scale.
+    """
     best = max(range(len(scales)), key=lambda i: (round(profits[i], 6), -abs(scales[i] - 1.0)))
     return scales[best]
 
@@ -83,8 +122,39 @@ def tune_forecast(mean: Instance, placement: np.ndarray, days: Sequence[Instance
                   time_limit_s: float = DEFAULTS["time_limit_s"],
                   threads: int = 1, seed: int = 0) -> ForecastTuning:
     """The scale of ``scales`` whose :class:`~deepdispatch.stochastic.mpc.TunedMPCPolicy`
-    earns most on average over ``days`` (training-day instances) from ``placement``; ties
-    go to the scale nearest 1. ValueError for an empty grid, a scale <= 0 or no days."""
+    earns most on average over ``days``; ties go to the scale nearest 1 (:func:`kept_scale`).
+
+    Every scale plays the same days on one built model.
+
+    Parameters
+    ----------
+    mean : Instance
+        The case's mean instance.
+    placement : numpy.ndarray
+        (N,) vertiport ids every day starts from.
+    days : Sequence[Instance]
+        Training-day instances.
+    scales : Sequence[float]
+        The grid (default :data:`FORECAST_SCALES`).
+    time_limit_s : float
+        HiGHS's limit per re-solve, in seconds.
+    threads : int
+        HiGHS's threads.
+    seed : int
+        HiGHS's seed.
+
+    Returns
+    -------
+    ForecastTuning
+        The kept scale, every scale's profits and the CPU seconds.
+
+    Raises
+    ------
+    ValueError
+        For an empty grid, a scale <= 0 or no days.
+    RuntimeError
+        When a training day's solve does not end ``ok``.
+    """
     from deepdispatch.optimize.resolve import FlowResolver
 
     scales = tuple(float(s) for s in scales)
@@ -112,9 +182,42 @@ def train_forecast(mean: Instance, seed: int, placement: np.ndarray,
                    demand: DemandModel | None = None, scenario_seed: int = 0,
                    exclude: np.ndarray | None = None,
                    time_limit_s: float = DEFAULTS["time_limit_s"]) -> TunedRun:
-    """Learn ``mpc_tuned``'s scale for the case of ``mean`` and run seed ``seed`` on
-    ``days`` of the seed's training days (none equal to a day of ``exclude``, the possible
-    test days) from ``placement``; writes the record into ``out_dir`` when given."""
+    """Learn ``mpc_tuned``'s scale for the case of ``mean`` and run seed ``seed``.
+
+    Parameters
+    ----------
+    mean : Instance
+        The case's mean instance.
+    seed : int
+        The run's seed: which training days
+        (:func:`~deepdispatch.stochastic.trained.stochastic_days`).
+    placement : numpy.ndarray
+        (N,) vertiport ids every day starts from.
+    out_dir : str or Path, optional
+        Where the record (``hyperparameters.json``) is written when given.
+    days : int
+        How many of the seed's training days are played.
+    scales : Sequence[float]
+        The grid (default :data:`FORECAST_SCALES`).
+    demand : DemandModel, optional
+        The days' demand model (None: the Poisson default).
+    scenario_seed : int
+        The seed of the days' streams.
+    exclude : numpy.ndarray, optional
+        The possible test days: no training day equals one of them.
+    time_limit_s : float
+        HiGHS's limit per re-solve, in seconds.
+
+    Returns
+    -------
+    TunedRun
+        The kept scale, the seed, the placement and the record.
+
+    Raises
+    ------
+    ValueError
+        When the placement does not fit the case, or as :func:`tune_forecast`.
+    """
     demand = demand or DemandModel()
     placement = np.asarray(placement, dtype=np.int64)
     mean.check_placement(placement)
@@ -134,8 +237,26 @@ def train_forecast(mean: Instance, seed: int, placement: np.ndarray,
 
 
 def load_tuned(run_dir: str | Path, mean: Instance) -> TunedRun:
-    """The ``mpc_tuned`` run in ``run_dir`` for the case of ``mean``; ValueError naming the
-    file and the key when it is another method's or case's, or lacks a key."""
+    """The ``mpc_tuned`` run in ``run_dir`` for the case of ``mean``.
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        The run's directory (its ``hyperparameters.json``).
+    mean : Instance
+        The case's mean instance.
+
+    Returns
+    -------
+    TunedRun
+        The run.
+
+    Raises
+    ------
+    ValueError
+        Naming the file and the key when it is another method's or case's, lacks a key, or
+        its scale is not > 0.
+    """
     record, placement = read_run_record(run_dir, METHOD, mean, ("scale",))
     if not float(record["scale"]) > 0:
         raise ValueError(f"{Path(run_dir) / RECORD_FILE}: key 'scale' must be > 0, got "
