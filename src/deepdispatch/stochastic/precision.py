@@ -55,8 +55,26 @@ __all__ = ["stein_days", "sd_inflation", "extend_run"]
 
 def sd_inflation(days: int, assurance: float | None) -> float:
     """The factor on the days Stein's rule asks for when the pilot's standard deviation
-    over ``days`` days is replaced by its one-sided ``assurance`` upper confidence limit:
-    ``(days - 1) / chi2.ppf(1 - assurance, days - 1)`` (1 for ``assurance`` None)."""
+    is replaced by its one-sided ``assurance`` upper confidence limit.
+
+    Parameters
+    ----------
+    days : int
+        The pilot's days the standard deviation is over.
+    assurance : float or None
+        The confidence level of the upper limit, in (0, 1); None: the pilot's standard
+        deviation as is.
+
+    Returns
+    -------
+    float
+        ``(days - 1) / chi2.ppf(1 - assurance, days - 1)`` (1 for ``assurance`` None).
+
+    Raises
+    ------
+    ValueError
+        When ``assurance`` is neither None nor in (0, 1).
+    """
     if _check_assurance(assurance) is None:
         return 1.0
     return float((days - 1) / stats.chi2.ppf(1.0 - assurance, days - 1))
@@ -70,13 +88,35 @@ def _check_assurance(assurance: float | None) -> float | None:
 
 def stein_days(pilot: pd.DataFrame, halfwidth: float | None, max_days: int,
                assurance: float | None) -> dict[str, Any]:
-    """A case's test days from its pilot rows (the per-day rows of every method on the
-    pilot's days, one case): module docstring. ``halfwidth`` None: the pilot's days;
-    ``assurance`` None: Stein's rule with the pilot's ``s`` as is.
+    """A case's test days from its pilot rows (module docstring).
 
-    Returns ``{case, pilot_days, days, halfwidth, assurance, max_days, capped, methods}``;
-    ``methods`` maps each method but hindsight to ``{pilot_halfwidth, days_needed}`` (NaN
-    half-width, fewer than two days with a positive hindsight profit: ``max_days`` needed).
+    Parameters
+    ----------
+    pilot : pandas.DataFrame
+        The per-day rows of every method on the pilot's days, one case (hindsight's
+        included).
+    halfwidth : float or None
+        The 95% CI half-width wanted, in points of % of hindsight (> 0); None: the pilot's
+        days.
+    max_days : int
+        The most days a case can have (at least the pilot's).
+    assurance : float or None
+        The confidence level of the upper limit on the pilot's ``s``
+        (:func:`sd_inflation`); None: Stein's rule with the pilot's ``s`` as is.
+
+    Returns
+    -------
+    dict[str, Any]
+        ``{case, pilot_days, days, halfwidth, assurance, max_days, capped, methods}``;
+        ``methods`` maps each method but hindsight to ``{pilot_halfwidth, days_needed}``
+        (NaN half-width, fewer than two days with a positive hindsight profit:
+        ``max_days`` needed).
+
+    Raises
+    ------
+    ValueError
+        For no rows, rows of several cases, no hindsight rows, a ``halfwidth`` not > 0,
+        a ``max_days`` below the pilot's days, or an ``assurance`` outside (0, 1).
     """
     if pilot.empty:
         raise ValueError("stein_days: no pilot rows")
@@ -117,10 +157,44 @@ def extend_run(method: str, mean: Instance, test: Scenarios, pilot: Scenarios, *
                pilot_plan: str | Path, pilot_rows: pd.DataFrame, placement: np.ndarray,
                out_plan: str | Path, **score: Any) -> pd.DataFrame:
     """One method's plans and rows on all test days: the pilot's, then the method run on
-    the days after the pilot's (:func:`~deepdispatch.stochastic.methods.score_method`
-    with ``score``'s settings, numbered from the pilot's count). The pilot's days must
-    be the first days of ``test``; the written file is replayed day by day and must
-    reproduce every row's profit. Returns the rows of every day.
+    the days after the pilot's.
+
+    The written file is replayed day by day and must reproduce every row's profit.
+
+    Parameters
+    ----------
+    method : str
+        The method.
+    mean : Instance
+        The case's mean instance.
+    test : Scenarios
+        All test days; the pilot's days must be its first days.
+    pilot : Scenarios
+        The pilot's days.
+    pilot_plan : str or Path
+        The method's plan file on the pilot's days.
+    pilot_rows : pandas.DataFrame
+        The method's rows on the pilot's days (scenarios 0..pilot's count - 1).
+    placement : numpy.ndarray
+        (N,) vertiport ids every day starts from.
+    out_plan : str or Path
+        Where the plan file of all test days is written; parent folders are created.
+    **score : Any
+        :func:`~deepdispatch.stochastic.methods.score_method`'s settings for the days after
+        the pilot's (numbered from the pilot's count).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The rows of every day.
+
+    Raises
+    ------
+    ValueError
+        When the pilot's days are not the first of ``test`` or its rows do not cover its
+        days.
+    RuntimeError
+        When the written file does not replay to the rows' profits.
     """
     n0, n = len(pilot), len(test)
     if n < n0 or not np.array_equal(test.demand[:n0], pilot.demand):

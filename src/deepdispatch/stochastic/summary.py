@@ -48,7 +48,25 @@ def _block_rank(b: str) -> int:
 
 
 def collect_rows(paths: Sequence[str | Path]) -> pd.DataFrame:
-    """Concatenate row files, ordered by M, N, block (HDB, MDB, LDB), method, seed, scenario."""
+    """Concatenate row files into ``results/tables/stochastic.csv``'s rows.
+
+    Parameters
+    ----------
+    paths : Sequence[str or Path]
+        The per-(case, method) row files.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The columns of :data:`~deepdispatch.stochastic.methods.STOCHASTIC_COLUMNS` first
+        (then any others), ordered by M, N, block (HDB, MDB, LDB), method, seed, scenario;
+        those columns without rows when there are no files.
+
+    Raises
+    ------
+    ValueError
+        When the rows lack one of those columns.
+    """
     frames = [pd.read_csv(p) for p in paths]
     if not frames:
         return pd.DataFrame(columns=STOCHASTIC_COLUMNS)
@@ -66,8 +84,25 @@ def collect_rows(paths: Sequence[str | Path]) -> pd.DataFrame:
 
 
 def check_rows(df: pd.DataFrame, tol: float = ABS_GAP_TOL) -> None:
-    """Raise :class:`StochasticCheckError` unless hindsight bounds every method on every day
-    (days are those of one case and, where rows have a ``demand`` column, one demand model)."""
+    """Raise :class:`StochasticCheckError` unless hindsight bounds every method on every day.
+
+    Days are those of one case and, where rows have a ``demand`` column, one demand model.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The per-day rows (:func:`collect_rows`).
+    tol : float
+        How much more than hindsight a method may earn on a day, in $ (the optimiser's
+        absolute gap tolerance by default).
+
+    Raises
+    ------
+    StochasticCheckError
+        Listing every problem: a case without hindsight rows, hindsight not proven optimal
+        on a day, a method (and seed) not covering exactly hindsight's days, or earning
+        ``tol`` or more above hindsight on a day.
+    """
     problems = []
     keys = ["demand", "case"] if "demand" in df.columns else ["case"]  # one set of days each
     for key, g in df.groupby(keys, sort=False, dropna=False):
@@ -101,7 +136,19 @@ def check_rows(df: pd.DataFrame, tol: float = ABS_GAP_TOL) -> None:
 
 
 def ci95(x: np.ndarray) -> tuple[float, float]:
-    """(mean, half-width of the 95% Student-t interval); half-width NaN for < 2 values."""
+    """Mean and 95% Student-t interval of the finite values of ``x``.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        The values; NaN and infinities are left out.
+
+    Returns
+    -------
+    tuple[float, float]
+        (mean, half-width of the 95% Student-t interval); half-width NaN for < 2 values,
+        both NaN for none.
+    """
     x = np.asarray(x, dtype=float)
     x = x[np.isfinite(x)]
     if x.size == 0:
@@ -112,7 +159,21 @@ def ci95(x: np.ndarray) -> tuple[float, float]:
 
 
 def summary_frame(df: pd.DataFrame, reference: str = "mpc") -> pd.DataFrame:
-    """One row per (case, method) (module docstring), then ``all`` rows per method."""
+    """One row per (case, method) (module docstring), then ``all`` rows per method.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The per-day rows.
+    reference : str
+        The method of the paired differences (``diff_{reference}_mean`` / ``_ci95``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The summary, cases ordered by M, N, block, methods in the registry's order; empty
+        for no rows.
+    """
     out = []
     for case, g in df.groupby("case", sort=False):
         per_day = g.groupby(["method", "scenario"], sort=False)["profit"].mean()
@@ -167,7 +228,20 @@ def _pm(mean: float, half: float, digits: int) -> str:
 
 
 def summary_table(frame: pd.DataFrame, reference: str = "mpc"):
-    """The summary as a :class:`deepdispatch.report.render.Table` (CSV, Markdown, LaTeX)."""
+    """The summary as a :class:`deepdispatch.report.render.Table` (CSV, Markdown, LaTeX).
+
+    Parameters
+    ----------
+    frame : pandas.DataFrame
+        A :func:`summary_frame` frame.
+    reference : str
+        The method of its paired differences.
+
+    Returns
+    -------
+    Table
+        The table ``stochastic_summary``, with notes saying how each column is computed.
+    """
     ref_label = registry.label(reference)
     rows, index = [], []
     for _, r in frame.iterrows():
@@ -204,9 +278,24 @@ def summary_table(frame: pd.DataFrame, reference: str = "mpc"):
 
 
 def sweep_frame(rows: pd.DataFrame, cases: Sequence[str], reference: str = "mpc") -> pd.DataFrame:
-    """The dispersion sweep: :func:`summary_frame` per demand model (column ``demand``,
-    its label) on ``cases``, with ``dispersion`` (k; inf for Poisson) to order them.
-    ``rows``: per-day rows with a ``demand`` column (the main run's and the sweep's)."""
+    """The dispersion sweep: :func:`summary_frame` per demand model on ``cases``.
+
+    Parameters
+    ----------
+    rows : pandas.DataFrame
+        Per-day rows with a ``demand`` column (the main run's and the sweep's).
+    cases : Sequence[str]
+        The sweep's cases.
+    reference : str
+        The method of the paired differences.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The summary rows (no ``all`` rows) with ``demand`` (the model's label) and
+        ``dispersion`` (k; inf for Poisson) to order them; no rows when no sweep is
+        configured (or none of its cases is in the grid).
+    """
     out = []
     rows = rows[rows["case"].isin(list(cases))]
     for label, g in rows.groupby("demand", sort=False):

@@ -1,7 +1,7 @@
 """Trained dispatchers online (SPEC section 9): ``ma_dqn`` and ``ma_dqn_stoch``.
 
-Acting online
--------------
+**Acting online**
+
 :class:`QNetworkPolicy` is the greedy policy of a trained MA-DQN network behind the
 :class:`~deepdispatch.policy.Policy` interface: a :class:`deepdispatch.envs.AgentPolicy`
 of the network on the sequential view of the case's *mean* instance. At step t it begins
@@ -14,8 +14,8 @@ realized requests and its next-step features (outbound demand of step t+1, E(t+1
 the mean instance, so the policy is non-anticipative by construction. On the mean day it
 is the run's own greedy plan (tested).
 
-Methods
--------
+**Methods**
+
 - ``ma_dqn``: the networks the pipeline trains on the mean day
   (``results/train/ma_dqn/seed{seed}/{case}/``), one run per trained seed.
 - ``ma_dqn_stoch``: :func:`train_stochastic`, MA-DQN with the same profile trained on
@@ -68,8 +68,21 @@ STOCH_KEY = "training_demand"  # hyperparameters.json: how an ma_dqn_stoch run's
 
 @dataclass(frozen=True)
 class TrainedRun:
-    """A trained MA-DQN run: its greedy Q-values (``q``), hyperparameters, the record of
-    ``hyperparameters.json`` and the placement (N,) it was trained from."""
+    """A trained MA-DQN run.
+
+    Attributes
+    ----------
+    path : Path
+        The run's directory.
+    q : NumpyQ
+        Its greedy Q-values.
+    hyper : MAHyper
+        Its hyperparameters.
+    record : dict[str, Any]
+        The record of ``hyperparameters.json``.
+    placement : numpy.ndarray
+        The placement (N,) it was trained from.
+    """
 
     path: Path
     q: NumpyQ
@@ -79,6 +92,7 @@ class TrainedRun:
 
     @property
     def seed(self) -> int:
+        """The run's seed (its record's)."""
         return int(self.record["seed"])
 
     @property
@@ -89,9 +103,27 @@ class TrainedRun:
 
 def load_run(run_dir: str | Path, inst: Instance) -> TrainedRun:
     """Load the run written by :func:`deepdispatch.agents.train.train` into ``run_dir``
-    (``q_network.npz``, ``hyperparameters.json``; no torch) for the case of ``inst``;
-    ValueError when it is not an ma_dqn run of that case, FileNotFoundError when a file is
-    missing."""
+    (no torch).
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        The run's directory (``q_network.npz``, ``hyperparameters.json``).
+    inst : Instance
+        The case's instance.
+
+    Returns
+    -------
+    TrainedRun
+        The run.
+
+    Raises
+    ------
+    ValueError
+        When it is not an ma_dqn run of that case.
+    FileNotFoundError
+        When a file is missing.
+    """
     from deepdispatch.agents.common import load_trained_policy
 
     q, hyper, record, placement = load_trained_policy(run_dir, inst, method="ma_dqn")
@@ -101,10 +133,28 @@ def load_run(run_dir: str | Path, inst: Instance) -> TrainedRun:
 def training_case(instance_file: str | Path, plan_file: str | Path, demand: dict[str, Any],
                   scenario_seed: int, max_days: int
                   ) -> tuple[Instance, np.ndarray, DemandModel, np.ndarray]:
-    """What every training rule of the stage starts from: the case's instance (the mean),
-    the placement (the t = 0 locations of the optimiser's plan ``plan_file``), the days'
-    demand model (``demand``: {distribution, dispersion, sigma}) and the possible test days
-    of ``scenario_seed`` (the test stream's first ``max_days``: never trained on)."""
+    """What every training rule of the stage starts from.
+
+    Parameters
+    ----------
+    instance_file : str or Path
+        The case's instance file (the mean).
+    plan_file : str or Path
+        The optimiser's plan; its t = 0 locations are the placement.
+    demand : dict[str, Any]
+        The days' demand model: {distribution, dispersion, sigma}.
+    scenario_seed : int
+        The seed of the days' streams.
+    max_days : int
+        How many of the test stream's first days are possible test days.
+
+    Returns
+    -------
+    tuple[Instance, numpy.ndarray, DemandModel, numpy.ndarray]
+        The case's instance (the mean), the placement (N,), the days' demand model and
+        the possible test days of ``scenario_seed`` (the test stream's first ``max_days``:
+        never trained on).
+    """
     from deepdispatch.plans import read_placement  # plans imports pandas
 
     inst = load_instance(instance_file)
@@ -115,10 +165,31 @@ def training_case(instance_file: str | Path, plan_file: str | Path, demand: dict
 
 def read_run_record(run_dir: str | Path, method: str, mean: Instance, keys: tuple[str, ...] = ()
                     ) -> tuple[dict[str, Any], np.ndarray]:
-    """(record, placement) of the stage's training run of ``method`` in ``run_dir`` for the
-    case of ``mean``: its ``hyperparameters.json`` with keys method, case, seed, placement
-    and ``keys``; ValueError naming the file when a key is missing or the run is another
-    method's or case's, or its placement does not fit the case."""
+    """The record and placement of the stage's training run of ``method`` in ``run_dir``.
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        The run's directory.
+    method : str
+        The method the run must be of.
+    mean : Instance
+        The case's mean instance; the run must be of its case.
+    keys : tuple[str, ...]
+        The record's keys the method needs besides method, case, seed and placement.
+
+    Returns
+    -------
+    tuple[dict[str, Any], numpy.ndarray]
+        The run's ``hyperparameters.json`` (with keys method, case, seed, placement and
+        ``keys``) and its placement (N,).
+
+    Raises
+    ------
+    ValueError
+        Naming the file when a key is missing or the run is another method's or case's, or
+        its placement does not fit the case.
+    """
     from deepdispatch.agents.common import RECORD_FILE
 
     path = Path(run_dir) / RECORD_FILE
@@ -139,10 +210,23 @@ class QNetworkPolicy(AgentPolicy):
     :class:`~deepdispatch.envs.AgentPolicy` of the network on the sequential view of the
     case's mean instance, with the run's observation options.
 
-    mean: the case's mean instance (the one the network's observations are built on);
-    q: :class:`~deepdispatch.agents.numpy_q.NumpyQ` (or anything with ``act(obs) -> code``);
-    hyper: the run's hyperparameters (reward, observation options); placement: any valid
-    placement (N,) (the view needs one to exist; each step begins from the given state).
+    Parameters
+    ----------
+    mean : Instance
+        The case's mean instance (the one the network's observations are built on).
+    q : NumpyQ
+        :class:`~deepdispatch.agents.numpy_q.NumpyQ` (or anything with
+        ``act(obs) -> code``).
+    hyper : MAHyper
+        The run's hyperparameters (reward, observation options).
+    placement : numpy.ndarray
+        Any valid placement (N,) (the view needs one to exist; each step begins from the
+        given state).
+
+    Raises
+    ------
+    ValueError
+        When ``hyper`` is not MA-DQN hyperparameters.
     """
 
     def __init__(self, mean: Instance, q, hyper: MAHyper, placement: np.ndarray):
@@ -157,8 +241,27 @@ class QNetworkPolicy(AgentPolicy):
 
 def online_profit(q, hyper: MAHyper, mean: Instance, placement: np.ndarray,
                   days: Sequence[Instance]) -> float:
-    """Mean profit ($) of the network's online policy over ``days`` (day instances) from
-    ``placement``: what ``ma_dqn_stoch``'s keep-best ranks networks by."""
+    """Mean profit of the network's online policy over ``days``: what ``ma_dqn_stoch``'s
+    keep-best ranks networks by.
+
+    Parameters
+    ----------
+    q : NumpyQ
+        The network (anything with ``act(obs) -> code``).
+    hyper : MAHyper
+        The run's hyperparameters.
+    mean : Instance
+        The case's mean instance.
+    placement : numpy.ndarray
+        (N,) vertiport ids every day starts from.
+    days : Sequence[Instance]
+        Day instances.
+
+    Returns
+    -------
+    float
+        The mean profit in $.
+    """
     policy = QNetworkPolicy(mean, q, hyper, placement)
     return float(np.mean([run_online(day, policy, placement).profit for day in days]))
 
@@ -166,9 +269,38 @@ def online_profit(q, hyper: MAHyper, mean: Instance, placement: np.ndarray,
 def stochastic_days(mean: Instance, demand: DemandModel, scenario_seed: int, run_seed: int,
                     eval_days: int,
                     exclude: np.ndarray | None = None) -> tuple[np.ndarray, Iterator[np.ndarray]]:
-    """(evaluation days (K, T, M+1, M+1), the training episodes' days) of run seed
-    ``run_seed`` (module docstring): training-stream days of ``scenario_seed`` from
-    ``run_seed * SEED_BLOCK`` on, none equal to a day of ``exclude`` (the test days)."""
+    """The evaluation days and the training episodes' days of run seed ``run_seed`` (module
+    docstring).
+
+    Both are training-stream days of ``scenario_seed`` from ``run_seed * SEED_BLOCK`` on,
+    none equal to a day of ``exclude``.
+
+    Parameters
+    ----------
+    mean : Instance
+        The case's mean instance.
+    demand : DemandModel
+        How the days are drawn.
+    scenario_seed : int
+        The seed of the days' streams.
+    run_seed : int
+        The run's seed.
+    eval_days : int
+        K, the evaluation days held out (>= 1).
+    exclude : numpy.ndarray, optional
+        The test days.
+
+    Returns
+    -------
+    tuple[numpy.ndarray, Iterator[numpy.ndarray]]
+        (evaluation days (K, T, M+1, M+1), the training episodes' days, endless, in order
+        after them).
+
+    Raises
+    ------
+    ValueError
+        When ``eval_days`` < 1.
+    """
     if int(eval_days) < 1:
         raise ValueError(f"ma_dqn_stoch needs at least one evaluation day, got {eval_days}")
     it = training_days(mean, demand, scenario_seed, exclude=exclude,
@@ -181,11 +313,43 @@ def train_stochastic(mean: Instance, seed: int, out_dir: str | Path | None, hype
                      placement: np.ndarray, *, profile: str, demand: DemandModel | None = None,
                      scenario_seed: int = 0, eval_days: int = 10, exclude: np.ndarray | None = None,
                      threads: int = 1):
-    """Train ``ma_dqn_stoch`` (module docstring) on the case whose mean instance is
-    ``mean``; ``exclude``: its test days (S, T, M+1, M+1). Writes the run's files like
-    :func:`deepdispatch.agents.train.train` (``plan.csv``: its greedy plan on the mean
-    day) and records the days in ``hyperparameters.json`` under :data:`STOCH_KEY`.
-    Returns the :class:`~deepdispatch.agents.train.TrainResult`."""
+    """Train ``ma_dqn_stoch`` (module docstring) on the case whose mean instance is ``mean``.
+
+    Writes the run's files like :func:`deepdispatch.agents.train.train` (``plan.csv``: its
+    greedy plan on the mean day) and records the days in ``hyperparameters.json`` under
+    :data:`STOCH_KEY`.
+
+    Parameters
+    ----------
+    mean : Instance
+        The case's mean instance.
+    seed : int
+        The run's seed (its training days too, :func:`stochastic_days`).
+    out_dir : str or Path or None
+        Where the run's files are written; None writes none.
+    hyper : MAHyper
+        The MA-DQN hyperparameters.
+    placement : numpy.ndarray
+        (N,) vertiport ids the episodes start from.
+    profile : str
+        The training profile (:func:`deepdispatch.agents.train.train`).
+    demand : DemandModel, optional
+        The days' demand model (None: the Poisson default).
+    scenario_seed : int
+        The seed of the days' streams.
+    eval_days : int
+        The training days held out for keep-best's evaluations.
+    exclude : numpy.ndarray, optional
+        Its test days (S, T, M+1, M+1).
+    threads : int
+        Torch's threads.
+
+    Returns
+    -------
+    TrainResult
+        The :class:`~deepdispatch.agents.train.TrainResult`, its ``hyper`` holding the
+        days' record under :data:`STOCH_KEY`.
+    """
     from deepdispatch.agents.numpy_q import NumpyQ
     from deepdispatch.agents.train import train
 
@@ -195,10 +359,30 @@ def train_stochastic(mean: Instance, seed: int, out_dir: str | Path | None, hype
     drawn, scores = [0], [-np.inf]
 
     def sampler() -> np.ndarray:
+        """The next training episode's day, counted.
+
+        Returns
+        -------
+        numpy.ndarray
+            A day (T, M+1, M+1).
+        """
         drawn[0] += 1
         return next(days)
 
     def score(q_net) -> float:
+        """Keep-best's score of a network: its mean online profit on the evaluation days.
+
+        Parameters
+        ----------
+        q_net : torch.nn.Module
+            The network being trained (SB3's QNetwork or a
+            :class:`~deepdispatch.agents.dqn.MaskedQNetwork`).
+
+        Returns
+        -------
+        float
+            The mean profit in $ (the best so far is recorded).
+        """
         value = online_profit(NumpyQ.from_network(q_net), hyper, mean, placement, eval_insts)
         scores[0] = max(scores[0], value)
         return value
