@@ -1,15 +1,15 @@
 """A dispatcher that learns from the optimiser: imitation of hindsight with DAgger (``ma_dagger``).
 
-The expert
-----------
+**The expert**
+
 On a training day whose requests are all known, the exact flow model re-solved from any
 state at step t (:class:`~deepdispatch.optimize.resolve.FlowResolver`, the engine of
 ``mpc``) gives the best continuation of the day from that state: its step-t actions are
 the expert's label of the state. The expert is clairvoyant (it knows the day's later
 requests); the network that imitates it sees only what an operator sees.
 
-The learner
------------
+**The learner**
+
 One network shared by all aircraft, on the observation of the sequential view of the
 case's mean instance (:class:`~deepdispatch.envs.multi.SequentialDispatchEnv` with the
 action mask and the extra features, what MA-DQN sees): aircraft decide in turn within a
@@ -18,8 +18,8 @@ action (recharge, fly to or stay at vertiport k) and acts greedily over the acti
 mask allows; trained by cross-entropy against the expert's action of each aircraft, the
 earlier aircraft of the step taking the expert's actions (teacher forcing within a step).
 
-DAgger (Ross, Gordon & Bagnell 2011)
-------------------------------------
+**DAgger (Ross, Gordon & Bagnell 2011)**
+
 Round 0 follows the expert through ``days`` training days (behaviour cloning: one solve per
 step of each day). Each later round plays the current network on ``days`` new training
 days and labels every state it reaches with the expert's continuation from there, so that
@@ -97,6 +97,23 @@ class ImitationSettings:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> ImitationSettings:
+        """The settings of a mapping (a run's record, the config's ``ma_dagger``).
+
+        Parameters
+        ----------
+        d : dict[str, Any]
+            Some of the settings' fields; the others take their defaults.
+
+        Returns
+        -------
+        ImitationSettings
+            The settings (``hidden`` as a tuple of ints).
+
+        Raises
+        ------
+        ValueError
+            When ``d`` has a key that is not a setting, or a setting is out of range.
+        """
         known = {f for f in cls.__dataclass_fields__}
         unknown = sorted(set(d) - known)
         if unknown:
@@ -110,7 +127,23 @@ class ImitationSettings:
 
 @dataclass
 class ImitationRun:
-    """A trained ``ma_dagger``: its network, settings, seed, placement and per-round log."""
+    """A trained ``ma_dagger``.
+
+    Attributes
+    ----------
+    q : NumpyQ
+        Its network (the best round's).
+    settings : ImitationSettings
+        How it was trained.
+    seed : int
+        The run's seed.
+    placement : numpy.ndarray
+        (N,) the placement it was trained from.
+    rounds : list[dict[str, Any]]
+        The per-round log (states labelled, profits, loss, seconds).
+    best_round : int
+        The round whose network is kept.
+    """
 
     q: NumpyQ
     settings: ImitationSettings
@@ -121,6 +154,7 @@ class ImitationRun:
 
     @property
     def train_seconds(self) -> float:
+        """CPU seconds of all rounds: solving, fitting and evaluating."""
         return float(sum(r["solve_seconds"] + r["fit_seconds"] + r["eval_seconds"]
                          for r in self.rounds))
 
@@ -131,7 +165,22 @@ def _view(mean: Instance, placement: np.ndarray) -> SequentialDispatchEnv:
 
 
 def imitation_policy(mean: Instance, q, placement: np.ndarray) -> AgentPolicy:
-    """The network ``q`` (``act(obs) -> code``) acting online on the case of ``mean``."""
+    """The network ``q`` acting online on the case of ``mean``.
+
+    Parameters
+    ----------
+    mean : Instance
+        The case's mean instance (the view's observations are built on it).
+    q : NumpyQ
+        The network (anything with ``act(obs) -> code``).
+    placement : numpy.ndarray
+        (N,) a valid placement (the view needs one).
+
+    Returns
+    -------
+    AgentPolicy
+        The policy.
+    """
     return AgentPolicy(q.act, _view(mean, placement))
 
 
@@ -253,9 +302,39 @@ def train_imitation(mean: Instance, seed: int, placement: np.ndarray,
                     out_dir: str | Path | None = None, *, settings: ImitationSettings | None = None,
                     demand: DemandModel | None = None, scenario_seed: int = 0,
                     exclude: np.ndarray | None = None, threads: int = 1) -> ImitationRun:
-    """Train ``ma_dagger`` on the case whose mean instance is ``mean`` (module docstring)
-    from ``placement``; ``exclude``: the possible test days (S, T, M+1, M+1), never trained
-    on. Writes the run's files into ``out_dir`` when given."""
+    """Train ``ma_dagger`` on the case whose mean instance is ``mean`` (module docstring).
+
+    Parameters
+    ----------
+    mean : Instance
+        The case's mean instance.
+    seed : int
+        The run's seed (the network's initialisation and its training days).
+    placement : numpy.ndarray
+        (N,) vertiport ids every day starts from.
+    out_dir : str or Path, optional
+        Where the run's files are written when given.
+    settings : ImitationSettings, optional
+        How it is trained (None: the defaults).
+    demand : DemandModel, optional
+        The days' demand model (None: the Poisson default).
+    scenario_seed : int
+        The seed of the days' streams.
+    exclude : numpy.ndarray, optional
+        The possible test days (S, T, M+1, M+1), never trained on.
+    threads : int
+        Torch's threads.
+
+    Returns
+    -------
+    ImitationRun
+        The run, with the best round's network.
+
+    Raises
+    ------
+    RuntimeError
+        When an expert's solve does not end ``ok``.
+    """
     import torch
 
     torch.set_num_threads(int(threads))
@@ -318,8 +397,26 @@ def _write(run: ImitationRun, mean: Instance, out_dir: str | Path, demand: Deman
 
 
 def load_imitation(run_dir: str | Path, mean: Instance) -> ImitationRun:
-    """The ``ma_dagger`` run in ``run_dir`` for the case of ``mean``; ValueError naming the
-    file when it holds another method's or case's run, or a network that does not fit."""
+    """The ``ma_dagger`` run in ``run_dir`` for the case of ``mean``.
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        The run's directory (``q_network.npz``, ``hyperparameters.json``).
+    mean : Instance
+        The case's mean instance.
+
+    Returns
+    -------
+    ImitationRun
+        The run.
+
+    Raises
+    ------
+    ValueError
+        Naming the file when it holds another method's or case's run, or a network that
+        does not fit.
+    """
     run_dir = Path(run_dir)
     record, placement = read_run_record(run_dir, METHOD, mean, ("settings",))
     q = NumpyQ.load(run_dir / Q_FILE)

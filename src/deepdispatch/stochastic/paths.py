@@ -48,17 +48,40 @@ PILOT_PREFIX = "results/stochastic/pilot"
 
 
 def with_user_methods(stoch: dict[str, Any], custom: dict[str, Any]) -> dict[str, Any]:
-    """The stage's settings with the user's methods that join it (``custom``: name ->
-    :class:`deepdispatch.registry.Method`, from config ``custom_methods``) added to its
-    ``methods`` and described under ``custom`` (name -> {policy, seeded})."""
+    """The stage's settings with the user's methods that join it.
+
+    Parameters
+    ----------
+    stoch : dict[str, Any]
+        The config's ``stochastic`` section.
+    custom : dict[str, Any]
+        Name -> :class:`deepdispatch.registry.Method`, from config ``custom_methods``.
+
+    Returns
+    -------
+    dict[str, Any]
+        ``stoch`` with the user's methods of the stage added to its ``methods`` and
+        described under ``custom`` (name -> {policy, seeded}).
+    """
     users = {n: m for n, m in custom.items() if "stochastic" in m.stages}
     return {**stoch, "methods": [*stoch["methods"], *users],
             "custom": {n: {"policy": m.policy, "seeded": m.seeded} for n, m in users.items()}}
 
 
 def run_pattern(stoch: dict[str, Any]) -> str:
-    """The ``{run}`` wildcard's pattern: :data:`RUN_PATTERN` and the stage's user methods
-    (:func:`with_user_methods`), each as its name or, seeded, ``name/seed{s}``."""
+    """The ``{run}`` wildcard's pattern.
+
+    Parameters
+    ----------
+    stoch : dict[str, Any]
+        The config's ``stochastic`` section (with the user's methods, :func:`with_user_methods`).
+
+    Returns
+    -------
+    str
+        :data:`RUN_PATTERN` and the stage's user methods, each as its name or, seeded,
+        ``name/seed{s}``.
+    """
     users = stoch.get("custom") or {}
     plain = [*registry.names("stochastic", seeded=False),
              *(n for n, u in users.items() if not u["seeded"])]
@@ -73,8 +96,21 @@ def _user(stoch: dict[str, Any], method: str) -> dict[str, Any] | None:
 
 
 def policy_files(stoch: dict[str, Any], run: str) -> list[str]:
-    """The module file of a user method's policy (an input of its runs, so that a change to
-    it reruns them; :func:`deepdispatch.policy.policy_source`); [] for the pipeline's methods."""
+    """The module file of a user method's policy: an input of its runs, so that a change to
+    it reruns them.
+
+    Parameters
+    ----------
+    stoch : dict[str, Any]
+        The config's ``stochastic`` section (with the user's methods, :func:`with_user_methods`).
+    run : str
+        The run: a method's name, or ``{method}/seed{seed}``.
+
+    Returns
+    -------
+    list[str]
+        The file (:func:`deepdispatch.policy.policy_source`); [] for the pipeline's methods.
+    """
     user = _user(stoch, _split_run(run)[0])
     return [] if user is None else [policy_source(user["policy"])]
 
@@ -85,7 +121,25 @@ def _seeded(stoch: dict[str, Any], method: str) -> bool:
 
 
 def stage_cases(stoch: dict[str, Any], case_ids: Sequence[str]) -> list[str]:
-    """The stage's cases (``stochastic.cases``, null = the grid); ValueError for an unknown one."""
+    """The stage's cases (``stochastic.cases``, null = the grid).
+
+    Parameters
+    ----------
+    stoch : dict[str, Any]
+        The config's ``stochastic`` section.
+    case_ids : Sequence[str]
+        The grid's cases.
+
+    Returns
+    -------
+    list[str]
+        The stage's cases.
+
+    Raises
+    ------
+    ValueError
+        For a case that is not of the grid, naming its config key.
+    """
     cases = list(stoch["cases"] or case_ids)
     for i, c in enumerate(cases):
         if c not in case_ids:
@@ -94,20 +148,62 @@ def stage_cases(stoch: dict[str, Any], case_ids: Sequence[str]) -> list[str]:
 
 
 def saa_cases(stoch: dict[str, Any], cases: Sequence[str]) -> list[str]:
-    """mpc_saa's cases among the stage's ``cases`` (others are skipped, as for a grid
-    without them, e.g. config/test.yaml's)."""
+    """mpc_saa's cases among the stage's ``cases``.
+
+    Parameters
+    ----------
+    stoch : dict[str, Any]
+        The config's ``stochastic`` section.
+    cases : Sequence[str]
+        The stage's cases.
+
+    Returns
+    -------
+    list[str]
+        ``stochastic.mpc_saa.cases`` that are in ``cases`` (others are skipped, as for a
+        grid without them, e.g. config/test.yaml's).
+    """
     return [c for c in stoch["mpc_saa"]["cases"] if c in cases]
 
 
 def stoch_train_cases(stoch: dict[str, Any], cases: Sequence[str]) -> list[str]:
-    """ma_dqn_stoch's cases among the stage's ``cases`` (``stochastic.ma_dqn_stoch.cases``,
-    null = all of them; others are skipped)."""
+    """ma_dqn_stoch's cases among the stage's ``cases``.
+
+    Parameters
+    ----------
+    stoch : dict[str, Any]
+        The config's ``stochastic`` section.
+    cases : Sequence[str]
+        The stage's cases.
+
+    Returns
+    -------
+    list[str]
+        ``stochastic.ma_dqn_stoch.cases`` (null = all of them) that are in ``cases``
+        (others are skipped).
+    """
     wanted = stoch["ma_dqn_stoch"]["cases"]
     return list(cases) if wanted is None else [c for c in wanted if c in cases]
 
 
 def method_cases(stoch: dict[str, Any], method: str, cases: Sequence[str]) -> list[str]:
-    """The cases ``method`` runs on among the stage's ``cases``."""
+    """The cases ``method`` runs on among the stage's ``cases``.
+
+    Parameters
+    ----------
+    stoch : dict[str, Any]
+        The config's ``stochastic`` section.
+    method : str
+        The method.
+    cases : Sequence[str]
+        The stage's cases.
+
+    Returns
+    -------
+    list[str]
+        mpc_saa's, ma_dqn_stoch's and ma_dagger's configured cases among ``cases``; all of
+        ``cases`` for the other methods.
+    """
     if method == "mpc_saa":
         return saa_cases(stoch, cases)
     if method == "ma_dqn_stoch":
@@ -118,25 +214,83 @@ def method_cases(stoch: dict[str, Any], method: str, cases: Sequence[str]) -> li
 
 
 def sweep_cases(stoch: dict[str, Any], cases: Sequence[str]) -> list[str]:
-    """The sweep's cases among the stage's ``cases`` (others are skipped)."""
+    """The sweep's cases among the stage's ``cases``.
+
+    Parameters
+    ----------
+    stoch : dict[str, Any]
+        The config's ``stochastic`` section.
+    cases : Sequence[str]
+        The stage's cases.
+
+    Returns
+    -------
+    list[str]
+        ``stochastic.sweep.cases`` that are in ``cases`` (others are skipped).
+    """
     return [c for c in stoch["sweep"]["cases"] if c in cases]
 
 
 def sweep_demands(stoch: dict[str, Any]) -> dict[str, dict[str, Any]]:
-    """The sweep's demand models by label (``nb_k10``, ...)."""
+    """The sweep's demand models by label.
+
+    Parameters
+    ----------
+    stoch : dict[str, Any]
+        The config's ``stochastic`` section.
+
+    Returns
+    -------
+    dict[str, dict[str, Any]]
+        Each model of ``stochastic.sweep.demands`` keyed by its label (``nb_k10``, ...).
+    """
     return {DemandModel.from_dict(d).label(): d for d in stoch["sweep"]["demands"]}
 
 
 def run_seeds(stoch: dict[str, Any], method: str, trained_seeds: Sequence[int]) -> list[int]:
-    """Run seeds of a seeded ``method``: ``ma_dqn`` acts with the pipeline's networks of
-    ``trained_seeds`` (run.seeds), the stage's own seeded methods run ``stochastic.seeds``."""
+    """Run seeds of a seeded ``method``.
+
+    Parameters
+    ----------
+    stoch : dict[str, Any]
+        The config's ``stochastic`` section.
+    method : str
+        A seeded method.
+    trained_seeds : Sequence[int]
+        The pipeline's training seeds (run.seeds).
+
+    Returns
+    -------
+    list[int]
+        ``trained_seeds`` for ``ma_dqn`` (it acts with the pipeline's networks), else
+        ``stochastic.seeds`` (the stage's own seeded methods).
+    """
     return list(trained_seeds) if method == "ma_dqn" else list(stoch["seeds"])
 
 
 def run_files(stoch: dict[str, Any], kind: str, cases: Sequence[str], trained_seeds: Sequence[int],
               prefix: str = "results/stochastic") -> list[str]:
-    """``{prefix}/{kind}/{run}/{case}.csv`` of every configured method on its cases among
-    ``cases`` (:func:`method_cases`; seeded methods once per seed of :func:`run_seeds`)."""
+    """The files of one kind of every configured method's runs.
+
+    Parameters
+    ----------
+    stoch : dict[str, Any]
+        The config's ``stochastic`` section (with the user's methods, :func:`with_user_methods`).
+    kind : str
+        The files' folder under ``prefix`` (e.g. ``plans``).
+    cases : Sequence[str]
+        The stage's cases; each method's are :func:`method_cases`.
+    trained_seeds : Sequence[int]
+        The pipeline's training seeds (:func:`run_seeds`).
+    prefix : str
+        The files' root.
+
+    Returns
+    -------
+    list[str]
+        ``{prefix}/{kind}/{run}/{case}.csv`` of every configured method on its cases
+        (seeded methods once per seed of :func:`run_seeds`).
+    """
     out = []
     for m in stoch["methods"]:
         for c in method_cases(stoch, m, cases):
@@ -147,17 +301,44 @@ def run_files(stoch: dict[str, Any], kind: str, cases: Sequence[str], trained_se
 
 
 def train_dir(method: str) -> str:
-    """The ``{seed}``, ``{case}`` pattern of the training runs of a trained method the stage
-    trains itself (every one but ``ma_dqn``, whose networks are the pipeline's)."""
+    """The folder pattern of the training runs of a trained method the stage trains itself.
+
+    Parameters
+    ----------
+    method : str
+        A trained method but ``ma_dqn`` (whose networks are the pipeline's).
+
+    Returns
+    -------
+    str
+        :data:`STAGE_TRAIN_DIR` for ``method``, with ``{seed}`` and ``{case}`` to fill.
+
+    Raises
+    ------
+    ValueError
+        When the stage does not train ``method``.
+    """
     if method not in TRAINED_METHODS or method == "ma_dqn":
         raise ValueError(f"{method} is not trained by the stochastic stage")
     return STAGE_TRAIN_DIR.replace("{method}", method)
 
 
 def trained_run_files(run: str, case: str) -> list[str]:
-    """The training run files a run of a trained method acts with (its network,
-    ``q_network.npz``, where it has one, and ``hyperparameters.json``, the run's record);
-    [] for the other methods."""
+    """The training run files a run of a trained method acts with.
+
+    Parameters
+    ----------
+    run : str
+        The run, ``{method}/seed{seed}``.
+    case : str
+        The case.
+
+    Returns
+    -------
+    list[str]
+        Its network, ``q_network.npz``, where it has one, and ``hyperparameters.json``,
+        the run's record (always last); [] for the other methods.
+    """
     method, seed = _split_run(run)
     if method not in TRAINED_METHODS:
         return []
@@ -169,8 +350,22 @@ def trained_run_files(run: str, case: str) -> list[str]:
 
 def training_records(stoch: dict[str, Any], cases: Sequence[str], trained_seeds: Sequence[int]
                      ) -> list[tuple[str, int, str, str]]:
-    """``(method, seed, case, record file)`` of every training run the stage's trained
-    methods act with on their cases among ``cases`` (the record: ``hyperparameters.json``)."""
+    """Every training run the stage's trained methods act with on their cases.
+
+    Parameters
+    ----------
+    stoch : dict[str, Any]
+        The config's ``stochastic`` section.
+    cases : Sequence[str]
+        The stage's cases; each method's are :func:`method_cases`.
+    trained_seeds : Sequence[int]
+        The pipeline's training seeds (:func:`run_seeds`).
+
+    Returns
+    -------
+    list[tuple[str, int, str, str]]
+        ``(method, seed, case, record file)``, the record ``hyperparameters.json``.
+    """
     out = []
     for m in stoch["methods"]:
         if m not in TRAINED_METHODS:
@@ -182,9 +377,26 @@ def training_records(stoch: dict[str, Any], cases: Sequence[str], trained_seeds:
 
 
 def stoch_train_hyper(stoch: dict[str, Any], train_cfg: dict[str, Any]) -> dict[str, Any]:
-    """ma_dqn_stoch's hyperparameters as a dict: ma_dqn's under ``train.profile`` (with
-    its overrides), with ``stochastic.ma_dqn_stoch.overrides`` (an unknown or SA-only key
-    is a ValueError naming it)."""
+    """ma_dqn_stoch's hyperparameters as a dict.
+
+    Parameters
+    ----------
+    stoch : dict[str, Any]
+        The config's ``stochastic`` section.
+    train_cfg : dict[str, Any]
+        The config's ``train`` section.
+
+    Returns
+    -------
+    dict[str, Any]
+        ma_dqn's hyperparameters under ``train.profile`` (with its overrides), with
+        ``stochastic.ma_dqn_stoch.overrides``.
+
+    Raises
+    ------
+    ValueError
+        Naming an unknown or SA-only key of the overrides.
+    """
     from deepdispatch.agents.profiles import resolve_hyper, with_overrides
 
     hyper = with_overrides(resolve_hyper(train_cfg, "ma_dqn"),
@@ -200,9 +412,29 @@ def _split_run(run: str) -> tuple[str, int | None]:
 
 def run_params(stoch: dict[str, Any], run: str, case: str,
                demand: str | None = None) -> dict[str, Any]:
-    """The ``stochastic_method`` script's settings of one run; ``demand``: a sweep label
-    (None: the main run's model). Only what the method uses, so that a rule reruns when,
-    and only when, its own settings change (mpc_saa's K does not rerun mpc)."""
+    """The ``stochastic_method`` script's settings of one run.
+
+    Only what the method uses, so that a rule reruns when, and only when, its own settings
+    change (mpc_saa's K does not rerun mpc).
+
+    Parameters
+    ----------
+    stoch : dict[str, Any]
+        The config's ``stochastic`` section (with the user's methods, :func:`with_user_methods`).
+    run : str
+        The run: a method's name, or ``{method}/seed{seed}``.
+    case : str
+        The case.
+    demand : str, optional
+        A sweep label (None: the main run's model).
+
+    Returns
+    -------
+    dict[str, Any]
+        method, case, seed and demand; a user's ``policy``; the solving methods'
+        ``time_limit_s``; mpc_saa's ``scenario_seed``, ``futures`` and, on the main run,
+        ``exclude_test_days`` (its futures avoid every day that can be a test day).
+    """
     method, seed = _split_run(run)
     out = {
         "method": method,
@@ -224,9 +456,27 @@ def run_params(stoch: dict[str, Any], run: str, case: str,
 
 
 def run_minutes(stoch: dict[str, Any], run: str, sweep: bool = False, extend: bool = False) -> int:
-    """Runtime request (minutes): about K / 6 s per day for mpc_saa, 0.5 s for the others
-    (the trained methods take a few milliseconds per day); ``extend``: on up to
-    ``precision.max_days`` days."""
+    """Runtime request of a run, in minutes.
+
+    About K / 6 s per day for mpc_saa, 0.5 s for the others (the trained methods take a
+    few milliseconds per day), plus 5 minutes.
+
+    Parameters
+    ----------
+    stoch : dict[str, Any]
+        The config's ``stochastic`` section.
+    run : str
+        The run.
+    sweep : bool
+        A run of the sweep (on ``sweep.test_days`` days).
+    extend : bool
+        A run on up to ``precision.max_days`` days (:mod:`deepdispatch.stochastic.precision`).
+
+    Returns
+    -------
+    int
+        Minutes.
+    """
     days = (stoch["sweep"]["test_days"] if sweep else
             stoch["precision"]["max_days"] if extend else stoch["test_days"])
     per_day = stoch["mpc_saa"]["futures"] / 6 if run.startswith("mpc_saa") else 0.5
