@@ -97,8 +97,8 @@ class DemandModel:
     Raises
     ------
     ValueError
-        When built with an unknown distribution, a negative binomial without a dispersion
-        > 0, or a sigma < 0.
+        When built with an unknown distribution, a negative binomial without a
+        dispersion k > 0, or a sigma < 0.
     """
 
     distribution: str = "poisson"
