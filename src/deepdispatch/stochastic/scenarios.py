@@ -1,7 +1,7 @@
 """Sampled days (SPEC section 9): the demand model, seeded streams, scenario files.
 
-Demand model
-------------
+**Demand model**
+
 A case's instance demand d_jk(t) is the *mean*. A sampled day draws every (t, j, k)
 count independently, given the day's shock S:
 
@@ -17,8 +17,8 @@ the shock the variance grows by d^2 (e^{sigma^2} - 1) (Poisson) or becomes
 d + d^2 e^{sigma^2} / k + d^2 (e^{sigma^2} - 1) (negative binomial). sigma = 0: no shock.
 Prices are the instance's.
 
-Streams
--------
+**Streams**
+
 Test days and training days come from separate numpy ``SeedSequence`` streams: day s of
 stream ``test`` (``train``) of a case is drawn from
 ``SeedSequence(seed, spawn_key=(stream id, crc32(case), s))`` with stream ids 0 (test)
@@ -28,8 +28,8 @@ streams can still produce an equal day by chance when the demand is tiny, so
 :func:`training_days` skips any day equal to a given test day: training days never
 equal test days.
 
-Scenario files
---------------
+**Scenario files**
+
 ``results/scenarios/test/{case}.csv``: columns ``scenario, t, origin, destination,
 passengers`` (:data:`SCENARIO_COLUMNS`), one row per (scenario, t, route of the
 instance's R_f), zeros included, scenarios numbered 0..S-1. :func:`read_scenarios`
@@ -46,7 +46,7 @@ import zlib
 from collections.abc import Iterator
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 import pandas as pd
@@ -85,9 +85,20 @@ class ScenarioError(ValueError):
 class DemandModel:
     """How a day is drawn around the instance's mean demand (module docstring).
 
-    distribution: ``poisson`` or ``negative_binomial``; dispersion: k of the negative
-    binomial (> 0; ignored for Poisson); sigma: sd of the log of the day's lognormal
-    shock (>= 0; 0 = no shock).
+    Attributes
+    ----------
+    distribution : str
+        ``poisson`` (default) or ``negative_binomial``.
+    dispersion : float or None
+        k of the negative binomial (> 0; ignored for Poisson).
+    sigma : float
+        sd of the log of the day's lognormal shock (>= 0; 0 = no shock, the default).
+
+    Raises
+    ------
+    ValueError
+        When built with an unknown distribution, a negative binomial without a
+        dispersion k > 0, or a sigma < 0.
     """
 
     distribution: str = "poisson"
@@ -107,13 +118,35 @@ class DemandModel:
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> DemandModel:
-        """From ``{distribution, dispersion, sigma}`` (the config's ``stochastic.demand``)."""
+        """The model of a config's ``stochastic.demand``.
+
+        Parameters
+        ----------
+        d : dict[str, Any]
+            ``{distribution, dispersion, sigma}``; a missing key takes its default.
+
+        Returns
+        -------
+        DemandModel
+            The model.
+        """
         return cls(distribution=str(d.get("distribution", "poisson")),
                    dispersion=None if d.get("dispersion") is None else float(d["dispersion"]),
                    sigma=float(d.get("sigma", 0.0)))
 
     def variance(self, mean: np.ndarray | float) -> np.ndarray:
-        """Variance of one count with mean ``mean`` (unconditional on the shock)."""
+        """Variance of one count with mean ``mean`` (unconditional on the shock).
+
+        Parameters
+        ----------
+        mean : numpy.ndarray or float
+            The counts' means.
+
+        Returns
+        -------
+        numpy.ndarray
+            The variances, the shape of ``mean``.
+        """
         mean = np.asarray(mean, dtype=float)
         s2 = np.exp(self.sigma**2)  # E[S^2]
         if self.distribution == "poisson":
@@ -121,13 +154,41 @@ class DemandModel:
         return mean + mean**2 * s2 / float(self.dispersion) + mean**2 * (s2 - 1.0)
 
     def label(self) -> str:
-        """Short name: ``poisson``, ``nb_k2``, ``poisson_sigma0.2``, ..."""
+        """Short name of the model.
+
+        Returns
+        -------
+        str
+            ``poisson``, ``nb_k2``, ``poisson_sigma0.2``, ...
+        """
         base = "poisson" if self.distribution == "poisson" else f"nb_k{self.dispersion:g}"
         return base + (f"_sigma{self.sigma:g}" if self.sigma > 0 else "")
 
 
 def day_seed(seed: int, stream: str, case: str, scenario: int) -> np.random.SeedSequence:
-    """The SeedSequence of day ``scenario`` of ``stream`` ("test" / "train") of ``case``."""
+    """The SeedSequence of day ``scenario`` of ``stream`` of ``case`` (module docstring).
+
+    Parameters
+    ----------
+    seed : int
+        The streams' seed (>= 0).
+    stream : str
+        ``"test"`` or ``"train"``.
+    case : str
+        The case's name.
+    scenario : int
+        The day's number (>= 0).
+
+    Returns
+    -------
+    numpy.random.SeedSequence
+        ``SeedSequence(seed, spawn_key=(stream id, crc32(case), scenario))``.
+
+    Raises
+    ------
+    ValueError
+        When the stream is unknown or ``seed`` or ``scenario`` is negative.
+    """
     if stream not in STREAMS:
         raise ValueError(f"stream must be one of {list(STREAMS)}, got {stream!r}")
     if int(seed) < 0 or int(scenario) < 0:
@@ -137,7 +198,22 @@ def day_seed(seed: int, stream: str, case: str, scenario: int) -> np.random.Seed
 
 
 def sample_day(mean: np.ndarray, model: DemandModel, rng: np.random.Generator) -> np.ndarray:
-    """One day's integer demand, the shape of ``mean`` (e.g. (T, M+1, M+1)), >= 0."""
+    """One day's integer demand drawn around ``mean`` (module docstring).
+
+    Parameters
+    ----------
+    mean : numpy.ndarray
+        The mean counts, e.g. (T, M+1, M+1).
+    model : DemandModel
+        How the day is drawn.
+    rng : numpy.random.Generator
+        The day's generator (the shock is drawn first, when there is one).
+
+    Returns
+    -------
+    numpy.ndarray
+        The counts, int64 >= 0, the shape of ``mean``.
+    """
     mean = np.asarray(mean, dtype=float)
     shock = 1.0
     if model.sigma > 0:
@@ -153,9 +229,29 @@ def sample_day(mean: np.ndarray, model: DemandModel, rng: np.random.Generator) -
 
 def sample_days(inst: Instance, model: DemandModel, seed: int, n: int, stream: str = "test",
                 first: int = 0) -> np.ndarray:
-    """Days ``first..first+n-1`` of ``stream``: demand of shape (n, T, M+1, M+1).
+    """Days ``first..first+n-1`` of ``stream``.
 
     Only routes of R_f get demand (the instance has none elsewhere).
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance whose demand is the mean.
+    model : DemandModel
+        How the days are drawn.
+    seed : int
+        The streams' seed.
+    n : int
+        How many days.
+    stream : str
+        ``"test"`` (default) or ``"train"``.
+    first : int
+        The number of the first day (0 by default).
+
+    Returns
+    -------
+    numpy.ndarray
+        Demand of shape (n, T, M+1, M+1), int64.
     """
     mean = np.where(inst.feasible[None], inst.demand, 0)
     out = np.empty((n, *mean.shape), dtype=np.int64)
@@ -167,18 +263,56 @@ def sample_days(inst: Instance, model: DemandModel, seed: int, n: int, stream: s
 
 def possible_test_days(inst: Instance, model: DemandModel, seed: int, max_days: int) -> np.ndarray:
     """Days ``0..max_days-1`` of the test stream: every day that can be a test day of a
-    stage whose cases have at most ``max_days`` (stochastic.precision.max_days)."""
+    stage whose cases have at most ``max_days`` (stochastic.precision.max_days).
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance whose demand is the mean.
+    model : DemandModel
+        How the days are drawn.
+    seed : int
+        The streams' seed.
+    max_days : int
+        The most days a case of the stage can have.
+
+    Returns
+    -------
+    numpy.ndarray
+        Demand of shape (max_days, T, M+1, M+1).
+    """
     return sample_days(inst, model, int(seed), int(max_days), stream="test")
 
 
 def training_days(inst: Instance, model: DemandModel, seed: int,
                   exclude: np.ndarray | None = None, first: int = 0) -> Iterator[np.ndarray]:
-    """Endless training days (T, M+1, M+1) of the ``train`` stream, in order from day
-    ``first``.
+    """Endless training days of the ``train`` stream, in order from day ``first``.
 
-    Any day equal to one of ``exclude`` (test days, shape (S, T, M+1, M+1)) is skipped,
-    so training days never equal test days. Raises :class:`ScenarioError` after
-    :data:`MAX_SKIPS` skips in a row (a demand so small that nearly every day is a test day).
+    Any day equal to one of ``exclude`` is skipped, so training days never equal test days.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance whose demand is the mean.
+    model : DemandModel
+        How the days are drawn.
+    seed : int
+        The streams' seed.
+    exclude : numpy.ndarray, optional
+        Test days, shape (S, T, M+1, M+1).
+    first : int
+        The number of the first day drawn (0 by default).
+
+    Yields
+    ------
+    numpy.ndarray
+        A training day (T, M+1, M+1).
+
+    Raises
+    ------
+    ScenarioError
+        After :data:`MAX_SKIPS` skips in a row (a demand so small that nearly every day is
+        a test day).
     """
     banned = set()
     if exclude is not None:
@@ -200,14 +334,23 @@ def training_days(inst: Instance, model: DemandModel, seed: int,
 # --------------------------------------------------------------------------- files
 @dataclass(frozen=True)
 class Scenarios:
-    """Sampled days of one instance. demand: (S, T, M+1, M+1) integers >= 0, indexed by
-    vertiport id like :attr:`Instance.demand`; ids: scenario numbers 0..S-1."""
+    """Sampled days of one instance.
+
+    Attributes
+    ----------
+    demand : numpy.ndarray
+        (S, T, M+1, M+1) integers >= 0, indexed by vertiport id like
+        :attr:`Instance.demand`.
+    source : str
+        Where the days come from (a scenario file), for messages.
+    """
 
     demand: np.ndarray
     source: str = "<scenarios>"
 
     @property
     def ids(self) -> np.ndarray:
+        """Scenario numbers 0..S-1."""
         return np.arange(self.demand.shape[0])
 
     def __len__(self) -> int:
@@ -215,7 +358,26 @@ class Scenarios:
 
 
 def scenario_frame(inst: Instance, demand: np.ndarray) -> pd.DataFrame:
-    """The scenario-file frame of ``demand`` (S, T, M+1, M+1): one row per (s, t, route)."""
+    """The scenario-file frame of ``demand``.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance the days are of (its routes give the rows).
+    demand : numpy.ndarray
+        (S, T, M+1, M+1) integers >= 0 (one day (T, M+1, M+1) is S = 1), on routes only.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns :data:`SCENARIO_COLUMNS`, one row per (s, t, route), zeros included.
+
+    Raises
+    ------
+    ScenarioError
+        When ``demand`` has another shape, is not integers >= 0, or has demand off the
+        instance's routes.
+    """
     demand = _check_demand(inst, demand)
     S = demand.shape[0]
     routes = np.array(inst.routes, dtype=np.int64).reshape(-1, 2)
@@ -229,7 +391,17 @@ def scenario_frame(inst: Instance, demand: np.ndarray) -> pd.DataFrame:
 
 
 def write_scenarios(path: str | Path, inst: Instance, demand: np.ndarray) -> None:
-    """Write a scenario file (parents created)."""
+    """Write a scenario file (:func:`scenario_frame`).
+
+    Parameters
+    ----------
+    path : str or Path
+        Where to write; parent folders are created.
+    inst : Instance
+        The instance the days are of.
+    demand : numpy.ndarray
+        (S, T, M+1, M+1) integers >= 0.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     scenario_frame(inst, demand).to_csv(path, index=False)
@@ -253,26 +425,63 @@ def _check_demand(inst: Instance, demand: np.ndarray) -> np.ndarray:
 
 
 def _cell(v: Any) -> str:
+    """How an offending cell is quoted in an error message.
+
+    Parameters
+    ----------
+    v : Any
+        The cell's value as pandas read it.
+
+    Returns
+    -------
+    str
+        Strings in quotes (``repr``), anything else as ``str``.
+    """
     return repr(v) if isinstance(v, str) else str(v)
 
 
-def read_scenarios(path: str | Path, inst: Instance) -> Scenarios:
-    """Read a scenario file and check it against ``inst`` (module docstring).
+def _fail(src: str, column: str | None, msg: str) -> NoReturn:
+    """Raise the :class:`ScenarioError` of a scenario file that breaks the format.
 
-    Raises :class:`ScenarioError` ("FILE: column 'c': row r of the file ...: what was
-    expected") for: a missing column, a value that is not an integer, a negative count,
-    an unknown step or route, a repeated (scenario, t, origin, destination), scenario
-    numbers that are not 0..S-1, or a (scenario, t, route) without a row.
+    Parameters
+    ----------
+    src : str
+        The file, named first in the message.
+    column : str or None
+        The offending column, named after the file; None when the fault is the file's.
+    msg : str
+        What is wrong and what was expected.
+
+    Raises
+    ------
+    ScenarioError
+        Always: "FILE: column 'c': msg (docs/spec.md section 9 scenario format)".
     """
-    path = Path(path)
+    where = f"column '{column}': " if column else ""
+    raise ScenarioError(f"{src}: {where}{msg} (docs/spec.md section 9 scenario format)")
+
+
+def _read_scenario_csv(path: Path) -> pd.DataFrame:
+    """Read a scenario file as it stands, before any check of its content.
+
+    Parameters
+    ----------
+    path : Path
+        The scenario file.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The file's rows as pandas reads them.
+
+    Raises
+    ------
+    ScenarioError
+        When the file is missing, empty or not a readable CSV.
+    """
     src = str(path)
-
-    def fail(column: str | None, msg: str) -> None:
-        where = f"column '{column}': " if column else ""
-        raise ScenarioError(f"{src}: {where}{msg} (docs/spec.md section 9 scenario format)")
-
     try:
-        df = pd.read_csv(path)
+        return pd.read_csv(path)
     except FileNotFoundError:
         raise ScenarioError(f"{src}: scenario file not found") from None
     except pd.errors.EmptyDataError:
@@ -280,28 +489,73 @@ def read_scenarios(path: str | Path, inst: Instance) -> Scenarios:
                             "(docs/spec.md section 9 scenario format)") from None
     except (pd.errors.ParserError, UnicodeDecodeError) as exc:
         raise ScenarioError(f"{src}: not a readable CSV ({exc})") from None
+
+
+def _integer_columns(df: pd.DataFrame, src: str) -> dict[str, np.ndarray]:
+    """The columns of :data:`SCENARIO_COLUMNS` as integers, checked to be there and whole.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The file's rows (:func:`_read_scenario_csv`).
+    src : str
+        The file, for the messages.
+
+    Returns
+    -------
+    dict[str, numpy.ndarray]
+        Each column of :data:`SCENARIO_COLUMNS`: its values (one per row) as int64.
+
+    Raises
+    ------
+    ScenarioError
+        For the first missing column, a file without rows, or the first cell (column by
+        column) that is not a finite number or not an integer.
+    """
     missing = [c for c in SCENARIO_COLUMNS if c not in df.columns]
     if missing:
-        fail(missing[0], f"missing; a scenario file needs the columns {SCENARIO_COLUMNS}")
+        _fail(src, missing[0], f"missing; a scenario file needs the columns {SCENARIO_COLUMNS}")
     if len(df) == 0:
-        fail(None, "has no rows")
+        _fail(src, None, "has no rows")
     vals = {}
     for c in SCENARIO_COLUMNS:
         v = pd.to_numeric(df[c], errors="coerce").to_numpy(dtype=np.float64, na_value=np.nan)
         bad = ~np.isfinite(v)
         if bad.any():
             i = int(np.nonzero(bad)[0][0])
-            fail(c, f"row {i + 2} of the file holds {_cell(df[c].iloc[i])}, not a finite number")
+            _fail(src, c, f"row {i + 2} of the file holds {_cell(df[c].iloc[i])}, "
+                  "not a finite number")
         frac = v != np.round(v)
         if frac.any():
             i = int(np.nonzero(frac)[0][0])
-            fail(c, f"row {i + 2} of the file holds {_cell(df[c].iloc[i])}, not an integer")
+            _fail(src, c, f"row {i + 2} of the file holds {_cell(df[c].iloc[i])}, not an integer")
         vals[c] = np.round(v).astype(np.int64)
+    return vals
 
+
+def _check_values(vals: dict[str, np.ndarray], inst: Instance, src: str) -> None:
+    """Check every row's values on their own: counts >= 0, known steps, routes of ``inst``.
+
+    Parameters
+    ----------
+    vals : dict[str, numpy.ndarray]
+        The file's integer columns (:func:`_integer_columns`).
+    inst : Instance
+        The instance the days are of.
+    src : str
+        The file, for the messages.
+
+    Raises
+    ------
+    ScenarioError
+        For the first row (checks in the order passengers, scenario, t, origin,
+        destination, route) with a negative count or scenario number, an unknown step or
+        vertiport, or an (origin, destination) that is not a route of ``inst``.
+    """
     def first_bad(c: str, bad: np.ndarray, what: str) -> None:
         if bad.any():
             i = int(np.nonzero(bad)[0][0])
-            fail(c, f"row {i + 2} of the file holds {int(vals[c][i])}: {what}")
+            _fail(src, c, f"row {i + 2} of the file holds {int(vals[c][i])}: {what}")
 
     s, t, j, k, p = (vals[c] for c in SCENARIO_COLUMNS)
     first_bad("passengers", p < 0, "passenger counts must be integers >= 0")
@@ -313,38 +567,120 @@ def read_scenarios(path: str | Path, inst: Instance) -> Scenarios:
     on_route = in_ids & inst.feasible[np.where(in_ids, j, 0), np.where(in_ids, k, 0)]
     if (~on_route).any():
         i = int(np.nonzero(~on_route)[0][0])
-        fail("origin", f"row {i + 2} of the file: ({int(j[i])}, {int(k[i])}) is not a route of the "
-             f"instance {inst.case}; its routes are {inst.routes}")
+        _fail(src, "origin", f"row {i + 2} of the file: ({int(j[i])}, {int(k[i])}) is not a route "
+              f"of the instance {inst.case}; its routes are {inst.routes}")
+
+
+def _check_keys(vals: dict[str, np.ndarray], inst: Instance, src: str) -> int:
+    """Check the rows together: scenarios 0..S-1, each (scenario, t, route) exactly once.
+
+    Parameters
+    ----------
+    vals : dict[str, numpy.ndarray]
+        The file's integer columns, each row's values already checked
+        (:func:`_check_values`).
+    inst : Instance
+        The instance the days are of.
+    src : str
+        The file, for the messages.
+
+    Returns
+    -------
+    int
+        S, the number of scenarios.
+
+    Raises
+    ------
+    ScenarioError
+        For scenario numbers with a gap, the first repeated (scenario, t, origin,
+        destination), or a row count other than S x T x routes (naming the first
+        (scenario, t, route) without a row).
+    """
+    s, t, j, k, _ = (vals[c] for c in SCENARIO_COLUMNS)
     ids = np.unique(s)
     if not np.array_equal(ids, np.arange(ids.size)):
         gap = int(np.setdiff1d(np.arange(ids.max() + 1), ids)[0])
-        fail("scenario", f"scenario numbers must be 0..S-1 without gaps; {gap} is missing "
-             f"(found {ids.size} scenarios, largest {int(ids.max())})")
+        _fail(src, "scenario", f"scenario numbers must be 0..S-1 without gaps; {gap} is missing "
+              f"(found {ids.size} scenarios, largest {int(ids.max())})")
     S = int(ids.size)
     size = inst.M + 1
     key = ((s * inst.T + t) * size + j) * size + k
     dup = pd.Series(key).duplicated().to_numpy()
     if dup.any():
         i = int(np.nonzero(dup)[0][0])
-        fail("scenario", f"row {i + 2} of the file repeats (scenario, t, origin, destination) = "
-             f"({int(s[i])}, {int(t[i])}, {int(j[i])}, {int(k[i])})")
+        _fail(src, "scenario", f"row {i + 2} of the file repeats (scenario, t, origin, "
+              f"destination) = ({int(s[i])}, {int(t[i])}, {int(j[i])}, {int(k[i])})")
     routes = inst.routes
     expected = S * inst.T * len(routes)
-    if len(df) != expected:
+    if s.size != expected:
         have = set(key.tolist())
         gap = next((sc, tt, a, b) for sc in range(S) for tt in range(inst.T) for a, b in routes
                    if ((sc * inst.T + tt) * size + a) * size + b not in have)
-        fail(None, f"has {len(df)} rows, expected one per (scenario, t, route) = {S} x {inst.T} x "
-             f"{len(routes)} = {expected}; missing route ({gap[2]}, {gap[3]}) at step {gap[1]} of "
-             f"scenario {gap[0]}")
+        _fail(src, None, f"has {s.size} rows, expected one per (scenario, t, route) = {S} x "
+              f"{inst.T} x {len(routes)} = {expected}; missing route ({gap[2]}, {gap[3]}) at "
+              f"step {gap[1]} of scenario {gap[0]}")
+    return S
+
+
+def _build_demand(vals: dict[str, np.ndarray], inst: Instance, S: int) -> np.ndarray:
+    """The checked rows as one read-only demand array.
+
+    Parameters
+    ----------
+    vals : dict[str, numpy.ndarray]
+        The file's integer columns, checked (:func:`_check_values`, :func:`_check_keys`).
+    inst : Instance
+        The instance the days are of.
+    S : int
+        The number of scenarios.
+
+    Returns
+    -------
+    numpy.ndarray
+        Demand (S, T, M+1, M+1), int64, zero off the rows' routes, not writeable.
+    """
+    s, t, j, k, p = (vals[c] for c in SCENARIO_COLUMNS)
+    size = inst.M + 1
     demand = np.zeros((S, inst.T, size, size), dtype=np.int64)
     demand[s, t, j, k] = p
     demand.setflags(write=False)
-    return Scenarios(demand=demand, source=src)
+    return demand
+
+
+def read_scenarios(path: str | Path, inst: Instance) -> Scenarios:
+    """Read a scenario file and check it against ``inst`` (module docstring).
+
+    Parameters
+    ----------
+    path : str or Path
+        The scenario file (``scenario, t, origin, destination, passengers``).
+    inst : Instance
+        The instance whose days the file holds; steps and routes are checked against it.
+
+    Returns
+    -------
+    Scenarios
+        The days' demand (S, T, M+1, M+1), read-only, with ``source`` the file.
+
+    Raises
+    ------
+    ScenarioError
+        ("FILE: column 'c': row r of the file ...: what was expected") for: a missing
+        column, a value that is not an integer, a negative count, an unknown step or route,
+        a repeated (scenario, t, origin, destination), scenario numbers that are not
+        0..S-1, or a (scenario, t, route) without a row; also when the file is missing,
+        empty or not a readable CSV.
+    """
+    path = Path(path)
+    src = str(path)
+    vals = _integer_columns(_read_scenario_csv(path), src)
+    _check_values(vals, inst, src)
+    S = _check_keys(vals, inst, src)
+    return Scenarios(demand=_build_demand(vals, inst, S), source=src)
 
 
 def scenario_instance(inst: Instance, demand: np.ndarray, scenario: int | None = None) -> Instance:
-    """``inst`` with the demand of one day, ``demand`` (T, M+1, M+1) integers >= 0.
+    """``inst`` with the demand of one day.
 
     The instance's JSON with every step's ``demand`` list replaced (one entry per route,
     zeros included; what :meth:`Instance.write` writes) and its demand array replaced. The
@@ -352,6 +688,25 @@ def scenario_instance(inst: Instance, demand: np.ndarray, scenario: int | None =
     schema asks of it); everything else is the already validated instance's, so the JSON
     is not validated again (that took 9 ms a day, most of an online greedy run). Prices and
     everything else stay as they are.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance (the mean day).
+    demand : numpy.ndarray
+        The day's demand, (T, M+1, M+1) integers >= 0.
+    scenario : int, optional
+        The day's scenario number, named in the instance's ``source``.
+
+    Returns
+    -------
+    Instance
+        The day's instance.
+
+    Raises
+    ------
+    ScenarioError
+        When the demand fails the checks or holds more than one day.
     """
     d = _check_demand(inst, demand)
     if d.shape[0] != 1:
