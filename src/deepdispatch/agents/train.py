@@ -165,17 +165,137 @@ def train(
 ) -> TrainResult:
     """Train ``method`` on ``inst`` with seed ``seed``; write the run's files to ``out_dir``.
 
-    hyper: :class:`~deepdispatch.agents.profiles.MAHyper` / ``SAHyper`` of ``method``
-    (default: the package's default profile); profile: its name, recorded in
-    ``hyperparameters.json`` (default: the default profile's name when ``hyper`` is None,
-    else ``custom``); placement: (N,) initial vertiport ids (default:
-    :func:`deepdispatch.plans.default_placement`); timesteps: env steps (default:
-    :func:`total_timesteps`); threads: torch threads. demand_sampler (``ma_dqn``): called
-    at every episode's start for that episode's (T, M+1, M+1) requests
-    (:class:`SampledDemand`); score: ranks the networks of the greedy evaluations and
-    keep-best (:class:`ScoredEvalCallback`; not with demonstrations). Returns the greedy
-    policy's profit and trajectory on ``inst``. Same inputs and seed give the same plan.
+    Same inputs and seed give the same plan.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance to train on.
+    method : str
+        ``ma_dqn`` or ``sa_dqn``.
+    seed : int
+        The run's seed (numpy, torch, the environment and the DQN).
+    out_dir : str or Path, optional
+        Where the run's files go (the module docstring's list); None writes nothing.
+    hyper : DQNHyper, optional
+        :class:`~deepdispatch.agents.profiles.MAHyper` / ``SAHyper`` of ``method``
+        (default: the package's default profile).
+    placement : numpy.ndarray, optional
+        (N,) initial vertiport ids (default: :func:`deepdispatch.plans.default_placement`).
+    profile : str, optional
+        The profile's name, recorded in ``hyperparameters.json`` (default: the default
+        profile's name when ``hyper`` is None, else ``custom``).
+    threads : int, default 1
+        Torch threads.
+    timesteps : int, optional
+        Env steps (default: :func:`total_timesteps`).
+    sa_max_actions : int, default ``DEFAULT_TRAIN["sa_max_actions"]``
+        ``sa_dqn`` is refused when its joint action count (M+1)^N exceeds this.
+    demand_sampler : Callable[[], numpy.ndarray], optional
+        ``ma_dqn`` only: called at every episode's start for that episode's (T, M+1, M+1)
+        requests (:class:`SampledDemand`).
+    score : Callable[[Any], float], optional
+        Ranks the networks of the greedy evaluations and keep-best
+        (:class:`~deepdispatch.agents.callbacks.ScoredEvalCallback`; not with
+        demonstrations).
+
+    Returns
+    -------
+    TrainResult
+        The greedy policy's profit and trajectory on ``inst``, with the run's record.
+
+    Raises
+    ------
+    ValueError
+        When ``method`` is unknown or ``hyper`` is not its class, when ``demand_sampler``
+        is given for ``sa_dqn``, when ``score`` is given with demonstrations
+        (``demo_search_evals > 0`` search plans on the instance), or when ``sa_dqn``'s
+        (M+1)^N exceeds ``sa_max_actions``.
     """
+    hyper, profile = _checked_hyper(inst, method, hyper, profile, sa_max_actions,
+                                    demand_sampler, score)
+    placement = initial_placement(inst, placement)
+    per_ep = decisions_per_episode(inst, method)
+    total = int(timesteps) if timesteps else total_timesteps(inst, hyper)
+    run = _RunSetup(inst=inst, method=method, seed=seed, profile=profile, hyper=hyper,
+                    placement=placement, per_ep=per_ep, total=total, threads=threads)
+    th.set_num_threads(int(threads))
+    set_random_seed(seed)
+
+    model = _build_model(run, demand_sampler)
+    cbs = _build_callbacks(run, score)
+    log.info("%s %s: training %d steps (%d episodes of %d decisions), profile %s, reward %s, "
+             "seed %d, %d thread(s)", method, inst.case, total, total // per_ep, per_ep,
+             profile, hyper.reward, seed, threads)
+    t0 = time.perf_counter()
+    model.learn(total_timesteps=total, callback=CallbackList(cbs.callbacks), log_interval=10**9)
+    final = cbs.evaluator.evaluate()
+    cbs.evaluator.restore_best()
+    train_seconds = time.perf_counter() - t0
+
+    acts = greedy_actions(model.q_net, cbs.evaluator.env)
+    traj = simulate(inst, placement, acts)
+    log.info("%s %s: greedy profit $%.2f (final network $%.2f, best at episode %s), %.1f s",
+             method, inst.case, traj.total_profit, final, cbs.evaluator.best_episode,
+             train_seconds)
+
+    used = _run_record(run, model, cbs, train_seconds, traj)
+    if out_dir is not None:
+        _write_files(Path(out_dir), inst, model, cbs, used, traj)
+    return TrainResult(method=method, profit=traj.total_profit, trajectory=traj,
+                       train_seconds=train_seconds, timesteps=total, hyper=used,
+                       out_dir=Path(out_dir) if out_dir is not None else None,
+                       best_episode=cbs.evaluator.best_episode,
+                       evaluations=list(cbs.evaluator.history))
+
+
+@dataclass(frozen=True)
+class _RunSetup:
+    """What one run of :func:`train` was set to, resolved before it starts: the inputs the
+    helpers below share (``seed`` and ``threads`` as given; ``per_ep``: decisions per
+    episode; ``total``: env steps to train)."""
+
+    inst: Instance
+    method: str
+    seed: int
+    profile: str
+    hyper: DQNHyper
+    placement: np.ndarray
+    per_ep: int
+    total: int
+    threads: int
+
+
+@dataclass(frozen=True)
+class _RunCallbacks:
+    """The callbacks of one run of :func:`train`; ``demos`` and ``stopper`` are None when
+    the hyperparameters turn them off."""
+
+    curve: CurveCallback
+    evaluator: GreedyEvalCallback
+    demos: DemoSearchCallback | None
+    stopper: EarlyStopCallback | None
+    progress: ProgressLogCallback
+
+    @property
+    def callbacks(self) -> list:
+        """The callbacks in the order SB3 calls them: curve, evaluator, demonstrations,
+        early stop, progress log (the turned-off ones left out)."""
+        return [self.curve, self.evaluator, *([self.demos] if self.demos else []),
+                *([self.stopper] if self.stopper else []), self.progress]
+
+
+def _checked_hyper(
+    inst: Instance,
+    method: str,
+    hyper: DQNHyper | None,
+    profile: str | None,
+    sa_max_actions: int,
+    demand_sampler: Callable[[], np.ndarray] | None,
+    score: Callable[[Any], float] | None,
+) -> tuple[DQNHyper, str]:
+    """The hyperparameters and the profile name :func:`train` records, after refusing the
+    inputs it cannot train with (the arguments are :func:`train`'s)."""
     if hyper is None:
         hyper = resolve_hyper(None, method)
         profile = profile or DEFAULT_TRAIN["profile"]
@@ -188,13 +308,16 @@ def train(
     profile = profile or "custom"
     if method == "sa_dqn":
         check_sa_size(inst, sa_max_actions)
-    placement = initial_placement(inst, placement)
-    per_ep = decisions_per_episode(inst, method)
-    total = int(timesteps) if timesteps else total_timesteps(inst, hyper)
-    th.set_num_threads(int(threads))
-    set_random_seed(seed)
+    return hyper, profile
 
-    env = make_env(inst, placement, hyper)
+
+def _build_model(
+    run: _RunSetup, demand_sampler: Callable[[], np.ndarray] | None
+) -> DispatchDQN:
+    """The DQN of ``run`` on its environment (reset with the run's seed), with SB3's
+    logger silenced."""
+    inst, hyper, seed = run.inst, run.hyper, run.seed
+    env = make_env(inst, run.placement, hyper)
     if demand_sampler is not None:
         env = SampledDemand(env, demand_sampler)
     env.reset(seed=seed)
@@ -226,6 +349,13 @@ def train(
     # Training is logged by the callbacks; SB3's default logger would leave an empty
     # SB3-<time> directory in the system's temporary folder on every run.
     model.set_logger(Logger(folder=None, output_formats=[]))
+    return model
+
+
+def _build_callbacks(run: _RunSetup, score: Callable[[Any], float] | None) -> _RunCallbacks:
+    """The callbacks of ``run``: curve, greedy evaluation (ranked by ``score`` when given),
+    demonstrations and early stop when the hyperparameters ask for them, progress log."""
+    inst, placement, hyper, total = run.inst, run.placement, run.hyper, run.total
     curve = CurveCallback()
     evaluator = (GreedyEvalCallback(inst, placement, hyper) if score is None
                  else ScoredEvalCallback(inst, placement, hyper, score))
@@ -234,30 +364,25 @@ def train(
     stopper = (EarlyStopCallback(evaluator, total, hyper.early_stop_start,
                                  hyper.early_stop_patience)
                if hyper.early_stop_patience > 0 else None)
-    callbacks = [curve, evaluator, *([demos] if demos else []), *([stopper] if stopper else []),
-                 ProgressLogCallback(inst, method, total, curve, evaluator)]
-    log.info("%s %s: training %d steps (%d episodes of %d decisions), profile %s, reward %s, "
-             "seed %d, %d thread(s)", method, inst.case, total, total // per_ep, per_ep,
-             profile, hyper.reward, seed, threads)
-    t0 = time.perf_counter()
-    model.learn(total_timesteps=total, callback=CallbackList(callbacks), log_interval=10**9)
-    final = evaluator.evaluate()
-    evaluator.restore_best()
-    train_seconds = time.perf_counter() - t0
+    progress = ProgressLogCallback(inst, run.method, total, curve, evaluator)
+    return _RunCallbacks(curve=curve, evaluator=evaluator, demos=demos, stopper=stopper,
+                         progress=progress)
 
-    acts = greedy_actions(model.q_net, evaluator.env)
-    traj = simulate(inst, placement, acts)
-    log.info("%s %s: greedy profit $%.2f (final network $%.2f, best at episode %s), %.1f s",
-             method, inst.case, traj.total_profit, final, evaluator.best_episode, train_seconds)
 
-    used = {"profile": profile, "method": method, **asdict(hyper), "seed": int(seed),
-            "timesteps": total,
+def _run_record(
+    run: _RunSetup, model: DispatchDQN, cbs: _RunCallbacks, train_seconds: float,
+    traj: Trajectory,
+) -> dict[str, Any]:
+    """Everything ``run`` used and what it gave, in the key order of hyperparameters.json."""
+    inst, hyper, placement, demos = run.inst, run.hyper, run.placement, cbs.demos
+    used = {"profile": run.profile, "method": run.method, **asdict(hyper),
+            "seed": int(run.seed), "timesteps": run.total,
             "library": f"stable-baselines3 {stable_baselines3.__version__}, torch {th.__version__}",
-            "episodes_trained": len(curve.rows), "decisions_per_episode": per_ep,
+            "episodes_trained": len(cbs.curve.rows), "decisions_per_episode": run.per_ep,
             "timesteps_trained": int(model.num_timesteps),
-            "early_stopped_at": None if stopper is None else stopper.stopped_at,
-            "threads": int(threads), "train_seconds": round(train_seconds, 3),
-            "best_episode": evaluator.best_episode,
+            "early_stopped_at": None if cbs.stopper is None else cbs.stopper.stopped_at,
+            "threads": int(run.threads), "train_seconds": round(train_seconds, 3),
+            "best_episode": cbs.evaluator.best_episode,
             "demo_searches_run": demos.searches if demos else 0,
             "demo_profit": (None if demos is None or demos.demo_actions is None
                             else round(demos.demo_profit, 6)),
@@ -266,19 +391,22 @@ def train(
             "instance": inst.source, "placement": [int(x) for x in placement],
             "profit": round(traj.total_profit, 6)}
     used["net_arch"] = list(hyper.net_arch)
-    if out_dir is not None:
-        out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        model.save(out / MODEL_FILE)
-        NumpyQ.from_network(model.q_net).save(out / Q_FILE)
-        pd.DataFrame(curve.rows, columns=CURVE_COLUMNS).to_csv(out / "curve.csv", index=False)
-        pd.DataFrame(evaluator.history, columns=EVAL_COLUMNS).to_csv(out / EVALS_FILE, index=False)
-        (out / "hyperparameters.json").write_text(json.dumps(used, indent=1) + "\n")
-        write_plan(out / "plan.csv", inst, traj)
-    return TrainResult(method=method, profit=traj.total_profit, trajectory=traj,
-                       train_seconds=train_seconds, timesteps=total, hyper=used,
-                       out_dir=Path(out_dir) if out_dir is not None else None,
-                       best_episode=evaluator.best_episode, evaluations=list(evaluator.history))
+    return used
+
+
+def _write_files(
+    out: Path, inst: Instance, model: DispatchDQN, cbs: _RunCallbacks, used: dict[str, Any],
+    traj: Trajectory,
+) -> None:
+    """Write the run's files (the module docstring's list) into ``out``, created if missing."""
+    out.mkdir(parents=True, exist_ok=True)
+    model.save(out / MODEL_FILE)
+    NumpyQ.from_network(model.q_net).save(out / Q_FILE)
+    pd.DataFrame(cbs.curve.rows, columns=CURVE_COLUMNS).to_csv(out / "curve.csv", index=False)
+    pd.DataFrame(cbs.evaluator.history, columns=EVAL_COLUMNS).to_csv(out / EVALS_FILE,
+                                                                     index=False)
+    (out / "hyperparameters.json").write_text(json.dumps(used, indent=1) + "\n")
+    write_plan(out / "plan.csv", inst, traj)
 
 
 def train_cli(args) -> int:
