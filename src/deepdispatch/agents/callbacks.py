@@ -72,7 +72,18 @@ class GreedyEvalCallback(BaseCallback):
     that a run's evaluations can be read back (what a shorter training or rarer
     evaluations would have kept: ``benchmarks/bench_early_stop.py``; the training writes
     them to ``evaluations.csv``);
-    ``since_best``: evaluations since the best one (0 right after a better one)."""
+    ``since_best``: evaluations since the best one (0 right after a better one).
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance the greedy plans are played on.
+    placement : numpy.ndarray
+        (N,) initial vertiport ids of the plans.
+    hyper : DQNHyper
+        The run's hyperparameters (``eval_every_episodes`` as ``every``, ``keep_best``,
+        and the environment's settings).
+    """
 
     def __init__(self, inst: Instance, placement: np.ndarray, hyper: DQNHyper) -> None:
         super().__init__()
@@ -107,7 +118,13 @@ class GreedyEvalCallback(BaseCallback):
         return better
 
     def evaluate(self) -> float:
-        """Profit of the current network's greedy plan; remembers it when it is the best."""
+        """Profit of the current network's greedy plan; remembers it when it is the best.
+
+        Returns
+        -------
+        float
+            The greedy plan's profit in dollars.
+        """
         started = time.process_time()
         acts, profit = greedy_episode(self.model.q_net, self.env)
         if self._record(profit, started):
@@ -126,7 +143,19 @@ class GreedyEvalCallback(BaseCallback):
 class ScoredEvalCallback(GreedyEvalCallback):
     """:class:`~deepdispatch.agents.callbacks.GreedyEvalCallback` whose evaluations rank a
     network by ``score(q_net)`` (higher is better); ``best_actions`` stays the greedy plan
-    on the instance of the best-scored network."""
+    on the instance of the best-scored network.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance of the greedy plan kept as ``best_actions``.
+    placement : numpy.ndarray
+        (N,) initial vertiport ids of that plan.
+    hyper : DQNHyper
+        The run's hyperparameters, as for :class:`GreedyEvalCallback`.
+    score : Callable[[Any], float]
+        Called with the online Q-network; its value ranks the network (higher is better).
+    """
 
     def __init__(self, inst: Instance, placement: np.ndarray, hyper: DQNHyper,
                  score: Callable[[Any], float]) -> None:
@@ -134,6 +163,14 @@ class ScoredEvalCallback(GreedyEvalCallback):
         self.score = score
 
     def evaluate(self) -> float:
+        """Score of the current network; remembers it (and its greedy plan on the instance)
+        when it is the best.
+
+        Returns
+        -------
+        float
+            ``score(q_net)``.
+        """
         started = time.process_time()
         value = float(self.score(self.model.q_net))
         if self._record(value, started):
@@ -150,7 +187,26 @@ class DemoSearchCallback(BaseCallback):
     of ``demo_kick`` cells) at fractions ``demo_start + k (1 - demo_start) / K`` of the
     ``total`` timesteps, each from the best of the best greedy plan (``evaluator``), the
     current demonstration and (``demo_rollout`` > 0) a rollout of the current network.
-    A better plan becomes the model's demonstration, replayed every ``demo_every`` episodes."""
+    A better plan becomes the model's demonstration, replayed every ``demo_every`` episodes.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance searched on.
+    placement : numpy.ndarray
+        (N,) initial vertiport ids of the plans.
+    hyper : DQNHyper
+        The run's hyperparameters (the ``demo_*`` fields).
+    total : int
+        The run's planned timesteps, of which the search times are fractions.
+    evaluator : GreedyEvalCallback
+        The greedy evaluations whose best plan a search may start from.
+
+    Raises
+    ------
+    ValueError
+        When ``demo_search_evals`` <= 0.
+    """
 
     def __init__(self, inst: Instance, placement: np.ndarray, hyper: DQNHyper, total: int,
                  evaluator: GreedyEvalCallback) -> None:
@@ -176,6 +232,8 @@ class DemoSearchCallback(BaseCallback):
         return True
 
     def search(self) -> None:
+        """Run one local search from the best plan known now; a better result becomes the
+        model's demonstration. Logs the search."""
         t0 = time.perf_counter()
         ev = self.evaluator
         if ev.best_actions is None:
@@ -214,6 +272,23 @@ class EarlyStopCallback(BaseCallback):
     fractions of the planned ``total``: a stopped run is the full run cut short, step for
     step (tested), which is what lets ``benchmarks/bench_early_stop.py`` read every rule's
     outcome off full runs. ``stopped_at``: the timesteps at the stop (None: ran to the end).
+
+    Parameters
+    ----------
+    evaluator : GreedyEvalCallback
+        The greedy evaluations watched.
+    total : int
+        The run's planned timesteps.
+    start : float
+        No stop before ``start`` x ``total`` timesteps (``early_stop_start``).
+    patience : int
+        Evaluations in a row without a better one that stop training
+        (``early_stop_patience``, >= 1).
+
+    Raises
+    ------
+    ValueError
+        When ``patience`` < 1.
     """
 
     def __init__(self, evaluator: GreedyEvalCallback, total: int, start: float,
@@ -240,7 +315,21 @@ class EarlyStopCallback(BaseCallback):
 
 class ProgressLogCallback(BaseCallback):
     """A log line at every 10% of the ``total`` timesteps: episodes, epsilon, the mean
-    profit of the last 50 training episodes, the best greedy profit, seconds."""
+    profit of the last 50 training episodes, the best greedy profit, seconds.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance trained on (its case names the log lines).
+    method : str
+        The method trained, for the log lines.
+    total : int
+        The run's planned timesteps.
+    curve : CurveCallback
+        The training curve the mean profit is read from.
+    evaluator : GreedyEvalCallback
+        The greedy evaluations the best profit is read from.
+    """
 
     def __init__(self, inst: Instance, method: str, total: int, curve: CurveCallback,
                  evaluator: GreedyEvalCallback) -> None:

@@ -64,14 +64,34 @@ def _run_record(run: Path, inst: Instance, method: str | None, network: Path,
 
 def load_trained_run(run_dir: str | Path, inst: Instance, method: str | None = None,
                      ) -> tuple[QNetwork, DQNHyper, dict[str, Any], np.ndarray]:
-    """(Q-network, hyperparameters, record, placement) of the run that
-    :func:`~deepdispatch.agents.train.train` wrote into ``run_dir``, for the case of
-    ``inst`` (``record``: its ``hyperparameters.json``; ``placement``: the run's own).
+    """Load the run that :func:`~deepdispatch.agents.train.train` wrote into ``run_dir``.
+
     The network is the saved model's online torch network (:func:`load_q_network`); to
     act with it, :func:`load_trained_policy` reads the same network without torch.
 
-    FileNotFoundError naming a missing file; ValueError naming the file when a key is
-    missing, the run is of another case or, with ``method``, of another method."""
+    Parameters
+    ----------
+    run_dir : str or Path
+        The run's folder.
+    inst : Instance
+        The instance of the run's case.
+    method : str, optional
+        The method the run must be of (default: any).
+
+    Returns
+    -------
+    tuple[QNetwork, DQNHyper, dict[str, Any], numpy.ndarray]
+        (Q-network, hyperparameters, record, placement): ``record`` is the run's
+        ``hyperparameters.json``; ``placement`` the run's own.
+
+    Raises
+    ------
+    FileNotFoundError
+        Naming a missing file.
+    ValueError
+        Naming the file when a key is missing, the run is of another case or, with
+        ``method``, of another method.
+    """
     run = Path(run_dir)
     hyper, record, placement = _run_record(run, inst, method, run / MODEL_FILE)
     return load_q_network(run / MODEL_FILE), hyper, record, placement
@@ -81,8 +101,30 @@ def load_trained_policy(run_dir: str | Path, inst: Instance, method: str | None 
                         ) -> tuple[NumpyQ, DQNHyper, dict[str, Any], np.ndarray]:
     """As :func:`load_trained_run`, with the kept network as a :class:`NumpyQ` read from
     the run's ``q_network.npz`` (the same Q-values as the saved model's network; no torch
-    import). ValueError naming the file when its input size or actions are not those of
-    the run's environment on ``inst``."""
+    import).
+
+    Parameters
+    ----------
+    run_dir : str or Path
+        The run's folder.
+    inst : Instance
+        The instance of the run's case.
+    method : str, optional
+        The method the run must be of (default: any).
+
+    Returns
+    -------
+    tuple[NumpyQ, DQNHyper, dict[str, Any], numpy.ndarray]
+        (network, hyperparameters, record, placement), as :func:`load_trained_run`.
+
+    Raises
+    ------
+    FileNotFoundError
+        Naming a missing file.
+    ValueError
+        As :func:`load_trained_run`, and naming the file when its input size or actions
+        are not those of the run's environment on ``inst``.
+    """
     run = Path(run_dir)
     hyper, record, placement = _run_record(run, inst, method, run / Q_FILE)
     q = NumpyQ.load(run / Q_FILE)
@@ -109,7 +151,18 @@ def load_q_network(model_file: str | Path) -> QNetwork:
     """The online Q-network of a saved :class:`~deepdispatch.agents.dqn.DispatchDQN`
     (``model.zip``), in evaluation mode, without the model around it (no replay buffer,
     no optimizer): the policy is rebuilt from the saved class, spaces and keyword
-    arguments and loaded with the saved parameters."""
+    arguments and loaded with the saved parameters.
+
+    Parameters
+    ----------
+    model_file : str or Path
+        The saved model (``model.zip``).
+
+    Returns
+    -------
+    QNetwork
+        The online Q-network, in evaluation mode.
+    """
     from stable_baselines3.common.save_util import load_from_zip_file
 
     data, params, _ = load_from_zip_file(model_file, device="cpu")
@@ -123,7 +176,20 @@ def load_q_network(model_file: str | Path) -> QNetwork:
 
 
 def check_method(method: str, hyper: DQNHyper | None = None) -> None:
-    """ValueError unless ``method`` is a DQN method (and ``hyper`` its hyperparameters)."""
+    """ValueError unless ``method`` is a DQN method (and ``hyper`` its hyperparameters).
+
+    Parameters
+    ----------
+    method : str
+        The method's name, one of :data:`METHODS`.
+    hyper : DQNHyper, optional
+        Hyperparameters that must be of ``method``'s class (default: not checked).
+
+    Raises
+    ------
+    ValueError
+        When ``method`` is unknown or ``hyper`` is of another class.
+    """
     if method not in HYPER_CLASSES:
         raise ValueError(f"unknown method {method!r}; expected one of {METHODS}")
     if hyper is not None and not isinstance(hyper, HYPER_CLASSES[method]):
@@ -132,12 +198,38 @@ def check_method(method: str, hyper: DQNHyper | None = None) -> None:
 
 
 def decisions_per_episode(inst: Instance, method: str) -> int:
-    """Env steps per episode: T * N for ma_dqn, T for sa_dqn."""
+    """Env steps per episode: T * N for ma_dqn, T for sa_dqn.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance.
+    method : str
+        ``ma_dqn`` or ``sa_dqn``.
+
+    Returns
+    -------
+    int
+        The decisions of one episode.
+    """
     return inst.T * inst.N if method == "ma_dqn" else inst.T
 
 
 def check_sa_size(inst: Instance, sa_max_actions: int) -> None:
-    """Raise ValueError when the joint action space exceeds ``sa_max_actions``."""
+    """Raise ValueError when the joint action space exceeds ``sa_max_actions``.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance; its joint action space has (M+1)^N actions.
+    sa_max_actions : int
+        The most joint actions allowed (``train.sa_max_actions``).
+
+    Raises
+    ------
+    ValueError
+        When (M+1)^N > ``sa_max_actions``.
+    """
     n = (inst.M + 1) ** inst.N
     if n > sa_max_actions:
         raise ValueError(
@@ -149,7 +241,23 @@ def check_sa_size(inst: Instance, sa_max_actions: int) -> None:
 
 
 def make_env(inst: Instance, placement: np.ndarray, hyper: DQNHyper):
-    """The Gymnasium env of ``hyper``'s method, configured by it (reward, masking, obs_extra)."""
+    """The Gymnasium env of ``hyper``'s method, configured by it (reward, masking, obs_extra).
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance.
+    placement : numpy.ndarray
+        (N,) initial vertiport ids.
+    hyper : DQNHyper
+        The hyperparameters of ``ma_dqn`` (:class:`SequentialDispatchEnv`) or ``sa_dqn``
+        (:class:`JointDispatchEnv`).
+
+    Returns
+    -------
+    SequentialDispatchEnv or JointDispatchEnv
+        The environment, not yet reset.
+    """
     if isinstance(hyper, MAHyper):
         return SequentialDispatchEnv(inst, placement, hyper.reward, obs_mask=hyper.masking,
                                      obs_extra=hyper.obs_extra)
@@ -163,16 +271,42 @@ def greedy_actions(q_net, env) -> np.ndarray:
     The policy is deterministic (argmax of the Q-values, masked when the net is masked),
     computed by :class:`~deepdispatch.agents.numpy_q.NumpyQ` like every greedy action
     (``q_net``: a torch Q-network or a NumpyQ).
+
+    Parameters
+    ----------
+    q_net : QNetwork or NumpyQ
+        The network.
+    env : SequentialDispatchEnv or JointDispatchEnv
+        The environment, reset here.
+
+    Returns
+    -------
+    numpy.ndarray
+        (T, N) action codes.
     """
     return greedy_episode(q_net, env)[0]
 
 
 def greedy_episode(q_net, env) -> tuple[np.ndarray, float]:
-    """:func:`greedy_actions` and the plan's profit on ``env``'s instance: (actions (T, N),
-    dollars), the profit summed as :attr:`deepdispatch.dynamics.Trajectory.total_profit`
-    sums the replay of the plan (the same StepOutcomes, so the same float), without
-    replaying it. A :class:`SequentialDispatchEnv` is driven through its core (the same
-    observations, masks and transitions as its ``step``, without the info dicts)."""
+    """:func:`greedy_actions` and the plan's profit on ``env``'s instance.
+
+    The profit is summed as :attr:`deepdispatch.dynamics.Trajectory.total_profit` sums
+    the replay of the plan (the same StepOutcomes, so the same float), without replaying
+    it. A :class:`SequentialDispatchEnv` is driven through its core (the same
+    observations, masks and transitions as its ``step``, without the info dicts).
+
+    Parameters
+    ----------
+    q_net : QNetwork or NumpyQ
+        The network.
+    env : SequentialDispatchEnv or JointDispatchEnv
+        The environment, reset here.
+
+    Returns
+    -------
+    tuple[numpy.ndarray, float]
+        (actions (T, N), profit in dollars).
+    """
     fast = q_net if isinstance(q_net, NumpyQ) else NumpyQ.from_network(q_net)
     profits = []
     if isinstance(env, SequentialDispatchEnv):
@@ -197,12 +331,34 @@ def demo_episode(inst: Instance, placement: np.ndarray, actions: np.ndarray, hyp
                  aircraft: bool = True):
     """A plan (T, N codes) as an episode of ``hyper``'s env, for :meth:`DispatchDQN.set_demo`.
 
-    Returns (episode, terminal obs, profit). ``ma_dqn`` with ``aircraft``: episode =
-    {aircraft: [[obs, action, own reward], ...]} (aircraft transitions); otherwise a list
-    of the env's decisions [(obs, action, reward, next obs, done), ...] (``sa_dqn``: one
-    joint action per step). Each aircraft's code is what the dynamics applied (a flight, a
-    recharge or a wait), which the env's mask allows for any plan; a code the mask forbids
-    raises ValueError.
+    Each aircraft's code is what the dynamics applied (a flight, a recharge or a wait),
+    which the env's mask allows for any plan.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance.
+    placement : numpy.ndarray
+        (N,) initial vertiport ids.
+    actions : numpy.ndarray
+        The plan, (T, N) codes.
+    hyper : DQNHyper
+        The hyperparameters whose env the episode is of.
+    aircraft : bool, default True
+        With ``ma_dqn``: the episode as aircraft transitions.
+
+    Returns
+    -------
+    tuple
+        (episode, terminal obs, profit). ``ma_dqn`` with ``aircraft``: episode =
+        {aircraft: [[obs, action, own reward], ...]} (aircraft transitions); otherwise a
+        list of the env's decisions [(obs, action, reward, next obs, done), ...]
+        (``sa_dqn``: one joint action per step).
+
+    Raises
+    ------
+    ValueError
+        When the mask forbids a code of the plan.
     """
     traj = simulate(inst, placement, actions)
     kind, nxt = traj.stacked("kind"), traj.stacked("next_location")

@@ -42,7 +42,19 @@ __all__ = ["DuelingHead", "MaskedQNetwork", "MaskedDQNPolicy", "MlpDQNPolicy", "
 
 
 class DuelingHead(nn.Module):
-    """Dueling Q head (Wang et al. 2016): Q = V + A - mean_a A over a shared ReLU MLP trunk."""
+    """Dueling Q head (Wang et al. 2016): Q = V + A - mean_a A over a shared ReLU MLP trunk.
+
+    Parameters
+    ----------
+    features_dim : int
+        Input size.
+    n_actions : int
+        Output size, one Q-value per action.
+    net_arch : list[int]
+        Hidden layer sizes of the trunk.
+    activation_fn : type[torch.nn.Module]
+        The trunk's activation.
+    """
 
     def __init__(self, features_dim: int, n_actions: int, net_arch: list[int],
                  activation_fn) -> None:
@@ -53,6 +65,18 @@ class DuelingHead(nn.Module):
         self.advantage = nn.Linear(last, n_actions)
 
     def forward(self, x: th.Tensor) -> th.Tensor:
+        """Q-values of a batch of features.
+
+        Parameters
+        ----------
+        x : torch.Tensor
+            (batch, features_dim) features.
+
+        Returns
+        -------
+        torch.Tensor
+            (batch, n_actions) Q-values.
+        """
         h = self.trunk(x)
         a = self.advantage(h)
         return self.value(h) + a - a.mean(dim=1, keepdim=True)
@@ -66,6 +90,19 @@ class MaskedQNetwork(QNetwork):
     entries out of the MLP's input (they still mask the output): the mask is a function
     of the state, and for the joint action (1,024 entries against 28 of state) it would
     otherwise make most of the input.
+
+    Parameters
+    ----------
+    *args
+        SB3's ``QNetwork`` arguments.
+    masked : bool, default True
+        Mask the output by the observation's last n_actions entries.
+    dueling : bool, default False
+        A :class:`DuelingHead` instead of the MLP.
+    mask_features : bool, default True
+        Feed the mask entries to the MLP too.
+    **kwargs
+        SB3's ``QNetwork`` keyword arguments.
     """
 
     def __init__(self, *args, masked: bool = True, dueling: bool = False,
@@ -82,6 +119,18 @@ class MaskedQNetwork(QNetwork):
                                                    self.activation_fn))
 
     def forward(self, obs: th.Tensor) -> th.Tensor:
+        """Q-values of a batch of observations, masked ones set to :data:`MASKED_Q`.
+
+        Parameters
+        ----------
+        obs : torch.Tensor
+            (batch, n_obs) observations, the mask as their last n_actions entries.
+
+        Returns
+        -------
+        torch.Tensor
+            (batch, n_actions) Q-values.
+        """
         features = self.extract_features(obs, self.features_extractor)
         q = self.q_net(features if self.mask_features else features[:, :self.n_inputs])
         if not self.masked:
@@ -101,7 +150,13 @@ class TorchQ:
     ``F.linear`` / ``F.relu`` / mask operations in the same order as the modules (so the
     same values and gradients bit for bit), without ``nn.Module.__call__`` around each of
     them (about a third of a gradient step of the MA network). :meth:`of` falls back to
-    the network itself for anything else (another features extractor or activation)."""
+    the network itself for anything else (another features extractor or activation).
+
+    Parameters
+    ----------
+    q_net : QNetwork
+        The network whose modules' parameters the forward pass reads.
+    """
 
     def __init__(self, q_net) -> None:
         head = q_net.q_net
@@ -117,6 +172,19 @@ class TorchQ:
 
     @staticmethod
     def supports(q_net) -> bool:
+        """Whether :class:`TorchQ` reproduces ``q_net``: an SB3 QNetwork with flattened
+        features and a trunk of Linear and ReLU modules only.
+
+        Parameters
+        ----------
+        q_net : QNetwork
+            The network.
+
+        Returns
+        -------
+        bool
+            True when it is supported.
+        """
         head = getattr(q_net, "q_net", None)
         trunk = head.trunk if isinstance(head, DuelingHead) else head
         return (isinstance(q_net, QNetwork) and isinstance(trunk, nn.Sequential)
@@ -125,7 +193,18 @@ class TorchQ:
 
     @classmethod
     def of(cls, q_net):
-        """The :class:`TorchQ` of ``q_net``, or ``q_net`` itself when it is not supported."""
+        """The :class:`TorchQ` of ``q_net``, or ``q_net`` itself when it is not supported.
+
+        Parameters
+        ----------
+        q_net : QNetwork
+            The network.
+
+        Returns
+        -------
+        TorchQ or QNetwork
+            A callable from (batch, n_obs) observations to (batch, n_actions) Q-values.
+        """
         return cls(q_net) if cls.supports(q_net) else q_net
 
     def __call__(self, obs: th.Tensor) -> th.Tensor:
@@ -153,7 +232,20 @@ def set_training_mode(policy, mode: bool) -> None:
     every greedy action and every gradient step (``nn.Module.train`` over every submodule:
     about 3% of MA training, more of the study's recipe, which acts through the policy).
     When no module behaves differently in the two modes (no dropout, no batch norm: our
-    MLPs) only the flags of the policy and its networks change; every output is the same."""
+    MLPs) only the flags of the policy and its networks change; every output is the same.
+
+    Parameters
+    ----------
+    policy : DQNPolicy
+        The policy.
+    mode : bool
+        True for training mode, False for evaluation mode.
+
+    Returns
+    -------
+    None
+        What SB3's ``set_training_mode`` returns (nothing).
+    """
     free = getattr(policy, "_mode_free", None)
     if free is None:
         free = policy._mode_free = not any(isinstance(m, _MODE_DEPENDENT) for m in policy.modules())
@@ -167,14 +259,31 @@ class MlpDQNPolicy(DQNPolicy):
     with the cheap mode switch of :func:`set_training_mode`."""
 
     def set_training_mode(self, mode: bool) -> None:
+        """Switch between training and evaluation mode (:func:`set_training_mode`).
+
+        Parameters
+        ----------
+        mode : bool
+            True for training mode, False for evaluation mode.
+        """
         set_training_mode(self, mode)
 
 
 class MaskedDQNPolicy(DQNPolicy):
     """DQNPolicy with :class:`MaskedQNetwork` online and target networks (MLP features).
 
-    masked: mask from the observation's last n_actions entries (the env's ``obs_mask``);
-    dueling: dueling head; mask_features: feed the mask entries to the MLP too.
+    Parameters
+    ----------
+    *args
+        SB3's ``DQNPolicy`` arguments.
+    masked : bool, default True
+        Mask from the observation's last n_actions entries (the env's ``obs_mask``).
+    dueling : bool, default False
+        Dueling head.
+    mask_features : bool, default True
+        Feed the mask entries to the MLP too.
+    **kwargs
+        SB3's ``DQNPolicy`` keyword arguments.
     """
 
     def __init__(self, *args, masked: bool = True, dueling: bool = False,
@@ -184,6 +293,14 @@ class MaskedDQNPolicy(DQNPolicy):
         super().__init__(*args, **kwargs)
 
     def make_q_net(self) -> QNetwork:
+        """A :class:`MaskedQNetwork` with this policy's settings (SB3 calls it for the
+        online and the target network).
+
+        Returns
+        -------
+        QNetwork
+            The new network, on the policy's device.
+        """
         net_args = self._update_features_extractor(self.net_args, features_extractor=None)
         return MaskedQNetwork(**net_args, masked=self.masked, dueling=self.dueling,
                               mask_features=self.mask_features).to(self.device)
@@ -194,6 +311,13 @@ class MaskedDQNPolicy(DQNPolicy):
         return data
 
     def set_training_mode(self, mode: bool) -> None:
+        """Switch between training and evaluation mode (:func:`set_training_mode`).
+
+        Parameters
+        ----------
+        mode : bool
+            True for training mode, False for evaluation mode.
+        """
         set_training_mode(self, mode)
 
 
@@ -222,10 +346,31 @@ _MODE_DEPENDENT = (nn.modules.dropout._DropoutNd, nn.modules.batchnorm._NormBase
 class DispatchDQN(DQN):
     """DQN with masked exploration (when the policy is masked) and optional double Q.
 
-    double_q: use the double-DQN target r + gamma * Q_target(s', argmax_a Q(s', a));
-    aircraft_transitions, aircraft_n_steps: per-aircraft n-step transitions (module
-    docstring); team_spirit, team_spirit_start, team_spirit_fraction: the fleet's share of
-    each aircraft's reward and its linear ramp (:attr:`current_team_spirit`).
+    Parameters
+    ----------
+    *args
+        SB3's ``DQN`` arguments.
+    double_q : bool, default False
+        Use the double-DQN target r + gamma * Q_target(s', argmax_a Q(s', a)).
+    aircraft_transitions : bool, default False
+        Per-aircraft n-step transitions (module docstring); needs ``n_steps=1``.
+    aircraft_n_steps : int, default 1
+        The n of those transitions; above 1 it needs gamma = 1.
+    team_spirit : float, default 0.0
+        The fleet's share of each aircraft's reward, in [0, 1]
+        (:attr:`current_team_spirit`).
+    team_spirit_fraction : float, default 0.0
+        The fraction of training its linear ramp lasts, in [0, 1].
+    team_spirit_start : float, default 0.0
+        The fraction of training the ramp starts at, in [0, 1].
+    **kwargs
+        SB3's ``DQN`` keyword arguments.
+
+    Raises
+    ------
+    ValueError
+        When a team-spirit value is outside [0, 1], or, with aircraft transitions, when
+        ``n_steps`` is not 1 or ``aircraft_n_steps`` > 1 comes with gamma other than 1.
     """
 
     def __init__(self, *args, double_q: bool = False, aircraft_transitions: bool = False,
@@ -298,7 +443,22 @@ class DispatchDQN(DQN):
 
         Off-policy Q-learning learns from any behaviour, so a better plan found by a search
         over the network's own plans (:mod:`deepdispatch.localsearch`) joins its experience
-        as if exploration had met it; the network's greedy plan stays the result."""
+        as if exploration had met it; the network's greedy plan stays the result.
+
+        Parameters
+        ----------
+        episode : dict[int, list] or list[tuple]
+            The demonstration, as above.
+        terminal_obs : numpy.ndarray
+            The observation after its last decision.
+        every : int
+            Replay it after every ``every``-th training episode (>= 1).
+
+        Raises
+        ------
+        ValueError
+            When ``every`` < 1.
+        """
         if every < 1:
             raise ValueError(f"demo_every must be >= 1, got {every}")
         self.demo_episode, self.demo_terminal, self.demo_every = episode, terminal_obs, int(every)
@@ -323,6 +483,16 @@ class DispatchDQN(DQN):
         reward earned from i's decision in step t up to its decision in step t+1,
         sum_{j>=i} r_j(t) + sum_{j<i} r_j(t+1); dividing by N keeps the Q-values at the
         scale of one aircraft's (with tau = 1 and gamma = 1 the argmax is unchanged).
+
+        Parameters
+        ----------
+        replay_buffer : ReplayBuffer
+            The buffer added to.
+        episode : dict[int, list]
+            episode[i] = [[obs, action, reward], ...] of aircraft i, one entry per step.
+        terminal_obs : numpy.ndarray
+            The observation after the episode's last decision, the next observation of
+            each aircraft's last transitions.
         """
         n = self.aircraft_n_steps
         term = np.asarray(terminal_obs)[None, :]
@@ -355,9 +525,29 @@ class DispatchDQN(DQN):
 
     @property
     def masked(self) -> bool:
+        """Whether the policy masks its Q-values (a masked :class:`MaskedDQNPolicy`)."""
         return isinstance(self.policy, MaskedDQNPolicy) and self.policy.masked
 
     def predict(self, observation, state=None, episode_start=None, deterministic: bool = False):
+        """Epsilon-greedy actions, the random ones drawn among the valid actions when the
+        policy is masked; unmasked or deterministic, SB3's (:meth:`_predict_as_sb3`).
+
+        Parameters
+        ----------
+        observation : numpy.ndarray
+            One observation or a batch of them.
+        state : optional
+            SB3's recurrent state, passed through.
+        episode_start : optional
+            SB3's episode starts, passed through.
+        deterministic : bool, default False
+            Greedy actions only.
+
+        Returns
+        -------
+        tuple
+            (actions, state).
+        """
         if deterministic or not self.masked:
             return self._predict_as_sb3(observation, state, episode_start, deterministic)
         if np.random.rand() < self.exploration_rate:
@@ -440,7 +630,15 @@ class DispatchDQN(DQN):
         so the same network bit for bit; tested), cheaper per step: the networks' forward
         passes are :class:`TorchQ` functions over their modules' parameters, gradients are
         reset by dropping them (``zero_grad(set_to_none=True)`` without its per-call
-        bookkeeping) and clipped by :func:`_clip_grad_norm`."""
+        bookkeeping) and clipped by :func:`_clip_grad_norm`.
+
+        Parameters
+        ----------
+        gradient_steps : int
+            Gradient steps to take.
+        batch_size : int, default 100
+            Minibatch size of each step.
+        """
         if self.replay_buffer.size() == 0:
             # nothing stored yet: with `transitions: aircraft` an episode's transitions enter
             # the buffer when it ends, and a full day's episode (3,600 decisions at N = 100,

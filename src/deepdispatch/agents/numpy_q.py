@@ -28,15 +28,33 @@ _FORMAT = 1  # version of the npz layout below
 class NumpyQ:
     """The Q-values of one observation of an MLP Q-network with ReLU activations.
 
-    W, b: the weights (out, in) and biases of the hidden layers in order, then the output
-    layer (dueling: the value layer, then the advantage layer); n: actions; masked: the
-    last n observation entries are the action mask and masked actions get
-    :data:`MASKED_Q`; dueling: Q = V + A - mean(A).
-
     One observation at a time (``W @ x``, the same arithmetic for every caller, so greedy
     plans agree wherever they are computed). About 16 us against about 80 us for a torch
     forward of one observation on one thread; greedy actions are where training and
     evaluation spend their forward passes.
+
+    Parameters
+    ----------
+    W : list[numpy.ndarray]
+        The weights (out, in) of the hidden layers in order, then the output layer
+        (dueling: the value layer, then the advantage layer).
+    b : list[numpy.ndarray]
+        The biases of the same layers.
+    n : int
+        Actions.
+    masked : bool
+        The last n observation entries are the action mask and masked actions get
+        :data:`MASKED_Q`.
+    dueling : bool
+        Q = V + A - mean(A).
+    source : optional
+        The torch network the weights are views of (:meth:`from_network`).
+
+    Raises
+    ------
+    ValueError
+        When the weights and biases do not match, are too few layers, or the output layer
+        is not of ``n`` rows.
     """
 
     def __init__(self, W: list[np.ndarray], b: list[np.ndarray], *, n: int, masked: bool,
@@ -58,7 +76,23 @@ class NumpyQ:
         """Over views of the parameters of SB3's QNetwork or
         :class:`~deepdispatch.agents.dqn.MaskedQNetwork` (masked, dueling, mask_features).
         A dueling head (:class:`~deepdispatch.agents.dqn.DuelingHead`) is told by its parts:
-        a ``trunk`` and the ``value`` and ``advantage`` layers."""
+        a ``trunk`` and the ``value`` and ``advantage`` layers.
+
+        Parameters
+        ----------
+        q_net : QNetwork
+            The torch network, on the CPU, with ReLU activations.
+
+        Returns
+        -------
+        NumpyQ
+            Its Q-values over views of its parameters (they follow its updates).
+
+        Raises
+        ------
+        ValueError
+            When the network is not of ReLU activations or not on the CPU.
+        """
         # torch only here: a NumpyQ loaded from q_network.npz acts with numpy alone
         # (deepdispatch.agents.common.load_trained_policy)
         from torch import nn
@@ -80,7 +114,13 @@ class NumpyQ:
                    dueling=dueling, source=q_net)
 
     def save(self, path: str | Path) -> None:
-        """Write the weights and the layout to ``path`` (npz)."""
+        """Write the weights and the layout to ``path`` (npz).
+
+        Parameters
+        ----------
+        path : str or Path
+            The file, written as named (no ``.npz`` appended).
+        """
         arrays = ({f"W{i}": w for i, w in enumerate(self.W)}
                   | {f"b{i}": v for i, v in enumerate(self.b)})
         with open(path, "wb") as fh:  # np.savez would append ".npz" to a name without it
@@ -89,8 +129,23 @@ class NumpyQ:
 
     @classmethod
     def load(cls, path: str | Path) -> NumpyQ:
-        """The network :meth:`save` wrote; ValueError naming the file and the key when the
-        file is not one."""
+        """The network :meth:`save` wrote.
+
+        Parameters
+        ----------
+        path : str or Path
+            The file.
+
+        Returns
+        -------
+        NumpyQ
+            The network.
+
+        Raises
+        ------
+        ValueError
+            Naming the file and the key when the file is not one.
+        """
         try:
             with np.load(path, allow_pickle=False) as z:
                 data = {k: z[k] for k in z.files}
@@ -125,5 +180,16 @@ class NumpyQ:
         return q
 
     def act(self, obs: np.ndarray) -> int:
-        """Greedy action of one observation."""
+        """Greedy action of one observation.
+
+        Parameters
+        ----------
+        obs : numpy.ndarray
+            (n_obs,) observation.
+
+        Returns
+        -------
+        int
+            The action of the largest Q-value.
+        """
         return int(np.argmax(self(obs)))

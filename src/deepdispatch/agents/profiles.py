@@ -68,7 +68,20 @@ def _field_names(cls: type[DQNHyper]) -> list[str]:
 
 def hyper_schema(cls: type[DQNHyper], required: bool = True) -> dict[str, Any]:
     """JSON Schema of one method's hyperparameters (every field required unless not
-    ``required``)."""
+    ``required``).
+
+    Parameters
+    ----------
+    cls : type[DQNHyper]
+        The method's hyperparameter class.
+    required : bool, default True
+        Require every field.
+
+    Returns
+    -------
+    dict[str, Any]
+        The schema of an object of those keys, no others allowed.
+    """
     out: dict[str, Any] = {
         "type": "object",
         "additionalProperties": False,
@@ -233,7 +246,25 @@ TRAINED_METHODS = (*HYPER_CLASSES, *(f"{m}{PAPER_SUFFIX}" for m in HYPER_CLASSES
 
 def trained_method(name: str, train_cfg: dict[str, Any] | None = None) -> tuple[str, str]:
     """(algorithm, profile) of a trained method: ``ma_dqn`` -> (ma_dqn, train.profile),
-    ``ma_dqn_paper`` -> (ma_dqn, paper); the same for ``sa_dqn``."""
+    ``ma_dqn_paper`` -> (ma_dqn, paper); the same for ``sa_dqn``.
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`TRAINED_METHODS`.
+    train_cfg : dict[str, Any], optional
+        The config's ``train`` section (default: :data:`DEFAULT_TRAIN`).
+
+    Returns
+    -------
+    tuple[str, str]
+        (algorithm, profile).
+
+    Raises
+    ------
+    ValueError
+        When ``name`` is not a trained method.
+    """
     if name not in TRAINED_METHODS:
         raise ValueError(f"unknown trained method {name!r}; expected one of "
                          f"{list(TRAINED_METHODS)}")
@@ -292,7 +323,20 @@ DEFAULT_TRAIN: dict[str, Any] = {
 
 
 def key_hint(method: str, key: str) -> str:
-    """' (an MA-DQN-only hyperparameter)' when ``key`` belongs to another method, else ''."""
+    """' (an MA-DQN-only hyperparameter)' when ``key`` belongs to another method, else ''.
+
+    Parameters
+    ----------
+    method : str
+        The method the key was given for.
+    key : str
+        The hyperparameter's name.
+
+    Returns
+    -------
+    str
+        The hint, to append to an error message.
+    """
     for other, cls in HYPER_CLASSES.items():
         if (other != method and key in _field_names(cls)
                 and key not in _field_names(HYPER_CLASSES[method])):
@@ -301,8 +345,28 @@ def key_hint(method: str, key: str) -> str:
 
 
 def with_overrides(base: DQNHyper, overrides: dict[str, Any], where: str = "overrides") -> DQNHyper:
-    """``base`` with the values of ``overrides``; an unknown key (or another method's) is a
-    ValueError naming ``where`` and the key."""
+    """``base`` with the values of ``overrides``.
+
+    Parameters
+    ----------
+    base : DQNHyper
+        The hyperparameters overridden.
+    overrides : dict[str, Any]
+        New values by key.
+    where : str, default "overrides"
+        Where the overrides come from, for the error messages.
+
+    Returns
+    -------
+    DQNHyper
+        A new object of ``base``'s class.
+
+    Raises
+    ------
+    ValueError
+        Naming ``where`` and the key, for an unknown key (or another method's) or a value
+        the schema refuses.
+    """
     names = _field_names(type(base))
     unknown = [k for k in overrides if k not in names]
     if unknown:
@@ -316,8 +380,28 @@ def with_overrides(base: DQNHyper, overrides: dict[str, Any], where: str = "over
 
 
 def hyper_from_dict(method: str, data: dict[str, Any], source: str = "hyperparameters") -> DQNHyper:
-    """The hyperparameters of ``method`` from a dict holding every field (e.g. a run's
-    ``hyperparameters.json``, whose other keys describe the run and are ignored)."""
+    """The hyperparameters of ``method`` from a dict holding every field.
+
+    Parameters
+    ----------
+    method : str
+        ``ma_dqn`` or ``sa_dqn``.
+    data : dict[str, Any]
+        Every field of the method's hyperparameters (e.g. a run's
+        ``hyperparameters.json``, whose other keys describe the run and are ignored).
+    source : str, default "hyperparameters"
+        Where ``data`` comes from, for the error messages.
+
+    Returns
+    -------
+    DQNHyper
+        The method's :class:`MAHyper` or :class:`SAHyper`.
+
+    Raises
+    ------
+    ValueError
+        When the method is unknown, a field is missing or a value is refused.
+    """
     if method not in HYPER_CLASSES:
         raise ValueError(f"unknown method {method!r}; expected one of {sorted(HYPER_CLASSES)}")
     cls = HYPER_CLASSES[method]
@@ -335,6 +419,26 @@ def resolve_hyper(train_cfg: dict[str, Any] | None, method: str,
     ``train.profiles[profile][method]`` if the config has any. A config may also define
     a new profile, ``train.profiles[name] = {base: <package profile>, ma_dqn: {...},
     sa_dqn: {...}}``: the base profile with those overrides.
+
+    Parameters
+    ----------
+    train_cfg : dict[str, Any], optional
+        The config's ``train`` section (default: :data:`DEFAULT_TRAIN`).
+    method : str
+        ``ma_dqn`` or ``sa_dqn``.
+    profile : str, optional
+        The profile's name (default: ``train.profile``).
+
+    Returns
+    -------
+    DQNHyper
+        The method's hyperparameters.
+
+    Raises
+    ------
+    ValueError
+        When the method or the profile is unknown, a package profile names a base, a new
+        profile names no package profile as base, or an override is refused.
     """
     cfg = DEFAULT_TRAIN if train_cfg is None else train_cfg
     profile = profile or cfg.get("profile", DEFAULT_TRAIN["profile"])
@@ -361,7 +465,13 @@ def resolve_hyper(train_cfg: dict[str, Any] | None, method: str,
 
 def profiles_schema() -> dict[str, Any]:
     """JSON Schema of ``train.profiles``: per profile an optional ``base`` and per method
-    the overrides (any subset of that method's keys)."""
+    the overrides (any subset of that method's keys).
+
+    Returns
+    -------
+    dict[str, Any]
+        The schema.
+    """
     body = {"base": {"type": "string", "enum": sorted(PROFILES)}}
     body.update({m: hyper_schema(cls, required=False) for m, cls in HYPER_CLASSES.items()})
     return {
@@ -385,7 +495,13 @@ def _yaml_cell(v: Any) -> str:
 
 
 def hyperparameter_markdown() -> str:
-    """The Markdown table of every hyperparameter: methods, meaning, and each profile's value."""
+    """The Markdown table of every hyperparameter: methods, meaning, and each profile's value.
+
+    Returns
+    -------
+    str
+        The table, one row per key, ending with a newline.
+    """
     names = list(dict.fromkeys(n for cls in HYPER_CLASSES.values() for n in _field_names(cls)))
     docs = {f.name: f.metadata["doc"] for cls in HYPER_CLASSES.values() for f in fields(cls)}
     cols = [(p, m) for p in PROFILES for m in HYPER_CLASSES]

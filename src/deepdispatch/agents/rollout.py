@@ -95,14 +95,33 @@ def rollout_plan(q_net, make_env: Callable[[], object], *, passes: int = 1, beam
                  chunk: int = 64) -> RolloutResult:
     """Fortified rollout with the greedy policy of ``q_net`` as base (module docstring).
 
-    make_env: builds a fresh environment of the trained method (same instance, placement
-    and observation options as in training); its ``info["action_mask"]`` gives the
-    actions tried at each decision and ``info["profit"]`` the dollars. passes: searches
-    along the incumbent (>= 1; stops early when a pass improves nothing). beam: complete
-    plans kept at each decision (1: the rollout algorithm; B > 1: a beam search whose
-    members are ranked by their greedy completions' profit). chunk: most environments
-    kept at once. q_net: a Q-network, or anything with ``act(obs) -> action``.
     Deterministic.
+
+    Parameters
+    ----------
+    q_net : QNetwork or NumpyQ
+        A Q-network, or anything with ``act(obs) -> action``.
+    make_env : Callable[[], object]
+        Builds a fresh environment of the trained method (same instance, placement and
+        observation options as in training); its ``info["action_mask"]`` gives the actions
+        tried at each decision and ``info["profit"]`` the dollars.
+    passes : int, default 1
+        Searches along the incumbent (>= 1; stops early when a pass improves nothing).
+    beam : int, default 1
+        Complete plans kept at each decision (1: the rollout algorithm; B > 1: a beam
+        search whose members are ranked by their greedy completions' profit).
+    chunk : int, default 64
+        Most environments kept at once.
+
+    Returns
+    -------
+    RolloutResult
+        The improved plan (without placement and trajectory).
+
+    Raises
+    ------
+    ValueError
+        When ``passes`` or ``beam`` < 1.
     """
     if passes < 1:
         raise ValueError(f"rollout passes must be >= 1, got {passes}")
@@ -157,12 +176,36 @@ def rollout_run(run_dir, inst, placement=None, *, passes: int = 1, beam: int = 1
     ``hyperparameters.json`` written by :func:`deepdispatch.agents.train.train` (read
     without torch: :func:`deepdispatch.agents.common.load_trained_policy`).
 
-    inst: the instance it was trained on (its case must match the run's); placement:
-    (N,) initial vertiport ids (default: the run's own placement); local_search_evals:
-    when > 0, the rollout plan is then improved by :func:`deepdispatch.localsearch.improve_plan`
-    with at most this many plans scored (open-loop moves the greedy completions undo);
-    local_search_kick: > 0 makes it an iterated local search with kicks of this many cells,
-    seeded by the run's seed.
+    Parameters
+    ----------
+    run_dir : str or Path
+        The training run's folder.
+    inst : Instance
+        The instance it was trained on (its case must match the run's).
+    placement : numpy.ndarray, optional
+        (N,) initial vertiport ids (default: the run's own placement).
+    passes : int, default 1
+        As :func:`rollout_plan`.
+    beam : int, default 1
+        As :func:`rollout_plan`.
+    local_search_evals : int, default 0
+        When > 0, the rollout plan is then improved by
+        :func:`deepdispatch.localsearch.improve_plan` with at most this many plans scored
+        (open-loop moves the greedy completions undo).
+    local_search_kick : int, default 0
+        > 0 makes it an iterated local search with kicks of this many cells, seeded by the
+        run's seed.
+
+    Returns
+    -------
+    RolloutResult
+        The plan, with its placement and trajectory (and the search's counts).
+
+    Raises
+    ------
+    ValueError
+        When ``local_search_evals`` < 0, or as
+        :func:`~deepdispatch.agents.common.load_trained_policy`.
     """
     if local_search_evals < 0:
         raise ValueError(f"local_search_evals must be >= 0, got {local_search_evals}")

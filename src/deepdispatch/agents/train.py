@@ -104,7 +104,20 @@ class TrainResult:
 
 
 def total_timesteps(inst: Instance, hyper: DQNHyper) -> int:
-    """Env steps of a run: episodes x decisions per episode, capped at max_timesteps (> 0)."""
+    """Env steps of a run: episodes x decisions per episode, capped at max_timesteps (> 0).
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance trained on.
+    hyper : DQNHyper
+        The run's hyperparameters (``episodes``, ``method``, ``max_timesteps``).
+
+    Returns
+    -------
+    int
+        The env steps to train.
+    """
     total = hyper.episodes * decisions_per_episode(inst, hyper.method)
     return min(total, hyper.max_timesteps) if hyper.max_timesteps > 0 else total
 
@@ -117,6 +130,14 @@ class FreshInfoVecEnv(DummyVecEnv):
     Monitor wrapper either (the training curve is written by the callback)."""
 
     def step_wait(self):
+        """Step every env with its action, resetting the finished ones, as SB3's does.
+
+        Returns
+        -------
+        tuple
+            (observations, rewards, dones, infos) of SB3's ``VecEnv.step_wait``; the
+            infos are the environments' own dicts, not copies.
+        """
         for i in range(self.num_envs):
             obs, self.buf_rews[i], terminated, truncated, info = self.envs[i].step(self.actions[i])
             self.buf_dones[i] = terminated or truncated
@@ -138,13 +159,35 @@ class FreshInfoVecEnv(DummyVecEnv):
 
 class SampledDemand(gym.Wrapper):
     """Each episode of the wrapped :class:`~deepdispatch.envs.SequentialDispatchEnv` on a
-    fresh day: ``reset`` passes ``options={"demand": sampler()}`` ((T, M+1, M+1) requests)."""
+    fresh day: ``reset`` passes ``options={"demand": sampler()}`` ((T, M+1, M+1) requests).
+
+    Parameters
+    ----------
+    env : gymnasium.Env
+        The wrapped :class:`~deepdispatch.envs.SequentialDispatchEnv`.
+    sampler : Callable[[], numpy.ndarray]
+        Called at every reset for that episode's (T, M+1, M+1) requests.
+    """
 
     def __init__(self, env: gym.Env, sampler: Callable[[], np.ndarray]):
         super().__init__(env)
         self.sampler = sampler
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Reset the wrapped env on a fresh day drawn from the sampler.
+
+        Parameters
+        ----------
+        seed : int, optional
+            Passed on to the wrapped env's ``reset``.
+        options : dict, optional
+            Passed on, with ``demand`` set to the sampler's draw.
+
+        Returns
+        -------
+        tuple
+            The wrapped env's (observation, info).
+        """
         return self.env.reset(seed=seed, options={**(options or {}), "demand": self.sampler()})
 
 
@@ -411,7 +454,19 @@ def _write_files(
 
 def train_cli(args) -> int:
     """``deepdispatch train INSTANCE --method M --seed S --out DIR [--placement PLAN]
-    [--timesteps K] [--config YAML] [--profile P]``."""
+    [--timesteps K] [--config YAML] [--profile P]``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line; ``--config`` is a YAML file whose ``train`` mapping (or
+        the whole file) overrides :data:`~deepdispatch.agents.profiles.DEFAULT_TRAIN`.
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+    """
     inst = load_instance(args.instance)
     train_cfg = dict(DEFAULT_TRAIN)
     if getattr(args, "config", None):
