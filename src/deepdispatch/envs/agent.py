@@ -34,10 +34,19 @@ __all__ = ["AgentPolicy"]
 class AgentPolicy:
     """The greedy policy of ``agent`` on ``env`` (module docstring).
 
-    agent: an object with ``predict(obs, deterministic=True) -> (action, state)`` (a
-    stable-baselines3 model) or a callable ``obs -> action``; env: the view it was trained
-    on (a ``gymnasium.make`` result or the class itself), built on the case's instance (on
-    sampled days, the mean day). TypeError when either is not one of those.
+    Parameters
+    ----------
+    agent : object
+        An object with ``predict(obs, deterministic=True) -> (action, state)`` (a
+        stable-baselines3 model) or a callable ``obs -> action``.
+    env : JointDispatchEnv or SequentialDispatchEnv
+        The view it was trained on (a ``gymnasium.make`` result or the class itself),
+        built on the case's instance (on sampled days, the mean day).
+
+    Raises
+    ------
+    TypeError
+        When either is not one of those.
     """
 
     def __init__(self, agent, env):
@@ -58,6 +67,13 @@ class AgentPolicy:
         self.status = "ok"
 
     def reset(self, placement: np.ndarray) -> None:
+        """Begin a day (:class:`~deepdispatch.policy.Policy`); the agent keeps no state.
+
+        Parameters
+        ----------
+        placement : numpy.ndarray
+            (N,) initial vertiport ids (unused: each step starts from the real state).
+        """
         self.status = "ok"
 
     def _action(self, obs: np.ndarray) -> int:
@@ -72,6 +88,29 @@ class AgentPolicy:
 
     def act(self, t: int, location: np.ndarray, battery_kwh: np.ndarray,
             demand_t: np.ndarray) -> np.ndarray:
+        """The agent's joint action of step ``t`` from the real state (module docstring).
+
+        Parameters
+        ----------
+        t : int
+            The step.
+        location : numpy.ndarray
+            (N,) vertiport ids of the aircraft at the step's start.
+        battery_kwh : numpy.ndarray
+            (N,) battery levels in kWh.
+        demand_t : numpy.ndarray
+            (M+1, M+1) requests of step ``t``.
+
+        Returns
+        -------
+        numpy.ndarray
+            (N,) action codes.
+
+        Raises
+        ------
+        ValueError
+            When the agent returns anything but one integer action in the action space.
+        """
         env = self.env
         if isinstance(env, JointDispatchEnv):
             obs, _ = env.start_step(t, location, battery_kwh, demand_t)

@@ -30,8 +30,31 @@ REWARD_TYPES = ("paper", "dollar")
 def step_start(inst: Instance, t: int, location: np.ndarray, battery_kwh: np.ndarray,
                demand_t: np.ndarray | None) -> tuple[int, np.ndarray, np.ndarray]:
     """``(t, location, battery_kwh)`` checked and copied for beginning step ``t`` of
-    ``inst`` from any state (the views' ``start_step``): 0 <= t < T, (N,) locations and
-    batteries, ``demand_t`` None or (M+1, M+1); ValueError saying which is wrong."""
+    ``inst`` from any state (the views' ``start_step``).
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance.
+    t : int
+        The step, 0 <= t < T.
+    location : numpy.ndarray
+        (N,) vertiport ids.
+    battery_kwh : numpy.ndarray
+        (N,) battery levels in kWh.
+    demand_t : numpy.ndarray, optional
+        None or (M+1, M+1) requests of step ``t``.
+
+    Returns
+    -------
+    tuple[int, numpy.ndarray, numpy.ndarray]
+        ``(t, location, battery_kwh)``, the arrays copied (int64, float64).
+
+    Raises
+    ------
+    ValueError
+        Saying which is wrong.
+    """
     if not 0 <= int(t) < inst.T:
         raise ValueError(f"step {t} outside 0..{inst.T - 1}")
     loc = np.array(location, dtype=np.int64)
@@ -46,7 +69,23 @@ def step_start(inst: Instance, t: int, location: np.ndarray, battery_kwh: np.nda
 def env_instance(instance: Instance | str | os.PathLike | dict[str, Any]) -> Instance:
     """The instance an environment runs on: an :class:`Instance`, the path of an instance
     file (``results/instances/<case>.json``, checked by
-    :func:`deepdispatch.instance.load_instance`) or such a file's content as a dict."""
+    :func:`deepdispatch.instance.load_instance`) or such a file's content as a dict.
+
+    Parameters
+    ----------
+    instance : Instance or str or os.PathLike or dict[str, Any]
+        One of those.
+
+    Returns
+    -------
+    Instance
+        The instance.
+
+    Raises
+    ------
+    TypeError
+        When ``instance`` is none of those.
+    """
     if isinstance(instance, Instance):
         return instance
     if isinstance(instance, dict):
@@ -58,7 +97,25 @@ def env_instance(instance: Instance | str | os.PathLike | dict[str, Any]) -> Ins
 
 
 def reward_scales(inst: Instance, reward: str) -> tuple[float, float]:
-    """(flight divisor, recharge divisor) in dollars per reward unit for ``reward``."""
+    """(flight divisor, recharge divisor) in dollars per reward unit for ``reward``.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance.
+    reward : str
+        One of :data:`REWARD_TYPES` (module docstring).
+
+    Returns
+    -------
+    tuple[float, float]
+        (flight divisor, recharge divisor).
+
+    Raises
+    ------
+    ValueError
+        When ``reward`` is unknown.
+    """
     if reward not in REWARD_TYPES:
         raise ValueError(f"reward must be one of {REWARD_TYPES}, got {reward!r}")
     flight = inst.capacity * inst.l_max
@@ -67,14 +124,38 @@ def reward_scales(inst: Instance, reward: str) -> tuple[float, float]:
 
 
 def outcome_reward(outcome: StepOutcome, scales: tuple[float, float]) -> np.ndarray:
-    """Per-aircraft reward (N,) of a real step outcome under ``scales``."""
+    """Per-aircraft reward (N,) of a real step outcome under ``scales``.
+
+    Parameters
+    ----------
+    outcome : StepOutcome
+        The step's outcome.
+    scales : tuple[float, float]
+        (flight divisor, recharge divisor) of :func:`reward_scales`.
+
+    Returns
+    -------
+    numpy.ndarray
+        (N,) rewards.
+    """
     flight = (outcome.revenue - outcome.operating_cost) / scales[0]
     recharge = outcome.charging_cost / scales[1]
     return flight - recharge
 
 
 def dollar_info(outcome: StepOutcome) -> dict[str, float]:
-    """Dollar components of one step (sums over aircraft)."""
+    """Dollar components of one step (sums over aircraft).
+
+    Parameters
+    ----------
+    outcome : StepOutcome
+        The step's outcome.
+
+    Returns
+    -------
+    dict[str, float]
+        revenue, operating_cost, charging_cost and profit.
+    """
     revenue = float(outcome.revenue.sum())
     operating_cost = float(outcome.operating_cost.sum())
     charging_cost = float(outcome.charging_cost.sum())
@@ -107,6 +188,18 @@ class FastArrays:
 
     @classmethod
     def of(cls, inst: Instance) -> FastArrays:
+        """The arrays of ``inst``.
+
+        Parameters
+        ----------
+        inst : Instance
+            The instance.
+
+        Returns
+        -------
+        FastArrays
+            Its cached arrays.
+        """
         origins, destinations = np.nonzero(inst.feasible)
         energy = np.asarray(inst.energy_kwh, dtype=np.float64)
         need = np.where(inst.feasible, energy - BATTERY_TOL_KWH, np.inf)

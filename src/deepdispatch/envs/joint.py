@@ -50,7 +50,27 @@ _MASK_CACHE = 4096  # most masks kept per env (a mask of 1,024 actions is 1 KB)
 
 
 def decode_joint_action(index: int, M: int, N: int) -> np.ndarray:
-    """Joint index -> paper action codes, shape (N,), aircraft 0 most significant."""
+    """Joint index -> paper action codes, shape (N,), aircraft 0 most significant.
+
+    Parameters
+    ----------
+    index : int
+        The joint action, in [0, (M+1)**N).
+    M : int
+        Vertiports.
+    N : int
+        Aircraft.
+
+    Returns
+    -------
+    numpy.ndarray
+        (N,) int64 paper action codes.
+
+    Raises
+    ------
+    ValueError
+        When ``index`` is outside [0, (M+1)**N).
+    """
     base = M + 1
     index = int(index)
     if not 0 <= index < base**N:
@@ -62,7 +82,25 @@ def decode_joint_action(index: int, M: int, N: int) -> np.ndarray:
 
 
 def encode_joint_action(actions, M: int) -> int:
-    """Paper action codes (N,) -> joint index (inverse of :func:`decode_joint_action`)."""
+    """Paper action codes (N,) -> joint index (inverse of :func:`decode_joint_action`).
+
+    Parameters
+    ----------
+    actions : numpy.ndarray
+        (N,) paper action codes, each in 0..M.
+    M : int
+        Vertiports.
+
+    Returns
+    -------
+    int
+        The joint index.
+
+    Raises
+    ------
+    ValueError
+        When a code is outside 0..M.
+    """
     index = 0
     for a in np.asarray(actions, dtype=np.int64):
         if not 0 <= a <= M:
@@ -72,7 +110,20 @@ def encode_joint_action(actions, M: int) -> int:
 
 
 def joint_action_table(M: int, N: int) -> np.ndarray:
-    """All joint actions decoded, shape ((M+1)**N, N), int64, row = joint index."""
+    """All joint actions decoded, shape ((M+1)**N, N), int64, row = joint index.
+
+    Parameters
+    ----------
+    M : int
+        Vertiports.
+    N : int
+        Aircraft.
+
+    Returns
+    -------
+    numpy.ndarray
+        The table.
+    """
     base = M + 1
     indices = np.arange(base**N, dtype=np.int64)
     powers = base ** np.arange(N - 1, -1, -1, dtype=np.int64)
@@ -82,13 +133,26 @@ def joint_action_table(M: int, N: int) -> np.ndarray:
 class JointDispatchEnv(gym.Env):
     """Gymnasium env: one joint action per step, T steps per episode.
 
-    instance: the instance, or the path of its file
-    (:func:`~deepdispatch.envs.common.env_instance`);
-    placement: (N,) initial vertiport ids (batteries start full), None for the
-    deterministic fill (:func:`~deepdispatch.plans.initial_placement`);
-    reward: "paper" or "dollar" (see :mod:`deepdispatch.envs.common`);
-    obs_mask: append the action mask to the observation; max_actions: refuse
-    instances whose (M+1)**N is larger (the decoded action table needs A x N ints).
+    Parameters
+    ----------
+    instance : Instance or str or os.PathLike
+        The instance, or the path of its file
+        (:func:`~deepdispatch.envs.common.env_instance`).
+    placement : numpy.ndarray, optional
+        (N,) initial vertiport ids (batteries start full), None for the deterministic fill
+        (:func:`~deepdispatch.plans.initial_placement`).
+    reward : str, default "paper"
+        "paper" or "dollar" (see :mod:`deepdispatch.envs.common`).
+    obs_mask : bool, default False
+        Append the action mask to the observation.
+    max_actions : int, default 100_000
+        Refuse instances whose (M+1)**N is larger (the decoded action table needs A x N
+        ints).
+
+    Raises
+    ------
+    ValueError
+        When (M+1)**N exceeds ``max_actions``.
     """
 
     metadata = {"render_modes": []}
@@ -132,11 +196,33 @@ class JointDispatchEnv(gym.Env):
 
     def start_step(self, t: int, location: np.ndarray, battery_kwh: np.ndarray,
                    demand_t: np.ndarray | None = None):
-        """Begin step ``t`` (0 <= t < T) from the state ``location`` (N,) ids and
-        ``battery_kwh`` (N,) with step t's requests ``demand_t`` (M+1, M+1) (None: the
-        instance's), as if the episode had reached it; returns ``(observation, info)`` as
-        :meth:`reset` does. The observation's demand features and the next :meth:`step`'s
-        transition use ``demand_t``; the actions of other steps are left as they are."""
+        """Begin step ``t`` from a given state, as if the episode had reached it.
+
+        The observation's demand features and the next :meth:`step`'s transition use
+        ``demand_t``; the actions of other steps are left as they are.
+
+        Parameters
+        ----------
+        t : int
+            The step, 0 <= t < T.
+        location : numpy.ndarray
+            (N,) vertiport ids.
+        battery_kwh : numpy.ndarray
+            (N,) battery levels in kWh.
+        demand_t : numpy.ndarray, optional
+            Step t's requests (M+1, M+1) (None: the instance's).
+
+        Returns
+        -------
+        tuple
+            ``(observation, info)`` as :meth:`reset` returns them.
+
+        Raises
+        ------
+        ValueError
+            When the step or the arrays are not of the instance
+            (:func:`~deepdispatch.envs.common.step_start`).
+        """
         self.t, self.location, self.battery = step_start(self.inst, t, location, battery_kwh,
                                                          demand_t)
         self.step_demand = None if demand_t is None else np.array(demand_t, dtype=np.int64)
@@ -147,7 +233,13 @@ class JointDispatchEnv(gym.Env):
         """int8 (A,): 1 where the joint action is applied unaltered by rules 1 and 2.
 
         The mask is a function of the locations and of which flights each battery allows;
-        masks already computed for those are looked up (an episode revisits few states)."""
+        masks already computed for those are looked up (an episode revisits few states).
+
+        Returns
+        -------
+        numpy.ndarray
+            The mask of the current state (all ones after the last step).
+        """
         if self.t >= self.inst.T:
             return np.ones(self.n_actions, dtype=np.int8)
         arrays, loc, table = self.arrays, self.location, self.table
@@ -189,12 +281,44 @@ class JointDispatchEnv(gym.Env):
 
     # --- gym API ------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Start an episode at step 0 from the placement, batteries full.
+
+        Parameters
+        ----------
+        seed : int, optional
+            Gymnasium's seed (the env itself draws nothing).
+        options : dict, optional
+            Unused.
+
+        Returns
+        -------
+        tuple
+            (observation, info with ``t`` and ``action_mask``).
+        """
         super().reset(seed=seed)
         self._reset_state()
         mask = self.action_mask()
         return self._obs(mask), {"t": 0, "action_mask": mask}
 
     def step(self, action):
+        """Apply one joint action through the dynamics and move to the next step.
+
+        Parameters
+        ----------
+        action : int
+            The joint index.
+
+        Returns
+        -------
+        tuple
+            (observation, reward summed over aircraft, terminated, False, info): info holds
+            the step's dollar components, ``t`` and the new state's ``action_mask``.
+
+        Raises
+        ------
+        RuntimeError
+            When the episode is over.
+        """
         if self.t >= self.inst.T:
             raise RuntimeError("episode is over; call reset()")
         codes = self.table[int(action)]

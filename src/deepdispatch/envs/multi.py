@@ -107,6 +107,26 @@ class ObsLayout:
 
     @classmethod
     def of(cls, N: int, M: int, R: int, obs_extra: bool, obs_mask: bool) -> ObsLayout:
+        """The layout of an observation with these sizes and optional blocks.
+
+        Parameters
+        ----------
+        N : int
+            Aircraft.
+        M : int
+            Vertiports.
+        R : int
+            Feasible routes.
+        obs_extra : bool
+            With the extra block.
+        obs_mask : bool
+            With the mask block.
+
+        Returns
+        -------
+        ObsLayout
+            The layout.
+        """
         price = 1 + N + N * M
         demand = price + 1
         identity = demand + R
@@ -128,6 +148,20 @@ class SequentialCore:
     actions (T, N) chosen so far, last_outcome (StepOutcome of the last closed step),
     arrays (the instance's :class:`~deepdispatch.envs.common.FastArrays`), layout (the
     observation's :class:`ObsLayout`), n_obs (the observation's length).
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance.
+    placement : numpy.ndarray, optional
+        (N,) initial vertiport ids, None for the deterministic fill
+        (:func:`~deepdispatch.plans.initial_placement`).
+    reward : str, default "paper"
+        "paper" or "dollar" (see :mod:`deepdispatch.envs.common`).
+    obs_mask : bool, default False
+        The observation's mask block.
+    obs_extra : bool, default False
+        The observation's extra block.
     """
 
     def __init__(self, inst: Instance, placement, reward: str = "paper", *,
@@ -183,6 +217,8 @@ class SequentialCore:
 
     # --- episode -----------------------------------------------------------------
     def reset(self) -> None:
+        """Start an episode at step 0 from the placement, batteries full, aircraft 0 to
+        decide (on :attr:`demand`)."""
         self.t = 0
         self.i = 0
         self.location = self.placement.copy()
@@ -192,10 +228,21 @@ class SequentialCore:
         self._begin_step()
 
     def set_demand(self, demand: np.ndarray | None) -> None:
-        """Play the next steps begun (:meth:`reset`, :meth:`start_step`) on the requests
-        ``demand`` (T, M+1, M+1) integers >= 0 (None: the instance's own). The
-        observation's next-step features and its normalisation stay the instance's
-        (module docstring)."""
+        """Play the next steps begun (:meth:`reset`, :meth:`start_step`) on other requests.
+
+        The observation's next-step features and its normalisation stay the instance's
+        (module docstring).
+
+        Parameters
+        ----------
+        demand : numpy.ndarray, optional
+            (T, M+1, M+1) integers >= 0 (None: the instance's own).
+
+        Raises
+        ------
+        ValueError
+            When ``demand`` is not integers >= 0 of that shape.
+        """
         if demand is None:
             self.demand = self.inst.demand
             return
@@ -209,10 +256,26 @@ class SequentialCore:
 
     def start_step(self, t: int, location: np.ndarray, battery_kwh: np.ndarray,
                    demand_t: np.ndarray | None = None) -> None:
-        """Begin step ``t`` (0 <= t < T) from the state ``location`` (N,) ids and
-        ``battery_kwh`` (N,) with step t's requests ``demand_t`` (M+1, M+1) (None: row t
-        of :attr:`demand`), as if the episode had reached it: aircraft 0 decides next.
-        The actions of other steps are left as they are."""
+        """Begin step ``t`` from a given state, as if the episode had reached it: aircraft 0
+        decides next. The actions of other steps are left as they are.
+
+        Parameters
+        ----------
+        t : int
+            The step, 0 <= t < T.
+        location : numpy.ndarray
+            (N,) vertiport ids.
+        battery_kwh : numpy.ndarray
+            (N,) battery levels in kWh.
+        demand_t : numpy.ndarray, optional
+            Step t's requests (M+1, M+1) (None: row t of :attr:`demand`).
+
+        Raises
+        ------
+        ValueError
+            When the step or the arrays are not of the instance
+            (:func:`~deepdispatch.envs.common.step_start`).
+        """
         self.t, self.location, self.battery = step_start(self.inst, t, location, battery_kwh,
                                                          demand_t)
         self.i = 0
@@ -220,6 +283,7 @@ class SequentialCore:
 
     @property
     def done(self) -> bool:
+        """Whether the episode is over (every step closed)."""
         return self.t >= self.arrays.T
 
     def _begin_step(self, demand_t: np.ndarray | None = None) -> None:
@@ -265,7 +329,18 @@ class SequentialCore:
     def committed(self, i: int) -> np.ndarray:
         """(M+1,) aircraft committed to end the step at each vertiport, seen by i: the
         provisional ends of aircraft 0..i-1 plus the aircraft after i (i excluded) that
-        have no valid flight (``undecided_cannot_fly`` counts only those yet to decide)."""
+        have no valid flight (``undecided_cannot_fly`` counts only those yet to decide).
+
+        Parameters
+        ----------
+        i : int
+            The aircraft.
+
+        Returns
+        -------
+        numpy.ndarray
+            (M+1,) counts.
+        """
         committed = self.decided_ends + self.undecided_cannot_fly
         if self.cannot_fly[i]:
             committed = committed.copy()
@@ -273,7 +348,18 @@ class SequentialCore:
         return committed
 
     def mask(self, i: int) -> np.ndarray:
-        """int8 (M+1,) action mask of aircraft i in the current provisional state."""
+        """int8 (M+1,) action mask of aircraft i in the current provisional state.
+
+        Parameters
+        ----------
+        i : int
+            The aircraft.
+
+        Returns
+        -------
+        numpy.ndarray
+            The mask (all ones once the episode is over).
+        """
         if self.done:
             return np.ones(self.arrays.M + 1, dtype=np.int8)
         loc = int(self.provisional_location[i])
@@ -287,7 +373,21 @@ class SequentialCore:
         return mask
 
     def observe(self, i: int, mask: np.ndarray | None = None) -> np.ndarray:
-        """Observation (n_obs,) float32 of aircraft i (see the module docstring)."""
+        """Observation (n_obs,) float32 of aircraft i (see the module docstring).
+
+        Parameters
+        ----------
+        i : int
+            The aircraft.
+        mask : numpy.ndarray, optional
+            Its mask when already computed (default: :meth:`mask` of ``i``); used only
+            with ``obs_mask``.
+
+        Returns
+        -------
+        numpy.ndarray
+            The observation.
+        """
         arrays, layout = self.arrays, self.layout
         obs = self._shared_obs.copy()
         obs[layout.identity + i] = 1.0
@@ -315,11 +415,28 @@ class SequentialCore:
 
     # --- one decision -------------------------------------------------------------
     def decide(self, action: int) -> tuple[int, float, dict[str, float], bool]:
-        """Aircraft ``self.i`` chooses ``action``. Returns (aircraft, reward, dollars, closed).
+        """Aircraft ``self.i`` chooses ``action``.
 
-        reward/dollars: the decision's provisional reward and dollar components; when it
-        closes the step (``closed``), plus the correction to the real outcome. The real
-        per-aircraft rewards of a closed step are in ``self.last_rewards``.
+        The real per-aircraft rewards of a closed step are in ``self.last_rewards``.
+
+        Parameters
+        ----------
+        action : int
+            A paper action code, 0..M.
+
+        Returns
+        -------
+        tuple[int, float, dict[str, float], bool]
+            (aircraft, reward, dollars, closed). reward/dollars: the decision's provisional
+            reward and dollar components; when it closes the step (``closed``), plus the
+            correction to the real outcome.
+
+        Raises
+        ------
+        RuntimeError
+            When the episode is over.
+        ValueError
+            When ``action`` is outside 0..M.
         """
         if self.done:
             raise RuntimeError("episode is over; call reset()")
@@ -394,9 +511,20 @@ class SequentialDispatchEnv(gym.Env):
     components of the decision (see module docstring), ``step_closed`` (when it is,
     ``aircraft_rewards``: (N,) every aircraft's real reward of the closed step) and
     ``action_mask`` (int8 (M+1,)) of the next aircraft to decide. The StepOutcome of the last closed
-    step is ``env.core.last_outcome``. ``instance``, ``placement``, ``reward``: as
-    :class:`~deepdispatch.envs.joint.JointDispatchEnv`; ``obs_mask``, ``obs_extra``: the
-    optional observation blocks of the module docstring.
+    step is ``env.core.last_outcome``.
+
+    Parameters
+    ----------
+    instance : Instance or str or os.PathLike
+        As :class:`~deepdispatch.envs.joint.JointDispatchEnv`.
+    placement : numpy.ndarray, optional
+        As :class:`~deepdispatch.envs.joint.JointDispatchEnv`.
+    reward : str, default "paper"
+        As :class:`~deepdispatch.envs.joint.JointDispatchEnv`.
+    obs_mask : bool, default False
+        The optional mask block of the observation (module docstring).
+    obs_extra : bool, default False
+        The optional extra block of the observation (module docstring).
     """
 
     metadata = {"render_modes": []}
@@ -416,9 +544,22 @@ class SequentialDispatchEnv(gym.Env):
         return self.core.i
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        """Start an episode; ``options={"demand": (T, M+1, M+1) array}`` plays it on those
-        requests instead of the instance's (:meth:`SequentialCore.set_demand`); without
-        it, on the instance's."""
+        """Start an episode.
+
+        Parameters
+        ----------
+        seed : int, optional
+            Gymnasium's seed (the env itself draws nothing).
+        options : dict, optional
+            ``{"demand": (T, M+1, M+1) array}`` plays the episode on those requests instead
+            of the instance's (:meth:`SequentialCore.set_demand`); without it, on the
+            instance's.
+
+        Returns
+        -------
+        tuple
+            (observation of aircraft 0, info with ``t``, ``agent`` and ``action_mask``).
+        """
         super().reset(seed=seed)
         demand = (options or {}).get("demand")
         if demand is not None or self.core.demand is not self.inst.demand:
@@ -429,15 +570,44 @@ class SequentialDispatchEnv(gym.Env):
 
     def start_step(self, t: int, location: np.ndarray, battery_kwh: np.ndarray,
                    demand_t: np.ndarray | None = None):
-        """Begin step ``t`` from the state ``location`` (N,), ``battery_kwh`` (N,) with
-        step t's requests ``demand_t`` (None: the episode's), as if the episode had reached
-        it (:meth:`SequentialCore.start_step`); returns ``(observation, info)`` of aircraft
-        0, who decides next, as :meth:`reset` does."""
+        """Begin step ``t`` from a given state, as if the episode had reached it
+        (:meth:`SequentialCore.start_step`).
+
+        Parameters
+        ----------
+        t : int
+            The step, 0 <= t < T.
+        location : numpy.ndarray
+            (N,) vertiport ids.
+        battery_kwh : numpy.ndarray
+            (N,) battery levels in kWh.
+        demand_t : numpy.ndarray, optional
+            Step t's requests (None: the episode's).
+
+        Returns
+        -------
+        tuple
+            ``(observation, info)`` of aircraft 0, who decides next, as :meth:`reset`
+            returns them.
+        """
         self.core.start_step(t, location, battery_kwh, demand_t)
         mask = self.core.mask(0)
         return self.core.observe(0, mask), {"t": self.core.t, "agent": 0, "action_mask": mask}
 
     def step(self, action):
+        """One aircraft's decision (:meth:`SequentialCore.decide`).
+
+        Parameters
+        ----------
+        action : int
+            The paper action code of the aircraft that decides, 0..M.
+
+        Returns
+        -------
+        tuple
+            (observation of the next aircraft, reward, terminated, False, info); the class
+            docstring lists the info.
+        """
         core = self.core
         t = core.t
         i, reward, dollars, closed = core.decide(action)
@@ -454,7 +624,13 @@ class SequentialDispatchEnv(gym.Env):
         return core.observe(next_agent, mask), reward, terminated, False, info
 
     def joint_actions(self) -> np.ndarray:
-        """(T, N) paper action codes chosen so far in this episode."""
+        """(T, N) paper action codes chosen so far in this episode.
+
+        Returns
+        -------
+        numpy.ndarray
+            A copy.
+        """
         return self.core.actions.copy()
 
 
@@ -464,7 +640,19 @@ class MultiDispatchEnv(AECEnv):
     Rewards: when a step closes, every aircraft gets its real reward of that step
     (zero at other decisions). ``infos[agent]``: ``action_mask`` (int8 (M+1,)) and, at
     a step's close, the step's dollar components. All agents terminate after step T-1.
-    Arguments as :class:`SequentialDispatchEnv`.
+
+    Parameters
+    ----------
+    instance : Instance or str or os.PathLike
+        As :class:`SequentialDispatchEnv`.
+    placement : numpy.ndarray, optional
+        As :class:`SequentialDispatchEnv`.
+    reward : str, default "paper"
+        As :class:`SequentialDispatchEnv`.
+    obs_mask : bool, default False
+        As :class:`SequentialDispatchEnv`.
+    obs_extra : bool, default False
+        As :class:`SequentialDispatchEnv`.
     """
 
     metadata = {"render_modes": [], "name": "deepdispatch_multi_v0", "is_parallelizable": False}
@@ -482,15 +670,60 @@ class MultiDispatchEnv(AECEnv):
         self.agents = []
 
     def observation_space(self, agent):
+        """The observation space of ``agent`` (the same for all).
+
+        Parameters
+        ----------
+        agent : str
+            The agent's name.
+
+        Returns
+        -------
+        gymnasium.spaces.Box
+            The space.
+        """
         return self.core.observation_space
 
     def action_space(self, agent):
+        """The action space of ``agent`` (the same for all: M+1 paper action codes).
+
+        Parameters
+        ----------
+        agent : str
+            The agent's name.
+
+        Returns
+        -------
+        gymnasium.spaces.Discrete
+            The space.
+        """
         return self._act_space
 
     def observe(self, agent):
+        """The observation of ``agent`` in the current provisional state.
+
+        Parameters
+        ----------
+        agent : str
+            The agent's name.
+
+        Returns
+        -------
+        numpy.ndarray
+            (n_obs,) float32.
+        """
         return self.core.observe(self._index[agent])
 
     def reset(self, seed: int | None = None, options: dict | None = None):
+        """Start an episode: every agent back, ``aircraft_0`` to act.
+
+        Parameters
+        ----------
+        seed : int, optional
+            Seeds the action space's sampling.
+        options : dict, optional
+            Unused.
+        """
         if seed is not None:
             self._act_space.seed(seed)
         self.core.reset()
@@ -504,6 +737,13 @@ class MultiDispatchEnv(AECEnv):
         self.infos[self.agent_selection] = {"action_mask": self.core.mask(0)}
 
     def step(self, action):
+        """The selected agent's decision; at a step's close every agent's reward.
+
+        Parameters
+        ----------
+        action : int
+            The paper action code, 0..M (ignored for a terminated agent).
+        """
         agent = self.agent_selection
         if self.terminations[agent] or self.truncations[agent]:
             self._was_dead_step(action)
