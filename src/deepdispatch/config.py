@@ -51,7 +51,14 @@ METHOD_ENUMS: dict[tuple[str, tuple[str, ...]], tuple[str, ...]] = {
 
 @cache
 def config_schema() -> dict[str, Any]:
-    """The full config schema: one sub-schema per section file."""
+    """The full config schema: one sub-schema per section file.
+
+    Returns
+    -------
+    dict[str, Any]
+        The JSON Schema (draft 2020-12), every section required, no others allowed;
+        cached.
+    """
     folder = resources.files("deepdispatch").joinpath("schemas/config")
     props = {}
     for entry in sorted(folder.iterdir(), key=lambda p: p.name):
@@ -99,7 +106,25 @@ def _describe(err) -> str:
 
 
 def validate_config(config: dict[str, Any], source: str = "config") -> dict[str, Any]:
-    """Validate ``config``; raise ConfigError naming the key and what was expected."""
+    """Validate ``config``: its schema, then the cross-field rules (module docstring).
+
+    Parameters
+    ----------
+    config : dict[str, Any]
+        The merged configuration.
+    source : str, default "config"
+        Where it comes from, the start of every error message.
+
+    Returns
+    -------
+    dict[str, Any]
+        ``config`` itself.
+
+    Raises
+    ------
+    ConfigError
+        Naming the key and what was expected.
+    """
     import jsonschema
 
     validator = jsonschema.Draft202012Validator(config_schema())
@@ -194,7 +219,18 @@ def _validate_study_regime(config: dict[str, Any], source: str) -> None:
 
 
 def load_config(*paths: str | Path) -> dict[str, Any]:
-    """Load and deep-merge YAML files (later ones override), then validate."""
+    """Load and deep-merge YAML files (later ones override), then validate.
+
+    Parameters
+    ----------
+    *paths : str or Path
+        The YAML files, in order.
+
+    Returns
+    -------
+    dict[str, Any]
+        The validated configuration (:func:`validate_config`).
+    """
     merged: dict[str, Any] = {}
     for p in paths:
         merged = deep_merge(merged, yaml.safe_load(Path(p).read_text()) or {})
@@ -202,7 +238,20 @@ def load_config(*paths: str | Path) -> dict[str, Any]:
 
 
 def deep_merge(base: dict, override: dict) -> dict:
-    """Recursive dict merge (lists and scalars are replaced), as Snakemake merges configs."""
+    """Recursive dict merge (lists and scalars are replaced), as Snakemake merges configs.
+
+    Parameters
+    ----------
+    base : dict
+        The dict merged into.
+    override : dict
+        Its values win.
+
+    Returns
+    -------
+    dict
+        A new dict; neither input is changed.
+    """
     out = dict(base)
     for k, v in override.items():
         out[k] = (deep_merge(out[k], v)
@@ -224,10 +273,28 @@ class Case(tuple):
 
     @property
     def id(self) -> str:
+        """The case id ``M{M}_N{N}_{block}``."""
         return f"M{self.M}_N{self.N}_{self.block}"
 
 
 def parse_case(case_id: str) -> Case:
+    """The case of an id ``M<M>_N<N>_<BLOCK>``.
+
+    Parameters
+    ----------
+    case_id : str
+        The id.
+
+    Returns
+    -------
+    Case
+        (M, N, block).
+
+    Raises
+    ------
+    ConfigError
+        When the id does not match that pattern.
+    """
     m = CASE_RE.match(case_id)
     if not m:
         raise ConfigError(f"case id '{case_id}' does not match M<M>_N<N>_<BLOCK>")
@@ -235,14 +302,38 @@ def parse_case(case_id: str) -> Case:
 
 
 def cases(config: dict[str, Any]) -> list[Case]:
-    """The experiment grid in a fixed order: M, then N, then block as listed."""
+    """The experiment grid in a fixed order: M, then N, then block as listed.
+
+    Parameters
+    ----------
+    config : dict[str, Any]
+        The configuration (its ``grid``).
+
+    Returns
+    -------
+    list[Case]
+        The cases.
+    """
     g = config["grid"]
     return [Case(m, n, b) for m in g["M"] for n in g["N"] for b in g["blocks"]]
 
 
 def case_vertiports(config: dict[str, Any], case: Case) -> list[dict]:
     """The vertiports of ``case``, ids 1..M: the first M of the network, or of the scale
-    network (:func:`scale_vertiports`) for a case of the scale grid."""
+    network (:func:`scale_vertiports`) for a case of the scale grid.
+
+    Parameters
+    ----------
+    config : dict[str, Any]
+        The configuration.
+    case : Case
+        The case.
+
+    Returns
+    -------
+    list[dict]
+        The M vertiports' entries, in id order.
+    """
     network = (scale_vertiports(config)
                if case.block == DAY_BLOCK else config["network"]["vertiports"])
     return list(network[:case.M])
@@ -250,15 +341,48 @@ def case_vertiports(config: dict[str, Any], case: Case) -> list[dict]:
 
 def case_pads(config: dict[str, Any], case: Case) -> list[int]:
     """Pads of each vertiport of ``case`` (ids 1..M): the vertiport's own ``pads`` where its
-    entry sets it, else ``network.pads``, or ceil(N / 2) when that is null (SPEC section 1)."""
+    entry sets it, else ``network.pads``, or ceil(N / 2) when that is null (SPEC section 1).
+
+    Parameters
+    ----------
+    config : dict[str, Any]
+        The configuration.
+    case : Case
+        The case.
+
+    Returns
+    -------
+    list[int]
+        M pad counts.
+    """
     default = config["network"]["pads"]
     rule = math.ceil(case.N / 2) if default is None else int(default)
     return [int(v.get("pads", rule)) for v in case_vertiports(config, case)]
 
 
 def check_pads(config: dict[str, Any], case: Case, source: str = "config") -> list[int]:
-    """:func:`case_pads` of ``case``, or ConfigError when they cannot hold its fleet (the
-    initial placement needs N <= the pads of its M vertiports)."""
+    """:func:`case_pads` of ``case``, checked to hold its fleet (the initial placement needs
+    N <= the pads of its M vertiports).
+
+    Parameters
+    ----------
+    config : dict[str, Any]
+        The configuration.
+    case : Case
+        The case.
+    source : str, default "config"
+        Where the configuration comes from, for the error message.
+
+    Returns
+    -------
+    list[int]
+        M pad counts.
+
+    Raises
+    ------
+    ConfigError
+        When they cannot hold the case's fleet.
+    """
     pads = case_pads(config, case)
     if sum(pads) < case.N:
         where = "scale.cases" if case.block == DAY_BLOCK else "network.pads"
@@ -275,19 +399,54 @@ DAY_BLOCK = "DAY"
 
 
 def scale_vertiports(config: dict[str, Any]) -> list[dict]:
-    """The scale network: the study's vertiports (ids 1..5), then scale.vertiports."""
+    """The scale network: the study's vertiports (ids 1..5), then scale.vertiports.
+
+    Parameters
+    ----------
+    config : dict[str, Any]
+        The configuration.
+
+    Returns
+    -------
+    list[dict]
+        The vertiports' entries, in id order.
+    """
     return list(config["network"]["vertiports"]) + list(config["scale"]["vertiports"])
 
 
 def scale_cases(config: dict[str, Any]) -> list[Case]:
-    """The scale grid's cases (``scale.cases``), in config order."""
+    """The scale grid's cases (``scale.cases``), in config order.
+
+    Parameters
+    ----------
+    config : dict[str, Any]
+        The configuration.
+
+    Returns
+    -------
+    list[Case]
+        The cases.
+    """
     return [parse_case(c) for c in config["scale"]["cases"]]
 
 
 def optimizer_options(config: dict[str, Any], case_id: str) -> dict[str, Any]:
     """The optimiser's options for one case: the study's (``optimize``: no MIP start) or, for
     a scale case (block ``DAY``), ``scale.optimize``'s time limit with the rolling horizon
-    of ``scale.rolling`` as the MIP start (``rolling_start``; None for the study's cases)."""
+    of ``scale.rolling`` as the MIP start (``rolling_start``; None for the study's cases).
+
+    Parameters
+    ----------
+    config : dict[str, Any]
+        The configuration.
+    case_id : str
+        The case's id.
+
+    Returns
+    -------
+    dict[str, Any]
+        ``time_limit_s``, ``mip_rel_gap``, ``seed`` and ``rolling_start``.
+    """
     opt = config["optimize"]
     out = {"time_limit_s": float(opt["time_limit_s"]), "mip_rel_gap": float(opt["mip_rel_gap"]),
            "seed": int(opt["seed"]), "rolling_start": None}
@@ -299,7 +458,20 @@ def optimizer_options(config: dict[str, Any], case_id: str) -> dict[str, Any]:
 
 def optimizer_seconds(options: dict[str, Any], T: int = 48) -> float:
     """The most HiGHS time :func:`optimizer_options`' solve may take (seconds): the whole
-    model's limit plus, with a rolling start, every window's (at most ``T`` steps a day)."""
+    model's limit plus, with a rolling start, every window's (at most ``T`` steps a day).
+
+    Parameters
+    ----------
+    options : dict[str, Any]
+        The options of :func:`optimizer_options`.
+    T : int, default 48
+        The most steps of a day.
+
+    Returns
+    -------
+    float
+        Seconds.
+    """
     roll = options["rolling_start"]
     windows = 0 if roll is None else -(-T // int(roll["commit"]))
     return float(options["time_limit_s"]) + windows * (0.0 if roll is None

@@ -48,7 +48,22 @@ def workflow_path(basedir: str | os.PathLike, *parts: str,
     Relative (``parts`` joined) when the working directory ``cwd`` (default: the
     process's) is ``basedir`` itself, so that the name survives copying or moving the
     checkout with its results; absolute otherwise (a run with ``--directory`` elsewhere,
-    whose working directory may then move while the checkout stays)."""
+    whose working directory may then move while the checkout stays).
+
+    Parameters
+    ----------
+    basedir : str or os.PathLike
+        The checkout (the workflow's base directory).
+    *parts : str
+        The path's parts under it.
+    cwd : str or os.PathLike, optional
+        The working directory (default: the process's).
+
+    Returns
+    -------
+    Path
+        The path, relative or absolute.
+    """
     base = Path(basedir).resolve()
     here = Path(cwd if cwd is not None else os.getcwd()).resolve()
     return Path(*parts) if here == base else base.joinpath(*parts)
@@ -88,7 +103,20 @@ def _imports(tree: ast.AST, name: str, is_package: bool) -> set[str]:
 def imported_modules(script: str | os.PathLike,
                      package_dir: str | os.PathLike = PACKAGE_DIR) -> dict[str, Path]:
     """The ``deepdispatch`` modules that ``script`` imports, directly or transitively, with
-    their package ``__init__`` modules: {module name: source file}."""
+    their package ``__init__`` modules.
+
+    Parameters
+    ----------
+    script : str or os.PathLike
+        The script.
+    package_dir : str or os.PathLike, default PACKAGE_DIR
+        The ``deepdispatch`` package's folder.
+
+    Returns
+    -------
+    dict[str, Path]
+        {module name: source file}, sorted by name.
+    """
     package_dir = Path(package_dir)
     todo = list(_imports(ast.parse(Path(script).read_text()), "__main__", False))
     seen: dict[str, Path] = {}
@@ -156,7 +184,20 @@ def code_fingerprint(script: str | os.PathLike,
                      package_dir: str | os.PathLike = PACKAGE_DIR) -> str:
     """Digest (16 hex digits) of the code of every ``deepdispatch`` module ``script``
     imports (:func:`imported_modules`), comments, docstrings and formatting left out, and
-    of the text of every template those modules render."""
+    of the text of every template those modules render.
+
+    Parameters
+    ----------
+    script : str or os.PathLike
+        The script.
+    package_dir : str or os.PathLike, default PACKAGE_DIR
+        The ``deepdispatch`` package's folder.
+
+    Returns
+    -------
+    str
+        16 hex digits.
+    """
     h = hashlib.sha256()
     for name, path in imported_modules(script, package_dir).items():
         _, digest, templates = _module_facts(path, name)
@@ -169,6 +210,17 @@ def code_fingerprint(script: str | os.PathLike,
 def code_param(script: str | os.PathLike) -> Callable[[Any], str]:
     """The ``code`` param of a rule that runs ``script``: a function of the job's
     wildcards returning :func:`code_fingerprint` of the script, computed when Snakemake
-    first evaluates one of the rule's jobs and kept for its other jobs (one DAG build)."""
+    first evaluates one of the rule's jobs and kept for its other jobs (one DAG build).
+
+    Parameters
+    ----------
+    script : str or os.PathLike
+        The script the rule runs.
+
+    Returns
+    -------
+    Callable[[Any], str]
+        The param's function.
+    """
     digest = functools.cache(functools.partial(code_fingerprint, Path(script)))
     return lambda wildcards: digest()

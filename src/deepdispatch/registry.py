@@ -168,7 +168,23 @@ _BY_NAME = {m.name: m for m in METHODS}
 
 
 def method(name: str) -> Method:
-    """The registered method ``name``; ValueError listing the names when there is none."""
+    """The registered method ``name``.
+
+    Parameters
+    ----------
+    name : str
+        The method's name.
+
+    Returns
+    -------
+    Method
+        Its entry of :data:`METHODS`.
+
+    Raises
+    ------
+    ValueError
+        Listing the names when there is none.
+    """
     try:
         return _BY_NAME[name]
     except KeyError:
@@ -181,7 +197,35 @@ def names(stage: str | None = None, *, family: str | None = None, seeded: bool |
     """Names of the registered methods, in display order, that join ``stage``, are of
     ``family``, are (not) ``seeded``, are switched on by the config list ``config``, are
     (not) ``online``, are (not) the study's and are (not) ``trained`` (each filter only
-    when given)."""
+    when given).
+
+    Parameters
+    ----------
+    stage : str, optional
+        A key of :data:`STAGES` the methods join.
+    family : str, optional
+        A key of :data:`FAMILIES`.
+    seeded : bool, optional
+        Seeded or not.
+    config : str, optional
+        The config list that switches them on.
+    online : bool, optional
+        Online or not.
+    in_study : bool, optional
+        The study's or not.
+    trained : bool, optional
+        Trained or not.
+
+    Returns
+    -------
+    tuple[str, ...]
+        The names.
+
+    Raises
+    ------
+    ValueError
+        When ``stage`` or ``family`` is unknown.
+    """
     if stage is not None and stage not in STAGES:
         raise ValueError(f"unknown stage {stage!r}; expected one of {sorted(STAGES)}")
     if family is not None and family not in FAMILIES:
@@ -199,7 +243,23 @@ def names(stage: str | None = None, *, family: str | None = None, seeded: bool |
 def config_methods(config_list: str) -> tuple[str, ...]:
     """The names a grid-stage config list accepts: ``train.rollout.methods`` lists the
     trained methods whose plans are improved (the rollouts' bases), every other list the
-    methods it switches on."""
+    methods it switches on.
+
+    Parameters
+    ----------
+    config_list : str
+        The list's dotted key, e.g. ``train.methods``.
+
+    Returns
+    -------
+    tuple[str, ...]
+        The names, in display order.
+
+    Raises
+    ------
+    ValueError
+        When no method is switched on by ``config_list``.
+    """
     found = names(config=config_list)
     if not found:
         raise ValueError(f"no method is switched on by {config_list!r}")
@@ -217,7 +277,25 @@ USER_STAGES = ("grid", "stochastic")
 def user_method(name: str, entry: dict) -> Method:
     """The method of a ``custom_methods`` entry of the config: ``{policy: MODULE:FACTORY,
     seeded: false, stages: [grid, stochastic]}`` (``seeded`` and ``stages`` optional, with
-    these defaults), labelled by its name; ValueError if ``name`` is a registered method."""
+    these defaults), labelled by its name.
+
+    Parameters
+    ----------
+    name : str
+        The entry's name, the method's name and label.
+    entry : dict
+        The entry.
+
+    Returns
+    -------
+    Method
+        The method, of family ``user``.
+
+    Raises
+    ------
+    ValueError
+        If ``name`` is a registered method.
+    """
     if name in _BY_NAME:
         raise ValueError(f"{name!r} is a method of the pipeline; choose another name")
     return Method(name, name, "user", tuple(entry.get("stages", USER_STAGES)),
@@ -227,14 +305,36 @@ def user_method(name: str, entry: dict) -> Method:
 
 
 def label(name: str) -> str:
-    """The label of method ``name`` (an unregistered method: its name)."""
+    """The label of method ``name`` (an unregistered method: its name).
+
+    Parameters
+    ----------
+    name : str
+        The method's name.
+
+    Returns
+    -------
+    str
+        The label.
+    """
     m = _BY_NAME.get(name)
     return m.label if m is not None else name
 
 
 def style(name: str) -> dict[str, str]:
     """colour, marker and label of method ``name`` for matplotlib; an unregistered method
-    gets a spare colour (the same in every process) and the marker ``x``."""
+    gets a spare colour (the same in every process) and the marker ``x``.
+
+    Parameters
+    ----------
+    name : str
+        The method's name.
+
+    Returns
+    -------
+    dict[str, str]
+        ``color``, ``marker`` and ``label``.
+    """
     m = _BY_NAME.get(name)
     if m is not None:
         return {"color": m.color, "marker": m.marker, "label": m.label}
@@ -242,13 +342,35 @@ def style(name: str) -> dict[str, str]:
 
 
 def rank(name: str) -> tuple[int, str]:
-    """Sort key of a method: its place in :data:`METHODS`, unregistered methods after, by name."""
+    """Sort key of a method: its place in :data:`METHODS`, unregistered methods after, by name.
+
+    Parameters
+    ----------
+    name : str
+        The method's name.
+
+    Returns
+    -------
+    tuple[int, str]
+        The key.
+    """
     m = _BY_NAME.get(name)
     return (METHODS.index(m), "") if m is not None else (len(METHODS), name)
 
 
 def seeded(name: str) -> bool:
-    """Whether method ``name`` runs once per seed (an unregistered method: no)."""
+    """Whether method ``name`` runs once per seed (an unregistered method: no).
+
+    Parameters
+    ----------
+    name : str
+        The method's name.
+
+    Returns
+    -------
+    bool
+        True when it is seeded.
+    """
     m = _BY_NAME.get(name)
     return m is not None and m.seeded
 
@@ -272,12 +394,29 @@ BLOCK_ORDER = tuple(b.name for b in BLOCKS)
 
 
 def block_rank(block: str) -> tuple[int, str]:
-    """Sort key of a block: the study's order (:data:`BLOCKS`), any other block after, by name."""
+    """Sort key of a block: the study's order (:data:`BLOCKS`), any other block after, by name.
+
+    Parameters
+    ----------
+    block : str
+        The block's name.
+
+    Returns
+    -------
+    tuple[int, str]
+        The key.
+    """
     return (BLOCK_ORDER.index(block), "") if block in BLOCK_ORDER else (len(BLOCK_ORDER), block)
 
 
 def methods_markdown() -> str:
-    """The Markdown table of every registered method (``docs/spec.md`` section 6 holds it)."""
+    """The Markdown table of every registered method (``docs/spec.md`` section 6 holds it).
+
+    Returns
+    -------
+    str
+        The table, one row per method, ending with a newline.
+    """
     lines = ["| method | label | family | stages | seeded | what it does | built by |",
              "|---|---|---|---|---|---|---|"]
     for m in METHODS:

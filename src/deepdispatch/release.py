@@ -53,6 +53,16 @@ def source_files(root: str | os.PathLike) -> list[str]:
 
     A git checkout's tracked files that exist (``git ls-files``); otherwise every file
     under ``root`` outside the folders of :data:`NOT_SOURCE` and not ending in ``.egg-info``.
+
+    Parameters
+    ----------
+    root : str or os.PathLike
+        The checkout.
+
+    Returns
+    -------
+    list[str]
+        The paths.
     """
     root = Path(root)
     if (root / ".git").exists():
@@ -72,7 +82,19 @@ def source_files(root: str | os.PathLike) -> list[str]:
 def write_source_tarball(root: str | os.PathLike, files: Iterable[str], out: str | os.PathLike,
                          prefix: str) -> None:
     """``out``: a gzipped tar of ``files`` (relative to ``root``) under the folder ``prefix``,
-    reproducible byte for byte (module docstring)."""
+    reproducible byte for byte (module docstring).
+
+    Parameters
+    ----------
+    root : str or os.PathLike
+        The checkout.
+    files : Iterable[str]
+        Paths relative to ``root`` (:func:`source_files`).
+    out : str or os.PathLike
+        The archive written.
+    prefix : str
+        The folder every member is under.
+    """
     root = Path(root)
     buf = io.BytesIO()
     with tarfile.open(fileobj=buf, mode="w", format=tarfile.PAX_FORMAT) as tar:
@@ -91,13 +113,42 @@ def write_source_tarball(root: str | os.PathLike, files: Iterable[str], out: str
 
 
 def zenodo_metadata(citation: str | os.PathLike) -> dict:
-    """Zenodo's deposit metadata (``.zenodo.json``) from a ``CITATION.cff`` file."""
+    """Zenodo's deposit metadata (``.zenodo.json``) from a ``CITATION.cff`` file.
+
+    Parameters
+    ----------
+    citation : str or os.PathLike
+        The ``CITATION.cff`` file.
+
+    Returns
+    -------
+    dict
+        The metadata (module docstring); the DOIs of its references as related
+        identifiers.
+
+    Raises
+    ------
+    ValueError
+        When title, version, authors or license is missing.
+    """
     cff = yaml.safe_load(Path(citation).read_text())
     missing = [k for k in ("title", "version", "authors", "license") if k not in cff]
     if missing:
         raise ValueError(f"{citation}: key(s) {missing} missing (needed for .zenodo.json)")
 
     def creator(a: dict) -> dict:
+        """A Zenodo creator from a CFF author: "family, given" (or the entity's name).
+
+        Parameters
+        ----------
+        a : dict
+            The author's entry.
+
+        Returns
+        -------
+        dict
+            ``name`` and, when the author has one, ``affiliation``.
+        """
         if "family-names" in a:
             name = ", ".join(p for p in (a["family-names"], a.get("given-names")) if p)
         else:
@@ -128,7 +179,27 @@ def zenodo_metadata(citation: str | os.PathLike) -> dict:
 def copy_outputs(results: str | os.PathLike, dest: str | os.PathLike,
                  suffixes: tuple[str, ...]) -> list[str]:
     """Copy the files of the folder ``results`` whose names end in ``suffixes`` (subfolders
-    kept) into ``dest``; their paths relative to ``dest``, sorted."""
+    kept) into ``dest``.
+
+    Parameters
+    ----------
+    results : str or os.PathLike
+        The folder copied from.
+    dest : str or os.PathLike
+        The folder copied into.
+    suffixes : tuple[str, ...]
+        The suffixes of the files copied.
+
+    Returns
+    -------
+    list[str]
+        Their paths relative to ``dest``, sorted.
+
+    Raises
+    ------
+    ValueError
+        When there is no such file.
+    """
     results, dest = Path(results), Path(dest)
     copied = []
     for path in sorted(p for p in results.rglob("*") if p.is_file() and p.suffix in suffixes):
@@ -142,7 +213,18 @@ def copy_outputs(results: str | os.PathLike, dest: str | os.PathLike,
 
 
 def sha256_of_file(path: str | os.PathLike) -> str:
-    """Hex SHA-256 of the file at ``path``, read in 1 MiB chunks."""
+    """Hex SHA-256 of the file at ``path``, read in 1 MiB chunks.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+
+    Returns
+    -------
+    str
+        The hex digest.
+    """
     digest = hashlib.sha256()
     with open(path, "rb") as f:
         for chunk in iter(lambda: f.read(1 << 20), b""):
@@ -152,7 +234,18 @@ def sha256_of_file(path: str | os.PathLike) -> str:
 
 def write_checksums(folder: str | os.PathLike) -> Path:
     """``folder/SHA256SUMS`` over every other file under ``folder`` (``sha256sum`` format:
-    digest, two spaces, the path relative to ``folder``)."""
+    digest, two spaces, the path relative to ``folder``).
+
+    Parameters
+    ----------
+    folder : str or os.PathLike
+        The folder.
+
+    Returns
+    -------
+    Path
+        The ``SHA256SUMS`` file written.
+    """
     folder = Path(folder)
     out = folder / CHECKSUMS
     files = sorted(p for p in folder.rglob("*") if p.is_file() and p != out)
@@ -165,7 +258,29 @@ def write_release(root: str | os.PathLike, results: str | os.PathLike, dest: str
                   version: str) -> dict[str, object]:
     """Everything of the bundle but the report and the checksums (module docstring):
     the source tarball, ``tables/``, ``figures/`` and ``.zenodo.json`` in ``dest``.
-    Returns what it wrote: the tarball's path and member count, the tables and figures."""
+
+    Parameters
+    ----------
+    root : str or os.PathLike
+        The checkout.
+    results : str or os.PathLike
+        The run's results folder (its ``tables/`` and ``figures/``).
+    dest : str or os.PathLike
+        The release folder, created if missing.
+    version : str
+        The package's version, in the tarball's name; ``CITATION.cff`` must give it.
+
+    Returns
+    -------
+    dict[str, object]
+        What it wrote: the tarball's path and member count, the tables and figures.
+
+    Raises
+    ------
+    ValueError
+        When ``requirements/lock.txt`` is not among the source files, ``CITATION.cff``
+        gives another version, or there are no tables or figures.
+    """
     root, results, dest = Path(root), Path(results), Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
     files = source_files(root)
