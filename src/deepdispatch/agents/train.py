@@ -217,7 +217,7 @@ def train(
     method : str
         ``ma_dqn`` or ``sa_dqn``.
     seed : int
-        The run's seed (numpy, torch, the environment and the DQN).
+        The run's seed (Python's, numpy's and torch's generators, the environment, the DQN).
     out_dir : str or Path, optional
         Where the run's files go (the module docstring's list); None writes nothing.
     hyper : DQNHyper, optional
