@@ -125,7 +125,7 @@ def validate_config(config: dict[str, Any], source: str = "config") -> dict[str,
     ConfigError
         Naming the key and what was expected.
     """
-    import jsonschema
+    import jsonschema  # a quarter of a second to import: only where values are validated
 
     validator = jsonschema.Draft202012Validator(config_schema())
     errors = sorted(validator.iter_errors(config),

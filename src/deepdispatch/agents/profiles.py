@@ -176,7 +176,7 @@ class DQNHyper:
     def __post_init__(self) -> None:
         if isinstance(self.net_arch, list):
             object.__setattr__(self, "net_arch", tuple(self.net_arch))
-        import jsonschema
+        import jsonschema  # a quarter of a second to import: only where values are validated
 
         data = dataclasses.asdict(self)
         data["net_arch"] = list(data["net_arch"])
