@@ -20,7 +20,8 @@ methods have run, so each case is sampled in two stages (Stein, 1945):
 Stein's rule fixes ``n`` from the pilot's ``s``: the interval over all ``n`` days that
 the summary reports has a half-width near ``halfwidth``, a little above or below it as
 the spread of the later days differs from the pilot's (at 100 pilot days and Stein's
-``s`` as is, 5 of 183 (case, method) pairs ended up to 0.07 points over +-1, measured at a4d0cc2).
+``s`` as is, 5 of 183 (case, method) pairs ended up to 0.07 points over +-1, measured on
+17 December 2026 before ``assurance``).
 With ``assurance`` (stochastic.precision.assurance) ``s`` is replaced by its one-sided
 upper confidence limit at that level, ``s sqrt((n0 - 1) / chi2(1 - assurance, n0 - 1))``
 (Browne, 1995, Statistics in Medicine 14:1933-1940: the pilot's ``s`` underestimates
