@@ -66,12 +66,8 @@ BATTERY_TOL_KWH = 1e-9  # rule 1's tolerance on the battery check
 
 
 @dataclass(frozen=True)
-class StepOutcome:
-    """What one joint step did. Per-aircraft arrays have shape (N,).
-
-    kind: WAIT / FLIGHT / RECHARGE_KIND as applied; refused: why a requested flight
-    became a wait (REFUSED_*); money in dollars, energy in kWh, miles in statute miles.
-    """
+class _Outcome:
+    """The fields of :class:`StepOutcome` and :class:`BatchOutcome`, defined once."""
 
     kind: np.ndarray
     refused: np.ndarray
@@ -89,6 +85,15 @@ class StepOutcome:
     def profit(self) -> np.ndarray:
         """Per-aircraft profit (dollars): revenue - operating cost - charging cost."""
         return self.revenue - self.operating_cost - self.charging_cost
+
+
+@dataclass(frozen=True)
+class StepOutcome(_Outcome):
+    """What one joint step did. Per-aircraft arrays have shape (N,).
+
+    kind: WAIT / FLIGHT / RECHARGE_KIND as applied; refused: why a requested flight
+    became a wait (REFUSED_*); money in dollars, energy in kWh, miles in statute miles.
+    """
 
     @property
     def total_profit(self) -> float:
@@ -206,12 +211,13 @@ def step(
     if flying.any():
         np.subtract.at(remaining, (location[flying], dest[flying]), w[flying])
     return StepOutcome(refused=refused, remaining_demand=remaining,
-                       **_moves(inst, t, location, battery_kwh, recharge, flying, dest, w))
+                       **_moves(inst, t, location, battery_kwh, recharge=recharge, flying=flying,
+                                dest=dest, w=w))
 
 
-def _moves(inst: Instance, t: int, location: np.ndarray, battery_kwh: np.ndarray,
-           recharge: np.ndarray,
-           flying: np.ndarray, dest: np.ndarray, w: np.ndarray) -> dict[str, np.ndarray]:
+def _moves(inst: Instance, t: int, location: np.ndarray, battery_kwh: np.ndarray, *,
+           recharge: np.ndarray, flying: np.ndarray, dest: np.ndarray,
+           w: np.ndarray) -> dict[str, np.ndarray]:
     """Rule 4 and the dollars, elementwise over arrays of any shape ((N,) for :func:`step`,
     (B, N) for :func:`step_batch`): the outcome fields but ``refused`` and
     ``remaining_demand``."""
@@ -235,27 +241,10 @@ def _moves(inst: Instance, t: int, location: np.ndarray, battery_kwh: np.ndarray
 
 
 @dataclass(frozen=True)
-class BatchOutcome:
+class BatchOutcome(_Outcome):
     """What :func:`step_batch` did to B states: every :class:`StepOutcome` field with a
     leading batch axis ((B, N) per aircraft, remaining_demand (B, M+1, M+1)); row b is
     the StepOutcome of :func:`step` on state b, bit for bit."""
-
-    kind: np.ndarray
-    refused: np.ndarray
-    next_location: np.ndarray
-    next_battery_kwh: np.ndarray
-    passengers: np.ndarray
-    miles: np.ndarray
-    energy_bought_kwh: np.ndarray
-    revenue: np.ndarray
-    operating_cost: np.ndarray
-    charging_cost: np.ndarray
-    remaining_demand: np.ndarray
-
-    @property
-    def profit(self) -> np.ndarray:
-        """(B, N) per-aircraft profit (dollars)."""
-        return self.revenue - self.operating_cost - self.charging_cost
 
     @property
     def total_profit(self) -> np.ndarray:
@@ -282,6 +271,35 @@ def step_batch(
     :func:`step`, row by row: rule 2's loop drops, in every state still over some pads,
     that state's flight :func:`resolve_pads` would drop next, until none is over.
     """
+    loc, bat, a, d = _batch_inputs(inst, t, location, battery_kwh, actions, demand)
+    # rule 1
+    requested = (a != RECHARGE) & (a != loc)
+    dest = np.where(requested, a, loc)
+    valid = (requested & inst.feasible[loc, dest]
+             & (bat >= inst.energy_kwh[loc, dest] - BATTERY_TOL_KWH))
+    flying = _resolve_pads_batch(inst, loc, dest, valid)
+    recharge = a == RECHARGE
+
+    refused = np.full(loc.shape, REFUSED_NONE, dtype=np.int8)
+    refused[requested & ~valid] = REFUSED_INVALID
+    refused[valid & ~flying] = REFUSED_PADS
+
+    w = _passengers_batch(inst, d, loc, dest, flying)
+    remaining = np.array(d)  # a writable copy, d's dtype (as step's d.copy())
+    if flying.any():
+        bi, ii = np.nonzero(flying)
+        np.subtract.at(remaining, (bi, loc[bi, ii], dest[bi, ii]), w[bi, ii])
+    return BatchOutcome(refused=refused, remaining_demand=remaining,
+                        **_moves(inst, t, loc, bat, recharge=recharge, flying=flying, dest=dest,
+                                 w=w))
+
+
+def _batch_inputs(
+    inst: Instance, t: int, location: np.ndarray, battery_kwh: np.ndarray, actions: np.ndarray,
+    demand: np.ndarray | None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`step_batch`'s inputs checked and as arrays: location and actions (B, N) int64,
+    battery_kwh (B, N) float64, demand (B, M+1, M+1); ValueError on a bad shape or action."""
     loc = np.asarray(location, dtype=np.int64)
     bat = np.asarray(battery_kwh, dtype=np.float64)
     a = np.asarray(actions)
@@ -300,25 +318,28 @@ def step_batch(
     if d.shape != (B, size, size):
         raise ValueError(f"demand must have shape ({size}, {size}) or ({B}, {size}, {size}), "
                          f"got {d.shape}")
+    return loc, bat, a, d
 
-    # rule 1
-    requested = (a != RECHARGE) & (a != loc)
-    dest = np.where(requested, a, loc)
-    valid = (requested & inst.feasible[loc, dest]
-             & (bat >= inst.energy_kwh[loc, dest] - BATTERY_TOL_KWH))
 
-    # rule 2: in each state over some pads, drop the highest-numbered flight into the
-    # lowest-numbered such vertiport, until no state is over
+def _resolve_pads_batch(inst: Instance, loc: np.ndarray, dest: np.ndarray,
+                        valid: np.ndarray) -> np.ndarray:
+    """Rule 2 on (B, N) states: the flight mask after pad resolution.
+
+    In each state over some pads, drop the highest-numbered flight into the
+    lowest-numbered such vertiport, until no state is over (as :func:`resolve_pads` per
+    state).
+    """
+    B, N = loc.shape
+    size = inst.M + 1
     flying = valid.copy()
-    rows_all = np.arange(B)
-    offsets = (rows_all * size)[:, None]
+    offsets = (np.arange(B) * size)[:, None]
     while True:
         end = np.where(flying, dest, loc)
         occ = np.bincount((end + offsets).ravel(), minlength=B * size).reshape(B, size)
         over = occ > inst.pads[None, :]
         rows = np.nonzero(over.any(axis=1))[0]
         if rows.size == 0:
-            break
+            return flying
         k = over[rows].argmax(axis=1)  # lowest-numbered vertiport over its pads
         incoming = flying[rows] & (dest[rows] == k[:, None])
         has = incoming.any(axis=1)
@@ -330,26 +351,21 @@ def step_batch(
                 "step already broke the pad limit")
         last = N - 1 - incoming[:, ::-1].argmax(axis=1)  # highest-numbered incoming flight
         flying[rows, last] = False
-    recharge = a == RECHARGE
 
-    refused = np.full((B, N), REFUSED_NONE, dtype=np.int8)
-    refused[requested & ~valid] = REFUSED_INVALID
-    refused[valid & ~flying] = REFUSED_PADS
 
-    # rule 3: the r-th flight (aircraft order) on a route takes clip(d - r C, 0, C)
+def _passengers_batch(inst: Instance, d: np.ndarray, loc: np.ndarray, dest: np.ndarray,
+                      flying: np.ndarray) -> np.ndarray:
+    """Rule 3 on (B, N) states: the r-th flight (aircraft order) on a route takes
+    clip(d - r C, 0, C); (B, N) int64 passengers."""
+    B, N = loc.shape
+    size = inst.M + 1
     route = np.where(flying, loc * size + dest, -1)
     earlier = np.tri(N, N, -1, dtype=bool)  # earlier[i, j]: j < i
     same = (route[:, :, None] == route[:, None, :]) & flying[:, None, :] & earlier[None, :, :]
     rank = same.sum(axis=2)
-    dem = d[rows_all[:, None], loc, dest]
-    w = np.where(flying, np.clip(dem - rank * inst.capacity, 0, inst.capacity), 0).astype(np.int64)
-
-    remaining = np.array(d)  # a writable copy, d's dtype (as step's d.copy())
-    if flying.any():
-        bi, ii = np.nonzero(flying)
-        np.subtract.at(remaining, (bi, loc[bi, ii], dest[bi, ii]), w[bi, ii])
-    return BatchOutcome(refused=refused, remaining_demand=remaining,
-                        **_moves(inst, t, loc, bat, recharge, flying, dest, w))
+    dem = d[np.arange(B)[:, None], loc, dest]
+    return np.where(flying, np.clip(dem - rank * inst.capacity, 0, inst.capacity),
+                    0).astype(np.int64)
 
 
 def paper_reward(inst: Instance, outcome: StepOutcome, t: int) -> np.ndarray:

@@ -74,17 +74,22 @@ import xarray as xr
 from linopy.constants import TERM_DIM
 from scipy import sparse
 
-from deepdispatch.dynamics import RECHARGE, simulate
+from deepdispatch.dynamics import Trajectory, simulate
 from deepdispatch.instance import Instance
 from deepdispatch.optimize.graph import (
     DEFAULT_MAX_ARCS,
     FLIGHT_ARC,
-    RECHARGE_ARC,
     SOURCE_ARC,
     Graph,
     build_graph,
+    deal_step,
 )
-from deepdispatch.optimize.highs import check_solver_options, solve_highs, solver_version
+from deepdispatch.optimize.highs import (
+    SolveInfo,
+    check_solver_options,
+    solve_highs,
+    solver_version,
+)
 from deepdispatch.optimize.result import ABS_GAP_TOL, OptimizeError, OptResult
 from deepdispatch.optimize.start import start_flow, start_values
 
@@ -92,6 +97,7 @@ __all__ = [
     "build_model",
     "decompose",
     "flow_objective",
+    "renumber",
     "solve_flow",
     "validate_for_optimizer",
 ]
@@ -214,8 +220,20 @@ def build_model(inst: Instance, graph: Graph, placement: np.ndarray | None = Non
 
     # fleet
     m.add_constraints(x.isel(arc=np.nonzero(src)[0]).sum() == inst.N, name="fleet")
+    _conservation_rows(m, g, xl, T)
+    _pad_rows(m, inst, g, xl)
+    w, wkeys, revenue = _passenger_rows(m, inst, g, xl)
 
-    # conservation at nodes t < T: inflow - outflow == 0
+    obj = (x * xr.DataArray(-g.arc_cost, dims=["arc"])).sum()
+    if w is not None:
+        obj = obj + (w * xr.DataArray(revenue, dims=["trip"])).sum()
+    m.add_objective(obj, sense="max")
+    return FlowModel(model=m, graph=g, x=x, w=w, trip_keys=wkeys if w is not None else wkeys[:0])
+
+
+def _conservation_rows(m: linopy.Model, g: Graph, xl: np.ndarray, T: int) -> None:
+    """Conservation at nodes t < T: inflow - outflow == 0 (``xl``: the arcs' labels)."""
+    n_arcs = g.n_arcs
     inner = np.nonzero(g.node_t < T)[0]
     row_of = np.full(g.n_nodes, -1, dtype=np.int64)
     row_of[inner] = np.arange(inner.size)
@@ -231,17 +249,29 @@ def build_model(inst: Instance, graph: Graph, placement: np.ndarray | None = Non
     A = sparse.csr_matrix((vals, (rows, cols)), shape=(inner.size, n_arcs))
     _rows_constraint(m, A, xl, "==", np.zeros(inner.size), "conserve")
 
-    # pads at the end of every step: arcs entering (t, k, *), t = 1..T
+
+def _pad_rows(m: linopy.Model, inst: Instance, g: Graph, xl: np.ndarray) -> None:
+    """Pads at the end of every step: arcs entering (t, k, *), t = 1..T, <= pads[k]."""
+    M, T = inst.M, inst.T
+    arcs = np.arange(g.n_arcs)
     moving = g.arc_kind != SOURCE_ARC
     ht = g.node_t[g.arc_head]
     hk = g.node_k[g.arc_head]
     prow = (ht - 1) * M + (hk - 1)
     P = sparse.csr_matrix(
-        (np.ones(moving.sum()), (prow[moving], arcs[moving])), shape=(T * M, n_arcs)
+        (np.ones(moving.sum()), (prow[moving], arcs[moving])), shape=(T * M, g.n_arcs)
     )
     _rows_constraint(m, P, xl, "<=", np.tile(inst.pads[1:].astype(float), T), "pads")
 
-    # passengers: w_tr <= C * flights on r in step t, w_tr <= d
+
+def _passenger_rows(m: linopy.Model, inst: Instance, g: Graph, xl: np.ndarray
+                    ) -> tuple[linopy.Variable | None, np.ndarray, np.ndarray]:
+    """Passengers: w_tr <= C * flights on r in step t, w_tr <= d.
+
+    (w or None, the trip keys of w, the revenue per passenger of each trip), w only for
+    the (t, route) with demand and a flight arc.
+    """
+    M, n_arcs = inst.M, g.n_arcs
     fl = g.arc_kind == FLIGHT_ARC
     size = M + 1
     fkey = g.arc_t * size * size + g.arc_from * size + g.arc_dest
@@ -273,12 +303,7 @@ def build_model(inst: Instance, graph: Graph, placement: np.ndarray | None = Non
         j = (wkeys // size) % size
         k = wkeys % size
         revenue = inst.fare_per_passenger_mile * inst.miles[j, k]
-
-    obj = (x * xr.DataArray(-g.arc_cost, dims=["arc"])).sum()
-    if w is not None:
-        obj = obj + (w * xr.DataArray(revenue, dims=["trip"])).sum()
-    m.add_objective(obj, sense="max")
-    return FlowModel(model=m, graph=g, x=x, w=w, trip_keys=wkeys if w is not None else wkeys[:0])
+    return w, wkeys, revenue
 
 
 def decompose(inst: Instance, graph: Graph, flow: np.ndarray,
@@ -294,13 +319,30 @@ def decompose(inst: Instance, graph: Graph, flow: np.ndarray,
     sorted_placement, actions = _decompose(inst, graph, flow)
     if placement is None:
         return sorted_placement, actions
+    try:
+        return renumber(sorted_placement, actions, placement)
+    except OptimizeError as exc:
+        raise OptimizeError(f"{inst.source}: {exc}") from None
+
+
+def renumber(placement: np.ndarray, actions: np.ndarray,
+             target: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Renumber a plan's aircraft so that they start from ``target``.
+
+    The r-th aircraft (in number order) starting at vertiport k becomes the r-th aircraft
+    of ``target`` at k: the aircraft are identical, so the plan and its profit are the
+    same.
+    """
     placement = np.asarray(placement, dtype=np.int64)
-    order = np.argsort(placement, kind="stable")
-    if not np.array_equal(sorted_placement, placement[order]):
-        raise OptimizeError(f"{inst.source}: the flow does not start from the placement "
-                            f"{placement.tolist()}")
-    actions[:, order] = actions.copy()
-    return placement.copy(), actions
+    src = np.argsort(placement, kind="stable")
+    target = placement[src] if target is None else np.asarray(target, dtype=np.int64)
+    dst = np.argsort(target, kind="stable")
+    if not np.array_equal(placement[src], target[dst]):
+        raise OptimizeError(f"the aircraft start from {placement[src].tolist()}, not from the "
+                            f"placement {target.tolist()}")
+    out = np.empty_like(actions, dtype=np.int64)
+    out[:, dst] = actions[:, src]
+    return target.copy(), out
 
 
 def _decompose(inst: Instance, graph: Graph, flow: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -316,27 +358,10 @@ def _decompose(inst: Instance, graph: Graph, flow: np.ndarray) -> tuple[np.ndarr
     if placement.size != inst.N:
         raise OptimizeError(f"flow places {placement.size} aircraft, expected N = {inst.N}")
     actions = np.zeros((inst.T, inst.N), dtype=np.int64)
-    used = flow.copy()
-    out_arcs: dict[int, list[int]] = {}
-    for a in np.nonzero((g.arc_tail >= 0) & (flow > 0))[0]:
-        out_arcs.setdefault(int(g.arc_tail[a]), []).append(int(a))
+    used = np.nonzero((g.arc_tail >= 0) & (flow > 0))[0]
+    used_t = g.arc_t[used]
     for t in range(inst.T):
-        nxt = at_node.copy()
-        for i in range(inst.N):
-            n = int(at_node[i])
-            if g.node_t[n] != t:
-                raise OptimizeError(f"flow decomposition lost aircraft {i} at step {t}")
-            arcs = out_arcs.get(n, [])
-            while arcs and used[arcs[0]] == 0:
-                arcs.pop(0)
-            if not arcs:
-                raise OptimizeError(f"flow is not conserved at node {n} (step {t})")
-            a = arcs[0]
-            used[a] -= 1
-            kd = g.arc_kind[a]
-            actions[t, i] = RECHARGE if kd == RECHARGE_ARC else int(g.arc_dest[a])
-            nxt[i] = g.arc_head[a]
-        at_node = nxt
+        actions[t], at_node = deal_step(g, t, at_node, flow, arcs=used[used_t == t])
     return placement.astype(np.int64), actions
 
 
@@ -400,24 +425,7 @@ def solve_flow(
     graph = build_graph(inst, energy_step_kwh, rounding, max_arcs=max_arcs)
     fm = build_model(inst, graph, fixed)
     t1 = time.perf_counter()
-    sflow = None
-    start_obj = np.nan
-    start_used = None
-    if isinstance(start, np.ndarray):
-        sflow = np.asarray(start, dtype=np.int64)
-        if sflow.shape != (graph.n_arcs,) or (sflow < 0).any():
-            raise OptimizeError(f"{inst.source}: a MIP start flow needs {graph.n_arcs} counts >= 0 "
-                                f"(one per arc of this graph), got shape {sflow.shape}")
-        decompose(inst, graph, sflow)  # a whole-day flow of N aircraft, or OptimizeError
-        start_obj = flow_objective(inst, graph, sflow)
-        start_used = "flow"
-    elif start is not None:
-        sflow = start_flow(inst, graph, start, start_placement)
-        start_obj = flow_objective(inst, graph, sflow)
-        start_used = start
-        if start == "greedy" and start_obj < 0:
-            sflow = start_flow(inst, graph, "wait", start_placement)
-            start_obj, start_used = flow_objective(inst, graph, sflow), "wait"
+    sflow, start_obj, start_used = _mip_start(inst, graph, start, start_placement)
     start_s = time.perf_counter() - t1
     build_s = time.perf_counter() - t0
     info = solve_highs(
@@ -426,67 +434,17 @@ def solve_flow(
         start=None if sflow is None else start_values(inst, fm, sflow),
     )
     exact = energy_step_kwh is None
+    flow, objective, returned_start = _best_flow(inst, fm, info, sflow, start_obj)
     placement = actions = traj = None
-    objective = info.objective
-    flow = None
-    returned_start = False
-    if info.has_solution:
-        flow = fm.x.solution.values.reshape(-1)
-        # the model's objective at this flow with the best passengers, w = min(d, C F):
-        # equals HiGHS' value at a proven optimum, and may exceed a time-limited incumbent
-        objective = flow_objective(inst, graph, flow)
-    if sflow is not None and (flow is None or objective < start_obj - 1e-9):
-        flow, objective, returned_start = sflow, start_obj, True
     if flow is not None:
-        placement, actions = decompose(inst, graph, flow, placement=fixed)
-        if info.termination == "optimal" and abs(objective - info.objective) >= ABS_GAP_TOL:
-            raise OptimizeError(
-                f"{inst.source}: flow objective {objective:.6f} differs from the solver's "
-                f"{info.objective:.6f}"
-            )
-        traj = simulate(inst, placement, actions)
-        diff = traj.total_profit - objective
-        if exact and abs(diff) >= ABS_GAP_TOL:
-            raise OptimizeError(
-                f"{inst.source}: replayed profit {traj.total_profit:.6f} differs from the "
-                f"model objective {objective:.6f} by {diff:.6f} $ (>= 1 cent)"
-            )
-        if not exact and rounding == "up" and diff <= -ABS_GAP_TOL:
-            raise OptimizeError(
-                f"{inst.source}: conservative discretised plan replays to {traj.total_profit:.6f}"
-                f" < objective {objective:.6f}"
-            )
-    proven = (
-        flow is not None
-        and info.termination == "optimal"
-        and (info.bound - objective) < ABS_GAP_TOL
-    )
-    if proven:
-        status = "optimal" if exact else "optimal_discretised"
-        gap = 0.0
-    else:
-        status = info.termination
-        gap = (
-            abs(info.bound - objective) / max(abs(objective), 1e-9)
-            if flow is not None and np.isfinite(info.bound)
-            else np.inf
-        )
+        placement, actions, traj = _replay(inst, graph, flow, fixed, info, objective,
+                                           exact=exact, rounding=rounding)
+    status, gap, proven = _status(info, flow, objective, exact)
     return OptResult(
-        objective=objective,
-        bound=info.bound,
-        gap=float(gap),
-        status=status,
-        optimal=bool(proven and exact),
-        placement=placement,
-        actions=actions,
-        trajectory=traj,
-        build_seconds=build_s,
-        solve_seconds=info.seconds,
-        solver_version=solver_version(),
-        formulation="flow",
-        threads=int(threads),
-        seed=int(seed),
-        energy_step_kwh=energy_step_kwh,
+        objective=objective, bound=info.bound, gap=float(gap), status=status,
+        optimal=bool(proven and exact), placement=placement, actions=actions, trajectory=traj,
+        build_seconds=build_s, solve_seconds=info.seconds, solver_version=solver_version(),
+        formulation="flow", threads=int(threads), seed=int(seed), energy_step_kwh=energy_step_kwh,
         stats={
             "nodes": graph.n_nodes,
             "arcs": graph.n_arcs,
@@ -499,3 +457,89 @@ def solve_flow(
             "returned_start": returned_start,
         },
     )
+
+
+def _mip_start(inst: Instance, graph: Graph, start: str | np.ndarray | None,
+               start_placement: np.ndarray | None) -> tuple[np.ndarray | None, float, str | None]:
+    """:func:`solve_flow`'s MIP start: (its arc flow, its profit, the start used), or
+    (None, NaN, None) without one; an arc-flow start is checked to be a whole day's flow."""
+    if isinstance(start, np.ndarray):
+        sflow = np.asarray(start, dtype=np.int64)
+        if sflow.shape != (graph.n_arcs,) or (sflow < 0).any():
+            raise OptimizeError(f"{inst.source}: a MIP start flow needs {graph.n_arcs} counts >= 0 "
+                                f"(one per arc of this graph), got shape {sflow.shape}")
+        decompose(inst, graph, sflow)  # a whole-day flow of N aircraft, or OptimizeError
+        return sflow, flow_objective(inst, graph, sflow), "flow"
+    if start is None:
+        return None, np.nan, None
+    sflow = start_flow(inst, graph, start, start_placement)
+    start_obj = flow_objective(inst, graph, sflow)
+    if start == "greedy" and start_obj < 0:
+        sflow = start_flow(inst, graph, "wait", start_placement)
+        return sflow, flow_objective(inst, graph, sflow), "wait"
+    return sflow, start_obj, start
+
+
+def _best_flow(inst: Instance, fm: FlowModel, info: SolveInfo, sflow: np.ndarray | None,
+               start_obj: float) -> tuple[np.ndarray | None, float, bool]:
+    """The flow :func:`solve_flow` returns: HiGHS' solution, or the MIP start when HiGHS
+    found nothing better; (flow or None, its objective, whether it is the start)."""
+    objective = info.objective
+    flow = None
+    if info.has_solution:
+        flow = fm.x.solution.values.reshape(-1)
+        # the model's objective at this flow with the best passengers, w = min(d, C F):
+        # equals HiGHS' value at a proven optimum, and may exceed a time-limited incumbent
+        objective = flow_objective(inst, fm.graph, flow)
+    if sflow is not None and (flow is None or objective < start_obj - 1e-9):
+        return sflow, start_obj, True
+    return flow, objective, False
+
+
+def _replay(inst: Instance, graph: Graph, flow: np.ndarray, fixed: np.ndarray | None,
+            info: SolveInfo, objective: float, *, exact: bool, rounding: str
+            ) -> tuple[np.ndarray, np.ndarray, Trajectory]:
+    """Decompose and replay :func:`solve_flow`'s flow; (placement, actions, trajectory).
+
+    OptimizeError when a proven optimum's flow objective differs from HiGHS' by a cent,
+    an exact plan's replay from its objective by a cent, or a conservative plan replays
+    to less than its objective.
+    """
+    placement, actions = decompose(inst, graph, flow, placement=fixed)
+    if info.termination == "optimal" and abs(objective - info.objective) >= ABS_GAP_TOL:
+        raise OptimizeError(
+            f"{inst.source}: flow objective {objective:.6f} differs from the solver's "
+            f"{info.objective:.6f}"
+        )
+    traj = simulate(inst, placement, actions)
+    diff = traj.total_profit - objective
+    if exact and abs(diff) >= ABS_GAP_TOL:
+        raise OptimizeError(
+            f"{inst.source}: replayed profit {traj.total_profit:.6f} differs from the "
+            f"model objective {objective:.6f} by {diff:.6f} $ (>= 1 cent)"
+        )
+    if not exact and rounding == "up" and diff <= -ABS_GAP_TOL:
+        raise OptimizeError(
+            f"{inst.source}: conservative discretised plan replays to {traj.total_profit:.6f}"
+            f" < objective {objective:.6f}"
+        )
+    return placement, actions, traj
+
+
+def _status(info: SolveInfo, flow: np.ndarray | None, objective: float,
+            exact: bool) -> tuple[str, float, bool]:
+    """(status, relative gap, proven) of :func:`solve_flow`'s result: proven when the
+    bound is within a cent of the objective of an optimal termination."""
+    proven = (
+        flow is not None
+        and info.termination == "optimal"
+        and (info.bound - objective) < ABS_GAP_TOL
+    )
+    if proven:
+        return ("optimal" if exact else "optimal_discretised"), 0.0, True
+    gap = (
+        abs(info.bound - objective) / max(abs(objective), 1e-9)
+        if flow is not None and np.isfinite(info.bound)
+        else np.inf
+    )
+    return info.termination, gap, False

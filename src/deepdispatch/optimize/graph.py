@@ -8,17 +8,18 @@ flow model that :mod:`deepdispatch.optimize.flow` (the model and its solution) a
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-from deepdispatch.dynamics import BATTERY_TOL_KWH
+from deepdispatch.dynamics import BATTERY_TOL_KWH, RECHARGE
 from deepdispatch.instance import Instance
 from deepdispatch.optimize.discretise import route_energy_kwh
 from deepdispatch.optimize.result import OptimizeError
 
 __all__ = ["WAIT_ARC", "RECHARGE_ARC", "FLIGHT_ARC", "SOURCE_ARC", "ENERGY_KEY_DECIMALS",
-           "DEFAULT_MAX_ARCS", "Graph", "build_graph"]
+           "DEFAULT_MAX_ARCS", "Graph", "build_graph", "deal_step"]
 
 WAIT_ARC, RECHARGE_ARC, FLIGHT_ARC, SOURCE_ARC = 0, 1, 2, 3
 ENERGY_KEY_DECIMALS = 6  # g values equal to 1e-6 kWh are one state (exact mode)
@@ -81,39 +82,9 @@ def build_graph(
     op_cost = inst.cost_per_seat_mile * inst.seats * inst.miles
     out_routes = [[int(k) for k in np.nonzero(inst.feasible[j])[0]] for j in range(M + 1)]
 
-    node_t: list[int] = []
-    node_k: list[int] = []
-    node_g: list[float] = []
-    index: dict[tuple[int, int, float], int] = {}
-
-    def node(t: int, k: int, g: float) -> int:
-        g = 0.0 if g < 1e-9 else g
-        key = (t, k, round(g, ENERGY_KEY_DECIMALS))
-        n = index.get(key)
-        if n is None:
-            n = len(node_t)
-            index[key] = n
-            node_t.append(t)
-            node_k.append(k)
-            node_g.append(g)
-        return n
-
-    kind: list[int] = []
-    tail: list[int] = []
-    head: list[int] = []
-    arc_t: list[int] = []
-    arc_from: list[int] = []
-    arc_dest: list[int] = []
-    cost: list[float] = []
-
-    def arc(kd: int, a: int, b: int, t: int, j: int, k: int, c: float) -> None:
-        kind.append(kd)
-        tail.append(a)
-        head.append(b)
-        arc_t.append(t)
-        arc_from.append(j)
-        arc_dest.append(k)
-        cost.append(c)
+    node, (node_t, node_k, node_g) = _node_table()
+    arc, arcs = _arc_table()
+    kind = arcs[0]
 
     frontier = []
     for k in range(1, M + 1):
@@ -144,7 +115,61 @@ def build_graph(
                     "(see deepdispatch.optimize.discretise) or raise max_arcs"
                 )
         frontier = list(nxt)
+    return _as_graph((node_t, node_k, node_g), arcs, energy_step_kwh, rounding)
 
+
+def _node_table() -> tuple[Callable[[int, int, float], int], tuple[list, list, list]]:
+    """A node numbering for :func:`build_graph`: ``node(t, k, g)`` gives the id of node
+    (t, k, g), a new one the first time (g within 1e-9 of 0 is 0, g's equal to
+    ENERGY_KEY_DECIMALS decimals are one node); and the node columns (t, k, g) it fills."""
+    node_t: list[int] = []
+    node_k: list[int] = []
+    node_g: list[float] = []
+    index: dict[tuple[int, int, float], int] = {}
+
+    def node(t: int, k: int, g: float) -> int:
+        g = 0.0 if g < 1e-9 else g
+        key = (t, k, round(g, ENERGY_KEY_DECIMALS))
+        n = index.get(key)
+        if n is None:
+            n = len(node_t)
+            index[key] = n
+            node_t.append(t)
+            node_k.append(k)
+            node_g.append(g)
+        return n
+
+    return node, (node_t, node_k, node_g)
+
+
+def _arc_table() -> tuple[Callable[..., None], tuple[list, ...]]:
+    """An arc list for :func:`build_graph`: ``arc(kind, tail, head, t, from, dest, cost)``
+    appends one arc to the columns (kind, tail, head, t, from, dest, cost) it returns."""
+    kind: list[int] = []
+    tail: list[int] = []
+    head: list[int] = []
+    arc_t: list[int] = []
+    arc_from: list[int] = []
+    arc_dest: list[int] = []
+    cost: list[float] = []
+
+    def arc(kd: int, a: int, b: int, t: int, j: int, k: int, c: float) -> None:
+        kind.append(kd)
+        tail.append(a)
+        head.append(b)
+        arc_t.append(t)
+        arc_from.append(j)
+        arc_dest.append(k)
+        cost.append(c)
+
+    return arc, (kind, tail, head, arc_t, arc_from, arc_dest, cost)
+
+
+def _as_graph(nodes: tuple[list, list, list], arcs: tuple[list, ...],
+              energy_step_kwh: float | None, rounding: str) -> Graph:
+    """The :class:`Graph` of :func:`build_graph`'s node and arc columns."""
+    node_t, node_k, node_g = nodes
+    kind, tail, head, arc_t, arc_from, arc_dest, cost = arcs
     i64 = np.int64
     return Graph(
         node_t=np.array(node_t, dtype=i64),
@@ -160,3 +185,69 @@ def build_graph(
         energy_step_kwh=energy_step_kwh,
         rounding=None if energy_step_kwh is None else rounding,
     )
+
+
+def deal_step(graph: Graph, t: int, nodes: np.ndarray, flow: np.ndarray,
+              arcs: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Deal step t's arc flow onto the aircraft sitting at ``nodes``.
+
+    Aircraft in order take their node's used out-arcs in arc order, one aircraft per unit
+    of flow: the one rule by which a solved flow becomes per-aircraft actions, for a
+    whole day (:func:`deepdispatch.optimize.flow.decompose`, step by step) and for one
+    re-solve (:meth:`deepdispatch.optimize.resolve.FlowResolver.actions_at`).
+
+    Parameters
+    ----------
+    graph : Graph
+        The graph the flow is of.
+    t : int
+        The step dealt.
+    nodes : numpy.ndarray
+        (N,) graph node of every aircraft, all of step t.
+    flow : numpy.ndarray
+        (n_arcs,) integer arc flow; only the arcs of step t are read.
+    arcs : numpy.ndarray, optional
+        The arcs of step t with flow > 0, in increasing order (default: found in
+        ``flow``; a caller dealing every step of a day passes them so that each step
+        does not scan the whole flow).
+
+    Returns
+    -------
+    actions : numpy.ndarray
+        (N,) int64 paper action codes: RECHARGE for a recharge arc, else the arc's head
+        vertiport (a wait's is the aircraft's own).
+    heads : numpy.ndarray
+        (N,) int64 node of every aircraft at step t + 1.
+
+    Raises
+    ------
+    OptimizeError
+        When an aircraft is not at a node of step t, or the flow does not carry it out of
+        its node (the flow is not conserved there).
+    """
+    g = graph
+    if arcs is None:
+        arcs = np.nonzero((g.arc_t == t) & (flow > 0))[0]
+    out: dict[int, list[int]] = {}
+    left: dict[int, int] = {}
+    for a in arcs:
+        out.setdefault(int(g.arc_tail[a]), []).append(int(a))
+        left[int(a)] = int(flow[a])
+    actions = np.empty(len(nodes), dtype=np.int64)
+    heads = np.empty(len(nodes), dtype=np.int64)
+    for i, node in enumerate(nodes):
+        n = int(node)
+        if g.node_t[n] != t:
+            raise OptimizeError(f"step {t}: aircraft {i} is at node {n} of step "
+                                f"{int(g.node_t[n])}")
+        queue = out.get(n, [])
+        while queue and left[queue[0]] == 0:
+            queue.pop(0)
+        if not queue:
+            raise OptimizeError(f"step {t}: the flow does not carry aircraft {i} out of its "
+                                f"node {n} (it is not conserved there)")
+        a = queue[0]
+        left[a] -= 1
+        actions[i] = RECHARGE if g.arc_kind[a] == RECHARGE_ARC else int(g.arc_dest[a])
+        heads[i] = g.arc_head[a]
+    return actions, heads

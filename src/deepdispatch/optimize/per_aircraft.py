@@ -38,7 +38,7 @@ import xarray as xr
 
 from deepdispatch.dynamics import RECHARGE, simulate
 from deepdispatch.instance import Instance
-from deepdispatch.optimize.flow import validate_for_optimizer
+from deepdispatch.optimize.flow import renumber, validate_for_optimizer
 from deepdispatch.optimize.highs import check_solver_options, solve_highs, solver_version
 from deepdispatch.optimize.result import ABS_GAP_TOL, OptimizeError, OptResult
 
@@ -140,8 +140,7 @@ def solve_per_aircraft(
         loc0 = z0.argmax(axis=1) + 1
         dest = y.sum(axis=2).argmax(axis=2) + 1  # (N, T): k with y[i, t, *, k] = 1
         act = np.where(r.sum(axis=2) > 0.5, RECHARGE, dest).T  # (T, N)
-        order = np.argsort(loc0, kind="stable")
-        placement, actions = loc0[order].astype(np.int64), act[:, order].astype(np.int64)
+        placement, actions = renumber(loc0, act)
         traj = simulate(inst, placement, actions)
         if abs(traj.total_profit - info.objective) >= ABS_GAP_TOL:
             raise OptimizeError(

@@ -38,16 +38,15 @@ import linopy
 import numpy as np
 from scipy import sparse
 
-from deepdispatch.dynamics import RECHARGE
 from deepdispatch.instance import Instance
-from deepdispatch.optimize.flow import build_model
+from deepdispatch.optimize.flow import FlowModel, build_model
 from deepdispatch.optimize.graph import (
     DEFAULT_MAX_ARCS,
-    FLIGHT_ARC,
-    RECHARGE_ARC,
     SOURCE_ARC,
     WAIT_ARC,
+    Graph,
     build_graph,
+    deal_step,
 )
 from deepdispatch.optimize.highs import check_solver_options
 
@@ -96,6 +95,28 @@ class FlowResolver:
         solver = linopy.solvers.Solver.from_name("highs", model=fm.model, io_api="direct",
                                                  options={})
         base = solver.solver_model.getLp()
+        self._map_columns(fm)
+        n, r = int(base.num_col_), int(base.num_row_)
+        self.n_cols = n
+        self.moving = np.nonzero(g.arc_kind != SOURCE_ARC)[0]
+        full = _stack_copies(_lp_matrix(base), self.x_col[self.moving], K)
+        n_link = (K - 1) * self.moving.size
+        self.link_rows = r * K + np.arange(n_link)
+        self.link_arc_t = np.tile(g.arc_t[self.moving], K - 1)
+        self.col_lower = np.tile(np.asarray(base.col_lower_), K)
+        self.col_upper = np.tile(np.asarray(base.col_upper_), K)
+        lp = _copies_lp(base, full, K, n_link, self.col_lower, self.col_upper)
+        self.highs = _highs(lp, dict(time_limit=float(time_limit_s),
+                                     mip_rel_gap=float(mip_rel_gap), mip_abs_gap=1e-6,
+                                     threads=int(threads), random_seed=int(seed)))
+        self.x_ub = np.asarray(base.col_upper_)[self.x_col]
+        self._index_graph(g)
+        self.build_seconds = time.perf_counter() - t0
+        self.solve_seconds: list[float] = []
+
+    def _map_columns(self, fm: FlowModel) -> None:
+        """The HiGHS column of every arc (``x_col``) and passenger variable (``w_col``), and
+        the passenger variables' step and route (``w_t``, ``w_j``, ``w_k``)."""
         vlabels = np.asarray(fm.model.matrices.vlabels)
         col_of = np.full(int(vlabels.max()) + 1, -1, dtype=np.int64)
         col_of[vlabels] = np.arange(vlabels.size)
@@ -104,58 +125,12 @@ class FlowResolver:
                       else np.zeros(0, dtype=np.int64))
         if (self.x_col < 0).any() or (self.w_col < 0).any():
             raise RuntimeError("a model variable has no HiGHS column")
-        size = mean.M + 1
+        size = self.mean.M + 1
         keys = np.asarray(fm.trip_keys, dtype=np.int64)
         self.w_t, self.w_j, self.w_k = keys // (size * size), (keys // size) % size, keys % size
-        n, r = int(base.num_col_), int(base.num_row_)
-        self.n_cols = n
-        am = base.a_matrix_
-        parts = (np.asarray(am.value_), np.asarray(am.index_), np.asarray(am.start_))
-        rowwise = am.format_ == highspy.MatrixFormat.kRowwise
-        A = (sparse.csr_matrix(parts, shape=(r, n)) if rowwise
-             else sparse.csc_matrix(parts, shape=(r, n)).tocsr())
-        self.moving = np.nonzero(g.arc_kind != SOURCE_ARC)[0]
-        blocks = [sparse.block_diag([A] * K, format="csr")] if K > 1 else [A]
-        n_link = (K - 1) * self.moving.size
-        if K > 1:
-            rows = np.repeat(np.arange(n_link), 2)
-            cols = np.empty(2 * n_link, dtype=np.int64)
-            kk = np.repeat(np.arange(1, K), self.moving.size)
-            cols[0::2] = kk * n + np.tile(self.x_col[self.moving], K - 1)
-            cols[1::2] = np.tile(self.x_col[self.moving], K - 1)
-            vals = np.tile([1.0, -1.0], n_link)
-            blocks.append(sparse.csr_matrix((vals, (rows, cols)), shape=(n_link, K * n)))
-        full = sparse.vstack(blocks, format="csc")
-        self.link_rows = r * K + np.arange(n_link)
-        self.link_arc_t = np.tile(g.arc_t[self.moving], K - 1)
 
-        lp = highspy.HighsLp()
-        lp.num_col_ = K * n
-        lp.num_row_ = full.shape[0]
-        lp.col_cost_ = np.tile(np.asarray(base.col_cost_), K) / K
-        self.col_lower = np.tile(np.asarray(base.col_lower_), K)
-        self.col_upper = np.tile(np.asarray(base.col_upper_), K)
-        lp.col_lower_ = self.col_lower
-        lp.col_upper_ = self.col_upper
-        lp.row_lower_ = np.r_[np.tile(np.asarray(base.row_lower_), K),
-                              np.full(n_link, -highspy.kHighsInf)]
-        lp.row_upper_ = np.r_[np.tile(np.asarray(base.row_upper_), K),
-                              np.full(n_link, highspy.kHighsInf)]
-        lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
-        lp.a_matrix_.start_ = full.indptr
-        lp.a_matrix_.index_ = full.indices
-        lp.a_matrix_.value_ = full.data
-        lp.integrality_ = list(base.integrality_) * K
-        lp.sense_ = highspy.ObjSense.kMaximize
-        h = self.highs = highspy.Highs()
-        h.setOptionValue("output_flag", False)
-        for k, v in dict(time_limit=float(time_limit_s), mip_rel_gap=float(mip_rel_gap),
-                         mip_abs_gap=1e-6, threads=int(threads), random_seed=int(seed)).items():
-            h.setOptionValue(k, v)
-        h.passModel(lp)
-        self.x_ub = np.asarray(base.col_upper_)[self.x_col]
-
-        # node lookup per (t, k): sorted energy states; arcs between nodes; out-arcs per node
+    def _index_graph(self, g: Graph) -> None:
+        """Node lookup per (t, k): sorted energy states; arcs between nodes; source arcs."""
         self._nodes: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
         for t, k in {(int(a), int(b)) for a, b in zip(g.node_t, g.node_k, strict=True)}:
             ids = np.nonzero((g.node_t == t) & (g.node_k == k))[0]
@@ -164,8 +139,6 @@ class FlowResolver:
         self._arc_of = {(int(a), int(b)): int(i)
                         for i, a, b in zip(mv, g.arc_tail[mv], g.arc_head[mv], strict=True)}
         self._src_of = {int(g.arc_dest[i]): int(i) for i in np.nonzero(g.arc_kind == SOURCE_ARC)[0]}
-        self.build_seconds = time.perf_counter() - t0
-        self.solve_seconds: list[float] = []
 
     # --- state <-> graph -------------------------------------------------------------------
     def nodes_of(self, t: int, location: np.ndarray, battery_kwh: np.ndarray) -> np.ndarray:
@@ -267,23 +240,65 @@ class FlowResolver:
     def actions_at(self, t: int, nodes: np.ndarray, flow: np.ndarray,
                    location: np.ndarray) -> np.ndarray:
         """Deal step t's arc flow onto the aircraft at ``nodes`` (aircraft order, arc order)."""
-        g = self.graph
-        left = flow.copy()
-        a = np.empty(nodes.size, dtype=np.int64)
-        step_arcs = np.nonzero((g.arc_t == t) & (flow > 0))[0]
-        out: dict[int, list[int]] = {}
-        for arc in step_arcs:
-            out.setdefault(int(g.arc_tail[arc]), []).append(int(arc))
-        for i, node in enumerate(nodes):
-            arcs = out.get(int(node), [])
-            while arcs and left[arcs[0]] == 0:
-                arcs.pop(0)
-            if not arcs:
-                raise RuntimeError(f"step {t}: the solved flow does not carry aircraft {i} "
-                                   "out of its node")
-            arc = arcs[0]
-            left[arc] -= 1
-            kind = g.arc_kind[arc]
-            a[i] = RECHARGE if kind == RECHARGE_ARC else (int(g.arc_dest[arc]) if kind == FLIGHT_ARC
-                                                          else int(location[i]))
-        return a
+        del location  # a wait arc's head vertiport is its node's, which is location[i]
+        return deal_step(self.graph, t, nodes, flow)[0]
+
+
+def _lp_matrix(base: highspy.HighsLp) -> sparse.csr_matrix:
+    """The constraint matrix of a HiGHS model as CSR, (rows, columns)."""
+    n, r = int(base.num_col_), int(base.num_row_)
+    am = base.a_matrix_
+    parts = (np.asarray(am.value_), np.asarray(am.index_), np.asarray(am.start_))
+    rowwise = am.format_ == highspy.MatrixFormat.kRowwise
+    return (sparse.csr_matrix(parts, shape=(r, n)) if rowwise
+            else sparse.csc_matrix(parts, shape=(r, n)).tocsr())
+
+
+def _stack_copies(A: sparse.csr_matrix, x_moving: np.ndarray, K: int) -> sparse.csc_matrix:
+    """K copies of ``A`` on the diagonal and, for K > 1, one linking row x^k_a - x^0_a per
+    copy k >= 1 and moving arc a (``x_moving``: the moving arcs' columns in one copy)."""
+    r, n = A.shape
+    blocks = [sparse.block_diag([A] * K, format="csr")] if K > 1 else [A]
+    n_link = (K - 1) * x_moving.size
+    if K > 1:
+        rows = np.repeat(np.arange(n_link), 2)
+        cols = np.empty(2 * n_link, dtype=np.int64)
+        kk = np.repeat(np.arange(1, K), x_moving.size)
+        cols[0::2] = kk * n + np.tile(x_moving, K - 1)
+        cols[1::2] = np.tile(x_moving, K - 1)
+        vals = np.tile([1.0, -1.0], n_link)
+        blocks.append(sparse.csr_matrix((vals, (rows, cols)), shape=(n_link, K * n)))
+    return sparse.vstack(blocks, format="csc")
+
+
+def _copies_lp(base: highspy.HighsLp, full: sparse.csc_matrix, K: int, n_link: int,
+               col_lower: np.ndarray, col_upper: np.ndarray) -> highspy.HighsLp:
+    """The HiGHS model of K copies of ``base`` (matrix ``full`` of :func:`_stack_copies`),
+    maximising the mean of the copies' objectives; linking rows free (set per solve)."""
+    lp = highspy.HighsLp()
+    lp.num_col_ = K * int(base.num_col_)
+    lp.num_row_ = full.shape[0]
+    lp.col_cost_ = np.tile(np.asarray(base.col_cost_), K) / K
+    lp.col_lower_ = col_lower
+    lp.col_upper_ = col_upper
+    lp.row_lower_ = np.r_[np.tile(np.asarray(base.row_lower_), K),
+                          np.full(n_link, -highspy.kHighsInf)]
+    lp.row_upper_ = np.r_[np.tile(np.asarray(base.row_upper_), K),
+                          np.full(n_link, highspy.kHighsInf)]
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+    lp.a_matrix_.start_ = full.indptr
+    lp.a_matrix_.index_ = full.indices
+    lp.a_matrix_.value_ = full.data
+    lp.integrality_ = list(base.integrality_) * K
+    lp.sense_ = highspy.ObjSense.kMaximize
+    return lp
+
+
+def _highs(lp: highspy.HighsLp, options: dict) -> highspy.Highs:
+    """A silent HiGHS instance holding ``lp``, with ``options`` set."""
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+    for k, v in options.items():
+        h.setOptionValue(k, v)
+    h.passModel(lp)
+    return h
