@@ -44,8 +44,26 @@ __all__ = ["route_energy_kwh"]
 def route_energy_kwh(inst: Instance, energy_step_kwh: float | None, rounding: str) -> np.ndarray:
     """Modelled flight energy per route (kWh), shape (M+1, M+1).
 
-    ``energy_step_kwh``: None for the true energies ``inst.energy_kwh``, else the step D
-    (kWh, > 0) to whose multiples each energy is rounded ``rounding`` ("up" or "down").
+    Parameters
+    ----------
+    inst : Instance
+        The instance whose route energies ``inst.energy_kwh`` are rounded.
+    energy_step_kwh : float or None
+        None for the true energies ``inst.energy_kwh``, else the step D (kWh, > 0) to
+        whose multiples each energy is rounded.
+    rounding : str
+        "up" or "down": which way each energy is rounded (ignored when
+        ``energy_step_kwh`` is None).
+
+    Returns
+    -------
+    numpy.ndarray
+        (M+1, M+1) flight energy per route (kWh) as modelled.
+
+    Raises
+    ------
+    OptimizeError
+        When ``energy_step_kwh`` is not > 0 or ``rounding`` is neither "up" nor "down".
     """
     e = inst.energy_kwh
     if energy_step_kwh is None:

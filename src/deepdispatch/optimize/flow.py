@@ -1,14 +1,12 @@
 """The benchmark optimiser: an integer flow over a time-expanded graph with energy states.
 
-Why aggregate
--------------
+Why aggregate:
 The aircraft are identical, so a model with one binary per (aircraft, step, action) has
 N! symmetric copies of every plan and the branch-and-bound proves little. Counting
 aircraft per *state* removes that symmetry; the plan per aircraft is recovered afterwards
 by decomposing the flow into paths (exact, see below).
 
-Graph
------
+Graph:
 A node is ``(t, k, g)``: step t in 0..T, vertiport k, energy used since the last full
 charge g (kWh; battery B = B_max - g). Batteries change only by route energies
 e * l_jk and by full recharges, so the reachable g form a finite set, enumerated forward
@@ -21,13 +19,11 @@ t + 1:
   B_max - g >= e l_jk - 1e-9 (rule 1's validity test),       cost rho_o (C+1) l_jk;
 - *source*    -> (0, k, 0): the initial placement, all batteries full.
 
-Variables
----------
+Variables:
 - x_a in Z+ for every arc a: number of aircraft taking it (source arcs: 0..pads[k]);
 - w_tr in [0, d_r(t)] (continuous) for every route r and step t with demand: passengers.
 
-Constraints
------------
+Constraints:
 - fleet:         sum of source arcs = N;
 - conservation:  for every node at t < T, inflow = outflow;
 - pads:          for t = 1..T and every k, sum of arcs entering (t, k, *) <= pads[k] (the
@@ -37,22 +33,21 @@ Constraints
 
 Objective: maximise sum rho l_r w_tr - sum cost_a x_a, the episode profit of SPEC 4.
 
-Why it is exact
----------------
+Why it is exact:
 Every SPEC-4 plan maps to a feasible flow with the same profit: rule 3 serves
 min(d, C F) passengers on a route flown F times, which the LP attains with w = min(d, C F);
 the pad rule's alterations only turn flights into waits, which a flow can express
 directly. Conversely an integer flow decomposes into N aircraft paths
 (:func:`decompose`): aircraft are numbered in increasing vertiport order at t = 0
-(SPEC 4), and at each step the aircraft sitting at a node are dealt onto its out-arcs.
+(SPEC 4), and at each step the aircraft sitting at a node are dealt onto its out-arcs
+(:func:`deepdispatch.optimize.graph.deal_step`).
 Replaying these actions through :func:`deepdispatch.dynamics.simulate` alters nothing:
 every flight is valid (the graph only has valid flights), the end occupancy fits every
 vertiport (pad constraint), and the greedy passenger rule serves min(d, C F) on every
 route, which equals w at the optimum (w's coefficient rho l > 0 and d, C F are
 integers). The replayed profit is checked against the objective to the cent.
 
-Energy discretisation and MIP start
------------------------------------
+Energy discretisation and MIP start:
 Two options serve the scale benchmark (``benchmarks/bench_scale.py``) and the scale
 stage (a MIP start: the rolling horizon's flow), not the study's 36 cases (always solved
 exact and without a start), and their code lives in its own modules:
@@ -108,6 +103,17 @@ def validate_for_optimizer(inst: Instance) -> None:
     """Raise :class:`OptimizeError` for an instance the optimiser cannot solve.
 
     Covers instances built without :func:`deepdispatch.instance.load_instance`'s checks.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance checked.
+
+    Raises
+    ------
+    OptimizeError
+        For an empty fleet, fewer pads than aircraft, a route longer than the range, a
+        negative demand or a non-finite electricity price.
     """
     src = inst.source
     if inst.N < 1:
@@ -184,7 +190,22 @@ def _rows_constraint(
 
 @dataclass(frozen=True)
 class FlowModel:
-    """A built model and what is needed to read its solution."""
+    """A built model and what is needed to read its solution.
+
+    Attributes
+    ----------
+    model : linopy.Model
+        The MILP.
+    graph : Graph
+        The graph it is built on.
+    x : linopy.Variable
+        Aircraft per arc, dimension ``arc``.
+    w : linopy.Variable or None
+        Passengers per trip, dimension ``trip``; None when no trip has demand and a flight.
+    trip_keys : numpy.ndarray
+        (t, origin, destination) of each trip of w as the flat index
+        t*(M+1)^2 + j*(M+1) + k.
+    """
 
     model: linopy.Model
     graph: Graph
@@ -196,8 +217,20 @@ class FlowModel:
 def build_model(inst: Instance, graph: Graph, placement: np.ndarray | None = None) -> FlowModel:
     """The linopy MILP of the module docstring on ``graph``.
 
-    ``placement``: (N,) vertiport ids of a fixed initial placement (source arcs fixed to
-    its counts per vertiport); None lets the model choose it.
+    Parameters
+    ----------
+    inst : Instance
+        The instance modelled.
+    graph : Graph
+        Its graph (:func:`build_graph`).
+    placement : numpy.ndarray, optional
+        (N,) vertiport ids of a fixed initial placement (source arcs fixed to its counts
+        per vertiport); None lets the model choose it.
+
+    Returns
+    -------
+    FlowModel
+        The model and its variables.
     """
     M, T = inst.M, inst.T
     g = graph
@@ -311,10 +344,34 @@ def decompose(inst: Instance, graph: Graph, flow: np.ndarray,
     """Split an integer arc flow into per-aircraft (placement (N,), actions (T, N)).
 
     Aircraft are numbered in increasing vertiport order at t = 0 (docs/spec.md section 4);
-    at each step the aircraft at a node take its out-arcs in arc order. With ``placement``
-    ((N,) ids the flow starts from, in any order) each column goes to that placement's
-    aircraft at the same vertiport instead (the aircraft are identical: the plan and its
-    profit are the same); OptimizeError when the flow does not start from it.
+    at each step the aircraft at a node take its out-arcs in arc order
+    (:func:`deepdispatch.optimize.graph.deal_step`).
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance of the flow.
+    graph : Graph
+        The graph the flow is of.
+    flow : numpy.ndarray
+        (n_arcs,) whole-day arc flow of N aircraft (non-negative integers).
+    placement : numpy.ndarray, optional
+        (N,) ids the flow starts from, in any order: each column then goes to that
+        placement's aircraft at the same vertiport instead (:func:`renumber`; the aircraft
+        are identical: the plan and its profit are the same).
+
+    Returns
+    -------
+    placement : numpy.ndarray
+        (N,) int64 initial vertiport ids: sorted, or a copy of ``placement``.
+    actions : numpy.ndarray
+        (T, N) int64 paper action codes.
+
+    Raises
+    ------
+    OptimizeError
+        When the flow is not non-negative integers, does not place N aircraft, is not
+        conserved, or does not start from ``placement``.
     """
     sorted_placement, actions = _decompose(inst, graph, flow)
     if placement is None:
@@ -331,7 +388,31 @@ def renumber(placement: np.ndarray, actions: np.ndarray,
 
     The r-th aircraft (in number order) starting at vertiport k becomes the r-th aircraft
     of ``target`` at k: the aircraft are identical, so the plan and its profit are the
-    same.
+    same. :func:`decompose` (a flow's sorted plan onto a given placement) and
+    :func:`deepdispatch.optimize.per_aircraft.solve_per_aircraft` (a solved plan into
+    increasing vertiport order) both call it.
+
+    Parameters
+    ----------
+    placement : numpy.ndarray
+        (N,) initial vertiport ids of the plan's aircraft.
+    actions : numpy.ndarray
+        (T, N) the plan's actions, column i of aircraft i.
+    target : numpy.ndarray, optional
+        (N,) the placement wanted, a reordering of ``placement`` (default: ``placement``
+        sorted, the numbering of docs/spec.md section 4).
+
+    Returns
+    -------
+    placement : numpy.ndarray
+        (N,) int64 copy of ``target``.
+    actions : numpy.ndarray
+        (T, N) int64 actions with the columns renumbered.
+
+    Raises
+    ------
+    OptimizeError
+        When ``target`` is not a reordering of ``placement``.
     """
     placement = np.asarray(placement, dtype=np.int64)
     src = np.argsort(placement, kind="stable")
@@ -367,7 +448,22 @@ def _decompose(inst: Instance, graph: Graph, flow: np.ndarray) -> tuple[np.ndarr
 
 def flow_objective(inst: Instance, graph: Graph, flow: np.ndarray) -> float:
     """Profit ($) of an integer arc flow with passengers w = min(d, C F) on every route
-    and step flown F times: the model's objective with the best w for this flow."""
+    and step flown F times: the model's objective with the best w for this flow.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance of the flow.
+    graph : Graph
+        The graph the flow is of.
+    flow : numpy.ndarray
+        (n_arcs,) integer arc flow (rounded to integers).
+
+    Returns
+    -------
+    float
+        Revenue minus the arcs' costs ($).
+    """
     g = graph
     x = np.rint(np.asarray(flow, dtype=float))
     size = inst.M + 1
@@ -381,6 +477,7 @@ def flow_objective(inst: Instance, graph: Graph, flow: np.ndarray) -> float:
 
 
 def solve_flow(
+    # over 80 lines by its docstring of 13 parameters; the code is split into helpers
     inst: Instance,
     *,
     time_limit_s: float = 600.0,
@@ -398,22 +495,56 @@ def solve_flow(
 ) -> OptResult:
     """Build and solve the flow model; decompose, replay and check the plan.
 
-    ``placement``: (N,) vertiport ids: the initial placement is fixed to it (the optimum
-    over plans from that placement; the plan's aircraft keep these numbers) instead of
-    chosen by the model; it is also the MIP start's placement.
+    Parameters
+    ----------
+    inst : Instance
+        The instance solved.
+    time_limit_s : float
+        Solver wall-clock limit (seconds).
+    mip_rel_gap : float
+        Relative gap at which HiGHS stops (0: proven optimum).
+    threads : int
+        HiGHS threads.
+    seed : int
+        HiGHS random seed.
+    energy_step_kwh : float, optional
+        None: the exact model; else the energy discretisation step (kWh,
+        :mod:`deepdispatch.optimize.discretise`).
+    rounding : str
+        "up" or "down": how a discretised model rounds flight energies.
+    log_file : str or Path, optional
+        Where HiGHS writes its log; None: no log.
+    max_arcs : int
+        The largest graph built (:func:`build_graph`).
+    highs_options : dict, optional
+        Further HiGHS options (:func:`deepdispatch.optimize.highs.solve_highs`).
+    start : str or numpy.ndarray, optional
+        None (no MIP start; the study cases need none), ``"greedy"`` (the greedy baseline's
+        plan from ``start_placement`` mapped onto the graph by
+        :func:`deepdispatch.optimize.start.start_flow`; the all-wait plan instead if the
+        greedy one loses money), ``"wait"`` (profit 0), or an integer arc flow of this
+        graph (``(n_arcs,)``: e.g. :attr:`deepdispatch.optimize.rolling.RollingResult.flow`,
+        built on the same graph options). The start is HiGHS' first incumbent, and the
+        returned plan is never worse than it (the start itself is returned if HiGHS ends
+        with nothing better).
+    start_placement : numpy.ndarray, optional
+        (N,) the greedy start's placement (default ``placement``, else
+        :func:`deepdispatch.plans.default_placement`).
+    placement : numpy.ndarray, optional
+        (N,) vertiport ids: the initial placement is fixed to it (the optimum over plans
+        from that placement; the plan's aircraft keep these numbers) instead of chosen by
+        the model; it is also the MIP start's placement.
 
-    ``start``: None (no MIP start; the study cases need none), ``"greedy"`` (the greedy
-    baseline's plan from ``start_placement``, default
-    :func:`deepdispatch.plans.default_placement`, mapped onto the graph by
-    :func:`deepdispatch.optimize.start.start_flow`; the all-wait plan instead if the
-    greedy one loses money), ``"wait"`` (profit 0), or an integer arc flow of this graph
-    (``(n_arcs,)``: e.g. :attr:`deepdispatch.optimize.rolling.RollingResult.flow`, built on
-    the same graph options). The start is HiGHS' first incumbent, and the returned plan is
-    never worse than it (the start itself is returned if HiGHS ends with nothing better).
+    Returns
+    -------
+    OptResult
+        The plan, its replay, objective, bound, relative gap, status and times (seconds).
 
-    Times in seconds, gaps relative. Raises :class:`OptimizeError` for bad input or when
-    the replayed profit of an exact model's solution differs from its objective by a
-    cent or more.
+    Raises
+    ------
+    OptimizeError
+        For bad input, or when the replayed profit of an exact model's solution differs
+        from its objective by a cent or more (a conservative one's falls a cent short).
     """
     validate_for_optimizer(inst)
     check_solver_options(time_limit_s, mip_rel_gap, threads, seed)

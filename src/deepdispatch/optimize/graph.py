@@ -30,10 +30,32 @@ DEFAULT_MAX_ARCS = 3_000_000  # refuse larger graphs instead of running out of m
 class Graph:
     """The time-expanded energy-state graph. Node arrays (n_nodes,), arc arrays (n_arcs,).
 
-    node_t/node_k/node_g: step, vertiport id, energy used (kWh, as modelled);
-    arc_kind: WAIT_ARC/RECHARGE_ARC/FLIGHT_ARC/SOURCE_ARC; arc_tail: node id (-1 for
-    source arcs); arc_head: node id; arc_t: step of the move (-1 for source arcs);
-    arc_cost: dollars paid (operating or charging cost); arc_dest: head vertiport.
+    Attributes
+    ----------
+    node_t, node_k, node_g : numpy.ndarray
+        Step, vertiport id, energy used (kWh, as modelled) of every node.
+    arc_kind : numpy.ndarray
+        WAIT_ARC/RECHARGE_ARC/FLIGHT_ARC/SOURCE_ARC.
+    arc_tail : numpy.ndarray
+        Node id (-1 for source arcs).
+    arc_head : numpy.ndarray
+        Node id.
+    arc_t : numpy.ndarray
+        Step of the move (-1 for source arcs).
+    arc_from : numpy.ndarray
+        Tail vertiport (0 for source arcs).
+    arc_dest : numpy.ndarray
+        Head vertiport.
+    arc_cost : numpy.ndarray
+        Dollars paid (operating or charging cost).
+    energy_step_kwh : float or None
+        The discretisation step (kWh); None for the exact graph.
+    rounding : str or None
+        The rounding of flight energies ("up" or "down"); None for the exact graph.
+    n_nodes : int
+        Number of nodes.
+    n_arcs : int
+        Number of arcs.
     """
 
     node_t: np.ndarray
@@ -51,14 +73,22 @@ class Graph:
 
     @property
     def n_nodes(self) -> int:
+        """Number of nodes."""
         return int(self.node_t.size)
 
     @property
     def n_arcs(self) -> int:
+        """Number of arcs."""
         return int(self.arc_kind.size)
 
     def energy_states(self) -> int:
-        """Largest number of energy states at one (t, vertiport)."""
+        """Largest number of energy states at one (t, vertiport).
+
+        Returns
+        -------
+        int
+            The largest number of nodes sharing one (t, vertiport).
+        """
         key = self.node_t * (self.node_k.max() + 1) + self.node_k
         return int(np.bincount(key).max())
 
@@ -71,10 +101,27 @@ def build_graph(
 ) -> Graph:
     """Enumerate the reachable (t, k, g) nodes and the arcs between them.
 
-    ``energy_step_kwh``: None for the exact model, else the discretisation step (kWh) with
-    flight energies rounded ``rounding`` ("up" conservative, "down" optimistic; see
-    :mod:`deepdispatch.optimize.discretise`).
-    Raises :class:`OptimizeError` when the graph would exceed ``max_arcs`` arcs.
+    Parameters
+    ----------
+    inst : Instance
+        The instance.
+    energy_step_kwh : float, optional
+        None for the exact model, else the discretisation step (kWh).
+    rounding : str
+        How flight energies are rounded to the step: "up" conservative, "down" optimistic
+        (see :mod:`deepdispatch.optimize.discretise`).
+    max_arcs : int
+        The largest graph built.
+
+    Returns
+    -------
+    Graph
+        The reachable nodes and their arcs.
+
+    Raises
+    ------
+    OptimizeError
+        When the graph would exceed ``max_arcs`` arcs, or for a bad energy step or rounding.
     """
     M, T = inst.M, inst.T
     bmax = inst.battery_kwh
@@ -120,7 +167,7 @@ def build_graph(
 
 def _node_table() -> tuple[Callable[[int, int, float], int], tuple[list, list, list]]:
     """A node numbering for :func:`build_graph`: ``node(t, k, g)`` gives the id of node
-    (t, k, g), a new one the first time (g within 1e-9 of 0 is 0, g's equal to
+    (t, k, g), a new one the first time (g below 1e-9 is 0; g's equal when rounded to
     ENERGY_KEY_DECIMALS decimals are one node); and the node columns (t, k, g) it fills."""
     node_t: list[int] = []
     node_k: list[int] = []

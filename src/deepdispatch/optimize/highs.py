@@ -17,14 +17,37 @@ __all__ = ["SolveInfo", "solve_highs", "solver_version", "check_solver_options"]
 
 @cache
 def solver_version() -> str:
-    """``HiGHS <major.minor.patch>`` of the linked highspy."""
+    """The version of the linked highspy.
+
+    Returns
+    -------
+    str
+        ``HiGHS <major.minor.patch>``.
+    """
     h = highspy.Highs()
     return f"HiGHS {h.version()}"
 
 
 @dataclass(frozen=True)
 class SolveInfo:
-    """Solver outcome. objective/bound in the model's units (dollars), seconds wall time."""
+    """Solver outcome. objective/bound in the model's units (dollars), seconds wall time.
+
+    Attributes
+    ----------
+    termination : str
+        linopy's termination condition: ``optimal``, ``time_limit``, ``infeasible``, ...
+    has_solution : bool
+        Whether HiGHS holds a feasible solution.
+    objective : float
+        The solution's objective (dollars), NaN without one.
+    bound : float
+        HiGHS' MIP dual bound (dollars).
+    gap : float
+        Relative gap |bound - objective| / max(|objective|, 1e-9); inf without a solution
+        or a finite bound.
+    seconds : float
+        Wall time of the solve.
+    """
 
     termination: str  # linopy termination condition: optimal, time_limit, infeasible, ...
     has_solution: bool
@@ -35,7 +58,24 @@ class SolveInfo:
 
 
 def check_solver_options(time_limit_s: float, mip_rel_gap: float, threads: int, seed: int) -> None:
-    """Raise ValueError for a nonsensical solver option."""
+    """Raise ValueError for a nonsensical solver option.
+
+    Parameters
+    ----------
+    time_limit_s : float
+        Solver wall-clock limit (seconds), > 0.
+    mip_rel_gap : float
+        Relative gap at which HiGHS stops, in [0, 1].
+    threads : int
+        HiGHS threads, >= 1.
+    seed : int
+        HiGHS random seed, >= 0.
+
+    Raises
+    ------
+    ValueError
+        When an option is out of its range.
+    """
     if not (time_limit_s > 0):
         raise ValueError(f"time_limit_s must be > 0 seconds, got {time_limit_s}")
     if not (0.0 <= mip_rel_gap <= 1.0):
@@ -59,13 +99,39 @@ def solve_highs(
 ) -> SolveInfo:
     """Solve the (maximisation) model ``m`` in place with HiGHS' direct API.
 
-    ``log_file``: where HiGHS writes its log (nothing is printed to the console);
-    ``highs_options``: further HiGHS options (e.g. ``mip_max_improving_sols``);
-    ``start``: a MIP start, ``{variable name: values}`` (flat, in the variable's label
-    order) for every variable of ``m``. linopy's ``Model.solve`` cannot pass one, so with
-    a start the model is built through linopy's solver API (the same direct HiGHS build)
-    and the start is handed to ``Highs.setSolution`` before the run; HiGHS checks it and
-    keeps it as the first incumbent if it is feasible.
+    Parameters
+    ----------
+    m : linopy.Model
+        The model; its solution is assigned to it.
+    time_limit_s : float
+        Solver wall-clock limit (seconds).
+    mip_rel_gap : float
+        Relative gap at which HiGHS stops (0: proven optimum).
+    threads : int
+        HiGHS threads.
+    seed : int
+        HiGHS random seed.
+    log_file : str or Path, optional
+        Where HiGHS writes its log (folder created; nothing is printed); None: no log.
+    highs_options : dict, optional
+        Further HiGHS options (e.g. ``mip_max_improving_sols``), overriding the above.
+    start : dict[str, numpy.ndarray], optional
+        A MIP start, ``{variable name: values}`` (flat, in the variable's label order) for
+        every variable of ``m``. linopy's ``Model.solve`` cannot pass one, so the model is
+        then built through linopy's solver API (the same direct HiGHS build) and the start
+        handed to ``Highs.setSolution``; HiGHS keeps it as first incumbent if feasible.
+
+    Returns
+    -------
+    SolveInfo
+        Termination, objective, bound, gap and wall time.
+
+    Raises
+    ------
+    ValueError
+        For a nonsensical solver option, or a start that lacks a variable or a column.
+    RuntimeError
+        When HiGHS rejects the MIP start.
     """
     check_solver_options(time_limit_s, mip_rel_gap, threads, seed)
     opts = dict(

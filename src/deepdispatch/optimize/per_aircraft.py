@@ -4,16 +4,14 @@ Used in tests to cross-check :mod:`deepdispatch.optimize.flow` on small instance
 highly symmetric (any permutation of aircraft is another optimum) and so slow on large
 ones. Indices: aircraft i, step t, vertiport ids j, k.
 
-Variables
----------
+Variables:
 - z[i, t, k] in {0, 1}, t = 0..T: aircraft i is at k at the start of step t;
 - y[i, t, j, k] in {0, 1}: in step t aircraft i moves j -> k ((j, k) in R_f) or stays
   (k = j); r[i, t, k] in {0, 1}: it recharges at k (a stay);
 - B[i, t] in [0, B_max] (kWh), t = 0..T: battery at the start of step t, B[i, 0] = B_max;
 - q[i, t] >= 0 (kWh): energy bought; w[i, t, j, k] in [0, C]: passengers.
 
-Constraints
------------
+Constraints:
 - one location: sum_k z[i, 0, k] = 1; moves: sum_k y[i, t, j, k] = z[i, t, j] and
   z[i, t+1, k] = sum_j y[i, t, j, k]; r[i, t, k] <= y[i, t, k, k];
 - battery: B[i, t+1] = B[i, t] - sum_{j != k} e l_jk y[i, t, j, k] + q[i, t] with
@@ -45,27 +43,42 @@ from deepdispatch.optimize.result import ABS_GAP_TOL, OptimizeError, OptResult
 __all__ = ["build_per_aircraft", "solve_per_aircraft"]
 
 
+def _da(values, dims, coords) -> xr.DataArray:
+    """A labelled array for the model's bounds and coefficients."""
+    return xr.DataArray(values, dims=dims, coords=coords)
+
+
 def build_per_aircraft(inst: Instance) -> tuple[linopy.Model, dict[str, linopy.Variable]]:
-    """The linopy model of the module docstring and its variables by name."""
+    """The linopy model of the module docstring and its variables by name.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance modelled.
+
+    Returns
+    -------
+    model : linopy.Model
+        The maximisation model.
+    variables : dict[str, linopy.Variable]
+        ``z``, ``y``, ``r``, ``B``, ``q`` and ``w`` of the module docstring.
+    """
     N, T, M = inst.N, inst.T, inst.M
     ids = np.arange(1, M + 1)
     ac, ts, ts1 = np.arange(N), np.arange(T), np.arange(T + 1)
     bmax = inst.battery_kwh
     m = linopy.Model()
 
-    def da(values, dims, coords):
-        return xr.DataArray(values, dims=dims, coords=coords)
-
     c_itjk = {"i": ac, "t": ts, "j": ids, "k": ids}
     allowed = inst.feasible[1:, 1:] | np.eye(M, dtype=bool)
-    y_ub = da(np.broadcast_to(allowed, (N, T, M, M)).astype(float), ["i", "t", "j", "k"], c_itjk)
+    y_ub = _da(np.broadcast_to(allowed, (N, T, M, M)).astype(float), ["i", "t", "j", "k"], c_itjk)
     z = m.add_variables(binary=True, coords=[ac, ts1, ids], dims=["i", "t", "k"], name="z")
     y = m.add_variables(lower=0, upper=y_ub, integer=True, name="y")
     r = m.add_variables(binary=True, coords=[ac, ts, ids], dims=["i", "t", "k"], name="r")
     B = m.add_variables(lower=0, upper=bmax, coords=[ac, ts1], dims=["i", "t"], name="B")
     q = m.add_variables(lower=0, upper=bmax, coords=[ac, ts], dims=["i", "t"], name="q")
     flight_mask = inst.feasible[1:, 1:]
-    w_ub = da(np.broadcast_to(flight_mask * float(inst.capacity), (N, T, M, M)).copy(),
+    w_ub = _da(np.broadcast_to(flight_mask * float(inst.capacity), (N, T, M, M)).copy(),
               ["i", "t", "j", "k"], c_itjk)
     w = m.add_variables(lower=0, upper=w_ub, name="w")
 
@@ -86,7 +99,7 @@ def build_per_aircraft(inst: Instance) -> tuple[linopy.Model, dict[str, linopy.V
     stay = xr.DataArray(np.eye(M), dims=["j", "k"], coords={"j": ids, "k": ids})
     m.add_constraints(r <= (y * stay).sum("j"), name="recharge_stays")
 
-    energy = da(inst.energy_kwh[1:, 1:] * flight_mask, ["j", "k"], {"j": ids, "k": ids})
+    energy = _da(inst.energy_kwh[1:, 1:] * flight_mask, ["j", "k"], {"j": ids, "k": ids})
     B_now = B.isel(t=slice(0, T))
     B_next = B.isel(t=slice(1, T + 1)).assign_coords(t=ts)
     m.add_constraints(B_next == B_now - (y * energy).sum(["j", "k"]) + q, name="battery")
@@ -96,15 +109,15 @@ def build_per_aircraft(inst: Instance) -> tuple[linopy.Model, dict[str, linopy.V
     m.add_constraints(q - (bmax - B_now) <= bmax * (1 - R), name="fill_hi")
     m.add_constraints((bmax - B_now) - q <= bmax * (1 - R), name="fill_lo")
 
-    pads = da(inst.pads[1:].astype(float), ["k"], {"k": ids})
+    pads = _da(inst.pads[1:].astype(float), ["k"], {"k": ids})
     m.add_constraints(z.sum("i") <= pads, name="pads")
 
     m.add_constraints(w <= inst.capacity * y, name="seats")
-    dem = da(inst.demand[:, 1:, 1:].astype(float), ["t", "j", "k"], {"t": ts, "j": ids, "k": ids})
+    dem = _da(inst.demand[:, 1:, 1:].astype(float), ["t", "j", "k"], {"t": ts, "j": ids, "k": ids})
     m.add_constraints(w.sum("i") <= dem, name="demand")
 
-    miles = da(inst.miles[1:, 1:] * flight_mask, ["j", "k"], {"j": ids, "k": ids})
-    price = da(inst.price_per_kwh, ["t"], {"t": ts})
+    miles = _da(inst.miles[1:, 1:] * flight_mask, ["j", "k"], {"j": ids, "k": ids})
+    price = _da(inst.price_per_kwh, ["t"], {"t": ts})
     obj = (
         (w * (inst.fare_per_passenger_mile * miles)).sum()
         - (y * (inst.cost_per_seat_mile * inst.seats * miles)).sum()
@@ -124,7 +137,34 @@ def solve_per_aircraft(
     log_file: str | Path | None = None,
 ) -> OptResult:
     """Solve the per-aircraft model; the plan is renumbered in increasing vertiport order
-    at t = 0, replayed, and checked against the objective to the cent."""
+    at t = 0, replayed, and checked against the objective to the cent.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance solved.
+    time_limit_s : float
+        Solver wall-clock limit (seconds).
+    mip_rel_gap : float
+        Relative gap at which HiGHS stops (0: proven optimum).
+    threads : int
+        HiGHS threads.
+    seed : int
+        HiGHS random seed.
+    log_file : str or Path, optional
+        Where HiGHS writes its log; None: no log.
+
+    Returns
+    -------
+    OptResult
+        The solve (formulation ``per_aircraft``); its plan None when HiGHS found none.
+
+    Raises
+    ------
+    OptimizeError
+        For an instance the optimiser cannot solve, or a plan whose replayed profit differs
+        from the objective by a cent or more.
+    """
     validate_for_optimizer(inst)
     check_solver_options(time_limit_s, mip_rel_gap, threads, seed)
     t0 = time.perf_counter()

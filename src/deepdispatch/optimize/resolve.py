@@ -57,11 +57,22 @@ NODE_TOL_KWH = 1e-6  # a battery within this of a graph node's energy state is t
 
 @dataclass(frozen=True)
 class StepSolution:
-    """One re-solve. flow: (n_arcs,) integer arc flow of copy 0 (None if no solution);
-    objective: HiGHS' objective ($, the mean over copies, past revenue excluded);
-    status: ``optimal``, ``time_limit`` (incumbent kept) or ``no_solution``; seconds: wall
-    time of the HiGHS run; columns: every HiGHS column's value (a MIP start for the next
-    solve, see :meth:`FlowResolver.solve`), None without a solution."""
+    """One re-solve.
+
+    Attributes
+    ----------
+    flow : numpy.ndarray or None
+        (n_arcs,) integer arc flow of copy 0 (None if no solution).
+    objective : float
+        HiGHS' objective ($, the mean over copies, past revenue excluded).
+    status : str
+        ``optimal``, ``time_limit`` (incumbent kept) or ``no_solution``.
+    seconds : float
+        Wall time of the HiGHS run.
+    columns : numpy.ndarray or None
+        Every HiGHS column's value (a MIP start for the next solve, see
+        :meth:`FlowResolver.solve`), None without a solution.
+    """
 
     flow: np.ndarray | None
     objective: float
@@ -73,9 +84,40 @@ class StepSolution:
 class FlowResolver:
     """The exact flow model of one case, built once, re-solved from any state.
 
-    mean: the case's instance (graph, prices, the mean demand); copies: K (1 for
-    ``mpc``); time_limit_s, threads, seed, mip_rel_gap: HiGHS options of every solve;
-    energy_step_kwh, rounding, max_arcs: the graph's (:func:`build_graph`; None = exact).
+    Parameters
+    ----------
+    mean : Instance
+        The case's instance (graph, prices, the mean demand).
+    copies : int
+        K, the demand copies optimised together (1 for ``mpc``), >= 1.
+    time_limit_s : float
+        HiGHS time limit of every solve (seconds).
+    threads : int
+        HiGHS threads of every solve.
+    seed : int
+        HiGHS random seed of every solve.
+    mip_rel_gap : float
+        HiGHS relative gap of every solve.
+    energy_step_kwh : float, optional
+        The graph's energy step (kWh, :func:`build_graph`); None = exact.
+    rounding : str
+        The graph's rounding of flight energies (:func:`build_graph`).
+    max_arcs : int
+        The graph's largest number of arcs (:func:`build_graph`).
+
+    Attributes
+    ----------
+    graph : Graph
+        The flow graph every solve's flow is of.
+    build_seconds : float
+        Wall time of building the model.
+    solve_seconds : list[float]
+        Wall time of every HiGHS run so far.
+
+    Raises
+    ------
+    ValueError
+        For a nonsensical solver option or copies < 1.
     """
 
     def __init__(self, mean: Instance, copies: int = 1, *, time_limit_s: float = 60.0,
@@ -142,7 +184,28 @@ class FlowResolver:
 
     # --- state <-> graph -------------------------------------------------------------------
     def nodes_of(self, t: int, location: np.ndarray, battery_kwh: np.ndarray) -> np.ndarray:
-        """Graph node (t, L_i, B_max - B_i) of every aircraft, shape (N,)."""
+        """Graph node (t, L_i, B_max - B_i) of every aircraft.
+
+        Parameters
+        ----------
+        t : int
+            The step.
+        location : numpy.ndarray
+            (N,) vertiport ids L_i.
+        battery_kwh : numpy.ndarray
+            (N,) batteries B_i (kWh).
+
+        Returns
+        -------
+        numpy.ndarray
+            (N,) int64 node ids.
+
+        Raises
+        ------
+        RuntimeError
+            When an aircraft's state is not a node of the graph (its energy used differs
+            from every node's at (t, L_i) by more than NODE_TOL_KWH).
+        """
         out = np.empty(len(location), dtype=np.int64)
         for i, (k, b) in enumerate(zip(location, battery_kwh, strict=True)):
             gs, ids = self._nodes.get((int(t), int(k)), (np.zeros(0), None))
@@ -155,7 +218,25 @@ class FlowResolver:
         return out
 
     def arcs_between(self, tails: np.ndarray, heads: np.ndarray) -> np.ndarray:
-        """The arc of each aircraft's move from node ``tails[i]`` to node ``heads[i]``."""
+        """The arc of each aircraft's move from node ``tails[i]`` to node ``heads[i]``.
+
+        Parameters
+        ----------
+        tails : numpy.ndarray
+            (N,) node of every aircraft before the move.
+        heads : numpy.ndarray
+            (N,) node of every aircraft after it.
+
+        Returns
+        -------
+        numpy.ndarray
+            (N,) arc ids.
+
+        Raises
+        ------
+        RuntimeError
+            When no moving arc joins a pair of nodes.
+        """
         try:
             return np.array([self._arc_of[(int(a), int(b))]
                              for a, b in zip(tails, heads, strict=True)])
@@ -163,6 +244,18 @@ class FlowResolver:
             raise RuntimeError(f"no arc between graph nodes {exc.args[0]}") from None
 
     def source_arcs(self, placement: np.ndarray) -> np.ndarray:
+        """The source arc of each aircraft's initial vertiport.
+
+        Parameters
+        ----------
+        placement : numpy.ndarray
+            (N,) initial vertiport ids.
+
+        Returns
+        -------
+        numpy.ndarray
+            (N,) arc ids.
+        """
         return np.array([self._src_of[int(k)] for k in placement])
 
     # --- solve --------------------------------------------------------------------------------
@@ -171,15 +264,39 @@ class FlowResolver:
               choose_placement: bool = False, start: np.ndarray | None = None) -> StepSolution:
         """Optimise steps t..T-1 given the fixed flow of the past and the demand ahead.
 
-        past_flow: (n_arcs,) counts of the arcs taken before step t (source arcs = the
-        placement; arcs of steps >= t are ignored); demand_t: (M+1, M+1) realized demand of
-        step t; futures: (K, T, M+1, M+1) demand each copy sees after t (default: the mean);
-        horizon: H steps t..t+H-1 optimised, the aircraft only wait after them (None: to
-        the end of the day); choose_placement: the source arcs are free (t = 0 only: the
-        solve also chooses the initial placement); start: a MIP start, the ``columns`` of
-        an earlier solution of this resolver that is feasible here (HiGHS checks it).
+        Parameters
+        ----------
+        t : int
+            The first step optimised.
+        past_flow : numpy.ndarray
+            (n_arcs,) counts of the arcs taken before step t (source arcs = the placement;
+            arcs of steps >= t are ignored).
+        demand_t : numpy.ndarray
+            (M+1, M+1) realized demand of step t.
+        futures : numpy.ndarray, optional
+            (K, T, M+1, M+1) demand each copy sees after t (default: the mean).
+        horizon : int, optional
+            H: steps t..t+H-1 optimised, the aircraft only wait after them (None: to day's end).
+        choose_placement : bool
+            The source arcs are free (t = 0 only: the solve also chooses the initial
+            placement).
+        start : numpy.ndarray, optional
+            A MIP start, the ``columns`` of an earlier solution of this resolver that is
+            feasible here (HiGHS checks it).
+
+        Returns
+        -------
+        StepSolution
+            The solve: copy 0's flow, objective, status, time and columns.
+
+        Raises
+        ------
+        ValueError
+            For choose_placement at t > 0, a horizon < 1 or futures of the wrong shape.
+        RuntimeError
+            When HiGHS returns a fractional arc flow.
         """
-        g, K, n = self.graph, self.K, self.n_cols
+        K, n = self.K, self.n_cols
         if choose_placement and t != 0:
             raise ValueError("choose_placement needs t = 0")
         if horizon is not None and int(horizon) < 1:
@@ -190,23 +307,9 @@ class FlowResolver:
         if futures.shape != (K, *self.mean.demand.shape):
             raise ValueError(f"futures must have shape {(K, *self.mean.demand.shape)}, got "
                              f"{futures.shape}")
-        src = g.arc_kind == SOURCE_ARC  # (their arc_t is -1)
-        fixed = ((g.arc_t < t) & ~src) | (src & (not choose_placement))
-        x_lo = np.where(fixed, past_flow, 0.0)
-        x_hi = np.where(fixed, past_flow, self.x_ub)
         end = self.mean.T if horizon is None else t + int(horizon)
-        if end < self.mean.T:
-            x_hi = np.where((g.arc_t >= end) & (g.arc_kind != WAIT_ARC), 0.0, x_hi)
-        lo, hi = self.col_lower.copy(), self.col_upper.copy()
-        wt, wj, wk = self.w_t, self.w_j, self.w_k
-        now = np.asarray(demand_t, dtype=float)[wj, wk]
-        for k in range(K):
-            off = k * n
-            lo[off + self.x_col], hi[off + self.x_col] = x_lo, x_hi
-            ahead = futures[k][wt, wj, wk].astype(float)
-            hi[off + self.w_col] = np.where((wt < t) | (wt >= end), 0.0,
-                                            np.where(wt == t, now, ahead))
-            lo[off + self.w_col] = 0.0
+        lo, hi = self._column_bounds(t, past_flow, demand_t, futures, end=end,
+                                     choose_placement=choose_placement)
         h = self.highs
         idx = np.arange(K * n, dtype=np.int32)
         h.changeColsBounds(idx.size, idx, lo, hi)
@@ -237,9 +340,57 @@ class FlowResolver:
         status = "optimal" if model_status == highspy.HighsModelStatus.kOptimal else "time_limit"
         return StepSolution(flow, float(info.objective_function_value), status, seconds, cols)
 
+    def _column_bounds(self, t: int, past_flow: np.ndarray, demand_t: np.ndarray,
+                       futures: np.ndarray, *, end: int,
+                       choose_placement: bool) -> tuple[np.ndarray, np.ndarray]:
+        """Every HiGHS column's (lower, upper) bound for a solve from step t: past arcs
+        fixed to ``past_flow``, moves after the window's ``end`` only waits, passengers
+        up to the demand of step t and of each copy's future, 0 outside t..end-1."""
+        g, K, n = self.graph, self.K, self.n_cols
+        src = g.arc_kind == SOURCE_ARC  # (their arc_t is -1)
+        fixed = ((g.arc_t < t) & ~src) | (src & (not choose_placement))
+        x_lo = np.where(fixed, past_flow, 0.0)
+        x_hi = np.where(fixed, past_flow, self.x_ub)
+        if end < self.mean.T:
+            x_hi = np.where((g.arc_t >= end) & (g.arc_kind != WAIT_ARC), 0.0, x_hi)
+        lo, hi = self.col_lower.copy(), self.col_upper.copy()
+        wt, wj, wk = self.w_t, self.w_j, self.w_k
+        now = np.asarray(demand_t, dtype=float)[wj, wk]
+        for k in range(K):
+            off = k * n
+            lo[off + self.x_col], hi[off + self.x_col] = x_lo, x_hi
+            ahead = futures[k][wt, wj, wk].astype(float)
+            hi[off + self.w_col] = np.where((wt < t) | (wt >= end), 0.0,
+                                            np.where(wt == t, now, ahead))
+            lo[off + self.w_col] = 0.0
+        return lo, hi
+
     def actions_at(self, t: int, nodes: np.ndarray, flow: np.ndarray,
                    location: np.ndarray) -> np.ndarray:
-        """Deal step t's arc flow onto the aircraft at ``nodes`` (aircraft order, arc order)."""
+        """Deal step t's arc flow onto the aircraft at ``nodes`` (aircraft order, arc order).
+
+        Parameters
+        ----------
+        t : int
+            The step.
+        nodes : numpy.ndarray
+            (N,) node of every aircraft at step t (:meth:`nodes_of`).
+        flow : numpy.ndarray
+            (n_arcs,) a solved flow (:attr:`StepSolution.flow`).
+        location : numpy.ndarray
+            (N,) the aircraft's vertiport ids; a wait's action is the aircraft's vertiport,
+            which is its node's, so the actions do not read it.
+
+        Returns
+        -------
+        numpy.ndarray
+            (N,) int64 paper action codes (:func:`deepdispatch.optimize.graph.deal_step`).
+
+        Raises
+        ------
+        OptimizeError
+            When the flow does not carry an aircraft out of its node.
+        """
         del location  # a wait arc's head vertiport is its node's, which is location[i]
         return deal_step(self.graph, t, nodes, flow)[0]
 

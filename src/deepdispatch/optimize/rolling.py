@@ -39,12 +39,36 @@ __all__ = ["RollingResult", "rolling_horizon"]
 
 @dataclass
 class RollingResult:
-    """One rolling-horizon run. objective: the model's value of the committed flow ($);
-    trajectory: its replay (profit = ``trajectory.total_profit``); status: ``optimal`` if
-    every window was solved to optimality, else the first window's shortfall
-    (``time_limit_at_step_{t}``); seconds: wall time of the whole run (build included),
-    window_seconds: HiGHS time of each window; flow: the committed arc counts on the graph
-    of :func:`deepdispatch.optimize.graph.build_graph` with the same options."""
+    """One rolling-horizon run.
+
+    Attributes
+    ----------
+    placement : numpy.ndarray
+        (N,) initial vertiport ids, in increasing vertiport order.
+    actions : numpy.ndarray
+        (T, N) paper action codes.
+    flow : numpy.ndarray
+        (n_arcs,) the committed whole-day arc counts on the graph of
+        :func:`deepdispatch.optimize.graph.build_graph` with the same options (a MIP start
+        of :func:`deepdispatch.optimize.flow.solve_flow`).
+    trajectory : Trajectory
+        The plan's replay (profit = ``trajectory.total_profit``).
+    objective : float
+        The model's value of the committed flow ($).
+    status : str
+        ``optimal`` if every window was solved to optimality, else the first window's
+        shortfall (``time_limit_at_step_{t}``).
+    build_seconds : float
+        Wall time of building the resolver's model.
+    seconds : float
+        Wall time of the whole run (build included).
+    window_seconds : list[float]
+        HiGHS time of each window.
+    stats : dict
+        Arcs, windows, window, commit and energy_step_kwh of the run.
+    profit : float
+        The replayed profit ($), ``trajectory.total_profit``.
+    """
 
     placement: np.ndarray
     actions: np.ndarray
@@ -59,19 +83,51 @@ class RollingResult:
 
     @property
     def profit(self) -> float:
+        """The replayed profit ($), ``trajectory.total_profit``."""
         return self.trajectory.total_profit
 
 
 def rolling_horizon(inst: Instance, *, window: int, commit: int, time_limit_s: float = 10.0,
+                    # over 80 lines by its docstring of 11 parameters; its code is under 50
                     energy_step_kwh: float | None = None, rounding: str = "up",
                     max_arcs: int = DEFAULT_MAX_ARCS, threads: int = 1, seed: int = 0,
                     log=None) -> RollingResult:
     """Plan ``inst`` by a rolling horizon of ``window`` steps committing ``commit`` per solve.
 
-    ``time_limit_s``: HiGHS limit per window (seconds); ``energy_step_kwh``/``rounding``/
-    ``max_arcs``: the graph (None = exact; discretised plans must round ``"up"`` to be
-    feasible); ``threads``, ``seed``: HiGHS options. Raises :class:`OptimizeError` for a
-    bad option or a plan that does not replay to at least its model value.
+    Parameters
+    ----------
+    inst : Instance
+        The instance planned.
+    window : int
+        Steps optimised by each solve.
+    commit : int
+        Steps of each solve's flow kept before the next solve, 1 <= commit <= window.
+    time_limit_s : float
+        HiGHS limit per window (seconds).
+    energy_step_kwh : float, optional
+        The graph's energy step (kWh); None = exact.
+    rounding : str
+        The graph's rounding of flight energies; discretised plans must round ``"up"`` to
+        be feasible.
+    max_arcs : int
+        The graph's largest number of arcs.
+    threads : int
+        HiGHS threads.
+    seed : int
+        HiGHS random seed.
+    log : logging.Logger, optional
+        Where each window's span, status and time is logged (``info``); None: silent.
+
+    Returns
+    -------
+    RollingResult
+        The committed plan, its flow, replay and times.
+
+    Raises
+    ------
+    OptimizeError
+        For a bad option, a window without a plan, or a plan that does not replay to at
+        least its model value (to its model value within a cent when exact).
     """
     from deepdispatch.optimize.resolve import FlowResolver
 

@@ -47,15 +47,32 @@ def start_flow(
 ) -> np.ndarray:
     """A feasible integer arc flow of ``graph`` (a MIP start): the plan of ``policy``.
 
-    ``policy``: ``"wait"`` (every aircraft waits: profit 0) or ``"greedy"`` (the greedy
-    baseline of :mod:`deepdispatch.baselines`, run closed-loop on the *modelled*
-    batteries: it decides from battery B_max - g of its graph node, a flight the model
-    does not allow (rounded-up energy over the battery) becomes a wait, and SPEC rule 2
-    then resolves the pads). On the exact graph the greedy flow is the greedy baseline's
-    plan and its :func:`deepdispatch.optimize.flow.flow_objective` is that plan's replayed
-    profit.
-    ``placement``: (N,) initial vertiport ids (default
-    :func:`deepdispatch.plans.default_placement`).
+    On the exact graph the greedy flow is the greedy baseline's plan, and its
+    :func:`~deepdispatch.optimize.flow.flow_objective` that plan's replayed profit.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance.
+    graph : Graph
+        The graph the flow is of (exact or discretised).
+    policy : str
+        ``"wait"`` (every aircraft waits: profit 0) or ``"greedy"`` (the greedy baseline of
+        :mod:`deepdispatch.baselines`, run closed-loop on the *modelled* batteries: it
+        decides from battery B_max - g of its graph node, a flight the model does not allow
+        (rounded-up energy over the battery) becomes a wait, SPEC rule 2 resolves the pads).
+    placement : numpy.ndarray, optional
+        (N,) initial vertiport ids (default :func:`deepdispatch.plans.default_placement`).
+
+    Returns
+    -------
+    numpy.ndarray
+        (n_arcs,) int64 arc counts of the plan.
+
+    Raises
+    ------
+    OptimizeError
+        For an unknown policy, or a plan that leaves the graph.
     """
     from deepdispatch.baselines import greedy_actions
     from deepdispatch.dynamics import resolve_pads
@@ -108,7 +125,23 @@ def start_flow(
 
 
 def start_values(inst: Instance, fm: FlowModel, flow: np.ndarray) -> dict[str, np.ndarray]:
-    """Values of every model variable for an integer arc flow (w = min(d, C F))."""
+    """Values of every model variable for an integer arc flow (w = min(d, C F)).
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance of the model.
+    fm : FlowModel
+        The model.
+    flow : numpy.ndarray
+        (n_arcs,) integer arc flow of the model's graph.
+
+    Returns
+    -------
+    dict[str, numpy.ndarray]
+        ``{"x": arc counts, "w": passengers per trip}`` (``w`` only when the model has
+        passenger variables), the ``start`` of :func:`deepdispatch.optimize.highs.solve_highs`.
+    """
     vals = {"x": flow.astype(float)}
     if fm.w is not None:
         F = _trip_flights(inst, fm.graph, flow)
