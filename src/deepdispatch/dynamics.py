@@ -6,8 +6,8 @@ system through :func:`step` (one joint action) or :func:`simulate` (a whole plan
 leading batch axis, the same arithmetic per row, so the same floats bit for bit; tested
 against :func:`step`): for callers that score many plans, such as the local search.
 
-Conventions
------------
+Conventions:
+
 - Aircraft are numbered 0..N-1; a lower number has priority.
 - Locations are vertiport *ids* 1..M; instance arrays are padded at index 0 so ids
   index them directly (see :mod:`deepdispatch.instance`).
@@ -83,7 +83,10 @@ class _Outcome:
 
     @property
     def profit(self) -> np.ndarray:
-        """Per-aircraft profit (dollars): revenue - operating cost - charging cost."""
+        """Per-aircraft profit (dollars): revenue - operating cost - charging cost.
+
+    Shape (N,) for a :class:`StepOutcome`, (B, N) for a :class:`BatchOutcome`.
+    """
         return self.revenue - self.operating_cost - self.charging_cost
 
 
@@ -91,17 +94,64 @@ class _Outcome:
 class StepOutcome(_Outcome):
     """What one joint step did. Per-aircraft arrays have shape (N,).
 
-    kind: WAIT / FLIGHT / RECHARGE_KIND as applied; refused: why a requested flight
-    became a wait (REFUSED_*); money in dollars, energy in kWh, miles in statute miles.
+    Money in dollars, energy in kWh, miles in statute miles.
+
+    Attributes
+    ----------
+    kind : numpy.ndarray
+        WAIT / FLIGHT / RECHARGE_KIND as applied.
+    refused : numpy.ndarray
+        Why a requested flight became a wait (REFUSED_*).
+    next_location : numpy.ndarray
+        Vertiport ids after the step.
+    next_battery_kwh : numpy.ndarray
+        Batteries after the step (kWh).
+    passengers : numpy.ndarray
+        Passengers carried.
+    miles : numpy.ndarray
+        Miles flown.
+    energy_bought_kwh : numpy.ndarray
+        Energy bought by a recharge (kWh).
+    revenue : numpy.ndarray
+        Fares earned ($).
+    operating_cost : numpy.ndarray
+        Flight operating cost ($).
+    charging_cost : numpy.ndarray
+        Cost of the energy bought ($).
+    remaining_demand : numpy.ndarray
+        (M+1, M+1) demand of step t left after this step.
+    profit : numpy.ndarray
+        Per-aircraft profit ($): revenue - operating cost - charging cost.
+    total_profit : float
+        The step's profit over all aircraft ($).
     """
 
     @property
     def total_profit(self) -> float:
+        """The step's profit over all aircraft ($)."""
         return float(self.profit.sum())
 
 
 def check_actions(inst: Instance, actions: np.ndarray) -> np.ndarray:
-    """Return ``actions`` as an int64 array of shape (N,), or raise ValueError."""
+    """Return ``actions`` as an int64 array of shape (N,), or raise ValueError.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance.
+    actions : numpy.ndarray
+        (N,) joint action, paper codes (integers, also as floats).
+
+    Returns
+    -------
+    numpy.ndarray
+        (N,) int64 actions.
+
+    Raises
+    ------
+    ValueError
+        For a wrong shape, a non-integer, or a code outside 0..M.
+    """
     a = np.asarray(actions)
     if a.shape != (inst.N,):
         raise ValueError(f"joint action must have shape ({inst.N},), got {a.shape}")
@@ -118,7 +168,26 @@ def check_actions(inst: Instance, actions: np.ndarray) -> np.ndarray:
 def valid_flights(
     inst: Instance, location: np.ndarray, battery_kwh: np.ndarray, actions: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Rule 1. Return (requested, valid) boolean masks of shape (N,)."""
+    """Rule 1: which flights are requested and which of them are valid.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance.
+    location : numpy.ndarray
+        (N,) vertiport ids.
+    battery_kwh : numpy.ndarray
+        (N,) batteries (kWh).
+    actions : numpy.ndarray
+        (N,) paper codes.
+
+    Returns
+    -------
+    requested : numpy.ndarray
+        (N,) bool: the action asks for a flight (not a recharge, not the own vertiport).
+    valid : numpy.ndarray
+        (N,) bool: requested, on a route of R_f, and the battery holds its energy.
+    """
     requested = (actions != RECHARGE) & (actions != location)
     dest = np.where(requested, actions, location)
     valid = (
@@ -134,7 +203,27 @@ def resolve_pads(
 ) -> np.ndarray:
     """Rule 2. Return the flight mask after end-of-step pad resolution.
 
-    ``dest`` holds each aircraft's requested destination (used where ``flying``).
+    Parameters
+    ----------
+    inst : Instance
+        The instance.
+    location : numpy.ndarray
+        (N,) vertiport ids.
+    dest : numpy.ndarray
+        (N,) each aircraft's requested destination (used where ``flying``).
+    flying : numpy.ndarray
+        (N,) bool: the valid flights; not modified.
+
+    Returns
+    -------
+    numpy.ndarray
+        (N,) bool flights left after pad resolution.
+
+    Raises
+    ------
+    ValueError
+        When a vertiport is over its pads with no incoming flight (the state before the
+        step already broke the pad limit).
     """
     flying = flying.copy()
     size = inst.M + 1
@@ -158,10 +247,28 @@ def assign_passengers(
     inst: Instance, remaining: np.ndarray, location: np.ndarray, dest: np.ndarray,
     flying: np.ndarray
 ) -> np.ndarray:
-    """Rule 3. Passengers per aircraft (shape (N,)); ``remaining`` is not modified.
+    """Rule 3. Passengers per aircraft.
 
     The r-th flight (in aircraft order) on a route with demand d takes
     clip(d - r * C, 0, C), which equals taking min(C, remaining) one flight at a time.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance.
+    remaining : numpy.ndarray
+        (M+1, M+1) demand of the step; not modified.
+    location : numpy.ndarray
+        (N,) vertiport ids.
+    dest : numpy.ndarray
+        (N,) destinations (used where ``flying``).
+    flying : numpy.ndarray
+        (N,) bool flights.
+
+    Returns
+    -------
+    numpy.ndarray
+        (N,) int64 passengers.
     """
     w = np.zeros(inst.N, dtype=np.int64)
     idx = np.nonzero(flying)[0]
@@ -189,8 +296,30 @@ def step(
 ) -> StepOutcome:
     """Apply one joint action in step ``t`` (rules 1-4 of SPEC section 4).
 
-    location: (N,) ids; battery_kwh: (N,) in [0, B_max]; actions: (N,) paper codes.
-    demand: the (M+1, M+1) demand of step t (defaults to ``inst.demand[t]``).
+    Parameters
+    ----------
+    inst : Instance
+        The instance.
+    t : int
+        The step.
+    location : numpy.ndarray
+        (N,) vertiport ids.
+    battery_kwh : numpy.ndarray
+        (N,) batteries in [0, B_max] (kWh).
+    actions : numpy.ndarray
+        (N,) paper codes.
+    demand : numpy.ndarray, optional
+        The (M+1, M+1) demand of step t (defaults to ``inst.demand[t]``).
+
+    Returns
+    -------
+    StepOutcome
+        What the step did.
+
+    Raises
+    ------
+    ValueError
+        For bad actions, or a state already over some vertiport's pads.
     """
     location = np.asarray(location, dtype=np.int64)
     battery_kwh = np.asarray(battery_kwh, dtype=np.float64)
@@ -244,7 +373,13 @@ def _moves(inst: Instance, t: int, location: np.ndarray, battery_kwh: np.ndarray
 class BatchOutcome(_Outcome):
     """What :func:`step_batch` did to B states: every :class:`StepOutcome` field with a
     leading batch axis ((B, N) per aircraft, remaining_demand (B, M+1, M+1)); row b is
-    the StepOutcome of :func:`step` on state b, bit for bit."""
+    the StepOutcome of :func:`step` on state b, bit for bit.
+
+    Attributes
+    ----------
+    total_profit : numpy.ndarray
+        (B,) profit of each state's step.
+    """
 
     @property
     def total_profit(self) -> np.ndarray:
@@ -252,7 +387,18 @@ class BatchOutcome(_Outcome):
         return self.profit.sum(axis=1)
 
     def row(self, b: int) -> StepOutcome:
-        """The :class:`StepOutcome` of state b."""
+        """The :class:`StepOutcome` of state b.
+
+        Parameters
+        ----------
+        b : int
+            The state's row.
+
+        Returns
+        -------
+        StepOutcome
+            Row b of every field.
+        """
         return StepOutcome(**{f: getattr(self, f)[b] for f in StepOutcome.__dataclass_fields__})
 
 
@@ -266,10 +412,35 @@ def step_batch(
 ) -> BatchOutcome:
     """:func:`step` on B independent states of step ``t`` at once.
 
-    location, battery_kwh, actions: (B, N); demand: step t's demand, (M+1, M+1) for every
-    state or (B, M+1, M+1) one per state (default ``inst.demand[t]``). Rules 1-4 as in
-    :func:`step`, row by row: rule 2's loop drops, in every state still over some pads,
-    that state's flight :func:`resolve_pads` would drop next, until none is over.
+    Rules 1-4 as in :func:`step`, row by row: rule 2's loop drops, in every state still
+    over some pads, that state's flight :func:`resolve_pads` would drop next, until none is
+    over.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance.
+    t : int
+        The step.
+    location : numpy.ndarray
+        (B, N) vertiport ids.
+    battery_kwh : numpy.ndarray
+        (B, N) batteries (kWh).
+    actions : numpy.ndarray
+        (B, N) paper codes.
+    demand : numpy.ndarray, optional
+        Step t's demand, (M+1, M+1) for every state or (B, M+1, M+1) one per state
+        (default ``inst.demand[t]``).
+
+    Returns
+    -------
+    BatchOutcome
+        What the step did to each state.
+
+    Raises
+    ------
+    ValueError
+        For a bad shape or action, or a state already over some vertiport's pads.
     """
     loc, bat, a, d = _batch_inputs(inst, t, location, battery_kwh, actions, demand)
     # rule 1
@@ -369,10 +540,24 @@ def _passengers_batch(inst: Instance, d: np.ndarray, loc: np.ndarray, dest: np.n
 
 
 def paper_reward(inst: Instance, outcome: StepOutcome, t: int) -> np.ndarray:
-    """Per-aircraft normalised reward of the study (Eq. 7 and 10), shape (N,).
+    """Per-aircraft normalised reward of the study (Eq. 7 and 10).
 
     flight: (w * rho - rho_o * (C + 1)) * l / (C * l_max);
     recharge: -(B_max - B) * E(t) / (B_max * E_max); wait: 0.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance.
+    outcome : StepOutcome
+        The step's outcome.
+    t : int
+        The step (unused: the price is already in the outcome's charging cost).
+
+    Returns
+    -------
+    numpy.ndarray
+        (N,) rewards.
     """
     flight = (
         (outcome.passengers * inst.fare_per_passenger_mile - inst.cost_per_seat_mile * inst.seats)
@@ -387,7 +572,23 @@ def paper_reward(inst: Instance, outcome: StepOutcome, t: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Trajectory:
-    """A whole episode. Arrays have shape (T, N) unless noted; money in dollars."""
+    """A whole episode. Arrays have shape (T, N) unless noted; money in dollars.
+
+    Attributes
+    ----------
+    actions : numpy.ndarray
+        The plan, int64 paper codes.
+    location : numpy.ndarray
+        Vertiport ids at the start of every step.
+    battery_kwh : numpy.ndarray
+        Batteries at the start of every step (kWh).
+    outcomes : tuple[StepOutcome, ...]
+        The T steps' outcomes.
+    profit : numpy.ndarray
+        Per-aircraft profit of every step.
+    total_profit : float
+        The episode's profit.
+    """
 
     actions: np.ndarray
     location: np.ndarray
@@ -395,15 +596,28 @@ class Trajectory:
     outcomes: tuple[StepOutcome, ...]
 
     def stacked(self, name: str) -> np.ndarray:
-        """Stack one StepOutcome field over steps: shape (T, N)."""
+        """Stack one StepOutcome field over steps.
+
+        Parameters
+        ----------
+        name : str
+            The field, e.g. ``"passengers"``.
+
+        Returns
+        -------
+        numpy.ndarray
+            (T, N) the field per step.
+        """
         return np.stack([getattr(o, name) for o in self.outcomes])
 
     @property
     def profit(self) -> np.ndarray:
+        """(T, N) per-aircraft profit of every step."""
         return np.stack([o.profit for o in self.outcomes])
 
     @property
     def total_profit(self) -> float:
+        """The episode's profit (dollars)."""
         return float(self.profit.sum())
 
 
@@ -413,9 +627,29 @@ def simulate(
     actions: np.ndarray,
     initial_battery_kwh: np.ndarray | None = None,
 ) -> Trajectory:
-    """Replay a plan: ``actions`` of shape (T, N) from ``initial_location`` (ids, (N,)).
+    """Replay a plan: ``actions`` of shape (T, N) from ``initial_location``.
 
-    Batteries start full unless ``initial_battery_kwh`` is given.
+    Parameters
+    ----------
+    inst : Instance
+        The instance.
+    initial_location : numpy.ndarray
+        (N,) vertiport ids at t = 0.
+    actions : numpy.ndarray
+        (T, N) paper codes.
+    initial_battery_kwh : numpy.ndarray, optional
+        (N,) batteries at t = 0 (kWh); they start full unless given.
+
+    Returns
+    -------
+    Trajectory
+        The episode.
+
+    Raises
+    ------
+    ValueError
+        For a plan of the wrong shape, a placement that does not fit the pads
+        (:class:`~deepdispatch.instance.InstanceError`) or bad actions.
     """
     actions = np.asarray(actions)
     if actions.shape != (inst.T, inst.N):
