@@ -49,7 +49,19 @@ __all__ = ["run_baseline", "random_policy", "random_actions", "greedy_actions", 
 def rollout(inst: Instance, placement: np.ndarray, policy) -> Trajectory:
     """Run ``policy(t, location, battery_kwh) -> actions (N,)`` through :func:`step`.
 
-    placement: (N,) vertiport ids (checked against the pads); batteries start full.
+    Parameters
+    ----------
+    inst : Instance
+        The instance.
+    placement : numpy.ndarray
+        (N,) vertiport ids (checked against the pads); batteries start full.
+    policy : callable
+        ``policy(t, location, battery_kwh) -> actions (N,)``.
+
+    Returns
+    -------
+    Trajectory
+        The episode.
     """
     loc = np.asarray(placement, dtype=np.int64)
     inst.check_placement(loc)
@@ -71,7 +83,24 @@ def rollout(inst: Instance, placement: np.ndarray, policy) -> Trajectory:
 
 def random_actions(inst: Instance, rng: np.random.Generator, location: np.ndarray,
                    battery_kwh: np.ndarray) -> np.ndarray:
-    """One joint action (N,): per aircraft uniform over recharge, wait, valid flights."""
+    """One joint action: per aircraft uniform over recharge, wait, valid flights.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance.
+    rng : numpy.random.Generator
+        The random numbers.
+    location : numpy.ndarray
+        (N,) vertiport ids.
+    battery_kwh : numpy.ndarray
+        (N,) batteries (kWh).
+
+    Returns
+    -------
+    numpy.ndarray
+        (N,) int64 paper codes.
+    """
     energy = inst.energy_kwh
     a = np.empty(inst.N, dtype=np.int64)
     for i in range(inst.N):
@@ -159,23 +188,71 @@ class _Greedy:
 
 
 def random_policy(inst: Instance, seed: int = 0):
-    """The seeded random policy as ``policy(t, location, battery_kwh) -> (N,)``."""
+    """The seeded random policy as ``policy(t, location, battery_kwh) -> (N,)``.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance.
+    seed : int
+        Seed of the policy's random numbers.
+
+    Returns
+    -------
+    callable
+        The policy (:func:`random_actions` on one generator).
+    """
     rng = np.random.default_rng(seed)
     return lambda t, loc, bat: random_actions(inst, rng, loc, bat)
 
 
 def greedy_actions(inst: Instance, t: int, location: np.ndarray,
                    battery_kwh: np.ndarray) -> np.ndarray:
-    """The greedy joint action (N,) of step t from the given state (see module doc)."""
+    """The greedy joint action of step t from the given state (see module doc).
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance.
+    t : int
+        The step.
+    location : numpy.ndarray
+        (N,) vertiport ids.
+    battery_kwh : numpy.ndarray
+        (N,) batteries (kWh).
+
+    Returns
+    -------
+    numpy.ndarray
+        (N,) int64 paper codes.
+    """
     return _Greedy(inst)(t, np.asarray(location, dtype=np.int64),
                          np.asarray(battery_kwh, dtype=float))
 
 
 def run_baseline(inst: Instance, name: str, placement: np.ndarray, seed: int = 0) -> Trajectory:
-    """Run baseline ``name`` ("random" or "greedy") from ``placement`` ((N,) ids).
+    """Run baseline ``name`` from ``placement``.
 
-    ``seed`` seeds the random policy; greedy is deterministic and ignores it.
-    Returns the episode's :class:`Trajectory` (actions (T, N), states, outcomes).
+    Parameters
+    ----------
+    inst : Instance
+        The instance.
+    name : str
+        "random" or "greedy".
+    placement : numpy.ndarray
+        (N,) vertiport ids.
+    seed : int
+        Seeds the random policy; greedy is deterministic and ignores it.
+
+    Returns
+    -------
+    Trajectory
+        The episode (actions (T, N), states, outcomes).
+
+    Raises
+    ------
+    ValueError
+        For an unknown baseline.
     """
     if name == "random":
         policy = random_policy(inst, seed)

@@ -309,13 +309,41 @@ class _PlanSearch:
 def improve_plan(inst: Instance, placement, actions, *, max_evals: int = 200_000,
                  kick: int = 0, seed: int | Sequence[int] = 0,
                  tol: float = 1e-6) -> LocalSearchResult:
-    """Local search from ``actions`` (T, N paper codes) starting at ``placement`` (N,).
+    """Local search from ``actions`` starting at ``placement``.
 
-    max_evals: most plans scored (>= 0; 0 returns the plan as it is); kick: cells changed
-    at random per kick of the iterated local search (0: one descent only); seed: its
-    random numbers (anything :func:`numpy.random.default_rng` takes, e.g. ``[seed, k]``).
     The returned plan never earns less than the given one. See the module docstring for
     the moves.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance.
+    placement : numpy.ndarray
+        (N,) initial vertiport ids (checked against the pads).
+    actions : numpy.ndarray
+        (T, N) paper codes of the plan searched from.
+    max_evals : int
+        Most plans scored (>= 0; 0 returns the plan as it is).
+    kick : int
+        Cells changed at random per kick of the iterated local search (0: one descent
+        only).
+    seed : int or Sequence[int]
+        The kicks' random numbers (anything :func:`numpy.random.default_rng` takes, e.g.
+        ``[seed, k]``).
+    tol : float
+        Profit ($) by which a move must improve the plan to be taken; a kick's descent
+        within ``tol`` of the best plan becomes the new best.
+
+    Returns
+    -------
+    LocalSearchResult
+        The improved plan, its profit and the start's, and the search's counts and time.
+
+    Raises
+    ------
+    ValueError
+        For max_evals or kick < 0, a plan of the wrong shape or a placement that does not
+        fit the pads.
     """
     if max_evals < 0:
         raise ValueError(f"local search max_evals must be >= 0, got {max_evals}")
