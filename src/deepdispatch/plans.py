@@ -91,6 +91,23 @@ def plan_frame(inst: Instance, traj: Trajectory) -> pd.DataFrame:
     """The plan of ``traj`` as a frame of T*N rows, ordered by (t, aircraft).
 
     Values are exact (no rounding); :func:`write_plan` rounds money for the file.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance the plan is for.
+    traj : Trajectory
+        The plan's replay (:func:`deepdispatch.dynamics.simulate`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The :data:`PLAN_COLUMNS` (int64 for :data:`INT_COLUMNS`, float64 otherwise).
+
+    Raises
+    ------
+    PlanError
+        When the trajectory's shape is not the instance's (T, N).
     """
     return pd.DataFrame(_plan_columns(inst, traj), columns=PLAN_COLUMNS)
 
@@ -123,7 +140,22 @@ def _plan_columns(inst: Instance, traj: Trajectory) -> dict[str, np.ndarray]:
 
 
 def write_plan(path: str | Path, inst: Instance, traj: Trajectory) -> None:
-    """Write ``traj`` as a plan CSV (parents created). Money rounded to 1e-6 $."""
+    """Write ``traj`` as a plan CSV (parents created). Money rounded to 1e-6 $.
+
+    Parameters
+    ----------
+    path : str or Path
+        Where to write; parent folders are created.
+    inst : Instance
+        The instance the plan is for.
+    traj : Trajectory
+        The plan's replay (:func:`deepdispatch.dynamics.simulate`).
+
+    Raises
+    ------
+    PlanError
+        When the trajectory's shape is not the instance's (T, N).
+    """
     df = plan_frame(inst, traj)
     for c in MONEY_COLUMNS:
         df[c] = df[c].round(MONEY_DECIMALS) + 0.0  # + 0.0 turns -0.0 into 0.0
@@ -214,10 +246,27 @@ def _validate_frame(df: pd.DataFrame, source: str, inst: Instance | None,
 def read_plan(path: str | Path, inst: Instance | None = None) -> pd.DataFrame:
     """Read and validate a plan CSV; return it ordered by (t, aircraft), T*N rows.
 
-    Columns beyond :data:`PLAN_COLUMNS` are dropped. With ``inst`` the plan must cover
-    exactly t = 0..T-1 and aircraft 0..N-1 with actions in 0..M and ids in 1..M;
-    without it, a complete (t, aircraft) grid starting at 0 is required.
-    Raises :class:`PlanError` naming the file and the column.
+    Columns beyond :data:`PLAN_COLUMNS` are dropped.
+
+    Parameters
+    ----------
+    path : str or Path
+        The plan CSV.
+    inst : Instance, optional
+        With it the plan must cover exactly t = 0..T-1 and aircraft 0..N-1 with actions
+        in 0..M and ids in 1..M; without it, a complete (t, aircraft) grid starting at 0
+        is required.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The checked plan, T*N rows ordered by (t, aircraft); ``attrs["source"]`` is the
+        path.
+
+    Raises
+    ------
+    PlanError
+        Naming the file and the column, for a missing, empty, unreadable or invalid plan.
     """
     path = Path(path)
     try:
@@ -237,8 +286,24 @@ def read_plan(path: str | Path, inst: Instance | None = None) -> pd.DataFrame:
 def plan_actions(df: pd.DataFrame, inst: Instance) -> tuple[np.ndarray, np.ndarray]:
     """(initial placement, actions) of a plan frame.
 
-    Returns ``placement`` of shape (N,) (vertiport ids, the ``location`` column at t = 0)
-    and ``actions`` of shape (T, N) (paper codes, as requested).
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The plan frame (checked as :func:`read_plan` checks a file).
+    inst : Instance
+        The instance the plan is for.
+
+    Returns
+    -------
+    placement : numpy.ndarray
+        (N,) vertiport ids, the ``location`` column at t = 0.
+    actions : numpy.ndarray
+        (T, N) paper codes, as requested.
+
+    Raises
+    ------
+    PlanError
+        For an invalid plan frame.
     """
     df = _validate_frame(df, "<plan frame>", inst)
     return _placement_actions({c: df[c].to_numpy() for c in ("action", "location")}, inst)
@@ -252,11 +317,30 @@ def _placement_actions(cols, inst: Instance) -> tuple[np.ndarray, np.ndarray]:
 
 
 def read_placement(path: str | Path, inst: Instance) -> np.ndarray:
-    """Initial placement (vertiport ids, shape (N,)) = ``location`` at t = 0 of a plan.
+    """Initial placement = ``location`` at t = 0 of a plan.
 
     Checked against the pads with :meth:`Instance.check_placement`. A placement whose
     aircraft are not numbered in increasing vertiport order (SPEC section 4) is used as
     given, with a warning.
+
+    Parameters
+    ----------
+    path : str or Path
+        The plan CSV.
+    inst : Instance
+        The instance the plan is for.
+
+    Returns
+    -------
+    numpy.ndarray
+        (N,) int64 vertiport ids.
+
+    Raises
+    ------
+    PlanError
+        For an invalid plan file.
+    InstanceError
+        When the placement does not fit the pads.
     """
     placement, _ = plan_actions(read_plan(path, inst), inst)
     inst.check_placement(placement, what=f"placement from {path} (location at t=0)")
@@ -267,12 +351,27 @@ def read_placement(path: str | Path, inst: Instance) -> np.ndarray:
 
 
 def default_placement(inst: Instance) -> np.ndarray:
-    """A deterministic initial placement (ids, shape (N,)) for when no optimiser plan exists.
+    """A deterministic initial placement for when no optimiser plan exists.
 
     Round-robin fill: aircraft are dealt one at a time to vertiports 1, 2, ..., M, 1, 2, ...,
     skipping vertiports whose pads are full, so the fleet is spread as evenly as the pads
     allow; the aircraft are then numbered in increasing vertiport order (SPEC section 4).
     Example: M = 3, N = 5, 3 pads each -> [1, 1, 2, 2, 3].
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance.
+
+    Returns
+    -------
+    numpy.ndarray
+        (N,) int64 vertiport ids, non-decreasing.
+
+    Raises
+    ------
+    PlanError
+        When the pads hold fewer than N aircraft (not for a validated instance).
     """
     counts = np.zeros(inst.M + 1, dtype=np.int64)
     placed = 0
@@ -291,9 +390,29 @@ def default_placement(inst: Instance) -> np.ndarray:
 
 
 def initial_placement(inst: Instance, placement=None) -> np.ndarray:
-    """``placement`` (N vertiport ids) as an int64 array checked against the pads, or, for
-    None, the deterministic fill of :func:`default_placement`. (The pipeline starts every
-    method from the optimiser's placement: its plan's t = 0 locations.)"""
+    """``placement`` as an int64 array checked against the pads, or, for None, the
+    deterministic fill of :func:`default_placement`.
+
+    The pipeline starts every method from the optimiser's placement: its plan's t = 0
+    locations.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance.
+    placement : array_like, optional
+        N vertiport ids; None: :func:`default_placement`.
+
+    Returns
+    -------
+    numpy.ndarray
+        (N,) int64 vertiport ids.
+
+    Raises
+    ------
+    InstanceError
+        When the placement does not fit the pads.
+    """
     out = default_placement(inst) if placement is None else np.asarray(placement, dtype=np.int64)
     inst.check_placement(out)
     return out
@@ -304,10 +423,21 @@ def initial_placement(inst: Instance, placement=None) -> np.ndarray:
 class ReplayReport:
     """The result of replaying a plan's actions through the dynamics.
 
-    profit: replayed episode profit ($); recorded_profit: sum of the plan's ``profit``
-    column ($); trajectory: the replayed :class:`Trajectory`; disagreements: one line
-    per recorded cell that differs from the replay (naming t, aircraft, column, recorded
-    and replayed values).
+    Attributes
+    ----------
+    profit : float
+        Replayed episode profit ($).
+    recorded_profit : float
+        Sum of the plan's ``profit`` column ($).
+    trajectory : Trajectory
+        The replayed :class:`Trajectory`.
+    disagreements : list[str]
+        One line per recorded cell that differs from the replay (naming t, aircraft,
+        column, recorded and replayed values).
+    source : str
+        The plan's name in messages (its file).
+    ok : bool
+        No disagreement, and the replayed profit matches the recorded one to the cent.
     """
 
     profit: float
@@ -322,7 +452,18 @@ class ReplayReport:
         return not self.disagreements and abs(self.profit - self.recorded_profit) < PROFIT_TOL
 
     def summary(self, max_lines: int = 20) -> str:
-        """A human-readable report: profits, verdict, and the first disagreements."""
+        """A human-readable report: profits, verdict, and the first disagreements.
+
+        Parameters
+        ----------
+        max_lines : int
+            Most disagreements listed; the rest are counted.
+
+        Returns
+        -------
+        str
+            The report, one item per line.
+        """
         lines = [
             f"plan: {self.source}",
             f"replayed profit: ${self.profit:,.2f}",
@@ -345,6 +486,25 @@ def replay_plan(inst: Instance, df: pd.DataFrame, source: str | None = None) -> 
 
     Every recorded outcome column is compared with the replay: integer columns exactly,
     batteries within :data:`BATTERY_TOL_KWH`, money within :data:`MONEY_TOL` per cell.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance the plan is for.
+    df : pandas.DataFrame
+        The plan (e.g. :func:`read_plan`'s frame).
+    source : str, optional
+        The plan's name in messages (default: ``df.attrs["source"]``, else ``<plan>``).
+
+    Returns
+    -------
+    ReplayReport
+        The replay and every disagreement with the recorded outcomes.
+
+    Raises
+    ------
+    PlanError
+        For an invalid plan frame.
     """
     source = source or str(df.attrs.get("source", "<plan>"))
     rec = _validate_frame(df, source, inst)
@@ -352,10 +512,33 @@ def replay_plan(inst: Instance, df: pd.DataFrame, source: str | None = None) -> 
 
 
 def replay_plans(insts, df: pd.DataFrame, group: str, source: str) -> dict[int, ReplayReport]:
-    """:func:`replay_plan` of each plan in one frame: the rows of each value g of the
-    integer column ``group`` are a whole plan, replayed on ``insts[g]`` (instances of the
-    same T, N, M, e.g. sampled days of one case). The frame is checked once (a bad cell,
-    a repeated or missing (g, t, aircraft) is a :class:`PlanError` naming it)."""
+    """:func:`replay_plan` of each plan in one frame.
+
+    The frame is checked once (a bad cell, a repeated or missing (g, t, aircraft) is a
+    :class:`PlanError` naming it).
+
+    Parameters
+    ----------
+    insts : Sequence[Instance]
+        Instances of the same T, N, M (e.g. sampled days of one case); plan g is replayed
+        on ``insts[g]``.
+    df : pandas.DataFrame
+        The plans.
+    group : str
+        The integer column (e.g. ``scenario``) whose rows of each value g are a whole plan.
+    source : str
+        The frame's name in messages (its file).
+
+    Returns
+    -------
+    dict[int, ReplayReport]
+        The replay of each plan, by g.
+
+    Raises
+    ------
+    PlanError
+        For an invalid frame or a g outside 0..len(insts)-1.
+    """
     rec = _validate_frame(df, source, insts[0], group=group)
     values = rec[group].to_numpy()
     cols = {c: rec[c].to_numpy() for c in PLAN_COLUMNS}
