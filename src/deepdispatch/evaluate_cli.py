@@ -19,6 +19,15 @@ __all__ = ["add_evaluate_parser", "evaluate_cli"]
 
 
 def add_evaluate_parser(sub, func) -> None:
+    """Add the ``evaluate`` subcommand and its options to the command line.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The subcommands of the ``deepdispatch`` parser.
+    func : callable
+        What the subcommand runs (``func(args) -> exit code``, :func:`evaluate_cli`).
+    """
     e = sub.add_parser("evaluate",
                        help="score a policy (MODULE:FACTORY) on a case or on sampled days",
                        description=__doc__.splitlines()[0])
@@ -62,6 +71,25 @@ def _optimum(args: argparse.Namespace, inst):
 
 
 def evaluate_cli(args: argparse.Namespace) -> int:
+    """Run ``deepdispatch evaluate``: score the policy on the case, or with ``--days`` on
+    the sampled days against hindsight, write its plan(s) and print the result.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options of :func:`add_evaluate_parser`.
+
+    Returns
+    -------
+    int
+        The exit code, 0.
+
+    Raises
+    ------
+    ValueError
+        When the ``--opt`` plan does not replay, or the exact solve proves no optimum
+        within the time limit.
+    """
     from deepdispatch.instance import load_instance
     from deepdispatch.policy import play_case
 
