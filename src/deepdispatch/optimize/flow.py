@@ -1,14 +1,12 @@
 """The benchmark optimiser: an integer flow over a time-expanded graph with energy states.
 
-Why aggregate
--------------
+Why aggregate:
 The aircraft are identical, so a model with one binary per (aircraft, step, action) has
 N! symmetric copies of every plan and the branch-and-bound proves little. Counting
 aircraft per *state* removes that symmetry; the plan per aircraft is recovered afterwards
 by decomposing the flow into paths (exact, see below).
 
-Graph
------
+Graph:
 A node is ``(t, k, g)``: step t in 0..T, vertiport k, energy used since the last full
 charge g (kWh; battery B = B_max - g). Batteries change only by route energies
 e * l_jk and by full recharges, so the reachable g form a finite set, enumerated forward
@@ -21,13 +19,11 @@ t + 1:
   B_max - g >= e l_jk - 1e-9 (rule 1's validity test),       cost rho_o (C+1) l_jk;
 - *source*    -> (0, k, 0): the initial placement, all batteries full.
 
-Variables
----------
+Variables:
 - x_a in Z+ for every arc a: number of aircraft taking it (source arcs: 0..pads[k]);
 - w_tr in [0, d_r(t)] (continuous) for every route r and step t with demand: passengers.
 
-Constraints
------------
+Constraints:
 - fleet:         sum of source arcs = N;
 - conservation:  for every node at t < T, inflow = outflow;
 - pads:          for t = 1..T and every k, sum of arcs entering (t, k, *) <= pads[k] (the
@@ -37,22 +33,21 @@ Constraints
 
 Objective: maximise sum rho l_r w_tr - sum cost_a x_a, the episode profit of SPEC 4.
 
-Why it is exact
----------------
+Why it is exact:
 Every SPEC-4 plan maps to a feasible flow with the same profit: rule 3 serves
 min(d, C F) passengers on a route flown F times, which the LP attains with w = min(d, C F);
 the pad rule's alterations only turn flights into waits, which a flow can express
 directly. Conversely an integer flow decomposes into N aircraft paths
 (:func:`decompose`): aircraft are numbered in increasing vertiport order at t = 0
-(SPEC 4), and at each step the aircraft sitting at a node are dealt onto its out-arcs.
+(SPEC 4), and at each step the aircraft sitting at a node are dealt onto its out-arcs
+(:func:`deepdispatch.optimize.graph.deal_step`).
 Replaying these actions through :func:`deepdispatch.dynamics.simulate` alters nothing:
 every flight is valid (the graph only has valid flights), the end occupancy fits every
 vertiport (pad constraint), and the greedy passenger rule serves min(d, C F) on every
 route, which equals w at the optimum (w's coefficient rho l > 0 and d, C F are
 integers). The replayed profit is checked against the objective to the cent.
 
-Energy discretisation and MIP start
------------------------------------
+Energy discretisation and MIP start:
 Two options serve the scale benchmark (``benchmarks/bench_scale.py``) and the scale
 stage (a MIP start: the rolling horizon's flow), not the study's 36 cases (always solved
 exact and without a start), and their code lives in its own modules:
@@ -74,17 +69,22 @@ import xarray as xr
 from linopy.constants import TERM_DIM
 from scipy import sparse
 
-from deepdispatch.dynamics import RECHARGE, simulate
+from deepdispatch.dynamics import Trajectory, simulate
 from deepdispatch.instance import Instance
 from deepdispatch.optimize.graph import (
     DEFAULT_MAX_ARCS,
     FLIGHT_ARC,
-    RECHARGE_ARC,
     SOURCE_ARC,
     Graph,
     build_graph,
+    deal_step,
 )
-from deepdispatch.optimize.highs import check_solver_options, solve_highs, solver_version
+from deepdispatch.optimize.highs import (
+    SolveInfo,
+    check_solver_options,
+    solve_highs,
+    solver_version,
+)
 from deepdispatch.optimize.result import ABS_GAP_TOL, OptimizeError, OptResult
 from deepdispatch.optimize.start import start_flow, start_values
 
@@ -92,6 +92,7 @@ __all__ = [
     "build_model",
     "decompose",
     "flow_objective",
+    "renumber",
     "solve_flow",
     "validate_for_optimizer",
 ]
@@ -102,6 +103,17 @@ def validate_for_optimizer(inst: Instance) -> None:
     """Raise :class:`OptimizeError` for an instance the optimiser cannot solve.
 
     Covers instances built without :func:`deepdispatch.instance.load_instance`'s checks.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance checked.
+
+    Raises
+    ------
+    OptimizeError
+        For an empty fleet, fewer pads than aircraft, a route longer than the range, a
+        negative demand or a non-finite electricity price.
     """
     src = inst.source
     if inst.N < 1:
@@ -178,7 +190,22 @@ def _rows_constraint(
 
 @dataclass(frozen=True)
 class FlowModel:
-    """A built model and what is needed to read its solution."""
+    """A built model and what is needed to read its solution.
+
+    Attributes
+    ----------
+    model : linopy.Model
+        The MILP.
+    graph : Graph
+        The graph it is built on.
+    x : linopy.Variable
+        Aircraft per arc, dimension ``arc``.
+    w : linopy.Variable or None
+        Passengers per trip, dimension ``trip``; None when no trip has demand and a flight.
+    trip_keys : numpy.ndarray
+        (t, origin, destination) of each trip of w as the flat index
+        t*(M+1)^2 + j*(M+1) + k.
+    """
 
     model: linopy.Model
     graph: Graph
@@ -190,8 +217,20 @@ class FlowModel:
 def build_model(inst: Instance, graph: Graph, placement: np.ndarray | None = None) -> FlowModel:
     """The linopy MILP of the module docstring on ``graph``.
 
-    ``placement``: (N,) vertiport ids of a fixed initial placement (source arcs fixed to
-    its counts per vertiport); None lets the model choose it.
+    Parameters
+    ----------
+    inst : Instance
+        The instance modelled.
+    graph : Graph
+        Its graph (:func:`build_graph`).
+    placement : numpy.ndarray, optional
+        (N,) vertiport ids of a fixed initial placement (source arcs fixed to its counts
+        per vertiport); None lets the model choose it.
+
+    Returns
+    -------
+    FlowModel
+        The model and its variables.
     """
     M, T = inst.M, inst.T
     g = graph
@@ -214,8 +253,20 @@ def build_model(inst: Instance, graph: Graph, placement: np.ndarray | None = Non
 
     # fleet
     m.add_constraints(x.isel(arc=np.nonzero(src)[0]).sum() == inst.N, name="fleet")
+    _conservation_rows(m, g, xl, T)
+    _pad_rows(m, inst, g, xl)
+    w, wkeys, revenue = _passenger_rows(m, inst, g, xl)
 
-    # conservation at nodes t < T: inflow - outflow == 0
+    obj = (x * xr.DataArray(-g.arc_cost, dims=["arc"])).sum()
+    if w is not None:
+        obj = obj + (w * xr.DataArray(revenue, dims=["trip"])).sum()
+    m.add_objective(obj, sense="max")
+    return FlowModel(model=m, graph=g, x=x, w=w, trip_keys=wkeys if w is not None else wkeys[:0])
+
+
+def _conservation_rows(m: linopy.Model, g: Graph, xl: np.ndarray, T: int) -> None:
+    """Conservation at nodes t < T: inflow - outflow == 0 (``xl``: the arcs' labels)."""
+    n_arcs = g.n_arcs
     inner = np.nonzero(g.node_t < T)[0]
     row_of = np.full(g.n_nodes, -1, dtype=np.int64)
     row_of[inner] = np.arange(inner.size)
@@ -231,17 +282,29 @@ def build_model(inst: Instance, graph: Graph, placement: np.ndarray | None = Non
     A = sparse.csr_matrix((vals, (rows, cols)), shape=(inner.size, n_arcs))
     _rows_constraint(m, A, xl, "==", np.zeros(inner.size), "conserve")
 
-    # pads at the end of every step: arcs entering (t, k, *), t = 1..T
+
+def _pad_rows(m: linopy.Model, inst: Instance, g: Graph, xl: np.ndarray) -> None:
+    """Pads at the end of every step: arcs entering (t, k, *), t = 1..T, <= pads[k]."""
+    M, T = inst.M, inst.T
+    arcs = np.arange(g.n_arcs)
     moving = g.arc_kind != SOURCE_ARC
     ht = g.node_t[g.arc_head]
     hk = g.node_k[g.arc_head]
     prow = (ht - 1) * M + (hk - 1)
     P = sparse.csr_matrix(
-        (np.ones(moving.sum()), (prow[moving], arcs[moving])), shape=(T * M, n_arcs)
+        (np.ones(moving.sum()), (prow[moving], arcs[moving])), shape=(T * M, g.n_arcs)
     )
     _rows_constraint(m, P, xl, "<=", np.tile(inst.pads[1:].astype(float), T), "pads")
 
-    # passengers: w_tr <= C * flights on r in step t, w_tr <= d
+
+def _passenger_rows(m: linopy.Model, inst: Instance, g: Graph, xl: np.ndarray
+                    ) -> tuple[linopy.Variable | None, np.ndarray, np.ndarray]:
+    """Passengers: w_tr <= C * flights on r in step t, w_tr <= d.
+
+    (w or None, the trip keys of w, the revenue per passenger of each trip), w only for
+    the (t, route) with demand and a flight arc.
+    """
+    M, n_arcs = inst.M, g.n_arcs
     fl = g.arc_kind == FLIGHT_ARC
     size = M + 1
     fkey = g.arc_t * size * size + g.arc_from * size + g.arc_dest
@@ -273,12 +336,7 @@ def build_model(inst: Instance, graph: Graph, placement: np.ndarray | None = Non
         j = (wkeys // size) % size
         k = wkeys % size
         revenue = inst.fare_per_passenger_mile * inst.miles[j, k]
-
-    obj = (x * xr.DataArray(-g.arc_cost, dims=["arc"])).sum()
-    if w is not None:
-        obj = obj + (w * xr.DataArray(revenue, dims=["trip"])).sum()
-    m.add_objective(obj, sense="max")
-    return FlowModel(model=m, graph=g, x=x, w=w, trip_keys=wkeys if w is not None else wkeys[:0])
+    return w, wkeys, revenue
 
 
 def decompose(inst: Instance, graph: Graph, flow: np.ndarray,
@@ -286,21 +344,86 @@ def decompose(inst: Instance, graph: Graph, flow: np.ndarray,
     """Split an integer arc flow into per-aircraft (placement (N,), actions (T, N)).
 
     Aircraft are numbered in increasing vertiport order at t = 0 (docs/spec.md section 4);
-    at each step the aircraft at a node take its out-arcs in arc order. With ``placement``
-    ((N,) ids the flow starts from, in any order) each column goes to that placement's
-    aircraft at the same vertiport instead (the aircraft are identical: the plan and its
-    profit are the same); OptimizeError when the flow does not start from it.
+    at each step the aircraft at a node take its out-arcs in arc order
+    (:func:`deepdispatch.optimize.graph.deal_step`).
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance of the flow.
+    graph : Graph
+        The graph the flow is of.
+    flow : numpy.ndarray
+        (n_arcs,) whole-day arc flow of N aircraft (non-negative integers).
+    placement : numpy.ndarray, optional
+        (N,) ids the flow starts from, in any order: each column then goes to that
+        placement's aircraft at the same vertiport instead (:func:`renumber`; the aircraft
+        are identical: the plan and its profit are the same).
+
+    Returns
+    -------
+    placement : numpy.ndarray
+        (N,) int64 initial vertiport ids: sorted, or a copy of ``placement``.
+    actions : numpy.ndarray
+        (T, N) int64 paper action codes.
+
+    Raises
+    ------
+    OptimizeError
+        When the flow is not non-negative integers, does not place N aircraft, is not
+        conserved, or does not start from ``placement``.
     """
     sorted_placement, actions = _decompose(inst, graph, flow)
     if placement is None:
         return sorted_placement, actions
+    try:
+        return renumber(sorted_placement, actions, placement)
+    except OptimizeError as exc:
+        raise OptimizeError(f"{inst.source}: {exc}") from None
+
+
+def renumber(placement: np.ndarray, actions: np.ndarray,
+             target: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Renumber a plan's aircraft so that they start from ``target``.
+
+    The r-th aircraft (in number order) starting at vertiport k becomes the r-th aircraft
+    of ``target`` at k: the aircraft are identical, so the plan and its profit are the
+    same. :func:`decompose` (a flow's sorted plan onto a given placement) and
+    :func:`deepdispatch.optimize.per_aircraft.solve_per_aircraft` (a solved plan into
+    increasing vertiport order) both call it.
+
+    Parameters
+    ----------
+    placement : numpy.ndarray
+        (N,) initial vertiport ids of the plan's aircraft.
+    actions : numpy.ndarray
+        (T, N) the plan's actions, column i of aircraft i.
+    target : numpy.ndarray, optional
+        (N,) the placement wanted, a reordering of ``placement`` (default: ``placement``
+        sorted, the numbering of docs/spec.md section 4).
+
+    Returns
+    -------
+    placement : numpy.ndarray
+        (N,) int64 copy of ``target``.
+    actions : numpy.ndarray
+        (T, N) int64 actions with the columns renumbered.
+
+    Raises
+    ------
+    OptimizeError
+        When ``target`` is not a reordering of ``placement``.
+    """
     placement = np.asarray(placement, dtype=np.int64)
-    order = np.argsort(placement, kind="stable")
-    if not np.array_equal(sorted_placement, placement[order]):
-        raise OptimizeError(f"{inst.source}: the flow does not start from the placement "
-                            f"{placement.tolist()}")
-    actions[:, order] = actions.copy()
-    return placement.copy(), actions
+    src = np.argsort(placement, kind="stable")
+    target = placement[src] if target is None else np.asarray(target, dtype=np.int64)
+    dst = np.argsort(target, kind="stable")
+    if not np.array_equal(placement[src], target[dst]):
+        raise OptimizeError(f"the aircraft start from {placement[src].tolist()}, not from the "
+                            f"placement {target.tolist()}")
+    out = np.empty_like(actions, dtype=np.int64)
+    out[:, dst] = actions[:, src]
+    return target.copy(), out
 
 
 def _decompose(inst: Instance, graph: Graph, flow: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -316,33 +439,31 @@ def _decompose(inst: Instance, graph: Graph, flow: np.ndarray) -> tuple[np.ndarr
     if placement.size != inst.N:
         raise OptimizeError(f"flow places {placement.size} aircraft, expected N = {inst.N}")
     actions = np.zeros((inst.T, inst.N), dtype=np.int64)
-    used = flow.copy()
-    out_arcs: dict[int, list[int]] = {}
-    for a in np.nonzero((g.arc_tail >= 0) & (flow > 0))[0]:
-        out_arcs.setdefault(int(g.arc_tail[a]), []).append(int(a))
+    used = np.nonzero((g.arc_tail >= 0) & (flow > 0))[0]
+    used_t = g.arc_t[used]
     for t in range(inst.T):
-        nxt = at_node.copy()
-        for i in range(inst.N):
-            n = int(at_node[i])
-            if g.node_t[n] != t:
-                raise OptimizeError(f"flow decomposition lost aircraft {i} at step {t}")
-            arcs = out_arcs.get(n, [])
-            while arcs and used[arcs[0]] == 0:
-                arcs.pop(0)
-            if not arcs:
-                raise OptimizeError(f"flow is not conserved at node {n} (step {t})")
-            a = arcs[0]
-            used[a] -= 1
-            kd = g.arc_kind[a]
-            actions[t, i] = RECHARGE if kd == RECHARGE_ARC else int(g.arc_dest[a])
-            nxt[i] = g.arc_head[a]
-        at_node = nxt
+        actions[t], at_node = deal_step(g, t, at_node, flow, arcs=used[used_t == t])
     return placement.astype(np.int64), actions
 
 
 def flow_objective(inst: Instance, graph: Graph, flow: np.ndarray) -> float:
     """Profit ($) of an integer arc flow with passengers w = min(d, C F) on every route
-    and step flown F times: the model's objective with the best w for this flow."""
+    and step flown F times: the model's objective with the best w for this flow.
+
+    Parameters
+    ----------
+    inst : Instance
+        The instance of the flow.
+    graph : Graph
+        The graph the flow is of.
+    flow : numpy.ndarray
+        (n_arcs,) integer arc flow (rounded to integers).
+
+    Returns
+    -------
+    float
+        Revenue minus the arcs' costs ($).
+    """
     g = graph
     x = np.rint(np.asarray(flow, dtype=float))
     size = inst.M + 1
@@ -356,6 +477,7 @@ def flow_objective(inst: Instance, graph: Graph, flow: np.ndarray) -> float:
 
 
 def solve_flow(
+    # over 80 lines by its docstring of 13 parameters; the code is split into helpers
     inst: Instance,
     *,
     time_limit_s: float = 600.0,
@@ -373,22 +495,56 @@ def solve_flow(
 ) -> OptResult:
     """Build and solve the flow model; decompose, replay and check the plan.
 
-    ``placement``: (N,) vertiport ids: the initial placement is fixed to it (the optimum
-    over plans from that placement; the plan's aircraft keep these numbers) instead of
-    chosen by the model; it is also the MIP start's placement.
+    Parameters
+    ----------
+    inst : Instance
+        The instance solved.
+    time_limit_s : float
+        Solver wall-clock limit (seconds).
+    mip_rel_gap : float
+        Relative gap at which HiGHS stops (0: proven optimum).
+    threads : int
+        HiGHS threads.
+    seed : int
+        HiGHS random seed.
+    energy_step_kwh : float, optional
+        None: the exact model; else the energy discretisation step (kWh,
+        :mod:`deepdispatch.optimize.discretise`).
+    rounding : str
+        "up" or "down": how a discretised model rounds flight energies.
+    log_file : str or Path, optional
+        Where HiGHS writes its log; None: no log.
+    max_arcs : int
+        The largest graph built (:func:`build_graph`).
+    highs_options : dict, optional
+        Further HiGHS options (:func:`deepdispatch.optimize.highs.solve_highs`).
+    start : str or numpy.ndarray, optional
+        None (no MIP start; the study cases need none), ``"greedy"`` (the greedy baseline's
+        plan from ``start_placement`` mapped onto the graph by
+        :func:`deepdispatch.optimize.start.start_flow`; the all-wait plan instead if the
+        greedy one loses money), ``"wait"`` (profit 0), or an integer arc flow of this
+        graph (``(n_arcs,)``: e.g. :attr:`deepdispatch.optimize.rolling.RollingResult.flow`,
+        built on the same graph options). The start is HiGHS' first incumbent, and the
+        returned plan is never worse than it (the start itself is returned if HiGHS ends
+        with nothing better).
+    start_placement : numpy.ndarray, optional
+        (N,) the greedy start's placement (default ``placement``, else
+        :func:`deepdispatch.plans.default_placement`).
+    placement : numpy.ndarray, optional
+        (N,) vertiport ids: the initial placement is fixed to it (the optimum over plans
+        from that placement; the plan's aircraft keep these numbers) instead of chosen by
+        the model; it is also the MIP start's placement.
 
-    ``start``: None (no MIP start; the study cases need none), ``"greedy"`` (the greedy
-    baseline's plan from ``start_placement``, default
-    :func:`deepdispatch.plans.default_placement`, mapped onto the graph by
-    :func:`deepdispatch.optimize.start.start_flow`; the all-wait plan instead if the
-    greedy one loses money), ``"wait"`` (profit 0), or an integer arc flow of this graph
-    (``(n_arcs,)``: e.g. :attr:`deepdispatch.optimize.rolling.RollingResult.flow`, built on
-    the same graph options). The start is HiGHS' first incumbent, and the returned plan is
-    never worse than it (the start itself is returned if HiGHS ends with nothing better).
+    Returns
+    -------
+    OptResult
+        The plan, its replay, objective, bound, relative gap, status and times (seconds).
 
-    Times in seconds, gaps relative. Raises :class:`OptimizeError` for bad input or when
-    the replayed profit of an exact model's solution differs from its objective by a
-    cent or more.
+    Raises
+    ------
+    OptimizeError
+        For bad input, or when the replayed profit of an exact model's solution differs
+        from its objective by a cent or more (a conservative one's falls a cent short).
     """
     validate_for_optimizer(inst)
     check_solver_options(time_limit_s, mip_rel_gap, threads, seed)
@@ -400,24 +556,7 @@ def solve_flow(
     graph = build_graph(inst, energy_step_kwh, rounding, max_arcs=max_arcs)
     fm = build_model(inst, graph, fixed)
     t1 = time.perf_counter()
-    sflow = None
-    start_obj = np.nan
-    start_used = None
-    if isinstance(start, np.ndarray):
-        sflow = np.asarray(start, dtype=np.int64)
-        if sflow.shape != (graph.n_arcs,) or (sflow < 0).any():
-            raise OptimizeError(f"{inst.source}: a MIP start flow needs {graph.n_arcs} counts >= 0 "
-                                f"(one per arc of this graph), got shape {sflow.shape}")
-        decompose(inst, graph, sflow)  # a whole-day flow of N aircraft, or OptimizeError
-        start_obj = flow_objective(inst, graph, sflow)
-        start_used = "flow"
-    elif start is not None:
-        sflow = start_flow(inst, graph, start, start_placement)
-        start_obj = flow_objective(inst, graph, sflow)
-        start_used = start
-        if start == "greedy" and start_obj < 0:
-            sflow = start_flow(inst, graph, "wait", start_placement)
-            start_obj, start_used = flow_objective(inst, graph, sflow), "wait"
+    sflow, start_obj, start_used = _mip_start(inst, graph, start, start_placement)
     start_s = time.perf_counter() - t1
     build_s = time.perf_counter() - t0
     info = solve_highs(
@@ -426,67 +565,17 @@ def solve_flow(
         start=None if sflow is None else start_values(inst, fm, sflow),
     )
     exact = energy_step_kwh is None
+    flow, objective, returned_start = _best_flow(inst, fm, info, sflow, start_obj)
     placement = actions = traj = None
-    objective = info.objective
-    flow = None
-    returned_start = False
-    if info.has_solution:
-        flow = fm.x.solution.values.reshape(-1)
-        # the model's objective at this flow with the best passengers, w = min(d, C F):
-        # equals HiGHS' value at a proven optimum, and may exceed a time-limited incumbent
-        objective = flow_objective(inst, graph, flow)
-    if sflow is not None and (flow is None or objective < start_obj - 1e-9):
-        flow, objective, returned_start = sflow, start_obj, True
     if flow is not None:
-        placement, actions = decompose(inst, graph, flow, placement=fixed)
-        if info.termination == "optimal" and abs(objective - info.objective) >= ABS_GAP_TOL:
-            raise OptimizeError(
-                f"{inst.source}: flow objective {objective:.6f} differs from the solver's "
-                f"{info.objective:.6f}"
-            )
-        traj = simulate(inst, placement, actions)
-        diff = traj.total_profit - objective
-        if exact and abs(diff) >= ABS_GAP_TOL:
-            raise OptimizeError(
-                f"{inst.source}: replayed profit {traj.total_profit:.6f} differs from the "
-                f"model objective {objective:.6f} by {diff:.6f} $ (>= 1 cent)"
-            )
-        if not exact and rounding == "up" and diff <= -ABS_GAP_TOL:
-            raise OptimizeError(
-                f"{inst.source}: conservative discretised plan replays to {traj.total_profit:.6f}"
-                f" < objective {objective:.6f}"
-            )
-    proven = (
-        flow is not None
-        and info.termination == "optimal"
-        and (info.bound - objective) < ABS_GAP_TOL
-    )
-    if proven:
-        status = "optimal" if exact else "optimal_discretised"
-        gap = 0.0
-    else:
-        status = info.termination
-        gap = (
-            abs(info.bound - objective) / max(abs(objective), 1e-9)
-            if flow is not None and np.isfinite(info.bound)
-            else np.inf
-        )
+        placement, actions, traj = _replay(inst, graph, flow, fixed, info, objective,
+                                           exact=exact, rounding=rounding)
+    status, gap, proven = _status(info, flow, objective, exact)
     return OptResult(
-        objective=objective,
-        bound=info.bound,
-        gap=float(gap),
-        status=status,
-        optimal=bool(proven and exact),
-        placement=placement,
-        actions=actions,
-        trajectory=traj,
-        build_seconds=build_s,
-        solve_seconds=info.seconds,
-        solver_version=solver_version(),
-        formulation="flow",
-        threads=int(threads),
-        seed=int(seed),
-        energy_step_kwh=energy_step_kwh,
+        objective=objective, bound=info.bound, gap=float(gap), status=status,
+        optimal=bool(proven and exact), placement=placement, actions=actions, trajectory=traj,
+        build_seconds=build_s, solve_seconds=info.seconds, solver_version=solver_version(),
+        formulation="flow", threads=int(threads), seed=int(seed), energy_step_kwh=energy_step_kwh,
         stats={
             "nodes": graph.n_nodes,
             "arcs": graph.n_arcs,
@@ -499,3 +588,89 @@ def solve_flow(
             "returned_start": returned_start,
         },
     )
+
+
+def _mip_start(inst: Instance, graph: Graph, start: str | np.ndarray | None,
+               start_placement: np.ndarray | None) -> tuple[np.ndarray | None, float, str | None]:
+    """:func:`solve_flow`'s MIP start: (its arc flow, its profit, the start used), or
+    (None, NaN, None) without one; an arc-flow start is checked to be a whole day's flow."""
+    if isinstance(start, np.ndarray):
+        sflow = np.asarray(start, dtype=np.int64)
+        if sflow.shape != (graph.n_arcs,) or (sflow < 0).any():
+            raise OptimizeError(f"{inst.source}: a MIP start flow needs {graph.n_arcs} counts >= 0 "
+                                f"(one per arc of this graph), got shape {sflow.shape}")
+        decompose(inst, graph, sflow)  # a whole-day flow of N aircraft, or OptimizeError
+        return sflow, flow_objective(inst, graph, sflow), "flow"
+    if start is None:
+        return None, np.nan, None
+    sflow = start_flow(inst, graph, start, start_placement)
+    start_obj = flow_objective(inst, graph, sflow)
+    if start == "greedy" and start_obj < 0:
+        sflow = start_flow(inst, graph, "wait", start_placement)
+        return sflow, flow_objective(inst, graph, sflow), "wait"
+    return sflow, start_obj, start
+
+
+def _best_flow(inst: Instance, fm: FlowModel, info: SolveInfo, sflow: np.ndarray | None,
+               start_obj: float) -> tuple[np.ndarray | None, float, bool]:
+    """The flow :func:`solve_flow` returns: HiGHS' solution, or the MIP start when HiGHS
+    found nothing better; (flow or None, its objective, whether it is the start)."""
+    objective = info.objective
+    flow = None
+    if info.has_solution:
+        flow = fm.x.solution.values.reshape(-1)
+        # the model's objective at this flow with the best passengers, w = min(d, C F):
+        # equals HiGHS' value at a proven optimum, and may exceed a time-limited incumbent
+        objective = flow_objective(inst, fm.graph, flow)
+    if sflow is not None and (flow is None or objective < start_obj - 1e-9):
+        return sflow, start_obj, True
+    return flow, objective, False
+
+
+def _replay(inst: Instance, graph: Graph, flow: np.ndarray, fixed: np.ndarray | None,
+            info: SolveInfo, objective: float, *, exact: bool, rounding: str
+            ) -> tuple[np.ndarray, np.ndarray, Trajectory]:
+    """Decompose and replay :func:`solve_flow`'s flow; (placement, actions, trajectory).
+
+    OptimizeError when a proven optimum's flow objective differs from HiGHS' by a cent,
+    an exact plan's replay from its objective by a cent, or a conservative plan replays
+    to less than its objective.
+    """
+    placement, actions = decompose(inst, graph, flow, placement=fixed)
+    if info.termination == "optimal" and abs(objective - info.objective) >= ABS_GAP_TOL:
+        raise OptimizeError(
+            f"{inst.source}: flow objective {objective:.6f} differs from the solver's "
+            f"{info.objective:.6f}"
+        )
+    traj = simulate(inst, placement, actions)
+    diff = traj.total_profit - objective
+    if exact and abs(diff) >= ABS_GAP_TOL:
+        raise OptimizeError(
+            f"{inst.source}: replayed profit {traj.total_profit:.6f} differs from the "
+            f"model objective {objective:.6f} by {diff:.6f} $ (>= 1 cent)"
+        )
+    if not exact and rounding == "up" and diff <= -ABS_GAP_TOL:
+        raise OptimizeError(
+            f"{inst.source}: conservative discretised plan replays to {traj.total_profit:.6f}"
+            f" < objective {objective:.6f}"
+        )
+    return placement, actions, traj
+
+
+def _status(info: SolveInfo, flow: np.ndarray | None, objective: float,
+            exact: bool) -> tuple[str, float, bool]:
+    """(status, relative gap, proven) of :func:`solve_flow`'s result: proven when the
+    bound is within a cent of the objective of an optimal termination."""
+    proven = (
+        flow is not None
+        and info.termination == "optimal"
+        and (info.bound - objective) < ABS_GAP_TOL
+    )
+    if proven:
+        return ("optimal" if exact else "optimal_discretised"), 0.0, True
+    gap = (
+        abs(info.bound - objective) / max(abs(objective), 1e-9)
+        if flow is not None and np.isfinite(info.bound)
+        else np.inf
+    )
+    return info.termination, gap, False

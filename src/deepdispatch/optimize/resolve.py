@@ -38,16 +38,15 @@ import linopy
 import numpy as np
 from scipy import sparse
 
-from deepdispatch.dynamics import RECHARGE
 from deepdispatch.instance import Instance
-from deepdispatch.optimize.flow import build_model
+from deepdispatch.optimize.flow import FlowModel, build_model
 from deepdispatch.optimize.graph import (
     DEFAULT_MAX_ARCS,
-    FLIGHT_ARC,
-    RECHARGE_ARC,
     SOURCE_ARC,
     WAIT_ARC,
+    Graph,
     build_graph,
+    deal_step,
 )
 from deepdispatch.optimize.highs import check_solver_options
 
@@ -58,11 +57,22 @@ NODE_TOL_KWH = 1e-6  # a battery within this of a graph node's energy state is t
 
 @dataclass(frozen=True)
 class StepSolution:
-    """One re-solve. flow: (n_arcs,) integer arc flow of copy 0 (None if no solution);
-    objective: HiGHS' objective ($, the mean over copies, past revenue excluded);
-    status: ``optimal``, ``time_limit`` (incumbent kept) or ``no_solution``; seconds: wall
-    time of the HiGHS run; columns: every HiGHS column's value (a MIP start for the next
-    solve, see :meth:`FlowResolver.solve`), None without a solution."""
+    """One re-solve.
+
+    Attributes
+    ----------
+    flow : numpy.ndarray or None
+        (n_arcs,) integer arc flow of copy 0 (None if no solution).
+    objective : float
+        HiGHS' objective ($, the mean over copies, past revenue excluded).
+    status : str
+        ``optimal``, ``time_limit`` (incumbent kept) or ``no_solution``.
+    seconds : float
+        Wall time of the HiGHS run.
+    columns : numpy.ndarray or None
+        Every HiGHS column's value (a MIP start for the next solve, see
+        :meth:`FlowResolver.solve`), None without a solution.
+    """
 
     flow: np.ndarray | None
     objective: float
@@ -74,9 +84,40 @@ class StepSolution:
 class FlowResolver:
     """The exact flow model of one case, built once, re-solved from any state.
 
-    mean: the case's instance (graph, prices, the mean demand); copies: K (1 for
-    ``mpc``); time_limit_s, threads, seed, mip_rel_gap: HiGHS options of every solve;
-    energy_step_kwh, rounding, max_arcs: the graph's (:func:`build_graph`; None = exact).
+    Parameters
+    ----------
+    mean : Instance
+        The case's instance (graph, prices, the mean demand).
+    copies : int
+        K, the demand copies optimised together (1 for ``mpc``), >= 1.
+    time_limit_s : float
+        HiGHS time limit of every solve (seconds).
+    threads : int
+        HiGHS threads of every solve.
+    seed : int
+        HiGHS random seed of every solve.
+    mip_rel_gap : float
+        HiGHS relative gap of every solve.
+    energy_step_kwh : float, optional
+        The graph's energy step (kWh, :func:`build_graph`); None = exact.
+    rounding : str
+        The graph's rounding of flight energies (:func:`build_graph`).
+    max_arcs : int
+        The graph's largest number of arcs (:func:`build_graph`).
+
+    Attributes
+    ----------
+    graph : Graph
+        The flow graph every solve's flow is of.
+    build_seconds : float
+        Wall time of building the model.
+    solve_seconds : list[float]
+        Wall time of every HiGHS run so far.
+
+    Raises
+    ------
+    ValueError
+        For a nonsensical solver option or copies < 1.
     """
 
     def __init__(self, mean: Instance, copies: int = 1, *, time_limit_s: float = 60.0,
@@ -96,6 +137,28 @@ class FlowResolver:
         solver = linopy.solvers.Solver.from_name("highs", model=fm.model, io_api="direct",
                                                  options={})
         base = solver.solver_model.getLp()
+        self._map_columns(fm)
+        n, r = int(base.num_col_), int(base.num_row_)
+        self.n_cols = n
+        self.moving = np.nonzero(g.arc_kind != SOURCE_ARC)[0]
+        full = _stack_copies(_lp_matrix(base), self.x_col[self.moving], K)
+        n_link = (K - 1) * self.moving.size
+        self.link_rows = r * K + np.arange(n_link)
+        self.link_arc_t = np.tile(g.arc_t[self.moving], K - 1)
+        self.col_lower = np.tile(np.asarray(base.col_lower_), K)
+        self.col_upper = np.tile(np.asarray(base.col_upper_), K)
+        lp = _copies_lp(base, full, K, n_link, self.col_lower, self.col_upper)
+        self.highs = _highs(lp, dict(time_limit=float(time_limit_s),
+                                     mip_rel_gap=float(mip_rel_gap), mip_abs_gap=1e-6,
+                                     threads=int(threads), random_seed=int(seed)))
+        self.x_ub = np.asarray(base.col_upper_)[self.x_col]
+        self._index_graph(g)
+        self.build_seconds = time.perf_counter() - t0
+        self.solve_seconds: list[float] = []
+
+    def _map_columns(self, fm: FlowModel) -> None:
+        """The HiGHS column of every arc (``x_col``) and passenger variable (``w_col``), and
+        the passenger variables' step and route (``w_t``, ``w_j``, ``w_k``)."""
         vlabels = np.asarray(fm.model.matrices.vlabels)
         col_of = np.full(int(vlabels.max()) + 1, -1, dtype=np.int64)
         col_of[vlabels] = np.arange(vlabels.size)
@@ -104,58 +167,12 @@ class FlowResolver:
                       else np.zeros(0, dtype=np.int64))
         if (self.x_col < 0).any() or (self.w_col < 0).any():
             raise RuntimeError("a model variable has no HiGHS column")
-        size = mean.M + 1
+        size = self.mean.M + 1
         keys = np.asarray(fm.trip_keys, dtype=np.int64)
         self.w_t, self.w_j, self.w_k = keys // (size * size), (keys // size) % size, keys % size
-        n, r = int(base.num_col_), int(base.num_row_)
-        self.n_cols = n
-        am = base.a_matrix_
-        parts = (np.asarray(am.value_), np.asarray(am.index_), np.asarray(am.start_))
-        rowwise = am.format_ == highspy.MatrixFormat.kRowwise
-        A = (sparse.csr_matrix(parts, shape=(r, n)) if rowwise
-             else sparse.csc_matrix(parts, shape=(r, n)).tocsr())
-        self.moving = np.nonzero(g.arc_kind != SOURCE_ARC)[0]
-        blocks = [sparse.block_diag([A] * K, format="csr")] if K > 1 else [A]
-        n_link = (K - 1) * self.moving.size
-        if K > 1:
-            rows = np.repeat(np.arange(n_link), 2)
-            cols = np.empty(2 * n_link, dtype=np.int64)
-            kk = np.repeat(np.arange(1, K), self.moving.size)
-            cols[0::2] = kk * n + np.tile(self.x_col[self.moving], K - 1)
-            cols[1::2] = np.tile(self.x_col[self.moving], K - 1)
-            vals = np.tile([1.0, -1.0], n_link)
-            blocks.append(sparse.csr_matrix((vals, (rows, cols)), shape=(n_link, K * n)))
-        full = sparse.vstack(blocks, format="csc")
-        self.link_rows = r * K + np.arange(n_link)
-        self.link_arc_t = np.tile(g.arc_t[self.moving], K - 1)
 
-        lp = highspy.HighsLp()
-        lp.num_col_ = K * n
-        lp.num_row_ = full.shape[0]
-        lp.col_cost_ = np.tile(np.asarray(base.col_cost_), K) / K
-        self.col_lower = np.tile(np.asarray(base.col_lower_), K)
-        self.col_upper = np.tile(np.asarray(base.col_upper_), K)
-        lp.col_lower_ = self.col_lower
-        lp.col_upper_ = self.col_upper
-        lp.row_lower_ = np.r_[np.tile(np.asarray(base.row_lower_), K),
-                              np.full(n_link, -highspy.kHighsInf)]
-        lp.row_upper_ = np.r_[np.tile(np.asarray(base.row_upper_), K),
-                              np.full(n_link, highspy.kHighsInf)]
-        lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
-        lp.a_matrix_.start_ = full.indptr
-        lp.a_matrix_.index_ = full.indices
-        lp.a_matrix_.value_ = full.data
-        lp.integrality_ = list(base.integrality_) * K
-        lp.sense_ = highspy.ObjSense.kMaximize
-        h = self.highs = highspy.Highs()
-        h.setOptionValue("output_flag", False)
-        for k, v in dict(time_limit=float(time_limit_s), mip_rel_gap=float(mip_rel_gap),
-                         mip_abs_gap=1e-6, threads=int(threads), random_seed=int(seed)).items():
-            h.setOptionValue(k, v)
-        h.passModel(lp)
-        self.x_ub = np.asarray(base.col_upper_)[self.x_col]
-
-        # node lookup per (t, k): sorted energy states; arcs between nodes; out-arcs per node
+    def _index_graph(self, g: Graph) -> None:
+        """Node lookup per (t, k): sorted energy states; arcs between nodes; source arcs."""
         self._nodes: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
         for t, k in {(int(a), int(b)) for a, b in zip(g.node_t, g.node_k, strict=True)}:
             ids = np.nonzero((g.node_t == t) & (g.node_k == k))[0]
@@ -164,12 +181,31 @@ class FlowResolver:
         self._arc_of = {(int(a), int(b)): int(i)
                         for i, a, b in zip(mv, g.arc_tail[mv], g.arc_head[mv], strict=True)}
         self._src_of = {int(g.arc_dest[i]): int(i) for i in np.nonzero(g.arc_kind == SOURCE_ARC)[0]}
-        self.build_seconds = time.perf_counter() - t0
-        self.solve_seconds: list[float] = []
 
     # --- state <-> graph -------------------------------------------------------------------
     def nodes_of(self, t: int, location: np.ndarray, battery_kwh: np.ndarray) -> np.ndarray:
-        """Graph node (t, L_i, B_max - B_i) of every aircraft, shape (N,)."""
+        """Graph node (t, L_i, B_max - B_i) of every aircraft.
+
+        Parameters
+        ----------
+        t : int
+            The step.
+        location : numpy.ndarray
+            (N,) vertiport ids L_i.
+        battery_kwh : numpy.ndarray
+            (N,) batteries B_i (kWh).
+
+        Returns
+        -------
+        numpy.ndarray
+            (N,) int64 node ids.
+
+        Raises
+        ------
+        RuntimeError
+            When an aircraft's state is not a node of the graph (its energy used differs
+            from every node's at (t, L_i) by more than NODE_TOL_KWH).
+        """
         out = np.empty(len(location), dtype=np.int64)
         for i, (k, b) in enumerate(zip(location, battery_kwh, strict=True)):
             gs, ids = self._nodes.get((int(t), int(k)), (np.zeros(0), None))
@@ -182,7 +218,25 @@ class FlowResolver:
         return out
 
     def arcs_between(self, tails: np.ndarray, heads: np.ndarray) -> np.ndarray:
-        """The arc of each aircraft's move from node ``tails[i]`` to node ``heads[i]``."""
+        """The arc of each aircraft's move from node ``tails[i]`` to node ``heads[i]``.
+
+        Parameters
+        ----------
+        tails : numpy.ndarray
+            (N,) node of every aircraft before the move.
+        heads : numpy.ndarray
+            (N,) node of every aircraft after it.
+
+        Returns
+        -------
+        numpy.ndarray
+            (N,) arc ids.
+
+        Raises
+        ------
+        RuntimeError
+            When no moving arc joins a pair of nodes.
+        """
         try:
             return np.array([self._arc_of[(int(a), int(b))]
                              for a, b in zip(tails, heads, strict=True)])
@@ -190,6 +244,18 @@ class FlowResolver:
             raise RuntimeError(f"no arc between graph nodes {exc.args[0]}") from None
 
     def source_arcs(self, placement: np.ndarray) -> np.ndarray:
+        """The source arc of each aircraft's initial vertiport.
+
+        Parameters
+        ----------
+        placement : numpy.ndarray
+            (N,) initial vertiport ids.
+
+        Returns
+        -------
+        numpy.ndarray
+            (N,) arc ids.
+        """
         return np.array([self._src_of[int(k)] for k in placement])
 
     # --- solve --------------------------------------------------------------------------------
@@ -198,15 +264,39 @@ class FlowResolver:
               choose_placement: bool = False, start: np.ndarray | None = None) -> StepSolution:
         """Optimise steps t..T-1 given the fixed flow of the past and the demand ahead.
 
-        past_flow: (n_arcs,) counts of the arcs taken before step t (source arcs = the
-        placement; arcs of steps >= t are ignored); demand_t: (M+1, M+1) realized demand of
-        step t; futures: (K, T, M+1, M+1) demand each copy sees after t (default: the mean);
-        horizon: H steps t..t+H-1 optimised, the aircraft only wait after them (None: to
-        the end of the day); choose_placement: the source arcs are free (t = 0 only: the
-        solve also chooses the initial placement); start: a MIP start, the ``columns`` of
-        an earlier solution of this resolver that is feasible here (HiGHS checks it).
+        Parameters
+        ----------
+        t : int
+            The first step optimised.
+        past_flow : numpy.ndarray
+            (n_arcs,) counts of the arcs taken before step t (source arcs = the placement;
+            arcs of steps >= t are ignored).
+        demand_t : numpy.ndarray
+            (M+1, M+1) realized demand of step t.
+        futures : numpy.ndarray, optional
+            (K, T, M+1, M+1) demand each copy sees after t (default: the mean).
+        horizon : int, optional
+            H: steps t..t+H-1 optimised, the aircraft only wait after them (None: to day's end).
+        choose_placement : bool
+            The source arcs are free (t = 0 only: the solve also chooses the initial
+            placement).
+        start : numpy.ndarray, optional
+            A MIP start, the ``columns`` of an earlier solution of this resolver that is
+            feasible here (HiGHS checks it).
+
+        Returns
+        -------
+        StepSolution
+            The solve: copy 0's flow, objective, status, time and columns.
+
+        Raises
+        ------
+        ValueError
+            For choose_placement at t > 0, a horizon < 1 or futures of the wrong shape.
+        RuntimeError
+            When HiGHS returns a fractional arc flow.
         """
-        g, K, n = self.graph, self.K, self.n_cols
+        K, n = self.K, self.n_cols
         if choose_placement and t != 0:
             raise ValueError("choose_placement needs t = 0")
         if horizon is not None and int(horizon) < 1:
@@ -217,23 +307,9 @@ class FlowResolver:
         if futures.shape != (K, *self.mean.demand.shape):
             raise ValueError(f"futures must have shape {(K, *self.mean.demand.shape)}, got "
                              f"{futures.shape}")
-        src = g.arc_kind == SOURCE_ARC  # (their arc_t is -1)
-        fixed = ((g.arc_t < t) & ~src) | (src & (not choose_placement))
-        x_lo = np.where(fixed, past_flow, 0.0)
-        x_hi = np.where(fixed, past_flow, self.x_ub)
         end = self.mean.T if horizon is None else t + int(horizon)
-        if end < self.mean.T:
-            x_hi = np.where((g.arc_t >= end) & (g.arc_kind != WAIT_ARC), 0.0, x_hi)
-        lo, hi = self.col_lower.copy(), self.col_upper.copy()
-        wt, wj, wk = self.w_t, self.w_j, self.w_k
-        now = np.asarray(demand_t, dtype=float)[wj, wk]
-        for k in range(K):
-            off = k * n
-            lo[off + self.x_col], hi[off + self.x_col] = x_lo, x_hi
-            ahead = futures[k][wt, wj, wk].astype(float)
-            hi[off + self.w_col] = np.where((wt < t) | (wt >= end), 0.0,
-                                            np.where(wt == t, now, ahead))
-            lo[off + self.w_col] = 0.0
+        lo, hi = self._column_bounds(t, past_flow, demand_t, futures, end=end,
+                                     choose_placement=choose_placement)
         h = self.highs
         idx = np.arange(K * n, dtype=np.int32)
         h.changeColsBounds(idx.size, idx, lo, hi)
@@ -264,26 +340,116 @@ class FlowResolver:
         status = "optimal" if model_status == highspy.HighsModelStatus.kOptimal else "time_limit"
         return StepSolution(flow, float(info.objective_function_value), status, seconds, cols)
 
+    def _column_bounds(self, t: int, past_flow: np.ndarray, demand_t: np.ndarray,
+                       futures: np.ndarray, *, end: int,
+                       choose_placement: bool) -> tuple[np.ndarray, np.ndarray]:
+        """Every HiGHS column's (lower, upper) bound for a solve from step t: past arcs
+        fixed to ``past_flow``, moves after the window's ``end`` only waits, passengers
+        up to the demand of step t and of each copy's future, 0 outside t..end-1."""
+        g, K, n = self.graph, self.K, self.n_cols
+        src = g.arc_kind == SOURCE_ARC  # (their arc_t is -1)
+        fixed = ((g.arc_t < t) & ~src) | (src & (not choose_placement))
+        x_lo = np.where(fixed, past_flow, 0.0)
+        x_hi = np.where(fixed, past_flow, self.x_ub)
+        if end < self.mean.T:
+            x_hi = np.where((g.arc_t >= end) & (g.arc_kind != WAIT_ARC), 0.0, x_hi)
+        lo, hi = self.col_lower.copy(), self.col_upper.copy()
+        wt, wj, wk = self.w_t, self.w_j, self.w_k
+        now = np.asarray(demand_t, dtype=float)[wj, wk]
+        for k in range(K):
+            off = k * n
+            lo[off + self.x_col], hi[off + self.x_col] = x_lo, x_hi
+            ahead = futures[k][wt, wj, wk].astype(float)
+            hi[off + self.w_col] = np.where((wt < t) | (wt >= end), 0.0,
+                                            np.where(wt == t, now, ahead))
+            lo[off + self.w_col] = 0.0
+        return lo, hi
+
     def actions_at(self, t: int, nodes: np.ndarray, flow: np.ndarray,
                    location: np.ndarray) -> np.ndarray:
-        """Deal step t's arc flow onto the aircraft at ``nodes`` (aircraft order, arc order)."""
-        g = self.graph
-        left = flow.copy()
-        a = np.empty(nodes.size, dtype=np.int64)
-        step_arcs = np.nonzero((g.arc_t == t) & (flow > 0))[0]
-        out: dict[int, list[int]] = {}
-        for arc in step_arcs:
-            out.setdefault(int(g.arc_tail[arc]), []).append(int(arc))
-        for i, node in enumerate(nodes):
-            arcs = out.get(int(node), [])
-            while arcs and left[arcs[0]] == 0:
-                arcs.pop(0)
-            if not arcs:
-                raise RuntimeError(f"step {t}: the solved flow does not carry aircraft {i} "
-                                   "out of its node")
-            arc = arcs[0]
-            left[arc] -= 1
-            kind = g.arc_kind[arc]
-            a[i] = RECHARGE if kind == RECHARGE_ARC else (int(g.arc_dest[arc]) if kind == FLIGHT_ARC
-                                                          else int(location[i]))
-        return a
+        """Deal step t's arc flow onto the aircraft at ``nodes`` (aircraft order, arc order).
+
+        Parameters
+        ----------
+        t : int
+            The step.
+        nodes : numpy.ndarray
+            (N,) node of every aircraft at step t (:meth:`nodes_of`).
+        flow : numpy.ndarray
+            (n_arcs,) a solved flow (:attr:`StepSolution.flow`).
+        location : numpy.ndarray
+            (N,) the aircraft's vertiport ids; a wait's action is the aircraft's vertiport,
+            which is its node's, so the actions do not read it.
+
+        Returns
+        -------
+        numpy.ndarray
+            (N,) int64 paper action codes (:func:`deepdispatch.optimize.graph.deal_step`).
+
+        Raises
+        ------
+        OptimizeError
+            When the flow does not carry an aircraft out of its node.
+        """
+        del location  # a wait arc's head vertiport is its node's, which is location[i]
+        return deal_step(self.graph, t, nodes, flow)[0]
+
+
+def _lp_matrix(base: highspy.HighsLp) -> sparse.csr_matrix:
+    """The constraint matrix of a HiGHS model as CSR, (rows, columns)."""
+    n, r = int(base.num_col_), int(base.num_row_)
+    am = base.a_matrix_
+    parts = (np.asarray(am.value_), np.asarray(am.index_), np.asarray(am.start_))
+    rowwise = am.format_ == highspy.MatrixFormat.kRowwise
+    return (sparse.csr_matrix(parts, shape=(r, n)) if rowwise
+            else sparse.csc_matrix(parts, shape=(r, n)).tocsr())
+
+
+def _stack_copies(A: sparse.csr_matrix, x_moving: np.ndarray, K: int) -> sparse.csc_matrix:
+    """K copies of ``A`` on the diagonal and, for K > 1, one linking row x^k_a - x^0_a per
+    copy k >= 1 and moving arc a (``x_moving``: the moving arcs' columns in one copy)."""
+    r, n = A.shape
+    blocks = [sparse.block_diag([A] * K, format="csr")] if K > 1 else [A]
+    n_link = (K - 1) * x_moving.size
+    if K > 1:
+        rows = np.repeat(np.arange(n_link), 2)
+        cols = np.empty(2 * n_link, dtype=np.int64)
+        kk = np.repeat(np.arange(1, K), x_moving.size)
+        cols[0::2] = kk * n + np.tile(x_moving, K - 1)
+        cols[1::2] = np.tile(x_moving, K - 1)
+        vals = np.tile([1.0, -1.0], n_link)
+        blocks.append(sparse.csr_matrix((vals, (rows, cols)), shape=(n_link, K * n)))
+    return sparse.vstack(blocks, format="csc")
+
+
+def _copies_lp(base: highspy.HighsLp, full: sparse.csc_matrix, K: int, n_link: int,
+               col_lower: np.ndarray, col_upper: np.ndarray) -> highspy.HighsLp:
+    """The HiGHS model of K copies of ``base`` (matrix ``full`` of :func:`_stack_copies`),
+    maximising the mean of the copies' objectives; linking rows free (set per solve)."""
+    lp = highspy.HighsLp()
+    lp.num_col_ = K * int(base.num_col_)
+    lp.num_row_ = full.shape[0]
+    lp.col_cost_ = np.tile(np.asarray(base.col_cost_), K) / K
+    lp.col_lower_ = col_lower
+    lp.col_upper_ = col_upper
+    lp.row_lower_ = np.r_[np.tile(np.asarray(base.row_lower_), K),
+                          np.full(n_link, -highspy.kHighsInf)]
+    lp.row_upper_ = np.r_[np.tile(np.asarray(base.row_upper_), K),
+                          np.full(n_link, highspy.kHighsInf)]
+    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
+    lp.a_matrix_.start_ = full.indptr
+    lp.a_matrix_.index_ = full.indices
+    lp.a_matrix_.value_ = full.data
+    lp.integrality_ = list(base.integrality_) * K
+    lp.sense_ = highspy.ObjSense.kMaximize
+    return lp
+
+
+def _highs(lp: highspy.HighsLp, options: dict) -> highspy.Highs:
+    """A silent HiGHS instance holding ``lp``, with ``options`` set."""
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+    for k, v in options.items():
+        h.setOptionValue(k, v)
+    h.passModel(lp)
+    return h
