@@ -365,8 +365,7 @@ class FlowResolver:
             lo[off + self.w_col] = 0.0
         return lo, hi
 
-    def actions_at(self, t: int, nodes: np.ndarray, flow: np.ndarray,
-                   location: np.ndarray) -> np.ndarray:
+    def actions_at(self, t: int, nodes: np.ndarray, flow: np.ndarray) -> np.ndarray:
         """Deal step t's arc flow onto the aircraft at ``nodes`` (aircraft order, arc order).
 
         Parameters
@@ -377,9 +376,6 @@ class FlowResolver:
             (N,) node of every aircraft at step t (:meth:`nodes_of`).
         flow : numpy.ndarray
             (n_arcs,) a solved flow (:attr:`StepSolution.flow`).
-        location : numpy.ndarray
-            (N,) the aircraft's vertiport ids; a wait's action is the aircraft's vertiport,
-            which is its node's, so the actions do not read it.
 
         Returns
         -------
@@ -391,7 +387,6 @@ class FlowResolver:
         OptimizeError
             When the flow does not carry an aircraft out of its node.
         """
-        del location  # a wait arc's head vertiport is its node's, which is location[i]
         return deal_step(self.graph, t, nodes, flow)[0]
 
 

@@ -67,7 +67,7 @@ class _RollingPolicy:
         if sol.status != "optimal" and self.status == "ok":
             self.status = f"{sol.status}_at_step_{t}"
         a = (np.asarray(location, dtype=np.int64).copy() if sol.flow is None
-             else self.resolver.actions_at(t, nodes, sol.flow, location))
+             else self.resolver.actions_at(t, nodes, sol.flow))
         self._prev, self._t = nodes, t + 1
         return a
 
