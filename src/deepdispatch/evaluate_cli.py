@@ -6,7 +6,8 @@ and the gap ``(optimum - profit) / optimum``, the numbers of its ``profit.csv`` 
 ``gaps.csv`` gap. With ``--days DAYS.csv`` (sampled days, ``deepdispatch scenarios``): the
 policy and the hindsight bound on every day, printed as the mean % of hindsight with its 95%
 interval, the numbers of the uncertain-demand stage's summary; ``--rows`` writes the
-per-day rows, those of ``results/tables/stochastic.csv``.
+per-day rows, those of ``results/tables/stochastic.csv``. Each step imports what it needs
+inside its function, as the commands of :mod:`deepdispatch.cli` do (a light ``--help``).
 """  # noqa: E501 (the first line is the command's --help description, kept whole)
 
 from __future__ import annotations

@@ -45,6 +45,8 @@ def solve(
     :func:`deepdispatch.optimize.flow.solve_flow`). A time-out returns the best plan found
     with ``optimal=False``, its status and gap.
     """
+    # linopy and xarray take about 2 s to import: modules that need only OptimizeError or
+    # OptResult from this package do not load them
     from deepdispatch.optimize.flow import solve_flow
 
     return solve_flow(

@@ -32,6 +32,7 @@ from deepdispatch.dynamics import Trajectory, simulate
 from deepdispatch.instance import Instance
 from deepdispatch.optimize.flow import decompose, flow_objective
 from deepdispatch.optimize.graph import DEFAULT_MAX_ARCS, SOURCE_ARC
+from deepdispatch.optimize.resolve import FlowResolver
 from deepdispatch.optimize.result import ABS_GAP_TOL, OptimizeError
 
 __all__ = ["RollingResult", "rolling_horizon"]
@@ -129,8 +130,6 @@ def rolling_horizon(inst: Instance, *, window: int, commit: int, time_limit_s: f
         For a bad option, a window without a plan, or a plan that does not replay to at
         least its model value (to its model value within a cent when exact).
     """
-    from deepdispatch.optimize.resolve import FlowResolver
-
     window, commit = int(window), int(commit)
     if not 1 <= commit <= window:
         raise OptimizeError(f"rolling horizon needs 1 <= commit <= window, got commit {commit}, "

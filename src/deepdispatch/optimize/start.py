@@ -18,11 +18,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from deepdispatch.dynamics import BATTERY_TOL_KWH, RECHARGE
+from deepdispatch.baselines import greedy_actions
+from deepdispatch.dynamics import BATTERY_TOL_KWH, RECHARGE, resolve_pads
 from deepdispatch.instance import Instance
 from deepdispatch.optimize.discretise import route_energy_kwh
 from deepdispatch.optimize.graph import FLIGHT_ARC, RECHARGE_ARC, SOURCE_ARC, WAIT_ARC, Graph
 from deepdispatch.optimize.result import OptimizeError
+from deepdispatch.plans import initial_placement
 
 if TYPE_CHECKING:  # the flow model only as a type: deepdispatch.optimize.flow imports this module
     from deepdispatch.optimize.flow import FlowModel
@@ -74,9 +76,6 @@ def start_flow(
     OptimizeError
         For an unknown policy, or a plan that leaves the graph.
     """
-    from deepdispatch.baselines import greedy_actions
-    from deepdispatch.dynamics import resolve_pads
-    from deepdispatch.plans import initial_placement
 
     if policy not in START_POLICIES:
         raise OptimizeError(f"unknown start policy {policy!r}; expected one of "
