@@ -15,13 +15,19 @@ import sys
 from deepdispatch import __version__, registry
 from deepdispatch.agents.profiles import DEFAULT_TRAIN, HYPER_CLASSES
 from deepdispatch.evaluate_cli import add_evaluate_parser, evaluate_cli
-from deepdispatch.stochastic.cli import add_online_parser, add_scenarios_parser
+from deepdispatch.stochastic.cli import (
+    add_online_parser,
+    add_scenarios_parser,
+    online_cli,
+    scenarios_cli,
+)
 
 __all__ = ["main", "build_parser"]
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:
     """Replay a plan through the dynamics and report its profit and any disagreement."""
+    # local, see the module docstring: plans imports pandas (about 0.7 s)
     from deepdispatch.instance import load_instance
     from deepdispatch.plans import read_plan, replay_plan
 
@@ -33,6 +39,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
 
 def _cmd_baseline(args: argparse.Namespace) -> int:
     """Run a baseline policy and write its plan."""
+    # local, see the module docstring: plans imports pandas (about 0.7 s)
     from deepdispatch.baselines import run_baseline
     from deepdispatch.instance import load_instance
     from deepdispatch.plans import default_placement, read_placement, write_plan
@@ -47,6 +54,7 @@ def _cmd_baseline(args: argparse.Namespace) -> int:
 
 def _cmd_solve(args: argparse.Namespace) -> int:
     """Solve an instance to proven optimality and write the optimal plan."""
+    # local, see the module docstring: plans imports pandas (about 0.7 s)
     from deepdispatch.instance import load_instance
     from deepdispatch.optimize import solve
     from deepdispatch.plans import write_plan
@@ -62,6 +70,7 @@ def _cmd_solve(args: argparse.Namespace) -> int:
 
 def _cmd_train(args: argparse.Namespace) -> int:
     """Train a DQN dispatcher on an instance; write model, training curve and plan."""
+    # local, see the module docstring: torch and stable-baselines3, about 4 s
     from deepdispatch.agents.train import train_cli
 
     return train_cli(args)
@@ -69,6 +78,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 def _cmd_rollout(args: argparse.Namespace) -> int:
     """Improve a trained run's greedy plan by rollout; write the plan."""
+    # local, see the module docstring: rollout and plans import pandas (about 0.7 s)
     from deepdispatch.agents.rollout import rollout_run
     from deepdispatch.instance import load_instance
     from deepdispatch.plans import read_placement, write_plan
@@ -90,15 +100,11 @@ def _cmd_rollout(args: argparse.Namespace) -> int:
 
 def _cmd_online(args: argparse.Namespace) -> int:
     """Run one method of the stochastic stage on every day of a scenario file."""
-    from deepdispatch.stochastic.cli import online_cli
-
     return online_cli(args)
 
 
 def _cmd_scenarios(args: argparse.Namespace) -> int:
     """Draw sampled days around an instance's demand and write a scenario file."""
-    from deepdispatch.stochastic.cli import scenarios_cli
-
     return scenarios_cli(args)
 
 

@@ -25,6 +25,7 @@ import numpy as np
 import pandas as pd
 import yaml
 
+from deepdispatch import plans
 from deepdispatch.registry import block_rank
 from deepdispatch.registry import rank as method_rank
 from deepdispatch.results import study_method
@@ -500,10 +501,9 @@ def replay_check(
         differ by ``tolerance`` (one cent) or more.
     """
     if load_instance is None:
+        # local: it fills the parameter of the same name (deepdispatch.instance is loaded already)
         from deepdispatch.instance import load_instance
     if read_plan is None or replay_plan is None:
-        from deepdispatch import plans
-
         read_plan = read_plan or plans.read_plan
         replay_plan = replay_plan or plans.replay_plan
 

@@ -67,6 +67,8 @@ def single_reevaluation_timer(scheduler_cls=None) -> bool:
     """
     if scheduler_cls is None:
         try:
+            # local: about 10 s to import, and only the default needs it; a Snakemake
+            # without this module has nothing to patch (the ImportError below)
             from snakemake.scheduling.job_scheduler import JobScheduler as scheduler_cls
         except ImportError:
             return False

@@ -163,6 +163,7 @@ def load_q_network(model_file: str | Path) -> QNetwork:
     QNetwork
         The online Q-network, in evaluation mode.
     """
+    # local (the TYPE_CHECKING note above): stable-baselines3 and torch, about 3.5 s
     from stable_baselines3.common.save_util import load_from_zip_file
 
     data, params, _ = load_from_zip_file(model_file, device="cpu")

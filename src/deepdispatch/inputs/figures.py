@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import _plotly_geo
 import matplotlib
 
 matplotlib.use("Agg")
@@ -46,8 +47,6 @@ def county_shapefile() -> Path:
     Path
         The ``.shp`` file inside the installed plotly-geo package.
     """
-    import _plotly_geo
-
     return Path(_plotly_geo.__file__).parent / "package_data" / "cb_2016_us_county_500k.shp"
 
 
@@ -67,7 +66,7 @@ def state_county_polygons(states: list[str]):
     geopandas.GeoDataFrame
         The counties, GEOID = 5-digit FIPS, CRS NAD83.
     """
-    import geopandas as gpd
+    import geopandas as gpd  # local: about 0.9 s to import, only the county maps need it
 
     gdf = gpd.read_file(county_shapefile(),
                         where=f"STATEFP IN ({','.join(repr(s) for s in sorted(states))})")

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from .common import InputError, read_table
+from .common import InputError, download, read_table
 
 __all__ = ["LODES_COLUMNS", "read_lodes", "read_acs", "acs_counties", "validate_flows",
            "FLOW_COLUMNS"]
@@ -272,8 +272,6 @@ def build_flows(
     InputError
         When the source is unknown, ``lodes2019`` has no file, or a table is unusable.
     """
-    from .common import download
-
     if source == "lodes2019":
         if lodes_path is None:
             raise InputError("demand.flows.source: lodes2019 needs the downloaded LODES file")

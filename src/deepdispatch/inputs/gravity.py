@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .common import InputError
+from .common import InputError, read_table
 from .flows import FLOW_COLUMNS
 from .network import geodesic_miles
 
@@ -124,8 +124,6 @@ def read_population(path) -> pd.DataFrame:
     InputError
         Naming the file and column (:func:`check_population`).
     """
-    from .common import read_table
-
     df = read_table(path, ["fips", "county", "population_2020"], dtype={"fips": str})
     df = df.rename(columns={"population_2020": "population"})
     check_population(df, list(df["fips"]), str(path))
@@ -192,7 +190,7 @@ def county_centroids(fips: list[str]) -> pd.DataFrame:
     InputError
         Naming a FIPS code the boundary file does not have.
     """
-    from .figures import county_polygons
+    from .figures import county_polygons  # local: matplotlib and geopandas, about 2 s
 
     gdf = county_polygons(list(fips))
     absent = [f for f in fips if f not in set(gdf["GEOID"])]
@@ -269,7 +267,7 @@ def fit_gravity(flows: pd.DataFrame, population: pd.DataFrame, distances: pd.Dat
         When fewer pairs than coefficients have flows, an input lacks a county, or the fit
         does not converge.
     """
-    import statsmodels.api as sm
+    import statsmodels.api as sm  # local: about 4 s to import, only the gravity fit
 
     inter = flows[flows["residence_fips"] != flows["workplace_fips"]][
         ["residence_fips", "workplace_fips", "commuters"]].reset_index(drop=True)

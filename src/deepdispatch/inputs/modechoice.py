@@ -73,6 +73,7 @@ def estimate_coefficients() -> pd.DataFrame:
         asc_train, asc_bus (car is the reference), ivt_per_min, ovt_per_min,
         cost_per_usd_low / _mid / _high (by household-income tertile of the sample).
     """
+    # local: statsmodels, about 4 s to import, only the mode-choice fit needs it
     import statsmodels.api as sm
     from statsmodels.discrete.conditional_models import ConditionalLogit
 

@@ -9,6 +9,7 @@
 
 from __future__ import annotations
 
+import airportsdata
 import pandas as pd
 
 from .common import InputError
@@ -38,8 +39,6 @@ def vertiport_table(vertiports: list[dict], where: str = "network.vertiports") -
     InputError
         Naming the entry of an unknown ICAO.
     """
-    import airportsdata
-
     airports = airportsdata.load("ICAO")
     rows = []
     for i, v in enumerate(vertiports):
@@ -79,6 +78,7 @@ def check_counties(vertiports: pd.DataFrame, where: str = "network.vertiports") 
         Naming the entry when a vertiport's coordinates do not lie in its configured
         ``county_fips``, or when that is not a county of the Census boundary file.
     """
+    # local: geopandas (about 0.9 s) and .figures (matplotlib, about 1 s), only this check
     import geopandas as gpd
 
     from .figures import state_county_polygons
@@ -120,7 +120,7 @@ def geodesic_miles(lat1: float, lon1: float, lat2: float, lon2: float) -> float:
     float
         The distance, statute miles (1 mi = 1609.344 m).
     """
-    from pyproj import Geod
+    from pyproj import Geod  # local: about 0.1 s to import, only distances need it
 
     _, _, meters = Geod(ellps="WGS84").inv(lon1, lat1, lon2, lat2)
     return float(meters) / METERS_PER_MILE

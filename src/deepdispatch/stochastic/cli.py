@@ -12,15 +12,18 @@ The initial placement (and opt_plan's plan) is the t = 0 ``location`` (and the a
 of ``--placement``, by default the deterministic optimum of the instance, solved here;
 the trained methods act with their training run, ``--run DIR`` (``hyperparameters.json``
 and, for a network, ``q_network.npz``), and start by default from the placement it was
-trained from. Only argparse is imported at module level:
-``deepdispatch --help`` stays fast.
+trained from. Only the standard library and :mod:`deepdispatch.stochastic.defaults` are
+imported at module level: ``deepdispatch --help`` stays fast.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import logging
+from pathlib import Path
 
-from deepdispatch.stochastic.defaults import TRAINED_METHODS
+from deepdispatch.stochastic.defaults import DEFAULTS, METHODS, TRAINED_METHODS
 
 __all__ = ["add_online_parser", "online_cli", "add_scenarios_parser", "scenarios_cli"]
 
@@ -35,8 +38,6 @@ def add_online_parser(sub, func) -> None:
     func : Callable
         The subcommand's handler (:func:`online_cli`).
     """
-    from deepdispatch.stochastic.defaults import DEFAULTS, METHODS
-
     o = sub.add_parser("online", help="run one online method (or hindsight) on sampled days")
     o.add_argument("method", choices=list(dict.fromkeys([*METHODS, *TRAINED_METHODS])),
                    help="the online method, or hindsight (each day solved knowing it)")
@@ -66,8 +67,7 @@ def add_online_parser(sub, func) -> None:
 
 
 def _add_demand_arguments(parser, what: str) -> None:
-    from deepdispatch.stochastic.defaults import DEFAULTS
-    from deepdispatch.stochastic.scenarios import DISTRIBUTIONS
+    from deepdispatch.stochastic.scenarios import DISTRIBUTIONS  # local: pandas (module docstring)
 
     parser.add_argument("--distribution", choices=list(DISTRIBUTIONS),
                         default=DEFAULTS["demand"]["distribution"], help=what)
@@ -87,8 +87,7 @@ def add_scenarios_parser(sub, func) -> None:
     func : Callable
         The subcommand's handler (:func:`scenarios_cli`).
     """
-    from deepdispatch.stochastic.defaults import DEFAULTS
-    from deepdispatch.stochastic.scenarios import STREAMS
+    from deepdispatch.stochastic.scenarios import STREAMS  # local: pandas (module docstring)
 
     s = sub.add_parser("scenarios",
                        help="draw sampled days of uncertain demand around INSTANCE.json")
@@ -124,6 +123,7 @@ def scenarios_cli(args: argparse.Namespace) -> int:
     ValueError
         When ``--days`` < 1 or ``--first`` < 0.
     """
+    # local, see the module docstring: scenarios imports pandas (about 0.6 s)
     from deepdispatch.instance import load_instance
     from deepdispatch.stochastic.scenarios import DemandModel, sample_days, write_scenarios
 
@@ -165,8 +165,7 @@ def online_cli(args: argparse.Namespace) -> int:
     FileNotFoundError
         When a trained method's run has no ``hyperparameters.json``.
     """
-    import logging
-
+    # local, see the module docstring: these load pandas, about 1.2 s
     from deepdispatch.instance import load_instance
     from deepdispatch.optimize import solve
     from deepdispatch.plans import plan_actions, read_placement, read_plan
@@ -184,9 +183,6 @@ def online_cli(args: argparse.Namespace) -> int:
         placement = read_placement(args.placement, inst)
         _, actions = plan_actions(read_plan(args.placement, inst), inst)
     elif trained:
-        import json
-        from pathlib import Path
-
         hyper = Path(args.run) / "hyperparameters.json"
         if not hyper.exists():
             raise FileNotFoundError(f"{args.method} needs a training run; missing {hyper}")

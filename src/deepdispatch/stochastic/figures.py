@@ -117,6 +117,8 @@ def sweep_figure(sweep: pd.DataFrame) -> plt.Figure:
         The figure; a placeholder saying no sweep is configured when ``sweep`` is empty.
     """
     if sweep.empty:
+        # local: report.figures loads config, evaluate and jsonschema, about 0.3 s, only
+        # for the empty-sweep placeholder
         from deepdispatch.report.figures import placeholder_figure
 
         return placeholder_figure("no dispersion sweep configured")

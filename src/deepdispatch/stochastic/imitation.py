@@ -189,7 +189,7 @@ class _Expert:
     rolling horizon of ``mpc`` with the day's own requests as its one future."""
 
     def __init__(self, mean: Instance, time_limit_s: float):
-        from deepdispatch.stochastic.mpc import MPCPolicy
+        from deepdispatch.stochastic.mpc import MPCPolicy  # local: linopy, about 1.2 s
 
         self.policy = MPCPolicy(mean, time_limit_s=time_limit_s)
 
@@ -245,6 +245,7 @@ class _Net:
     """The scoring network (torch) and its fit; :meth:`numpy` for acting."""
 
     def __init__(self, n_obs: int, n_actions: int, settings: ImitationSettings, seed: int):
+        # local: torch, about 3 s to import, only where a network is trained
         import torch
         from torch import nn
 
@@ -285,7 +286,7 @@ class _Net:
         return loss_value
 
     def numpy(self) -> NumpyQ:
-        from torch import nn
+        from torch import nn  # local: torch, about 3 s (see _Net.__init__)
 
         lin = [m for m in self.model if isinstance(m, nn.Linear)]
         return NumpyQ([m.weight.detach().numpy().copy() for m in lin],
@@ -335,7 +336,7 @@ def train_imitation(mean: Instance, seed: int, placement: np.ndarray,
     RuntimeError
         When an expert's solve does not end ``ok``.
     """
-    import torch
+    import torch  # local: about 3 s to import, only where a network is trained
 
     torch.set_num_threads(int(threads))
     settings = settings or ImitationSettings()

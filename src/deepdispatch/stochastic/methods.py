@@ -67,6 +67,7 @@ from deepdispatch.stochastic.defaults import (
     ONLINE_METHODS,
     TRAINED_METHODS,
 )
+from deepdispatch.stochastic.imitation import ImitationRun, imitation_policy, load_imitation
 from deepdispatch.stochastic.online import GreedyPolicy, OptPlanPolicy
 from deepdispatch.stochastic.scenarios import (
     DemandModel,
@@ -79,7 +80,6 @@ from deepdispatch.stochastic.trained import QNetworkPolicy, TrainedRun, load_run
 
 if TYPE_CHECKING:  # the optimisers (linopy, highspy) are imported by the methods that solve
     from deepdispatch.optimize.resolve import FlowResolver
-    from deepdispatch.stochastic.imitation import ImitationRun
     from deepdispatch.stochastic.tuned import TunedRun
 
     TrainingRun = TrainedRun | TunedRun | ImitationRun
@@ -185,12 +185,10 @@ def load_training(method: str, run_dir: str | Path, mean: Instance) -> TrainingR
         run (an ma_dqn network trained on sampled days is ma_dqn_stoch's).
     """
     if method == "mpc_tuned":
-        from deepdispatch.stochastic.tuned import load_tuned
+        from deepdispatch.stochastic.tuned import load_tuned  # local: linopy, about 1 s
 
         return load_tuned(run_dir, mean)
     if method == "ma_dagger":
-        from deepdispatch.stochastic.imitation import load_imitation
-
         return load_imitation(run_dir, mean)
     if method not in TRAINED_METHODS:
         raise ValueError(f"{method} is not a trained method; expected one of "
@@ -248,13 +246,11 @@ def make_policy(method: str, mean: Instance, *, opt_actions: np.ndarray | None =
         if run is None:
             raise ValueError(f"{method} needs a trained run (--run DIR)")
         if method == "mpc_tuned":
-            from deepdispatch.stochastic.mpc import TunedMPCPolicy
+            from deepdispatch.stochastic.mpc import TunedMPCPolicy  # local: linopy, about 1 s
 
             return TunedMPCPolicy(mean, run.scale, time_limit_s=time_limit_s, threads=threads,
                                   seed=solver_seed)
         if method == "ma_dagger":
-            from deepdispatch.stochastic.imitation import imitation_policy
-
             return imitation_policy(mean, run.q, run.placement)
         return QNetworkPolicy(mean, run.q, run.hyper, run.placement)
     if method == "opt_plan":
@@ -264,7 +260,7 @@ def make_policy(method: str, mean: Instance, *, opt_actions: np.ndarray | None =
     if method == "greedy":
         return GreedyPolicy(mean)
     if registry.method(method).family == "online_optimiser":
-        from deepdispatch.stochastic.mpc import MPCPolicy, SAAPolicy
+        from deepdispatch.stochastic.mpc import MPCPolicy, SAAPolicy  # local: linopy, about 1 s
     if method == "mpc":
         return MPCPolicy(mean, time_limit_s=time_limit_s, threads=threads, seed=solver_seed)
     if method == "mpc_saa":
@@ -302,7 +298,7 @@ def hindsight_day(resolver: FlowResolver, day: Instance, placement: np.ndarray, 
         When the solve finds no plan, or the decomposed plan does not replay to the
         objective (within the optimiser's absolute gap tolerance).
     """
-    from deepdispatch.optimize.flow import decompose
+    from deepdispatch.optimize.flow import decompose  # local: linopy, about 1 s (see above)
 
     g = resolver.graph
     past = np.zeros(g.n_arcs, dtype=np.int64)
@@ -378,7 +374,7 @@ def run_method(method: str, mean: Instance, scenarios: Scenarios, placement: np.
         days = [scenario_instance(mean, scenarios.demand[s], s) for s in range(len(scenarios))]
     out = []
     if method == "hindsight":
-        from deepdispatch.optimize.resolve import FlowResolver
+        from deepdispatch.optimize.resolve import FlowResolver  # local: linopy, about 1 s
 
         resolver = FlowResolver(mean, 1, time_limit_s=time_limit_s, threads=threads)
         for s, day in enumerate(days):

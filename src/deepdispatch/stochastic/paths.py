@@ -397,6 +397,8 @@ def stoch_train_hyper(stoch: dict[str, Any], train_cfg: dict[str, Any]) -> dict[
     ValueError
         Naming an unknown or SA-only key of the overrides.
     """
+    # local: agents.profiles validates its profiles with jsonschema on import, about 0.15 s,
+    # and only this function needs it
     from deepdispatch.agents.profiles import resolve_hyper, with_overrides
 
     hyper = with_overrides(resolve_hyper(train_cfg, "ma_dqn"),

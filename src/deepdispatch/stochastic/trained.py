@@ -38,14 +38,17 @@ import logging
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
+from deepdispatch.agents.common import RECORD_FILE, load_trained_policy
+from deepdispatch.agents.numpy_q import NumpyQ
 from deepdispatch.agents.profiles import MAHyper
 from deepdispatch.envs.agent import AgentPolicy
 from deepdispatch.envs.multi import SequentialDispatchEnv
 from deepdispatch.instance import Instance, load_instance
+from deepdispatch.plans import read_placement
 from deepdispatch.policy import run_online
 from deepdispatch.stochastic.scenarios import (
     DemandModel,
@@ -56,9 +59,6 @@ from deepdispatch.stochastic.scenarios import (
 
 __all__ = ["SEED_BLOCK", "STOCH_KEY", "TrainedRun", "load_run", "read_run_record", "training_case",
            "QNetworkPolicy", "online_profit", "stochastic_days", "train_stochastic"]
-
-if TYPE_CHECKING:
-    from deepdispatch.agents.numpy_q import NumpyQ
 
 log = logging.getLogger(__name__)
 
@@ -124,8 +124,6 @@ def load_run(run_dir: str | Path, inst: Instance) -> TrainedRun:
     FileNotFoundError
         When a file is missing.
     """
-    from deepdispatch.agents.common import load_trained_policy
-
     q, hyper, record, placement = load_trained_policy(run_dir, inst, method="ma_dqn")
     return TrainedRun(path=Path(run_dir), q=q, hyper=hyper, record=record, placement=placement)
 
@@ -155,8 +153,6 @@ def training_case(instance_file: str | Path, plan_file: str | Path, demand: dict
         the possible test days of ``scenario_seed`` (the test stream's first ``max_days``:
         never trained on).
     """
-    from deepdispatch.plans import read_placement  # plans imports pandas
-
     inst = load_instance(instance_file)
     model = DemandModel.from_dict(dict(demand))
     return (inst, read_placement(plan_file, inst), model,
@@ -190,8 +186,6 @@ def read_run_record(run_dir: str | Path, method: str, mean: Instance, keys: tupl
         Naming the file when a key is missing or the run is another method's or case's, or
         its placement does not fit the case.
     """
-    from deepdispatch.agents.common import RECORD_FILE
-
     path = Path(run_dir) / RECORD_FILE
     record = json.loads(path.read_text())
     for key in ("method", "case", "seed", "placement", *keys):
@@ -350,8 +344,7 @@ def train_stochastic(mean: Instance, seed: int, out_dir: str | Path | None, hype
         The :class:`~deepdispatch.agents.train.TrainResult`, its ``hyper`` holding the
         days' record under :data:`STOCH_KEY`.
     """
-    from deepdispatch.agents.numpy_q import NumpyQ
-    from deepdispatch.agents.train import train
+    from deepdispatch.agents.train import train  # local: torch and stable-baselines3, about 4 s
 
     demand = demand or DemandModel()
     held_out, days = stochastic_days(mean, demand, scenario_seed, seed, eval_days, exclude)

@@ -33,6 +33,7 @@ import numpy as np
 
 from deepdispatch.agents.common import RECORD_FILE
 from deepdispatch.instance import Instance
+from deepdispatch.optimize.resolve import FlowResolver
 from deepdispatch.policy import run_online
 from deepdispatch.stochastic.defaults import DEFAULTS
 from deepdispatch.stochastic.mpc import TunedMPCPolicy
@@ -155,8 +156,6 @@ def tune_forecast(mean: Instance, placement: np.ndarray, days: Sequence[Instance
     RuntimeError
         When a training day's solve does not end ``ok``.
     """
-    from deepdispatch.optimize.resolve import FlowResolver
-
     scales = tuple(float(s) for s in scales)
     if not scales or not days:
         raise ValueError(f"{METHOD} needs at least one scale and one training day")
