@@ -390,6 +390,32 @@ def test_greedy_evaluation_does_not_change_training(tiny, tmp_path):
     assert often.profit >= rare.profit - 1e-9
 
 
+def test_a_keep_best_run_also_writes_the_final_network_s_plan(tiny, tmp_path):
+    """With keep_best, final_plan.csv is the plan the same run gives without keep-best (the
+    study's recipe reports the final network): the same actions, replaying to the profit
+    recorded as final_profit, which is the last greedy evaluation's."""
+    paper = dict(keep_best=False, eval_every_episodes=1)
+    final = train(tiny, "ma_dqn", 0, tmp_path / "final", _short("ma_dqn", "paper", **paper),
+                  PLACEMENT, profile="paper")
+    kept = train(tiny, "ma_dqn", 0, tmp_path / "kept",
+                 _short("ma_dqn", "paper", **{**paper, "keep_best": True}), PLACEMENT,
+                 profile="paper")
+    assert not (tmp_path / "final/final_plan.csv").exists()
+    assert final.hyper["final_profit"] == final.hyper["profit"]
+    a = pd.read_csv(tmp_path / "final/plan.csv")
+    b = pd.read_csv(tmp_path / "kept/final_plan.csv")
+    assert a.equals(b)
+    report = replay_plan(tiny, read_plan(tmp_path / "kept/final_plan.csv", tiny))
+    assert report.ok
+    assert report.profit == pytest.approx(kept.hyper["final_profit"], abs=1e-6)
+    assert kept.hyper["final_profit"] == pytest.approx(final.profit, abs=1e-6)
+    evals = pd.read_csv(tmp_path / "kept/evaluations.csv")
+    assert evals["value"].iloc[-1] == pytest.approx(kept.hyper["final_profit"], abs=1e-6)
+    # the kept plan is the best evaluated, at least the final one
+    assert kept.profit == pytest.approx(evals["value"].max(), abs=1e-6)
+    assert kept.profit >= kept.hyper["final_profit"] - 1e-9
+
+
 def test_early_stop_is_the_full_run_cut_short(tiny, tmp_path):
     """A stopped run is the full run's first episodes, step for step, and keeps the best
     plan the full run had evaluated by the stop; it stops where the rule says, read off

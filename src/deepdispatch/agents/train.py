@@ -17,9 +17,13 @@ Files written into ``out_dir`` by :func:`train`:
   episode, timesteps, value (the greedy plan's profit, or the score), cpu_seconds (of the
   run so far), eval_seconds (of the evaluation)
 - ``hyperparameters.json``: everything used (profile, reward, timesteps, seed, threads,
-  train_seconds, ...)
+  train_seconds, ...), and what the run gave: ``profit`` (of plan.csv), ``final_profit``
+  (of the final network's greedy plan; the same as ``profit`` without keep_best)
 - ``plan.csv``: the greedy policy's plan from the given placement
   (:func:`deepdispatch.plans.write_plan`; replays exactly)
+- ``final_plan.csv`` (:data:`FINAL_PLAN_FILE`, with ``keep_best`` only): the final
+  network's greedy plan from the same placement, the plan the run would have given
+  without keep-best (greedy evaluations never change training)
 
 Uncertain demand (``ma_dqn`` only, :mod:`deepdispatch.stochastic`): with a
 ``demand_sampler``, every training episode is played on a fresh day of requests drawn
@@ -81,7 +85,11 @@ from deepdispatch.dynamics import Trajectory, simulate
 from deepdispatch.instance import Instance, load_instance
 from deepdispatch.plans import initial_placement, read_placement, write_plan
 
-__all__ = ["TrainResult", "SampledDemand", "train", "train_cli", "total_timesteps"]
+__all__ = ["TrainResult", "SampledDemand", "train", "train_cli", "total_timesteps",
+           "FINAL_PLAN_FILE"]
+
+# With keep_best: the final network's greedy plan (plan.csv is the kept network's)
+FINAL_PLAN_FILE = "final_plan.csv"
 
 log = logging.getLogger(__name__)
 
@@ -273,6 +281,9 @@ def train(
     t0 = time.perf_counter()
     model.learn(total_timesteps=total, callback=CallbackList(cbs.callbacks), log_interval=10**9)
     final = cbs.evaluator.evaluate()
+    # the final network's own plan, before keep-best swaps the kept one in: what the run
+    # would report without keep-best (the evaluations never change training)
+    final_acts = greedy_actions(model.q_net, cbs.evaluator.env) if hyper.keep_best else None
     cbs.evaluator.restore_best()
     train_seconds = time.perf_counter() - t0
 
@@ -282,9 +293,13 @@ def train(
              method, inst.case, traj.total_profit, final, cbs.evaluator.best_episode,
              train_seconds)
 
+    final_traj = traj if final_acts is None else simulate(inst, placement, final_acts)
     used = _run_record(run, model, cbs, train_seconds, traj)
+    used["final_profit"] = round(final_traj.total_profit, 6)
     if out_dir is not None:
         _write_files(Path(out_dir), inst, model, cbs, used, traj)
+        if final_acts is not None:
+            write_plan(Path(out_dir) / FINAL_PLAN_FILE, inst, final_traj)
     return TrainResult(method=method, profit=traj.total_profit, trajectory=traj,
                        train_seconds=train_seconds, timesteps=total, hyper=used,
                        out_dir=Path(out_dir) if out_dir is not None else None,
