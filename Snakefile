@@ -1,7 +1,7 @@
 # deepdispatch: public data -> instances -> optimum, agents, baselines -> tables, figures.
 # Usage: `snakemake --cores 2` (full study) or a named target:
 #   snakemake --cores 2 instances | opt | baselines | train | evaluate | report | stochastic
-#   (not in the default run: scale_instances | scale | study_regime | release)
+#   (not in the default run: scale_instances | scale | study_regime | recipe_ablation | release)
 import os
 
 
@@ -18,6 +18,7 @@ include: "workflow/rules/evaluate.smk"
 include: "workflow/rules/report.smk"
 include: "workflow/rules/stochastic.smk"
 include: "workflow/rules/study_regime.smk"
+include: "workflow/rules/recipe_ablation.smk"
 include: "workflow/rules/scale.smk"
 
 

@@ -274,3 +274,20 @@ study_regime:
     refine: 5                         # golden-section steps after the grid
     tolerance: 0.05                   # "within 5%" of the study's OPT (the regime's target)
   methods: [opt, greedy, ma_dqn, ma_dqn_rollout, sa_dqn, sa_dqn_rollout]
+
+# --- the study's recipe, one unstated choice at a time ---
+# `snakemake --cores 2 recipe_ablation` (not in the default run). MA-DQN with the study's
+# recipe (profile paper) and each variant's overrides, on these cases and seeds, in each
+# regime; every run evaluates its greedy plan after every episode, so each gives two rows:
+# the final network (the recipe as published) and the best evaluated one (keep-best).
+# Every key is documented in config/README.md.
+recipe_ablation:
+  # one case per (M, N), the blocks in turn: spans M, N and the blocks
+  cases: [M3_N5_HDB, M3_N10_MDB, M3_N15_LDB, M3_N20_HDB, M4_N5_MDB, M4_N10_LDB,
+          M4_N15_HDB, M4_N20_MDB, M5_N5_LDB, M5_N10_HDB, M5_N15_MDB, M5_N20_LDB]
+  seeds: [0, 1, 2]
+  regimes: [default, study_regime]   # our instances; the study regime's (its target's fit)
+  # each: a name and the ma_dqn hyperparameters it changes from the `paper` profile
+  variants:
+    - {name: recipe, changes: {}}                       # the recipe as ma_dqn_paper trains it
+    - {name: dollar_reward, changes: {reward: dollar}}  # dollars, not the study's Eq. 7/10

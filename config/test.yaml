@@ -37,3 +37,8 @@ stochastic:
     test_days: 2
     demands:
       - {distribution: negative_binomial, dispersion: 2.0, sigma: 0.0}
+
+# The recipe ablation on the one case: both regimes, both variants of the default.
+recipe_ablation:
+  cases: [M3_N5_HDB]
+  seeds: [0]

@@ -21,6 +21,7 @@ from typing import Any
 import yaml
 
 from deepdispatch import registry
+from deepdispatch.agents.ablation import variant_table
 from deepdispatch.agents.profiles import key_hint, profiles_schema, resolve_hyper, trained_method
 from deepdispatch.inputs.common import InputError
 from deepdispatch.inputs.regime import RegimeParameters, demand_groups, implied_periods
@@ -169,6 +170,7 @@ def validate_config(config: dict[str, Any], source: str = "config") -> dict[str,
         except ValueError as exc:
             raise ConfigError(f"{source}: key 'custom_methods.{name}': {exc}") from None
     _validate_study_regime(config, source)
+    _validate_recipe_ablation(config, source)
     _validate_scale(config, source)
     stoch = config["stochastic"]
     if stoch["precision"]["max_days"] < stoch["test_days"]:
@@ -201,6 +203,20 @@ def _validate_scale(config: dict[str, Any], source: str) -> None:
         if c.M > len(vps):
             raise ConfigError(f"{source}: key 'scale.cases[{i}]': '{c.id}': M = {c.M}, but the "
                               f"scale network has {len(vps)} vertiports")
+
+
+def _validate_recipe_ablation(config: dict[str, Any], source: str) -> None:
+    """The ablation's cases are cases of the grid; every variant resolves."""
+    ab = config["recipe_ablation"]
+    grid = {c.id for c in cases(config)}
+    for i, c in enumerate(ab["cases"]):
+        if c not in grid:
+            raise ConfigError(f"{source}: key 'recipe_ablation.cases[{i}]': '{c}' is not a case "
+                              "of the grid")
+    try:
+        variant_table(config["train"], ab["variants"])
+    except ValueError as exc:
+        raise ConfigError(f"{source}: key {exc}") from None
 
 
 def _validate_study_regime(config: dict[str, Any], source: str) -> None:

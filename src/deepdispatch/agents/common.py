@@ -23,7 +23,7 @@ from deepdispatch.instance import Instance
 
 __all__ = ["METHODS", "check_method", "check_sa_size", "decisions_per_episode", "make_env",
            "greedy_actions", "greedy_episode", "demo_episode", "RUN_FILES", "load_trained_run",
-           "load_trained_policy", "load_q_network"]
+           "load_trained_policy", "load_q_network", "FINAL_PLAN_FILE"]
 
 if TYPE_CHECKING:  # torch and stable-baselines3 are imported only where a torch network is used
     from stable_baselines3.dqn.policies import QNetwork
@@ -34,6 +34,8 @@ METHODS = tuple(HYPER_CLASSES)
 # the SB3 model (to train on, or to read as a torch network) and the kept network's weights
 # (to act with, without torch: NumpyQ), with the run's record
 MODEL_FILE, RECORD_FILE = "model.zip", "hyperparameters.json"
+# With keep_best, the final network's greedy plan beside plan.csv (the kept network's)
+FINAL_PLAN_FILE = "final_plan.csv"
 RUN_FILES = (MODEL_FILE, RECORD_FILE, Q_FILE)
 _RUN_KEYS = ("method", "case", "placement", "seed")
 

@@ -21,9 +21,9 @@ Files written into ``out_dir`` by :func:`train`:
   (of the final network's greedy plan; the same as ``profit`` without keep_best)
 - ``plan.csv``: the greedy policy's plan from the given placement
   (:func:`deepdispatch.plans.write_plan`; replays exactly)
-- ``final_plan.csv`` (:data:`FINAL_PLAN_FILE`, with ``keep_best`` only): the final
-  network's greedy plan from the same placement, the plan the run would have given
-  without keep-best (greedy evaluations never change training)
+- ``final_plan.csv`` (:data:`~deepdispatch.agents.common.FINAL_PLAN_FILE`, with
+  ``keep_best`` only): the final network's greedy plan from the same placement, the plan
+  the run would have given without keep-best (greedy evaluations never change training)
 
 Uncertain demand (``ma_dqn`` only, :mod:`deepdispatch.stochastic`): with a
 ``demand_sampler``, every training episode is played on a fresh day of requests drawn
@@ -71,6 +71,7 @@ from deepdispatch.agents.callbacks import (
     ScoredEvalCallback,
 )
 from deepdispatch.agents.common import (
+    FINAL_PLAN_FILE,
     MODEL_FILE,
     check_method,
     check_sa_size,
@@ -85,11 +86,7 @@ from deepdispatch.dynamics import Trajectory, simulate
 from deepdispatch.instance import Instance, load_instance
 from deepdispatch.plans import initial_placement, read_placement, write_plan
 
-__all__ = ["TrainResult", "SampledDemand", "train", "train_cli", "total_timesteps",
-           "FINAL_PLAN_FILE"]
-
-# With keep_best: the final network's greedy plan (plan.csv is the kept network's)
-FINAL_PLAN_FILE = "final_plan.csv"
+__all__ = ["TrainResult", "SampledDemand", "train", "train_cli", "total_timesteps"]
 
 log = logging.getLogger(__name__)
 

@@ -1,0 +1,40 @@
+"""The recipe ablation's tables: every run's two networks, each variant's mean gap.
+
+params: runs (variant, regime, case, seed of every run, in the order of the inputs).
+input: hyper, plans, final_plans (every run's files), instances, opt_rows (the optimum's
+row of each run's case), study (the study's published figures).
+output: rows (results/tables/recipe_ablation.csv), summary (csv), md, tex, html (the
+summary's table), readme (the README's block).
+"""
+
+from pathlib import Path
+
+from deepdispatch.evaluate import load_study
+from deepdispatch.logs import script_logging
+from deepdispatch.report.ablation import (
+    ablation_rows,
+    ablation_summary,
+    ablation_table,
+    readme_block,
+)
+from deepdispatch.report.render import write_table
+
+with script_logging(snakemake) as log:
+    inp, out = snakemake.input, snakemake.output
+    runs = [{**r, "run_dir": Path(h).parent, "instance": i, "opt_row": o}
+            for r, h, i, o in zip(snakemake.params.runs, inp.hyper, inp.instances,
+                                  inp.opt_rows, strict=True)]
+    changes = {v["name"]: v["changes"] for v in snakemake.config["recipe_ablation"]["variants"]}
+    rows = ablation_rows(runs, changes)
+    rows.to_csv(out.rows, index=False)
+    log.info("%d runs, %d rows (both plans of every run replayed) -> %s", len(runs), len(rows),
+             out.rows)
+    summary = ablation_summary(rows, load_study(Path(inp.study[0]).parent))
+    summary.to_csv(out.summary, index=False)
+    table = ablation_table(summary)
+    write_table(table, Path(out.md).parent, formats=("md", "tex", "html"))
+    Path(out.readme).write_text(readme_block(summary, table))
+    for r in summary.itertuples():
+        log.info("%s (%s network), %s: mean gap %.2f%% [%.2f, %.2f] over %d runs; study %.2f%%",
+                 r.variant, r.selection, r.regime, r.gap_percent_mean, r.gap_percent_low,
+                 r.gap_percent_high, r.runs, r.study_gap_percent_mean)
