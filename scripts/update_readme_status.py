@@ -8,7 +8,7 @@ Usage (after `snakemake --cores 2`):
 
 The block is results/tables/readme_status.md when the workflow wrote it (rule
 readme_status); otherwise it is generated here from profit.csv, gap_summary.csv and
-replay_check.csv. Two more blocks are rewritten only when the target that writes them has
+replay_check.csv. Further blocks are rewritten only when the target that writes them has
 run (README.md without a block's markers: that block is skipped, with a note on stderr):
 
 - study_regime (<!-- study_regime:start --> ... end): results/tables/study_regime/
@@ -16,11 +16,15 @@ run (README.md without a block's markers: that block is skipped, with a note on 
 - stochastic (<!-- stochastic:start --> ... end): results/tables/stochastic_readme_block.md,
   written by `snakemake --cores 2 stochastic`;
 - scale (<!-- scale:start --> ... end): results/tables/scale_readme_block.md, written by
-  `snakemake --cores 2 scale`.
+  `snakemake --cores 2 scale`;
+- recipe_ablation (<!-- recipe_ablation:start --> ... end):
+  results/tables/recipe_ablation_readme_block.md, written by
+  `snakemake --cores 2 recipe_ablation`.
 
---only study_regime / stochastic / scale: that block alone (for a run of that target without
-the default run's tables); it is an error (exit 1) if its file is missing or README.md lacks
-its markers. --check exits 1 when README.md is out of date instead of writing it.
+--only study_regime / stochastic / scale / recipe_ablation: that block alone (for a run of
+that target without the default run's tables); it is an error (exit 1) if its file is
+missing or README.md lacks its markers. --check exits 1 when README.md is out of date
+instead of writing it.
 """
 
 from __future__ import annotations
@@ -38,6 +42,7 @@ BLOCKS = {
     "study_regime": ("study_regime/readme_block.md", "study_regime"),
     "stochastic": ("stochastic_readme_block.md", "stochastic"),
     "scale": ("scale_readme_block.md", "scale"),
+    "recipe_ablation": ("recipe_ablation_readme_block.md", "recipe_ablation"),
 }
 
 
