@@ -20,7 +20,7 @@ from deepdispatch.baselines import run_baseline
 from deepdispatch.config import ConfigError, deep_merge, validate_config
 from deepdispatch.dynamics import simulate, step
 from deepdispatch.envs import SequentialDispatchEnv
-from deepdispatch.envs.multi import SequentialCore
+from deepdispatch.envs.sequential import SequentialCore
 from deepdispatch.instance import Instance
 from deepdispatch.optimize import solve
 from deepdispatch.optimize.resolve import FlowResolver

@@ -6,7 +6,7 @@
 :class:`~deepdispatch.policy.Policy` interface: a :class:`deepdispatch.envs.AgentPolicy`
 of the network on the sequential view of the case's *mean* instance. At step t it begins
 that view's step t from the real state and step t's realized requests
-(:meth:`~deepdispatch.envs.multi.SequentialCore.start_step`); the aircraft then decide in
+(:meth:`~deepdispatch.envs.sequential.SequentialCore.start_step`); the aircraft then decide in
 aircraft order exactly as in training (the same observations, provisional state and
 masks), and the joint action is returned to the runner, which applies it to the day
 through the dynamics. The view's observation reads step t's remaining demand from the
