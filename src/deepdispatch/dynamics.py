@@ -6,24 +6,21 @@ system through :func:`step` (one joint action) or :func:`simulate` (a whole plan
 leading batch axis, the same arithmetic per row, so the same floats bit for bit; tested
 against :func:`step`): for callers that score many plans, such as the local search.
 
-Conventions:
-
-- Aircraft are numbered 0..N-1; a lower number has priority.
-- Locations are vertiport *ids* 1..M; instance arrays are padded at index 0 so ids
-  index them directly (see :mod:`deepdispatch.instance`).
-- Action per aircraft (paper encoding): ``0`` = recharge; ``k in 1..M``: wait when
-  ``k == L_i``, otherwise fly to ``k``.
+Conventions: aircraft are numbered 0..N-1, a lower number has priority. Locations are
+vertiport *ids* 1..M; instance arrays are padded at index 0 so ids index them directly
+(see :mod:`deepdispatch.instance`). Action per aircraft (paper encoding): ``0`` = recharge;
+``k in 1..M``: wait when ``k == L_i``, otherwise fly to ``k``.
 
 One joint step (SPEC section 4):
 
 1. A flight request is *valid* when (L_i, k) is in R_f and B_i >= e * l - 1e-9;
    an invalid flight becomes a wait.
-2. Pad resolution on end-of-step occupancy: while some vertiport is over its pads,
-   take the lowest-numbered such vertiport and drop its highest-numbered incoming
-   flight (it becomes a wait). Departures free pads in the same step.
+2. Pad resolution on end-of-step occupancy: while some vertiport is over its pads, take
+   the lowest-numbered such vertiport and drop its highest-numbered incoming flight (it
+   becomes a wait). Departures free pads in the same step.
 3. Passengers: flights in aircraft order take w_i = min(C, remaining d_jk(t)).
-4. A flight moves the aircraft and uses e * l kWh; a recharge fills the battery and
-   buys (B_max - B_i) kWh at E(t); a wait changes nothing.
+4. A flight moves the aircraft and uses e * l kWh; a recharge fills the battery and buys
+   (B_max - B_i) kWh at E(t); a wait changes nothing.
 """
 
 from __future__ import annotations
@@ -83,41 +80,26 @@ class _Outcome:
 
     @property
     def profit(self) -> np.ndarray:
-        """Per-aircraft profit (dollars): revenue - operating cost - charging cost.
-
-    Shape (N,) for a :class:`StepOutcome`, (B, N) for a :class:`BatchOutcome`.
-    """
+        """Per-aircraft profit (dollars): revenue - operating cost - charging cost; shape
+        (N,) for a :class:`StepOutcome`, (B, N) for a :class:`BatchOutcome`."""
         return self.revenue - self.operating_cost - self.charging_cost
 
 
 @dataclass(frozen=True)
 class StepOutcome(_Outcome):
-    """What one joint step did. Per-aircraft arrays have shape (N,).
-
-    Money in dollars, energy in kWh, miles in statute miles.
+    """What one joint step did. Per-aircraft arrays have shape (N,); money in dollars,
+    energy in kWh, miles in statute miles.
 
     Attributes
     ----------
-    kind : numpy.ndarray
-        WAIT / FLIGHT / RECHARGE_KIND as applied.
-    refused : numpy.ndarray
-        Why a requested flight became a wait (REFUSED_*).
-    next_location : numpy.ndarray
-        Vertiport ids after the step.
-    next_battery_kwh : numpy.ndarray
-        Batteries after the step (kWh).
-    passengers : numpy.ndarray
-        Passengers carried.
-    miles : numpy.ndarray
-        Miles flown.
-    energy_bought_kwh : numpy.ndarray
-        Energy bought by a recharge (kWh).
-    revenue : numpy.ndarray
-        Fares earned ($).
-    operating_cost : numpy.ndarray
-        Flight operating cost ($).
-    charging_cost : numpy.ndarray
-        Cost of the energy bought ($).
+    kind, refused : numpy.ndarray
+        WAIT / FLIGHT / RECHARGE_KIND as applied; why a requested flight became a wait (REFUSED_*).
+    next_location, next_battery_kwh : numpy.ndarray
+        Vertiport ids and batteries (kWh) after the step.
+    passengers, miles, energy_bought_kwh : numpy.ndarray
+        Passengers carried, miles flown and energy bought by a recharge (kWh).
+    revenue, operating_cost, charging_cost : numpy.ndarray
+        Fares earned, flight operating cost and cost of the energy bought ($).
     remaining_demand : numpy.ndarray
         (M+1, M+1) demand of step t left after this step.
     profit : numpy.ndarray
@@ -174,12 +156,8 @@ def valid_flights(
     ----------
     inst : Instance
         The instance.
-    location : numpy.ndarray
-        (N,) vertiport ids.
-    battery_kwh : numpy.ndarray
-        (N,) batteries (kWh).
-    actions : numpy.ndarray
-        (N,) paper codes.
+    location, battery_kwh, actions : numpy.ndarray
+        (N,) vertiport ids, batteries (kWh) and paper codes.
 
     Returns
     -------
@@ -207,10 +185,8 @@ def resolve_pads(
     ----------
     inst : Instance
         The instance.
-    location : numpy.ndarray
-        (N,) vertiport ids.
-    dest : numpy.ndarray
-        (N,) each aircraft's requested destination (used where ``flying``).
+    location, dest : numpy.ndarray
+        (N,) vertiport ids and each aircraft's requested destination (used where ``flying``).
     flying : numpy.ndarray
         (N,) bool: the valid flights; not modified.
 
@@ -222,8 +198,7 @@ def resolve_pads(
     Raises
     ------
     ValueError
-        When a vertiport is over its pads with no incoming flight (the state before the
-        step already broke the pad limit).
+        When a vertiport is over its pads with no incoming flight (so it was before the step).
     """
     flying = flying.copy()
     size = inst.M + 1
@@ -247,10 +222,9 @@ def assign_passengers(
     inst: Instance, remaining: np.ndarray, location: np.ndarray, dest: np.ndarray,
     flying: np.ndarray
 ) -> np.ndarray:
-    """Rule 3. Passengers per aircraft.
-
-    The r-th flight (in aircraft order) on a route with demand d takes
-    clip(d - r * C, 0, C), which equals taking min(C, remaining) one flight at a time.
+    """Rule 3. Passengers per aircraft: the r-th flight (in aircraft order) on a route with
+    demand d takes clip(d - r * C, 0, C), which equals taking min(C, remaining) one flight
+    at a time.
 
     Parameters
     ----------
@@ -258,10 +232,8 @@ def assign_passengers(
         The instance.
     remaining : numpy.ndarray
         (M+1, M+1) demand of the step; not modified.
-    location : numpy.ndarray
-        (N,) vertiport ids.
-    dest : numpy.ndarray
-        (N,) destinations (used where ``flying``).
+    location, dest : numpy.ndarray
+        (N,) vertiport ids and destinations (used where ``flying``).
     flying : numpy.ndarray
         (N,) bool flights.
 
@@ -302,12 +274,8 @@ def step(
         The instance.
     t : int
         The step.
-    location : numpy.ndarray
-        (N,) vertiport ids.
-    battery_kwh : numpy.ndarray
-        (N,) batteries in [0, B_max] (kWh).
-    actions : numpy.ndarray
-        (N,) paper codes.
+    location, battery_kwh, actions : numpy.ndarray
+        (N,) vertiport ids, batteries in [0, B_max] (kWh) and paper codes.
     demand : numpy.ndarray, optional
         The (M+1, M+1) demand of step t (defaults to ``inst.demand[t]``).
 
@@ -347,9 +315,8 @@ def step(
 def _moves(inst: Instance, t: int, location: np.ndarray, battery_kwh: np.ndarray, *,
            recharge: np.ndarray, flying: np.ndarray, dest: np.ndarray,
            w: np.ndarray) -> dict[str, np.ndarray]:
-    """Rule 4 and the dollars, elementwise over arrays of any shape ((N,) for :func:`step`,
-    (B, N) for :func:`step_batch`): the outcome fields but ``refused`` and
-    ``remaining_demand``."""
+    """Rule 4 and the dollars, elementwise over any shape ((N,) for :func:`step`, (B, N) for
+    :func:`step_batch`): the outcome fields but ``refused`` and ``remaining_demand``."""
     miles = np.where(flying, inst.miles[location, dest], 0.0)
     used = miles * inst.kwh_per_mile
     bought = np.where(recharge, inst.battery_kwh - battery_kwh, 0.0)
@@ -410,11 +377,10 @@ def step_batch(
     actions: np.ndarray,
     demand: np.ndarray | None = None,
 ) -> BatchOutcome:
-    """:func:`step` on B independent states of step ``t`` at once.
+    """:func:`step` on B independent states of step ``t`` at once, rules 1-4 row by row.
 
-    Rules 1-4 as in :func:`step`, row by row: rule 2's loop drops, in every state still
-    over some pads, that state's flight :func:`resolve_pads` would drop next, until none is
-    over.
+    Rule 2's loop drops, in every state still over some pads, that state's flight
+    :func:`resolve_pads` would drop next, until none is over.
 
     Parameters
     ----------
@@ -422,12 +388,8 @@ def step_batch(
         The instance.
     t : int
         The step.
-    location : numpy.ndarray
-        (B, N) vertiport ids.
-    battery_kwh : numpy.ndarray
-        (B, N) batteries (kWh).
-    actions : numpy.ndarray
-        (B, N) paper codes.
+    location, battery_kwh, actions : numpy.ndarray
+        (B, N) vertiport ids, batteries (kWh) and paper codes.
     demand : numpy.ndarray, optional
         Step t's demand, (M+1, M+1) for every state or (B, M+1, M+1) one per state
         (default ``inst.demand[t]``).
@@ -494,12 +456,9 @@ def _batch_inputs(
 
 def _resolve_pads_batch(inst: Instance, loc: np.ndarray, dest: np.ndarray,
                         valid: np.ndarray) -> np.ndarray:
-    """Rule 2 on (B, N) states: the flight mask after pad resolution.
-
-    In each state over some pads, drop the highest-numbered flight into the
-    lowest-numbered such vertiport, until no state is over (as :func:`resolve_pads` per
-    state).
-    """
+    """Rule 2 on (B, N) states, the flight mask after pad resolution: in each state over some
+    pads, drop the highest-numbered flight into the lowest-numbered such vertiport, until no
+    state is over (as :func:`resolve_pads` per state)."""
     B, N = loc.shape
     size = inst.M + 1
     flying = valid.copy()
@@ -578,10 +537,8 @@ class Trajectory:
     ----------
     actions : numpy.ndarray
         The plan, int64 paper codes.
-    location : numpy.ndarray
-        Vertiport ids at the start of every step.
-    battery_kwh : numpy.ndarray
-        Batteries at the start of every step (kWh).
+    location, battery_kwh : numpy.ndarray
+        Vertiport ids and batteries (kWh) at the start of every step.
     outcomes : tuple[StepOutcome, ...]
         The T steps' outcomes.
     profit : numpy.ndarray
@@ -633,10 +590,8 @@ def simulate(
     ----------
     inst : Instance
         The instance.
-    initial_location : numpy.ndarray
-        (N,) vertiport ids at t = 0.
-    actions : numpy.ndarray
-        (T, N) paper codes.
+    initial_location, actions : numpy.ndarray
+        (N,) vertiport ids at t = 0 and the (T, N) paper codes.
     initial_battery_kwh : numpy.ndarray, optional
         (N,) batteries at t = 0 (kWh); they start full unless given.
 
