@@ -32,23 +32,9 @@ import numpy as np
 from deepdispatch.instance import Instance
 
 __all__ = [
-    "RECHARGE",
-    "WAIT",
-    "FLIGHT",
-    "REFUSED_NONE",
-    "REFUSED_INVALID",
-    "REFUSED_PADS",
-    "BATTERY_TOL_KWH",
-    "StepOutcome",
-    "Trajectory",
-    "check_actions",
-    "valid_flights",
-    "resolve_pads",
-    "assign_passengers",
-    "step",
-    "BatchOutcome",
-    "step_batch",
-    "simulate",
+    "RECHARGE", "WAIT", "FLIGHT", "REFUSED_NONE", "REFUSED_INVALID", "REFUSED_PADS",
+    "BATTERY_TOL_KWH", "StepOutcome", "Trajectory", "check_actions", "valid_flights",
+    "resolve_pads", "assign_passengers", "step", "BatchOutcome", "step_batch", "simulate",
     "paper_reward",
 ]
 
@@ -147,9 +133,8 @@ def check_actions(inst: Instance, actions: np.ndarray) -> np.ndarray:
     return a
 
 
-def valid_flights(
-    inst: Instance, location: np.ndarray, battery_kwh: np.ndarray, actions: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
+def valid_flights(inst: Instance, location: np.ndarray, battery_kwh: np.ndarray,
+                  actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Rule 1: which flights are requested and which of them are valid.
 
     Parameters
@@ -176,9 +161,8 @@ def valid_flights(
     return requested, valid
 
 
-def resolve_pads(
-    inst: Instance, location: np.ndarray, dest: np.ndarray, flying: np.ndarray
-) -> np.ndarray:
+def resolve_pads(inst: Instance, location: np.ndarray, dest: np.ndarray,
+                 flying: np.ndarray) -> np.ndarray:
     """Rule 2. Return the flight mask after end-of-step pad resolution.
 
     Parameters
@@ -218,10 +202,8 @@ def resolve_pads(
         flying[incoming[-1]] = False
 
 
-def assign_passengers(
-    inst: Instance, remaining: np.ndarray, location: np.ndarray, dest: np.ndarray,
-    flying: np.ndarray
-) -> np.ndarray:
+def assign_passengers(inst: Instance, remaining: np.ndarray, location: np.ndarray,
+                      dest: np.ndarray, flying: np.ndarray) -> np.ndarray:
     """Rule 3. Passengers per aircraft: the r-th flight (in aircraft order) on a route with
     demand d takes clip(d - r * C, 0, C), which equals taking min(C, remaining) one flight
     at a time.
@@ -258,14 +240,8 @@ def assign_passengers(
     return w
 
 
-def step(
-    inst: Instance,
-    t: int,
-    location: np.ndarray,
-    battery_kwh: np.ndarray,
-    actions: np.ndarray,
-    demand: np.ndarray | None = None,
-) -> StepOutcome:
+def step(inst: Instance, t: int, location: np.ndarray, battery_kwh: np.ndarray,
+         actions: np.ndarray, demand: np.ndarray | None = None) -> StepOutcome:
     """Apply one joint action in step ``t`` (rules 1-4 of SPEC section 4).
 
     Parameters
@@ -369,14 +345,8 @@ class BatchOutcome(_Outcome):
         return StepOutcome(**{f: getattr(self, f)[b] for f in StepOutcome.__dataclass_fields__})
 
 
-def step_batch(
-    inst: Instance,
-    t: int,
-    location: np.ndarray,
-    battery_kwh: np.ndarray,
-    actions: np.ndarray,
-    demand: np.ndarray | None = None,
-) -> BatchOutcome:
+def step_batch(inst: Instance, t: int, location: np.ndarray, battery_kwh: np.ndarray,
+               actions: np.ndarray, demand: np.ndarray | None = None) -> BatchOutcome:
     """:func:`step` on B independent states of step ``t`` at once, rules 1-4 row by row.
 
     Rule 2's loop drops, in every state still over some pads, that state's flight
@@ -578,12 +548,8 @@ class Trajectory:
         return float(self.profit.sum())
 
 
-def simulate(
-    inst: Instance,
-    initial_location: np.ndarray,
-    actions: np.ndarray,
-    initial_battery_kwh: np.ndarray | None = None,
-) -> Trajectory:
+def simulate(inst: Instance, initial_location: np.ndarray, actions: np.ndarray,
+             initial_battery_kwh: np.ndarray | None = None) -> Trajectory:
     """Replay a plan: ``actions`` of shape (T, N) from ``initial_location``.
 
     Parameters
@@ -623,9 +589,5 @@ def simulate(
         out = step(inst, t, loc, bat, actions[t])
         outs.append(out)
         loc, bat = out.next_location, out.next_battery_kwh
-    return Trajectory(
-        actions=actions.astype(np.int64),
-        location=np.stack(locs),
-        battery_kwh=np.stack(bats),
-        outcomes=tuple(outs),
-    )
+    return Trajectory(actions=actions.astype(np.int64), location=np.stack(locs),
+                      battery_kwh=np.stack(bats), outcomes=tuple(outs))
