@@ -19,6 +19,7 @@ from deepdispatch.config import load_config
 from deepdispatch.evaluate import gap_summary, gap_table, load_study, run_stats
 from deepdispatch.report import figures as F
 from deepdispatch.report import render as R
+from deepdispatch.report import setup_tables as ST
 from deepdispatch.report import tables as T
 from deepdispatch.report.notes import find_missing, reproduction_notes
 from deepdispatch.report.readme import END, START, replace_status_block, status_markdown
@@ -50,8 +51,8 @@ def all_tables(profit, study):
         {"learning_rate": 5e-4, "net_arch": [256], "gamma": 0.99, "reward": "paper"},
         {"learning_rate": 1e-3, "net_arch": [256], "gamma": 0.99, "reward": "paper"}]}
     return [
-        T.action_space_table(decode_joint_action, 2, 2, study),
-        T.hyperparameter_table(hyper, study),
+        ST.action_space_table(decode_joint_action, 2, 2, study),
+        ST.hyperparameter_table(hyper, study),
         T.profit_layout_table(stats, "opt", study),
         T.profit_layout_table(stats, "ma_dqn", study),
         T.profit_layout_table(stats, "greedy", study),

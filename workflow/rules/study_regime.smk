@@ -77,7 +77,7 @@ rule report_study_regime:
         residuals=f"results/inputs/{REGIME}/residuals.csv",
         parameters=f"results/inputs/{REGIME}/parameters.json",
         study=STUDY_FILES,
-        # the default inputs, for the most one aircraft can earn (deepdispatch.inputs.calibrate.aircraft_bound)
+        # the default inputs, for the most one aircraft can earn (deepdispatch.inputs.bound.aircraft_bound)
         **REGIME_TABLES,
     output:
         gaps_csv=f"{TABLES}/regime_gaps.csv",

@@ -6,7 +6,7 @@ from deepdispatch.envs.joint import decode_joint_action
 from deepdispatch.evaluate import load_study
 from deepdispatch.logs import script_logging
 from deepdispatch.report.render import write_table
-from deepdispatch.report.tables import action_space_table
+from deepdispatch.report.setup_tables import action_space_table
 
 with script_logging(snakemake):
     study = load_study(Path(snakemake.input.study[0]).parent)

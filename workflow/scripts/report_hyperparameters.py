@@ -6,7 +6,7 @@ from pathlib import Path
 from deepdispatch.evaluate import load_study
 from deepdispatch.logs import script_logging
 from deepdispatch.report.render import write_table
-from deepdispatch.report.tables import hyperparameter_table
+from deepdispatch.report.setup_tables import hyperparameter_table
 
 with script_logging(snakemake):
     study = load_study(Path(snakemake.input.study[0]).parent)

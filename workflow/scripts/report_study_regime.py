@@ -19,7 +19,8 @@ from pathlib import Path
 import pandas as pd
 
 from deepdispatch.evaluate import load_study
-from deepdispatch.inputs.calibrate import RegimeBuilder, aircraft_bounds
+from deepdispatch.inputs.bound import aircraft_bounds
+from deepdispatch.inputs.calibrate import RegimeBuilder
 from deepdispatch.inputs.regime import load_fit
 from deepdispatch.logs import script_logging
 from deepdispatch.report.regime_figures import regime_fit_figure, regime_profit_figure

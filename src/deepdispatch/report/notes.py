@@ -32,7 +32,7 @@ from deepdispatch import registry
 from deepdispatch.agents.profiles import HYPER_CLASSES, PROFILES
 from deepdispatch.evaluate import StudyFigures
 from deepdispatch.report import rst
-from deepdispatch.report.tables import HYPERPARAMETER_ROWS
+from deepdispatch.report.setup_tables import HYPERPARAMETER_ROWS
 from deepdispatch.results import study_method
 
 __all__ = ["reproduction_notes", "find_missing"]

@@ -106,7 +106,7 @@ def regime_notes(
     residuals : pandas.DataFrame
         The fit's residuals CSV.
     bounds : pandas.DataFrame, optional
-        :func:`deepdispatch.inputs.calibrate.aircraft_bounds`: per block, the study's best
+        :func:`deepdispatch.inputs.bound.aircraft_bounds`: per block, the study's best
         case per aircraft and the bounds with the configured and the implied parameters.
 
     Returns
