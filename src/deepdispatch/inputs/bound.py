@@ -15,7 +15,7 @@ import json
 
 import pandas as pd
 
-from .calibrate import RegimeBuilder, _solve_value
+from .calibrate import RegimeBuilder, solve_value
 from .common import BINS_PER_DAY
 from .instances import build_instance
 from .regime import RegimeParameters
@@ -70,7 +70,7 @@ def aircraft_bound(builder: RegimeBuilder, params: RegimeParameters, block: str)
         daily=daily, demand=demand, prices=inputs["prices"], aircraft=aircraft,
         economics=builder.economics, min_daily_demand=1,
     )  # fmt: skip
-    return _solve_value((json.dumps(data), 60.0))
+    return solve_value((json.dumps(data), 60.0))
 
 
 def aircraft_bounds(builder: RegimeBuilder, params: RegimeParameters,

@@ -47,7 +47,7 @@ from .instances import build_instance
 from .regime import BASE_GROUP, RegimeParameters, demand_groups, implied_periods, regime_inputs
 
 __all__ = ["FitSettings", "FitResult", "RegimeBuilder", "fit_regime", "score_regime",
-           "residual_table"]
+           "residual_table", "solve_value"]
 
 log = logging.getLogger("deepdispatch.inputs.calibrate")
 
@@ -268,8 +268,24 @@ def _case_bins(c: dict) -> list[int]:
     return [(start + t) % BINS_PER_DAY for t in range(int(c["steps"]))]
 
 
-def _solve_value(args: tuple[str, float]) -> float:
-    """Proven OPT profit of one instance (JSON text); raises if not proven optimal."""
+def solve_value(args: tuple[str, float]) -> float:
+    """Proven OPT profit of one instance given as JSON text (picklable for a process pool).
+
+    Parameters
+    ----------
+    args : tuple[str, float]
+        (the instance dict as JSON text, the solver's time limit in seconds).
+
+    Returns
+    -------
+    float
+        The optimum's profit ($).
+
+    Raises
+    ------
+    InputError
+        When the instance is not solved to proven optimality.
+    """
     text, time_limit_s = args
     data = json.loads(text)
     res = solve(Instance.from_dict(data, source=f"implied instance {data['case']}"),
@@ -299,8 +315,8 @@ class _Optima:
         keys = [hashlib.sha1(t.encode()).hexdigest() for t in texts]
         todo = {k: t for k, t in zip(keys, texts, strict=True) if k not in self.cache}
         args = [(t, self.time_limit_s) for t in todo.values()]
-        vals = (list(self.pool.map(_solve_value, args, chunksize=1))
-                if self.pool else [_solve_value(a) for a in args])
+        vals = (list(self.pool.map(solve_value, args, chunksize=1))
+                if self.pool else [solve_value(a) for a in args])
         self.cache.update(zip(todo, vals, strict=True))
         self.solves += len(todo)
         return [self.cache[k] for k in keys]
