@@ -12,6 +12,7 @@ Modules (data flows one way, top to bottom):
 - :mod:`.instances`   one instance dict per case (SPEC sections 7-8)
 - :mod:`.regime`      the study regime's parameters applied to the tables
 - :mod:`.calibrate`   their fit to the study's published OPT profits (the optimiser inside)
+- :mod:`.bound`       the most one aircraft can earn under a parameter set (the regime's ceiling)
 - :mod:`.figures`     network map, demand-by-route bars, electricity price (matplotlib, Agg)
 
 Every error raised on bad input is an :class:`~.common.InputError` naming the file (or

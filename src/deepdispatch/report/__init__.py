@@ -1,7 +1,10 @@
 """Post-processing: tables, figures, reproduction notes and the README status block.
 
 - :mod:`.render`: one :class:`~.render.Table` written as CSV, Markdown, LaTeX booktabs and HTML.
-- :mod:`.tables`: the builders of the study's tables (and ours).
+- :mod:`.tables`: the builders of the study's result tables (and ours).
+- :mod:`.setup_tables`: the tables of the experimental setup (action spaces,
+  hyperparameters of every run).
+- :mod:`.ablation`: the recipe ablation's rows, summary and table.
 - :mod:`deepdispatch.style`: the one figure style (colour-blind-safe Okabe-Ito palette).
 - :mod:`.figures`: every figure of the report, PNG at the configured dpi and PDF.
 - :mod:`.notes`: the reproduction-notes page (deviations from the study).
