@@ -182,7 +182,8 @@ def test_dueling_masked_network_saves_and_loads(tiny, tmp_path):
     the saved model gives the same Q-values after loading."""
     import torch as th
 
-    from deepdispatch.agents.dqn import DispatchDQN, DuelingHead, MaskedDQNPolicy
+    from deepdispatch.agents.dqn import DispatchDQN, MaskedDQNPolicy
+    from deepdispatch.agents.networks import DuelingHead
     from deepdispatch.agents.numpy_q import MASKED_Q
     from deepdispatch.envs import SequentialDispatchEnv
 
@@ -633,7 +634,8 @@ def test_torch_q_is_the_network_s_forward_bit_for_bit(tiny, masked, dueling, mas
     exactly, and follows in-place parameter updates."""
     import torch as th
 
-    from deepdispatch.agents.dqn import DispatchDQN, MaskedDQNPolicy, TorchQ
+    from deepdispatch.agents.dqn import DispatchDQN, MaskedDQNPolicy
+    from deepdispatch.agents.networks import TorchQ
 
     env = make_env(tiny, PLACEMENT,
                    with_overrides(resolve_hyper(None, "ma_dqn"), {"masking": masked}))

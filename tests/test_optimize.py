@@ -272,7 +272,7 @@ def test_solve_opt_rule_writes_plan_and_proven_row(tmp_path):
 @pytest.mark.parametrize("seed", [0, 1])
 def test_greedy_start_is_the_greedy_plan_on_the_exact_graph(seed):
     from deepdispatch.baselines import run_baseline
-    from deepdispatch.optimize.flow import decompose, flow_objective
+    from deepdispatch.optimize.decompose import decompose, flow_objective
     from deepdispatch.optimize.graph import build_graph
     from deepdispatch.optimize.start import start_flow
     from deepdispatch.plans import default_placement

@@ -74,8 +74,8 @@ class NumpyQ:
     @classmethod
     def from_network(cls, q_net) -> NumpyQ:
         """Over views of the parameters of SB3's QNetwork or
-        :class:`~deepdispatch.agents.dqn.MaskedQNetwork` (masked, dueling, mask_features).
-        A dueling head (:class:`~deepdispatch.agents.dqn.DuelingHead`) is told by its parts:
+        :class:`~deepdispatch.agents.networks.MaskedQNetwork` (masked, dueling, mask_features).
+        A dueling head (:class:`~deepdispatch.agents.networks.DuelingHead`) is told by its parts:
         a ``trunk`` and the ``value`` and ``advantage`` layers.
 
         Parameters

@@ -240,7 +240,7 @@ def deal_step(graph: Graph, t: int, nodes: np.ndarray, flow: np.ndarray,
 
     Aircraft in order take their node's used out-arcs in arc order, one aircraft per unit
     of flow: the one rule by which a solved flow becomes per-aircraft actions, for a
-    whole day (:func:`deepdispatch.optimize.flow.decompose`, step by step) and for one
+    whole day (:func:`deepdispatch.optimize.decompose.decompose`, step by step) and for one
     re-solve (:meth:`deepdispatch.optimize.resolve.FlowResolver.actions_at`).
 
     Parameters

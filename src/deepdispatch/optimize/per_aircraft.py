@@ -36,7 +36,8 @@ import xarray as xr
 
 from deepdispatch.dynamics import RECHARGE, simulate
 from deepdispatch.instance import Instance
-from deepdispatch.optimize.flow import renumber, validate_for_optimizer
+from deepdispatch.optimize.decompose import renumber
+from deepdispatch.optimize.flow import validate_for_optimizer
 from deepdispatch.optimize.highs import check_solver_options, solve_highs, solver_version
 from deepdispatch.optimize.result import ABS_GAP_TOL, OptimizeError, OptResult
 

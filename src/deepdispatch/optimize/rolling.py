@@ -14,7 +14,7 @@ FlowResolver`), exact or discretised as the optimiser's (``energy_step_kwh``; wi
 ``rounding="up"`` the plan is feasible for the true dynamics and its replayed profit is at
 least the model's value, see :mod:`deepdispatch.optimize.discretise`). The committed flow
 is a whole-day flow of the graph; it is decomposed into per-aircraft actions
-(:func:`deepdispatch.optimize.flow.decompose`) and replayed through
+(:func:`deepdispatch.optimize.decompose.decompose`) and replayed through
 :func:`deepdispatch.dynamics.simulate`.
 
 With H = C = T the rolling horizon is one solve of the whole day: the exact optimum (tested).
@@ -30,7 +30,7 @@ import numpy as np
 
 from deepdispatch.dynamics import Trajectory, simulate
 from deepdispatch.instance import Instance
-from deepdispatch.optimize.flow import decompose, flow_objective
+from deepdispatch.optimize.decompose import decompose, flow_objective
 from deepdispatch.optimize.graph import DEFAULT_MAX_ARCS, SOURCE_ARC
 from deepdispatch.optimize.resolve import FlowResolver
 from deepdispatch.optimize.result import ABS_GAP_TOL, OptimizeError

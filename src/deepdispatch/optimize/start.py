@@ -50,7 +50,7 @@ def start_flow(
     """A feasible integer arc flow of ``graph`` (a MIP start): the plan of ``policy``.
 
     On the exact graph the greedy flow is the greedy baseline's plan, and its
-    :func:`~deepdispatch.optimize.flow.flow_objective` that plan's replayed profit.
+    :func:`~deepdispatch.optimize.decompose.flow_objective` that plan's replayed profit.
 
     Parameters
     ----------

@@ -28,7 +28,7 @@ the day's demand. ``hindsight`` re-solves one built flow model per case
 (:class:`~deepdispatch.stochastic.mpc.FlowResolver` at t = 0 with the whole day known),
 the same exact model as :func:`deepdispatch.optimize.solve` with ``placement`` fixed
 (tested equal), at a tenth of the cost of rebuilding it for every day; its plan is the
-flow decomposed by :func:`deepdispatch.optimize.flow.decompose`, replayed and checked
+flow decomposed by :func:`deepdispatch.optimize.decompose.decompose`, replayed and checked
 against the objective to the cent.
 
 Outputs: :func:`write_day_plans` (``results/stochastic/plans/...``: the plan columns of
@@ -51,6 +51,7 @@ from deepdispatch import registry
 from deepdispatch.dynamics import simulate
 from deepdispatch.instance import Instance
 from deepdispatch.optimize import ABS_GAP_TOL
+from deepdispatch.optimize.decompose import decompose
 from deepdispatch.plans import (
     MONEY_COLUMNS,
     MONEY_DECIMALS,
@@ -298,8 +299,6 @@ def hindsight_day(resolver: FlowResolver, day: Instance, placement: np.ndarray, 
         When the solve finds no plan, or the decomposed plan does not replay to the
         objective (within the optimiser's absolute gap tolerance).
     """
-    from deepdispatch.optimize.flow import decompose  # local: linopy, about 1 s (see above)
-
     g = resolver.graph
     past = np.zeros(g.n_arcs, dtype=np.int64)
     np.add.at(past, resolver.source_arcs(placement), 1)

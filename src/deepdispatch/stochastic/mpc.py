@@ -24,7 +24,7 @@ reachable state; a refused flight is a wait arc). No MIP start is handed over, s
 solve is a function of its bounds alone and the actions are a function of (t, state,
 demand of steps <= t): non-anticipative and reproducible.
 
-Step t's flow is dealt to the aircraft as :func:`deepdispatch.optimize.flow.decompose`
+Step t's flow is dealt to the aircraft as :func:`deepdispatch.optimize.decompose.decompose`
 does (the aircraft at a node take its used out-arcs in arc order). The joint action fits
 the pads and every flight is valid, so the dynamics alter nothing and step t earns what
 the model says.

@@ -369,7 +369,7 @@ def train_stochastic(mean: Instance, seed: int, out_dir: str | Path | None, hype
         ----------
         q_net : torch.nn.Module
             The network being trained (SB3's QNetwork or a
-            :class:`~deepdispatch.agents.dqn.MaskedQNetwork`).
+            :class:`~deepdispatch.agents.networks.MaskedQNetwork`).
 
         Returns
         -------
