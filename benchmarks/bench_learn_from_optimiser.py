@@ -43,12 +43,8 @@ def run_case(path: str, n_days: int, tune_days: int, settings: dict) -> pd.DataF
     )
     from deepdispatch.stochastic.methods import run_method
     from deepdispatch.stochastic.mpc import MPCPolicy, TunedMPCPolicy
-    from deepdispatch.stochastic.scenarios import (
-        DemandModel,
-        Scenarios,
-        possible_test_days,
-        scenario_instance,
-    )
+    from deepdispatch.stochastic.scenario_files import Scenarios, scenario_instance
+    from deepdispatch.stochastic.scenarios import DemandModel, possible_test_days
     from deepdispatch.stochastic.trained import stochastic_days
     from deepdispatch.stochastic.tuned import tune_forecast
 

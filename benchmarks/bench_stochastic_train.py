@@ -35,7 +35,8 @@ from deepdispatch.instance import load_instance  # noqa: E402
 from deepdispatch.plans import plan_actions, read_placement, read_plan  # noqa: E402
 from deepdispatch.stochastic.defaults import DEFAULTS  # noqa: E402
 from deepdispatch.stochastic.methods import run_method  # noqa: E402
-from deepdispatch.stochastic.scenarios import DemandModel, Scenarios, sample_days, scenario_instance  # noqa: E402
+from deepdispatch.stochastic.scenario_files import Scenarios, scenario_instance  # noqa: E402
+from deepdispatch.stochastic.scenarios import DemandModel, sample_days  # noqa: E402
 from deepdispatch.stochastic.trained import load_run, train_stochastic  # noqa: E402
 
 

@@ -17,7 +17,8 @@ from deepdispatch.envs import (
     SequentialDispatchEnv,
 )
 from deepdispatch.policy import Policy, run_online
-from deepdispatch.stochastic.scenarios import DemandModel, sample_days, scenario_instance
+from deepdispatch.stochastic.scenario_files import scenario_instance
+from deepdispatch.stochastic.scenarios import DemandModel, sample_days
 from deepdispatch.synthetic import synthetic_instance
 
 PLACEMENT = np.array([1, 1, 2, 2, 3])

@@ -51,7 +51,8 @@ def test_scenarios_draws_the_stage_s_days_and_online_reads_them(tmp_path, capsys
     import numpy as np
 
     from deepdispatch.instance import load_instance
-    from deepdispatch.stochastic.scenarios import DemandModel, possible_test_days, read_scenarios
+    from deepdispatch.stochastic.scenario_files import read_scenarios
+    from deepdispatch.stochastic.scenarios import DemandModel, possible_test_days
     from deepdispatch.synthetic import synthetic_instance_dict
 
     path = tmp_path / "inst.json"

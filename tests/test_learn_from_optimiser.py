@@ -21,13 +21,8 @@ from deepdispatch.stochastic.imitation import (
 )
 from deepdispatch.stochastic.methods import run_method
 from deepdispatch.stochastic.mpc import MPCPolicy, TunedMPCPolicy
-from deepdispatch.stochastic.scenarios import (
-    DemandModel,
-    Scenarios,
-    sample_days,
-    scenario_instance,
-    write_scenarios,
-)
+from deepdispatch.stochastic.scenario_files import Scenarios, scenario_instance, write_scenarios
+from deepdispatch.stochastic.scenarios import DemandModel, sample_days
 from deepdispatch.stochastic.trained import stochastic_days
 from deepdispatch.stochastic.tuned import load_tuned, train_forecast, tune_forecast
 from deepdispatch.synthetic import synthetic_instance

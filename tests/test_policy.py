@@ -19,12 +19,8 @@ from deepdispatch.policy import Policy, load_factory, make_policy, policy_source
 from deepdispatch.report.tables import gap_summary_table
 from deepdispatch.results import profit_row
 from deepdispatch.stochastic.methods import hindsight_rows, score_method
-from deepdispatch.stochastic.scenarios import (
-    DemandModel,
-    read_scenarios,
-    sample_days,
-    write_scenarios,
-)
+from deepdispatch.stochastic.scenario_files import read_scenarios, write_scenarios
+from deepdispatch.stochastic.scenarios import DemandModel, sample_days
 from deepdispatch.stochastic.summary import summary_frame
 from deepdispatch.synthetic import synthetic_instance
 from tests.conftest import REPO

@@ -11,17 +11,13 @@ import yaml
 
 from deepdispatch.config import ConfigError, deep_merge, validate_config
 from deepdispatch.optimize import solve
+from deepdispatch.stochastic.day_plans import replay_day_plans
 from deepdispatch.stochastic.defaults import DEFAULTS
-from deepdispatch.stochastic.methods import replay_day_plans, score_method, score_settings
+from deepdispatch.stochastic.methods import score_method, score_settings
 from deepdispatch.stochastic.paths import run_params
 from deepdispatch.stochastic.precision import extend_run, sd_inflation, stein_days
-from deepdispatch.stochastic.scenarios import (
-    DemandModel,
-    Scenarios,
-    possible_test_days,
-    sample_days,
-    scenario_instance,
-)
+from deepdispatch.stochastic.scenario_files import Scenarios, scenario_instance
+from deepdispatch.stochastic.scenarios import DemandModel, possible_test_days, sample_days
 from deepdispatch.synthetic import synthetic_instance
 from tests.conftest import REPO
 

@@ -26,29 +26,31 @@ from deepdispatch.optimize import solve
 from deepdispatch.optimize.resolve import FlowResolver
 from deepdispatch.plans import PlanError, plan_actions, read_plan, write_plan
 from deepdispatch.policy import run_online
+from deepdispatch.stochastic.day_plans import replay_day_plans
 from deepdispatch.stochastic.defaults import DEFAULTS, ONLINE_METHODS, TRAINED_METHODS
 from deepdispatch.stochastic.imitation import ImitationSettings, train_imitation
 from deepdispatch.stochastic.methods import (
     hindsight_day,
     load_training,
     make_policy,
-    replay_day_plans,
     run_method,
     saa_futures,
     score_method,
 )
 from deepdispatch.stochastic.online import GreedyPolicy
+from deepdispatch.stochastic.scenario_files import (
+    Scenarios,
+    read_scenarios,
+    scenario_frame,
+    scenario_instance,
+    write_scenarios,
+)
 from deepdispatch.stochastic.scenarios import (
     DemandModel,
     ScenarioError,
-    Scenarios,
     day_seed,
-    read_scenarios,
     sample_days,
-    scenario_frame,
-    scenario_instance,
     training_days,
-    write_scenarios,
 )
 from deepdispatch.stochastic.summary import (
     StochasticCheckError,

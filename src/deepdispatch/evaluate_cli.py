@@ -109,7 +109,7 @@ def _on_days(args: argparse.Namespace, inst, placement) -> int:
     import pandas as pd
 
     from deepdispatch.stochastic.methods import hindsight_rows, score_method
-    from deepdispatch.stochastic.scenarios import read_scenarios
+    from deepdispatch.stochastic.scenario_files import read_scenarios
     from deepdispatch.stochastic.summary import summary_frame
 
     days = read_scenarios(args.days, inst)

@@ -32,7 +32,7 @@ with script_logging(snakemake) as log:
         from deepdispatch.plans import plan_actions, read_placement, read_plan
         from deepdispatch.stochastic.methods import score_settings
         from deepdispatch.stochastic.precision import extend_run
-        from deepdispatch.stochastic.scenarios import read_scenarios
+        from deepdispatch.stochastic.scenario_files import read_scenarios
 
         inst = load_instance(i.instance)
         test, pilot = read_scenarios(i.scenarios, inst), read_scenarios(i.pilot, inst)

@@ -17,7 +17,7 @@ from deepdispatch.instance import load_instance
 from deepdispatch.logs import script_logging
 from deepdispatch.plans import plan_actions, read_placement, read_plan
 from deepdispatch.stochastic.methods import score_method, score_settings
-from deepdispatch.stochastic.scenarios import read_scenarios
+from deepdispatch.stochastic.scenario_files import read_scenarios
 
 with script_logging(snakemake) as log:
     r = dict(snakemake.params.run)

@@ -6,12 +6,8 @@ input: instance (JSON; its demand is the mean). output: the scenario CSV.
 
 from deepdispatch.instance import load_instance
 from deepdispatch.logs import script_logging
-from deepdispatch.stochastic.scenarios import (
-    DemandModel,
-    read_scenarios,
-    sample_days,
-    write_scenarios,
-)
+from deepdispatch.stochastic.scenario_files import read_scenarios, write_scenarios
+from deepdispatch.stochastic.scenarios import DemandModel, sample_days
 
 with script_logging(snakemake) as log:
     p = snakemake.params

@@ -12,12 +12,8 @@ import json
 from deepdispatch.instance import load_instance
 from deepdispatch.logs import script_logging
 from deepdispatch.stochastic.precision import stein_days
-from deepdispatch.stochastic.scenarios import (
-    DemandModel,
-    read_scenarios,
-    sample_days,
-    write_scenarios,
-)
+from deepdispatch.stochastic.scenario_files import read_scenarios, write_scenarios
+from deepdispatch.stochastic.scenarios import DemandModel, sample_days
 from deepdispatch.stochastic.summary import check_rows, collect_rows
 
 with script_logging(snakemake) as log:

@@ -123,9 +123,10 @@ def scenarios_cli(args: argparse.Namespace) -> int:
     ValueError
         When ``--days`` < 1 or ``--first`` < 0.
     """
-    # local, see the module docstring: scenarios imports pandas (about 0.6 s)
+    # local, see the module docstring: scenario_files imports pandas (about 0.6 s)
     from deepdispatch.instance import load_instance
-    from deepdispatch.stochastic.scenarios import DemandModel, sample_days, write_scenarios
+    from deepdispatch.stochastic.scenario_files import write_scenarios
+    from deepdispatch.stochastic.scenarios import DemandModel, sample_days
 
     if args.days < 1 or args.first < 0:
         raise ValueError(f"--days must be >= 1 and --first >= 0, got {args.days} and {args.first}")
@@ -170,7 +171,8 @@ def online_cli(args: argparse.Namespace) -> int:
     from deepdispatch.optimize import solve
     from deepdispatch.plans import plan_actions, read_placement, read_plan
     from deepdispatch.stochastic.methods import score_method
-    from deepdispatch.stochastic.scenarios import DemandModel, read_scenarios
+    from deepdispatch.stochastic.scenario_files import read_scenarios
+    from deepdispatch.stochastic.scenarios import DemandModel
 
     trained = args.method in TRAINED_METHODS
     if trained != bool(args.run):

@@ -57,7 +57,8 @@ from deepdispatch.envs.multi import SequentialDispatchEnv
 from deepdispatch.instance import Instance
 from deepdispatch.policy import run_online
 from deepdispatch.stochastic.defaults import DEFAULTS
-from deepdispatch.stochastic.scenarios import DemandModel, scenario_instance
+from deepdispatch.stochastic.scenario_files import scenario_instance
+from deepdispatch.stochastic.scenarios import DemandModel
 from deepdispatch.stochastic.trained import read_run_record, stochastic_days
 
 __all__ = ["METHOD", "ImitationSettings", "ImitationRun", "train_imitation", "load_imitation",

@@ -31,9 +31,9 @@ the same exact model as :func:`deepdispatch.optimize.solve` with ``placement`` f
 flow decomposed by :func:`deepdispatch.optimize.flow.decompose`, replayed and checked
 against the objective to the cent.
 
-Outputs: :func:`write_day_plans` (``results/stochastic/plans/...``: the plan columns of
-SPEC section 8 plus ``scenario``), :func:`day_rows` (``results/tables/stochastic.csv``
-rows) and :func:`replay_day_plans` (each day's rows replayed on that day).
+:func:`score_method` runs a method on every day and writes its outputs with
+:mod:`deepdispatch.stochastic.day_plans` (the day plan files, their replay, the per-day
+rows).
 """
 
 from __future__ import annotations
@@ -51,16 +51,9 @@ from deepdispatch import registry
 from deepdispatch.dynamics import simulate
 from deepdispatch.instance import Instance
 from deepdispatch.optimize import ABS_GAP_TOL
-from deepdispatch.plans import (
-    MONEY_COLUMNS,
-    MONEY_DECIMALS,
-    PLAN_COLUMNS,
-    ReplayReport,
-    plan_frame,
-    replay_plans,
-)
 from deepdispatch.policy import OnlineRun, Policy, run_online
 from deepdispatch.policy import make_policy as make_user_policy
+from deepdispatch.stochastic.day_plans import day_rows, replay_day_plans, write_day_plans
 from deepdispatch.stochastic.defaults import (
     DEFAULTS,
     METHODS,
@@ -69,13 +62,8 @@ from deepdispatch.stochastic.defaults import (
 )
 from deepdispatch.stochastic.imitation import ImitationRun, imitation_policy, load_imitation
 from deepdispatch.stochastic.online import GreedyPolicy, OptPlanPolicy
-from deepdispatch.stochastic.scenarios import (
-    DemandModel,
-    Scenarios,
-    possible_test_days,
-    scenario_instance,
-    training_days,
-)
+from deepdispatch.stochastic.scenario_files import Scenarios, scenario_instance
+from deepdispatch.stochastic.scenarios import DemandModel, possible_test_days, training_days
 from deepdispatch.stochastic.trained import QNetworkPolicy, TrainedRun, load_run
 
 if TYPE_CHECKING:  # the optimisers (linopy, highspy) are imported by the methods that solve
@@ -85,7 +73,6 @@ if TYPE_CHECKING:  # the optimisers (linopy, highspy) are imported by the method
     TrainingRun = TrainedRun | TunedRun | ImitationRun
 
 __all__ = [
-    "STOCHASTIC_COLUMNS",
     "DayResult",
     "hindsight_rows",
     "make_policy",
@@ -93,17 +80,9 @@ __all__ = [
     "saa_futures",
     "hindsight_day",
     "run_method",
-    "day_plan_frame",
-    "write_day_plans",
-    "read_day_plans",
-    "replay_day_plans",
-    "day_rows",
     "score_settings",
     "score_method",
 ]
-
-STOCHASTIC_COLUMNS = ["case", "M", "N", "block", "method", "seed", "scenario", "profit",
-                      "online_seconds", "status"]
 
 
 @dataclass(frozen=True)
@@ -431,155 +410,6 @@ def hindsight_rows(mean: Instance, scenarios: Scenarios, placement: np.ndarray, 
     results = run_method("hindsight", mean, scenarios, placement, time_limit_s=time_limit_s,
                          threads=threads)
     return day_rows(mean, "hindsight", None, results, demand=(demand or DemandModel()).label())
-
-
-# --------------------------------------------------------------------------- plan files
-def day_plan_frame(days: Sequence[Instance], results: Sequence[DayResult],
-                   first: int = 0) -> pd.DataFrame:
-    """All days' plans in one frame.
-
-    Parameters
-    ----------
-    days : Sequence[Instance]
-        The days' instances, indexed by a result's ``scenario``.
-    results : Sequence[DayResult]
-        The method's results.
-    first : int
-        The number of the first day (0 by default).
-
-    Returns
-    -------
-    pandas.DataFrame
-        ``scenario`` (``first`` + the day's position) then the plan columns of SPEC
-        section 8; no rows (those columns) when there are no results.
-    """
-    frames = []
-    for r in results:
-        f = plan_frame(days[r.scenario], r.trajectory)
-        f.insert(0, "scenario", int(first) + r.scenario)
-        frames.append(f)
-    if not frames:
-        return pd.DataFrame(columns=["scenario", *PLAN_COLUMNS])
-    return pd.concat(frames, ignore_index=True)
-
-
-def write_day_plans(path: str | Path, days: Sequence[Instance], results: Sequence[DayResult],
-                    first: int = 0) -> None:
-    """Write the days' plans (money rounded to 1e-6 $ as :func:`deepdispatch.plans.write_plan`).
-
-    Parameters
-    ----------
-    path : str or Path
-        Where to write; parent folders are created.
-    days : Sequence[Instance]
-        The days' instances.
-    results : Sequence[DayResult]
-        The method's results.
-    first : int
-        The scenario number of the first day (0 by default).
-    """
-    df = day_plan_frame(days, results, first)
-    for c in MONEY_COLUMNS:
-        df[c] = df[c].round(MONEY_DECIMALS) + 0.0
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    df.to_csv(path, index=False)
-
-
-def read_day_plans(path: str | Path) -> dict[int, pd.DataFrame]:
-    """A stochastic plan file split by scenario (each frame checked on replay).
-
-    Parameters
-    ----------
-    path : str or Path
-        The plan file.
-
-    Returns
-    -------
-    dict[int, pandas.DataFrame]
-        Each scenario's rows without the ``scenario`` column, keyed by scenario number.
-
-    Raises
-    ------
-    ValueError
-        When the file has no ``scenario`` column.
-    """
-    df = pd.read_csv(path)
-    if "scenario" not in df.columns:
-        raise ValueError(f"{path}: column 'scenario' missing "
-                         "(docs/spec.md section 9 stochastic plan)")
-    return {int(s): g.drop(columns="scenario").reset_index(drop=True)
-            for s, g in df.groupby("scenario")}
-
-
-def replay_day_plans(path: str | Path, days: Sequence[Instance],
-                     first: int = 0) -> dict[int, ReplayReport]:
-    """Replay every day's rows of a stochastic plan file on that day's instance (the file
-    checked once, :func:`deepdispatch.plans.replay_plans`).
-
-    Parameters
-    ----------
-    path : str or Path
-        The plan file.
-    days : Sequence[Instance]
-        The days: scenario ``first + i`` is replayed on ``days[i]``.
-    first : int
-        The scenario number of ``days[0]`` (0 by default).
-
-    Returns
-    -------
-    dict[int, ReplayReport]
-        The reports, keyed by scenario number.
-
-    Raises
-    ------
-    ValueError
-        When the file has no ``scenario`` column.
-    """
-    df = pd.read_csv(path)
-    if "scenario" not in df.columns:
-        raise ValueError(f"{path}: column 'scenario' missing "
-                         "(docs/spec.md section 9 stochastic plan)")
-    if first:
-        df["scenario"] = pd.to_numeric(df["scenario"], errors="coerce") - int(first)
-    return {int(first) + s: r for s, r in replay_plans(days, df, "scenario", str(path)).items()}
-
-
-def day_rows(mean: Instance, method: str, seed: int | None, results: Sequence[DayResult],
-             demand: str = "poisson", first: int = 0) -> pd.DataFrame:
-    """Rows of results/tables/stochastic.csv (SPEC section 9).
-
-    Parameters
-    ----------
-    mean : Instance
-        The case's mean instance (case, M, N, block).
-    method : str
-        The method.
-    seed : int, optional
-        The run's seed (empty when None).
-    results : Sequence[DayResult]
-        The method's results, one row each.
-    demand : str
-        The label of the days' demand model (:meth:`DemandModel.label`).
-    first : int
-        The scenario number of the first day (0 by default).
-
-    Returns
-    -------
-    pandas.DataFrame
-        The columns of :data:`STOCHASTIC_COLUMNS` plus ``max_step_seconds`` (the longest
-        decision of the day), ``steps`` (T) and ``demand``.
-    """
-    rows = [{
-        "case": mean.case, "M": mean.M, "N": mean.N, "block": mean.block, "method": method,
-        "seed": seed, "scenario": int(first) + r.scenario, "profit": round(r.profit, 6),
-        "online_seconds": round(r.online_seconds, 6), "status": r.status,
-        "max_step_seconds": round(float(np.max(r.step_seconds)), 6),
-        "steps": int(r.step_seconds.size), "demand": demand,
-    } for r in results]
-    df = pd.DataFrame(rows, columns=[*STOCHASTIC_COLUMNS, "max_step_seconds", "steps", "demand"])
-    df["seed"] = df["seed"].astype("Int64")
-    return df
 
 
 def score_settings(run: dict, mean: Instance) -> dict:

@@ -24,7 +24,7 @@ import numpy as np
 
 from deepdispatch.baselines import greedy_actions
 from deepdispatch.instance import Instance
-from deepdispatch.stochastic.scenarios import scenario_instance
+from deepdispatch.stochastic.scenario_files import scenario_instance
 
 __all__ = ["OptPlanPolicy", "GreedyPolicy", "forecast"]
 

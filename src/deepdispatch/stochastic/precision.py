@@ -47,8 +47,9 @@ import pandas as pd
 from scipy import stats
 
 from deepdispatch.instance import Instance
-from deepdispatch.stochastic.methods import replay_day_plans, score_method
-from deepdispatch.stochastic.scenarios import Scenarios, scenario_instance
+from deepdispatch.stochastic.day_plans import replay_day_plans
+from deepdispatch.stochastic.methods import score_method
+from deepdispatch.stochastic.scenario_files import Scenarios, scenario_instance
 from deepdispatch.stochastic.summary import summary_frame
 
 __all__ = ["stein_days", "sd_inflation", "extend_run"]

@@ -28,7 +28,7 @@ from scipy import stats
 from deepdispatch import registry
 from deepdispatch.optimize import ABS_GAP_TOL
 from deepdispatch.report.render import PM, Table, fmt_number
-from deepdispatch.stochastic.methods import STOCHASTIC_COLUMNS
+from deepdispatch.stochastic.day_plans import STOCHASTIC_COLUMNS
 
 __all__ = ["StochasticCheckError", "collect_rows", "check_rows", "ci95",
            "summary_frame", "summary_table", "sweep_frame"]
@@ -58,7 +58,7 @@ def collect_rows(paths: Sequence[str | Path]) -> pd.DataFrame:
     Returns
     -------
     pandas.DataFrame
-        The columns of :data:`~deepdispatch.stochastic.methods.STOCHASTIC_COLUMNS` first
+        The columns of :data:`~deepdispatch.stochastic.day_plans.STOCHASTIC_COLUMNS` first
         (then any others), ordered by M, N, block (HDB, MDB, LDB), method, seed, scenario;
         those columns without rows when there are no files.
 

@@ -50,12 +50,8 @@ from deepdispatch.envs.multi import SequentialDispatchEnv
 from deepdispatch.instance import Instance, load_instance
 from deepdispatch.plans import read_placement
 from deepdispatch.policy import run_online
-from deepdispatch.stochastic.scenarios import (
-    DemandModel,
-    possible_test_days,
-    scenario_instance,
-    training_days,
-)
+from deepdispatch.stochastic.scenario_files import scenario_instance
+from deepdispatch.stochastic.scenarios import DemandModel, possible_test_days, training_days
 
 __all__ = ["SEED_BLOCK", "STOCH_KEY", "TrainedRun", "load_run", "read_run_record", "training_case",
            "QNetworkPolicy", "online_profit", "stochastic_days", "train_stochastic"]

@@ -37,7 +37,8 @@ from deepdispatch.optimize.resolve import FlowResolver
 from deepdispatch.policy import run_online
 from deepdispatch.stochastic.defaults import DEFAULTS
 from deepdispatch.stochastic.mpc import TunedMPCPolicy
-from deepdispatch.stochastic.scenarios import DemandModel, scenario_instance
+from deepdispatch.stochastic.scenario_files import scenario_instance
+from deepdispatch.stochastic.scenarios import DemandModel
 from deepdispatch.stochastic.trained import read_run_record, stochastic_days
 
 __all__ = ["METHOD", "FORECAST_SCALES", "ForecastTuning", "TunedRun", "kept_scale",
