@@ -24,6 +24,7 @@ import logging
 from pathlib import Path
 
 from deepdispatch.stochastic.defaults import DEFAULTS, METHODS, TRAINED_METHODS
+from deepdispatch.stochastic.scenarios import DISTRIBUTIONS, STREAMS
 
 __all__ = ["add_online_parser", "online_cli", "add_scenarios_parser", "scenarios_cli"]
 
@@ -67,8 +68,6 @@ def add_online_parser(sub, func) -> None:
 
 
 def _add_demand_arguments(parser, what: str) -> None:
-    from deepdispatch.stochastic.scenarios import DISTRIBUTIONS  # local: pandas (module docstring)
-
     parser.add_argument("--distribution", choices=list(DISTRIBUTIONS),
                         default=DEFAULTS["demand"]["distribution"], help=what)
     parser.add_argument("--dispersion", type=float, default=DEFAULTS["demand"]["dispersion"],
@@ -87,8 +86,6 @@ def add_scenarios_parser(sub, func) -> None:
     func : Callable
         The subcommand's handler (:func:`scenarios_cli`).
     """
-    from deepdispatch.stochastic.scenarios import STREAMS  # local: pandas (module docstring)
-
     s = sub.add_parser("scenarios",
                        help="draw sampled days of uncertain demand around INSTANCE.json")
     s.add_argument("instance", help="instance JSON: its demand is the mean day")
