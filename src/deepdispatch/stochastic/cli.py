@@ -12,7 +12,8 @@ The initial placement (and opt_plan's plan) is the t = 0 ``location`` (and the a
 of ``--placement``, by default the deterministic optimum of the instance, solved here;
 the trained methods act with their training run, ``--run DIR`` (``hyperparameters.json``
 and, for a network, ``q_network.npz``), and start by default from the placement it was
-trained from. Only the standard library and :mod:`deepdispatch.stochastic.defaults` are
+trained from. Only the standard library, :mod:`deepdispatch.stochastic.defaults` and the
+demand model's names of :mod:`deepdispatch.stochastic.scenarios` (numpy, no pandas) are
 imported at module level: ``deepdispatch --help`` stays fast.
 """
 
