@@ -203,6 +203,29 @@ def test_dueling_masked_network_saves_and_loads(tiny, tmp_path):
     assert np.allclose(back.q_net(x).detach().numpy()[0], q)
 
 
+def test_a_saved_model_leaves_out_its_acting_caches(tiny, tmp_path):
+    """The networks' numpy and torch copies built for acting are not written to model.zip
+    (they are rebuilt from q_net when needed); the loaded model acts as the saved one."""
+    import zipfile
+
+    from deepdispatch.agents.dqn import DispatchDQN, MlpDQNPolicy
+    from deepdispatch.envs import SequentialDispatchEnv
+
+    env = SequentialDispatchEnv(tiny, PLACEMENT, "dollar")
+    model = DispatchDQN(MlpDQNPolicy, env, learning_starts=10, seed=0, device="cpu",
+                        policy_kwargs={"net_arch": [16]})
+    model.learn(total_timesteps=50)
+    obs, _ = env.reset()
+    act, _ = model.predict(obs, deterministic=True)
+    assert getattr(model, "_torch_q_act", None) is not None  # the cache acting filled
+    model.save(tmp_path / "m.zip")
+    with zipfile.ZipFile(tmp_path / "m.zip") as z:
+        data = z.read("data").decode()
+    assert not any(f'"{k}"' in data for k in ("_torch_q_act", "_torch_q", "_numpy_q"))
+    back = DispatchDQN.load(tmp_path / "m.zip", device="cpu")
+    assert back.predict(obs, deterministic=True)[0] == act
+
+
 def test_team_spirit_schedule(tiny):
     """tau is 0 before team_spirit_start, then rises linearly to team_spirit."""
     from deepdispatch.agents.dqn import DispatchDQN, MaskedDQNPolicy

@@ -148,7 +148,8 @@ def test_rows_replay_both_plans_and_give_the_gap_as_a_fraction(runs):
     assert rows["profit"].to_numpy() == pytest.approx(expected, abs=1e-6)
     assert rows["gap"].to_numpy() == pytest.approx(
         [(opt - p) / opt for p in expected], abs=1e-12)
-    assert (rows["reward"] == "paper").all() and (rows["changes"] == "none").all()
+    assert (rows["reward"] == "paper").all() and (rows["changes"] == "none").all() \
+        and (rows["n_changes"] == 0).all()
     assert rows["best_episode"].isna().tolist() == [True, False, True, False]
 
 
@@ -170,13 +171,18 @@ def test_a_run_without_keep_best_is_not_an_ablation_run(runs):
         ablation_rows(out, {"recipe": {}})
 
 
+_CHANGES = {"recipe": ("none", 0), "dollar": ("reward=dollar", 1),
+            "arch": ("net_arch=(64, 64)", 1), "two": ("reward=dollar, gamma=1.0", 2)}
+
+
 def _rows(gaps: dict[tuple[str, str, str], list[float]], cases_=("M3_N5_HDB", "M4_N10_MDB")):
     rows = []
     for (variant, selection, regime), values in gaps.items():
+        text, n = _CHANGES[variant]
         for i, g in enumerate(values):
             rows.append({"variant": variant, "selection": selection, "regime": regime,
                          "case": cases_[i % len(cases_)], "seed": i // len(cases_), "gap": g,
-                         "changes": "none" if variant == "recipe" else "reward=dollar"})
+                         "changes": text, "n_changes": n})
     return pd.DataFrame(rows)
 
 
@@ -194,6 +200,7 @@ def test_summary_means_intervals_and_the_study_on_the_same_cases():
     assert (first["gap_percent_low"], first["gap_percent_high"]) == pytest.approx((low, high))
     assert first["gap_percent_max"] == pytest.approx(20.0)
     assert s.iloc[1]["changes"] == "keep-best"
+    assert list(s["n_changes"]) == [0, 1, 1]  # keep-best counts as one change
     published = pd.read_csv(REPO / "resources/study/gaps.csv", comment="#")
     sel = published[(published["method"] == "ma_dqn")
                     & published["case"].isin(["M3_N5_HDB", "M4_N10_MDB"])]
@@ -222,6 +229,11 @@ def test_smallest_change_and_the_readme_block():
     assert "Smallest change" in block and "`dollar`" in block
     table = ablation_table(s)
     assert "ours, our inputs" in table.to_markdown()
+    # changes are counted, not read off the text: one change whose value holds a comma
+    # ranks before two changes
+    s = ablation_summary(_rows({("two", "final", "default"): [s_mean] * 4,
+                                ("arch", "final", "default"): [s_mean] * 4}), study)
+    assert smallest_change(s).name == ("arch", "final")
 
 
 @pytest.mark.slow

@@ -340,8 +340,8 @@ class DispatchDQN(DQN):
                                   np.array([ret]), np.array([done]), [{}])
 
     def _excluded_save_params(self) -> list[str]:
-        return [*super()._excluded_save_params(), "_numpy_q", "_torch_q", "_episode",
-                "demo_episode", "demo_terminal"]
+        return [*super()._excluded_save_params(), "_numpy_q", "_torch_q", "_torch_q_act",
+                "_episode", "demo_episode", "demo_terminal"]
 
     @property
     def masked(self) -> bool:

@@ -37,9 +37,9 @@ HYPER_COLUMNS = ["reward", "learning_rate", "gamma", "exploration_fraction", "le
                  "train_freq", "target_update_interval", "batch_size", "buffer_size",
                  "episodes", "max_timesteps"]
 ROW_COLUMNS = ["variant", "selection", "regime", "case", "M", "N", "block", "seed", "profit",
-               "opt_profit", "gap", "changes", "timesteps_trained", "best_episode",
+               "opt_profit", "gap", "changes", "n_changes", "timesteps_trained", "best_episode",
                "train_seconds", *HYPER_COLUMNS]
-SUMMARY_COLUMNS = ["variant", "selection", "regime", "changes", "runs", "cases",
+SUMMARY_COLUMNS = ["variant", "selection", "regime", "changes", "n_changes", "runs", "cases",
                    "gap_percent_mean", "gap_percent_low", "gap_percent_high",
                    "gap_percent_max", "study_cases", "study_gap_percent_mean",
                    "study_gap_percent_low", "study_gap_percent_high", "within_study_interval"]
@@ -110,6 +110,7 @@ def ablation_rows(runs: Sequence[dict[str, Any]], changes: dict[str, dict[str, A
                 "seed": int(run["seed"]), "profit": round(profit, 6), "opt_profit": opt,
                 "gap": (opt - profit) / opt if opt else float("nan"),
                 "changes": _changes_text(changes.get(run["variant"], {})),
+                "n_changes": len(changes.get(run["variant"], {})),
                 "timesteps_trained": hyper["timesteps_trained"],
                 "best_episode": hyper["best_episode"] if selection == "best" else None,
                 "train_seconds": hyper["train_seconds"],
@@ -151,11 +152,13 @@ def ablation_summary(rows: pd.DataFrame, study: StudyFigures | None = None) -> p
         study_gaps = _study_gaps(study, sorted(g["case"].unique()))
         s_low, s_high = mean_ci(study_gaps) if study_gaps.size else (np.nan, np.nan)
         mean = float(np.mean(gaps))
-        changes = g["changes"].iloc[0]
+        changes, n_changes = g["changes"].iloc[0], int(g["n_changes"].iloc[0])
         if key[1] == "best":
             changes = KEEP_BEST if changes == "none" else f"{changes}, {KEEP_BEST}"
+            n_changes += 1
         out.append({
-            **dict(zip(keys, key, strict=True)), "changes": changes, "runs": len(g),
+            **dict(zip(keys, key, strict=True)), "changes": changes, "n_changes": n_changes,
+            "runs": len(g),
             "cases": g["case"].nunique(), "gap_percent_mean": mean, "gap_percent_low": low,
             "gap_percent_high": high, "gap_percent_max": float(np.max(gaps)),
             "study_cases": int(study_gaps.size),
@@ -233,10 +236,8 @@ def smallest_change(summary: pd.DataFrame) -> pd.Series | None:
     if not ok.any():
         return None
     first = summary.drop_duplicates(["variant", "selection"]).set_index(["variant", "selection"])
-    cand = first.loc[ok[ok].index].copy()
-    cand["n_changes"] = [0 if c == "none" else c.count(",") + 1 for c in cand["changes"]]
-    best = cand.sort_values("n_changes", kind="stable").iloc[0]
-    return best
+    cand = first.loc[ok[ok].index]
+    return cand.sort_values("n_changes", kind="stable").iloc[0]
 
 
 def readme_block(summary: pd.DataFrame, table: Table) -> str:
