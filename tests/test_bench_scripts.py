@@ -1,6 +1,6 @@
 """The run-benchmark scripts: the per-family summary of benchmark files, the README's main
-command, the early-stopping rule read off a run's evaluations, and the paired comparison
-of the learning methods with mpc."""
+command, the early-stopping rule read off a run's evaluations, the paired comparison
+of the learning methods with mpc, and the copies run at once."""
 
 from __future__ import annotations
 
@@ -27,6 +27,7 @@ bench_default_run = _load("bench_default_run")
 bench_early_stop = _load("bench_early_stop")
 bench_tuning_grid = _load("bench_tuning_grid")
 bench_learn = _load("bench_learn_from_optimiser")
+bench_parallel = _load("bench_parallel")
 
 HEADER = "s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load\tcpu_time\n"
 
@@ -127,3 +128,17 @@ def test_a_cheaper_tuning_is_read_from_the_day_profits():
     # ties go to the scale nearest 1, as the tuning's own rule
     assert bench_tuning_grid.kept_scale([0.9, 1.0, 1.1], [5.0, 5.0, 5.0]) == 1.0
     assert bench_tuning_grid.kept_scale([0.9, 1.2], [5.0, 5.0]) == 0.9
+
+
+def test_copies_run_at_once_each_with_its_own_wall_and_cpu_seconds():
+    """Two children started together: each one's CPU seconds come from the kernel's account
+    of that child (a busy child has more than a sleeping one), the wall seconds from its own
+    end; a child that fails stops the benchmark."""
+    busy = [sys.executable, "-c", "import time\nt = time.process_time()\n"
+            "while time.process_time() - t < 0.3: pass"]
+    idle = [sys.executable, "-c", "import time; time.sleep(0.6)"]
+    (w_busy, c_busy), (w_idle, c_idle) = bench_parallel.run_together([busy, idle])
+    assert c_busy >= 0.3 and c_idle < 0.25
+    assert w_idle >= 0.6 and w_busy >= c_busy * 0.5
+    with pytest.raises(SystemExit, match="exited 3"):
+        bench_parallel.run_together([[sys.executable, "-c", "raise SystemExit(3)"]])
