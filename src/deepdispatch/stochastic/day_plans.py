@@ -94,6 +94,14 @@ def write_day_plans(path: str | Path, days: Sequence[Instance], results: Sequenc
     df.to_csv(path, index=False)
 
 
+def _read_plan_file(path: str | Path) -> pd.DataFrame:
+    df = pd.read_csv(path)
+    if "scenario" not in df.columns:
+        raise ValueError(f"{path}: column 'scenario' missing "
+                         "(docs/spec.md section 9 stochastic plan)")
+    return df
+
+
 def read_day_plans(path: str | Path) -> dict[int, pd.DataFrame]:
     """A stochastic plan file split by scenario (each frame checked on replay).
 
@@ -112,10 +120,7 @@ def read_day_plans(path: str | Path) -> dict[int, pd.DataFrame]:
     ValueError
         When the file has no ``scenario`` column.
     """
-    df = pd.read_csv(path)
-    if "scenario" not in df.columns:
-        raise ValueError(f"{path}: column 'scenario' missing "
-                         "(docs/spec.md section 9 stochastic plan)")
+    df = _read_plan_file(path)
     return {int(s): g.drop(columns="scenario").reset_index(drop=True)
             for s, g in df.groupby("scenario")}
 
@@ -144,10 +149,7 @@ def replay_day_plans(path: str | Path, days: Sequence[Instance],
     ValueError
         When the file has no ``scenario`` column.
     """
-    df = pd.read_csv(path)
-    if "scenario" not in df.columns:
-        raise ValueError(f"{path}: column 'scenario' missing "
-                         "(docs/spec.md section 9 stochastic plan)")
+    df = _read_plan_file(path)
     if first:
         df["scenario"] = pd.to_numeric(df["scenario"], errors="coerce") - int(first)
     return {int(first) + s: r for s, r in replay_plans(days, df, "scenario", str(path)).items()}
