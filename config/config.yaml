@@ -291,3 +291,6 @@ recipe_ablation:
   variants:
     - {name: recipe, changes: {}}                       # the recipe as ma_dqn_paper trains it
     - {name: dollar_reward, changes: {reward: dollar}}  # dollars, not the study's Eq. 7/10
+    # left out of the default for their cost (docs/recipe_ablation.md), e.g. the study's
+    # Algorithms 1-2 read literally: a gradient step per decision, no warm-up
+    # - {name: study_updates, changes: {train_freq: 1, learning_starts: 32}}
