@@ -11,9 +11,12 @@ from deepdispatch.config import ConfigError, load_config
 from deepdispatch.inputs.calibrate import (
     FitSettings,
     RegimeBuilder,
+    _structure,
     fit_regime,
     residual_table,
     score_regime,
+    solve_value,
+    solve_values,
 )
 from deepdispatch.inputs.common import InputError, bin_labels
 from deepdispatch.inputs.demand import apportion
@@ -241,6 +244,28 @@ def test_fit_recovers_known_parameters_on_a_synthetic_set():
     assert table["within_tolerance"].all() and (table["implied_rel_error"].abs() < 1e-9).all()
     assert list(res.trace.columns) == ["pass", "coordinate", "value", "cases", "objective",
                                        "solves"]
+
+
+def test_one_flow_model_per_case_gives_every_demand_trial_the_full_solve_optimum():
+    """A demand coordinate's trials of one case share a flow model, re-solved with each
+    trial's demand: the profits are those of a full solve of each instance."""
+    b = _builder()
+    start = b.start(_settings())
+    trials = [start.with_value(("demand", "EVE", "base"), v) for v in (0.5, 1.0, 2.0, 4.0)]
+    for cid in b.cases:
+        dicts = [b.instances(t, [cid])[cid] for t in trials]
+        assert len({_structure(d) for d in dicts}) == 1  # the trials differ in demand only
+        texts = [json.dumps(d, sort_keys=True) for d in dicts]
+        want = [solve_value((t, 60.0)) for t in texts]
+        assert len(set(want)) == len(want)  # every trial has an optimum of its own
+        got = solve_values((_structure(dicts[0]), texts, 60.0))
+        assert got == pytest.approx(want, abs=1e-6)
+        # once more in reverse order, from the model the first call left in this process
+        assert solve_values((_structure(dicts[0]), texts[::-1], 60.0)) \
+            == pytest.approx(want[::-1], abs=1e-6)
+    # a route-length trial changes the flow model itself
+    other = b.instances(start.with_value(("route_length_factor",), 1.1), [cid])[cid]
+    assert _structure(other) != _structure(dicts[0])
 
 
 def test_fit_file_round_trip(tmp_path):

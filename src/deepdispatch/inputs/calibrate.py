@@ -17,7 +17,12 @@ points over its bounds (log-spaced for multipliers) and the current value, then
 to the current one. A coordinate is scored only on the cases it can change (a block's
 multiplier of group ``v4`` only on that block's cases with M >= 4; a price only on the
 blocks whose steps it prices), which leaves the other cases' terms as they are. Optima are
-cached by instance content and solved ``workers`` at a time.
+cached by instance content and solved ``workers`` at a time. Instances that differ only in
+their demand (a demand coordinate's trials of one case) share one flow model: it is built
+once by :class:`deepdispatch.optimize.resolve.FlowResolver` and re-solved from the start of
+the day with each trial's passenger bounds, the same proven optimum as
+:func:`deepdispatch.optimize.solve` at a fraction of its cost (no model build, no plan
+decomposition and replay per trial).
 
 Here: the fit (:func:`fit_regime`), the scoring of a given parameter set
 (:func:`score_regime`) and the fit's residuals per case (:func:`residual_table`). The most
@@ -31,6 +36,7 @@ import hashlib
 import json
 import logging
 import math
+from collections import OrderedDict
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
@@ -41,18 +47,20 @@ import pandas as pd
 
 from deepdispatch.instance import Instance
 from deepdispatch.optimize import solve
+from deepdispatch.optimize.result import ABS_GAP_TOL
 
 from .common import BIN_MINUTES, BINS_PER_DAY, InputError, hhmm_to_minutes
 from .instances import build_instance
 from .regime import BASE_GROUP, RegimeParameters, demand_groups, implied_periods, regime_inputs
 
 __all__ = ["FitSettings", "FitResult", "RegimeBuilder", "fit_regime", "score_regime",
-           "residual_table", "solve_value"]
+           "residual_table", "solve_value", "solve_values"]
 
 log = logging.getLogger("deepdispatch.inputs.calibrate")
 
 GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
 TRACE_COLUMNS = ["pass", "coordinate", "value", "cases", "objective", "solves"]
+RESOLVERS_KEPT = 32  # flow models a process keeps for later trials (least recently used out)
 
 
 @dataclass(frozen=True)
@@ -296,6 +304,74 @@ def solve_value(args: tuple[str, float]) -> float:
     return float(res.objective)
 
 
+def _structure(data: dict) -> str:
+    """Hash of an instance dict without its demand: instances with equal hashes differ in
+    demand only, and share one flow model."""
+    steps = [{k: v for k, v in step.items() if k != "demand"} for step in data["steps"]]
+    text = json.dumps({**data, "steps": steps}, sort_keys=True)
+    return hashlib.sha1(text.encode()).hexdigest()
+
+
+_resolvers: OrderedDict[str, Any] = OrderedDict()  # this process's flow models, by structure
+
+
+def solve_values(args: tuple[str, list[str], float]) -> list[float]:
+    """Proven OPT profits of instances that differ only in demand (picklable for a pool).
+
+    The flow model is built once for the group (or taken from this process's last
+    ``RESOLVERS_KEPT`` models) and re-solved from the start of the day, the initial
+    placement free, with each instance's demand as the passenger bounds; each profit is
+    that of the optimal flow under the instance's demand
+    (:func:`deepdispatch.optimize.decompose.flow_objective`), as
+    :func:`deepdispatch.optimize.solve` reports it.
+
+    Parameters
+    ----------
+    args : tuple[str, list[str], float]
+        (the instances' common structure hash, the instance dicts as JSON text, the
+        solver's time limit in seconds).
+
+    Returns
+    -------
+    list of float
+        The optima's profits ($), in the order of the texts.
+
+    Raises
+    ------
+    InputError
+        When an instance is not solved to proven optimality, or the flow's profit differs
+        from the solver's objective by a cent or more.
+    """
+    from deepdispatch.optimize.decompose import flow_objective
+    from deepdispatch.optimize.resolve import FlowResolver
+
+    key, texts, time_limit_s = args
+    insts = []
+    for text in texts:
+        data = json.loads(text)
+        insts.append(Instance.from_dict(data, source=f"implied instance {data['case']}"))
+    res = _resolvers.pop(key, None)
+    if res is None:
+        res = FlowResolver(insts[0], time_limit_s=time_limit_s)
+    _resolvers[key] = res
+    while len(_resolvers) > RESOLVERS_KEPT:
+        _resolvers.popitem(last=False)
+    past = np.zeros(res.graph.n_arcs, dtype=np.int64)
+    out = []
+    for inst in insts:
+        sol = res.solve(0, past, inst.demand[0], futures=inst.demand[None],
+                        choose_placement=True)
+        if sol.status != "optimal":
+            raise InputError(f"calibration: {inst.case} not solved to proven optimality "
+                             f"({sol.status})")
+        profit = float(flow_objective(inst, res.graph, sol.flow))
+        if abs(profit - sol.objective) >= ABS_GAP_TOL:
+            raise InputError(f"calibration: {inst.case}: the optimal flow's profit {profit:.6f} "
+                             f"differs from the solver's objective {sol.objective:.6f}")
+        out.append(profit)
+    return out
+
+
 def _quiet() -> None:
     logging.disable(logging.WARNING)
 
@@ -313,12 +389,16 @@ class _Optima:
     def __call__(self, instances: list[dict]) -> list[float]:
         texts = [json.dumps(d, sort_keys=True) for d in instances]
         keys = [hashlib.sha1(t.encode()).hexdigest() for t in texts]
-        todo = {k: t for k, t in zip(keys, texts, strict=True) if k not in self.cache}
-        args = [(t, self.time_limit_s) for t in todo.values()]
-        vals = (list(self.pool.map(solve_value, args, chunksize=1))
-                if self.pool else [solve_value(a) for a in args])
-        self.cache.update(zip(todo, vals, strict=True))
-        self.solves += len(todo)
+        groups: dict[str, dict[str, str]] = {}  # structure -> {content key: text}, to solve
+        for d, k, t in zip(instances, keys, texts, strict=True):
+            if k not in self.cache:
+                groups.setdefault(_structure(d), {})[k] = t
+        args = [(s, list(g.values()), self.time_limit_s) for s, g in groups.items()]
+        vals = (list(self.pool.map(solve_values, args, chunksize=1))
+                if self.pool else [solve_values(a) for a in args])
+        for g, v in zip(groups.values(), vals, strict=True):
+            self.cache.update(zip(g, v, strict=True))
+            self.solves += len(g)
         return [self.cache[k] for k in keys]
 
     def close(self) -> None:
