@@ -247,8 +247,8 @@ def test_fit_recovers_known_parameters_on_a_synthetic_set():
 
 
 def test_one_flow_model_per_case_gives_every_demand_trial_the_full_solve_optimum():
-    """A demand coordinate's trials of one case share a flow model, re-solved with each
-    trial's demand: the profits are those of a full solve of each instance."""
+    """A demand or price coordinate's trials of one case share a flow model, re-solved with
+    each trial's demand and prices: the profits are those of a full solve of each instance."""
     b = _builder()
     start = b.start(_settings())
     trials = [start.with_value(("demand", "EVE", "base"), v) for v in (0.5, 1.0, 2.0, 4.0)]
@@ -263,6 +263,15 @@ def test_one_flow_model_per_case_gives_every_demand_trial_the_full_solve_optimum
         # once more in reverse order, from the model the first call left in this process
         assert solve_values((_structure(dicts[0]), texts[::-1], 60.0)) \
             == pytest.approx(want[::-1], abs=1e-6)
+    # a price coordinate's trials share it too, re-priced for each
+    cid = b.affected(("prices", "day"), start, _settings())[-1]  # one that recharges
+    dicts = [b.instances(start.with_value(("prices", "day"), v), [cid])[cid]
+             for v in (0.1, 0.3, 0.5)]
+    assert len({_structure(d) for d in dicts}) == 1
+    texts = [json.dumps(d, sort_keys=True) for d in dicts]
+    want = [solve_value((t, 60.0)) for t in texts]
+    assert len(set(want)) == len(want)
+    assert solve_values((_structure(dicts[0]), texts, 60.0)) == pytest.approx(want, abs=1e-6)
     # a route-length trial changes the flow model itself
     other = b.instances(start.with_value(("route_length_factor",), 1.1), [cid])[cid]
     assert _structure(other) != _structure(dicts[0])

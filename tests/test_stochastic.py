@@ -4,6 +4,7 @@ the hindsight bound, the fixed-placement optimum, tables, config and workflow.""
 from __future__ import annotations
 
 import copy
+import dataclasses
 import itertools
 import json
 import re
@@ -23,6 +24,7 @@ from deepdispatch.envs import SequentialDispatchEnv
 from deepdispatch.envs.sequential import SequentialCore
 from deepdispatch.instance import Instance
 from deepdispatch.optimize import solve
+from deepdispatch.optimize.graph import build_graph
 from deepdispatch.optimize.resolve import FlowResolver
 from deepdispatch.plans import PlanError, plan_actions, read_plan, write_plan
 from deepdispatch.policy import run_online
@@ -344,6 +346,23 @@ def test_hindsight_equals_solve_with_fixed_placement(tiny, opt, days):
         assert h.status == "optimal" and h.profit == pytest.approx(ref.objective, abs=0.005)
         assert h.trajectory.location[0].tolist() == opt.placement.tolist()
     assert h.profit <= solve(day).objective + 0.005  # the free placement can only do better
+
+
+def test_a_repriced_resolver_solves_as_one_built_at_those_prices(tiny):
+    prices = np.asarray(tiny.price_per_kwh)[::-1] * 3.0
+    dear = dataclasses.replace(tiny, price_per_kwh=prices)
+    built, repriced = build_graph(dear), build_graph(tiny).repriced(prices)
+    for field in ("arc_kind", "arc_tail", "arc_head", "arc_t", "arc_cost"):
+        assert np.array_equal(getattr(built, field), getattr(repriced, field)), field
+    want = solve(dear).objective
+    assert want != pytest.approx(solve(tiny).objective, abs=0.01)  # the prices matter here
+    resolver = FlowResolver(tiny)
+    resolver.reprice(prices)
+    sol = resolver.solve(0, np.zeros(resolver.graph.n_arcs, dtype=np.int64), tiny.demand[0],
+                         choose_placement=True)
+    assert sol.status == "optimal" and sol.objective == pytest.approx(want, abs=1e-6)
+    with pytest.raises(ValueError, match="prices must have shape"):
+        resolver.reprice(prices[:-1])
 
 
 def test_hindsight_bounds_every_method_on_every_day(tiny, opt, days, policies):

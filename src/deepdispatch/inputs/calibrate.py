@@ -22,7 +22,8 @@ their demand (a demand coordinate's trials of one case) share one flow model: it
 once by :class:`deepdispatch.optimize.resolve.FlowResolver` and re-solved from the start of
 the day with each trial's passenger bounds, the same proven optimum as
 :func:`deepdispatch.optimize.solve` at a fraction of its cost (no model build, no plan
-decomposition and replay per trial).
+decomposition and replay per trial). So do instances that differ in demand and electricity
+prices only (a price coordinate's trials): prices change the recharge arcs' costs alone.
 
 Here: the fit (:func:`fit_regime`), the scoring of a given parameter set
 (:func:`score_regime`) and the fit's residuals per case (:func:`residual_table`). The most
@@ -305,22 +306,27 @@ def solve_value(args: tuple[str, float]) -> float:
 
 
 def _structure(data: dict) -> str:
-    """Hash of an instance dict without its demand: instances with equal hashes differ in
-    demand only, and share one flow model."""
-    steps = [{k: v for k, v in step.items() if k != "demand"} for step in data["steps"]]
+    """Hash of an instance dict without its demand and prices: instances with equal hashes
+    differ in those only, and share one flow model."""
+    steps = [{k: v for k, v in step.items() if k not in ("demand", "price_per_kwh")}
+             for step in data["steps"]]
     text = json.dumps({**data, "steps": steps}, sort_keys=True)
     return hashlib.sha1(text.encode()).hexdigest()
 
 
-_resolvers: OrderedDict[str, Any] = OrderedDict()  # this process's flow models, by structure
+# this process's flow models and the prices each is at, by structure (least recent first)
+_resolvers: OrderedDict[str, tuple[Any, np.ndarray]] = OrderedDict()
 
 
 def solve_values(args: tuple[str, list[str], float]) -> list[float]:
-    """Proven OPT profits of instances that differ only in demand (picklable for a pool).
+    """Proven OPT profits of instances that differ only in demand and prices (picklable for
+    a pool).
 
     The flow model is built once for the group (or taken from this process's last
     ``RESOLVERS_KEPT`` models) and re-solved from the start of the day, the initial
-    placement free, with each instance's demand as the passenger bounds; each profit is
+    placement free, with each instance's demand as the passenger bounds and its prices as
+    the recharge arcs' costs (:meth:`~deepdispatch.optimize.resolve.FlowResolver.reprice`);
+    each profit is
     that of the optimal flow under the instance's demand
     (:func:`deepdispatch.optimize.decompose.flow_objective`), as
     :func:`deepdispatch.optimize.solve` reports it.
@@ -350,15 +356,17 @@ def solve_values(args: tuple[str, list[str], float]) -> list[float]:
     for text in texts:
         data = json.loads(text)
         insts.append(Instance.from_dict(data, source=f"implied instance {data['case']}"))
-    res = _resolvers.pop(key, None)
+    # the model and the prices its recharge arcs cost at
+    res, prices = _resolvers.pop(key, (None, None))
     if res is None:
         res = FlowResolver(insts[0], time_limit_s=time_limit_s)
-    _resolvers[key] = res
-    while len(_resolvers) > RESOLVERS_KEPT:
-        _resolvers.popitem(last=False)
+        prices = insts[0].price_per_kwh
     past = np.zeros(res.graph.n_arcs, dtype=np.int64)
     out = []
     for inst in insts:
+        if not np.array_equal(inst.price_per_kwh, prices):
+            res.reprice(inst.price_per_kwh)
+            prices = inst.price_per_kwh
         sol = res.solve(0, past, inst.demand[0], futures=inst.demand[None],
                         choose_placement=True)
         if sol.status != "optimal":
@@ -369,6 +377,9 @@ def solve_values(args: tuple[str, list[str], float]) -> list[float]:
             raise InputError(f"calibration: {inst.case}: the optimal flow's profit {profit:.6f} "
                              f"differs from the solver's objective {sol.objective:.6f}")
         out.append(profit)
+    _resolvers[key] = (res, prices)
+    while len(_resolvers) > RESOLVERS_KEPT:
+        _resolvers.popitem(last=False)
     return out
 
 

@@ -9,7 +9,7 @@ flow model that :mod:`deepdispatch.optimize.flow` (the model and its solution) a
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -80,6 +80,28 @@ class Graph:
     def n_arcs(self) -> int:
         """Number of arcs."""
         return int(self.arc_kind.size)
+
+    def repriced(self, price_per_kwh: np.ndarray) -> Graph:
+        """The same graph at other electricity prices: only the recharge arcs' costs change.
+
+        A recharge arc at step t from a node g kWh below full costs g times the price of
+        step t, as :func:`build_graph` prices it; no arc or node depends on the prices.
+
+        Parameters
+        ----------
+        price_per_kwh : numpy.ndarray
+            (T,) the price of every step ($/kWh).
+
+        Returns
+        -------
+        Graph
+            The graph with the recharge arcs' costs at these prices.
+        """
+        price = np.asarray(price_per_kwh, dtype=float)
+        cost = self.arc_cost.copy()
+        rc = self.arc_kind == RECHARGE_ARC
+        cost[rc] = self.node_g[self.arc_tail[rc]] * price[self.arc_t[rc]]
+        return replace(self, arc_cost=cost)
 
     def energy_states(self) -> int:
         """Largest number of energy states at one (t, vertiport).

@@ -156,6 +156,29 @@ class FlowResolver:
         self.build_seconds = time.perf_counter() - t0
         self.solve_seconds: list[float] = []
 
+    def reprice(self, price_per_kwh: np.ndarray) -> None:
+        """Set every later solve's electricity prices: the recharge arcs' costs in the model
+        and in :attr:`graph` (:meth:`deepdispatch.optimize.graph.Graph.repriced`).
+
+        Parameters
+        ----------
+        price_per_kwh : numpy.ndarray
+            (T,) the price of every step ($/kWh).
+
+        Raises
+        ------
+        ValueError
+            For prices of the wrong shape.
+        """
+        price = np.asarray(price_per_kwh, dtype=float)
+        if price.shape != (self.mean.T,):
+            raise ValueError(f"prices must have shape {(self.mean.T,)}, got {price.shape}")
+        self.graph = self.graph.repriced(price)
+        cost = -self.graph.arc_cost / self.K
+        for k in range(self.K):
+            idx = (k * self.n_cols + self.x_col).astype(np.int32)
+            self.highs.changeColsCost(idx.size, idx, cost)
+
     def _map_columns(self, fm: FlowModel) -> None:
         """The HiGHS column of every arc (``x_col``) and passenger variable (``w_col``), and
         the passenger variables' step and route (``w_t``, ``w_j``, ``w_k``)."""
