@@ -18,12 +18,16 @@ from deepdispatch.config import ConfigError, cases, load_config, parse_case, val
 from deepdispatch.evaluate import load_study, mean_ci
 from deepdispatch.plans import write_plan
 from deepdispatch.report.ablation import (
+    PROGRESS_COLUMNS,
     ROW_COLUMNS,
     ablation_rows,
     ablation_summary,
     ablation_table,
+    progress_summary,
+    progress_table,
     readme_block,
     smallest_change,
+    training_progress,
 )
 from deepdispatch.synthetic import synthetic_instance
 from tests.conftest import REPO, run_snakemake
@@ -151,6 +155,52 @@ def test_rows_replay_both_plans_and_give_the_gap_as_a_fraction(runs):
     assert (rows["reward"] == "paper").all() and (rows["changes"] == "none").all() \
         and (rows["n_changes"] == 0).all()
     assert rows["best_episode"].isna().tolist() == [True, False, True, False]
+
+
+def _evaluations(run_dir, values):
+    pd.DataFrame({"episode": np.arange(1, len(values) + 1), "value": values}).to_csv(
+        run_dir / "evaluations.csv", index=False)
+
+
+def test_progress_reads_the_greedy_gaps_along_the_training(tmp_path):
+    opt_row = tmp_path / "opt.csv"
+    pd.DataFrame([{"profit": 100.0}]).to_csv(opt_row, index=False)
+    runs = []
+    # 20 evaluations: tenths of 2; the middle one is evaluations 10-11, the last 19-20
+    rising = [10.0 + 4.0 * i for i in range(20)]  # 10 ... 86: still improving at the end
+    bumpy = [50.0, 90.0] + [60.0] * 18  # its best plan early, flat after it
+    for seed, values in enumerate((rising, bumpy)):
+        d = tmp_path / f"run{seed}"
+        d.mkdir()
+        _evaluations(d, values)
+        runs.append({"variant": "recipe", "regime": "default", "case": "M3_N5_HDB",
+                     "seed": seed, "run_dir": d, "opt_row": opt_row})
+    prog = training_progress(runs)
+    assert list(prog.columns) == PROGRESS_COLUMNS
+    r = prog.iloc[0]
+    assert r["evaluations"] == 20
+    assert r["greedy_gap_middle"] == pytest.approx(100 - (46 + 50) / 2)
+    assert r["greedy_gap_last"] == pytest.approx(100 - (82 + 86) / 2)
+    assert (r["best_gap_half"], r["best_gap_three_quarters"], r["best_gap_end"]) \
+        == pytest.approx((100 - 46, 100 - 66, 100 - 86))
+    b = prog.iloc[1]
+    assert b["greedy_gap_middle"] == b["greedy_gap_last"] == pytest.approx(40.0)
+    assert b["best_gap_half"] == b["best_gap_end"] == pytest.approx(10.0)
+    summary = progress_summary(prog)
+    assert len(summary) == 1 and summary["runs_improving"].iloc[0] == 1
+    change = [(82 + 86) / 2 - (46 + 50) / 2, 0.0]
+    assert summary["change"].iloc[0] == pytest.approx(-np.mean(change))
+    assert (summary["change_low"].iloc[0], summary["change_high"].iloc[0]) \
+        == pytest.approx(mean_ci([-c for c in change]))
+    table = progress_table(summary).to_markdown()
+    assert "1 of 2" in table and "our inputs" in table
+    # a run of one evaluation: both tenths are that evaluation
+    _evaluations(runs[0]["run_dir"], [30.0])
+    one = training_progress(runs[:1]).iloc[0]
+    assert one["greedy_gap_middle"] == one["greedy_gap_last"] == one["best_gap_half"] == 70.0
+    (runs[0]["run_dir"] / "evaluations.csv").write_text("episode,profit\n1,3\n")
+    with pytest.raises(ValueError, match=r"evaluations\.csv: expected a column 'value'"):
+        training_progress(runs[:1])
 
 
 def test_a_plan_that_does_not_replay_to_its_record_fails(runs):

@@ -49,6 +49,7 @@ rule ablation_table:
         hyper=ablation_run_files("hyperparameters.json"),
         plans=ablation_run_files("plan.csv"),
         final_plans=ablation_run_files("final_plan.csv"),
+        evaluations=ablation_run_files("evaluations.csv"),
         instances=[f"results/instances/{_ablation_case(c, r)}.json" for _, r, c, _ in ABLATION_RUNS],
         opt_rows=[f"results/rows/opt/{_ablation_case(c, r)}.csv" for _, r, c, _ in ABLATION_RUNS],
         study=STUDY_FILES,
@@ -61,6 +62,9 @@ rule ablation_table:
                     caption=caption("The study's recipe, one unstated choice at a time"),
                     category="7 Recipe ablation"),
         readme=f"{TABLES}/recipe_ablation_readme_block.md",
+        progress_runs=f"{TABLES}/recipe_ablation_progress_runs.csv",
+        progress=f"{TABLES}/recipe_ablation_progress.csv",
+        progress_md=f"{TABLES}/recipe_ablation_progress.md",
     log:
         "results/logs/ablation_table/ablation_table.log",
     benchmark:

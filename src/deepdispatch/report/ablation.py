@@ -8,6 +8,13 @@ gap is a fraction of the optimum (0.0175 is 1.75%). :func:`ablation_summary` giv
 (variant, selection, regime) its mean gap with a 95% bootstrap interval over (case, seed)
 beside the study's published MA-DQN gap on the same cases and its interval over them;
 :func:`ablation_table` lays it out, :func:`readme_block` writes the README's block.
+
+Whether the training is long enough: :func:`training_progress` reads every run's greedy
+evaluations (one after every episode) and gives the greedy plan's mean gap over the middle
+and the last tenth of them, and the best plan's gap so far at half, three quarters and the
+end of the training; :func:`progress_summary` averages them per (variant, regime), with a
+95% bootstrap interval of the change from the middle to the last tenth, and
+:func:`progress_table` lays that out.
 """
 
 from __future__ import annotations
@@ -21,6 +28,7 @@ import numpy as np
 import pandas as pd
 
 from deepdispatch.agents.ablation import EVALUATION, SELECTIONS
+from deepdispatch.agents.callbacks import EVALS_FILE
 from deepdispatch.agents.common import FINAL_PLAN_FILE
 from deepdispatch.config import parse_case
 from deepdispatch.evaluate import StudyFigures, mean_ci, study_values
@@ -28,8 +36,10 @@ from deepdispatch.instance import load_instance
 from deepdispatch.plans import read_plan, replay_plan
 from deepdispatch.report.render import Table, fmt_number
 
-__all__ = ["HYPER_COLUMNS", "ROW_COLUMNS", "SUMMARY_COLUMNS", "ablation_rows",
-           "ablation_summary", "ablation_table", "smallest_change", "readme_block"]
+__all__ = ["HYPER_COLUMNS", "ROW_COLUMNS", "SUMMARY_COLUMNS", "PROGRESS_COLUMNS",
+           "PROGRESS_SUMMARY_COLUMNS", "ablation_rows", "ablation_summary", "ablation_table",
+           "smallest_change", "readme_block", "training_progress", "progress_summary",
+           "progress_table"]
 
 # The hyperparameters shown in each row (the recipe's unstated choices and what a variant
 # may change), read from the run's hyperparameters.json.
@@ -45,6 +55,14 @@ SUMMARY_COLUMNS = ["variant", "selection", "regime", "changes", "n_changes", "ru
                    "study_gap_percent_low", "study_gap_percent_high", "within_study_interval"]
 # What keep-best adds to a variant's changes, in the summary's words.
 KEEP_BEST = "keep-best"
+# The best plan's gap so far at these fractions of a run's evaluations (column: fraction).
+BEST_SO_FAR = {"best_gap_half": 0.5, "best_gap_three_quarters": 0.75, "best_gap_end": 1.0}
+# One row per run: gaps in percent of the optimum.
+PROGRESS_COLUMNS = ["variant", "regime", "case", "seed", "evaluations", "greedy_gap_middle",
+                    "greedy_gap_last", *BEST_SO_FAR]
+PROGRESS_SUMMARY_COLUMNS = ["variant", "regime", "runs", "greedy_gap_middle", "greedy_gap_last",
+                            "change", "change_low", "change_high", "runs_improving",
+                            *BEST_SO_FAR]
 
 
 def _changes_text(changes: dict[str, Any]) -> str:
@@ -268,3 +286,123 @@ def readme_block(summary: pd.DataFrame, table: Table) -> str:
         lines.append(f"Smallest change that brings the mean gap within the study's interval: "
                      f"{best['changes']} (variant `{best.name[0]}`, {best.name[1]} network).")
     return "\n".join(lines) + "\n"
+
+
+def training_progress(runs: Sequence[dict[str, Any]]) -> pd.DataFrame:
+    """How far each run's greedy plan was from the optimum along its training.
+
+    Parameters
+    ----------
+    runs : Sequence[dict[str, Any]]
+        The runs, as :func:`ablation_rows` takes them (``run_dir`` holds the run's
+        ``evaluations.csv``: one greedy evaluation after every episode, column ``value``
+        its profit).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns :data:`PROGRESS_COLUMNS`, one row per run in the order of ``runs``, gaps in
+        percent of the optimum: ``greedy_gap_middle`` and ``greedy_gap_last``, the mean gap
+        of the greedy plans over the middle and the last tenth of the evaluations (at least
+        one each); ``best_gap_half``, ``best_gap_three_quarters`` and ``best_gap_end``, the
+        gap of the best plan evaluated up to that fraction of them.
+
+    Raises
+    ------
+    ValueError
+        When a run's evaluations.csv has no ``value`` column or no rows.
+    """
+    out = []
+    for run in runs:
+        path = Path(run["run_dir"]) / EVALS_FILE
+        evals = pd.read_csv(path)
+        if "value" not in evals.columns or evals.empty:
+            raise ValueError(f"{path}: expected a column 'value' with a row per evaluation, "
+                             f"got columns {list(evals.columns)} and {len(evals)} rows")
+        opt = float(pd.read_csv(run["opt_row"])["profit"].iloc[0])
+        value = evals["value"].to_numpy(dtype=float)
+        gap = 100.0 * (opt - value) / opt
+        best = 100.0 * (opt - np.maximum.accumulate(value)) / opt
+        n = value.size
+        k = max(n // 10, 1)
+        start = (n - k) // 2
+        out.append({
+            "variant": run["variant"], "regime": run["regime"],
+            "case": parse_case(run["case"]).id, "seed": int(run["seed"]), "evaluations": n,
+            "greedy_gap_middle": float(gap[start:start + k].mean()),
+            "greedy_gap_last": float(gap[-k:].mean()),
+            **{c: float(best[max(int(np.ceil(f * n)) - 1, 0)]) for c, f in BEST_SO_FAR.items()},
+        })
+    return pd.DataFrame(out, columns=PROGRESS_COLUMNS)
+
+
+def progress_summary(progress: pd.DataFrame) -> pd.DataFrame:
+    """Each (variant, regime): the mean of :func:`training_progress` over its runs.
+
+    Parameters
+    ----------
+    progress : pandas.DataFrame
+        :func:`training_progress`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns :data:`PROGRESS_SUMMARY_COLUMNS`, in the order the (variant, regime) pairs
+        first appear: the means (percent), ``change`` the mean of greedy_gap_last -
+        greedy_gap_middle (points; negative: the greedy plan still improved) with its 95%
+        bootstrap interval, and ``runs_improving`` the runs whose last tenth is closer to
+        the optimum than their middle one.
+    """
+    out = []
+    for (variant, regime), g in progress.groupby(["variant", "regime"], sort=False):
+        change = (g["greedy_gap_last"] - g["greedy_gap_middle"]).to_numpy(dtype=float)
+        low, high = mean_ci(change)
+        out.append({
+            "variant": variant, "regime": regime, "runs": len(g),
+            "greedy_gap_middle": float(g["greedy_gap_middle"].mean()),
+            "greedy_gap_last": float(g["greedy_gap_last"].mean()),
+            "change": float(change.mean()), "change_low": low, "change_high": high,
+            "runs_improving": int((change < 0).sum()),
+            **{c: float(g[c].mean()) for c in BEST_SO_FAR},
+        })
+    return pd.DataFrame(out, columns=PROGRESS_SUMMARY_COLUMNS)
+
+
+def progress_table(summary: pd.DataFrame) -> Table:
+    """:func:`progress_summary` as the report's table: a row per variant and regime.
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        :func:`progress_summary`.
+
+    Returns
+    -------
+    Table
+        ``recipe_ablation_progress``: the greedy plan's mean gap (%) in the middle and the
+        last tenth of the training, the change with its interval and the runs that
+        improved, and the best plan's gap so far at half, three quarters and the end.
+    """
+    names = {"default": "our inputs", "study_regime": "implied inputs"}
+    body = pd.DataFrame({
+        "greedy, middle tenth": [fmt_number(v) for v in summary["greedy_gap_middle"]],
+        "greedy, last tenth": [fmt_number(v) for v in summary["greedy_gap_last"]],
+        "change (points)": [_interval(*r) for r in summary[["change", "change_low",
+                                                              "change_high"]].to_numpy()],
+        "runs improving": [f"{int(i)} of {int(n)}"
+                           for i, n in summary[["runs_improving", "runs"]].to_numpy()],
+        "best so far, half": [fmt_number(v) for v in summary["best_gap_half"]],
+        "three quarters": [fmt_number(v) for v in summary["best_gap_three_quarters"]],
+        "end": [fmt_number(v) for v in summary["best_gap_end"]],
+    }, index=pd.MultiIndex.from_arrays(
+        [summary["variant"], [names.get(r, r) for r in summary["regime"]]],
+        names=["variant", "instances"]))
+    notes = ["Mean optimality gap (%) over the (case, seed) runs of the greedy plans evaluated "
+             "after every episode: over the middle and the last tenth of the training, and "
+             "of the best plan evaluated so far at half, three quarters and the end (the "
+             "kept network's). Change: last tenth minus middle tenth, with its 95% "
+             "percentile bootstrap interval over the runs; negative while the training "
+             "still improves the greedy plan."]
+    return Table(name="recipe_ablation_progress",
+                 title="The study's recipe along its training: is it long enough?",
+                 data=summary, body=body, notes=notes)
