@@ -326,8 +326,7 @@ def solve_values(args: tuple[str, list[str], float]) -> list[float]:
     ``RESOLVERS_KEPT`` models) and re-solved from the start of the day, the initial
     placement free, with each instance's demand as the passenger bounds and its prices as
     the recharge arcs' costs (:meth:`~deepdispatch.optimize.resolve.FlowResolver.reprice`);
-    each profit is
-    that of the optimal flow under the instance's demand
+    each profit is that of the optimal flow under the instance's demand and prices
     (:func:`deepdispatch.optimize.decompose.flow_objective`), as
     :func:`deepdispatch.optimize.solve` reports it.
 
@@ -348,6 +347,8 @@ def solve_values(args: tuple[str, list[str], float]) -> list[float]:
         When an instance is not solved to proven optimality, or the flow's profit differs
         from the solver's objective by a cent or more.
     """
+    # imported here, as deepdispatch.optimize.solve imports them: linopy and xarray take
+    # about 2 s to import, and the users of this module's RegimeBuilder alone need neither
     from deepdispatch.optimize.decompose import flow_objective
     from deepdispatch.optimize.resolve import FlowResolver
 
