@@ -446,6 +446,35 @@ def test_mpc_resolves_one_model_and_reports_its_solve_times(tiny, opt, days, pol
     assert all(0 < s < 5 for s in pol.resolver.solve_seconds)
 
 
+def test_the_one_future_re_solves_reach_highs_default_optimum_without_feasibility_jump(
+        tiny, opt, days, policies):
+    """mpc's model runs without HiGHS's feasibility jump, mpc_saa's with it; from every
+    state mpc reaches on a day, a re-solve ends at the optimum the default settings find."""
+    def jump(m):
+        return policies[m].resolver.highs.getOptionValue("mip_heuristic_run_feasibility_jump")[1]
+
+    assert (jump("mpc"), jump("mpc_tuned"), jump("mpc_saa")) == (False, False, True)
+    default = FlowResolver(tiny)
+    pol, day = policies["mpc"], scenario_instance(tiny, days[4])
+    seen = []
+    original = pol.resolver.solve
+
+    def solve_and_compare(t, past_flow, demand_t, *args, **kwargs):
+        sol = original(t, past_flow, demand_t, *args, **kwargs)
+        want = default.solve(t, past_flow, demand_t, *args, **kwargs)
+        seen.append((sol.status, want.status, sol.objective, want.objective))
+        return sol
+
+    pol.resolver.solve = solve_and_compare
+    try:
+        assert run_online(day, pol, opt.placement).status == "ok"
+    finally:
+        del pol.resolver.solve
+    assert len(seen) == tiny.T
+    for status, want_status, got, want in seen:
+        assert status == want_status == "optimal" and got == pytest.approx(want, abs=1e-6)
+
+
 def test_score_method_writes_plans_that_replay_on_each_day(tiny, opt, days, tmp_path):
     sc = Scenarios(days[:3])
     out = tmp_path / "mpc.csv"

@@ -292,17 +292,20 @@ _IMPROVED_COMMON = dict(reward="dollar", learning_rate=1e-3, gamma=1.0, batch_si
 PROFILES: dict[str, dict[str, DQNHyper]] = {
     "paper": {"ma_dqn": _PAPER_MA, "sa_dqn": _PAPER_SA},
     "improved": {
-        # train_freq 16: a quarter of the gradient steps at the same gaps (docs/dqn.md)
+        # train_freq 16: a quarter of the gradient steps at the same gaps (docs/dqn.md);
+        # stop once 80% is done and 400 evaluations have not improved: 84% of the CPU, the
+        # mean gap 0.57 -> 0.59% and the worst case unchanged over 108 runs
+        # (docs/benchmarks/early_stop.md, "MA-DQN over the whole default run")
         "ma_dqn": dataclasses.replace(
             _PAPER_MA, **_IMPROVED_COMMON, obs_extra=True, transitions="aircraft", team_spirit=1.0,
-            team_spirit_start=0.3, team_spirit_fraction=0.3, train_freq=16),
+            team_spirit_start=0.3, team_spirit_fraction=0.3, train_freq=16,
+            early_stop_start=0.8, early_stop_patience=400),
         "sa_dqn": dataclasses.replace(
             _PAPER_SA, **_IMPROVED_COMMON, n_steps=3, mask_features=False, dueling=True,
             episodes=15000, demo_search_evals=30000, demo_searches=3, demo_start=0.5, demo_every=5,
             demo_kick=2, demo_rollout=1,
             # stop once 70% is done and 1,000 evaluations have not improved: the same gaps at
-            # about 70% of the CPU (docs/benchmarks/early_stop.md; not for MA-DQN, whose best
-            # networks keep coming late)
+            # about 70% of the CPU (docs/benchmarks/early_stop.md)
             early_stop_start=0.7, early_stop_patience=1000),
     },
 }

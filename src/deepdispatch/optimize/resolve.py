@@ -104,6 +104,11 @@ class FlowResolver:
         The graph's rounding of flight energies (:func:`build_graph`).
     max_arcs : int
         The graph's largest number of arcs (:func:`build_graph`).
+    feasibility_jump : bool
+        Whether HiGHS runs its feasibility-jump heuristic before the root LP (its default).
+        Off, the one-future re-solves of the uncertain-demand stage take 25-50% less time
+        and end at the same optimum, not always at the same optimal flow
+        (``docs/benchmarks/default_run.md``, "HiGHS's feasibility jump").
 
     Attributes
     ----------
@@ -123,7 +128,7 @@ class FlowResolver:
     def __init__(self, mean: Instance, copies: int = 1, *, time_limit_s: float = 60.0,
                  threads: int = 1, seed: int = 0, mip_rel_gap: float = 0.0,
                  energy_step_kwh: float | None = None, rounding: str = "up",
-                 max_arcs: int = DEFAULT_MAX_ARCS):
+                 max_arcs: int = DEFAULT_MAX_ARCS, feasibility_jump: bool = True):
         check_solver_options(time_limit_s, mip_rel_gap, threads, seed)
         if int(copies) < 1:
             raise ValueError(f"copies must be >= 1, got {copies}")
@@ -150,7 +155,8 @@ class FlowResolver:
         lp = _copies_lp(base, full, K, n_link, self.col_lower, self.col_upper)
         self.highs = _highs(lp, dict(time_limit=float(time_limit_s),
                                      mip_rel_gap=float(mip_rel_gap), mip_abs_gap=1e-6,
-                                     threads=int(threads), random_seed=int(seed)))
+                                     threads=int(threads), random_seed=int(seed),
+                                     mip_heuristic_run_feasibility_jump=bool(feasibility_jump)))
         self.x_ub = np.asarray(base.col_upper_)[self.x_col]
         self._index_graph(g)
         self.build_seconds = time.perf_counter() - t0

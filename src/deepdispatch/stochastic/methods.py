@@ -353,8 +353,10 @@ def run_method(method: str, mean: Instance, scenarios: Scenarios, placement: np.
     out = []
     if method == "hindsight":
         from deepdispatch.optimize.resolve import FlowResolver  # local: linopy, about 1 s
+        from deepdispatch.stochastic.mpc import ONE_FUTURE_FEASIBILITY_JUMP
 
-        resolver = FlowResolver(mean, 1, time_limit_s=time_limit_s, threads=threads)
+        resolver = FlowResolver(mean, 1, time_limit_s=time_limit_s, threads=threads,
+                                feasibility_jump=ONE_FUTURE_FEASIBILITY_JUMP)
         for s, day in enumerate(days):
             out.append(hindsight_day(resolver, day, placement, s))
     else:

@@ -37,7 +37,12 @@ import numpy as np
 from deepdispatch.instance import Instance
 from deepdispatch.optimize.resolve import FlowResolver
 
-__all__ = ["MPCPolicy", "TunedMPCPolicy", "SAAPolicy"]
+__all__ = ["MPCPolicy", "TunedMPCPolicy", "SAAPolicy", "ONE_FUTURE_FEASIBILITY_JUMP"]
+
+# HiGHS's feasibility jump in the one-future re-solves (mpc, mpc_tuned and its tuning,
+# hindsight): off, a re-solve takes 25-50% less time on the study's cases, at the same
+# optimum. mpc_saa's K-copy models keep HiGHS's default: there it saved nothing measurable.
+ONE_FUTURE_FEASIBILITY_JUMP = False
 
 
 class _RollingPolicy:
@@ -90,7 +95,8 @@ class MPCPolicy(_RollingPolicy):
     def __init__(self, mean: Instance, *, time_limit_s: float = 60.0, threads: int = 1,
                  seed: int = 0):
         super().__init__(FlowResolver(mean, 1, time_limit_s=time_limit_s, threads=threads,
-                                      seed=seed), None)
+                                      seed=seed,
+                                      feasibility_jump=ONE_FUTURE_FEASIBILITY_JUMP), None)
 
 
 class TunedMPCPolicy(_RollingPolicy):
@@ -125,7 +131,8 @@ class TunedMPCPolicy(_RollingPolicy):
             raise ValueError(f"mpc_tuned: the forecast scale must be > 0, got {scale}")
         self.scale = float(scale)
         resolver = resolver or FlowResolver(mean, 1, time_limit_s=time_limit_s, threads=threads,
-                                            seed=seed)
+                                            seed=seed,
+                                            feasibility_jump=ONE_FUTURE_FEASIBILITY_JUMP)
         super().__init__(resolver, (self.scale * np.asarray(mean.demand, dtype=float))[None])
 
 

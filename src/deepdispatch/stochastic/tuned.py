@@ -36,7 +36,7 @@ from deepdispatch.instance import Instance
 from deepdispatch.optimize.resolve import FlowResolver
 from deepdispatch.policy import run_online
 from deepdispatch.stochastic.defaults import DEFAULTS
-from deepdispatch.stochastic.mpc import TunedMPCPolicy
+from deepdispatch.stochastic.mpc import ONE_FUTURE_FEASIBILITY_JUMP, TunedMPCPolicy
 from deepdispatch.stochastic.scenario_files import scenario_instance
 from deepdispatch.stochastic.scenarios import DemandModel
 from deepdispatch.stochastic.trained import read_run_record, stochastic_days
@@ -161,7 +161,8 @@ def tune_forecast(mean: Instance, placement: np.ndarray, days: Sequence[Instance
     if not scales or not days:
         raise ValueError(f"{METHOD} needs at least one scale and one training day")
     t0 = time.process_time()
-    resolver = FlowResolver(mean, 1, time_limit_s=time_limit_s, threads=threads, seed=seed)
+    resolver = FlowResolver(mean, 1, time_limit_s=time_limit_s, threads=threads, seed=seed,
+                            feasibility_jump=ONE_FUTURE_FEASIBILITY_JUMP)
     profits, day_profits = [], []
     for scale in scales:
         policy = TunedMPCPolicy(mean, scale, resolver=resolver)
