@@ -142,3 +142,31 @@ def test_copies_run_at_once_each_with_its_own_wall_and_cpu_seconds():
     assert w_idle >= 0.6 and w_busy >= c_busy * 0.5
     with pytest.raises(SystemExit, match="exited 3"):
         bench_parallel.run_together([[sys.executable, "-c", "raise SystemExit(3)"]])
+
+
+def test_the_feasibility_jump_benchmark_plays_the_pilot_days_both_ways(tmp_path):
+    """On a small case: both settings play every pilot day, the rows say how many re-solves
+    a day took and the profits they earned, and a case without its files is named."""
+    from deepdispatch.instance import InstanceError
+    from deepdispatch.optimize import solve
+    from deepdispatch.plans import write_plan
+    from deepdispatch.stochastic.scenario_files import write_scenarios
+    from deepdispatch.stochastic.scenarios import DemandModel, sample_days
+    from deepdispatch.synthetic import synthetic_instance
+
+    bench_fj = _load("bench_feasibility_jump")
+    inst = synthetic_instance(3, 3, 4, seed=3, range_miles=40.0, pads=2)
+    for sub in ("instances", "plans/opt", "scenarios/pilot"):
+        (tmp_path / sub).mkdir(parents=True)
+    inst.to_json(tmp_path / "instances" / f"{inst.case}.json")
+    write_plan(tmp_path / "plans" / "opt" / f"{inst.case}.csv", inst, solve(inst).trajectory)
+    write_scenarios(tmp_path / "scenarios" / "pilot" / f"{inst.case}.csv", inst,
+                    sample_days(inst, DemandModel(), seed=7, n=3))
+    out = tmp_path / "fj.csv"
+    bench_fj.main([str(tmp_path), "--out", str(out)])
+    row = pd.read_csv(out).iloc[0]
+    assert (row["case"], row["days"], row["solves"]) == (inst.case, 3, 3 * inst.T)
+    assert row["ms_per_solve_on"] > 0 and row["ms_per_solve_off"] > 0
+    assert 0 <= row["days_differing"] <= 3 and row["mean_profit_on"] > 0
+    with pytest.raises(InstanceError, match="M9_N9_XDB.json: instance file not found"):
+        bench_fj.main([str(tmp_path), "--cases", "M9_N9_XDB"])

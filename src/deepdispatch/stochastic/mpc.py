@@ -90,13 +90,15 @@ class MPCPolicy(_RollingPolicy):
         HiGHS's threads.
     seed : int
         HiGHS's seed.
+    feasibility_jump : bool
+        HiGHS's feasibility-jump heuristic in every re-solve
+        (:class:`~deepdispatch.optimize.resolve.FlowResolver`).
     """
 
     def __init__(self, mean: Instance, *, time_limit_s: float = 60.0, threads: int = 1,
-                 seed: int = 0):
+                 seed: int = 0, feasibility_jump: bool = ONE_FUTURE_FEASIBILITY_JUMP):
         super().__init__(FlowResolver(mean, 1, time_limit_s=time_limit_s, threads=threads,
-                                      seed=seed,
-                                      feasibility_jump=ONE_FUTURE_FEASIBILITY_JUMP), None)
+                                      seed=seed, feasibility_jump=feasibility_jump), None)
 
 
 class TunedMPCPolicy(_RollingPolicy):
