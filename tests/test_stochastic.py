@@ -358,6 +358,7 @@ def test_a_repriced_resolver_solves_as_one_built_at_those_prices(tiny):
     assert want != pytest.approx(solve(tiny).objective, abs=0.01)  # the prices matter here
     resolver = FlowResolver(tiny)
     resolver.reprice(prices)
+    assert np.array_equal(resolver.mean.price_per_kwh, prices)
     sol = resolver.solve(0, np.zeros(resolver.graph.n_arcs, dtype=np.int64), tiny.demand[0],
                          choose_placement=True)
     assert sol.status == "optimal" and sol.objective == pytest.approx(want, abs=1e-6)

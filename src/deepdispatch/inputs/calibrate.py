@@ -314,8 +314,8 @@ def _structure(data: dict) -> str:
     return hashlib.sha1(text.encode()).hexdigest()
 
 
-# this process's flow models and the prices each is at, by structure (least recent first)
-_resolvers: OrderedDict[str, tuple[Any, np.ndarray]] = OrderedDict()
+# this process's flow models by structure (least recently used first)
+_resolvers: OrderedDict[str, Any] = OrderedDict()
 
 
 def solve_values(args: tuple[str, list[str], float]) -> list[float]:
@@ -357,17 +357,14 @@ def solve_values(args: tuple[str, list[str], float]) -> list[float]:
     for text in texts:
         data = json.loads(text)
         insts.append(Instance.from_dict(data, source=f"implied instance {data['case']}"))
-    # the model and the prices its recharge arcs cost at
-    res, prices = _resolvers.pop(key, (None, None))
+    res = _resolvers.pop(key, None)
     if res is None:
         res = FlowResolver(insts[0], time_limit_s=time_limit_s)
-        prices = insts[0].price_per_kwh
     past = np.zeros(res.graph.n_arcs, dtype=np.int64)
     out = []
     for inst in insts:
-        if not np.array_equal(inst.price_per_kwh, prices):
+        if not np.array_equal(inst.price_per_kwh, res.mean.price_per_kwh):
             res.reprice(inst.price_per_kwh)
-            prices = inst.price_per_kwh
         sol = res.solve(0, past, inst.demand[0], futures=inst.demand[None],
                         choose_placement=True)
         if sol.status != "optimal":
@@ -378,7 +375,7 @@ def solve_values(args: tuple[str, list[str], float]) -> list[float]:
             raise InputError(f"calibration: {inst.case}: the optimal flow's profit {profit:.6f} "
                              f"differs from the solver's objective {sol.objective:.6f}")
         out.append(profit)
-    _resolvers[key] = (res, prices)
+    _resolvers[key] = res
     while len(_resolvers) > RESOLVERS_KEPT:
         _resolvers.popitem(last=False)
     return out

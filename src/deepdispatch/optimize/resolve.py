@@ -163,8 +163,9 @@ class FlowResolver:
         self.solve_seconds: list[float] = []
 
     def reprice(self, price_per_kwh: np.ndarray) -> None:
-        """Set every later solve's electricity prices: the recharge arcs' costs in the model
-        and in :attr:`graph` (:meth:`deepdispatch.optimize.graph.Graph.repriced`).
+        """Set every later solve's electricity prices: the recharge arcs' costs in the model,
+        in :attr:`graph` (:meth:`deepdispatch.optimize.graph.Graph.repriced`) and in
+        :attr:`mean`.
 
         Parameters
         ----------
@@ -180,6 +181,7 @@ class FlowResolver:
         if price.shape != (self.mean.T,):
             raise ValueError(f"prices must have shape {(self.mean.T,)}, got {price.shape}")
         self.graph = self.graph.repriced(price)
+        self.mean = replace(self.mean, price_per_kwh=price)
         cost = -self.graph.arc_cost / self.K
         for k in range(self.K):
             idx = (k * self.n_cols + self.x_col).astype(np.int32)
