@@ -8,6 +8,7 @@ import importlib.util
 import sys
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -170,3 +171,37 @@ def test_the_feasibility_jump_benchmark_plays_the_pilot_days_both_ways(tmp_path)
     assert 0 <= row["days_differing"] <= 3 and row["mean_profit_on"] > 0
     with pytest.raises(InstanceError, match="M9_N9_XDB.json: instance file not found"):
         bench_fj.main([str(tmp_path), "--cases", "M9_N9_XDB"])
+
+
+def test_the_forecast_benchmark_tunes_both_shapes_on_training_days_and_scores_test_days(
+        tmp_path):
+    """On a small case: the kept scale and z are of their grids, z = 0 and scale 1 are the
+    same plan (mpc), no method earns more than hindsight on the test days."""
+    from deepdispatch.optimize import solve
+    from deepdispatch.plans import write_plan
+    from deepdispatch.stochastic.methods import run_method
+    from deepdispatch.stochastic.scenario_files import read_scenarios, write_scenarios
+    from deepdispatch.stochastic.scenarios import DemandModel, sample_days
+    from deepdispatch.synthetic import synthetic_instance
+
+    bench_fq = _load("bench_forecast_quantile")
+    inst = synthetic_instance(3, 3, 4, seed=3, range_miles=40.0, pads=2)
+    for sub in ("instances", "plans/opt", "scenarios/pilot", "stochastic/pilot/rows/hindsight"):
+        (tmp_path / sub).mkdir(parents=True)
+    inst.to_json(tmp_path / "instances" / f"{inst.case}.json")
+    opt = solve(inst)
+    write_plan(tmp_path / "plans" / "opt" / f"{inst.case}.csv", inst, opt.trajectory)
+    pilot = tmp_path / "scenarios" / "pilot" / f"{inst.case}.csv"
+    write_scenarios(pilot, inst, sample_days(inst, DemandModel(), seed=7, n=4))
+    hind = run_method("hindsight", inst, read_scenarios(pilot, inst), opt.placement)
+    pd.DataFrame({"scenario": range(4), "profit": [r.profit for r in hind]}).to_csv(
+        tmp_path / "stochastic" / "pilot" / "rows" / "hindsight" / f"{inst.case}.csv",
+        index=False)
+    row = bench_fq.measure(tmp_path, inst.case, train_days=3)
+    assert row["scale"] in bench_fq.SCALES and row["z"] in bench_fq.ZS
+    assert row["test_days"] == 4
+    for key in ("mpc_pct", "mpc_tuned_pct", "quantile_pct"):
+        assert 0 < row[key] <= 100 + 1e-6, key
+    mean = inst.demand
+    assert np.array_equal(bench_fq.forecast(mean, "z", 0.0), bench_fq.forecast(mean, "scale", 1.0))
+    assert np.allclose(bench_fq.forecast(np.full(3, 4.0), "z", 0.5), 5.0)

@@ -106,8 +106,8 @@ class FlowResolver:
         The graph's largest number of arcs (:func:`build_graph`).
     feasibility_jump : bool
         Whether HiGHS runs its feasibility-jump heuristic before the root LP (its default).
-        Off, the one-future re-solves of the uncertain-demand stage take 25-50% less time
-        and end at the same optimum, not always at the same optimal flow
+        Off, the one-future re-solves of the uncertain-demand stage take about a quarter
+        less time and end at the same optimum, not always at the same optimal flow
         (``docs/benchmarks/default_run.md``, "HiGHS's feasibility jump").
 
     Attributes

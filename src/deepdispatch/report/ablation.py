@@ -58,6 +58,8 @@ KEEP_BEST = "keep-best"
 # The best plan's gap so far at these fractions of a run's evaluations (column: fraction).
 BEST_SO_FAR = {"best_gap_half": 0.5, "best_gap_three_quarters": 0.75, "best_gap_end": 1.0}
 # One row per run: gaps in percent of the optimum.
+# the regimes' names in the tables: the default inputs and those the study's regime implies
+REGIME_NAMES = {"default": "our inputs", "study_regime": "implied inputs"}
 PROGRESS_COLUMNS = ["variant", "regime", "case", "seed", "evaluations", "greedy_gap_middle",
                     "greedy_gap_last", *BEST_SO_FAR]
 PROGRESS_SUMMARY_COLUMNS = ["variant", "regime", "runs", "greedy_gap_middle", "greedy_gap_last",
@@ -206,7 +208,7 @@ def ablation_table(summary: pd.DataFrame) -> Table:
         (case, seed), and the study's gap on the same cases with its interval over them.
     """
     regimes = list(dict.fromkeys(summary["regime"]))
-    names = {"default": "ours, our inputs", "study_regime": "ours, implied inputs"}
+    names = {r: f"ours, {n}" for r, n in REGIME_NAMES.items()}
     body_rows, index = [], []
     for (variant, selection), g in summary.groupby(["variant", "selection"], sort=False):
         cells = {}
@@ -383,7 +385,7 @@ def progress_table(summary: pd.DataFrame) -> Table:
         last tenth of the training, the change with its interval and the runs that
         improved, and the best plan's gap so far at half, three quarters and the end.
     """
-    names = {"default": "our inputs", "study_regime": "implied inputs"}
+    names = REGIME_NAMES
     body = pd.DataFrame({
         "greedy, middle tenth": [fmt_number(v) for v in summary["greedy_gap_middle"]],
         "greedy, last tenth": [fmt_number(v) for v in summary["greedy_gap_last"]],

@@ -40,8 +40,9 @@ from deepdispatch.optimize.resolve import FlowResolver
 __all__ = ["MPCPolicy", "TunedMPCPolicy", "SAAPolicy", "ONE_FUTURE_FEASIBILITY_JUMP"]
 
 # HiGHS's feasibility jump in the one-future re-solves (mpc, mpc_tuned and its tuning,
-# hindsight): off, a re-solve takes 25-50% less time on the study's cases, at the same
-# optimum. mpc_saa's K-copy models keep HiGHS's default: there it saved nothing measurable.
+# hindsight): off, mpc's re-solves of the 36 cases' pilot days took 26% less HiGHS time, each
+# at the same optimum (docs/benchmarks/default_run.md, "HiGHS's feasibility jump").
+# mpc_saa's K-copy models keep HiGHS's default: there it saved nothing measurable.
 ONE_FUTURE_FEASIBILITY_JUMP = False
 
 
