@@ -7,7 +7,8 @@ Poisson demand a route-step of mean m has standard deviation sqrt(m), so a scale
 thin route's forecast by less than its spread and a busy one's by more. This benchmark
 tries the other shape: ``mean + z x sqrt(mean)``, the z of a grid that earns most on the
 same training days (ties to the smallest |z|; z = 0 is ``mpc``), beside ``mpc_tuned``'s
-scale tuned here on those days, and ``mpc``.
+scale tuned here on those days, ``mpc``, and the better of the two shapes by their best
+training profit (``either``).
 
 Per case: the training days are the stage's (seed 0's training stream, none equal to a
 day of the case's pilot or test scenario files, :func:`deepdispatch.stochastic.trained.
@@ -97,9 +98,16 @@ def measure(results: Path, case: str, train_days: int) -> dict:
     d_mpc, h_mpc = _interval(quant - mpc)
     d_tuned, h_tuned = _interval(quant - tuned)
     d_tm, h_tm = _interval(tuned - mpc)
-    pct = [100 * float(x.sum() / hindsight.sum()) for x in (mpc, tuned, quant)]
+    # the better shape by training profit (ties to the scale, mpc_tuned's)
+    quant_wins = round(max(z_means), 6) > round(max(scale_means), 6)
+    either = quant if quant_wins else tuned
+    d_em, h_em = _interval(either - mpc)
+    pct = [100 * float(x.sum() / hindsight.sum()) for x in (mpc, tuned, quant, either)]
     return {"case": case, "test_days": len(test_insts), "scale": scale, "z": z,
+            "train_scale_profit": max(scale_means), "train_z_profit": max(z_means),
+            "either_shape": "z" if quant_wins else "scale",
             "mpc_pct": pct[0], "mpc_tuned_pct": pct[1], "quantile_pct": pct[2],
+            "either_pct": pct[3], "either_minus_mpc": d_em, "either_minus_mpc_hw": h_em,
             "tuned_minus_mpc": d_tm, "tuned_minus_mpc_hw": h_tm,
             "quantile_minus_mpc": d_mpc, "quantile_minus_mpc_hw": h_mpc,
             "quantile_minus_tuned": d_tuned, "quantile_minus_tuned_hw": h_tuned,
@@ -126,10 +134,13 @@ def main(argv: list[str] | None = None) -> None:
     ahead = ((table["quantile_minus_mpc"] - table["quantile_minus_mpc_hw"]) > 0).sum()
     behind = ((table["quantile_minus_mpc"] + table["quantile_minus_mpc_hw"]) < 0).sum()
     t_ahead = ((table["tuned_minus_mpc"] - table["tuned_minus_mpc_hw"]) > 0).sum()
+    e_ahead = ((table["either_minus_mpc"] - table["either_minus_mpc_hw"]) > 0).sum()
     print(f"\n{len(table)} cases: % of hindsight mpc {table['mpc_pct'].mean():.2f}, "
           f"mpc_tuned {table['mpc_tuned_pct'].mean():.2f} (ahead of mpc on {t_ahead}), "
           f"quantile {table['quantile_pct'].mean():.2f} (ahead of mpc on {ahead}, behind on "
-          f"{behind}); quantile - mpc_tuned ${table['quantile_minus_tuned'].mean():+.1f} a day")
+          f"{behind}); quantile - mpc_tuned ${table['quantile_minus_tuned'].mean():+.1f} a day; "
+          f"the better shape on training days {table['either_pct'].mean():.2f} (ahead of mpc "
+          f"on {e_ahead})")
 
 
 if __name__ == "__main__":

@@ -200,8 +200,13 @@ def test_the_forecast_benchmark_tunes_both_shapes_on_training_days_and_scores_te
     row = bench_fq.measure(tmp_path, inst.case, train_days=3)
     assert row["scale"] in bench_fq.SCALES and row["z"] in bench_fq.ZS
     assert row["test_days"] == 4
-    for key in ("mpc_pct", "mpc_tuned_pct", "quantile_pct"):
+    for key in ("mpc_pct", "mpc_tuned_pct", "quantile_pct", "either_pct"):
         assert 0 < row[key] <= 100 + 1e-6, key
+    # the better shape on training days is one of the two, scored as that one
+    shape = "quantile_pct" if row["either_shape"] == "z" else "mpc_tuned_pct"
+    assert row["either_pct"] == row[shape]
+    assert (row["either_shape"] == "z") == (round(row["train_z_profit"], 6)
+                                            > round(row["train_scale_profit"], 6))
     mean = inst.demand
     assert np.array_equal(bench_fq.forecast(mean, "z", 0.0), bench_fq.forecast(mean, "scale", 1.0))
     assert np.allclose(bench_fq.forecast(np.full(3, 4.0), "z", 0.5), 5.0)
