@@ -57,9 +57,9 @@ SUMMARY_COLUMNS = ["variant", "selection", "regime", "changes", "n_changes", "ru
 KEEP_BEST = "keep-best"
 # The best plan's gap so far at these fractions of a run's evaluations (column: fraction).
 BEST_SO_FAR = {"best_gap_half": 0.5, "best_gap_three_quarters": 0.75, "best_gap_end": 1.0}
-# One row per run: gaps in percent of the optimum.
-# the regimes' names in the tables: the default inputs and those the study's regime implies
+# The regimes' names in the tables: the default inputs, and those the study's regime implies.
 REGIME_NAMES = {"default": "our inputs", "study_regime": "implied inputs"}
+# One row per run: gaps in percent of the optimum.
 PROGRESS_COLUMNS = ["variant", "regime", "case", "seed", "evaluations", "greedy_gap_middle",
                     "greedy_gap_last", *BEST_SO_FAR]
 PROGRESS_SUMMARY_COLUMNS = ["variant", "regime", "runs", "greedy_gap_middle", "greedy_gap_last",
@@ -385,7 +385,6 @@ def progress_table(summary: pd.DataFrame) -> Table:
         last tenth of the training, the change with its interval and the runs that
         improved, and the best plan's gap so far at half, three quarters and the end.
     """
-    names = REGIME_NAMES
     body = pd.DataFrame({
         "greedy, middle tenth": [fmt_number(v) for v in summary["greedy_gap_middle"]],
         "greedy, last tenth": [fmt_number(v) for v in summary["greedy_gap_last"]],
@@ -397,7 +396,7 @@ def progress_table(summary: pd.DataFrame) -> Table:
         "three quarters": [fmt_number(v) for v in summary["best_gap_three_quarters"]],
         "end": [fmt_number(v) for v in summary["best_gap_end"]],
     }, index=pd.MultiIndex.from_arrays(
-        [summary["variant"], [names.get(r, r) for r in summary["regime"]]],
+        [summary["variant"], [REGIME_NAMES.get(r, r) for r in summary["regime"]]],
         names=["variant", "instances"]))
     notes = ["Mean optimality gap (%) over the (case, seed) runs of the greedy plans evaluated "
              "after every episode: over the middle and the last tenth of the training, and "
