@@ -4,18 +4,22 @@ For each case: the optimum's placement, the stage's pilot test days (the first
 ``--days`` days of the test stream, Poisson around the mean day), and on them the hindsight
 bound, ``mpc``, ``mpc_tuned`` (:func:`deepdispatch.stochastic.tuned.tune_forecast` on
 ``--tune-days`` training days of seed 0) and ``ma_dagger``
-(:func:`deepdispatch.stochastic.imitation.train_imitation`, seed 0). Training never sees a
-possible test day. ``--jobs`` cases at a time, one thread each.
+(:func:`deepdispatch.stochastic.imitation.train_imitation`, seed 0) once per expert of
+``--experts``: ``ma_dagger`` imitates the hindsight optimum, ``ma_dagger_mpc`` and
+``ma_dagger_mpc_saa`` the non-clairvoyant experts. ``--saa`` adds ``mpc_saa`` itself (seed
+0, the stage's futures) as a second reference. Training never sees a possible test day.
+``--jobs`` cases at a time, one thread each.
 
 Writes ``OUT/days.csv`` (one row per case, method, day: profit, hindsight, decision seconds
 per step) and ``OUT/cases.csv`` (per case and method: mean % of hindsight, the mean paired
-difference to mpc in dollars with its 95% interval, decision milliseconds per step,
-training CPU seconds, the learned scale), and prints the summary table.
+difference to mpc in dollars with its 95% interval, and to mpc_saa where it ran, decision
+milliseconds per step, training CPU seconds, the learned scale), and prints the summary table.
 
 Usage::
 
     python benchmarks/bench_learn_from_optimiser.py results/instances/M3_N5_HDB.json ... \\
         --jobs 2 --out /tmp/lfo
+    python benchmarks/bench_learn_from_optimiser.py ... --experts hindsight mpc mpc_saa --saa
 """
 
 from __future__ import annotations
@@ -32,17 +36,24 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 
-def run_case(path: str, n_days: int, tune_days: int, settings: dict) -> pd.DataFrame:
+def dagger_name(expert: str) -> str:
+    """The bench's name of ``ma_dagger`` trained on ``expert``'s labels."""
+    return "ma_dagger" if expert == "hindsight" else f"ma_dagger_{expert}"
+
+
+def run_case(path: str, n_days: int, tune_days: int, settings: dict,
+             experts: tuple[str, ...] = ("hindsight",), saa: bool = False) -> pd.DataFrame:
     from deepdispatch.instance import load_instance
     from deepdispatch.optimize import solve
     from deepdispatch.policy import run_online
+    from deepdispatch.stochastic.defaults import DEFAULTS
     from deepdispatch.stochastic.imitation import (
         ImitationSettings,
         imitation_policy,
         train_imitation,
     )
-    from deepdispatch.stochastic.methods import run_method
-    from deepdispatch.stochastic.mpc import MPCPolicy, TunedMPCPolicy
+    from deepdispatch.stochastic.methods import run_method, saa_futures
+    from deepdispatch.stochastic.mpc import MPCPolicy, SAAPolicy, TunedMPCPolicy
     from deepdispatch.stochastic.scenario_files import Scenarios, scenario_instance
     from deepdispatch.stochastic.scenarios import DemandModel, possible_test_days
     from deepdispatch.stochastic.trained import stochastic_days
@@ -59,15 +70,24 @@ def run_case(path: str, n_days: int, tune_days: int, settings: dict) -> pd.DataF
     tuning_days, _ = stochastic_days(mean, model, 0, 0, tune_days, exclude)
     tuning = tune_forecast(mean, placement,
                            [scenario_instance(mean, d, k) for k, d in enumerate(tuning_days)])
-    t0 = time.process_time()
-    dagger = train_imitation(mean, 0, placement, settings=ImitationSettings(**settings),
-                             exclude=exclude)
-    dagger_cpu = time.process_time() - t0
     policies = {
         "mpc": (MPCPolicy(mean), 0.0, None),
         "mpc_tuned": (TunedMPCPolicy(mean, tuning.scale), tuning.seconds, tuning.scale),
-        "ma_dagger": (imitation_policy(mean, dagger.q, placement), dagger_cpu, None),
     }
+    if saa:
+        futures = saa_futures(mean, model, 0, DEFAULTS["mpc_saa"]["futures"], run_seed=0,
+                              exclude=exclude)
+        policies["mpc_saa"] = (SAAPolicy(mean, futures), 0.0, None)
+    kept = []
+    for expert in experts:
+        t0 = time.process_time()
+        dagger = train_imitation(mean, 0, placement,
+                                 settings=ImitationSettings(**settings, expert=expert),
+                                 exclude=exclude)
+        policies[dagger_name(expert)] = (imitation_policy(mean, dagger.q, placement),
+                                         time.process_time() - t0, None)
+        kept.append(f"{dagger_name(expert)} round {dagger.best_round} "
+                    f"{policies[dagger_name(expert)][1]:.1f} s")
     rows = []
     for name, (policy, train_cpu, scale) in policies.items():
         for s, day in enumerate(days):
@@ -77,23 +97,29 @@ def run_case(path: str, n_days: int, tune_days: int, settings: dict) -> pd.DataF
                          "step_ms": 1000 * r.online_seconds / mean.T, "train_cpu_s": train_cpu,
                          "scale": scale})
     print(f"{mean.case}: scale {tuning.scale} (profits {[round(p, 1) for p in tuning.profits]}), "
-          f"dagger best round {dagger.best_round}, {dagger_cpu:.1f} s", flush=True)
+          f"{', '.join(kept)}", flush=True)
     return pd.DataFrame(rows)
 
 
 def summarise(days: pd.DataFrame) -> pd.DataFrame:
+    """Per case and method: mean % of hindsight, the paired difference to ``mpc`` (and to
+    ``mpc_saa`` where it ran) with its 95% interval, decision ms per step, training CPU."""
     out = []
-    base = days[days.method == "mpc"].set_index(["case", "scenario"])["profit"]
+    refs = [r for r in ("mpc", "mpc_saa") if (days.method == r).any()]
+    base = {r: days[days.method == r].set_index(["case", "scenario"])["profit"] for r in refs}
     for (case, method), g in days.groupby(["case", "method"], sort=False):
-        d = (g.set_index(["case", "scenario"])["profit"]
-             - base.loc[g.set_index(["case", "scenario"]).index])
-        half = 1.96 * d.std(ddof=1) / np.sqrt(len(d)) if len(d) > 1 else float("nan")
-        out.append({"case": case, "method": method, "days": len(g),
-                    "pct_hindsight": 100 * (g.profit / g.hindsight).mean(),
-                    "vs_mpc": d.mean(), "vs_mpc_ci95": half,
-                    "ahead_of_mpc": bool(d.mean() - half > 0),
-                    "behind_mpc": bool(d.mean() + half < 0), "step_ms": g.step_ms.mean(),
-                    "train_cpu_s": g.train_cpu_s.iloc[0], "scale": g.scale.iloc[0]})
+        row = {"case": case, "method": method, "days": len(g),
+               "pct_hindsight": 100 * (g.profit / g.hindsight).mean()}
+        idx = g.set_index(["case", "scenario"])
+        for r in refs:
+            d = idx["profit"] - base[r].loc[idx.index]
+            half = 1.96 * d.std(ddof=1) / np.sqrt(len(d)) if len(d) > 1 else float("nan")
+            row |= {f"vs_{r}": d.mean(), f"vs_{r}_ci95": half,
+                    f"ahead_of_{r}": bool(d.mean() - half > 0),
+                    f"behind_{r}": bool(d.mean() + half < 0)}
+        row |= {"step_ms": g.step_ms.mean(), "train_cpu_s": g.train_cpu_s.iloc[0],
+                "scale": g.scale.iloc[0]}
+        out.append(row)
     return pd.DataFrame(out)
 
 
@@ -106,6 +132,10 @@ def main(argv=None) -> int:
                     help="ma_dagger's training days per round")
     ap.add_argument("--dagger-rounds", type=int, default=4,
                     help="ma_dagger's DAgger rounds after round 0")
+    ap.add_argument("--experts", nargs="+", default=["hindsight"],
+                    choices=["hindsight", "mpc", "mpc_saa"],
+                    help="ma_dagger's experts, one training each")
+    ap.add_argument("--saa", action="store_true", help="also mpc_saa, a second reference")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
@@ -113,9 +143,9 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     settings = {"days": args.dagger_days, "rounds": args.dagger_rounds}
     with ProcessPoolExecutor(args.jobs) as pool:
-        frames = list(pool.map(run_case, args.instances, [args.days] * len(args.instances),
-                               [args.tune_days] * len(args.instances),
-                               [settings] * len(args.instances)))
+        n = len(args.instances)
+        frames = list(pool.map(run_case, args.instances, [args.days] * n, [args.tune_days] * n,
+                               [settings] * n, [tuple(args.experts)] * n, [args.saa] * n))
     days = pd.concat(frames, ignore_index=True)
     days.to_csv(out / "days.csv", index=False)
     cases = summarise(days)
@@ -123,7 +153,9 @@ def main(argv=None) -> int:
     overall = cases.groupby("method", sort=False).agg(
         cases=("case", "size"), pct_hindsight=("pct_hindsight", "mean"), vs_mpc=("vs_mpc", "mean"),
         ahead=("ahead_of_mpc", "sum"), behind=("behind_mpc", "sum"), step_ms=("step_ms", "mean"),
-        train_cpu_s=("train_cpu_s", "mean"))
+        train_cpu_s=("train_cpu_s", "mean"),
+        **({"vs_mpc_saa": ("vs_mpc_saa", "mean"), "ahead_of_saa": ("ahead_of_mpc_saa", "sum"),
+            "behind_saa": ("behind_mpc_saa", "sum")} if "vs_mpc_saa" in cases else {}))
     pd.set_option("display.width", 200)
     print(cases.round(3).to_string(index=False))
     print(overall.round(3).to_string())

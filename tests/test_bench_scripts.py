@@ -114,6 +114,20 @@ def test_learning_methods_are_compared_with_mpc_day_by_day():
     assert out.loc["mpc_tuned", "vs_mpc_ci95"] == pytest.approx(1.96 * d.std(ddof=1) / 3 ** 0.5)
     assert bool(out.loc["mpc_tuned", "ahead_of_mpc"]) and not bool(out.loc["mpc", "ahead_of_mpc"])
     assert out.loc["mpc_tuned", "pct_hindsight"] == pytest.approx(100 * (0.95 + 0.86 + 73 / 80) / 3)
+    assert "vs_mpc_saa" not in out.columns  # no mpc_saa rows: one reference
+    # with mpc_saa's rows, every method is also compared with it, day by day
+    saa = [{**r, "method": "mpc_saa", "profit": r["profit"] + 4.0 + r["scenario"]}
+           for r in rows if r["method"] == "mpc"]
+    both = bench_learn.summarise(pd.DataFrame(rows + saa)).set_index("method")
+    e = pd.Series([1.0, 1.0, -3.0])  # mpc_tuned - mpc_saa: (5, 6, 3) - (4, 5, 6)
+    assert both.loc["mpc_tuned", "vs_mpc_saa"] == pytest.approx(e.mean())
+    half = 1.96 * e.std(ddof=1) / 3 ** 0.5
+    assert both.loc["mpc_tuned", "vs_mpc_saa_ci95"] == pytest.approx(half)
+    assert not bool(both.loc["mpc_tuned", "ahead_of_mpc_saa"])
+    assert bool(both.loc["mpc", "behind_mpc_saa"])  # 4, 5, 6 dollars a day behind
+    assert both.loc["mpc_tuned", "vs_mpc"] == out.loc["mpc_tuned", "vs_mpc"]
+    assert bench_learn.dagger_name("hindsight") == "ma_dagger"
+    assert bench_learn.dagger_name("mpc_saa") == "ma_dagger_mpc_saa"
 
 
 def test_a_cheaper_tuning_is_read_from_the_day_profits():

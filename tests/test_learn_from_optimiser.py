@@ -4,6 +4,7 @@ values on a tiny case: what each learns from, what it keeps, its files, its comm
 
 from __future__ import annotations
 
+import itertools
 import json
 
 import numpy as np
@@ -20,7 +21,7 @@ from deepdispatch.stochastic.imitation import (
     train_imitation,
 )
 from deepdispatch.stochastic.methods import run_method
-from deepdispatch.stochastic.mpc import MPCPolicy, TunedMPCPolicy
+from deepdispatch.stochastic.mpc import MPCPolicy, SAAPolicy, TunedMPCPolicy
 from deepdispatch.stochastic.scenario_files import Scenarios, scenario_instance, write_scenarios
 from deepdispatch.stochastic.scenarios import DemandModel, sample_days
 from deepdispatch.stochastic.trained import stochastic_days
@@ -122,9 +123,41 @@ def test_dagger_is_deterministic_and_its_run_loads(tiny, placement, test_days, d
         load_imitation(out, other)
 
 
+@pytest.mark.parametrize("expert", ["mpc", "mpc_saa"])
+def test_dagger_round_zero_follows_a_non_clairvoyant_expert(tiny, placement, test_days, expert):
+    """Round 0 plays the expert: mpc's rolling horizon, or mpc_saa's over the futures drawn
+    after the held-out days; neither sees a later step of the day it labels."""
+    settings = ImitationSettings(days=2, rounds=0, eval_days=2, epochs=2, expert=expert,
+                                 futures=2)
+    run = train_imitation(tiny, 1, placement, settings=settings, exclude=test_days)
+    _, stream = stochastic_days(tiny, DemandModel(), 0, 1, settings.eval_days, test_days)
+    futures = np.stack([next(stream) for _ in range(settings.futures)])
+    if expert == "mpc_saa":
+        policy = SAAPolicy(tiny, futures)
+    else:
+        policy, stream = MPCPolicy(tiny), itertools.chain(futures, stream)  # none drawn
+    first = [np.asarray(next(stream), dtype=np.int64) for _ in range(settings.days)]
+    played = [run_online(d, policy, placement).profit for d in _days(tiny, first)]
+    zero = run.rounds[0]
+    assert zero["played_by"] == "expert" and zero["states"] == settings.days * tiny.T * tiny.N
+    assert zero["played_profit"] == pytest.approx(np.mean(played), abs=1e-6)
+    # the clairvoyant expert earns the hindsight bound on the same days, these no more (and
+    # mpc less: it is not the clairvoyant expert in disguise)
+    bound = [r.profit for r in run_method("hindsight", tiny, Scenarios(np.stack(first)),
+                                          placement)]
+    assert zero["played_profit"] <= np.mean(bound) + 1e-6
+    if expert == "mpc":
+        assert zero["played_profit"] < np.mean(bound) - 1.0
+
+
 def test_dagger_settings_are_checked():
     with pytest.raises(ValueError, match="days must be >= 1"):
         ImitationSettings(days=0)
+    with pytest.raises(ValueError, match=r"expert must be one of \['hindsight', 'mpc', "
+                                         r"'mpc_saa'\], got 'oracle'"):
+        ImitationSettings(expert="oracle")
+    with pytest.raises(ValueError, match="futures must be >= 1"):
+        ImitationSettings(expert="mpc_saa", futures=0)
     with pytest.raises(ValueError, match=r"unknown setting\(s\) \['colour'\]"):
         ImitationSettings.from_dict({"colour": 1})
 

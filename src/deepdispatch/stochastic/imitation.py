@@ -2,11 +2,20 @@
 
 **The expert**
 
-On a training day whose requests are all known, the exact flow model re-solved from any
-state at step t (:class:`~deepdispatch.optimize.resolve.FlowResolver`, the engine of
-``mpc``) gives the best continuation of the day from that state: its step-t actions are
-the expert's label of the state. The expert is clairvoyant (it knows the day's later
-requests); the network that imitates it sees only what an operator sees.
+The expert labels a state at step t with its step-t actions from that state; the setting
+``expert`` picks which one:
+
+- ``hindsight`` (the default): on a training day whose requests are all known, the exact
+  flow model re-solved from the state (:class:`~deepdispatch.optimize.resolve.FlowResolver`,
+  the engine of ``mpc``) gives the best continuation of the day. This expert is
+  clairvoyant: it knows the day's later requests, which the network never sees.
+- ``mpc``: the rolling horizon of ``mpc`` (step t's realized demand, the mean after it),
+  an expert that knows no more than the network.
+- ``mpc_saa``: the sample-average lookahead of ``mpc_saa`` over ``futures`` training days,
+  drawn once per run after the held-out days and never labelled or evaluated on. Also
+  non-clairvoyant, and ahead of ``mpc`` where it was measured.
+
+Whatever the expert, the network that imitates it sees only what an operator sees.
 
 **The learner**
 
@@ -29,8 +38,9 @@ online on ``eval_days`` held-out training days, and the best round's is kept.
 
 Training days come from the training stream of the run's seed as ``ma_dqn_stoch``'s do
 (:func:`~deepdispatch.stochastic.trained.stochastic_days`), none equal to a possible test
-day; the held-out days are the first of them. The network acts online as every trained dispatcher
-does (:class:`deepdispatch.envs.AgentPolicy`): non-anticipative by construction.
+day; the held-out days are the first of them, the ``mpc_saa`` expert's futures the next.
+The network acts online as every trained dispatcher does
+(:class:`deepdispatch.envs.AgentPolicy`): non-anticipative by construction.
 
 Files of a run (``results/stochastic/train/ma_dagger/seed{seed}/{case}/``):
 ``q_network.npz`` (:class:`~deepdispatch.agents.numpy_q.NumpyQ`: the scores, masked) and
@@ -61,12 +71,13 @@ from deepdispatch.stochastic.scenario_files import scenario_instance
 from deepdispatch.stochastic.scenarios import DemandModel
 from deepdispatch.stochastic.trained import read_run_record, stochastic_days
 
-__all__ = ["METHOD", "ImitationSettings", "ImitationRun", "train_imitation", "load_imitation",
-           "imitation_policy"]
+__all__ = ["METHOD", "EXPERTS", "ImitationSettings", "ImitationRun", "train_imitation",
+           "load_imitation", "imitation_policy"]
 
 log = logging.getLogger(__name__)
 
 METHOD = "ma_dagger"
+EXPERTS = ("hindsight", "mpc", "mpc_saa")  # who labels the states (module docstring)
 
 
 @dataclass(frozen=True)
@@ -84,9 +95,14 @@ class ImitationSettings:
     batch_size: int = 256
     learning_rate: float = 1e-3
     time_limit_s: float = DEFAULTS["time_limit_s"]  # HiGHS limit of each expert solve
+    expert: str = "hindsight"      # one of EXPERTS
+    futures: int = DEFAULTS["mpc_saa"]["futures"]  # the mpc_saa expert's lookahead days
 
     def __post_init__(self) -> None:
-        for name in ("days", "eval_days", "epochs", "batch_size"):
+        if self.expert not in EXPERTS:
+            raise ValueError(f"{METHOD}: expert must be one of {list(EXPERTS)}, got "
+                             f"{self.expert!r}")
+        for name in ("days", "eval_days", "epochs", "batch_size", "futures"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{METHOD}: {name} must be >= 1, got {getattr(self, name)}")
         if int(self.rounds) < 0:
@@ -186,16 +202,26 @@ def imitation_policy(mean: Instance, q, placement: np.ndarray) -> AgentPolicy:
 
 
 class _Expert:
-    """The hindsight continuation of one day from the state the fleet is really in: the
-    rolling horizon of ``mpc`` with the day's own requests as its one future."""
+    """The labeller of the states (module docstring): ``hindsight`` is the rolling horizon of
+    ``mpc`` with the day's own requests as its one future, ``mpc`` the rolling horizon itself,
+    ``mpc_saa`` the sample-average lookahead over ``futures`` (K, T, M+1, M+1)."""
 
-    def __init__(self, mean: Instance, time_limit_s: float):
-        from deepdispatch.stochastic.mpc import MPCPolicy  # local: linopy, about 1.2 s
+    def __init__(self, mean: Instance, settings: ImitationSettings,
+                 futures: np.ndarray | None = None):
+        # local: linopy, about 1.2 s
+        from deepdispatch.stochastic.mpc import MPCPolicy, SAAPolicy
 
-        self.policy = MPCPolicy(mean, time_limit_s=time_limit_s)
+        self.clairvoyant = settings.expert == "hindsight"
+        if settings.expert == "mpc_saa":
+            if futures is None:
+                raise ValueError(f"{METHOD}: the mpc_saa expert needs its futures")
+            self.policy = SAAPolicy(mean, futures, time_limit_s=settings.time_limit_s)
+        else:
+            self.policy = MPCPolicy(mean, time_limit_s=settings.time_limit_s)
 
     def start(self, day: np.ndarray, placement: np.ndarray) -> None:
-        self.policy.futures = np.asarray(day, dtype=np.int64)[None]
+        if self.clairvoyant:
+            self.policy.futures = np.asarray(day, dtype=np.int64)[None]
         self.policy.reset(placement)
 
     def act(self, t: int, location: np.ndarray, battery_kwh: np.ndarray,
@@ -347,8 +373,10 @@ def train_imitation(mean: Instance, seed: int, placement: np.ndarray,
     held_out, stream = stochastic_days(mean, demand, scenario_seed, seed, settings.eval_days,
                                        exclude)
     eval_insts = [scenario_instance(mean, d, k) for k, d in enumerate(held_out)]
+    futures = (np.stack([next(stream) for _ in range(settings.futures)])
+               if settings.expert == "mpc_saa" else None)
     view = _view(mean, placement)
-    expert = _Expert(mean, settings.time_limit_s)
+    expert = _Expert(mean, settings, futures)
     net = _Net(view.observation_space.shape[0], mean.M + 1, settings, seed)
     X: list[np.ndarray] = []
     y: list[int] = []
