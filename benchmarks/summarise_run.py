@@ -12,10 +12,17 @@ runs and falls short of what a job uses (a single-threaded training of 27.5 s of
 was given 15.3 s), so on a machine whose cores the jobs keep busy the summed wall time of the
 jobs is the better account of where the cores went.
 
+``--baseline OTHER`` compares the run with another run's benchmark folder instead: per
+family the jobs and summed wall seconds of both, and the change, first over all the
+family's jobs, then over the jobs (the same path below the folder) that both runs have.
+The latter is what a lever changed where a family's jobs are the same; a family whose job
+code did not change gives the two machines' relative speed on the day.
+
 Usage::
 
     python benchmarks/summarise_run.py results/benchmarks              # a Markdown table
     python benchmarks/summarise_run.py results/benchmarks --csv fam.csv
+    python benchmarks/summarise_run.py results/benchmarks --baseline /old/results/benchmarks
 """
 
 from __future__ import annotations
@@ -94,18 +101,70 @@ def markdown(table: pd.DataFrame) -> str:
     return "\n".join(lines) + "\n"
 
 
+def compare(jobs: pd.DataFrame, baseline: pd.DataFrame) -> pd.DataFrame:
+    """Per family of either run: jobs and wall_s in ``baseline`` and in ``jobs``, the change
+    (``change_pct``, of the baseline's wall time), and over the jobs both have
+    (``common_jobs``, ``common_base_s``, ``common_s``, ``common_change_pct``); families by the
+    baseline's wall time, largest first, then a row ``all``. A family one run lacks has 0
+    jobs there and no change."""
+    def per_family(df: pd.DataFrame) -> pd.DataFrame:
+        return df.groupby("family").agg(jobs=("job", "size"), wall_s=("wall_s", "sum"))
+
+    new, old = per_family(jobs), per_family(baseline)
+    both = jobs.merge(baseline, on=["family", "job"], suffixes=("", "_base"))
+    common = both.groupby("family").agg(common_jobs=("job", "size"),
+                                        common_base_s=("wall_s_base", "sum"),
+                                        common_s=("wall_s", "sum"))
+    out = old.add_suffix("_base").join(new, how="outer").join(common, how="left")
+    out = out.fillna({"jobs_base": 0, "wall_s_base": 0.0, "jobs": 0, "wall_s": 0.0,
+                      "common_jobs": 0, "common_base_s": 0.0, "common_s": 0.0})
+    out = out.sort_values(["wall_s_base", "wall_s"], ascending=False)
+    total = pd.DataFrame([out.sum(numeric_only=True)], index=["all"])
+    out = pd.concat([out, total])
+    for c in ("jobs_base", "jobs", "common_jobs"):
+        out[c] = out[c].astype(int)
+
+    def change(a: pd.Series, b: pd.Series) -> pd.Series:
+        return (100 * (b - a) / a).where(a > 0)
+
+    out["change_pct"] = change(out["wall_s_base"], out["wall_s"])
+    out["common_change_pct"] = change(out["common_base_s"], out["common_s"])
+    return out.rename_axis("family").reset_index()
+
+
+def compare_markdown(table: pd.DataFrame) -> str:
+    """:func:`compare`'s table in Markdown (seconds to one decimal, changes in %)."""
+    def pct(x: float) -> str:
+        return "–" if pd.isna(x) else f"{x:+.1f}"
+
+    lines = ["| family | jobs, baseline | wall, baseline (s) | jobs | wall (s) | change (%) "
+             "| jobs in both | their wall, baseline (s) | their wall (s) | their change (%) |",
+             "|:---|" + "---:|" * 9]
+    for r in table.itertuples():
+        lines.append(f"| {r.family} | {r.jobs_base:,} | {r.wall_s_base:,.1f} | {r.jobs:,} | "
+                     f"{r.wall_s:,.1f} | {pct(r.change_pct)} | {r.common_jobs:,} | "
+                     f"{r.common_base_s:,.1f} | {r.common_s:,.1f} | "
+                     f"{pct(r.common_change_pct)} |")
+    return "\n".join(lines) + "\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("benchmarks", nargs="?", default="results/benchmarks",
                    help="the run's benchmark folder")
     p.add_argument("--csv", help="also write the table as CSV")
+    p.add_argument("--baseline", help="another run's benchmark folder to compare with")
     args = p.parse_args(argv)
     try:
-        table = summarise(read_benchmarks(args.benchmarks))
+        jobs = read_benchmarks(args.benchmarks)
+        if args.baseline:
+            table = compare(jobs, read_benchmarks(args.baseline))
+        else:
+            table = summarise(jobs)
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    sys.stdout.write(markdown(table))
+    sys.stdout.write(compare_markdown(table) if args.baseline else markdown(table))
     if args.csv:
         table.to_csv(args.csv, index=False)
     return 0

@@ -100,6 +100,32 @@ def test_every_outcome_keeps_the_best_evaluated_episode_and_the_last():
     assert value == 4.0 and saved == pytest.approx(1.1)
 
 
+def test_two_runs_are_compared_family_by_family_and_on_their_common_jobs(tmp_path):
+    old, new = tmp_path / "old", tmp_path / "new"
+    _bench(old, "train_ma_dqn/seed0/M3_N5_HDB.tsv", 10.0, 8.0)
+    _bench(old, "train_ma_dqn/seed1/M3_N5_HDB.tsv", 30.0, 8.0)
+    _bench(old, "solve_opt/M3_N5_HDB.tsv", 4.0, 4.0)
+    _bench(new, "train_ma_dqn/seed0/M3_N5_HDB.tsv", 8.0, 8.0)  # only seed 0 done yet
+    _bench(new, "solve_opt/M3_N5_HDB.tsv", 5.0, 4.0)
+    _bench(new, "stochastic_method/mpc/M3_N5_HDB.tsv", 2.0, 1.0)  # a family the old run lacks
+    table = summarise_run.compare(summarise_run.read_benchmarks(new),
+                                  summarise_run.read_benchmarks(old)).set_index("family")
+    ma = table.loc["train_ma_dqn"]
+    assert (ma.jobs_base, ma.wall_s_base, ma.jobs, ma.wall_s) == (2, 40.0, 1, 8.0)
+    assert ma.change_pct == pytest.approx(-80.0)
+    assert (ma.common_jobs, ma.common_base_s, ma.common_s) == (1, 10.0, 8.0)
+    assert ma.common_change_pct == pytest.approx(-20.0)
+    assert table.loc["solve_opt", "common_change_pct"] == pytest.approx(25.0)
+    mpc = table.loc["stochastic_method mpc"]
+    assert (mpc.jobs_base, mpc.jobs, mpc.common_jobs) == (0, 1, 0) and pd.isna(mpc.change_pct)
+    assert list(table.index) == ["train_ma_dqn", "solve_opt", "stochastic_method mpc", "all"]
+    assert table.loc["all", "wall_s_base"] == 44.0 and table.loc["all", "wall_s"] == 15.0
+    assert table.loc["all", "common_change_pct"] == pytest.approx(100 * (13 - 14) / 14)
+    md = summarise_run.compare_markdown(table.reset_index())
+    assert "| train_ma_dqn | 2 | 40.0 | 1 | 8.0 | -80.0 | 1 | 10.0 | 8.0 | -20.0 |" in md
+    assert "| stochastic_method mpc | 0 | 0.0 | 1 | 2.0 | – | 0 | 0.0 | 0.0 | – |" in md
+
+
 def test_learning_methods_are_compared_with_mpc_day_by_day():
     rows = []
     for s, (mpc, tuned, h) in enumerate([(90.0, 95.0, 100.0), (80.0, 86.0, 100.0),
