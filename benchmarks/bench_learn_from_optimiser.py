@@ -130,6 +130,8 @@ def main(argv=None) -> int:
     ap.add_argument("--tune-days", type=int, default=30, help="mpc_tuned's training days")
     ap.add_argument("--dagger-days", type=int, default=30,
                     help="ma_dagger's training days per round")
+    ap.add_argument("--dagger-futures", type=int, default=None,
+                    help="the mpc_saa expert's lookahead days (default: mpc_saa's own)")
     ap.add_argument("--dagger-rounds", type=int, default=4,
                     help="ma_dagger's DAgger rounds after round 0")
     ap.add_argument("--experts", nargs="+", default=["hindsight"],
@@ -142,6 +144,8 @@ def main(argv=None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     settings = {"days": args.dagger_days, "rounds": args.dagger_rounds}
+    if args.dagger_futures is not None:
+        settings["futures"] = args.dagger_futures
     with ProcessPoolExecutor(args.jobs) as pool:
         n = len(args.instances)
         frames = list(pool.map(run_case, args.instances, [args.days] * n, [args.tune_days] * n,
