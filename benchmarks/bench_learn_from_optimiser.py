@@ -124,6 +124,8 @@ def summarise(days: pd.DataFrame) -> pd.DataFrame:
 
 
 def main(argv=None) -> int:
+    from deepdispatch.stochastic.imitation import EXPERTS
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("instances", nargs="+")
     ap.add_argument("--days", type=int, default=100, help="test days per case (the stage's pilot)")
@@ -135,7 +137,7 @@ def main(argv=None) -> int:
     ap.add_argument("--dagger-rounds", type=int, default=4,
                     help="ma_dagger's DAgger rounds after round 0")
     ap.add_argument("--experts", nargs="+", default=["hindsight"],
-                    choices=["hindsight", "mpc", "mpc_saa"],
+                    choices=EXPERTS,
                     help="ma_dagger's experts, one training each")
     ap.add_argument("--saa", action="store_true", help="also mpc_saa, a second reference")
     ap.add_argument("--jobs", type=int, default=2)

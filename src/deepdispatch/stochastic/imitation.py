@@ -66,6 +66,7 @@ from deepdispatch.envs.agent import AgentPolicy
 from deepdispatch.envs.multi import SequentialDispatchEnv
 from deepdispatch.instance import Instance
 from deepdispatch.policy import run_online
+from deepdispatch.registry import names
 from deepdispatch.stochastic.defaults import DEFAULTS
 from deepdispatch.stochastic.scenario_files import scenario_instance
 from deepdispatch.stochastic.scenarios import DemandModel
@@ -77,7 +78,8 @@ __all__ = ["METHOD", "EXPERTS", "ImitationSettings", "ImitationRun", "train_imit
 log = logging.getLogger(__name__)
 
 METHOD = "ma_dagger"
-EXPERTS = ("hindsight", "mpc", "mpc_saa")  # who labels the states (module docstring)
+# who labels the states (module docstring): hindsight, and the stage's untrained re-optimisers
+EXPERTS = ("hindsight", *names("stochastic", family="online_optimiser", trained=False))
 
 
 @dataclass(frozen=True)
@@ -216,8 +218,10 @@ class _Expert:
             if futures is None:
                 raise ValueError(f"{METHOD}: the mpc_saa expert needs its futures")
             self.policy = SAAPolicy(mean, futures, time_limit_s=settings.time_limit_s)
-        else:
+        elif self.clairvoyant or settings.expert == "mpc":
             self.policy = MPCPolicy(mean, time_limit_s=settings.time_limit_s)
+        else:
+            raise ValueError(f"{METHOD}: no expert is built for {settings.expert!r}")
 
     def start(self, day: np.ndarray, placement: np.ndarray) -> None:
         if self.clairvoyant:
