@@ -84,10 +84,9 @@ def run_case(path: str, n_days: int, tune_days: int, settings: dict,
         dagger = train_imitation(mean, 0, placement,
                                  settings=ImitationSettings(**settings, expert=expert),
                                  exclude=exclude)
-        policies[dagger_name(expert)] = (imitation_policy(mean, dagger.q, placement),
-                                         time.process_time() - t0, None)
-        kept.append(f"{dagger_name(expert)} round {dagger.best_round} "
-                    f"{policies[dagger_name(expert)][1]:.1f} s")
+        cpu, name = time.process_time() - t0, dagger_name(expert)
+        policies[name] = (imitation_policy(mean, dagger.q, placement), cpu, None)
+        kept.append(f"{name} round {dagger.best_round} {cpu:.1f} s")
     rows = []
     for name, (policy, train_cpu, scale) in policies.items():
         for s, day in enumerate(days):

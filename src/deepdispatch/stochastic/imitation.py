@@ -210,18 +210,17 @@ class _Expert:
 
     def __init__(self, mean: Instance, settings: ImitationSettings,
                  futures: np.ndarray | None = None):
-        # local: linopy, about 1.2 s
-        from deepdispatch.stochastic.mpc import MPCPolicy, SAAPolicy
-
         self.clairvoyant = settings.expert == "hindsight"
-        if settings.expert == "mpc_saa":
-            if futures is None:
-                raise ValueError(f"{METHOD}: the mpc_saa expert needs its futures")
-            self.policy = SAAPolicy(mean, futures, time_limit_s=settings.time_limit_s)
-        elif self.clairvoyant or settings.expert == "mpc":
+        if self.clairvoyant:
+            from deepdispatch.stochastic.mpc import MPCPolicy  # local: linopy, about 1.2 s
+
             self.policy = MPCPolicy(mean, time_limit_s=settings.time_limit_s)
         else:
-            raise ValueError(f"{METHOD}: no expert is built for {settings.expert!r}")
+            # the stage's own policy of that method; local: methods imports this module
+            from deepdispatch.stochastic.methods import make_policy
+
+            self.policy = make_policy(settings.expert, mean, futures=futures,
+                                      time_limit_s=settings.time_limit_s)
 
     def start(self, day: np.ndarray, placement: np.ndarray) -> None:
         if self.clairvoyant:
