@@ -126,7 +126,7 @@ def test_dagger_is_deterministic_and_its_run_loads(tiny, placement, test_days, d
 @pytest.mark.parametrize("expert", ["mpc", "mpc_saa"])
 def test_dagger_round_zero_follows_a_non_clairvoyant_expert(tiny, placement, test_days, expert):
     """Round 0 plays the expert: mpc's rolling horizon, or mpc_saa's over the futures drawn
-    after the held-out days; neither sees a later step of the day it labels."""
+    after the held-out days, exactly as those online policies play the same days."""
     settings = ImitationSettings(days=2, rounds=0, eval_days=2, epochs=2, expert=expert,
                                  futures=2)
     run = train_imitation(tiny, 1, placement, settings=settings, exclude=test_days)
