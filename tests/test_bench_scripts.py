@@ -29,6 +29,7 @@ bench_early_stop = _load("bench_early_stop")
 bench_tuning_grid = _load("bench_tuning_grid")
 bench_learn = _load("bench_learn_from_optimiser")
 bench_parallel = _load("bench_parallel")
+bench_saa = _load("bench_saa_settings")
 
 HEADER = "s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load\tcpu_time\n"
 
@@ -250,3 +251,47 @@ def test_the_forecast_benchmark_tunes_both_shapes_on_training_days_and_scores_te
     mean = inst.demand
     assert np.array_equal(bench_fq.forecast(mean, "z", 0.0), bench_fq.forecast(mean, "scale", 1.0))
     assert np.allclose(bench_fq.forecast(np.full(3, 4.0), "z", 0.5), 5.0)
+
+
+def test_the_saa_settings_benchmark_plays_every_setting_on_the_same_days(tmp_path):
+    """On a small case: every setting and mpc play the same pilot days, none above the
+    hindsight bound, the reference's difference to itself is 0, and a malformed setting is
+    named."""
+    import argparse
+
+    from deepdispatch.synthetic import synthetic_instance
+
+    inst = synthetic_instance(3, 3, 4, seed=3, range_miles=40.0, pads=2)
+    path = tmp_path / f"{inst.case}.json"
+    inst.to_json(path)
+    out = tmp_path / "saa"
+    bench_saa.main([str(path), "--settings", "2:0:cold", "2:0:warm", "1:0.01:cold",
+                    "--days", "3", "--out", str(out)])
+    days = pd.read_csv(out / "days.csv")
+    assert days.groupby("setting").size().to_dict() == {
+        "mpc": 3, "K=2 gap=0 cold seed=0": 3, "K=2 gap=0 warm seed=0": 3,
+        "K=1 gap=0.01 cold seed=0": 3}
+    assert (days["profit"] <= days["hindsight"] + 1e-6).all()
+    summary = pd.read_csv(out / "summary.csv").set_index("setting")
+    assert summary.loc["K=2 gap=0 cold seed=0", "to_reference"] == 0.0
+    assert summary.loc["mpc", "to_mpc"] == 0.0 and (summary["step_ms"] > 0).all()
+    assert bench_saa.parse_setting("5:0.001:warm", 2) == bench_saa.Setting(5, 0.001, True, 2)
+    for bad in ("5:0", "0:0:cold", "5:x:cold", "5:0:hot"):
+        with pytest.raises(argparse.ArgumentTypeError, match=f"setting '{bad}'"):
+            bench_saa.parse_setting(bad)
+
+
+def test_saa_settings_are_compared_day_by_day_with_the_reference_and_mpc():
+    rows = []
+    for s, (mpc, ref, cheap) in enumerate([(90.0, 95.0, 93.0), (80.0, 86.0, 86.0),
+                                           (70.0, 73.0, 70.0)]):
+        rows += [{"case": "C", "setting": name, "scenario": s, "profit": p, "hindsight": 100.0,
+                  "step_ms": ms}
+                 for name, p, ms in (("mpc", mpc, 1.0), ("ref", ref, 10.0), ("cheap", cheap, 4.0))]
+    out = bench_saa.summarise(pd.DataFrame(rows), "ref").set_index("setting")
+    d = pd.Series([-2.0, 0.0, -3.0])
+    assert out.loc["cheap", "to_reference"] == pytest.approx(d.mean())
+    assert out.loc["cheap", "to_reference_ci"] == pytest.approx(1.96 * d.std(ddof=1) / 3 ** 0.5)
+    assert out.loc["cheap", "to_mpc"] == pytest.approx((3 + 6 + 0) / 3)
+    assert out.loc["ref", "pct_of_hindsight"] == pytest.approx(100 * (95 + 86 + 73) / 300)
+    assert out.loc["cheap", "step_ms"] == 4.0

@@ -219,3 +219,21 @@ def test_code_fingerprint_covers_the_templates_a_module_renders(tmp_path):
     (pkg / "report" / "templates" / "part.rst.j2").write_text("Other words.\n")
     assert code_fingerprint(page, pkg) != before[0]
     assert code_fingerprint(other, pkg) == before[1]
+
+
+def test_every_case_profile_puts_the_costly_stochastic_methods_on_every_case():
+    """config/every_case.yaml runs mpc_saa and ma_dagger on all 36 cases (null = every case
+    of the stage) and changes nothing else; the default runs them on three."""
+    from deepdispatch.stochastic.paths import method_cases
+
+    base = load_config(REPO / "config/config.yaml")
+    wide = load_config(REPO / "config/config.yaml", REPO / "config/every_case.yaml")
+    ids = [c.id for c in cases(base)]
+    for m in ("mpc_saa", "ma_dagger"):
+        assert method_cases(wide["stochastic"], m, ids) == ids
+        assert len(method_cases(base["stochastic"], m, ids)) == 3
+        assert method_cases(wide["stochastic"], m, ids[:2]) == ids[:2]
+    for section in (base, wide):
+        section["stochastic"]["mpc_saa"].pop("cases")
+        section["stochastic"]["ma_dagger"].pop("cases")
+    assert wide == base

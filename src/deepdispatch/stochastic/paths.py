@@ -160,10 +160,16 @@ def saa_cases(stoch: dict[str, Any], cases: Sequence[str]) -> list[str]:
     Returns
     -------
     list[str]
-        ``stochastic.mpc_saa.cases`` that are in ``cases`` (others are skipped, as for a
-        grid without them, e.g. config/test.yaml's).
+        ``stochastic.mpc_saa.cases`` (null = all of them) that are in ``cases`` (others are
+        skipped, as for a grid without them, e.g. config/test.yaml's).
     """
-    return [c for c in stoch["mpc_saa"]["cases"] if c in cases]
+    return _among(stoch["mpc_saa"]["cases"], cases)
+
+
+def _among(wanted: Sequence[str] | None, cases: Sequence[str]) -> list[str]:
+    """A method's configured ``wanted`` cases that are among the stage's ``cases``, in
+    their configured order (None: all of ``cases``)."""
+    return list(cases) if wanted is None else [c for c in wanted if c in cases]
 
 
 def stoch_train_cases(stoch: dict[str, Any], cases: Sequence[str]) -> list[str]:
@@ -182,8 +188,7 @@ def stoch_train_cases(stoch: dict[str, Any], cases: Sequence[str]) -> list[str]:
         ``stochastic.ma_dqn_stoch.cases`` (null = all of them) that are in ``cases``
         (others are skipped).
     """
-    wanted = stoch["ma_dqn_stoch"]["cases"]
-    return list(cases) if wanted is None else [c for c in wanted if c in cases]
+    return _among(stoch["ma_dqn_stoch"]["cases"], cases)
 
 
 def method_cases(stoch: dict[str, Any], method: str, cases: Sequence[str]) -> list[str]:
@@ -201,15 +206,15 @@ def method_cases(stoch: dict[str, Any], method: str, cases: Sequence[str]) -> li
     Returns
     -------
     list[str]
-        mpc_saa's, ma_dqn_stoch's and ma_dagger's configured cases among ``cases``; all of
-        ``cases`` for the other methods.
+        mpc_saa's, ma_dqn_stoch's and ma_dagger's configured cases among ``cases`` (null:
+        all of them); all of ``cases`` for the other methods.
     """
     if method == "mpc_saa":
         return saa_cases(stoch, cases)
     if method == "ma_dqn_stoch":
         return stoch_train_cases(stoch, cases)
     if method == "ma_dagger":
-        return [c for c in stoch["ma_dagger"]["cases"] if c in cases]
+        return _among(stoch["ma_dagger"]["cases"], cases)
     return list(cases)
 
 

@@ -84,10 +84,10 @@ properties:
         minimum: 1
         description: sampled futures K of the sample-average lookahead
       cases:
-        type: array
+        type: [array, "null"]
         uniqueItems: true
         items: {type: string, pattern: "^M[0-9]+_N[0-9]+_[A-Z]+$"}
-        description: cases mpc_saa runs on (those of the stage's cases; others are skipped)
+        description: cases mpc_saa runs on (those of the stage's cases; others are skipped); null = all of them
   mpc_tuned:
     type: object
     additionalProperties: false
@@ -111,10 +111,10 @@ properties:
     description: a shared network imitating the hindsight optimum's continuation (DAgger), per case and seed
     properties:
       cases:
-        type: array
+        type: [array, "null"]
         uniqueItems: true
         items: {type: string, pattern: "^M[0-9]+_N[0-9]+_[A-Z]+$"}
-        description: the cases ma_dagger trains and runs on (those not among the stage's cases are skipped)
+        description: the cases ma_dagger trains and runs on (those not among the stage's cases are skipped); null = all of them
       days:
         type: integer
         minimum: 1
