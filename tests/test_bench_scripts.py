@@ -275,6 +275,24 @@ def test_the_saa_settings_benchmark_plays_every_setting_on_the_same_days(tmp_pat
     summary = pd.read_csv(out / "summary.csv").set_index("setting")
     assert summary.loc["K=2 gap=0 cold seed=0", "to_reference"] == 0.0
     assert summary.loc["mpc", "to_mpc"] == 0.0 and (summary["step_ms"] > 0).all()
+    # a run's trained methods join from its pilot rows, once its mpc rows are this one's
+    rows = tmp_path / "results" / "stochastic" / "pilot" / "rows"
+    (rows / "mpc").mkdir(parents=True)
+    (rows / "mpc_tuned" / "seed0").mkdir(parents=True)
+    mpc = days[days["setting"] == "mpc"][["case", "scenario", "profit"]]
+    mpc.to_csv(rows / "mpc" / f"{inst.case}.csv", index=False)
+    mpc.assign(profit=mpc["profit"] + [1.0, 2.0, 3.0]).to_csv(
+        rows / "mpc_tuned" / "seed0" / f"{inst.case}.csv", index=False)
+    bench_saa.main(["--reuse", str(out / "days.csv"), "--stage", str(tmp_path / "results"),
+                    "--out", str(tmp_path / "again")])
+    again = pd.read_csv(tmp_path / "again" / "summary.csv").set_index("setting")
+    assert again.loc["mpc_tuned", "to_mpc"] == pytest.approx(2.0)
+    assert bool(again.loc["mpc_tuned", "to_mpc_above"])
+    assert again.drop("mpc_tuned")["pct_of_hindsight"].tolist() == pytest.approx(
+        summary["pct_of_hindsight"].tolist())
+    mpc.assign(profit=mpc["profit"] + 0.5).to_csv(rows / "mpc" / f"{inst.case}.csv", index=False)
+    with pytest.raises(SystemExit, match="the run's mpc differs from this benchmark's"):
+        bench_saa.main(["--reuse", str(out / "days.csv"), "--stage", str(tmp_path / "results")])
     assert bench_saa.parse_setting("5:0.001:warm", 2) == bench_saa.Setting(5, 0.001, True, 2)
     for bad in ("5:0", "0:0:cold", "5:x:cold", "5:0:hot"):
         with pytest.raises(argparse.ArgumentTypeError, match=f"setting '{bad}'"):
@@ -295,3 +313,5 @@ def test_saa_settings_are_compared_day_by_day_with_the_reference_and_mpc():
     assert out.loc["cheap", "to_mpc"] == pytest.approx((3 + 6 + 0) / 3)
     assert out.loc["ref", "pct_of_hindsight"] == pytest.approx(100 * (95 + 86 + 73) / 300)
     assert out.loc["cheap", "step_ms"] == 4.0
+    assert bool(out.loc["ref", "to_mpc_above"])  # 5, 6, 3: the interval is above 0
+    assert not bool(out.loc["cheap", "to_mpc_above"]) and not bool(out.loc["cheap", "to_mpc_below"])
