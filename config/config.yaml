@@ -214,7 +214,7 @@ stochastic:
     scales: [0.9, 1.0, 1.1, 1.2, 1.3, 1.4]
   # A network imitating the hindsight optimum from the states it reaches (DAgger)
   ma_dagger:
-    days: 30                # training days labelled per round
+    days: 120               # training days labelled per round
     rounds: 4               # DAgger rounds after the first (behaviour cloning)
     eval_days: 10           # held-out training days ranking the rounds' networks
     cases: [M4_N10_HDB, M4_N10_MDB, M4_N10_LDB]   # behind mpc on all 12 cases measured

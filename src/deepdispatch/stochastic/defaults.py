@@ -32,7 +32,7 @@ DEFAULTS: dict[str, Any] = {
     "time_limit_s": 60,
     "mpc_saa": {"futures": 10, "cases": ["M4_N10_HDB", "M4_N10_MDB", "M4_N10_LDB"]},
     "mpc_tuned": {"days": 30, "scales": [0.9, 1.0, 1.1, 1.2, 1.3, 1.4]},
-    "ma_dagger": {"days": 30, "rounds": 4, "eval_days": 10,
+    "ma_dagger": {"days": 120, "rounds": 4, "eval_days": 10,
                   "cases": ["M4_N10_HDB", "M4_N10_MDB", "M4_N10_LDB"]},
     "ma_dqn_stoch": {"cases": None, "eval_days": 10,
                      "overrides": {"eval_every_episodes": 10, "max_timesteps": 75000}},
