@@ -3,8 +3,8 @@
 For each case: the optimum's placement, the stage's pilot test days (the first
 ``--days`` days of the test stream, Poisson around the mean day), and on them the hindsight
 bound, ``mpc``, ``mpc_tuned`` (:func:`deepdispatch.stochastic.tuned.tune_forecast` on
-``--tune-days`` training days of seed 0) and ``ma_dagger``
-(:func:`deepdispatch.stochastic.imitation.train_imitation`, seed 0) once per expert of
+``--tune-days`` training days of run seed ``--seed``, 0 by default) and ``ma_dagger``
+(:func:`deepdispatch.stochastic.imitation.train_imitation`, the same seed) once per expert of
 ``--experts``: ``ma_dagger`` imitates the hindsight optimum, ``ma_dagger_mpc`` and
 ``ma_dagger_mpc_saa`` the non-clairvoyant experts. ``--saa`` adds ``mpc_saa`` itself (seed
 0, the stage's futures) as a second reference. Training never sees a possible test day.
@@ -42,7 +42,8 @@ def dagger_name(expert: str) -> str:
 
 
 def run_case(path: str, n_days: int, tune_days: int, settings: dict,
-             experts: tuple[str, ...] = ("hindsight",), saa: bool = False) -> pd.DataFrame:
+             experts: tuple[str, ...] = ("hindsight",), saa: bool = False,
+             seed: int = 0) -> pd.DataFrame:
     from deepdispatch.instance import load_instance
     from deepdispatch.optimize import solve
     from deepdispatch.policy import run_online
@@ -67,7 +68,7 @@ def run_case(path: str, n_days: int, tune_days: int, settings: dict,
     days = [scenario_instance(mean, d, s) for s, d in enumerate(test)]
     bound = np.array([r.profit for r in run_method("hindsight", mean, Scenarios(test), placement)])
 
-    tuning_days, _ = stochastic_days(mean, model, 0, 0, tune_days, exclude)
+    tuning_days, _ = stochastic_days(mean, model, 0, seed, tune_days, exclude)
     tuning = tune_forecast(mean, placement,
                            [scenario_instance(mean, d, k) for k, d in enumerate(tuning_days)])
     policies = {
@@ -81,7 +82,7 @@ def run_case(path: str, n_days: int, tune_days: int, settings: dict,
     kept = []
     for expert in experts:
         t0 = time.process_time()
-        dagger = train_imitation(mean, 0, placement,
+        dagger = train_imitation(mean, seed, placement,
                                  settings=ImitationSettings(**settings, expert=expert),
                                  exclude=exclude)
         cpu, name = time.process_time() - t0, dagger_name(expert)
@@ -139,6 +140,8 @@ def main(argv=None) -> int:
                     choices=EXPERTS,
                     help="ma_dagger's experts, one training each")
     ap.add_argument("--saa", action="store_true", help="also mpc_saa, a second reference")
+    ap.add_argument("--seed", type=int, default=0,
+                    help="run seed of the trained methods (their training days)")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
@@ -150,7 +153,8 @@ def main(argv=None) -> int:
     with ProcessPoolExecutor(args.jobs) as pool:
         n = len(args.instances)
         frames = list(pool.map(run_case, args.instances, [args.days] * n, [args.tune_days] * n,
-                               [settings] * n, [tuple(args.experts)] * n, [args.saa] * n))
+                               [settings] * n, [tuple(args.experts)] * n, [args.saa] * n,
+                               [args.seed] * n))
     days = pd.concat(frames, ignore_index=True)
     days.to_csv(out / "days.csv", index=False)
     cases = summarise(days)
