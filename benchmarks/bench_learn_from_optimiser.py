@@ -28,12 +28,18 @@ import argparse
 import os
 import time
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
+
+if TYPE_CHECKING:
+    from deepdispatch.instance import Instance
+    from deepdispatch.stochastic.scenarios import DemandModel
 
 
 def dagger_name(expert: str) -> str:
@@ -41,24 +47,39 @@ def dagger_name(expert: str) -> str:
     return "ma_dagger" if expert == "hindsight" else f"ma_dagger_{expert}"
 
 
-def run_case(path: str, n_days: int, tune_days: int, settings: dict,
-             experts: tuple[str, ...] = ("hindsight",), saa: bool = False,
-             seed: int = 0) -> pd.DataFrame:
+@dataclass(frozen=True)
+class Pilot:
+    """A case's mean instance and the stage's pilot days on it, with their hindsight bound."""
+
+    mean: Instance
+    placement: np.ndarray  # the optimum's, every method's start
+    model: DemandModel  # Poisson around the mean day
+    exclude: np.ndarray  # every day that can be a test day (training never meets one)
+    days: list[Instance]  # the first n_days of them
+    bound: np.ndarray  # the hindsight optimum's profit of each day
+
+
+def pilot(path: str, n_days: int) -> Pilot:
+    """The case of instance file ``path`` and its first ``n_days`` possible test days
+    (the stage's pilot at 100), with the optimum's placement and the hindsight bound.
+
+    Parameters
+    ----------
+    path : str
+        The case's mean instance (JSON).
+    n_days : int
+        The test days.
+
+    Returns
+    -------
+    Pilot
+        The case and its days.
+    """
     from deepdispatch.instance import load_instance
     from deepdispatch.optimize import solve
-    from deepdispatch.policy import run_online
-    from deepdispatch.stochastic.defaults import DEFAULTS
-    from deepdispatch.stochastic.imitation import (
-        ImitationSettings,
-        imitation_policy,
-        train_imitation,
-    )
-    from deepdispatch.stochastic.methods import run_method, saa_futures
-    from deepdispatch.stochastic.mpc import MPCPolicy, SAAPolicy, TunedMPCPolicy
+    from deepdispatch.stochastic.methods import run_method
     from deepdispatch.stochastic.scenario_files import Scenarios, scenario_instance
     from deepdispatch.stochastic.scenarios import DemandModel, possible_test_days
-    from deepdispatch.stochastic.trained import stochastic_days
-    from deepdispatch.stochastic.tuned import tune_forecast
 
     mean = load_instance(path)
     placement = solve(mean).trajectory.location[0].copy()
@@ -67,6 +88,28 @@ def run_case(path: str, n_days: int, tune_days: int, settings: dict,
     test = exclude[:n_days]
     days = [scenario_instance(mean, d, s) for s, d in enumerate(test)]
     bound = np.array([r.profit for r in run_method("hindsight", mean, Scenarios(test), placement)])
+    return Pilot(mean, placement, model, exclude, days, bound)
+
+
+def run_case(path: str, n_days: int, tune_days: int, settings: dict,
+             experts: tuple[str, ...] = ("hindsight",), saa: bool = False,
+             seed: int = 0) -> pd.DataFrame:
+    from deepdispatch.policy import run_online
+    from deepdispatch.stochastic.defaults import DEFAULTS
+    from deepdispatch.stochastic.imitation import (
+        ImitationSettings,
+        imitation_policy,
+        train_imitation,
+    )
+    from deepdispatch.stochastic.methods import saa_futures
+    from deepdispatch.stochastic.mpc import MPCPolicy, SAAPolicy, TunedMPCPolicy
+    from deepdispatch.stochastic.scenario_files import scenario_instance
+    from deepdispatch.stochastic.trained import stochastic_days
+    from deepdispatch.stochastic.tuned import tune_forecast
+
+    case = pilot(path, n_days)
+    mean, placement, model, exclude = case.mean, case.placement, case.model, case.exclude
+    days, bound = case.days, case.bound
 
     tuning_days, _ = stochastic_days(mean, model, 0, seed, tune_days, exclude)
     tuning = tune_forecast(mean, placement,

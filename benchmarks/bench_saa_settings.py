@@ -29,6 +29,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -36,6 +37,8 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the pilot of bench_learn_from_optimiser
 
 
 @dataclass(frozen=True)
@@ -135,25 +138,19 @@ def run_case(path: str, n_days: int, settings: tuple[Setting, ...]) -> pd.DataFr
     pandas.DataFrame
         One row per (setting, day): profit, hindsight bound, decision time per step.
     """
-    from deepdispatch.instance import load_instance
-    from deepdispatch.optimize import solve
+    from bench_learn_from_optimiser import pilot
+
     from deepdispatch.optimize.resolve import FlowResolver
     from deepdispatch.policy import run_online
-    from deepdispatch.stochastic.methods import run_method, saa_futures
+    from deepdispatch.stochastic.methods import saa_futures
     from deepdispatch.stochastic.mpc import MPCPolicy, SAAPolicy
-    from deepdispatch.stochastic.scenario_files import Scenarios, scenario_instance
-    from deepdispatch.stochastic.scenarios import DemandModel, possible_test_days
 
-    mean = load_instance(path)
-    placement = solve(mean).trajectory.location[0].copy()
-    model = DemandModel()
-    exclude = possible_test_days(mean, model, 0, 1000)
-    test = exclude[:n_days]
-    days = [scenario_instance(mean, d, s) for s, d in enumerate(test)]
-    bound = np.array([r.profit for r in run_method("hindsight", mean, Scenarios(test), placement)])
+    case = pilot(path, n_days)
+    mean, placement, days, bound = case.mean, case.placement, case.days, case.bound
     policies = {"mpc": MPCPolicy(mean)}
     for st in settings:
-        futures = saa_futures(mean, model, 0, st.futures, run_seed=st.seed, exclude=exclude)
+        futures = saa_futures(mean, case.model, 0, st.futures, run_seed=st.seed,
+                              exclude=case.exclude)
         pol = SAAPolicy(mean, futures)
         if st.gap:
             pol.resolver = FlowResolver(mean, st.futures, mip_rel_gap=st.gap)
